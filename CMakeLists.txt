@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.25)
+project(qprio VERSION 0.1.0 DESCRIPTION "CI test prioritization with pairwise Q-learning" LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(QPRIO_WERROR "Treat warnings as errors" ON)
+option(QPRIO_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(QPRIO_BUILD_BENCHMARKS "Build the benchmark executables" ON)
+
+add_compile_options(-Wall -Wextra)
+if(QPRIO_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+# Reference data beside the project root; tests read it, the product never does.
+set(QPRIO_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Reference data directory")
+
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(pugixml REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+
+add_subdirectory(core)
+add_subdirectory(schema)
+add_subdirectory(server)
+add_subdirectory(client)
+
+if(QPRIO_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(QPRIO_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,45 @@
+// TestResult / MergedResult: one test's verdict in one CI cycle, before and after merging retries.
+// Plain values; no shared state.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace qprio::tcp {
+
+enum class Verdict : std::uint8_t { passed, failed, error, skipped };
+
+std::string_view to_string(Verdict v) noexcept;
+std::optional<Verdict> parse_verdict(std::string_view text) noexcept;
+inline bool is_failure(Verdict v) noexcept { return v == Verdict::failed || v == Verdict::error; }
+
+// Named numeric features supplied by the user (code metrics and the like).
+using FeatureList = std::vector<std::pair<std::string, double>>;
+
+struct TestResult {
+  std::string test;
+  Verdict verdict = Verdict::passed;
+  double duration = 0.0;  // seconds, finite, >= 0
+  FeatureList features;
+};
+
+// The result of one test in one cycle after merging every run of that name.
+struct MergedResult {
+  std::string test;
+  bool failed = false;   // any run failed or errored
+  bool skipped = false;  // every run was skipped: recorded, not ranked, not scored
+  bool flaky = false;    // the runs disagreed (some failed, some passed)
+  std::uint32_t runs = 0;
+  double duration = 0.0;  // sum over runs
+  FeatureList features;   // last value of each feature over the runs
+};
+
+// Merges retries: the output holds one entry per distinct name, in order of first appearance.
+std::vector<MergedResult> merge_retries(std::span<const TestResult> results);
+
+}  // namespace qprio::tcp

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages qprio needs to build, test and benchmark.
+# Idempotent: when every package is present it only asks dpkg and exits quietly.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config
+  libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev sqlite3
+  libspdlog-dev libfmt-dev libcli11-dev libpugixml-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libssl-dev zlib1g-dev libbrotli-dev
+  curl
+)
+# Load generator for the daemon benchmark; optional so a minimal build never fails on it.
+optional=(wrk)
+
+missing=()
+for p in "${packages[@]}" "${optional[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q '^install ok installed$'; then
+    missing+=("$p")
+  fi
+done
+((${#missing[@]} == 0)) && exit 0
+
+sudo=()
+if [[ $(id -u) -ne 0 ]]; then
+  command -v sudo >/dev/null || { echo "install-deps: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+  sudo=(sudo)
+fi
+
+echo "install-deps: installing ${missing[*]}" >&2
+export DEBIAN_FRONTEND=noninteractive
+"${sudo[@]}" apt-get update -qq >/dev/null
+required_missing=()
+optional_missing=()
+for p in "${missing[@]}"; do
+  if [[ " ${optional[*]} " == *" $p "* ]]; then optional_missing+=("$p"); else required_missing+=("$p"); fi
+done
+if ((${#required_missing[@]})); then
+  "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${required_missing[@]}" >/dev/null
+fi
+if ((${#optional_missing[@]})); then
+  "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${optional_missing[@]}" >/dev/null \
+    || echo "install-deps: optional packages not installed: ${optional_missing[*]}" >&2
+fi
