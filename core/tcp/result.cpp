@@ -1,0 +1,91 @@
+#include "core/tcp/result.h"
+
+#include <unordered_map>
+
+namespace qprio::tcp {
+
+std::string_view to_string(Verdict v) noexcept {
+  switch (v) {
+    case Verdict::passed: return "passed";
+    case Verdict::failed: return "failed";
+    case Verdict::error: return "error";
+    case Verdict::skipped: return "skipped";
+  }
+  return "passed";
+}
+
+std::optional<Verdict> parse_verdict(std::string_view text) noexcept {
+  if (text == "passed") return Verdict::passed;
+  if (text == "failed") return Verdict::failed;
+  if (text == "error") return Verdict::error;
+  if (text == "skipped") return Verdict::skipped;
+  return std::nullopt;
+}
+
+namespace {
+
+// Keeps the first position of each feature name and the latest value, so a retry that
+// reports fresher metrics overrides the earlier run without reordering the list.
+void fold_features(FeatureList& into, const FeatureList& from) {
+  if (into.empty()) {
+    into = from;  // the common case: a single run per test
+    return;
+  }
+  for (const auto& [name, value] : from) {
+    bool found = false;
+    for (auto& [existing, old_value] : into) {
+      if (existing == name) {
+        old_value = value;
+        found = true;
+        break;
+      }
+    }
+    if (!found) into.emplace_back(name, value);
+  }
+}
+
+// Per merged entry: which non-skipped outcomes its runs showed, to decide flakiness.
+struct RunOutcomes {
+  bool any_failed = false;
+  bool any_passed = false;
+};
+
+}  // namespace
+
+std::vector<MergedResult> merge_retries(std::span<const TestResult> results) {
+  std::vector<MergedResult> merged;
+  std::vector<RunOutcomes> outcomes;
+  merged.reserve(results.size());
+  outcomes.reserve(results.size());
+  std::unordered_map<std::string_view, std::size_t> index_of;
+  index_of.reserve(results.size());
+
+  for (const TestResult& run : results) {
+    auto [it, inserted] = index_of.try_emplace(run.test, merged.size());
+    if (inserted) {
+      MergedResult entry;
+      entry.test = run.test;
+      entry.skipped = true;  // cleared by the first run that was not skipped
+      merged.push_back(std::move(entry));
+      outcomes.emplace_back();
+    }
+    MergedResult& entry = merged[it->second];
+    RunOutcomes& seen = outcomes[it->second];
+    ++entry.runs;
+    entry.duration += run.duration;
+    if (run.verdict != Verdict::skipped) {
+      entry.skipped = false;
+      if (is_failure(run.verdict)) {
+        seen.any_failed = true;
+        entry.failed = true;
+      } else {
+        seen.any_passed = true;
+      }
+    }
+    fold_features(entry.features, run.features);
+  }
+  for (std::size_t i = 0; i < merged.size(); ++i) merged[i].flaky = outcomes[i].any_failed && outcomes[i].any_passed;
+  return merged;
+}
+
+}  // namespace qprio::tcp
