@@ -1,0 +1,47 @@
+// RETECS / IOFROL histories: Name is the test, Verdict 1 = failed and 0 = passed, Duration as given.
+// LastResults and every other column are ignored: qprio computes its own history from earlier cycles.
+#include "core/replay/readers.h"
+
+namespace qprio::replay::detail {
+
+Dataset read_retecs(text::LineCursor& lines, const Header& header, char delimiter) {
+  const std::size_t name_col = header.require("Name", Format::retecs);
+  const std::size_t duration_col = header.require("Duration", Format::retecs);
+  const std::size_t verdict_col = header.require("Verdict", Format::retecs);
+  const std::size_t cycle_col = header.require("Cycle", Format::retecs);
+
+  CycleCollector cycles;
+  text::FieldSplitter row(delimiter);
+  std::size_t rows = 0;
+  std::string_view line;
+  while (lines.next(line)) {
+    if (text::trim(line).empty()) continue;
+    const std::size_t n = lines.line_number();
+    if (auto error = row.split(line)) throw DatasetError(n, *error);
+    check_field_count(row, header, n);
+    const auto& f = row.fields();
+
+    const std::string_view test = key_field(f[name_col], "Name", "test name", n);
+    const std::string_view cycle = key_field(f[cycle_col], "Cycle", "cycle number", n);
+    const double duration = duration_field(f[duration_col], "Duration", n);
+    const std::string_view verdict = text::trim(f[verdict_col]);
+    tcp::Verdict parsed;
+    if (verdict == "1") {
+      parsed = tcp::Verdict::failed;
+    } else if (verdict == "0") {
+      parsed = tcp::Verdict::passed;
+    } else {
+      throw DatasetError(n, "column 'Verdict': unknown verdict " + text::quote_for_message(f[verdict_col]) +
+                                " (expected 1 = failed or 0 = passed)");
+    }
+
+    tcp::TestResult& result = cycles.add(cycle, n);
+    result.test = std::string(test);
+    result.verdict = parsed;
+    result.duration = duration;
+    ++rows;
+  }
+  return std::move(cycles).finish(Format::retecs, rows);
+}
+
+}  // namespace qprio::replay::detail
