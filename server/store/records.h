@@ -1,0 +1,141 @@
+// The typed rows the store reads and writes: what the daemon hands in and gets back, free of SQL.
+// Plain values; no shared state.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/tcp/result.h"
+
+namespace qprio::store {
+
+// Serialized bytes (a qprio::tcp::Model or TestHistory); the store never looks inside.
+using Blob = std::vector<std::uint8_t>;
+
+enum class EvaluationSource {
+  served,  // the order prioritize served for this cycle id
+  model,   // the order the model would have given before training on the cycle
+};
+std::string_view to_string(EvaluationSource source) noexcept;
+
+struct Evaluation {
+  std::optional<double> apfd;   // empty without failures
+  std::optional<double> apfdc;  // empty without failures
+  std::optional<double> nrpa;
+  EvaluationSource source = EvaluationSource::model;
+};
+
+// One test's merged result in one cycle (retries already merged: the names are distinct).
+struct ResultRecord {
+  std::string test;
+  tcp::Verdict verdict = tcp::Verdict::passed;
+  double duration = 0.0;  // seconds, finite, >= 0
+  bool flaky = false;
+  std::uint32_t runs = 1;  // >= 1
+};
+
+// A test's rolling features after a cycle: the opaque history plus columns for inspection.
+struct FeatureRecord {
+  std::string test;
+  Blob history;  // serialized qprio::tcp::TestHistory
+  std::uint64_t runs = 0;
+  std::optional<tcp::Verdict> last_verdict;
+  double expected_duration = 0.0;  // seconds, >= 0
+  std::uint64_t last_seen_seq = 0;  // filled by the store on reads; ignored on writes (the cycle's seq)
+};
+
+struct ModelRecord {
+  std::uint64_t version = 0;
+  Blob q_table;                         // serialized qprio::tcp::Model
+  std::string hyperparameters = "{}";   // JSON object, kept for inspection
+  std::uint64_t cycles_seen = 0;        // qprio::tcp::Prioritizer::cycles_seen() after the cycle
+};
+
+// Everything one POSTed cycle changes, written by Store::commit_cycle in one transaction.
+struct NewCycle {
+  std::string project;
+  std::string cycle_id;      // the client's id, unique per project
+  std::string content_hash;  // of the posted request: tells a retry (same) from a conflict (different)
+  std::uint32_t tests = 0;
+  std::uint32_t failures = 0;
+  std::vector<ResultRecord> results;
+  std::vector<FeatureRecord> features;  // upserts, normally one per test of the cycle
+  ModelRecord model;                    // the model after training on this cycle
+  Evaluation evaluation;
+  // When set, the commit fails with StoreErrorKind::conflict unless the stored model version
+  // (0 when the project has none) equals it: the model was trained from what is committed.
+  std::optional<std::uint64_t> base_model_version;
+};
+
+// A committed cycle: enough to answer a retry with the original 201 body.
+struct StoredCycle {
+  std::string project;
+  std::string cycle_id;
+  std::uint64_t seq = 0;  // 1, 2, ... per project in commit order
+  std::string content_hash;
+  std::uint32_t tests = 0;
+  std::uint32_t failures = 0;
+  std::uint64_t model_version = 0;
+  std::optional<Evaluation> evaluation;
+  std::int64_t created_at_ms = 0;  // Unix time
+};
+
+struct CommitOutcome {
+  // False when the cycle id already existed (a retry that raced past find_cycle): nothing was
+  // written and `cycle` is the stored one, whose content_hash tells retry from conflict.
+  bool committed = false;
+  StoredCycle cycle;
+};
+
+struct ServedOrder {
+  std::vector<std::string> order;  // first to run first
+  std::uint64_t model_version = 0;
+  std::int64_t created_at_ms = 0;
+};
+
+// What Prioritizer::restore needs.
+struct ProjectState {
+  std::optional<ModelRecord> model;     // empty until the first cycle commits
+  std::vector<FeatureRecord> histories; // every test with features, ordered by name
+  std::uint64_t cycles_seen = 0;        // the model's, 0 without a model
+  std::uint64_t last_seq = 0;           // seq of the newest cycle, 0 without cycles
+};
+
+struct ProjectCounts {
+  std::string project;
+  std::uint64_t cycles = 0;
+  std::uint64_t tests = 0;     // distinct tests ever recorded
+  std::uint64_t failures = 0;  // failing results over all cycles
+  std::uint64_t model_version = 0;
+  std::optional<std::string> last_cycle;  // the newest cycle's client id
+};
+
+struct EvaluationMeans {
+  std::uint64_t cycles = 0;  // evaluated cycles
+  std::optional<double> mean_apfd;   // over cycles with an apfd (cycles with failures)
+  std::optional<double> mean_apfdc;
+  std::optional<double> mean_nrpa;
+};
+
+struct ProjectSummary {
+  ProjectCounts counts;
+  EvaluationMeans evaluation;
+};
+
+struct CycleEvaluation {
+  std::string cycle;
+  std::uint32_t tests = 0;
+  std::uint32_t failures = 0;
+  Evaluation evaluation;
+};
+
+struct DatabaseSize {
+  std::uint64_t main_bytes = 0;
+  std::uint64_t wal_bytes = 0;
+  std::uint64_t total() const noexcept { return main_bytes + wal_bytes; }
+};
+
+}  // namespace qprio::store

@@ -1,0 +1,95 @@
+// Store: qpriod's SQLite database behind typed functions (the only SQL outside schema/).
+// Thread-safe: every method may be called from any thread. Writes go through one writer connection
+// under an internal mutex (so they are serialised globally); reads use a pool of reader connections
+// and never wait for a write in progress (WAL). The store does not serialise a caller's
+// read-then-write sequence: the daemon serialises find_cycle -> learn -> commit_cycle per project;
+// commit_cycle re-checks the cycle id and (optionally) the model version inside its transaction, so a
+// race can never write a cycle twice or commit a model trained from a stale one.
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "server/store/connection.h"
+#include "server/store/reader_pool.h"
+#include "server/store/records.h"
+#include "server/store/store_error.h"
+
+namespace qprio::store {
+
+struct StoreOptions {
+  std::size_t readers = 4;
+  std::chrono::milliseconds busy_timeout{5000};
+  // FULL: a commit that returned has been fsynced, so a 2xx is durable even across power loss
+  // (see Synchronous). Benchmarks may lower it to measure the cost; qpriod never does.
+  Synchronous synchronous = Synchronous::full;
+};
+
+class Store {
+ public:
+  // Opens or creates the database at `path` and migrates it to the newest schema.
+  // Throws StoreError: not_a_database, schema_too_new, cannot_open, corrupt, io ...
+  explicit Store(const std::filesystem::path& path, StoreOptions options = {});
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  const std::filesystem::path& path() const noexcept { return path_; }
+  int schema_version() const noexcept { return schema_version_; }
+
+  // ---- writes (serialised on the writer connection) ----
+
+  // The project's id, creating the project if needed.
+  std::int64_t ensure_project(std::string_view project);
+
+  // One cycle in one transaction: the project (created on first use), the cycle, its results, the
+  // feature upserts, the new model and the evaluation. All or nothing; durable when it returns.
+  // If the cycle id already exists nothing is written and the stored cycle is returned.
+  // Throws StoreError (constraint for invalid rows, conflict for a stale base_model_version).
+  CommitOutcome commit_cycle(const NewCycle& cycle);
+
+  // Records the order prioritize served for a cycle id (creating the project; a later call for the
+  // same id replaces the earlier order, the newest one being what the CI job ran).
+  void save_served_order(std::string_view project, std::string_view cycle_id, std::span<const std::string> order,
+                         std::uint64_t model_version);
+
+  // Removes the project and everything recorded for it. False when there was no such project.
+  bool delete_project(std::string_view project);
+
+  // ---- reads (reader pool; each a consistent snapshot) ----
+
+  bool project_exists(std::string_view project) const;
+  std::optional<StoredCycle> find_cycle(std::string_view project, std::string_view cycle_id) const;
+  std::optional<ServedOrder> find_served_order(std::string_view project, std::string_view cycle_id) const;
+  // Empty for an unknown project.
+  std::optional<ProjectState> load_project_state(std::string_view project) const;
+  // Distinct tests with a result in the newest `n_cycles` cycles, ordered by name.
+  std::vector<std::string> recent_tests(std::string_view project, std::uint64_t n_cycles) const;
+  // Ordered by project name.
+  std::vector<ProjectCounts> list_projects() const;
+  std::optional<ProjectSummary> project_summary(std::string_view project) const;
+  // The newest `limit` evaluated cycles, oldest first; empty optional for an unknown project.
+  std::optional<std::vector<CycleEvaluation>> evaluations(std::string_view project, std::size_t limit) const;
+
+  // Throws StoreError when the database does not answer a query (for /readyz).
+  void ping() const;
+  // Sizes of the database file and its WAL on disk (for /metrics).
+  DatabaseSize database_size() const;
+
+ private:
+  std::filesystem::path path_;
+  StoreOptions options_;
+  int schema_version_ = 0;
+  mutable std::mutex writer_mutex_;
+  Connection writer_;
+  mutable ReaderPool readers_;
+};
+
+}  // namespace qprio::store

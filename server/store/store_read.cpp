@@ -1,0 +1,200 @@
+// Store's reads: each on a pooled reader connection, multi-statement reads inside one read
+// transaction so they see a single committed snapshot.
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "server/store/cycle_row.h"
+#include "server/store/store.h"
+#include "server/store/transaction.h"
+#include "server/store/verdict_text.h"
+
+namespace qprio::store {
+
+namespace {
+
+std::optional<double> optional_double(const Statement& s, int column) {
+  if (s.is_null(column)) return std::nullopt;
+  return s.column_double(column);
+}
+
+Blob blob_of(std::span<const std::uint8_t> bytes) { return Blob(bytes.begin(), bytes.end()); }
+
+// Counts shared by list_projects and project_summary; ?1 is the project id in the correlated form.
+constexpr std::string_view kCountsColumns =
+    "p.name,"
+    " (SELECT count(*) FROM cycles c WHERE c.project_id = p.id),"
+    " (SELECT count(*) FROM tests t WHERE t.project_id = p.id),"
+    " (SELECT COALESCE(sum(c.failures), 0) FROM cycles c WHERE c.project_id = p.id),"
+    " COALESCE((SELECT m.version FROM models m WHERE m.project_id = p.id), 0),"
+    " (SELECT c.client_id FROM cycles c WHERE c.project_id = p.id ORDER BY c.seq DESC LIMIT 1)";
+
+ProjectCounts read_counts(const Statement& s) {
+  ProjectCounts counts;
+  counts.project = std::string(s.column_text(0));
+  counts.cycles = static_cast<std::uint64_t>(s.column_int(1));
+  counts.tests = static_cast<std::uint64_t>(s.column_int(2));
+  counts.failures = static_cast<std::uint64_t>(s.column_int(3));
+  counts.model_version = static_cast<std::uint64_t>(s.column_int(4));
+  if (!s.is_null(5)) counts.last_cycle = std::string(s.column_text(5));
+  return counts;
+}
+
+std::uint64_t last_seq(Connection& reader, std::int64_t project_id) {
+  auto s = reader.cached("SELECT COALESCE(MAX(seq), 0) FROM cycles WHERE project_id = ?1");
+  s->bind_int(1, project_id);
+  s->step();
+  return static_cast<std::uint64_t>(s->column_int(0));
+}
+
+}  // namespace
+
+bool Store::project_exists(std::string_view project) const {
+  auto reader = readers_.acquire();
+  return find_project_id(*reader, project).has_value();
+}
+
+std::optional<StoredCycle> Store::find_cycle(std::string_view project, std::string_view cycle_id) const {
+  auto reader = readers_.acquire();
+  Transaction snapshot(*reader, TransactionMode::deferred);
+  const auto project_id = find_project_id(*reader, project);
+  if (!project_id) return std::nullopt;
+  return find_cycle_row(*reader, *project_id, project, cycle_id);
+}
+
+std::optional<ServedOrder> Store::find_served_order(std::string_view project, std::string_view cycle_id) const {
+  auto reader = readers_.acquire();
+  auto s = reader->cached(
+      "SELECT s.test_order, s.model_version, s.created_at FROM served_orders s JOIN projects p ON p.id = s.project_id"
+      " WHERE p.name = ?1 AND s.client_id = ?2");
+  s->bind_text(1, project).bind_text(2, cycle_id);
+  if (!s->step()) return std::nullopt;
+  ServedOrder served;
+  try {
+    const auto array = nlohmann::json::parse(s->column_text(0));
+    served.order.reserve(array.size());
+    for (const auto& name : array) served.order.push_back(name.get<std::string>());
+  } catch (const nlohmann::json::exception& e) {
+    throw StoreError(StoreErrorKind::corrupt, "served order of cycle '" + std::string(cycle_id) + "' of project '" +
+                                                  std::string(project) + "' is not a JSON array of names: " + e.what());
+  }
+  served.model_version = static_cast<std::uint64_t>(s->column_int(1));
+  served.created_at_ms = s->column_int(2);
+  return served;
+}
+
+std::optional<ProjectState> Store::load_project_state(std::string_view project) const {
+  auto reader = readers_.acquire();
+  Transaction snapshot(*reader, TransactionMode::deferred);
+  const auto project_id = find_project_id(*reader, project);
+  if (!project_id) return std::nullopt;
+  ProjectState state;
+  {
+    auto s = reader->cached("SELECT version, q_table, hyperparameters, cycles_seen FROM models WHERE project_id = ?1");
+    s->bind_int(1, *project_id);
+    if (s->step()) {
+      ModelRecord model;
+      model.version = static_cast<std::uint64_t>(s->column_int(0));
+      model.q_table = blob_of(s->column_blob(1));
+      model.hyperparameters = std::string(s->column_text(2));
+      model.cycles_seen = static_cast<std::uint64_t>(s->column_int(3));
+      state.cycles_seen = model.cycles_seen;
+      state.model = std::move(model);
+    }
+  }
+  {
+    auto s = reader->cached(
+        "SELECT t.name, f.history, f.runs, f.last_verdict, f.expected_duration, f.last_seen_seq"
+        "  FROM tests t JOIN test_features f ON f.test_id = t.id WHERE t.project_id = ?1 ORDER BY t.name");
+    s->bind_int(1, *project_id);
+    while (s->step()) {
+      FeatureRecord f;
+      f.test = std::string(s->column_text(0));
+      f.history = blob_of(s->column_blob(1));
+      f.runs = static_cast<std::uint64_t>(s->column_int(2));
+      if (!s->is_null(3)) f.last_verdict = verdict_from_column(s->column_text(3));
+      f.expected_duration = s->column_double(4);
+      f.last_seen_seq = static_cast<std::uint64_t>(s->column_int(5));
+      state.histories.push_back(std::move(f));
+    }
+  }
+  state.last_seq = last_seq(*reader, *project_id);
+  return state;
+}
+
+std::vector<std::string> Store::recent_tests(std::string_view project, std::uint64_t n_cycles) const {
+  auto reader = readers_.acquire();
+  Transaction snapshot(*reader, TransactionMode::deferred);
+  std::vector<std::string> names;
+  const auto project_id = find_project_id(*reader, project);
+  if (!project_id || n_cycles == 0) return names;
+  const std::uint64_t newest = last_seq(*reader, *project_id);
+  const std::uint64_t after = newest > n_cycles ? newest - n_cycles : 0;
+  auto s = reader->cached("SELECT name FROM tests WHERE project_id = ?1 AND last_seen_seq > ?2 ORDER BY name");
+  s->bind_int(1, *project_id).bind_int(2, static_cast<std::int64_t>(after));
+  while (s->step()) names.emplace_back(s->column_text(0));
+  return names;
+}
+
+std::vector<ProjectCounts> Store::list_projects() const {
+  auto reader = readers_.acquire();
+  auto s = reader->cached("SELECT " + std::string(kCountsColumns) + " FROM projects p ORDER BY p.name");
+  std::vector<ProjectCounts> projects;
+  while (s->step()) projects.push_back(read_counts(*s));
+  return projects;
+}
+
+std::optional<ProjectSummary> Store::project_summary(std::string_view project) const {
+  auto reader = readers_.acquire();
+  Transaction snapshot(*reader, TransactionMode::deferred);
+  ProjectSummary summary;
+  std::int64_t project_id = 0;
+  {
+    auto s = reader->cached("SELECT " + std::string(kCountsColumns) + ", p.id FROM projects p WHERE p.name = ?1");
+    s->bind_text(1, project);
+    if (!s->step()) return std::nullopt;
+    summary.counts = read_counts(*s);
+    project_id = s->column_int(6);
+  }
+  {
+    auto s = reader->cached(
+        "SELECT count(*), avg(e.apfd), avg(e.apfdc), avg(e.nrpa)"
+        "  FROM evaluations e JOIN cycles c ON c.id = e.cycle_id WHERE c.project_id = ?1");
+    s->bind_int(1, project_id);
+    s->step();
+    summary.evaluation.cycles = static_cast<std::uint64_t>(s->column_int(0));
+    summary.evaluation.mean_apfd = optional_double(*s, 1);
+    summary.evaluation.mean_apfdc = optional_double(*s, 2);
+    summary.evaluation.mean_nrpa = optional_double(*s, 3);
+  }
+  return summary;
+}
+
+std::optional<std::vector<CycleEvaluation>> Store::evaluations(std::string_view project, std::size_t limit) const {
+  auto reader = readers_.acquire();
+  Transaction snapshot(*reader, TransactionMode::deferred);
+  const auto project_id = find_project_id(*reader, project);
+  if (!project_id) return std::nullopt;
+  std::vector<CycleEvaluation> rows;
+  auto s = reader->cached(
+      "SELECT client_id, tests, failures, apfd, apfdc, nrpa, source FROM ("
+      "  SELECT c.seq, c.client_id, c.tests, c.failures, e.apfd, e.apfdc, e.nrpa, e.source"
+      "    FROM cycles c JOIN evaluations e ON e.cycle_id = c.id"
+      "   WHERE c.project_id = ?1 ORDER BY c.seq DESC LIMIT ?2"
+      ") ORDER BY seq ASC");
+  s->bind_int(1, *project_id).bind_int(2, static_cast<std::int64_t>(limit));
+  while (s->step()) {
+    CycleEvaluation row;
+    row.cycle = std::string(s->column_text(0));
+    row.tests = static_cast<std::uint32_t>(s->column_int(1));
+    row.failures = static_cast<std::uint32_t>(s->column_int(2));
+    row.evaluation.apfd = optional_double(*s, 3);
+    row.evaluation.apfdc = optional_double(*s, 4);
+    row.evaluation.nrpa = optional_double(*s, 5);
+    row.evaluation.source = source_from_column(s->column_text(6));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+}  // namespace qprio::store

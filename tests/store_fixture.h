@@ -1,0 +1,81 @@
+// Helpers for the storage tests: a temporary directory that removes itself, and synthetic cycles.
+// Not thread-safe to share a TempDir between tests; the builders are pure functions.
+#pragma once
+
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+
+#include "server/store/records.h"
+
+namespace qprio::testing {
+
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "qprio-store-XXXXXX").string();
+    if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+    path_ = pattern;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  const std::filesystem::path& path() const noexcept { return path_; }
+  std::filesystem::path file(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+inline std::string test_name(std::size_t i) { return "suite.Test" + std::to_string(i); }
+
+// A cycle of `n` tests where every `fail_every`-th test fails (0: none), its features and model
+// carrying recognisable bytes so round trips can be checked exactly.
+inline store::NewCycle make_cycle(const std::string& project, const std::string& cycle_id, std::size_t n,
+                                  std::uint64_t model_version, std::size_t fail_every = 3) {
+  store::NewCycle c;
+  c.project = project;
+  c.cycle_id = cycle_id;
+  c.content_hash = "hash-" + cycle_id;
+  c.tests = static_cast<std::uint32_t>(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    store::ResultRecord r;
+    r.test = test_name(i);
+    const bool failed = fail_every != 0 && i % fail_every == 0;
+    r.verdict = failed ? tcp::Verdict::failed : tcp::Verdict::passed;
+    r.duration = 0.5 + static_cast<double>(i) * 0.01;
+    r.flaky = (i % 7 == 0);
+    r.runs = r.flaky ? 2 : 1;
+    if (failed) ++c.failures;
+    c.results.push_back(r);
+
+    store::FeatureRecord f;
+    f.test = r.test;
+    f.history = store::Blob(16, static_cast<std::uint8_t>((i + model_version) & 0xff));
+    f.runs = model_version;
+    f.last_verdict = r.verdict;
+    f.expected_duration = r.duration;
+    c.features.push_back(std::move(f));
+  }
+  c.model.version = model_version;
+  c.model.q_table = store::Blob(256, static_cast<std::uint8_t>(model_version & 0xff));
+  c.model.hyperparameters = R"({"alpha":0.5,"gamma":0.9,"epsilon":0.1})";
+  c.model.cycles_seen = model_version;
+  if (c.failures > 0) {
+    c.evaluation.apfd = 0.75;
+    c.evaluation.apfdc = 0.7;
+  }
+  c.evaluation.nrpa = 0.9;
+  c.evaluation.source = store::EvaluationSource::model;
+  return c;
+}
+
+}  // namespace qprio::testing

@@ -1,0 +1,157 @@
+// Schema migrations and opening: fresh databases, reopening, newer and foreign files.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <vector>
+
+#include "schema/migrations.h"
+#include "server/store/connection.h"
+#include "server/store/migrate.h"
+#include "server/store/store.h"
+#include "store_fixture.h"
+
+namespace qprio::store {
+namespace {
+
+using qprio::testing::TempDir;
+
+std::int64_t count_rows(Connection& c, const std::string& sql) {
+  auto s = c.prepare(sql);
+  EXPECT_TRUE(s.step());
+  return s.column_int(0);
+}
+
+TEST(StoreMigration, FreshDatabaseReachesLatestVersion) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  EXPECT_GE(latest_schema_version(), 1);
+
+  Connection c(dir.file("q.db"), {});
+  EXPECT_EQ(c.pragma_int("user_version"), latest_schema_version());
+  EXPECT_EQ(c.pragma_int("application_id"), kApplicationId);
+  for (const char* table : {"projects", "tests", "cycles", "results", "test_features", "models", "served_orders",
+                            "evaluations"}) {
+    EXPECT_EQ(count_rows(c, std::string("SELECT count(*) FROM sqlite_schema WHERE type='table' AND name='") + table + "'"), 1)
+        << table;
+  }
+}
+
+TEST(StoreMigration, ConnectionUsesWalForeignKeysAndFullSync) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  Connection c(dir.file("q.db"), {});
+  auto mode = c.prepare("PRAGMA journal_mode");
+  ASSERT_TRUE(mode.step());
+  EXPECT_EQ(mode.column_text(0), "wal");
+  EXPECT_EQ(c.pragma_int("foreign_keys"), 1);
+  EXPECT_EQ(c.pragma_int("synchronous"), 2);  // FULL
+}
+
+TEST(StoreMigration, ReopeningIsANoOp) {
+  TempDir dir;
+  {
+    Store store(dir.file("q.db"));
+    store.ensure_project("alpha");
+  }
+  Connection c(dir.file("q.db"), {});
+  const auto report = migrate(c);
+  EXPECT_EQ(report.from_version, latest_schema_version());
+  EXPECT_EQ(report.to_version, latest_schema_version());
+  EXPECT_EQ(count_rows(c, "SELECT count(*) FROM projects"), 1);
+  Store again(dir.file("q.db"));
+  EXPECT_TRUE(again.project_exists("alpha"));
+}
+
+TEST(StoreMigration, NewerDatabaseIsRefusedWithClearMessage) {
+  TempDir dir;
+  { Store store(dir.file("q.db")); }
+  {
+    Connection c(dir.file("q.db"), {});
+    c.exec("PRAGMA user_version=" + std::to_string(latest_schema_version() + 5));
+  }
+  try {
+    Store store(dir.file("q.db"));
+    FAIL() << "a newer database was accepted";
+  } catch (const StoreError& e) {
+    EXPECT_EQ(e.kind(), StoreErrorKind::schema_too_new);
+    const std::string message = e.what();
+    EXPECT_NE(message.find("schema version " + std::to_string(latest_schema_version() + 5)), std::string::npos) << message;
+    EXPECT_NE(message.find("newer qpriod"), std::string::npos) << message;
+    EXPECT_NE(message.find("q.db"), std::string::npos) << message;
+  }
+  // Refusing must not have touched it.
+  Connection c(dir.file("q.db"), {});
+  EXPECT_EQ(c.pragma_int("user_version"), latest_schema_version() + 5);
+}
+
+TEST(StoreMigration, GarbageFileIsNotADatabase) {
+  TempDir dir;
+  {
+    std::ofstream out(dir.file("garbage.db"), std::ios::binary);
+    for (int i = 0; i < 4096; ++i) out.put(static_cast<char>((i * 37 + 11) & 0xff));
+  }
+  try {
+    Store store(dir.file("garbage.db"));
+    FAIL() << "a garbage file was accepted";
+  } catch (const StoreError& e) {
+    EXPECT_EQ(e.kind(), StoreErrorKind::not_a_database);
+    const std::string message = e.what();
+    EXPECT_NE(message.find("garbage.db"), std::string::npos) << message;
+    EXPECT_NE(message.find("is not a SQLite database"), std::string::npos) << message;
+  }
+}
+
+TEST(StoreMigration, ForeignSqliteDatabaseIsRefused) {
+  TempDir dir;
+  {
+    Connection c(dir.file("other.db"), {});
+    c.exec("CREATE TABLE invoices (id INTEGER PRIMARY KEY, amount REAL)");
+  }
+  try {
+    Store store(dir.file("other.db"));
+    FAIL() << "another application's database was accepted";
+  } catch (const StoreError& e) {
+    EXPECT_EQ(e.kind(), StoreErrorKind::not_a_database);
+    EXPECT_NE(std::string(e.what()).find("another application"), std::string::npos) << e.what();
+  }
+}
+
+TEST(StoreMigration, MissingDirectoryCannotOpen) {
+  TempDir dir;
+  try {
+    Store store(dir.file("no/such/dir/q.db"));
+    FAIL() << "opened a database in a missing directory";
+  } catch (const StoreError& e) {
+    EXPECT_EQ(e.kind(), StoreErrorKind::cannot_open);
+    EXPECT_NE(std::string(e.what()).find("no/such/dir/q.db"), std::string::npos) << e.what();
+  }
+}
+
+TEST(StoreMigration, FailingMigrationLeavesPreviousVersionIntact) {
+  TempDir dir;
+  const std::vector<schema::Migration> migrations = {
+      {1, "001_one", "CREATE TABLE one (x INTEGER);"},
+      {2, "002_broken", "CREATE TABLE two (y INTEGER); INSERT INTO missing_table VALUES (1);"},
+  };
+  Connection c(dir.file("q.db"), {});
+  try {
+    migrate(c, migrations);
+    FAIL() << "a broken migration succeeded";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("002_broken"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("missing_table"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(c.pragma_int("user_version"), 1);
+  EXPECT_EQ(count_rows(c, "SELECT count(*) FROM sqlite_schema WHERE name='one'"), 1);
+  EXPECT_EQ(count_rows(c, "SELECT count(*) FROM sqlite_schema WHERE name='two'"), 0);
+}
+
+TEST(StoreMigration, EmbeddedMigrationsAreContiguousFromOne) {
+  const auto& all = schema::migrations();
+  ASSERT_FALSE(all.empty());
+  for (std::size_t i = 0; i < all.size(); ++i) EXPECT_EQ(all[i].version, static_cast<int>(i) + 1) << all[i].name;
+}
+
+}  // namespace
+}  // namespace qprio::store

@@ -1,0 +1,259 @@
+// Round trip of every Store function on a real SQLite file.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "server/store/store.h"
+#include "store_fixture.h"
+
+namespace qprio::store {
+namespace {
+
+using qprio::testing::make_cycle;
+using qprio::testing::TempDir;
+using qprio::testing::test_name;
+
+TEST(StoreRoundTrip, EnsureProjectIsIdempotent) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  EXPECT_FALSE(store.project_exists("alpha"));
+  const auto id = store.ensure_project("alpha");
+  EXPECT_EQ(store.ensure_project("alpha"), id);
+  EXPECT_NE(store.ensure_project("beta"), id);
+  EXPECT_TRUE(store.project_exists("alpha"));
+}
+
+TEST(StoreRoundTrip, CommittedCycleIsFoundWithItsAnswer) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  const auto cycle = make_cycle("alpha", "build-1", 10, 1);
+  const auto outcome = store.commit_cycle(cycle);
+  ASSERT_TRUE(outcome.committed);
+  EXPECT_EQ(outcome.cycle.seq, 1u);
+
+  const auto found = store.find_cycle("alpha", "build-1");
+  ASSERT_TRUE(found.has_value());
+  EXPECT_EQ(found->project, "alpha");
+  EXPECT_EQ(found->cycle_id, "build-1");
+  EXPECT_EQ(found->seq, 1u);
+  EXPECT_EQ(found->content_hash, "hash-build-1");
+  EXPECT_EQ(found->tests, 10u);
+  EXPECT_EQ(found->failures, 4u);  // tests 0, 3, 6, 9
+  EXPECT_EQ(found->model_version, 1u);
+  EXPECT_EQ(found->created_at_ms, outcome.cycle.created_at_ms);
+  ASSERT_TRUE(found->evaluation.has_value());
+  EXPECT_DOUBLE_EQ(*found->evaluation->apfd, 0.75);
+  EXPECT_DOUBLE_EQ(*found->evaluation->apfdc, 0.7);
+  EXPECT_DOUBLE_EQ(*found->evaluation->nrpa, 0.9);
+  EXPECT_EQ(found->evaluation->source, EvaluationSource::model);
+
+  EXPECT_FALSE(store.find_cycle("alpha", "build-2").has_value());
+  EXPECT_FALSE(store.find_cycle("nobody", "build-1").has_value());
+}
+
+TEST(StoreRoundTrip, NullMetricsStayNull) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  auto cycle = make_cycle("alpha", "green", 5, 1, 0);
+  ASSERT_EQ(cycle.failures, 0u);
+  cycle.evaluation.source = EvaluationSource::served;
+  store.commit_cycle(cycle);
+  const auto found = store.find_cycle("alpha", "green");
+  ASSERT_TRUE(found && found->evaluation);
+  EXPECT_FALSE(found->evaluation->apfd.has_value());
+  EXPECT_FALSE(found->evaluation->apfdc.has_value());
+  EXPECT_DOUBLE_EQ(*found->evaluation->nrpa, 0.9);
+  EXPECT_EQ(found->evaluation->source, EvaluationSource::served);
+}
+
+TEST(StoreRoundTrip, ProjectStateRestoresModelAndHistories) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  EXPECT_FALSE(store.load_project_state("alpha").has_value());
+  store.ensure_project("alpha");
+  const auto empty = store.load_project_state("alpha");
+  ASSERT_TRUE(empty.has_value());
+  EXPECT_FALSE(empty->model.has_value());
+  EXPECT_TRUE(empty->histories.empty());
+  EXPECT_EQ(empty->cycles_seen, 0u);
+
+  store.commit_cycle(make_cycle("alpha", "c1", 4, 1));
+  auto second = make_cycle("alpha", "c2", 6, 2);
+  second.model.cycles_seen = 2;
+  store.commit_cycle(second);
+
+  const auto state = store.load_project_state("alpha");
+  ASSERT_TRUE(state && state->model);
+  EXPECT_EQ(state->model->version, 2u);
+  EXPECT_EQ(state->model->q_table, second.model.q_table);
+  EXPECT_EQ(state->model->hyperparameters, second.model.hyperparameters);
+  EXPECT_EQ(state->cycles_seen, 2u);
+  EXPECT_EQ(state->last_seq, 2u);
+  ASSERT_EQ(state->histories.size(), 6u);
+  // Ordered by name; every history is the newest upsert.
+  for (std::size_t i = 1; i < state->histories.size(); ++i) {
+    EXPECT_LT(state->histories[i - 1].test, state->histories[i].test);
+  }
+  for (const auto& h : state->histories) {
+    const auto& expected = *std::find_if(second.features.begin(), second.features.end(),
+                                         [&](const FeatureRecord& f) { return f.test == h.test; });
+    EXPECT_EQ(h.history, expected.history) << h.test;
+    EXPECT_EQ(h.runs, expected.runs);
+    EXPECT_EQ(h.last_verdict, expected.last_verdict);
+    EXPECT_DOUBLE_EQ(h.expected_duration, expected.expected_duration);
+    EXPECT_EQ(h.last_seen_seq, 2u);
+  }
+}
+
+TEST(StoreRoundTrip, RecentTestsCoverTheNewestCycles) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  EXPECT_TRUE(store.recent_tests("alpha", 10).empty());
+  // Cycle k runs tests k .. k+2, so old tests drop out of the recent window.
+  for (std::size_t k = 0; k < 5; ++k) {
+    NewCycle c;
+    c.project = "alpha";
+    c.cycle_id = "c" + std::to_string(k);
+    c.content_hash = c.cycle_id;
+    c.tests = 3;
+    c.model.version = k + 1;
+    for (std::size_t i = k; i < k + 3; ++i) {
+      ResultRecord r;
+      r.test = test_name(i);
+      c.results.push_back(r);
+    }
+    store.commit_cycle(c);
+  }
+  EXPECT_EQ(store.recent_tests("alpha", 1), (std::vector<std::string>{test_name(4), test_name(5), test_name(6)}));
+  EXPECT_EQ(store.recent_tests("alpha", 2).size(), 4u);
+  EXPECT_EQ(store.recent_tests("alpha", 100).size(), 7u);
+  EXPECT_TRUE(store.recent_tests("alpha", 0).empty());
+}
+
+TEST(StoreRoundTrip, ServedOrderRoundTripsAndIsReplaced) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  EXPECT_FALSE(store.find_served_order("alpha", "c1").has_value());
+  const std::vector<std::string> first = {"b", "a", "caf\xc3\xa9 \"quoted\"\nline", "c"};
+  store.save_served_order("alpha", "c1", first, 3);
+  EXPECT_TRUE(store.project_exists("alpha"));
+  auto served = store.find_served_order("alpha", "c1");
+  ASSERT_TRUE(served.has_value());
+  EXPECT_EQ(served->order, first);
+  EXPECT_EQ(served->model_version, 3u);
+
+  const std::vector<std::string> second = {"c", "b"};
+  store.save_served_order("alpha", "c1", second, 4);
+  served = store.find_served_order("alpha", "c1");
+  ASSERT_TRUE(served.has_value());
+  EXPECT_EQ(served->order, second);
+  EXPECT_EQ(served->model_version, 4u);
+  EXPECT_FALSE(store.find_served_order("alpha", "c2").has_value());
+
+  store.save_served_order("alpha", "empty", {}, 4);
+  EXPECT_TRUE(store.find_served_order("alpha", "empty")->order.empty());
+}
+
+TEST(StoreRoundTrip, ListAndSummaryCountEverything) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  EXPECT_TRUE(store.list_projects().empty());
+  EXPECT_FALSE(store.project_summary("alpha").has_value());
+
+  store.commit_cycle(make_cycle("beta", "b1", 3, 1));     // failures: test 0
+  store.commit_cycle(make_cycle("alpha", "a1", 10, 1));   // 4 failures
+  auto a2 = make_cycle("alpha", "a2", 12, 2);             // 4 failures, 12 tests
+  a2.evaluation.apfd = 0.25;
+  a2.evaluation.apfdc = std::nullopt;
+  a2.evaluation.nrpa = 0.5;
+  store.commit_cycle(a2);
+  store.commit_cycle(make_cycle("alpha", "a3", 2, 3, 0));  // no failures: apfd null
+  store.ensure_project("gamma");
+
+  const auto projects = store.list_projects();
+  ASSERT_EQ(projects.size(), 3u);
+  EXPECT_EQ(projects[0].project, "alpha");
+  EXPECT_EQ(projects[0].cycles, 3u);
+  EXPECT_EQ(projects[0].tests, 12u);
+  EXPECT_EQ(projects[0].failures, 8u);
+  EXPECT_EQ(projects[0].model_version, 3u);
+  EXPECT_EQ(projects[0].last_cycle, "a3");
+  EXPECT_EQ(projects[1].project, "beta");
+  EXPECT_EQ(projects[1].failures, 1u);
+  EXPECT_EQ(projects[2].project, "gamma");
+  EXPECT_EQ(projects[2].cycles, 0u);
+  EXPECT_FALSE(projects[2].last_cycle.has_value());
+  EXPECT_EQ(projects[2].model_version, 0u);
+
+  const auto summary = store.project_summary("alpha");
+  ASSERT_TRUE(summary.has_value());
+  EXPECT_EQ(summary->counts.cycles, 3u);
+  EXPECT_EQ(summary->counts.tests, 12u);
+  EXPECT_EQ(summary->counts.failures, 8u);
+  EXPECT_EQ(summary->counts.model_version, 3u);
+  EXPECT_EQ(summary->counts.last_cycle, "a3");
+  EXPECT_EQ(summary->evaluation.cycles, 3u);
+  EXPECT_DOUBLE_EQ(*summary->evaluation.mean_apfd, (0.75 + 0.25) / 2);  // a3 has none
+  EXPECT_DOUBLE_EQ(*summary->evaluation.mean_apfdc, 0.7);               // only a1 has one
+  EXPECT_DOUBLE_EQ(*summary->evaluation.mean_nrpa, (0.9 + 0.5 + 0.9) / 3);
+
+  const auto gamma = store.project_summary("gamma");
+  ASSERT_TRUE(gamma.has_value());
+  EXPECT_EQ(gamma->evaluation.cycles, 0u);
+  EXPECT_FALSE(gamma->evaluation.mean_apfd.has_value());
+  EXPECT_FALSE(gamma->evaluation.mean_nrpa.has_value());
+}
+
+TEST(StoreRoundTrip, EvaluationsAreTheNewestOldestFirst) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  EXPECT_FALSE(store.evaluations("alpha", 10).has_value());
+  for (int k = 1; k <= 5; ++k) {
+    auto c = make_cycle("alpha", "c" + std::to_string(k), static_cast<std::size_t>(k + 1), static_cast<std::uint64_t>(k));
+    c.evaluation.nrpa = 0.1 * k;
+    store.commit_cycle(c);
+  }
+  const auto all = store.evaluations("alpha", 100);
+  ASSERT_TRUE(all.has_value());
+  ASSERT_EQ(all->size(), 5u);
+  EXPECT_EQ(all->front().cycle, "c1");
+  EXPECT_EQ(all->back().cycle, "c5");
+
+  const auto newest = store.evaluations("alpha", 2);
+  ASSERT_TRUE(newest.has_value());
+  ASSERT_EQ(newest->size(), 2u);
+  EXPECT_EQ((*newest)[0].cycle, "c4");
+  EXPECT_EQ((*newest)[0].tests, 5u);
+  EXPECT_EQ((*newest)[0].failures, 2u);
+  EXPECT_DOUBLE_EQ(*(*newest)[0].evaluation.nrpa, 0.4);
+  EXPECT_EQ((*newest)[1].cycle, "c5");
+}
+
+TEST(StoreRoundTrip, PingAndDatabaseSize) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  EXPECT_NO_THROW(store.ping());
+  const auto before = store.database_size();
+  EXPECT_GT(before.main_bytes, 0u);
+  store.commit_cycle(make_cycle("alpha", "c1", 500, 1));
+  const auto after = store.database_size();
+  EXPECT_GT(after.total(), before.total());
+}
+
+TEST(StoreRoundTrip, DataSurvivesReopen) {
+  TempDir dir;
+  const auto cycle = make_cycle("alpha", "c1", 50, 7);
+  { Store store(dir.file("q.db")); store.commit_cycle(cycle); }
+  Store store(dir.file("q.db"));
+  const auto state = store.load_project_state("alpha");
+  ASSERT_TRUE(state && state->model);
+  EXPECT_EQ(state->model->version, 7u);
+  EXPECT_EQ(state->model->q_table, cycle.model.q_table);
+  EXPECT_EQ(state->histories.size(), 50u);
+  EXPECT_TRUE(store.find_cycle("alpha", "c1").has_value());
+}
+
+}  // namespace
+}  // namespace qprio::store
