@@ -1,11 +1,85 @@
-// Interim daemon entry point: parses --help/--version until the daemon lands.
-#include <CLI/CLI.hpp>
+// qpriod entry point: configuration, logging, the store, the HTTP server, graceful stop on SIGTERM/SIGINT.
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
 
-#include <string>
+#include "server/build_info.h"
+#include "server/config.h"
+#include "server/daemon_service.h"
+#include "server/http_app.h"
+#include "server/logging.h"
+#include "server/metrics.h"
+#include "server/signals.h"
+
+namespace {
+
+// Written to a temporary name and renamed, so a reader never sees a partial port number.
+void write_port_file(const std::string& path, int port) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << port << "\n";
+    if (!out) throw std::runtime_error("cannot write --port-file " + path);
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"qpriod: the qprio daemon"};
-  app.set_version_flag("--version", std::string("qpriod ") + QPRIO_VERSION);
-  CLI11_PARSE(app, argc, argv);
-  return 0;
+  using namespace qprio::server;
+  const ConfigOutcome parsed = parse_config(argc, argv);
+  if (!parsed.config) {
+    (parsed.exit_code == 0 ? std::cout : std::cerr) << parsed.message;
+    return parsed.exit_code;
+  }
+  const Config& config = *parsed.config;
+  configure_logging(config.log_format, config.log_level);
+
+  // Before any thread exists, so every thread inherits the blocked signal mask.
+  std::atomic<HttpApp*> app_ptr{nullptr};
+  StopSignals signals([&app_ptr](int sig) {
+    HttpApp* app = app_ptr.load();
+    if (app == nullptr || !app->serving()) return false;
+    log_event(spdlog::level::info, "stopping", {{"signal", sig == SIGTERM ? "SIGTERM" : "SIGINT"}});
+    app->stop();
+    return true;
+  });
+
+  try {
+    Metrics metrics;
+    auto service = open_daemon_service(config, metrics);
+    HttpApp app(config, *service, metrics);
+    const int port = app.bind();
+    log_event(spdlog::level::info, "starting",
+              {{"version", std::string(version())},
+               {"listen", config.host + ":" + std::to_string(port)},
+               {"db", config.db_path},
+               {"threads", config.threads},
+               {"max_body_bytes", config.max_body_bytes},
+               {"read_timeout_s", config.read_timeout_seconds},
+               {"write_timeout_s", config.write_timeout_seconds},
+               {"log_level", config.log_level},
+               {"log_format", config.log_format},
+               {"token", config.token ? "configured" : "none"},
+               {"allow_unauthenticated", config.allow_unauthenticated}});
+    if (!config.port_file.empty()) write_port_file(config.port_file, port);
+    log_event(spdlog::level::info, "listening on " + config.host + ":" + std::to_string(port));
+    app_ptr = &app;
+    app.serve();
+    app_ptr = nullptr;
+    service.reset();  // closes the database before we report a clean stop
+    log_event(spdlog::level::info, "stopped");
+    spdlog::default_logger()->flush();
+    return 0;
+  } catch (const std::exception& e) {
+    log_event(spdlog::level::critical, "cannot start", {{"error", e.what()}});
+    spdlog::default_logger()->flush();
+    return 1;
+  }
 }

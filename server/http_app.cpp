@@ -1,0 +1,241 @@
+#include "server/http_app.h"
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+
+#include "server/api_error.h"
+#include "server/auth.h"
+#include "server/logging.h"
+#include "server/request_context.h"
+
+namespace qprio::server {
+
+namespace {
+
+constexpr const char* kJson = "application/json";
+
+bool is_api_path(std::string_view path) { return path.rfind("/api/v1/", 0) == 0 || path == "/api/v1"; }
+
+std::string_view default_code(int status) {
+  switch (status) {
+    case 400: return error_code::invalid_request;
+    case 401: return error_code::unauthorized;
+    case 404: return error_code::not_found;
+    case 405: return error_code::method_not_allowed;
+    case 409: return error_code::cycle_conflict;
+    case 413: return error_code::payload_too_large;
+    case 503: return error_code::not_ready;
+    default: return status >= 500 ? error_code::internal_error : error_code::invalid_request;
+  }
+}
+
+}  // namespace
+
+void set_error(httplib::Response& res, int status, std::string_view code, std::string_view message) {
+  res.status = status;
+  res.set_content(error_body(code, message), kJson);
+}
+
+HttpApp::HttpApp(const Config& config, Service& service, Metrics& metrics)
+    : config_(config), service_(service), metrics_(metrics) {
+  // httplib owns the queue it gets from this factory (it wraps the pointer in a unique_ptr).
+  const int threads = config_.threads;
+  server_.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };
+  server_.set_payload_max_length(config_.max_body_bytes);
+  server_.set_read_timeout(config_.read_timeout_seconds, 0);
+  server_.set_write_timeout(config_.write_timeout_seconds, 0);
+  // Idle keep-alive connections each hold a worker; keep them short so they cannot starve new clients
+  // or delay a graceful stop for long.
+  server_.set_keep_alive_timeout(2);
+  server_.set_keep_alive_max_count(1000);
+  server_.set_tcp_nodelay(true);
+
+  server_.set_pre_routing_handler(
+      [this](const httplib::Request& req, httplib::Response& res) { return before_body(req, res); });
+  server_.set_expect_100_continue_handler([this](const httplib::Request& req, httplib::Response& res) {
+    // The client waits for our go-ahead before sending the body: refuse early what would be refused.
+    if (before_body(req, res) == httplib::Server::HandlerResponse::Handled) return res.status;
+    return 100;
+  });
+  auto plain = [this](const httplib::Request& req, httplib::Response& res) { dispatch(req, res, req.body); };
+  auto with_reader = [this](const httplib::Request& req, httplib::Response& res,
+                            const httplib::ContentReader& reader) { read_body_and_dispatch(req, res, reader); };
+  server_.Get(".*", plain);
+  server_.Post(".*", with_reader);
+  server_.Post(".*", plain);
+  server_.Delete(".*", plain);
+  server_.set_exception_handler([](const httplib::Request& req, httplib::Response& res, std::exception_ptr ep) {
+    std::string what = "unknown exception";
+    try {
+      if (ep) std::rethrow_exception(ep);
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+    }
+    log_event(spdlog::level::err, "unhandled exception", {{"method", req.method}, {"path", req.path}, {"error", what}});
+    set_error(res, 500, error_code::internal_error, "internal error");
+  });
+  // httplib's own refusals (malformed request line, URI too long, ...) get the JSON error body too.
+  server_.set_error_handler(httplib::Server::HandlerWithResponse(
+      [](const httplib::Request&, httplib::Response& res) {
+        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+        set_error(res, res.status, default_code(res.status), "HTTP " + std::to_string(res.status));
+        return httplib::Server::HandlerResponse::Handled;
+      }));
+  server_.set_logger([this](const httplib::Request& req, const httplib::Response& res) { access_log(req, res); });
+}
+
+int HttpApp::bind() {
+  if (config_.port == 0) {
+    const int port = server_.bind_to_any_port(config_.host);
+    if (port <= 0) throw std::runtime_error("cannot listen on " + config_.host + ":0");
+    return port;
+  }
+  if (!server_.bind_to_port(config_.host, config_.port)) {
+    throw std::runtime_error("cannot listen on " + config_.host + ":" + std::to_string(config_.port) +
+                             " (address in use or not available)");
+  }
+  return config_.port;
+}
+
+void HttpApp::serve() { server_.listen_after_bind(); }
+
+void HttpApp::stop() { server_.stop(); }
+
+httplib::Server::HandlerResponse HttpApp::before_body(const httplib::Request& req, httplib::Response& res) {
+  using HR = httplib::Server::HandlerResponse;
+  RequestContext& ctx = current_request();
+  ctx.start = std::chrono::steady_clock::now();
+  ctx.active = true;
+  ctx.route = kUnmatchedRoute;
+  ctx.project.clear();
+
+  // A refused request's body stays unread; closing the connection keeps it from being parsed as the
+  // next request.
+  auto refuse = [&](int status, std::string_view code, const std::string& message) {
+    set_error(res, status, code, message);
+    if (req.has_header("Content-Length") || req.has_header("Transfer-Encoding")) {
+      res.set_header("Connection", "close");
+    }
+    return HR::Handled;
+  };
+
+  const auto route = match_route(req.path);
+  if (!route) return refuse(404, error_code::not_found, "no route for " + req.path);
+  ctx.route = route->label;
+  ctx.project = route->project;
+  if (!route->allows(req.method)) {
+    res.set_header("Allow", route->allow_header());
+    return refuse(405, error_code::method_not_allowed,
+                  req.method + " is not allowed on " + std::string(route->label) + " (allowed: " +
+                      route->allow_header() + ")");
+  }
+  if (config_.token && is_api_path(req.path) &&
+      !bearer_matches(req.get_header_value("Authorization"), *config_.token)) {
+    res.set_header("WWW-Authenticate", "Bearer realm=\"qpriod\"");
+    return refuse(401, error_code::unauthorized, "missing or wrong bearer token");
+  }
+  if (req.has_header("Content-Length")) {
+    const std::string text = req.get_header_value("Content-Length");
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long long length = std::strtoull(text.c_str(), &end, 10);
+    if (text.empty() || *end != '\0' || errno == ERANGE || text.front() == '-') {
+      return refuse(400, error_code::invalid_request, "malformed Content-Length");
+    }
+    if (length > config_.max_body_bytes) {
+      return refuse(413, error_code::payload_too_large,
+                    "request body of " + text + " bytes exceeds the limit of " +
+                        std::to_string(config_.max_body_bytes) + " bytes");
+    }
+  }
+  return HR::Unhandled;
+}
+
+void HttpApp::read_body_and_dispatch(const httplib::Request& req, httplib::Response& res,
+                                     const httplib::ContentReader& reader) {
+  std::string body;
+  bool too_large = false;
+  const bool complete = reader([&](const char* data, std::size_t n) {
+    // Chunked bodies carry no Content-Length: the limit is enforced while reading.
+    if (body.size() + n > config_.max_body_bytes) {
+      too_large = true;
+      return false;
+    }
+    body.append(data, n);
+    return true;
+  });
+  if (too_large || res.status == 413) {
+    res.set_header("Connection", "close");
+    set_error(res, 413, error_code::payload_too_large,
+              "request body exceeds the limit of " + std::to_string(config_.max_body_bytes) + " bytes");
+    return;
+  }
+  if (!complete) {
+    res.set_header("Connection", "close");
+    set_error(res, 400, error_code::invalid_request, "request body could not be read completely");
+    return;
+  }
+  dispatch(req, res, body);
+}
+
+void HttpApp::dispatch(const httplib::Request& req, httplib::Response& res, std::string_view body) {
+  const auto route = match_route(req.path);
+  if (!route || !route->allows(req.method)) {
+    // before_body answers these; reaching here means a handler was registered too broadly.
+    set_error(res, 404, error_code::not_found, "no route for " + req.path);
+    return;
+  }
+  try {
+    switch (route->id) {
+      case RouteId::healthz:
+        res.set_content(R"({"status":"ok"})", kJson);
+        return;
+      case RouteId::readyz:
+        if (service_.ready()) {
+          res.set_content(R"({"status":"ready"})", kJson);
+        } else {
+          set_error(res, 503, error_code::not_ready, "the database does not answer");
+        }
+        return;
+      case RouteId::metrics:
+        res.set_content(metrics_.render(service_.database_bytes(), service_.cached_projects()),
+                        "text/plain; version=0.0.4; charset=utf-8");
+        return;
+      default:
+        service_.handle(*route, req, res, body);
+        return;
+    }
+  } catch (const ApiError& e) {
+    set_error(res, e.status(), e.code(), e.what());
+  } catch (const std::exception& e) {
+    log_event(spdlog::level::err, "request failed",
+              {{"method", req.method}, {"route", route->label}, {"project", route->project}, {"error", e.what()}});
+    set_error(res, 500, error_code::internal_error, "internal error; see the daemon log");
+  }
+}
+
+void HttpApp::access_log(const httplib::Request& req, const httplib::Response& res) {
+  RequestContext& ctx = current_request();
+  double seconds = 0.0;
+  std::string_view route = kUnmatchedRoute;
+  if (ctx.active) {
+    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ctx.start).count();
+    route = ctx.route;
+  }
+  metrics_.record_request(route, req.method, res.status, seconds);
+  log_event(res.status >= 500 ? spdlog::level::warn : spdlog::level::info, "request",
+            {{"method", req.method},
+             {"route", route},
+             {"status", res.status},
+             {"ms", std::round(seconds * 1e6) / 1e3},
+             {"project", ctx.project}});
+  ctx.active = false;
+  ctx.project.clear();
+}
+
+}  // namespace qprio::server

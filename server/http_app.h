@@ -1,0 +1,49 @@
+// HttpApp: qpriod's HTTP front (cpp-httplib): routing with 404/405, bearer auth, body limits before the
+// body is read, JSON error bodies, access log and request metrics, graceful stop.
+// bind() and serve() are called from one thread; stop() may be called from any thread once serving.
+#pragma once
+
+#include <httplib.h>
+
+#include <memory>
+#include <string_view>
+
+#include "server/config.h"
+#include "server/metrics.h"
+#include "server/router.h"
+#include "server/service.h"
+
+namespace qprio::server {
+
+class HttpApp {
+ public:
+  HttpApp(const Config& config, Service& service, Metrics& metrics);
+  HttpApp(const HttpApp&) = delete;
+  HttpApp& operator=(const HttpApp&) = delete;
+
+  // Binds the listening socket; returns the bound port (the kernel's choice when config.port is 0).
+  // Throws std::runtime_error when the address cannot be bound.
+  int bind();
+  // Serves until stop(); returns after the requests in flight have been answered.
+  void serve();
+  // Stops accepting connections. Safe to call before serve() has started; idempotent.
+  void stop();
+  bool serving() const { return server_.is_running(); }
+
+ private:
+  httplib::Server::HandlerResponse before_body(const httplib::Request& req, httplib::Response& res);
+  void dispatch(const httplib::Request& req, httplib::Response& res, std::string_view body);
+  void read_body_and_dispatch(const httplib::Request& req, httplib::Response& res,
+                              const httplib::ContentReader& reader);
+  void access_log(const httplib::Request& req, const httplib::Response& res);
+
+  const Config& config_;
+  Service& service_;
+  Metrics& metrics_;
+  httplib::Server server_;
+};
+
+// Writes a JSON error body and its status.
+void set_error(httplib::Response& res, int status, std::string_view code, std::string_view message);
+
+}  // namespace qprio::server

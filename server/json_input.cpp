@@ -1,0 +1,54 @@
+#include "server/json_input.h"
+
+#include <string>
+
+#include "server/api_error.h"
+
+namespace qprio::server {
+
+std::optional<std::size_t> find_excess_depth(std::string_view text, std::size_t max_depth) noexcept {
+  std::size_t depth = 0;
+  bool in_string = false;
+  bool escaped = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (escaped) {
+        escaped = false;
+      } else if (c == '\\') {
+        escaped = true;
+      } else if (c == '"') {
+        in_string = false;
+      }
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > max_depth) return i;
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return std::nullopt;
+}
+
+nlohmann::json parse_json_body(std::string_view body) {
+  if (const auto at = find_excess_depth(body, kMaxJsonDepth)) {
+    throw ApiError(400, std::string(error_code::invalid_json),
+                   "malformed JSON at byte " + std::to_string(*at) + ": nested deeper than " +
+                       std::to_string(kMaxJsonDepth) + " levels");
+  }
+  try {
+    return nlohmann::json::parse(body.begin(), body.end());
+  } catch (const nlohmann::json::parse_error& e) {
+    // e.what() reads "[json.exception.parse_error.101] parse error at line 1, column 7: ...";
+    // keep the human part after the id and lead with the byte offset clients can seek to.
+    std::string detail = e.what();
+    if (const auto pos = detail.find("] "); pos != std::string::npos) detail = detail.substr(pos + 2);
+    throw ApiError(400, std::string(error_code::invalid_json),
+                   "malformed JSON at byte " + std::to_string(e.byte) + ": " + detail);
+  }
+}
+
+}  // namespace qprio::server

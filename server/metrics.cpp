@@ -1,0 +1,80 @@
+#include "server/metrics.h"
+
+#include <fmt/format.h>
+
+#include "server/build_info.h"
+
+namespace qprio::server {
+
+void Histogram::observe(double seconds) noexcept {
+  for (std::size_t i = 0; i < kBounds.size(); ++i) {
+    if (seconds <= kBounds[i]) {
+      ++buckets_[i];
+      break;
+    }
+  }
+  ++count_;
+  sum_ += seconds;
+}
+
+void Histogram::render(std::string& out, std::string_view name, std::string_view labels) const {
+  const std::string sep = labels.empty() ? "" : ",";
+  std::uint64_t cumulative = 0;
+  for (std::size_t i = 0; i < kBounds.size(); ++i) {
+    cumulative += buckets_[i];
+    out += fmt::format("{}_bucket{{{}{}le=\"{}\"}} {}\n", name, labels, sep, kBounds[i], cumulative);
+  }
+  out += fmt::format("{}_bucket{{{}{}le=\"+Inf\"}} {}\n", name, labels, sep, count_);
+  const std::string braces = labels.empty() ? "" : fmt::format("{{{}}}", labels);
+  out += fmt::format("{}_sum{} {}\n", name, braces, sum_);
+  out += fmt::format("{}_count{} {}\n", name, braces, count_);
+}
+
+void Metrics::record_request(std::string_view route, std::string_view method, int status, double seconds) {
+  std::lock_guard lock(mutex_);
+  ++requests_[std::make_tuple(std::string(route), std::string(method), status)];
+  auto it = latency_.find(route);
+  if (it == latency_.end()) it = latency_.emplace(std::string(route), Histogram{}).first;
+  it->second.observe(seconds);
+}
+
+void Metrics::record_cycle(double training_seconds) {
+  std::lock_guard lock(mutex_);
+  ++cycles_;
+  training_.observe(training_seconds);
+}
+
+std::string Metrics::render(std::uint64_t database_bytes, std::size_t cached_projects) const {
+  std::string out;
+  out.reserve(4096);
+  std::lock_guard lock(mutex_);
+  out += "# HELP qpriod_build_info Build of the running daemon.\n# TYPE qpriod_build_info gauge\n";
+  out += fmt::format("qpriod_build_info{{version=\"{}\"}} 1\n", version());
+  out += "# HELP qpriod_http_requests_total HTTP requests answered, by route template, method and status.\n";
+  out += "# TYPE qpriod_http_requests_total counter\n";
+  for (const auto& [key, count] : requests_) {
+    const auto& [route, method, status] = key;
+    out += fmt::format("qpriod_http_requests_total{{route=\"{}\",method=\"{}\",status=\"{}\"}} {}\n", route,
+                       method, status, count);
+  }
+  out += "# HELP qpriod_http_request_duration_seconds Time from routing to the response, by route.\n";
+  out += "# TYPE qpriod_http_request_duration_seconds histogram\n";
+  for (const auto& [route, histogram] : latency_) {
+    histogram.render(out, "qpriod_http_request_duration_seconds", fmt::format("route=\"{}\"", route));
+  }
+  out += "# HELP qpriod_cycles_ingested_total CI cycles stored and trained on.\n";
+  out += "# TYPE qpriod_cycles_ingested_total counter\n";
+  out += fmt::format("qpriod_cycles_ingested_total {}\n", cycles_);
+  out += "# HELP qpriod_training_seconds Time spent training the agent on one cycle.\n";
+  out += "# TYPE qpriod_training_seconds histogram\n";
+  training_.render(out, "qpriod_training_seconds", "");
+  out += "# HELP qpriod_database_size_bytes Size of the SQLite database file plus its WAL.\n";
+  out += "# TYPE qpriod_database_size_bytes gauge\n";
+  out += fmt::format("qpriod_database_size_bytes {}\n", database_bytes);
+  out += "# HELP qpriod_projects_cached Projects whose model is held in memory.\n";
+  out += "# TYPE qpriod_projects_cached gauge\n";
+  out += fmt::format("qpriod_projects_cached {}\n", cached_projects);
+  return out;
+}
+
+}  // namespace qprio::server

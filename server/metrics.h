@@ -1,0 +1,45 @@
+// Metrics: the daemon's Prometheus counters and histograms (requests by route and status, request
+// latency, cycles ingested, training time) rendered in the text exposition format.
+// Thread-safe: every method may be called concurrently from any worker.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <tuple>
+
+namespace qprio::server {
+
+class Histogram {
+ public:
+  static constexpr std::array<double, 14> kBounds = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
+                                                     0.1,    0.25,  0.5,    1.0,   2.5,   5.0,  10.0};
+  void observe(double seconds) noexcept;
+  // Appends the _bucket/_sum/_count lines; `labels` is the inner label text (may be empty).
+  void render(std::string& out, std::string_view name, std::string_view labels) const;
+
+ private:
+  std::array<std::uint64_t, kBounds.size()> buckets_{};  // non-cumulative; rendered cumulative
+  std::uint64_t count_ = 0;
+  double sum_ = 0.0;
+};
+
+class Metrics {
+ public:
+  void record_request(std::string_view route, std::string_view method, int status, double seconds);
+  void record_cycle(double training_seconds);
+  // database_bytes is sampled by the caller at scrape time (file size of the db and its WAL).
+  std::string render(std::uint64_t database_bytes, std::size_t cached_projects) const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<std::tuple<std::string, std::string, int>, std::uint64_t> requests_;
+  std::map<std::string, Histogram, std::less<>> latency_;
+  std::uint64_t cycles_ = 0;
+  Histogram training_;
+};
+
+}  // namespace qprio::server

@@ -1,0 +1,85 @@
+#include "server/router.h"
+
+#include <array>
+#include <vector>
+
+namespace qprio::server {
+
+bool RouteMatch::allows(std::string_view method) const noexcept {
+  if (method == "GET" || method == "HEAD") return get;
+  if (method == "POST") return post;
+  if (method == "DELETE") return del;
+  return false;
+}
+
+std::string RouteMatch::allow_header() const {
+  std::string out;
+  auto add = [&](const char* m) {
+    if (!out.empty()) out += ", ";
+    out += m;
+  };
+  if (get) {
+    add("GET");
+    add("HEAD");
+  }
+  if (post) add("POST");
+  if (del) add("DELETE");
+  return out;
+}
+
+namespace {
+
+std::vector<std::string_view> split_path(std::string_view path) {
+  std::vector<std::string_view> parts;
+  if (path.empty() || path.front() != '/') return parts;
+  path.remove_prefix(1);
+  while (true) {
+    const auto slash = path.find('/');
+    parts.push_back(path.substr(0, slash));
+    if (slash == std::string_view::npos) break;
+    path.remove_prefix(slash + 1);
+  }
+  return parts;
+}
+
+RouteMatch make(RouteId id, std::string_view label, bool get, bool post, bool del, std::string project = {}) {
+  RouteMatch m{id, label, std::move(project)};
+  m.get = get;
+  m.post = post;
+  m.del = del;
+  return m;
+}
+
+}  // namespace
+
+std::optional<RouteMatch> match_route(std::string_view path) {
+  const auto parts = split_path(path);
+  const std::size_t n = parts.size();
+  if (n == 1) {
+    if (parts[0] == "healthz") return make(RouteId::healthz, "/healthz", true, false, false);
+    if (parts[0] == "readyz") return make(RouteId::readyz, "/readyz", true, false, false);
+    if (parts[0] == "metrics") return make(RouteId::metrics, "/metrics", true, false, false);
+    return std::nullopt;
+  }
+  if (n < 3 || parts[0] != "api" || parts[1] != "v1") return std::nullopt;
+  if (parts[2] == "benchmarks") {
+    if (n == 4 && parts[3] == "taxi") return make(RouteId::taxi, "/api/v1/benchmarks/taxi", true, true, false);
+    return std::nullopt;
+  }
+  if (parts[2] != "projects") return std::nullopt;
+  if (n == 3) return make(RouteId::projects, "/api/v1/projects", true, false, false);
+  // An empty segment (".../projects//cycles") is no project at all.
+  if (parts[3].empty()) return std::nullopt;
+  std::string project(parts[3]);
+  if (n == 4) return make(RouteId::project, "/api/v1/projects/{project}", true, false, true, std::move(project));
+  if (n != 5) return std::nullopt;
+  if (parts[4] == "cycles")
+    return make(RouteId::cycles, "/api/v1/projects/{project}/cycles", false, true, false, std::move(project));
+  if (parts[4] == "prioritize")
+    return make(RouteId::prioritize, "/api/v1/projects/{project}/prioritize", true, true, false, std::move(project));
+  if (parts[4] == "evaluation")
+    return make(RouteId::evaluation, "/api/v1/projects/{project}/evaluation", true, false, false, std::move(project));
+  return std::nullopt;
+}
+
+}  // namespace qprio::server

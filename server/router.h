@@ -1,0 +1,38 @@
+// Router: maps a request path to one of qpriod's routes (with its {project} parameter) and the methods
+// that route accepts, so unknown paths get 404 and wrong methods 405. Immutable; thread-safe.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace qprio::server {
+
+enum class RouteId {
+  healthz,
+  readyz,
+  metrics,
+  projects,
+  project,
+  cycles,
+  prioritize,
+  evaluation,
+  taxi,
+};
+
+struct RouteMatch {
+  RouteId id;
+  std::string_view label;  // the route template, used in logs and metric labels
+  std::string project;     // empty unless the route has {project}
+  bool get = false, post = false, del = false;  // methods the route answers (GET implies HEAD)
+
+  bool allows(std::string_view method) const noexcept;
+  std::string allow_header() const;
+};
+
+std::optional<RouteMatch> match_route(std::string_view path);
+
+// Metric label for requests that matched no route, so unknown paths cannot blow up label cardinality.
+inline constexpr std::string_view kUnmatchedRoute = "unmatched";
+
+}  // namespace qprio::server

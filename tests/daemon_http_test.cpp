@@ -1,0 +1,241 @@
+// The HTTP plumbing of a real qpriod: health, routing (404/405 with JSON bodies), metrics, start-up
+// refusals, body limits, SIGTERM.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "tests/support/daemon.h"
+
+using nlohmann::json;
+using qprio::testing::Daemon;
+using qprio::testing::DaemonOptions;
+using qprio::testing::run_qpriod;
+
+namespace {
+
+json error_of(const httplib::Result& res) {
+  EXPECT_TRUE(res);
+  if (!res) return json();
+  EXPECT_EQ(res->get_header_value("Content-Type"), "application/json");
+  json body = json::parse(res->body);
+  EXPECT_TRUE(body.contains("error")) << res->body;
+  EXPECT_TRUE(body["error"]["code"].is_string()) << res->body;
+  EXPECT_TRUE(body["error"]["message"].is_string()) << res->body;
+  return body["error"];
+}
+
+}  // namespace
+
+TEST(DaemonHttp, HealthzAnswersOk) {
+  Daemon daemon;
+  auto res = daemon.client().Get("/healthz");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+  EXPECT_EQ(json::parse(res->body), json({{"status", "ok"}}));
+}
+
+TEST(DaemonHttp, UnknownRouteIs404WithJsonError) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  for (const char* path : {"/nope", "/api/v1", "/api/v1/projects/p/unknown", "/api/v1/projects/p/cycles/x",
+                           "/api/v2/projects", "/api/v1/benchmarks/other"}) {
+    auto res = cli.Get(path);
+    ASSERT_TRUE(res) << path;
+    EXPECT_EQ(res->status, 404) << path;
+    EXPECT_EQ(error_of(res)["code"], "not_found") << path;
+  }
+}
+
+TEST(DaemonHttp, WrongMethodIs405WithAllowHeader) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  auto res = cli.Get("/api/v1/projects/p/cycles");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 405);
+  EXPECT_EQ(error_of(res)["code"], "method_not_allowed");
+  EXPECT_EQ(res->get_header_value("Allow"), "POST");
+
+  res = cli.Post("/healthz", "{}", "application/json");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 405);
+  EXPECT_EQ(error_of(res)["code"], "method_not_allowed");
+
+  res = cli.Put("/api/v1/projects", "{}", "application/json");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 405);
+
+  res = cli.Delete("/api/v1/projects/p/evaluation");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 405);
+}
+
+// The value of the sample line that starts with `series` (name and labels), or -1 when absent.
+double sample(const std::string& text, const std::string& series) {
+  std::istringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    if (line.rfind(series + " ", 0) == 0) return std::stod(line.substr(series.size() + 1));
+  }
+  return -1;
+}
+
+TEST(DaemonHttp, MetricsCountRequestsByRouteAndStatus) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  const std::string healthz = "qpriod_http_requests_total{route=\"/healthz\",method=\"GET\",status=\"200\"}";
+  const std::string unmatched = "qpriod_http_requests_total{route=\"unmatched\",method=\"GET\",status=\"404\"}";
+  auto before = cli.Get("/metrics");
+  ASSERT_TRUE(before);
+  const double healthz_before = std::max(0.0, sample(before->body, healthz));
+  ASSERT_TRUE(cli.Get("/healthz"));
+  ASSERT_TRUE(cli.Get("/healthz"));
+  ASSERT_TRUE(cli.Get("/nope"));
+  auto res = cli.Get("/metrics");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+  EXPECT_NE(res->get_header_value("Content-Type").find("text/plain"), std::string::npos);
+  const std::string& text = res->body;
+  EXPECT_EQ(sample(text, healthz), healthz_before + 2) << text;
+  EXPECT_EQ(sample(text, unmatched), 1) << text;
+  EXPECT_EQ(sample(text, "qpriod_http_request_duration_seconds_bucket{route=\"/healthz\",le=\"+Inf\"}"),
+            healthz_before + 2)
+      << text;
+  EXPECT_NE(text.find("# TYPE qpriod_cycles_ingested_total counter"), std::string::npos);
+  EXPECT_NE(text.find("# TYPE qpriod_training_seconds histogram"), std::string::npos);
+  EXPECT_NE(text.find("# TYPE qpriod_database_size_bytes gauge"), std::string::npos);
+}
+
+TEST(DaemonHttp, BodyOverTheLimitIs413BeforeItIsRead) {
+  Daemon daemon(DaemonOptions::with_args({"--max-body-bytes", "1024"}));
+  auto cli = daemon.client();
+  const std::string big(64 * 1024, ' ');
+  auto res = cli.Post("/api/v1/projects/p/cycles", big, "application/json");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 413);
+  EXPECT_EQ(error_of(res)["code"], "payload_too_large");
+  // Still serving afterwards.
+  auto health = daemon.client().Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+}
+
+TEST(DaemonHttp, ChunkedBodyOverTheLimitIs413) {
+  Daemon daemon(DaemonOptions::with_args({"--max-body-bytes", "1024"}));
+  auto cli = daemon.client();
+  std::string chunk(700, ' ');
+  int sent = 0;
+  auto res = cli.Post(
+      "/api/v1/projects/p/cycles",
+      [&](size_t, httplib::DataSink& sink) {
+        if (sent++ < 4) {
+          sink.write(chunk.data(), chunk.size());
+        } else {
+          sink.done();
+        }
+        return true;
+      },
+      "application/json");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 413);
+  EXPECT_EQ(error_of(res)["code"], "payload_too_large");
+}
+
+TEST(DaemonHttp, TokenProtectsApiButNotHealth) {
+  Daemon daemon(DaemonOptions::with_env({{"QPRIO_TOKEN", "s3cret-token"}}));
+  auto anonymous = daemon.client();
+  for (const char* path : {"/healthz", "/metrics"}) {
+    auto res = anonymous.Get(path);
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 200) << path;
+  }
+  auto res = anonymous.Get("/api/v1/projects");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 401);
+  EXPECT_EQ(error_of(res)["code"], "unauthorized");
+
+  res = daemon.client("wrong-token").Get("/api/v1/projects");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 401);
+
+  res = daemon.client("s3cret-token-longer").Get("/api/v1/projects");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 401);
+
+  res = daemon.client("s3cret-token").Get("/api/v1/projects");
+  ASSERT_TRUE(res);
+  EXPECT_NE(res->status, 401);
+  // The token never appears in the log.
+  EXPECT_EQ(daemon.log().find("s3cret-token"), std::string::npos);
+}
+
+TEST(DaemonHttp, TokenFromFile) {
+  Daemon probe;  // only for a directory that outlives the second daemon's start
+  const auto token_file = probe.dir() / "token";
+  {
+    std::ofstream(token_file) << "file-token\n";
+  }
+  Daemon daemon(DaemonOptions::with_args({"--token-file", token_file.string()}));
+  auto res = daemon.client().Get("/api/v1/projects");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 401);
+  res = daemon.client("file-token").Get("/api/v1/projects");
+  ASSERT_TRUE(res);
+  EXPECT_NE(res->status, 401);
+}
+
+TEST(DaemonHttp, RefusesNonLoopbackWithoutToken) {
+  auto result = run_qpriod({"--listen", "0.0.0.0:0", "--db", "/nonexistent/never-created.db"});
+  EXPECT_EQ(result.exit_code, 2) << result.output;
+  EXPECT_NE(result.output.find("without an API token"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("--allow-unauthenticated"), std::string::npos) << result.output;
+}
+
+TEST(DaemonHttp, RejectsMalformedListenAddress) {
+  auto result = run_qpriod({"--listen", "localhost"});
+  EXPECT_EQ(result.exit_code, 2) << result.output;
+  EXPECT_NE(result.output.find("--listen"), std::string::npos) << result.output;
+}
+
+TEST(DaemonHttp, HelpAndVersion) {
+  auto help = run_qpriod({"--help"});
+  EXPECT_EQ(help.exit_code, 0);
+  for (const char* flag : {"--listen", "--db", "--threads", "--max-body-bytes", "--log-level", "--log-format",
+                           "--token-file", "--allow-unauthenticated"}) {
+    EXPECT_NE(help.output.find(flag), std::string::npos) << flag;
+  }
+  auto version = run_qpriod({"--version"});
+  EXPECT_EQ(version.exit_code, 0);
+  EXPECT_EQ(version.output.rfind("qpriod ", 0), 0u) << version.output;
+}
+
+TEST(DaemonHttp, SigtermStopsCleanlyWithExitZero) {
+  Daemon daemon;
+  ASSERT_TRUE(daemon.client().Get("/healthz"));
+  EXPECT_EQ(daemon.stop(), 0) << daemon.log();
+  EXPECT_NE(daemon.log().find("stopped"), std::string::npos) << daemon.log();
+}
+
+TEST(DaemonHttp, JsonLogFormatWritesOneObjectPerLine) {
+  Daemon daemon(DaemonOptions::with_args({"--log-format", "json"}));
+  ASSERT_TRUE(daemon.client().Get("/healthz"));
+  daemon.stop();
+  std::istringstream lines(daemon.log());
+  std::string line;
+  bool saw_access = false;
+  while (std::getline(lines, line)) {
+    if (line.empty()) continue;
+    json entry = json::parse(line);  // throws (fails the test) on a non-JSON line
+    if (entry.value("msg", "") == "request" && entry.value("route", "") == "/healthz") {
+      saw_access = true;
+      EXPECT_EQ(entry["method"], "GET");
+      EXPECT_EQ(entry["status"], 200);
+      EXPECT_TRUE(entry["ms"].is_number());
+      EXPECT_TRUE(entry.contains("project"));
+    }
+  }
+  EXPECT_TRUE(saw_access) << daemon.log();
+}

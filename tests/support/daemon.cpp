@@ -1,0 +1,247 @@
+#include "tests/support/daemon.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "tests/support/paths.h"
+
+extern char** environ;
+
+namespace qprio::testing {
+
+namespace {
+
+using namespace std::chrono_literals;
+
+std::filesystem::path make_temp_dir() {
+  std::string pattern = (std::filesystem::temp_directory_path() / "qpriod-test-XXXXXX").string();
+  if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+  return pattern;
+}
+
+std::string read_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The child's environment: ours without QPRIO_* (so the developer's shell cannot leak a token or a
+// database into a test), plus the overrides.
+std::vector<std::string> child_environment(const std::vector<std::pair<std::string, std::string>>& overrides) {
+  std::vector<std::string> env;
+  for (char** e = environ; *e != nullptr; ++e) {
+    if (std::strncmp(*e, "QPRIO_", 6) != 0) env.emplace_back(*e);
+  }
+  for (const auto& [key, value] : overrides) env.push_back(key + "=" + value);
+  return env;
+}
+
+pid_t spawn(const std::vector<std::string>& args, const std::vector<std::string>& env,
+            const std::filesystem::path& output) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  std::vector<char*> envp;
+  for (const auto& e : env) envp.push_back(const_cast<char*>(e.c_str()));
+  envp.push_back(nullptr);
+
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, output.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  // The child must not inherit a blocked SIGTERM from a test thread's mask.
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t empty;
+  sigemptyset(&empty);
+  posix_spawnattr_setsigmask(&attr, &empty);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, args[0].c_str(), &actions, &attr, argv.data(), envp.data());
+  posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attr);
+  if (rc != 0) throw std::runtime_error("cannot start " + args[0] + ": " + std::strerror(rc));
+  return pid;
+}
+
+int decode_status(int status) {
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return -1;
+}
+
+}  // namespace
+
+Daemon::Daemon(DaemonOptions options) : options_(std::move(options)) {
+  if (options_.dir) {
+    dir_ = *options_.dir;
+    std::filesystem::create_directories(dir_);
+  } else {
+    dir_ = make_temp_dir();
+    owns_dir_ = true;
+  }
+  try {
+    start(0);
+  } catch (...) {
+    if (owns_dir_) {
+      std::error_code ec;
+      std::filesystem::remove_all(dir_, ec);
+    }
+    throw;
+  }
+}
+
+Daemon::~Daemon() {
+  if (pid_ > 0) stop();
+  if (owns_dir_) {
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+}
+
+void Daemon::start(int port) {
+  ++launches_;
+  const auto port_file = dir_ / "port";
+  std::error_code ec;
+  std::filesystem::remove(port_file, ec);
+  std::vector<std::string> args = {qpriod_binary().string(),
+                                   "--listen",
+                                   "127.0.0.1:" + std::to_string(port),
+                                   "--db",
+                                   db_path().string(),
+                                   "--port-file",
+                                   port_file.string(),
+                                   "--threads",
+                                   "8"};
+  args.insert(args.end(), options_.extra_args.begin(), options_.extra_args.end());
+  pid_ = spawn(args, child_environment(options_.env), dir_ / "qpriod.log");
+
+  const auto deadline = std::chrono::steady_clock::now() + options_.start_timeout;
+  port_ = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      throw std::runtime_error("qpriod exited with status " + std::to_string(decode_status(status)) +
+                               " during start-up:\n" + log());
+    }
+    if (port_ == 0 && std::filesystem::exists(port_file)) {
+      port_ = std::atoi(read_file(port_file).c_str());
+    }
+    if (port_ > 0) {
+      httplib::Client probe("127.0.0.1", port_);
+      probe.set_connection_timeout(1s);
+      probe.set_read_timeout(2s);
+      if (auto res = probe.Get("/healthz"); res && res->status == 200) return;
+    }
+    std::this_thread::sleep_for(20ms);
+  }
+  kill9();
+  throw std::runtime_error("qpriod did not become healthy in time:\n" + log());
+}
+
+httplib::Client Daemon::client(const std::string& token) const {
+  httplib::Client c("127.0.0.1", port_);
+  c.set_connection_timeout(5s);
+  c.set_read_timeout(30s);
+  c.set_write_timeout(30s);
+  if (!token.empty()) c.set_bearer_token_auth(token.c_str());
+  return c;
+}
+
+std::string Daemon::log() const { return read_file(dir_ / "qpriod.log"); }
+
+bool Daemon::running() {
+  if (pid_ <= 0) return false;
+  int status = 0;
+  if (waitpid(pid_, &status, WNOHANG) == pid_) {
+    pid_ = -1;
+    return false;
+  }
+  return true;
+}
+
+int Daemon::wait_exit(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    const pid_t r = waitpid(pid_, &status, WNOHANG);
+    if (r == pid_) {
+      pid_ = -1;
+      return decode_status(status);
+    }
+    std::this_thread::sleep_for(10ms);
+  }
+  return -1;
+}
+
+int Daemon::stop(std::chrono::milliseconds timeout) {
+  if (pid_ <= 0) return -1;
+  ::kill(pid_, SIGTERM);
+  const int code = wait_exit(timeout);
+  if (code != -1) return code;
+  kill9();
+  return -1;
+}
+
+void Daemon::kill9() {
+  if (pid_ <= 0) return;
+  ::kill(pid_, SIGKILL);
+  int status = 0;
+  waitpid(pid_, &status, 0);
+  pid_ = -1;
+}
+
+void Daemon::restart() {
+  if (pid_ > 0) stop();
+  try {
+    start(port_);
+  } catch (const std::runtime_error&) {
+    // The old port was taken in the meantime: any free one will do.
+    start(0);
+  }
+}
+
+ProcessResult run_qpriod(const std::vector<std::string>& args,
+                         const std::vector<std::pair<std::string, std::string>>& env,
+                         std::chrono::milliseconds timeout) {
+  const auto dir = make_temp_dir();
+  const auto output = dir / "out.txt";
+  std::vector<std::string> argv = {qpriod_binary().string()};
+  argv.insert(argv.end(), args.begin(), args.end());
+  ProcessResult result;
+  const pid_t pid = spawn(argv, child_environment(env), output);
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (true) {
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) {
+      result.exit_code = decode_status(status);
+      break;
+    }
+    if (std::chrono::steady_clock::now() >= deadline) {
+      ::kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      result.exit_code = -1;
+      break;
+    }
+    std::this_thread::sleep_for(10ms);
+  }
+  result.output = read_file(output);
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+  return result;
+}
+
+}  // namespace qprio::testing
