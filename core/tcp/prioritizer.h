@@ -5,9 +5,11 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -52,7 +54,25 @@ class Prioritizer {
                              std::uint64_t cycles_seen);
 
  private:
-  // Members are the implementation's (core/tcp owner): the config, the model, the history map.
+  struct NameHash {
+    using is_transparent = void;
+    std::size_t operator()(std::string_view s) const noexcept { return std::hash<std::string_view>{}(s); }
+  };
+  using HistoryMap = std::unordered_map<std::string, TestHistory, NameHash, std::equal_to<>>;
+
+  // Base failure rate that new and short histories are smoothed toward.
+  double failure_prior() const noexcept;
+  double cold_duration() const noexcept;
+  void recount();  // the running totals below, from the histories (after restore)
+
+  Model model_;
+  HistoryMap histories_;
+  std::uint64_t cycles_seen_ = 0;
+  // Running totals over known tests, kept in step with histories_ so cold-start estimates stay O(1).
+  std::size_t known_count_ = 0;
+  double duration_sum_ = 0.0;  // of median_recent_duration()
+  std::uint64_t runs_total_ = 0;
+  std::uint64_t failures_total_ = 0;
 };
 
 }  // namespace qprio::tcp

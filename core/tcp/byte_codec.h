@@ -1,0 +1,106 @@
+// ByteWriter / ByteReader: little-endian encoding of the plain values qprio persists (models, histories),
+// and DecodeError, the typed failure of reading a blob that is truncated, corrupt or of another version.
+// Plain values; each instance is used by one thread at a time.
+#pragma once
+
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace qprio::tcp {
+
+class DecodeError : public std::runtime_error {
+ public:
+  enum class Kind { truncated, bad_magic, wrong_version, corrupt };
+  DecodeError(Kind kind, const std::string& what) : std::runtime_error(what), kind_(kind) {}
+  Kind kind() const noexcept { return kind_; }
+
+ private:
+  Kind kind_;
+};
+
+class ByteWriter {
+ public:
+  void u8(std::uint8_t v) { bytes_.push_back(v); }
+  void u32(std::uint32_t v) { put(&v, sizeof v); }
+  void u64(std::uint64_t v) { put(&v, sizeof v); }
+  void f64(double v) { put(&v, sizeof v); }
+  void str(std::string_view s) {
+    u32(static_cast<std::uint32_t>(s.size()));
+    put(s.data(), s.size());
+  }
+  void raw(std::span<const std::uint8_t> b) { bytes_.insert(bytes_.end(), b.begin(), b.end()); }
+  std::vector<std::uint8_t> take() && { return std::move(bytes_); }
+  const std::vector<std::uint8_t>& bytes() const noexcept { return bytes_; }
+
+ private:
+  static_assert(std::endian::native == std::endian::little, "qprio blobs are little-endian");
+  void put(const void* p, std::size_t n) {
+    const auto* b = static_cast<const std::uint8_t*>(p);
+    bytes_.insert(bytes_.end(), b, b + n);
+  }
+  std::vector<std::uint8_t> bytes_;
+};
+
+class ByteReader {
+ public:
+  ByteReader(std::span<const std::uint8_t> bytes, std::string_view what) : bytes_(bytes), what_(what) {}
+
+  std::uint8_t u8() { return get<std::uint8_t>(); }
+  std::uint32_t u32() { return get<std::uint32_t>(); }
+  std::uint64_t u64() { return get<std::uint64_t>(); }
+  double f64() { return get<double>(); }
+  std::string str() {
+    const std::uint32_t n = u32();
+    need(n);
+    std::string s(reinterpret_cast<const char*>(bytes_.data() + pos_), n);
+    pos_ += n;
+    return s;
+  }
+  std::size_t remaining() const noexcept { return bytes_.size() - pos_; }
+  // A length read from the blob, checked against what is left so corrupt sizes never allocate wildly.
+  std::size_t count(std::size_t element_bytes) {
+    const std::uint64_t n = u64();
+    if (element_bytes != 0 && n > remaining() / element_bytes) fail(DecodeError::Kind::truncated, "count exceeds data");
+    return static_cast<std::size_t>(n);
+  }
+  void expect_end() {
+    if (pos_ != bytes_.size()) fail(DecodeError::Kind::corrupt, "trailing bytes");
+  }
+  [[noreturn]] void fail(DecodeError::Kind kind, std::string_view why) const {
+    throw DecodeError(kind, std::string(what_) + ": " + std::string(why));
+  }
+
+ private:
+  template <class T>
+  T get() {
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, bytes_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return v;
+  }
+  void need(std::size_t n) const {
+    if (n > bytes_.size() - pos_) fail(DecodeError::Kind::truncated, "truncated");
+  }
+  std::span<const std::uint8_t> bytes_;
+  std::string_view what_;
+  std::size_t pos_ = 0;
+};
+
+// FNV-1a over a blob's body, so a flipped byte is a typed error rather than a silently wrong model.
+inline std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes) noexcept {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (std::uint8_t b : bytes) {
+    h ^= b;
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+}  // namespace qprio::tcp

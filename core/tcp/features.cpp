@@ -1,0 +1,152 @@
+#include "core/tcp/features.h"
+
+#include <algorithm>
+#include <bit>
+
+#include "core/tcp/byte_codec.h"
+
+namespace qprio::tcp {
+
+void TestHistory::observe(const MergedResult& result, std::uint64_t cycle) {
+  for (const auto& [name, value] : result.features) {
+    auto it = std::find_if(features.begin(), features.end(), [&](const auto& f) { return f.first == name; });
+    if (it == features.end())
+      features.emplace_back(name, value);
+    else
+      it->second = value;
+  }
+  if (result.skipped) {
+    ++skips;
+    return;
+  }
+  const bool failed = result.failed;
+  if (runs == 0) {
+    first_cycle = cycle;
+    streak = 1;
+    ewma_duration = result.duration;
+  } else {
+    if (failed != last_failed()) {
+      ++flips;
+      streak = 1;
+    } else {
+      ++streak;
+    }
+    ewma_duration = kDurationSmoothing * result.duration + (1.0 - kDurationSmoothing) * ewma_duration;
+  }
+  recent_durations[runs % 3] = result.duration;
+  ++runs;
+  last_cycle = cycle;
+  verdict_bits = (verdict_bits << 1) | (failed ? 1u : 0u);
+  decayed_failures = kFailureDecay * decayed_failures + (failed ? 1.0 : 0.0);
+  decayed_runs = kFailureDecay * decayed_runs + 1.0;
+  if (failed) {
+    ++failures;
+    last_failure_cycle = cycle;
+    last_failure_run = runs;
+  }
+  flaky_runs += result.flaky ? 1u : 0u;
+  last_duration = result.duration;
+}
+
+std::uint32_t TestHistory::failures_in_last(unsigned k) const noexcept {
+  const std::uint64_t mask = k >= 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << k) - 1);
+  return static_cast<std::uint32_t>(std::popcount(verdict_bits & mask));
+}
+
+std::optional<std::uint32_t> TestHistory::runs_since_failure() const noexcept {
+  if (!last_failure_run) return std::nullopt;
+  return runs - *last_failure_run + 1;
+}
+
+std::optional<std::uint64_t> TestHistory::cycles_since_failure(std::uint64_t now) const noexcept {
+  if (!last_failure_cycle) return std::nullopt;
+  return now - *last_failure_cycle;
+}
+
+double TestHistory::median_recent_duration() const noexcept {
+  if (runs == 0) return 0.0;
+  if (runs == 1) return recent_durations[0];
+  if (runs == 2) return 0.5 * (recent_durations[0] + recent_durations[1]);
+  const double a = recent_durations[0], b = recent_durations[1], c = recent_durations[2];
+  return std::max(std::min(a, b), std::min(std::max(a, b), c));
+}
+
+double TestHistory::failure_rate(double prior, double prior_weight) const noexcept {
+  return (decayed_failures + prior * prior_weight) / (decayed_runs + prior_weight);
+}
+
+std::optional<double> TestHistory::feature(std::string_view name) const noexcept {
+  for (const auto& [n, v] : features)
+    if (n == name) return v;
+  return std::nullopt;
+}
+
+std::vector<std::uint8_t> TestHistory::to_bytes() const {
+  ByteWriter w;
+  w.u8(kFormatVersion);
+  w.u32(runs);
+  w.u32(failures);
+  w.u32(flips);
+  w.u32(flaky_runs);
+  w.u32(streak);
+  w.u32(skips);
+  w.u64(verdict_bits);
+  w.u64(first_cycle);
+  w.u64(last_cycle);
+  w.u8(last_failure_cycle.has_value());
+  w.u64(last_failure_cycle.value_or(0));
+  w.u8(last_failure_run.has_value());
+  w.u32(last_failure_run.value_or(0));
+  w.f64(decayed_failures);
+  w.f64(decayed_runs);
+  w.f64(last_duration);
+  w.f64(ewma_duration);
+  for (double d : recent_durations) w.f64(d);
+  w.u64(features.size());
+  for (const auto& [name, value] : features) {
+    w.str(name);
+    w.f64(value);
+  }
+  return std::move(w).take();
+}
+
+TestHistory TestHistory::from_bytes(std::span<const std::uint8_t> bytes) {
+  ByteReader r(bytes, "test history");
+  const std::uint8_t version = r.u8();
+  if (version != kFormatVersion) r.fail(DecodeError::Kind::wrong_version, "unsupported version");
+  TestHistory h;
+  h.runs = r.u32();
+  h.failures = r.u32();
+  h.flips = r.u32();
+  h.flaky_runs = r.u32();
+  h.streak = r.u32();
+  h.skips = r.u32();
+  h.verdict_bits = r.u64();
+  h.first_cycle = r.u64();
+  h.last_cycle = r.u64();
+  const bool has_lfc = r.u8() != 0;
+  const std::uint64_t lfc = r.u64();
+  if (has_lfc) h.last_failure_cycle = lfc;
+  const bool has_lfr = r.u8() != 0;
+  const std::uint32_t lfr = r.u32();
+  if (has_lfr) h.last_failure_run = lfr;
+  h.decayed_failures = r.f64();
+  h.decayed_runs = r.f64();
+  h.last_duration = r.f64();
+  h.ewma_duration = r.f64();
+  for (double& d : h.recent_durations) d = r.f64();
+  const std::size_t n = r.count(12);
+  h.features.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::string name = r.str();
+    const double value = r.f64();
+    h.features.emplace_back(std::move(name), value);
+  }
+  r.expect_end();
+  if (h.failures > h.runs || h.flips > h.runs || (h.runs > 0 && h.streak == 0) ||
+      (has_lfr && (lfr == 0 || lfr > h.runs)))
+    r.fail(DecodeError::Kind::corrupt, "inconsistent counters");
+  return h;
+}
+
+}  // namespace qprio::tcp

@@ -1,0 +1,110 @@
+#include "core/tcp/prioritizer.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "core/tcp/pairwise_agent.h"
+
+namespace qprio::tcp {
+
+Prioritizer::Prioritizer(AgentConfig config) : model_(Model::fresh(config)) {}
+
+double Prioritizer::failure_prior() const noexcept {
+  // Laplace-smoothed global rate, kept away from 0 and 1 so log-odds stay finite.
+  const double p = (static_cast<double>(failures_total_) + 1.0) / (static_cast<double>(runs_total_) + 2.0);
+  return std::clamp(p, 0.01, 0.99);
+}
+
+double Prioritizer::cold_duration() const noexcept {
+  // A new test is assumed as long as the average known test: neither favoured nor punished by duration.
+  return known_count_ == 0 ? 0.0 : duration_sum_ / static_cast<double>(known_count_);
+}
+
+std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests) const {
+  const double prior = failure_prior(), cold = cold_duration();
+  std::vector<TestView> views;
+  views.reserve(tests.size());
+  for (const auto& name : tests) views.push_back(TestView::of(history(name), prior, cold));
+  return rank_views(model_, views);
+}
+
+LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
+  const auto start = std::chrono::steady_clock::now();
+  LearnReport report;
+  const double prior = failure_prior(), cold = cold_duration();
+  std::vector<TestView> views;
+  std::vector<Outcome> outcomes;
+  views.reserve(cycle.size());
+  outcomes.reserve(cycle.size());
+  for (const auto& r : cycle) {
+    if (r.skipped) continue;
+    views.push_back(TestView::of(history(r.test), prior, cold));
+    outcomes.push_back({r.failed, r.duration});
+    report.failures += r.failed ? 1 : 0;
+  }
+  report.ranked_tests = views.size();
+  report.pairs_trained = train_on_cycle(model_, views, outcomes, cycles_seen_);
+
+  for (const auto& r : cycle) {
+    auto it = histories_.find(r.test);
+    if (it == histories_.end()) it = histories_.emplace(r.test, TestHistory{}).first;
+    TestHistory& h = it->second;
+    if (h.known())
+      duration_sum_ -= h.median_recent_duration();
+    else if (!r.skipped)
+      ++known_count_;
+    h.observe(r, cycles_seen_);
+    if (h.known()) duration_sum_ += h.median_recent_duration();
+    if (!r.skipped) {
+      ++runs_total_;
+      failures_total_ += r.failed ? 1 : 0;
+    }
+  }
+  ++cycles_seen_;
+  report.train_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+double Prioritizer::expected_duration(std::string_view test) const {
+  const TestHistory* h = history(test);
+  return h != nullptr && h->known() ? h->median_recent_duration() : cold_duration();
+}
+
+const TestHistory* Prioritizer::history(std::string_view test) const {
+  auto it = histories_.find(test);
+  return it == histories_.end() ? nullptr : &it->second;
+}
+
+std::size_t Prioritizer::known_tests() const noexcept { return known_count_; }
+
+std::uint64_t Prioritizer::cycles_seen() const noexcept { return cycles_seen_; }
+const Model& Prioritizer::model() const noexcept { return model_; }
+const AgentConfig& Prioritizer::config() const noexcept { return model_.config; }
+
+void Prioritizer::recount() {
+  duration_sum_ = 0.0;
+  runs_total_ = failures_total_ = 0;
+  known_count_ = 0;
+  for (const auto& [name, h] : histories_) {
+    if (!h.known()) continue;
+    ++known_count_;
+    duration_sum_ += h.median_recent_duration();
+    runs_total_ += h.runs;
+    failures_total_ += h.failures;
+  }
+}
+
+Prioritizer Prioritizer::restore(Model model, std::vector<std::pair<std::string, TestHistory>> histories,
+                                 std::uint64_t cycles_seen) {
+  model.config.validate();
+  if (model.encoding_version != kEncodingVersion)
+    throw DecodeError(DecodeError::Kind::wrong_version, "model was trained on another state encoding");
+  Prioritizer p(model.config);
+  p.model_ = std::move(model);
+  for (auto& [name, h] : histories) p.histories_.insert_or_assign(std::move(name), std::move(h));
+  p.cycles_seen_ = cycles_seen;
+  p.recount();
+  return p;
+}
+
+}  // namespace qprio::tcp

@@ -1,0 +1,174 @@
+#include "core/tcp/prioritizer.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "core/rl/rng.h"
+
+namespace qprio::tcp {
+namespace {
+
+std::vector<std::string> names(std::size_t n) {
+  std::vector<std::string> v;
+  v.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) v.push_back(std::to_string(i).insert(0, 1, 't'));
+  return v;
+}
+
+// A seeded history: a few tests fail often, durations spread over two orders of magnitude.
+std::vector<MergedResult> cycle_of(const std::vector<std::string>& tests, rl::Rng& rng) {
+  std::vector<MergedResult> out;
+  for (std::size_t i = 0; i < tests.size(); ++i) {
+    MergedResult r;
+    r.test = tests[i];
+    r.runs = 1;
+    const double p = i % 10 == 0 ? 0.6 : 0.03;
+    r.failed = rng.uniform() < p;
+    r.duration = 0.1 * static_cast<double>(1 + (i * 37) % 100) * (0.9 + 0.2 * rng.uniform());
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+bool is_permutation_of_n(std::vector<std::size_t> p, std::size_t n) {
+  std::sort(p.begin(), p.end());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p[i] != i) return false;
+  return p.size() == n;
+}
+
+Prioritizer trained(AgentConfig config, std::size_t tests, std::size_t cycles, std::uint64_t seed) {
+  Prioritizer p(config);
+  rl::Rng rng(seed);
+  const auto t = names(tests);
+  for (std::size_t c = 0; c < cycles; ++c) p.learn(cycle_of(t, rng));
+  return p;
+}
+
+TEST(Prioritizer, ColdStartRanksEveryTestOnce) {
+  const Prioritizer p;
+  const auto t = names(17);
+  EXPECT_TRUE(is_permutation_of_n(p.rank(t), 17));
+  EXPECT_TRUE(p.rank({}).empty());
+  EXPECT_EQ(p.known_tests(), 0u);
+  EXPECT_EQ(p.history("t0"), nullptr);
+}
+
+TEST(Prioritizer, LearnFoldsTheCycleIntoHistories) {
+  Prioritizer p;
+  std::vector<MergedResult> cycle(3);
+  cycle[0] = {"a", true, false, false, 1, 2.0, {}};
+  cycle[1] = {"b", false, false, false, 1, 1.0, {{"loc", 5.0}}};
+  cycle[2] = {"c", false, true, false, 0, 0.0, {}};
+  const LearnReport r = p.learn(cycle);
+  EXPECT_EQ(r.ranked_tests, 2u);
+  EXPECT_EQ(r.failures, 1u);
+  EXPECT_EQ(r.pairs_trained, 1u);
+  EXPECT_EQ(p.cycles_seen(), 1u);
+  EXPECT_EQ(p.known_tests(), 2u);
+  ASSERT_NE(p.history("a"), nullptr);
+  EXPECT_TRUE(p.history("a")->last_failed());
+  EXPECT_EQ(p.history("b")->feature("loc"), 5.0);
+  ASSERT_NE(p.history("c"), nullptr);  // skipped: recorded, not a run
+  EXPECT_FALSE(p.history("c")->known());
+  EXPECT_DOUBLE_EQ(p.expected_duration("a"), 2.0);
+  EXPECT_DOUBLE_EQ(p.expected_duration("unknown"), 1.5);  // cold start: mean of known tests
+}
+
+TEST(Prioritizer, FrequentFailuresRankFirst) {
+  const Prioritizer p = trained({}, 50, 40, 5);
+  const auto t = names(50);
+  const auto order = p.rank(t);
+  ASSERT_TRUE(is_permutation_of_n(order, 50));
+  // The five frequently failing tests (index multiple of 10) lead the order.
+  std::size_t in_top = 0;
+  for (std::size_t k = 0; k < 8; ++k) in_top += order[k] % 10 == 0;
+  EXPECT_GE(in_top, 4u);
+}
+
+TEST(Prioritizer, RankingIgnoresTheCurrentCyclesLabels) {
+  // Leakage check: rank, then learn the same cycle with its verdicts and durations permuted in many ways.
+  // The ranking was fixed before any of it, and a copy trained to the same point ranks identically.
+  const Prioritizer base = trained({}, 40, 25, 9);
+  const auto t = names(40);
+  const auto before = base.rank(t);
+  rl::Rng rng(21);
+  auto cycle = cycle_of(t, rng);
+  for (int trial = 0; trial < 5; ++trial) {
+    Prioritizer copy = base;
+    EXPECT_EQ(copy.rank(t), before);
+    for (std::size_t k = cycle.size(); k > 1; --k) {
+      const std::size_t j = rng.below(k);
+      std::swap(cycle[k - 1].failed, cycle[j].failed);
+      std::swap(cycle[k - 1].duration, cycle[j].duration);
+    }
+    EXPECT_EQ(copy.rank(t), before);  // labels of the coming cycle are not an input to rank()
+    copy.learn(cycle);
+    EXPECT_EQ(base.rank(t), before);  // learning on a copy leaves the original alone
+  }
+}
+
+TEST(Prioritizer, DeterministicPerSeed) {
+  AgentConfig c;
+  c.seed = 3;
+  c.max_pairs = 200;  // force sampling and exploration to matter
+  const Prioritizer a = trained(c, 60, 20, 1), b = trained(c, 60, 20, 1);
+  EXPECT_EQ(a.model(), b.model());
+  EXPECT_EQ(a.rank(names(60)), b.rank(names(60)));
+  c.seed = 4;
+  const Prioritizer other = trained(c, 60, 20, 1);
+  EXPECT_NE(other.model(), a.model());
+}
+
+TEST(Prioritizer, RestoreContinuesExactlyWhereItStopped) {
+  Prioritizer original = trained({}, 30, 10, 2);
+  std::vector<std::pair<std::string, TestHistory>> histories;
+  for (const auto& n : names(30)) histories.emplace_back(n, TestHistory::from_bytes(original.history(n)->to_bytes()));
+  Prioritizer restored =
+      Prioritizer::restore(Model::from_bytes(original.model().to_bytes()), std::move(histories), original.cycles_seen());
+  const auto t = names(32);
+  EXPECT_EQ(restored.rank(t), original.rank(t));
+  EXPECT_EQ(restored.known_tests(), original.known_tests());
+  EXPECT_DOUBLE_EQ(restored.expected_duration("new"), original.expected_duration("new"));
+  rl::Rng r1(8), r2(8);
+  original.learn(cycle_of(names(30), r1));
+  restored.learn(cycle_of(names(30), r2));
+  EXPECT_EQ(restored.model(), original.model());
+}
+
+TEST(Prioritizer, RestoreRejectsAModelOfAnotherEncoding) {
+  Model m = Model::fresh({});
+  m.encoding_version += 1;
+  EXPECT_THROW(Prioritizer::restore(m, {}, 0), DecodeError);
+}
+
+TEST(Prioritizer, TenThousandTestCycleTrainsAndRanks) {
+  Prioritizer p;
+  const auto t = names(10000);
+  rl::Rng rng(4);
+  for (int c = 0; c < 3; ++c) {
+    const LearnReport r = p.learn(cycle_of(t, rng));
+    EXPECT_EQ(r.ranked_tests, 10000u);
+    EXPECT_LE(r.pairs_trained, p.config().max_pairs * p.config().episodes);
+    EXPECT_GT(r.pairs_trained, 0u);
+  }
+  const auto order = p.rank(t);
+  ASSERT_TRUE(is_permutation_of_n(order, 10000));
+  // The tenth of tests that fail often should crowd the head of the order (random: about 10%).
+  std::size_t frequent_in_head = 0;
+  for (std::size_t k = 0; k < 1000; ++k) frequent_in_head += order[k] % 10 == 0;
+  EXPECT_GT(frequent_in_head, 500u);
+}
+
+TEST(Prioritizer, DuplicateNamesAreRankedAsEntries) {
+  const Prioritizer p = trained({}, 5, 3, 1);
+  const std::vector<std::string> t = {"t1", "t1", "zz", "t2"};
+  EXPECT_TRUE(is_permutation_of_n(p.rank(t), 4));
+}
+
+}  // namespace
+}  // namespace qprio::tcp
