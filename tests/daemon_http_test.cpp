@@ -86,24 +86,22 @@ double sample(const std::string& text, const std::string& series) {
 TEST(DaemonHttp, MetricsCountRequestsByRouteAndStatus) {
   Daemon daemon;
   auto cli = daemon.client();
-  const std::string healthz = "qpriod_http_requests_total{route=\"/healthz\",method=\"GET\",status=\"200\"}";
-  const std::string unmatched = "qpriod_http_requests_total{route=\"unmatched\",method=\"GET\",status=\"404\"}";
-  auto before = cli.Get("/metrics");
-  ASSERT_TRUE(before);
-  const double healthz_before = std::max(0.0, sample(before->body, healthz));
-  ASSERT_TRUE(cli.Get("/healthz"));
-  ASSERT_TRUE(cli.Get("/healthz"));
+  // One connection: the server logs each request before it reads the next one from it, so the counts
+  // below include every earlier request of this client (the harness's own probes used /healthz).
+  cli.set_keep_alive(true);
+  ASSERT_TRUE(cli.Get("/readyz"));
+  ASSERT_TRUE(cli.Get("/readyz"));
   ASSERT_TRUE(cli.Get("/nope"));
   auto res = cli.Get("/metrics");
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 200);
   EXPECT_NE(res->get_header_value("Content-Type").find("text/plain"), std::string::npos);
   const std::string& text = res->body;
-  EXPECT_EQ(sample(text, healthz), healthz_before + 2) << text;
-  EXPECT_EQ(sample(text, unmatched), 1) << text;
-  EXPECT_EQ(sample(text, "qpriod_http_request_duration_seconds_bucket{route=\"/healthz\",le=\"+Inf\"}"),
-            healthz_before + 2)
-      << text;
+  const std::string readyz_status = sample(text, "qpriod_http_requests_total{route=\"/readyz\",method=\"GET\",status=\"200\"}") > 0 ? "200" : "503";
+  EXPECT_EQ(sample(text, "qpriod_http_requests_total{route=\"/readyz\",method=\"GET\",status=\"" + readyz_status + "\"}"), 2) << text;
+  EXPECT_EQ(sample(text, "qpriod_http_requests_total{route=\"unmatched\",method=\"GET\",status=\"404\"}"), 1) << text;
+  EXPECT_EQ(sample(text, "qpriod_http_request_duration_seconds_bucket{route=\"/readyz\",le=\"+Inf\"}"), 2) << text;
+  EXPECT_EQ(sample(text, "qpriod_http_request_duration_seconds_count{route=\"/readyz\"}"), 2) << text;
   EXPECT_NE(text.find("# TYPE qpriod_cycles_ingested_total counter"), std::string::npos);
   EXPECT_NE(text.find("# TYPE qpriod_training_seconds histogram"), std::string::npos);
   EXPECT_NE(text.find("# TYPE qpriod_database_size_bytes gauge"), std::string::npos);
