@@ -259,9 +259,8 @@ TaxiReport run_taxi_benchmark(const TaxiParams& params, const TaxiProgressCallba
   };
 
   rl::Rng rng(params.seed);
-  TaxiEnv train_env = env;  // a private copy keeps the hot loop's table next to this thread's data
   const auto start = std::chrono::steady_clock::now();
-  const rl::TrainingTotals totals = rl::train(train_env, report.q_table, learning, episodes, rng, block, observer);
+  const rl::TrainingTotals totals = rl::train(env, report.q_table, learning, episodes, rng, block, observer);
   const auto stop = std::chrono::steady_clock::now();
   report.train_steps = totals.steps;
   report.train_seconds = std::chrono::duration<double>(stop - start).count();

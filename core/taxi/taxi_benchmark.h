@@ -1,6 +1,5 @@
-// The Taxi-v3 benchmark: hyperparameters (validated, parsed from JSON or key/value pairs), one
-// training + evaluation run, and its JSON report. Shared by `qprio taxi` and qpriod's endpoint.
-// Thread-safe: every call works on its own data (run_taxi_benchmark may run concurrently).
+// The Taxi-v3 benchmark (shared by `qprio taxi` and qpriod): its validated hyperparameters, one run, its JSON.
+// Thread-safe: every function works on its own arguments; run_taxi_benchmark may run concurrently.
 #pragma once
 
 #include <cstddef>

@@ -1,5 +1,5 @@
-// TaxiEnv: Gymnasium's Taxi-v3 (default arguments), its dynamics derived from the map and
-// precomputed into a flat transition table. Immutable after construction: safe to share across threads.
+// TaxiEnv: Gymnasium's Taxi-v3 (default arguments), dynamics derived from the map into a flat transition table.
+// Immutable after construction: safe to share across threads.
 #pragma once
 
 #include <array>
