@@ -48,6 +48,11 @@ nlohmann::json parse_json_body(std::string_view body) {
     if (const auto pos = detail.find("] "); pos != std::string::npos) detail = detail.substr(pos + 2);
     throw ApiError(400, std::string(error_code::invalid_json),
                    "malformed JSON at byte " + std::to_string(e.byte) + ": " + detail);
+  } catch (const nlohmann::json::exception& e) {
+    // out_of_range 406: a number too large for a double ("1e999"); no byte position is reported.
+    std::string detail = e.what();
+    if (const auto pos = detail.find("] "); pos != std::string::npos) detail = detail.substr(pos + 2);
+    throw ApiError(400, std::string(error_code::invalid_json), "malformed JSON: " + detail);
   }
 }
 

@@ -1,0 +1,235 @@
+#include "server/api_requests.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <unordered_set>
+
+#include "server/api_error.h"
+#include "server/validation.h"
+
+namespace qprio::server {
+
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void reject(const std::string& message) { throw bad_request(message); }
+
+const json& require_object(const json& body, const char* what) {
+  if (!body.is_object()) reject(std::string(what) + " must be a JSON object");
+  return body;
+}
+
+std::string require_cycle_id(const json& value, const std::string& field) {
+  if (!value.is_string()) reject(field + " must be a string");
+  const auto& id = value.get_ref<const std::string&>();
+  if (!valid_cycle_id(id)) {
+    reject(field + " must be 1 to " + std::to_string(kMaxCycleIdBytes) +
+           " bytes of valid UTF-8 without control characters");
+  }
+  return id;
+}
+
+double require_seconds(const json& value, const std::string& field) {
+  if (!value.is_number()) reject(field + " must be a number of seconds");
+  const double seconds = value.get<double>();
+  if (!std::isfinite(seconds) || seconds < 0) reject(field + " must be finite and >= 0");
+  return seconds;
+}
+
+void require_test_name(const json& value, const std::string& field) {
+  if (!value.is_string()) reject(field + " must be a string");
+  if (!valid_test_name(value.get_ref<const std::string&>())) {
+    reject(field + " must be 1 to " + std::to_string(kMaxTestNameBytes) + " bytes of valid UTF-8");
+  }
+}
+
+tcp::TestResult parse_result(const json& item, std::size_t index) {
+  const std::string at = "results[" + std::to_string(index) + "]";
+  if (!item.is_object()) reject(at + " must be an object");
+  tcp::TestResult result;
+  const auto test = item.find("test");
+  if (test == item.end()) reject(at + ".test is required");
+  require_test_name(*test, at + ".test");
+  result.test = test->get<std::string>();
+
+  const auto verdict = item.find("verdict");
+  if (verdict == item.end()) reject(at + ".verdict is required");
+  if (!verdict->is_string()) reject(at + ".verdict must be one of passed, failed, error, skipped");
+  const auto parsed = tcp::parse_verdict(verdict->get_ref<const std::string&>());
+  if (!parsed) reject(at + ".verdict must be one of passed, failed, error, skipped");
+  result.verdict = *parsed;
+
+  const auto duration = item.find("duration");
+  if (duration == item.end()) reject(at + ".duration is required");
+  result.duration = require_seconds(*duration, at + ".duration");
+
+  if (const auto features = item.find("features"); features != item.end() && !features->is_null()) {
+    if (!features->is_object()) reject(at + ".features must be an object of numbers");
+    if (features->size() > kMaxFeaturesPerResult) {
+      reject(at + ".features may hold at most " + std::to_string(kMaxFeaturesPerResult) + " entries");
+    }
+    result.features.reserve(features->size());
+    for (const auto& [name, value] : features->items()) {
+      if (name.empty() || name.size() > kMaxFeatureNameBytes || !valid_utf8(name)) {
+        reject(at + ".features names must be 1 to " + std::to_string(kMaxFeatureNameBytes) +
+               " bytes of valid UTF-8");
+      }
+      if (!value.is_number() || !std::isfinite(value.get<double>())) {
+        reject(at + ".features." + name + " must be a finite number");
+      }
+      result.features.emplace_back(name, value.get<double>());
+    }
+  }
+  return result;
+}
+
+std::optional<std::string> param(const httplib::Params& params, const char* key) {
+  const auto range = params.equal_range(key);
+  if (range.first == range.second) return std::nullopt;
+  if (std::next(range.first) != range.second) reject(std::string(key) + " may be given only once");
+  return range.first->second;
+}
+
+std::size_t parse_count(const std::string& text, const char* field, std::size_t min, std::size_t max) {
+  std::size_t value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size() || value < min || value > max) {
+    reject(std::string(field) + " must be an integer in " + std::to_string(min) + ".." + std::to_string(max) +
+           ", got '" + text + "'");
+  }
+  return value;
+}
+
+double parse_seconds_text(const std::string& text, const char* field) {
+  char* end = nullptr;
+  const double value = text.empty() ? 0.0 : std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(value) || value < 0) {
+    reject(std::string(field) + " must be a finite number of seconds >= 0, got '" + text + "'");
+  }
+  return value;
+}
+
+// FNV-1a, 64 bits, over a length-prefixed canonical encoding.
+struct Fnv {
+  std::uint64_t h;
+  void bytes(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) {
+      h ^= p[i];
+      h *= 0x100000001b3ULL;
+    }
+  }
+  void u64(std::uint64_t v) { bytes(&v, sizeof v); }
+  void str(const std::string& s) {
+    u64(s.size());
+    bytes(s.data(), s.size());
+  }
+  void real(double d) {
+    if (d == 0.0) d = 0.0;  // -0 and +0 are the same duration
+    std::uint64_t bits;
+    std::memcpy(&bits, &d, sizeof bits);
+    u64(bits);
+  }
+};
+
+}  // namespace
+
+std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results) {
+  // Two independent FNV streams give 128 bits: collisions between honest retries are out of reach.
+  Fnv a{0xcbf29ce484222325ULL};
+  Fnv b{0x84222325cbf29ce4ULL};
+  auto feed = [&](auto&& fn) {
+    fn(a);
+    fn(b);
+  };
+  feed([&](Fnv& f) { f.str(cycle); f.u64(results.size()); });
+  for (const auto& r : results) {
+    feed([&](Fnv& f) {
+      f.str(r.test);
+      f.u64(static_cast<std::uint64_t>(r.verdict));
+      f.real(r.duration);
+      f.u64(r.features.size());
+      for (const auto& [name, value] : r.features) {
+        f.str(name);
+        f.real(value);
+      }
+    });
+  }
+  char out[33];
+  std::snprintf(out, sizeof out, "%016llx%016llx", static_cast<unsigned long long>(a.h),
+                static_cast<unsigned long long>(b.h));
+  return out;
+}
+
+CycleRequest parse_cycle_request(const json& body) {
+  require_object(body, "the request body");
+  CycleRequest request;
+  const auto cycle = body.find("cycle");
+  if (cycle == body.end()) reject("cycle is required");
+  request.cycle = require_cycle_id(*cycle, "cycle");
+  const auto results = body.find("results");
+  if (results == body.end()) reject("results is required");
+  if (!results->is_array()) reject("results must be an array");
+  if (results->size() > kMaxResultsPerCycle) {
+    reject("results may hold at most " + std::to_string(kMaxResultsPerCycle) + " entries, got " +
+           std::to_string(results->size()));
+  }
+  request.results.reserve(results->size());
+  std::size_t index = 0;
+  for (const auto& item : *results) request.results.push_back(parse_result(item, index++));
+  request.content_hash = content_hash(request.cycle, request.results);
+  return request;
+}
+
+PrioritizeRequest parse_prioritize_request(const json& body) {
+  require_object(body, "the request body");
+  PrioritizeRequest request;
+  const auto tests = body.find("tests");
+  if (tests == body.end()) reject("tests is required");
+  if (!tests->is_array()) reject("tests must be an array of test names");
+  if (tests->size() > kMaxPrioritizeTests) {
+    reject("tests may hold at most " + std::to_string(kMaxPrioritizeTests) + " names");
+  }
+  request.tests.reserve(tests->size());
+  std::unordered_set<std::string_view> seen;
+  seen.reserve(tests->size());
+  std::size_t index = 0;
+  for (const auto& name : *tests) {
+    require_test_name(name, "tests[" + std::to_string(index++) + "]");
+    const auto& text = name.get_ref<const std::string&>();
+    if (seen.insert(text).second) request.tests.push_back(text);
+  }
+  if (const auto cycle = body.find("cycle"); cycle != body.end() && !cycle->is_null()) {
+    request.cycle = require_cycle_id(*cycle, "cycle");
+  }
+  if (const auto budget = body.find("time_budget"); budget != body.end() && !budget->is_null()) {
+    request.time_budget = require_seconds(*budget, "time_budget");
+  }
+  return request;
+}
+
+PrioritizeQuery parse_prioritize_query(const httplib::Params& params) {
+  PrioritizeQuery query;
+  if (auto cycle = param(params, "cycle")) query.cycle = require_cycle_id(json(*cycle), "cycle");
+  if (auto budget = param(params, "time_budget")) query.time_budget = parse_seconds_text(*budget, "time_budget");
+  if (auto limit = param(params, "limit")) query.limit = parse_count(*limit, "limit", 1, kMaxPrioritizeTests);
+  if (auto format = param(params, "format")) {
+    if (*format == "json") {
+      query.format = OrderFormat::json;
+    } else if (*format == "text") {
+      query.format = OrderFormat::text;
+    } else {
+      reject("format must be json or text, got '" + *format + "'");
+    }
+  }
+  return query;
+}
+
+std::size_t parse_evaluation_limit(const httplib::Params& params) {
+  if (auto limit = param(params, "limit")) return parse_count(*limit, "limit", 1, kMaxEvaluationLimit);
+  return kDefaultEvaluationLimit;
+}
+
+}  // namespace qprio::server

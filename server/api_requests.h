@@ -1,0 +1,53 @@
+// The request bodies and query strings of the /api/v1 endpoints as validated typed values. Every check
+// happens here, before anything is written, and a refusal names the offending field.
+// Pure functions; thread-safe.
+#pragma once
+
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/tcp/result.h"
+
+namespace qprio::server {
+
+struct CycleRequest {
+  std::string cycle;
+  std::vector<tcp::TestResult> results;
+  std::string content_hash;  // tells a retry (same content) from a conflict (different content)
+};
+
+struct PrioritizeRequest {
+  std::vector<std::string> tests;  // distinct, in the order given (later duplicates dropped)
+  std::optional<std::string> cycle;
+  std::optional<double> time_budget;
+};
+
+enum class OrderFormat { json, text };
+
+struct PrioritizeQuery {
+  std::optional<std::string> cycle;
+  std::optional<double> time_budget;
+  std::optional<std::size_t> limit;
+  OrderFormat format = OrderFormat::json;
+};
+
+inline constexpr std::size_t kDefaultEvaluationLimit = 100;
+inline constexpr std::size_t kMaxEvaluationLimit = 10000;
+inline constexpr std::size_t kMaxPrioritizeTests = 1'000'000;
+
+// Throw ApiError 400 (invalid_json / invalid_request) naming the field.
+CycleRequest parse_cycle_request(const nlohmann::json& body);
+PrioritizeRequest parse_prioritize_request(const nlohmann::json& body);
+PrioritizeQuery parse_prioritize_query(const httplib::Params& params);
+std::size_t parse_evaluation_limit(const httplib::Params& params);
+
+// Hex digest over a canonical encoding of the cycle id and its results (order, names, verdicts,
+// durations, features). Not cryptographic: it guards against accidental reuse of a cycle id.
+std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results);
+
+}  // namespace qprio::server
