@@ -1,17 +1,172 @@
-// Interim registration so the CLI links while this command is being written.
-#include "client/command.h"
+// `qprio replay`: the prequential replay of a recorded CI history through the Prioritizer, with baselines.
+#include <unistd.h>
 
+#include <charconv>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
 #include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "client/command.h"
+#include "core/replay/dataset.h"
+#include "core/replay/replay.h"
+#include "core/replay/replay_json.h"
 
 namespace qprio::client {
 
+namespace {
+
+// Seeds travel through JSON, whose numbers are exact only up to 2^53.
+constexpr std::uint64_t kMaxSeed = (std::uint64_t{1} << 53) - 1;
+
+struct ReplayFlags {
+  std::string input;
+  std::string format = "auto";
+  std::string seed = "1";
+  bool json = false;
+  std::string per_cycle;
+};
+
+// Redraws one stderr line at most ~100 times per run so a long replay is not slowed by the terminal.
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled) {}
+  ~ProgressBar() { clear(); }
+  ProgressBar(const ProgressBar&) = delete;
+  ProgressBar& operator=(const ProgressBar&) = delete;
+
+  void update(std::size_t done, std::size_t total) {
+    if (!enabled_ || total == 0) return;
+    const std::size_t permille = done * 1000 / total;
+    if (drawn_ && permille / 10 == last_ / 10 && done != total) return;
+    last_ = permille;
+    drawn_ = true;
+    constexpr std::size_t width = 30;
+    const std::size_t filled = done * width / total;
+    std::string bar(filled, '=');
+    bar.resize(width, ' ');
+    std::fprintf(stderr, "\rqprio replay: [%s] %zu/%zu cycles", bar.c_str(), done, total);
+    std::fflush(stderr);
+  }
+
+  void clear() {
+    if (!drawn_) return;
+    std::fputs("\r\033[K", stderr);
+    std::fflush(stderr);
+    drawn_ = false;
+  }
+
+ private:
+  bool enabled_;
+  bool drawn_ = false;
+  std::size_t last_ = 0;
+};
+
+std::string metric_cell(const std::optional<double>& v) {
+  if (!v) return "     -";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%6.4f", *v);
+  return buf;
+}
+
+void print_table(const std::string& input, replay::Format format, std::uint64_t seed,
+                 const replay::ReplaySummary& s, double seconds) {
+  std::printf("qprio replay of %s (format %s, seed %llu)\n", input.c_str(), std::string(to_string(format)).c_str(),
+              static_cast<unsigned long long>(seed));
+  std::printf("  %zu cycles (%zu with failures), %zu distinct tests, %zu rows, %zu after merging retries\n",
+              s.cycles, s.cycles_with_failures, s.tests, s.rows, s.merged_rows);
+  std::printf("\n  %-20s %8s %8s %8s %8s\n", "ranker", "APFD", "APFDc", "NRPA", "NRPA6");
+  for (replay::Ranker r : replay::kRankers) {
+    const tcp::MetricMeans& m = s.of(r);
+    std::printf("  %-20s %8s %8s %8s %8s\n", std::string(to_string(r)).c_str(), metric_cell(m.apfd()).c_str(),
+                metric_cell(m.apfdc()).c_str(), metric_cell(m.nrpa()).c_str(), metric_cell(m.nrpa6()).c_str());
+  }
+  std::printf("\n  APFD/APFDc: mean over cycles with failures; NRPA: over all cycles; NRPA6: cycles with >= 6 tests\n");
+  std::printf("  time: %.3f s in all; train ms/cycle median %.3f, p99 %.3f; rank ms/cycle median %.3f, p99 %.3f\n",
+              seconds, s.train_ms_per_cycle.median, s.train_ms_per_cycle.p99, s.rank_ms_per_cycle.median,
+              s.rank_ms_per_cycle.p99);
+}
+
+std::uint64_t parse_seed(const std::string& text) {
+  std::uint64_t value = 0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (text.empty() || ec != std::errc{} || ptr != end || value > kMaxSeed)
+    throw UsageError("--seed must be an integer in 0..2^53-1, got '" + text + "'");
+  return value;
+}
+
+int run_replay(const ReplayFlags& flags) {
+  const auto started = std::chrono::steady_clock::now();
+  const std::uint64_t seed = parse_seed(flags.seed);
+  const std::optional<replay::Format> format = replay::parse_format(flags.format);
+  if (!format) throw UsageError("--format must be auto, tp_rl, retecs or csv");
+
+  replay::Dataset dataset;
+  try {
+    dataset = replay::read_dataset(flags.input, *format);
+  } catch (const replay::DatasetError& e) {
+    // One message, status 2, nothing on stdout: a malformed history yields no partial summary.
+    throw UsageError(flags.input + ": " + e.what());
+  }
+
+  std::ofstream per_cycle;
+  if (!flags.per_cycle.empty()) {
+    per_cycle.open(flags.per_cycle, std::ios::out | std::ios::trunc);
+    if (!per_cycle) throw UsageError("--per-cycle: cannot write " + flags.per_cycle);
+  }
+
+  replay::ReplayOptions options;
+  options.seed = seed;
+  ProgressBar progress(isatty(STDERR_FILENO) == 1);
+  const replay::ReplaySummary summary =
+      replay::replay(dataset, options, [&](const replay::CycleRecord& record, std::size_t total) {
+        if (per_cycle.is_open()) per_cycle << replay::cycle_to_json(record).dump() << '\n';
+        progress.update(record.index + 1, total);
+      });
+  progress.clear();
+  if (per_cycle.is_open()) {
+    per_cycle.close();
+    if (!per_cycle) throw std::runtime_error("--per-cycle: writing " + flags.per_cycle + " failed");
+  }
+
+  // `seconds` covers reading the file too: it is what a user waits for.
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  if (flags.json) {
+    nlohmann::json out = replay::summary_to_json(summary);
+    out["seconds"] = seconds;
+    out["format"] = std::string(to_string(dataset.format));
+    out["seed"] = seed;
+    std::cout << out.dump() << "\n";
+  } else {
+    print_table(flags.input, dataset.format, seed, summary, seconds);
+  }
+  std::cout.flush();
+  return 0;
+}
+
+}  // namespace
+
 Command add_replay_command(CLI::App& parent) {
+  auto flags = std::make_shared<ReplayFlags>();
   Command command;
-  command.app = parent.add_subcommand("replay", "(being built)");
-  command.run = [] {
-    std::cerr << "qprio: 'replay' is not built yet\n";
-    return 1;
-  };
+  command.app = parent.add_subcommand(
+      "replay", "Replay a recorded CI history prequentially and score the agent against baselines");
+  command.app->add_option("--input", flags->input, "CI history file (tp_rl, RETECS or qprio CSV)")
+      ->required()
+      ->type_name("FILE");
+  command.app->add_option("--format", flags->format, "input format: auto, tp_rl, retecs or csv (default auto)")
+      ->check(CLI::IsMember({"auto", "tp_rl", "retecs", "csv"}))
+      ->type_name("FORMAT");
+  command.app->add_option("--seed", flags->seed, "seed of the agent and the random baseline, 0..2^53-1 (default 1)")
+      ->type_name("K");
+  command.app->add_flag("--json", flags->json, "print exactly one JSON summary object instead of the table");
+  command.app->add_option("--per-cycle", flags->per_cycle, "also write one JSON line per cycle to this file")
+      ->type_name("OUT.jsonl");
+  command.run = [flags] { return run_replay(*flags); };
   return command;
 }
 

@@ -235,7 +235,8 @@ TEST(AnyFormat, ExplicitFormatMismatchIsABadHeader) {
 }
 
 TEST(AnyFormat, MissingFileIsAnErrorWithoutLine) {
-  expect_error([] { read_dataset(fixture("does_not_exist.csv"), Format::automatic); }, 0, "cannot open");
+  expect_error([] { read_dataset(fixture("does_not_exist.csv"), Format::automatic); }, 0, "no such file");
+  expect_error([] { read_dataset(testing::fixtures_dir(), Format::automatic); }, 0, "is a directory");
 }
 
 // The shared CI histories, checked against the counts in shared/data/tp_rl/README.md.

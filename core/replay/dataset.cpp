@@ -140,12 +140,14 @@ Dataset parse_dataset(std::string_view text, Format format) {
 
 Dataset read_dataset(const std::filesystem::path& path, Format format) {
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw DatasetError(0, path.string() + " is a directory, not a file");
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) throw DatasetError(0, "no such file");
+  if (std::filesystem::is_directory(status)) throw DatasetError(0, "is a directory, not a file");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw DatasetError(0, "cannot open " + path.string());
+  if (!in) throw DatasetError(0, "cannot open the file for reading");
   std::ostringstream contents;
   contents << in.rdbuf();  // also works for pipes, which cannot be sized up front
-  if (in.bad()) throw DatasetError(0, "cannot read " + path.string());
+  if (in.bad()) throw DatasetError(0, "reading the file failed");
   return parse_dataset(contents.view(), format);
 }
 

@@ -30,7 +30,8 @@ struct Dataset {
 // a cycle sits where its first row is, and later rows with the same key join it.
 Dataset parse_dataset(std::string_view text, Format format);
 
-// Reads and parses a file; an unreadable file is a DatasetError with line 0.
+// Reads and parses a file; a missing or unreadable file is a DatasetError with line 0
+// (its message does not repeat the path: callers prefix it).
 Dataset read_dataset(const std::filesystem::path& path, Format format);
 
 }  // namespace qprio::replay

@@ -50,7 +50,7 @@ std::optional<std::string> FieldSplitter::split(std::string_view line) {
         ++scan;
       }
       if (close == std::string_view::npos)
-        return "unterminated quoted field starting at column " + std::to_string(open + 1);
+        return "unterminated quoted field starting at character " + std::to_string(open + 1);
       std::string_view inner = line.substr(open + 1, close - open - 1);
       if (doubled) {
         std::string& store = unescaped_.emplace_back();
@@ -64,7 +64,7 @@ std::optional<std::string> FieldSplitter::split(std::string_view line) {
       pos = close + 1;
       if (pos == line.size()) return std::nullopt;
       if (line[pos] != delimiter_)
-        return "unexpected character after the closing quote at column " + std::to_string(pos + 1);
+        return "unexpected character after a closing quote at character " + std::to_string(pos + 1);
       ++pos;
       if (pos == line.size()) {
         fields_.emplace_back();

@@ -1,0 +1,70 @@
+// Replay: the prequential evaluation of the Prioritizer on a recorded CI history, with baselines.
+// Each cycle is ranked by what earlier cycles taught, scored, then learned. Not thread-safe per call
+// (it owns its Prioritizer); separate calls share nothing.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+
+#include "core/replay/dataset.h"
+#include "core/tcp/agent_config.h"
+#include "core/tcp/metrics.h"
+
+namespace qprio::replay {
+
+enum class Ranker : std::uint8_t { agent, optimal, random, last_failure_first, shortest_first };
+inline constexpr std::size_t kRankerCount = 5;
+inline constexpr std::array<Ranker, kRankerCount> kRankers = {Ranker::agent, Ranker::optimal, Ranker::random,
+                                                              Ranker::last_failure_first, Ranker::shortest_first};
+std::string_view to_string(Ranker r) noexcept;
+
+using RankerScores = std::array<tcp::CycleScores, kRankerCount>;  // indexed by Ranker
+
+struct CycleRecord {
+  std::size_t index = 0;     // 0-based position in the file's cycle order
+  std::string cycle;         // the file's cycle key
+  std::size_t rows = 0;      // raw rows, retries included
+  std::size_t merged = 0;    // distinct tests after merging retries, skipped ones included
+  std::size_t tests = 0;     // ranked tests (merged, not skipped)
+  std::size_t failures = 0;  // failing tests among the ranked ones
+  RankerScores scores;
+  double rank_ms = 0.0;   // Prioritizer::rank
+  double train_ms = 0.0;  // Prioritizer::learn (training plus the history update)
+};
+
+struct TimingSummary {
+  double median = 0.0;
+  double p99 = 0.0;
+};
+
+struct ReplaySummary {
+  std::size_t cycles = 0;
+  std::size_t cycles_with_failures = 0;  // cycles with at least one failing ranked test
+  std::size_t tests = 0;                 // distinct test names in the file
+  std::size_t rows = 0;
+  std::size_t merged_rows = 0;  // sum over cycles of the merged entries
+  double seconds = 0.0;         // wall time of the replay loop
+  TimingSummary train_ms_per_cycle;
+  TimingSummary rank_ms_per_cycle;
+  std::array<tcp::MetricMeans, kRankerCount> means;  // indexed by Ranker
+
+  const tcp::MetricMeans& of(Ranker r) const { return means[static_cast<std::size_t>(r)]; }
+};
+
+struct ReplayOptions {
+  // Seeds the agent (overrides agent.seed) and, through a derived stream, the random baseline.
+  std::uint64_t seed = 1;
+  tcp::AgentConfig agent{};
+};
+
+// Called after each cycle is scored and learned; `total` is the number of cycles.
+using CycleObserver = std::function<void(const CycleRecord& record, std::size_t total)>;
+
+// Runs the whole history. Throws tcp::ConfigError for an invalid agent configuration.
+ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const CycleObserver& observer = {});
+
+}  // namespace qprio::replay
