@@ -1,0 +1,229 @@
+// Durability and concurrency of a real qpriod: restart persistence (the same model answers), kill -9
+// in the middle of a stream of posts (every acknowledged cycle intact, no partial cycle), concurrent
+// readers and writers on several projects, and SIGTERM finishing a request in flight.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/rl/rng.h"
+#include "tests/support/daemon.h"
+
+using nlohmann::json;
+using qprio::testing::Daemon;
+
+namespace {
+
+using namespace std::chrono_literals;
+
+std::string numbered(const char* prefix, int i) { return std::string(prefix).append(std::to_string(i)); }
+
+// Cycle `c` of a deterministic suite of `n` tests; test k fails when (k * 7 + c) % 11 == 0.
+json cycle_body(const std::string& id, int c, int n) {
+  json results = json::array();
+  for (int k = 0; k < n; ++k) {
+    const bool failed = (k * 7 + c) % 11 == 0 || (k % 13 == 3 && c % 2 == 0);
+    results.push_back({{"test", numbered("t", k)}, {"verdict", failed ? "failed" : "passed"}, {"duration", 0.5 + k % 5}});
+  }
+  return {{"cycle", id}, {"results", std::move(results)}};
+}
+
+httplib::Result post(httplib::Client& cli, const std::string& path, const json& body) {
+  return cli.Post(path, body.dump(), "application/json");
+}
+
+json get_json(httplib::Client& cli, const std::string& path) {
+  auto res = cli.Get(path);
+  EXPECT_TRUE(res) << path;
+  if (!res) return json();
+  EXPECT_EQ(res->status, 200) << path << " " << res->body;
+  return json::parse(res->body);
+}
+
+}  // namespace
+
+TEST(DaemonDurability, RestartKeepsEveryCycleAndTheSameModelAnswers) {
+  Daemon daemon;
+  std::vector<std::string> answers;
+  {
+    auto cli = daemon.client();
+    for (int c = 0; c < 12; ++c) {
+      auto res = post(cli, "/api/v1/projects/keep/cycles", cycle_body(numbered("c", c), c, 40));
+      ASSERT_TRUE(res);
+      ASSERT_EQ(res->status, 201) << res->body;
+      answers.push_back(res->body);
+    }
+  }
+  json probe_tests = json::array();
+  for (int k = 0; k < 40; ++k) probe_tests.push_back(numbered("t", k));
+  probe_tests.push_back("never-seen");
+  auto cli = daemon.client();
+  const json before = json::parse(post(cli, "/api/v1/projects/keep/prioritize", {{"tests", probe_tests}})->body);
+  const json before_get = get_json(cli, "/api/v1/projects/keep/prioritize");
+  const json summary_before = get_json(cli, "/api/v1/projects/keep");
+
+  ASSERT_EQ(daemon.stop(), 0) << daemon.log();
+  daemon.restart();
+  auto after_cli = daemon.client();
+  const json after = json::parse(post(after_cli, "/api/v1/projects/keep/prioritize", {{"tests", probe_tests}})->body);
+  EXPECT_EQ(after, before);
+  EXPECT_EQ(get_json(after_cli, "/api/v1/projects/keep/prioritize"), before_get);
+  EXPECT_EQ(get_json(after_cli, "/api/v1/projects/keep"), summary_before);
+  // A retry after the restart still gets the original answer.
+  auto retry = post(after_cli, "/api/v1/projects/keep/cycles", cycle_body("c3", 3, 40));
+  ASSERT_TRUE(retry);
+  EXPECT_EQ(retry->status, 200);
+  EXPECT_EQ(json::parse(retry->body), json::parse(answers[3]));
+  // And training continues from the restored model.
+  auto next = post(after_cli, "/api/v1/projects/keep/cycles", cycle_body("c12", 12, 40));
+  ASSERT_TRUE(next);
+  EXPECT_EQ(next->status, 201);
+  EXPECT_EQ(json::parse(next->body)["model_version"], 13);
+}
+
+TEST(DaemonDurability, KillNineMidStreamLosesNoAcknowledgedCycle) {
+  Daemon daemon;
+  constexpr int kTests = 200;
+  std::mutex mutex;
+  std::vector<std::pair<int, std::string>> acknowledged;  // cycle number, 201 body
+  std::atomic<bool> stop{false};
+  std::atomic<int> acks{0};
+  std::thread writer([&] {
+    auto cli = daemon.client();
+    cli.set_keep_alive(true);
+    for (int c = 0; c < 1000 && !stop; ++c) {
+      auto res = post(cli, "/api/v1/projects/crash/cycles", cycle_body(numbered("c", c), c, kTests));
+      if (!res) break;  // the daemon died under us
+      if (res->status == 201) {
+        std::lock_guard lock(mutex);
+        acknowledged.emplace_back(c, res->body);
+        ++acks;
+      }
+    }
+  });
+  while (acks < 8) std::this_thread::sleep_for(2ms);
+  daemon.kill9();
+  stop = true;
+  writer.join();
+  ASSERT_GE(acknowledged.size(), 8u);
+
+  daemon.restart();
+  auto cli = daemon.client();
+  const json summary = get_json(cli, "/api/v1/projects/crash");
+  const auto acked = static_cast<int>(acknowledged.size());
+  // The request in flight at the kill may or may not have committed, but nothing beyond it.
+  EXPECT_GE(summary["cycles"].get<int>(), acked);
+  EXPECT_LE(summary["cycles"].get<int>(), acked + 1);
+  EXPECT_EQ(summary["model_version"], summary["cycles"]);
+  // Every cycle is whole: all its tests, its failures and an evaluation.
+  const json evaluation = get_json(cli, "/api/v1/projects/crash/evaluation?limit=10000");
+  ASSERT_EQ(evaluation["cycles"].size(), summary["cycles"].get<std::size_t>());
+  int failures = 0;
+  for (std::size_t i = 0; i < evaluation["cycles"].size(); ++i) {
+    const json& row = evaluation["cycles"][i];
+    EXPECT_EQ(row["cycle"], numbered("c", static_cast<int>(i)));
+    EXPECT_EQ(row["tests"], kTests);
+    failures += row["failures"].get<int>();
+  }
+  EXPECT_EQ(summary["failures"], failures);
+  // Each acknowledged cycle answers its retry with the original body.
+  for (const auto& [c, body] : acknowledged) {
+    auto retry = post(cli, "/api/v1/projects/crash/cycles", cycle_body(numbered("c", c), c, kTests));
+    ASSERT_TRUE(retry);
+    EXPECT_EQ(retry->status, 200) << "cycle " << c;
+    EXPECT_EQ(json::parse(retry->body), json::parse(body)) << "cycle " << c;
+  }
+  // The model answering now is the one the last committed cycle produced, and it keeps learning.
+  const int committed = summary["cycles"].get<int>();
+  auto next = post(cli, "/api/v1/projects/crash/cycles", cycle_body(numbered("c", committed), committed, kTests));
+  ASSERT_TRUE(next);
+  EXPECT_EQ(next->status, 201) << next->body;
+  EXPECT_EQ(json::parse(next->body)["model_version"], committed + 1);
+}
+
+TEST(DaemonDurability, ConcurrentReadersAndWritersOnSeveralProjects) {
+  Daemon daemon;
+  constexpr int kProjects = 4;
+  constexpr int kCyclesEach = 8;
+  constexpr int kTests = 60;
+  std::atomic<int> errors{0};
+  std::atomic<bool> writing{true};
+  std::vector<std::thread> threads;
+  for (int p = 0; p < kProjects; ++p) {
+    // Two writers per project race on the same cycle ids: each id must be written exactly once.
+    for (int w = 0; w < 2; ++w) {
+      threads.emplace_back([&, p] {
+        auto cli = daemon.client();
+        for (int c = 0; c < kCyclesEach; ++c) {
+          auto res = post(cli, numbered("/api/v1/projects/proj", p) + "/cycles", cycle_body(numbered("c", c), c + p, kTests));
+          if (!res || (res->status != 201 && res->status != 200)) ++errors;
+        }
+      });
+    }
+  }
+  for (int r = 0; r < 4; ++r) {
+    threads.emplace_back([&, r] {
+      auto cli = daemon.client();
+      qprio::rl::Rng rng(static_cast<std::uint64_t>(r) + 1);
+      json tests = json::array();
+      for (int k = 0; k < kTests; ++k) tests.push_back(numbered("t", k));
+      while (writing) {
+        const std::string project = numbered("proj", static_cast<int>(rng.below(kProjects)));
+        auto res = post(cli, "/api/v1/projects/" + project + "/prioritize", {{"tests", tests}});
+        if (!res || res->status != 200) {
+          ++errors;
+        } else {
+          const json answer = json::parse(res->body);
+          if (answer["order"].size() != static_cast<std::size_t>(kTests)) ++errors;
+        }
+        auto summary = cli.Get("/api/v1/projects/" + project);
+        if (!summary || (summary->status != 200 && summary->status != 404)) ++errors;
+      }
+    });
+  }
+  for (int i = 0; i < kProjects * 2; ++i) threads[i].join();
+  writing = false;
+  for (std::size_t i = kProjects * 2; i < threads.size(); ++i) threads[i].join();
+  EXPECT_EQ(errors, 0) << daemon.log();
+
+  auto cli = daemon.client();
+  for (int p = 0; p < kProjects; ++p) {
+    const json summary = get_json(cli, numbered("/api/v1/projects/proj", p));
+    EXPECT_EQ(summary["cycles"], kCyclesEach);
+    EXPECT_EQ(summary["model_version"], kCyclesEach);
+    EXPECT_EQ(summary["tests"], kTests);
+  }
+  // What is cached equals what was committed: a restart gives the same orders.
+  json tests = json::array();
+  for (int k = 0; k < kTests; ++k) tests.push_back(numbered("t", k));
+  std::vector<json> orders;
+  for (int p = 0; p < kProjects; ++p) {
+    orders.push_back(json::parse(post(cli, numbered("/api/v1/projects/proj", p) + "/prioritize", {{"tests", tests}})->body));
+  }
+  daemon.restart();
+  auto after = daemon.client();
+  for (int p = 0; p < kProjects; ++p) {
+    EXPECT_EQ(json::parse(post(after, numbered("/api/v1/projects/proj", p) + "/prioritize", {{"tests", tests}})->body),
+              orders[p]);
+  }
+}
+
+TEST(DaemonDurability, SigtermFinishesTheRequestInFlight) {
+  Daemon daemon;
+  std::atomic<int> status{0};
+  std::thread slow([&] {
+    auto cli = daemon.client();
+    // Long enough to be in flight when the signal arrives on this machine (about a second).
+    auto res = cli.Get("/api/v1/benchmarks/taxi?episodes=3000000&eval_episodes=1");
+    status = res ? res->status : -1;
+  });
+  std::this_thread::sleep_for(300ms);
+  const int code = daemon.stop(std::chrono::milliseconds(60000));
+  slow.join();
+  EXPECT_EQ(code, 0) << daemon.log();
+  EXPECT_EQ(status, 200) << daemon.log();
+}
