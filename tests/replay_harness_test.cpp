@@ -214,6 +214,49 @@ TEST(ReplayJson, CycleLineHasTheDocumentedSchema) {
   EXPECT_TRUE(cycle_to_json(r[2]).at("agent").at("apfd").is_null());
 }
 
+TEST(ReplaySummary, CycleOfOnlySkippedTestsIsCountedButNotScored) {
+  const Dataset d = parse_dataset(
+      "cycle,test,verdict,duration\nc1,a,failed,1\nc1,b,passed,2\nc2,a,skipped,0\nc2,b,skipped,0\n"
+      "c3,a,failed,1\nc3,b,passed,2\n",
+      Format::csv);
+  ReplaySummary s;
+  const auto r = replay_records(d, {}, &s);
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r[1].tests, 0u);
+  EXPECT_EQ(r[1].merged, 2u);
+  for (Ranker k : kRankers) EXPECT_FALSE(scores(r[1], k).nrpa.has_value());
+  EXPECT_EQ(s.cycles, 3u);
+  EXPECT_EQ(s.cycles_with_failures, 2u);
+  // a failed in c1 and only skipped in c2, so in c3 the history baselines still put it first.
+  EXPECT_DOUBLE_EQ(*scores(r[2], Ranker::last_failure_first).apfd, 0.75);
+}
+
+// Protocol check against the reference figures of issue 3 (measured by an independent implementation with
+// the same protocol: history features only, retries merged). They exercise the readers, merging, the
+// metrics and the baselines on real histories; the agent's own figures are not asserted here.
+TEST(ReplayReference, IofrolBaselinesMatchTheIndependentImplementation) {
+  ReplaySummary s;
+  replay_records(read_dataset(testing::shared_file("data/tp_rl/iofrol.csv"), Format::automatic), {}, &s);
+  EXPECT_EQ(s.cycles, 320u);
+  EXPECT_EQ(s.cycles_with_failures, 271u);
+  EXPECT_NEAR(*s.of(Ranker::optimal).apfd(), 0.7210, 5e-5);
+  EXPECT_NEAR(*s.of(Ranker::last_failure_first).apfd(), 0.5975, 5e-5);
+  EXPECT_NEAR(*s.of(Ranker::random).apfd(), 0.50, 0.03);
+}
+
+TEST(ReplayReference, CommonsBaselinesMatchTheIndependentImplementation) {
+  for (const char* file : {"Commons_codec.csv", "Commons_compress.csv", "Commons_imaging.csv", "Commons_io.csv"}) {
+    ReplaySummary s;
+    replay_records(read_dataset(testing::shared_file(std::filesystem::path("data/tp_rl") / file), Format::tp_rl), {},
+                   &s);
+    EXPECT_GE(*s.of(Ranker::random).nrpa(), 0.815) << file;
+    EXPECT_LE(*s.of(Ranker::random).nrpa(), 0.895) << file;
+    EXPECT_GE(*s.of(Ranker::last_failure_first).nrpa(), 0.975) << file;
+    EXPECT_LE(*s.of(Ranker::last_failure_first).nrpa(), 0.995) << file;
+    EXPECT_DOUBLE_EQ(*s.of(Ranker::optimal).nrpa(), 1.0) << file;
+  }
+}
+
 TEST(Percentile, InterpolatesBetweenClosestRanks) {
   EXPECT_EQ(percentile({}, 0.5), 0.0);
   EXPECT_EQ(percentile({4.0}, 0.99), 4.0);
