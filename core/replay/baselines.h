@@ -1,6 +1,5 @@
-// Baselines: the reference orders a replay scores beside the agent (optimal, random, last failure
-// first, shortest first). Pure functions of their arguments (the Rng is advanced); thread-safe for
-// distinct arguments. Every order is a permutation of 0..n-1.
+// Baselines: the reference orders (optimal, random, last failure first, shortest first), each a permutation.
+// Pure functions of their arguments (random_order advances its Rng); thread-safe for distinct arguments.
 #pragma once
 
 #include <cstddef>

@@ -1,6 +1,5 @@
-// Replay: the prequential evaluation of the Prioritizer on a recorded CI history, with baselines.
-// Each cycle is ranked by what earlier cycles taught, scored, then learned. Not thread-safe per call
-// (it owns its Prioritizer); separate calls share nothing.
+// Replay: the prequential evaluation (rank, score, then learn each cycle) of the Prioritizer, with baselines.
+// Each call owns its Prioritizer and shares nothing: concurrent calls are safe; the observer runs on the caller's thread.
 #pragma once
 
 #include <array>
