@@ -228,7 +228,11 @@ class DaemonService final : public Service {
   }
 
   void post_cycle(const std::string& project, std::string_view body, httplib::Response& res) {
+    using Clock = std::chrono::steady_clock;
+    auto ms_since = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
+    const auto t_parse = Clock::now();
     const CycleRequest request = parse_cycle_request(parse_json_body(body));
+    const double parse_ms = ms_since(t_parse);
     auto lock = cache_.lock_for_write(project);
     if (auto stored = store_.find_cycle(project, request.cycle)) {
       return answer_existing(*stored, request.content_hash, res);
@@ -248,7 +252,9 @@ class DaemonService final : public Service {
     cycle.project = project;
     cycle.cycle_id = request.cycle;
     cycle.content_hash = request.content_hash;
+    const auto t_eval = Clock::now();
     cycle.evaluation = evaluate(project, request.cycle, base->prioritizer, merged);
+    const double evaluate_ms = ms_since(t_eval);
 
     auto next = std::make_shared<ModelSnapshot>(*base);  // learn on a copy: readers keep the committed one
     const auto started = std::chrono::steady_clock::now();
@@ -286,7 +292,9 @@ class DaemonService final : public Service {
     cycle.model.cycles_seen = next->prioritizer.cycles_seen();
     cycle.base_model_version = base->version;
 
+    const auto t_commit = Clock::now();
     const store::CommitOutcome outcome = store_.commit_cycle(cycle);
+    const double commit_ms = ms_since(t_commit);
     if (!outcome.committed) return answer_existing(outcome.cycle, request.content_hash, res);
     lock.publish(std::move(next));
     metrics_.record_cycle(train_seconds);
@@ -296,7 +304,10 @@ class DaemonService final : public Service {
                {"tests", tests},
                {"failures", failures},
                {"pairs", report.pairs_trained},
-               {"train_ms", report.train_ms}});
+               {"parse_ms", parse_ms},
+               {"evaluate_ms", evaluate_ms},
+               {"train_ms", train_seconds * 1e3},
+               {"commit_ms", commit_ms}});
     send_json(res, 201, cycle_answer(outcome.cycle));
   }
 

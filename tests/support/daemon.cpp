@@ -155,6 +155,8 @@ void Daemon::start(int port) {
 httplib::Client Daemon::client(const std::string& token) const {
   httplib::Client c("127.0.0.1", port_);
   c.set_connection_timeout(5s);
+  // Headers and body go out in separate writes: without this, Nagle waits for the delayed ACK.
+  c.set_tcp_nodelay(true);
   c.set_read_timeout(30s);
   c.set_write_timeout(30s);
   if (!token.empty()) c.set_bearer_token_auth(token.c_str());

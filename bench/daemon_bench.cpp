@@ -1,0 +1,164 @@
+// qpriod latency figures over real HTTP on loopback, with the daemon running in this process on a temp
+// database (synchronous=FULL, as shipped): POST of a 1,000-test cycle (parse, validate, evaluate,
+// train, commit), prioritize of 1,000 and 10,000 tests. Each benchmark reports p50/p90/p99 in ms as
+// counters. Throughput and memory under load: bench/daemon_load.sh (wrk).
+#include <benchmark/benchmark.h>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+#include <stdlib.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/rl/rng.h"
+#include "server/config.h"
+#include "server/daemon_service.h"
+#include "server/http_app.h"
+#include "server/logging.h"
+#include "server/metrics.h"
+
+namespace {
+
+using nlohmann::json;
+using namespace qprio::server;
+
+// One daemon for the whole run, in a temporary directory removed at exit.
+class InProcessDaemon {
+ public:
+  InProcessDaemon() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "qpriod-bench-XXXXXX").string();
+    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+    dir_ = pattern;
+    config_.host = "127.0.0.1";
+    config_.port = 0;
+    config_.db_path = (dir_ / "bench.db").string();
+    config_.log_level = "warn";
+    configure_logging("text", "warn");
+    service_ = open_daemon_service(config_, metrics_);
+    app_ = std::make_unique<HttpApp>(config_, *service_, metrics_);
+    port_ = app_->bind();
+    thread_ = std::thread([this] { app_->serve(); });
+    while (!app_->serving()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ~InProcessDaemon() {
+    app_->stop();
+    thread_.join();
+    app_.reset();
+    service_.reset();
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  int port() const { return port_; }
+
+ private:
+  std::filesystem::path dir_;
+  Config config_;
+  Metrics metrics_;
+  std::unique_ptr<Service> service_;
+  std::unique_ptr<HttpApp> app_;
+  std::thread thread_;
+  int port_ = 0;
+};
+
+InProcessDaemon& daemon() {
+  static InProcessDaemon instance;
+  return instance;
+}
+
+httplib::Client client() {
+  httplib::Client cli("127.0.0.1", daemon().port());
+  cli.set_keep_alive(true);
+  // Without it Nagle holds the body back until the server's delayed ACK: +40 ms per request.
+  cli.set_tcp_nodelay(true);
+  cli.set_read_timeout(std::chrono::seconds(60));
+  return cli;
+}
+
+std::string test_name(int k) { return std::string("org.example.module").append(std::to_string(k % 37)).append(".Test").append(std::to_string(k)); }
+
+// A cycle of n tests where about 2% fail, concentrated on a fragile subset, with stable durations.
+json cycle(const std::string& id, int n, qprio::rl::Rng& rng) {
+  json results = json::array();
+  for (int k = 0; k < n; ++k) {
+    const bool fragile = k % 50 == 3;
+    const bool failed = fragile ? rng.uniform() < 0.5 : rng.uniform() < 0.005;
+    results.push_back({{"test", test_name(k)},
+                       {"verdict", failed ? "failed" : "passed"},
+                       {"duration", 0.05 + static_cast<double>(k % 97) / 10.0}});
+  }
+  return {{"cycle", id}, {"results", std::move(results)}};
+}
+
+void report_percentiles(benchmark::State& state, std::vector<double>& ms) {
+  if (ms.empty()) return;
+  std::sort(ms.begin(), ms.end());
+  auto at = [&](double q) { return ms[std::min(ms.size() - 1, static_cast<std::size_t>(q * static_cast<double>(ms.size())))]; };
+  state.counters["p50_ms"] = at(0.50);
+  state.counters["p90_ms"] = at(0.90);
+  state.counters["p99_ms"] = at(0.99);
+}
+
+void seed_project(const std::string& project, int n, int cycles) {
+  auto cli = client();
+  qprio::rl::Rng rng(7);
+  for (int c = 0; c < cycles; ++c) {
+    auto res = cli.Post("/api/v1/projects/" + project + "/cycles", cycle(std::string("seed").append(std::to_string(c)), n, rng).dump(),
+                        "application/json");
+    if (!res || (res->status != 201 && res->status != 200)) throw std::runtime_error("seeding failed");
+  }
+}
+
+void BM_PostCycle(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const std::string project = std::string("post").append(std::to_string(n));
+  auto cli = client();
+  qprio::rl::Rng rng(11);
+  std::vector<double> ms;
+  int c = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const std::string body = cycle(std::string("c").append(std::to_string(c++)), n, rng).dump();
+    state.ResumeTiming();
+    const auto start = std::chrono::steady_clock::now();
+    auto res = cli.Post("/api/v1/projects/" + project + "/cycles", body, "application/json");
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    if (!res || res->status != 201) {
+      state.SkipWithError("POST cycles failed");
+      break;
+    }
+  }
+  report_percentiles(state, ms);
+}
+BENCHMARK(BM_PostCycle)->Arg(1000)->Iterations(200)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_Prioritize(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const std::string project = std::string("prio").append(std::to_string(n));
+  seed_project(project, n, 10);
+  json tests = json::array();
+  for (int k = 0; k < n; ++k) tests.push_back(test_name(k));
+  const std::string body = json{{"tests", tests}}.dump();
+  auto cli = client();
+  std::vector<double> ms;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    auto res = cli.Post("/api/v1/projects/" + project + "/prioritize", body, "application/json");
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    if (!res || res->status != 200) {
+      state.SkipWithError("prioritize failed");
+      break;
+    }
+  }
+  report_percentiles(state, ms);
+}
+BENCHMARK(BM_Prioritize)->Arg(1000)->Arg(10000)->Iterations(100)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
