@@ -3,6 +3,8 @@
 -- Applied by server/store/migrate.cpp inside one transaction that also sets PRAGMA user_version.
 -- Every child row cascades from its project so DELETE FROM projects removes a project entirely.
 -- Times are Unix milliseconds (UTC) written by the store.
+-- Enumerations are checked with OR chains, not IN (...): SQLite builds an ephemeral table for an IN
+-- list on every row written, which dominated the cost of committing a cycle.
 
 -- 'qpri' in ASCII: lets the store recognise a database that belongs to another application.
 PRAGMA application_id = 1903194729;
@@ -18,12 +20,13 @@ CREATE TABLE tests (
   project_id     INTEGER NOT NULL REFERENCES projects(id) ON DELETE CASCADE,
   name           TEXT    NOT NULL,
   first_seen_seq INTEGER NOT NULL,
-  -- Sequence number of the latest cycle with a result for this test: answers "tests of the recent
-  -- cycles" through an index instead of scanning results.
+  -- Sequence number of the latest cycle with a result for this test: "tests of the recent cycles"
+  -- is a scan of the project's tests instead of its results. Deliberately not indexed: the index
+  -- would be rewritten for every test of every cycle, and cost more per commit than the scan costs
+  -- per prioritize.
   last_seen_seq  INTEGER NOT NULL,
   UNIQUE (project_id, name)
 );
-CREATE INDEX tests_recent ON tests (project_id, last_seen_seq);
 
 CREATE TABLE cycles (
   id            INTEGER PRIMARY KEY,
@@ -42,9 +45,10 @@ CREATE TABLE cycles (
 CREATE TABLE results (
   cycle_id  INTEGER NOT NULL REFERENCES cycles(id) ON DELETE CASCADE,
   test_id   INTEGER NOT NULL REFERENCES tests(id) ON DELETE CASCADE,
-  verdict   TEXT    NOT NULL CHECK (verdict IN ('passed', 'failed', 'error', 'skipped')),
+  verdict   TEXT    NOT NULL
+            CHECK (verdict = 'passed' OR verdict = 'failed' OR verdict = 'error' OR verdict = 'skipped'),
   duration  REAL    NOT NULL CHECK (duration >= 0),
-  flaky     INTEGER NOT NULL CHECK (flaky IN (0, 1)),
+  flaky     INTEGER NOT NULL CHECK (flaky = 0 OR flaky = 1),
   runs      INTEGER NOT NULL CHECK (runs >= 1),
   PRIMARY KEY (cycle_id, test_id)
 ) WITHOUT ROWID;
@@ -55,7 +59,8 @@ CREATE TABLE test_features (
   test_id           INTEGER PRIMARY KEY REFERENCES tests(id) ON DELETE CASCADE,
   history           BLOB    NOT NULL,     -- serialized qprio::tcp::TestHistory
   runs              INTEGER NOT NULL CHECK (runs >= 0),
-  last_verdict      TEXT    CHECK (last_verdict IN ('passed', 'failed', 'error', 'skipped')),
+  last_verdict      TEXT    CHECK (last_verdict IS NULL OR last_verdict = 'passed' OR last_verdict = 'failed' OR
+                                   last_verdict = 'error' OR last_verdict = 'skipped'),
   last_seen_seq     INTEGER NOT NULL,
   expected_duration REAL    NOT NULL CHECK (expected_duration >= 0),
   updated_at        INTEGER NOT NULL
@@ -85,5 +90,5 @@ CREATE TABLE evaluations (
   apfd      REAL CHECK (apfd  IS NULL OR apfd  BETWEEN -1e-9 AND 1.000000001),
   apfdc     REAL CHECK (apfdc IS NULL OR apfdc BETWEEN -1e-9 AND 1.000000001),
   nrpa      REAL CHECK (nrpa  IS NULL OR nrpa  BETWEEN -1e-9 AND 1.000000001),
-  source    TEXT NOT NULL CHECK (source IN ('served', 'model'))
+  source    TEXT NOT NULL CHECK (source = 'served' OR source = 'model')
 );

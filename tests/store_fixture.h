@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "server/store/records.h"
 
@@ -35,7 +36,13 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-inline std::string test_name(std::size_t i) { return "suite.Test" + std::to_string(i); }
+// Names are built by appending: "literal" + std::to_string(...) trips GCC 12's false -Wrestrict.
+inline std::string numbered(std::string_view prefix, std::uint64_t i) {
+  std::string name(prefix);
+  name.append(std::to_string(i));
+  return name;
+}
+inline std::string test_name(std::size_t i) { return numbered("suite.Test", i); }
 
 // A cycle of `n` tests where every `fail_every`-th test fails (0: none), its features and model
 // carrying recognisable bytes so round trips can be checked exactly.

@@ -131,4 +131,6 @@ std::int64_t Connection::pragma_int(std::string_view name) {
 
 std::int64_t Connection::changes() const noexcept { return sqlite3_changes64(db_); }
 
+std::int64_t Connection::last_insert_rowid() const noexcept { return sqlite3_last_insert_rowid(db_); }
+
 }  // namespace qprio::store

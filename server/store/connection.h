@@ -51,6 +51,7 @@ class Connection {
   // Integer result of a PRAGMA such as "user_version".
   std::int64_t pragma_int(std::string_view name);
   std::int64_t changes() const noexcept;
+  std::int64_t last_insert_rowid() const noexcept;
 
   sqlite3* handle() const noexcept { return db_; }
   const std::filesystem::path& path() const noexcept { return path_; }

@@ -31,7 +31,8 @@ class Statement {
 
   // True when a row is available, false when the statement has finished. Throws StoreError.
   bool step();
-  // Steps a statement that returns no rows (or whose rows are not wanted) to completion.
+  // Steps a statement that returns no rows (or whose rows are not wanted) to completion. On a
+  // statement that already finished, SQLite starts it again: call it on a fresh or reset one.
   void run();
   // Ready to run again with fresh bindings; never throws (an earlier step already reported errors).
   void reset() noexcept;

@@ -116,7 +116,7 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
   {
     auto s = writer_.cached(
         "INSERT INTO cycles (project_id, client_id, seq, content_hash, tests, failures, model_version, created_at)"
-        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8) RETURNING id");
+        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
     s->bind_int(1, project_id)
         .bind_text(2, cycle.cycle_id)
         .bind_int(3, seq)
@@ -125,24 +125,39 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
         .bind_int(6, cycle.failures)
         .bind_int(7, static_cast<std::int64_t>(cycle.model.version))
         .bind_int(8, now);
-    s->step();
-    cycle_row = s->column_int(0);
+    s->run();
+    cycle_row = writer_.last_insert_rowid();
   }
 
-  // Test ids of this cycle, so feature upserts need no second lookup.
+  // Test ids of this cycle, so feature upserts need no second lookup. Plain SELECT / UPDATE /
+  // INSERT instead of an UPSERT ... RETURNING: SQLite buffers RETURNING rows in an ephemeral table
+  // per execution, which made that form about ten times slower per row.
   std::unordered_map<std::string_view, std::int64_t> test_ids;
-  test_ids.reserve(cycle.results.size());
+  test_ids.reserve(cycle.results.size() + cycle.features.size());
+  auto find_test = writer_.cached("SELECT id FROM tests WHERE project_id = ?1 AND name = ?2");
+  auto add_test = writer_.cached(
+      "INSERT INTO tests (project_id, name, first_seen_seq, last_seen_seq) VALUES (?1, ?2, ?3, ?4)");
+  // `seen_seq` 0 keeps an existing test's last_seen_seq (a feature without a result this cycle).
+  const auto test_id_of = [&](std::string_view name, std::int64_t seen_seq) -> std::int64_t {
+    find_test->bind_int(1, project_id).bind_text(2, name);
+    const bool exists = find_test->step();
+    const std::int64_t existing = exists ? find_test->column_int(0) : 0;
+    find_test->reset();
+    if (exists) return existing;
+    add_test->bind_int(1, project_id).bind_text(2, name).bind_int(3, seq).bind_int(4, seen_seq);
+    add_test->run();
+    add_test->reset();
+    return writer_.last_insert_rowid();
+  };
   {
-    auto upsert_test = writer_.cached(
-        "INSERT INTO tests (project_id, name, first_seen_seq, last_seen_seq) VALUES (?1, ?2, ?3, ?3)"
-        " ON CONFLICT (project_id, name) DO UPDATE SET last_seen_seq = excluded.last_seen_seq RETURNING id");
+    auto mark_seen = writer_.cached("UPDATE tests SET last_seen_seq = ?2 WHERE id = ?1");
     auto insert_result = writer_.cached(
         "INSERT INTO results (cycle_id, test_id, verdict, duration, flaky, runs) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
     for (const auto& r : cycle.results) {
-      upsert_test->bind_int(1, project_id).bind_text(2, r.test).bind_int(3, seq);
-      upsert_test->step();
-      const std::int64_t test_id = upsert_test->column_int(0);
-      upsert_test->reset();
+      const std::int64_t test_id = test_id_of(r.test, seq);
+      mark_seen->bind_int(1, test_id).bind_int(2, seq);
+      mark_seen->run();
+      mark_seen->reset();
       test_ids.emplace(r.test, test_id);
 
       insert_result->bind_int(1, cycle_row)
@@ -157,11 +172,6 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
   }
 
   {
-    // A feature for a test without a result in this cycle creates the test but does not make it
-    // "seen" in this cycle (the no-op update only exists to make RETURNING yield the id).
-    auto find_or_add_test = writer_.cached(
-        "INSERT INTO tests (project_id, name, first_seen_seq, last_seen_seq) VALUES (?1, ?2, ?3, ?3)"
-        " ON CONFLICT (project_id, name) DO UPDATE SET last_seen_seq = last_seen_seq RETURNING id");
     auto upsert_feature = writer_.cached(
         "INSERT INTO test_features (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at)"
         " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)"
@@ -169,15 +179,10 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
         "   last_verdict = excluded.last_verdict, last_seen_seq = excluded.last_seen_seq,"
         "   expected_duration = excluded.expected_duration, updated_at = excluded.updated_at");
     for (const auto& f : cycle.features) {
-      std::int64_t test_id = 0;
-      if (auto it = test_ids.find(f.test); it != test_ids.end()) {
-        test_id = it->second;
-      } else {
-        find_or_add_test->bind_int(1, project_id).bind_text(2, f.test).bind_int(3, seq);
-        find_or_add_test->step();
-        test_id = find_or_add_test->column_int(0);
-        find_or_add_test->reset();
-      }
+      const auto it = test_ids.find(f.test);
+      // A feature for a test without a result in this cycle creates the test without making it
+      // "seen" in this cycle.
+      const std::int64_t test_id = it != test_ids.end() ? it->second : test_id_of(f.test, 0);
       upsert_feature->bind_int(1, test_id)
           .bind_blob(2, f.history)
           .bind_int(3, static_cast<std::int64_t>(f.runs))
