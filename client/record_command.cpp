@@ -1,17 +1,106 @@
-// Interim registration so the CLI links while this command is being written.
-#include "client/command.h"
-
+// `qprio record`: JUnit reports in, one cycle posted to qpriod, one summary line out.
+#include <filesystem>
 #include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "client/api_client.h"
+#include "client/command.h"
+#include "client/cycle_upload.h"
+#include "client/junit_report.h"
+#include "client/test_id.h"
 
 namespace qprio::client {
 
+namespace {
+
+struct RecordOptions {
+  std::string server;
+  std::string project;
+  std::string cycle;
+  std::string token;
+  std::string id_format = "canonical";
+  double timeout = 5.0;
+  bool strict = false;
+  std::vector<std::string> reports;
+};
+
+// Without --strict a problem is a warning and the job goes on (exit 0); with it, exit 1.
+int problem(const RecordOptions& options, const std::string& message) {
+  std::cerr << "qprio: " << (options.strict ? "error: " : "warning: ") << message
+            << (options.strict ? "" : " (record skipped; exit 0 so the CI job goes on)") << "\n";
+  return options.strict ? 1 : 0;
+}
+
+int run_record(const RecordOptions& options) {
+  const std::optional<IdFormat> format = parse_id_format(options.id_format);
+  if (!format) throw UsageError("--id-format must be canonical, pytest, gtest or ctest, not '" + options.id_format + "'");
+  if (!(options.timeout > 0)) throw UsageError("--timeout must be a positive number of seconds");
+  if (options.server.empty()) return problem(options, "no server given (--server or QPRIO_SERVER)");
+  if (options.project.empty()) return problem(options, "no project given (--project or QPRIO_PROJECT)");
+  if (options.cycle.empty()) return problem(options, "no cycle id given (--cycle)");
+
+  std::vector<JunitReport> reports;
+  bool any_report_problem = false;
+  for (const std::string& argument : options.reports) {
+    std::vector<std::filesystem::path> files;
+    try {
+      files = expand_report_argument(argument);
+    } catch (const ReportError& e) {
+      any_report_problem = true;
+      std::cerr << "qprio: " << (options.strict ? "error: " : "warning: ") << e.what() << "\n";
+      continue;
+    }
+    for (const std::filesystem::path& file : files) {
+      try {
+        reports.push_back(parse_junit_file(file));
+      } catch (const ReportError& e) {
+        any_report_problem = true;
+        std::cerr << "qprio: " << (options.strict ? "error: " : "warning: ") << e.what() << "\n";
+      }
+    }
+  }
+  if (any_report_problem && options.strict) return 1;
+  const CycleUpload upload = build_cycle_upload(options.cycle, reports, *format, file_exists_under("."));
+  if (upload.results == 0) return problem(options, "no test results found in the given reports");
+
+  ApiAnswer answer;
+  try {
+    ApiClient api(ServerConfig{options.server, options.token, options.timeout});
+    answer = api.post_cycle(options.project, upload.body);
+  } catch (const ApiError& e) {
+    return problem(options, e.what());
+  } catch (const std::invalid_argument& e) {
+    return problem(options, e.what());
+  }
+  std::cout << "qprio: recorded " << upload.results << " results (" << upload.failures << " failures, "
+            << upload.skipped << " skipped, " << upload.flaky << " flaky) for cycle " << options.cycle
+            << " of project " << options.project;
+  if (answer.body.is_object() && answer.body.contains("model_version"))
+    std::cout << ", model version " << answer.body["model_version"].dump();
+  if (answer.status == 200) std::cout << " (already recorded, unchanged)";
+  std::cout << "\n";
+  return 0;
+}
+
+}  // namespace
+
 Command add_record_command(CLI::App& parent) {
+  auto options = std::make_shared<RecordOptions>();
   Command command;
-  command.app = parent.add_subcommand("record", "(being built)");
-  command.run = [] {
-    std::cerr << "qprio: 'record' is not built yet\n";
-    return 1;
-  };
+  CLI::App* app = parent.add_subcommand("record", "Post a finished cycle's JUnit XML results to qpriod");
+  app->add_option("--server", options->server, "qpriod URL, e.g. http://qprio.internal:8080")->envname("QPRIO_SERVER");
+  app->add_option("--project", options->project, "Project name")->envname("QPRIO_PROJECT");
+  app->add_option("--cycle", options->cycle, "This CI run's id (pipeline id, commit sha, ...)");
+  app->add_option("--token", options->token, "API token")->envname("QPRIO_TOKEN");
+  app->add_option("--id-format", options->id_format, "Test ids: canonical, pytest, gtest or ctest")
+      ->capture_default_str();
+  app->add_option("--timeout", options->timeout, "Seconds to wait for the server")->capture_default_str();
+  app->add_flag("--strict", options->strict, "Fail (exit 1) instead of warning when anything goes wrong");
+  app->add_option("REPORT", options->reports, "JUnit XML files, directories or globs")->required();
+  command.app = app;
+  command.run = [options] { return run_record(*options); };
   return command;
 }
 

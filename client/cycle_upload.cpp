@@ -1,0 +1,63 @@
+#include "client/cycle_upload.h"
+
+#include <unordered_map>
+
+namespace qprio::client {
+
+namespace {
+
+// The API's verdict words (issue 4); spelled here so the client does not depend on core's sources.
+const char* verdict_word(tcp::Verdict verdict) {
+  switch (verdict) {
+    case tcp::Verdict::passed: return "passed";
+    case tcp::Verdict::failed: return "failed";
+    case tcp::Verdict::error: return "error";
+    case tcp::Verdict::skipped: return "skipped";
+  }
+  return "passed";
+}
+
+nlohmann::json run(const std::string& test, tcp::Verdict verdict, double duration) {
+  return {{"test", test}, {"verdict", verdict_word(verdict)}, {"duration", duration}};
+}
+
+}  // namespace
+
+CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitReport> reports, IdFormat format,
+                               const FileExists& exists) {
+  CycleUpload upload;
+  nlohmann::json results = nlohmann::json::array();
+  struct Seen {
+    bool failed = false;
+    bool passed = false;
+  };
+  std::unordered_map<std::string, Seen> seen;
+  for (const JunitReport& report : reports) {
+    for (const JunitCase& c : report.cases) {
+      const std::string id = make_test_id(format, c.identity, exists);
+      ++upload.results;
+      Seen& s = seen[id];
+      if (tcp::is_failure(c.verdict)) {
+        ++upload.failures;
+        s.failed = true;
+      } else if (c.verdict == tcp::Verdict::skipped) {
+        ++upload.skipped;
+      } else {
+        s.passed = true;
+      }
+      for (const double d : c.flaky_failed_runs) {
+        results.push_back(run(id, tcp::Verdict::failed, d));
+        s.failed = true;
+      }
+      results.push_back(run(id, c.verdict, c.duration));
+      for (const double d : c.rerun_failed_runs) results.push_back(run(id, c.verdict, d));
+    }
+  }
+  for (const auto& [id, s] : seen)
+    if (s.failed && s.passed) ++upload.flaky;
+  upload.runs_sent = results.size();
+  upload.body = {{"cycle", cycle}, {"results", std::move(results)}};
+  return upload;
+}
+
+}  // namespace qprio::client

@@ -1,0 +1,48 @@
+// JUnit XML reports: the test cases that pytest, GoogleTest, ctest, Maven Surefire, jest-junit and
+// go-junit-report write, read safely (no DTD, no entities) into plain values. Stateless; thread-safe.
+#pragma once
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "client/test_id.h"
+#include "core/tcp/result.h"
+
+namespace qprio::client {
+
+// A report that cannot be used; the message always names the file.
+class ReportError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct JunitCase {
+  CaseIdentity identity;
+  tcp::Verdict verdict = tcp::Verdict::passed;
+  double duration = 0.0;  // seconds of the final run; 0 when absent or unparsable
+  // Maven Surefire reruns. flaky: failed `flaky_failed_runs` times, then passed (flakyFailure/Error);
+  // rerun_failed_runs: extra failing reruns of a failed test (rerunFailure/Error).
+  bool flaky = false;
+  std::vector<double> flaky_failed_runs;  // durations of the failed attempts before the pass
+  std::vector<double> rerun_failed_runs;  // durations of the failing reruns
+};
+
+struct JunitReport {
+  std::string source;  // the file name (or label) used in messages
+  std::vector<JunitCase> cases;
+};
+
+// Throws ReportError naming `source` for malformed XML, a DOCTYPE, or a root that is neither
+// <testsuites> nor <testsuite>.
+JunitReport parse_junit_text(std::string_view xml, const std::string& source);
+JunitReport parse_junit_file(const std::filesystem::path& path);
+
+// REPORT arguments: a file, a directory (every *.xml below it, recursively), or a glob
+// (*, ?, [...], and ** for any number of directories). Sorted, without duplicates.
+// Throws ReportError naming the argument when it matches nothing.
+std::vector<std::filesystem::path> expand_report_argument(const std::string& argument);
+
+}  // namespace qprio::client
