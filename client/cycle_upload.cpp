@@ -6,19 +6,8 @@ namespace qprio::client {
 
 namespace {
 
-// The API's verdict words (issue 4); spelled here so the client does not depend on core's sources.
-const char* verdict_word(tcp::Verdict verdict) {
-  switch (verdict) {
-    case tcp::Verdict::passed: return "passed";
-    case tcp::Verdict::failed: return "failed";
-    case tcp::Verdict::error: return "error";
-    case tcp::Verdict::skipped: return "skipped";
-  }
-  return "passed";
-}
-
 nlohmann::json run(const std::string& test, tcp::Verdict verdict, double duration) {
-  return {{"test", test}, {"verdict", verdict_word(verdict)}, {"duration", duration}};
+  return {{"test", test}, {"verdict", std::string(tcp::to_string(verdict))}, {"duration", duration}};
 }
 
 }  // namespace

@@ -1,0 +1,286 @@
+// The qprio CLI as CI runs it, when qpriod is down, slow, failing or answering nonsense: prioritize
+// prints the given order and exits 0, record warns and exits 0, and --strict turns both into failures.
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tests/support/cli_run.h"
+#include "tests/support/paths.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using qprio::testing::CliRun;
+
+class TempDir {
+ public:
+  TempDir() {
+    path_ = fs::temp_directory_path() / ("qprio-cli-" + std::to_string(::getpid()) + "-" + std::to_string(counter_++));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  static inline int counter_ = 0;
+  fs::path path_;
+};
+
+CliRun qprio(const std::vector<std::string>& args, const std::string& stdin_text = {},
+             const std::vector<std::string>& env = {}) {
+  return qprio::testing::run_qprio(args, stdin_text, env);
+}
+
+// A loopback port with nobody listening: bound, then closed.
+int closed_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = 0;
+  ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+  socklen_t len = sizeof addr;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  ::close(fd);
+  return ntohs(addr.sin_port);
+}
+
+// A stand-in server for failure injection (qpriod itself never misbehaves on purpose).
+class MisbehavingServer {
+ public:
+  explicit MisbehavingServer(std::function<void(const httplib::Request&, httplib::Response&)> handler) {
+    server_.Post(".*", handler);
+    server_.Get(".*", handler);
+    port_ = server_.bind_to_any_port("127.0.0.1");
+    thread_ = std::thread([this] { server_.listen_after_bind(); });
+    while (!server_.is_running()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ~MisbehavingServer() {
+    server_.stop();
+    thread_.join();
+  }
+  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
+
+ private:
+  httplib::Server server_;
+  std::thread thread_;
+  int port_ = 0;
+};
+
+const std::string kTests = "b.second\na.first\nc.third\n";
+
+TEST(PrioritizeFallback, ServerDownPrintsInputOrderWarnsAndExitsZero) {
+  const std::string url = "http://127.0.0.1:" + std::to_string(closed_port());
+  const CliRun run = qprio({"prioritize", "--server", url, "--project", "demo", "--tests-from", "-"}, kTests);
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.out, kTests);
+  EXPECT_NE(run.err.find("warning"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find(url), std::string::npos) << run.err;
+}
+
+TEST(PrioritizeFallback, ServerDownWithStrictFails) {
+  const std::string url = "http://127.0.0.1:" + std::to_string(closed_port());
+  const CliRun run = qprio({"prioritize", "--strict", "--server", url, "--project", "demo", "--tests-from", "-"}, kTests);
+  EXPECT_NE(run.exit_code, 0);
+  EXPECT_EQ(run.out, "");
+  EXPECT_NE(run.err.find("error"), std::string::npos) << run.err;
+}
+
+TEST(PrioritizeFallback, ServerDownWithoutListPrintsNothing) {
+  const std::string url = "http://127.0.0.1:" + std::to_string(closed_port());
+  const CliRun run = qprio({"prioritize", "--server", url, "--project", "demo", "--format", "gtest-filter"});
+  EXPECT_EQ(run.exit_code, 0);
+  EXPECT_EQ(run.out, "");  // an empty --gtest_filter runs every test
+  EXPECT_NE(run.err.find("warning"), std::string::npos);
+}
+
+TEST(PrioritizeFallback, FallbackUsesTheRequestedFormat) {
+  const std::string url = "http://127.0.0.1:" + std::to_string(closed_port());
+  const CliRun regex = qprio({"prioritize", "--server", url, "--project", "demo", "--tests-from", "-", "--format",
+                           "ctest-regex"}, kTests);
+  EXPECT_EQ(regex.exit_code, 0);
+  EXPECT_EQ(regex.out, "^(b\\.second|a\\.first|c\\.third)$\n");
+  const CliRun json = qprio({"prioritize", "--server", url, "--project", "demo", "--tests-from", "-", "--format",
+                          "json"}, kTests);
+  EXPECT_EQ(json.exit_code, 0);
+  const auto parsed = nlohmann::json::parse(json.out);
+  EXPECT_EQ(parsed["order"], nlohmann::json({"b.second", "a.first", "c.third"}));
+  EXPECT_EQ(parsed["fallback"], true);
+}
+
+TEST(PrioritizeFallback, SlowServerTimesOut) {
+  std::atomic<bool> release{false};
+  MisbehavingServer slow([&](const httplib::Request&, httplib::Response& res) {
+    for (int i = 0; i < 100 && !release; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    res.set_content(R"({"order":["a.first","b.second","c.third"]})", "application/json");
+  });
+  const CliRun run = qprio({"prioritize", "--server", slow.url(), "--project", "demo", "--tests-from", "-",
+                         "--timeout", "0.2"}, kTests);
+  release = true;
+  EXPECT_EQ(run.exit_code, 0);
+  EXPECT_EQ(run.out, kTests);  // the late answer is not used
+  EXPECT_NE(run.err.find("warning"), std::string::npos) << run.err;
+}
+
+TEST(PrioritizeFallback, ErrorAnswerIsReportedWithItsCode) {
+  MisbehavingServer failing([](const httplib::Request&, httplib::Response& res) {
+    res.status = 500;
+    res.set_content(R"({"error":{"code":"internal","message":"disk full"}})", "application/json");
+  });
+  const CliRun run = qprio({"prioritize", "--server", failing.url(), "--project", "demo", "--tests-from", "-"}, kTests);
+  EXPECT_EQ(run.exit_code, 0);
+  EXPECT_EQ(run.out, kTests);
+  EXPECT_NE(run.err.find("500"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("disk full"), std::string::npos) << run.err;
+}
+
+TEST(PrioritizeFallback, AnswerThatDropsATestIsNotTrusted) {
+  MisbehavingServer wrong([](const httplib::Request&, httplib::Response& res) {
+    res.set_content(R"({"order":["a.first","b.second"]})", "application/json");
+  });
+  const CliRun run = qprio({"prioritize", "--server", wrong.url(), "--project", "demo", "--tests-from", "-"}, kTests);
+  EXPECT_EQ(run.exit_code, 0);
+  EXPECT_EQ(run.out, kTests);
+  EXPECT_NE(run.err.find("permutation"), std::string::npos) << run.err;
+}
+
+TEST(PrioritizeFallback, NoServerConfiguredStillPrintsTheList) {
+  const CliRun run = qprio({"prioritize", "--project", "demo", "--tests-from", "-"}, kTests);
+  EXPECT_EQ(run.exit_code, 0);
+  EXPECT_EQ(run.out, kTests);
+  EXPECT_NE(run.err.find("QPRIO_SERVER"), std::string::npos) << run.err;
+}
+
+TEST(PrioritizeUsage, BadFormatAndBudgetAreUsageErrors) {
+  EXPECT_EQ(qprio({"prioritize", "--format", "xml"}).exit_code, 2);
+  EXPECT_EQ(qprio({"prioritize", "--time-budget", "soon"}).exit_code, 2);
+  EXPECT_EQ(qprio({"prioritize", "--id-format", "junit"}).exit_code, 2);
+  const CliRun missing = qprio({"prioritize", "--tests-from", "/nonexistent/tests.txt"});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("/nonexistent/tests.txt"), std::string::npos);
+}
+
+TEST(RecordFallback, ServerDownWarnsAndExitsZero) {
+  const std::string url = "http://127.0.0.1:" + std::to_string(closed_port());
+  const std::string report = (qprio::testing::fixtures_dir() / "junit" / "gtest.xml").string();
+  const CliRun run = qprio({"record", "--server", url, "--project", "demo", "--cycle", "1", report});
+  EXPECT_EQ(run.exit_code, 0);
+  EXPECT_NE(run.err.find("warning"), std::string::npos) << run.err;
+  const CliRun strict = qprio({"record", "--strict", "--server", url, "--project", "demo", "--cycle", "1", report});
+  EXPECT_NE(strict.exit_code, 0);
+}
+
+TEST(RecordReports, MalformedXmlIsNamedAndTheRestIsStillSent) {
+  std::atomic<int> posts{0};
+  std::string body;
+  MisbehavingServer sink([&](const httplib::Request& req, httplib::Response& res) {
+    ++posts;
+    body = req.body;
+    res.status = 201;
+    res.set_content(R"({"project":"demo","cycle":"7","tests":9,"failures":2,"model_version":1})", "application/json");
+  });
+  const fs::path dir = qprio::testing::fixtures_dir() / "junit";
+  const CliRun run = qprio({"record", "--server", sink.url(), "--project", "demo", "--cycle", "7",
+                         (dir / "malformed.xml").string(), (dir / "gtest.xml").string()});
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.err.find("malformed.xml"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("line"), std::string::npos) << run.err;
+  EXPECT_EQ(posts.load(), 1);
+  EXPECT_NE(body.find("MathTest.Divides"), std::string::npos);
+  EXPECT_NE(run.out.find("recorded 9 results"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("cycle 7"), std::string::npos) << run.out;
+}
+
+TEST(RecordReports, MalformedXmlWithStrictFailsAndSendsNothing) {
+  std::atomic<int> posts{0};
+  MisbehavingServer sink([&](const httplib::Request&, httplib::Response& res) {
+    ++posts;
+    res.status = 201;
+    res.set_content("{}", "application/json");
+  });
+  const fs::path dir = qprio::testing::fixtures_dir() / "junit";
+  const CliRun run = qprio({"record", "--strict", "--server", sink.url(), "--project", "demo", "--cycle", "7",
+                         (dir / "malformed.xml").string(), (dir / "gtest.xml").string()});
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_EQ(posts.load(), 0);
+  EXPECT_NE(run.err.find("malformed.xml"), std::string::npos) << run.err;
+}
+
+TEST(RecordReports, MissingFileIsNamed) {
+  MisbehavingServer sink([](const httplib::Request&, httplib::Response& res) {
+    res.status = 201;
+    res.set_content("{}", "application/json");
+  });
+  const CliRun run = qprio({"record", "--server", sink.url(), "--project", "demo", "--cycle", "8",
+                         "/nonexistent/report.xml"});
+  EXPECT_EQ(run.exit_code, 0);
+  EXPECT_NE(run.err.find("/nonexistent/report.xml"), std::string::npos) << run.err;
+  const CliRun strict = qprio({"record", "--strict", "--server", sink.url(), "--project", "demo", "--cycle", "8",
+                            "/nonexistent/report.xml"});
+  EXPECT_EQ(strict.exit_code, 1);
+}
+
+TEST(RecordReports, ConflictIsAWarningUnlessStrict) {
+  MisbehavingServer conflict([](const httplib::Request&, httplib::Response& res) {
+    res.status = 409;
+    res.set_content(R"({"error":{"code":"conflict","message":"cycle 5 was recorded with other results"}})",
+                    "application/json");
+  });
+  const std::string report = (qprio::testing::fixtures_dir() / "junit" / "ctest.xml").string();
+  const CliRun run = qprio({"record", "--server", conflict.url(), "--project", "demo", "--cycle", "5", report});
+  EXPECT_EQ(run.exit_code, 0);
+  EXPECT_NE(run.err.find("409"), std::string::npos) << run.err;
+  EXPECT_NE(qprio({"record", "--strict", "--server", conflict.url(), "--project", "demo", "--cycle", "5", report})
+                .exit_code,
+            0);
+}
+
+TEST(RecordReports, SendsTheTokenUnderTheUrlPrefix) {
+  std::string auth, path;
+  MisbehavingServer sink([&](const httplib::Request& req, httplib::Response& res) {
+    auth = req.get_header_value("Authorization");
+    path = req.path;
+    res.status = 201;
+    res.set_content(R"({"model_version":3})", "application/json");
+  });
+  const std::string report = (qprio::testing::fixtures_dir() / "junit" / "ctest.xml").string();
+  const CliRun run = qprio({"record", "--server", sink.url() + "/qprio/", "--project", "my.proj", "--token", "s3cret",
+                         "--cycle", "9", report});
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(auth, "Bearer s3cret");
+  EXPECT_EQ(path, "/qprio/api/v1/projects/my.proj/cycles");
+  EXPECT_NE(run.out.find("model version 3"), std::string::npos) << run.out;
+}
+
+TEST(RecordReports, ServerProjectAndTokenFromTheEnvironment) {
+  std::string auth, path;
+  MisbehavingServer sink([&](const httplib::Request& req, httplib::Response& res) {
+    auth = req.get_header_value("Authorization");
+    path = req.path;
+    res.status = 201;
+    res.set_content(R"({"model_version":1})", "application/json");
+  });
+  const std::string report = (qprio::testing::fixtures_dir() / "junit" / "ctest.xml").string();
+  const CliRun run = qprio({"record", "--cycle", "10", report}, {},
+                        {"QPRIO_SERVER=" + sink.url(), "QPRIO_PROJECT=envproj", "QPRIO_TOKEN=fromenv"});
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(auth, "Bearer fromenv");
+  EXPECT_EQ(path, "/api/v1/projects/envproj/cycles");
+}
+
+}  // namespace

@@ -1,0 +1,192 @@
+// The deployment files, checked offline (no Docker engine here): the Dockerfile against the built
+// binaries (deploy/check-image.sh), the image's health check against a real qpriod, the image's
+// environment against qpriod's own start-up rules, the systemd unit with systemd-analyze, and the
+// compose file and CI examples for the pieces the issue requires.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "tests/support/daemon.h"
+#include "tests/support/paths.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kSource = QPRIO_SOURCE_DIR;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+struct Shell {
+  int exit_code = -1;
+  std::string output;
+};
+
+Shell sh(const std::string& command) {
+  Shell result;
+  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) return result;
+  char buffer[4096];
+  while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) result.output.append(buffer, n);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+bool have(const std::string& tool) { return sh("command -v " + tool + " >/dev/null").exit_code == 0; }
+
+TEST(Dockerfile, MatchesTheBuiltBinariesAndCi) {
+  if (!have("dpkg") || !have("ldd")) GTEST_SKIP() << "needs dpkg and ldd (Debian)";
+  const fs::path bin = qprio::testing::qpriod_binary().parent_path();
+  const Shell check = sh("bash " + shell_quote((kSource / "deploy/check-image.sh").string()) + " " +
+                         shell_quote(bin.string()));
+  EXPECT_EQ(check.exit_code, 0) << check.output;
+  EXPECT_NE(check.output.find("check-image: ok"), std::string::npos) << check.output;
+}
+
+TEST(Dockerfile, CheckImageNoticesAMissingRuntimePackage) {
+  if (!have("dpkg") || !have("ldd")) GTEST_SKIP() << "needs dpkg and ldd (Debian)";
+  // A copy of the deploy files with one package dropped must fail the check.
+  const fs::path dir = fs::temp_directory_path() / ("qprio-check-image-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "deploy");
+  fs::create_directories(dir / ".ci");
+  for (const char* f : {"Dockerfile", ".ci/run", "deploy/check-image.sh", "deploy/install-deps.sh",
+                        "deploy/healthcheck.sh"})
+    fs::copy_file(kSource / f, dir / f);
+  std::ofstream(dir / "deploy/runtime-packages.txt") << "libcpp-httplib0.11\nlibfmt9\nlibspdlog1.10\nlibsqlite3-0\n";
+  const fs::path bin = qprio::testing::qpriod_binary().parent_path();
+  const Shell check = sh("bash " + shell_quote((dir / "deploy/check-image.sh").string()) + " " +
+                         shell_quote(bin.string()));
+  fs::remove_all(dir);
+  EXPECT_NE(check.exit_code, 0) << check.output;
+  EXPECT_NE(check.output.find("libpugixml1v5"), std::string::npos) << check.output;
+}
+
+// ENV lines of the runtime stage: KEY=VALUE pairs, continuation lines joined.
+std::map<std::string, std::string> dockerfile_env() {
+  std::string text = std::regex_replace(slurp(kSource / "Dockerfile"), std::regex("\\\\\n\\s*"), " ");
+  std::map<std::string, std::string> env;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    if (!line.starts_with("ENV ")) continue;
+    std::istringstream words(line.substr(4));
+    for (std::string word; words >> word;) {
+      const std::size_t eq = word.find('=');
+      if (eq != std::string::npos) env[word.substr(0, eq)] = word.substr(eq + 1);
+    }
+  }
+  return env;
+}
+
+TEST(Dockerfile, ImageEnvironmentListensEverywhereAndNeedsTheToken) {
+  const auto env = dockerfile_env();
+  ASSERT_EQ(env.count("QPRIO_LISTEN"), 1u);
+  EXPECT_EQ(env.at("QPRIO_LISTEN"), "0.0.0.0:8080");
+  EXPECT_EQ(env.at("QPRIO_DB"), "/var/lib/qprio/qprio.db");
+  // The image's own settings (database moved to a temp dir): qpriod must refuse without a token.
+  const fs::path dir = fs::temp_directory_path() / ("qprio-image-env-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto refused = qprio::testing::run_qpriod(
+      {}, {{"QPRIO_LISTEN", env.at("QPRIO_LISTEN")}, {"QPRIO_DB", (dir / "qprio.db").string()}});
+  fs::remove_all(dir);
+  EXPECT_NE(refused.exit_code, 0) << refused.output;
+  EXPECT_NE(refused.output.find("QPRIO_TOKEN"), std::string::npos) << refused.output;
+}
+
+TEST(Healthcheck, PassesAgainstARunningDaemonAndFailsWithoutOne) {
+  const std::string script = shell_quote((kSource / "deploy/healthcheck.sh").string());
+  int port = 0;
+  {
+    qprio::testing::Daemon daemon;
+    port = daemon.port();
+    const Shell ok = sh("QPRIO_LISTEN=0.0.0.0:" + std::to_string(port) + " bash " + script);
+    EXPECT_EQ(ok.exit_code, 0) << ok.output;
+    EXPECT_EQ(sh("bash " + script + " " + std::to_string(port)).exit_code, 0);
+  }
+  const Shell down = sh("QPRIO_LISTEN=0.0.0.0:" + std::to_string(port) + " bash " + script);
+  EXPECT_NE(down.exit_code, 0) << down.output;
+}
+
+TEST(SystemdUnit, HasTheRequiredHardening) {
+  const std::string unit = slurp(kSource / "deploy/qpriod.service");
+  for (const char* line : {"DynamicUser=yes", "StateDirectory=qprio", "ProtectSystem=strict", "NoNewPrivileges=yes",
+                           "Restart=on-failure", "EnvironmentFile=/etc/qprio/qpriod.env",
+                           "Environment=QPRIO_DB=/var/lib/qprio/qprio.db"}) {
+    EXPECT_NE(unit.find(std::string("\n") + line + "\n"), std::string::npos) << line;
+  }
+}
+
+TEST(SystemdUnit, VerifiesCleanlyAndScoresAsHardened) {
+  if (!have("systemd-analyze")) GTEST_SKIP() << "systemd-analyze not installed";
+  const fs::path dir = fs::temp_directory_path() / ("qprio-unit-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  // Point the unit at the built binary and a real env file so verify checks everything else.
+  std::string unit = slurp(kSource / "deploy/qpriod.service");
+  unit = std::regex_replace(unit, std::regex("/usr/local/bin/qpriod"), qprio::testing::qpriod_binary().string());
+  unit = std::regex_replace(unit, std::regex("/etc/qprio/qpriod.env"), (dir / "qpriod.env").string());
+  std::ofstream(dir / "qpriod.service") << unit;
+  std::ofstream(dir / "qpriod.env") << "QPRIO_TOKEN=test\n";
+  const std::string path = shell_quote((dir / "qpriod.service").string());
+  const Shell verify = sh("timeout 60 systemd-analyze verify " + path);
+  const Shell security = sh("timeout 60 systemd-analyze security --offline=yes " + path);
+  fs::remove_all(dir);
+  EXPECT_EQ(verify.exit_code, 0) << verify.output;
+  EXPECT_EQ(verify.output.find(".service:"), std::string::npos) << "systemd complained:\n" << verify.output;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(security.output, m, std::regex("Overall exposure level for [^:]+: ([0-9.]+)")))
+      << security.output;
+  EXPECT_LE(std::stod(m[1].str()), 2.0) << security.output;  // systemd rates <= 2 as "OK"
+}
+
+TEST(Compose, NamedVolumeAndTokenFromTheEnvironment) {
+  const std::string compose = slurp(kSource / "deploy/docker-compose.yml");
+  EXPECT_NE(compose.find("- qprio-data:/var/lib/qprio"), std::string::npos);
+  EXPECT_NE(compose.find("\nvolumes:\n  qprio-data:"), std::string::npos);
+  EXPECT_NE(compose.find("QPRIO_TOKEN: ${QPRIO_TOKEN:?"), std::string::npos);
+  EXPECT_NE(compose.find("dockerfile: Dockerfile"), std::string::npos);
+}
+
+TEST(CiExamples, PrioritizeBeforeAndRecordAlwaysAfter) {
+  const std::map<std::string, std::string> always = {{"github-actions-pytest.yml", "if: always()"},
+                                                     {"gitlab-ci-pytest.yml", "after_script:"},
+                                                     {"github-actions-ctest.yml", "if: always()"},
+                                                     {"gitlab-ci-ctest.yml", "after_script:"}};
+  for (const auto& [file, marker] : always) {
+    const std::string text = slurp(kSource / "deploy/ci" / file);
+    ASSERT_FALSE(text.empty()) << file;
+    const std::size_t prioritize = text.find("qprio prioritize");
+    const std::size_t run = text.find(file.find("pytest") != std::string::npos ? "pytest -p no:randomly" : "ctest --test-dir build -j2");
+    const std::size_t record = text.find("qprio record");
+    ASSERT_NE(prioritize, std::string::npos) << file;
+    ASSERT_NE(run, std::string::npos) << file;
+    ASSERT_NE(record, std::string::npos) << file;
+    EXPECT_LT(prioritize, run) << file;
+    EXPECT_LT(run, record) << file;
+    const std::size_t guard = text.find(marker);
+    EXPECT_TRUE(guard != std::string::npos && guard < record) << file << ": record must run even when tests fail";
+  }
+}
+
+}  // namespace

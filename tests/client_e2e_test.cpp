@@ -1,0 +1,398 @@
+// qprio record and prioritize against a real qpriod on an ephemeral loopback port: every runner's
+// fixture recorded and read back, the order learned over cycles, each output format, the time
+// budget, auth, and the fallback when qpriod answers an error.
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "client/cycle_upload.h"
+#include "client/junit_report.h"
+#include "client/test_id.h"
+#include "tests/support/daemon.h"
+#include "tests/support/cli_run.h"
+#include "tests/support/paths.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using qprio::testing::CliRun;
+using qprio::client::IdFormat;
+
+std::string shell_quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) out.push_back(line);
+  return out;
+}
+
+class TempDir {
+ public:
+  TempDir() {
+    path_ = fs::temp_directory_path() / ("qprio-e2e-" + std::to_string(::getpid()) + "-" + std::to_string(counter_++));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  static inline int counter_ = 0;
+  fs::path path_;
+};
+
+// The real qprio binary, run in `cwd` (pytest ids look at the file system there).
+CliRun qprio(const std::vector<std::string>& args, const std::string& stdin_text = {}, const fs::path& cwd = {}) {
+  return qprio::testing::run_qprio(args, stdin_text, {}, cwd);
+}
+
+nlohmann::json get_json(const qprio::testing::Daemon& daemon, const std::string& path, const std::string& token = {}) {
+  auto client = daemon.client(token);
+  const auto res = client.Get(path);
+  if (!res) throw std::runtime_error("no answer for " + path);
+  if (res->status != 200) throw std::runtime_error(path + " -> " + std::to_string(res->status) + " " + res->body);
+  return nlohmann::json::parse(res->body);
+}
+
+struct StoredResult {
+  std::string verdict;
+  double duration = 0;
+  bool flaky = false;
+  int runs = 0;
+};
+
+// What qpriod committed for one cycle, read from its SQLite file (the API has no per-result view).
+std::map<std::string, StoredResult> stored_results(const fs::path& db, const std::string& project,
+                                                   const std::string& cycle) {
+  sqlite3* handle = nullptr;
+  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
+    throw std::runtime_error("cannot open " + db.string());
+  std::unique_ptr<sqlite3, decltype(&sqlite3_close)> guard(handle, &sqlite3_close);
+  sqlite3_busy_timeout(handle, 5000);
+  const char* sql =
+      "SELECT t.name, r.verdict, r.duration, r.flaky, r.runs FROM results r JOIN tests t ON t.id = r.test_id "
+      "JOIN cycles c ON c.id = r.cycle_id JOIN projects p ON p.id = c.project_id "
+      "WHERE p.name = ?1 AND c.client_id = ?2";
+  sqlite3_stmt* stmt = nullptr;
+  if (sqlite3_prepare_v2(handle, sql, -1, &stmt, nullptr) != SQLITE_OK)
+    throw std::runtime_error(std::string("prepare: ") + sqlite3_errmsg(handle));
+  std::unique_ptr<sqlite3_stmt, decltype(&sqlite3_finalize)> stmt_guard(stmt, &sqlite3_finalize);
+  sqlite3_bind_text(stmt, 1, project.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(stmt, 2, cycle.c_str(), -1, SQLITE_TRANSIENT);
+  std::map<std::string, StoredResult> out;
+  while (sqlite3_step(stmt) == SQLITE_ROW) {
+    StoredResult r;
+    r.verdict = reinterpret_cast<const char*>(sqlite3_column_text(stmt, 1));
+    r.duration = sqlite3_column_double(stmt, 2);
+    r.flaky = sqlite3_column_int(stmt, 3) != 0;
+    r.runs = sqlite3_column_int(stmt, 4);
+    out[reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0))] = r;
+  }
+  return out;
+}
+
+// The merged result each test should have, from the parsed report (the client side of the contract).
+struct Expected {
+  bool failed = false, passed = false, skipped_only = true;
+  double duration = 0;
+  int runs = 0;
+};
+
+std::map<std::string, Expected> expected_from(const fs::path& report, IdFormat format,
+                                              const qprio::client::FileExists& exists) {
+  const std::vector<qprio::client::JunitReport> reports = {qprio::client::parse_junit_file(report)};
+  const auto upload = qprio::client::build_cycle_upload("x", reports, format, exists);
+  std::map<std::string, Expected> out;
+  for (const auto& r : upload.body["results"]) {
+    Expected& e = out[r["test"].get<std::string>()];
+    const std::string v = r["verdict"].get<std::string>();
+    e.failed |= v == "failed" || v == "error";
+    e.passed |= v == "passed";
+    e.skipped_only &= v == "skipped";
+    e.duration += r["duration"].get<double>();
+    ++e.runs;
+  }
+  return out;
+}
+
+struct FixtureCase {
+  const char* file;
+  const char* id_format;
+};
+
+class RecordFixture : public ::testing::TestWithParam<FixtureCase> {};
+
+TEST_P(RecordFixture, RecordedAndReadBack) {
+  qprio::testing::Daemon daemon;
+  const FixtureCase fc = GetParam();
+  const fs::path report = qprio::testing::fixtures_dir() / "junit" / fc.file;
+  // pytest ids look for the module on disk: give them the tree pytest ran in.
+  TempDir tree;
+  fs::create_directories(tree.path() / "tests/unit");
+  std::ofstream(tree.path() / "tests/unit/test_parser.py") << "\n";
+  const std::string project = "fixture-" + std::string(fc.id_format);
+  const CliRun run = qprio({"record", "--server", daemon.base_url(), "--project", project, "--cycle", "c1",
+                         "--id-format", fc.id_format, report.string()},
+                        {}, tree.path());
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("for cycle c1 of project " + project), std::string::npos) << run.out;
+  EXPECT_EQ(run.err, "");
+
+  const auto format = *qprio::client::parse_id_format(fc.id_format);
+  const auto expected = expected_from(report, format, qprio::client::file_exists_under(tree.path().string()));
+  const auto stored = stored_results(daemon.db_path(), project, "c1");
+  ASSERT_EQ(stored.size(), expected.size()) << fc.file;
+  std::size_t failures = 0;
+  for (const auto& [test, e] : expected) {
+    ASSERT_EQ(stored.count(test), 1u) << "not stored: " << test;
+    const StoredResult& s = stored.at(test);
+    if (e.failed) {
+      ++failures;
+      EXPECT_TRUE(s.verdict == "failed" || s.verdict == "error") << test << " stored as " << s.verdict;
+    } else if (e.skipped_only) {
+      EXPECT_EQ(s.verdict, "skipped") << test;
+    } else {
+      EXPECT_EQ(s.verdict, "passed") << test;
+    }
+    EXPECT_NEAR(s.duration, e.duration, 1e-9) << test;
+    EXPECT_EQ(s.flaky, e.failed && e.passed) << test;
+    EXPECT_EQ(s.runs, e.runs) << test;
+  }
+  const auto summary = get_json(daemon, "/api/v1/projects/" + project);
+  EXPECT_EQ(summary["cycles"], 1);
+  EXPECT_EQ(summary["failures"].get<std::size_t>(), failures);
+}
+
+INSTANTIATE_TEST_SUITE_P(Runners, RecordFixture,
+                         ::testing::Values(FixtureCase{"pytest.xml", "pytest"}, FixtureCase{"pytest.xml", "canonical"},
+                                           FixtureCase{"gtest.xml", "gtest"}, FixtureCase{"ctest.xml", "ctest"},
+                                           FixtureCase{"TEST-com.example.CalculatorTest.xml", "canonical"},
+                                           FixtureCase{"jest-junit.xml", "canonical"},
+                                           FixtureCase{"go-junit-report.xml", "ctest"}),
+                         [](const auto& info) {
+                           std::string name = std::string(info.param.file) + "_" + info.param.id_format;
+                           for (char& c : name)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return name;
+                         });
+
+TEST(RecordFlaky, SurefireFlakyTestIsStoredFlaky) {
+  qprio::testing::Daemon daemon;
+  const fs::path report = qprio::testing::fixtures_dir() / "junit" / "TEST-com.example.CalculatorTest.xml";
+  const CliRun run = qprio({"record", "--server", daemon.base_url(), "--project", "maven", "--cycle", "1", report.string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("recorded 5 results (2 failures, 1 skipped, 1 flaky)"), std::string::npos) << run.out;
+  const auto stored = stored_results(daemon.db_path(), "maven", "1");
+  EXPECT_TRUE(stored.at("com.example.CalculatorTest.loadsRemoteRates").flaky);
+  EXPECT_EQ(stored.at("com.example.CalculatorTest.loadsRemoteRates").runs, 2);
+  EXPECT_FALSE(stored.at("com.example.CalculatorTest.dividesByZero").flaky);
+  EXPECT_EQ(stored.at("com.example.CalculatorTest.dividesByZero").runs, 3);
+}
+
+TEST(RecordRetry, SameCycleAgainIsAcknowledgedUnchanged) {
+  qprio::testing::Daemon daemon;
+  const std::string report = (qprio::testing::fixtures_dir() / "junit" / "ctest.xml").string();
+  const std::vector<std::string> args = {"record", "--server", daemon.base_url(), "--project", "retry",
+                                         "--cycle", "7", "--id-format", "ctest", report};
+  ASSERT_EQ(qprio(args).exit_code, 0);
+  const CliRun again = qprio(args);
+  EXPECT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_NE(again.out.find("already recorded"), std::string::npos) << again.out;
+  EXPECT_EQ(get_json(daemon, "/api/v1/projects/retry")["cycles"], 1);
+}
+
+// A JUnit file for one cycle of a synthetic suite: `failing` fail, every test takes `seconds`.
+fs::path write_cycle(const fs::path& dir, int cycle, const std::vector<std::string>& tests,
+                     const std::set<std::string>& failing, const std::map<std::string, double>& seconds) {
+  const fs::path file = dir / ("cycle-" + std::to_string(cycle) + ".xml");
+  std::ofstream out(file);
+  out << "<?xml version=\"1.0\"?>\n<testsuites><testsuite name=\"suite\">\n";
+  for (const std::string& t : tests) {
+    const auto dot = t.rfind('.');
+    out << "<testcase classname=\"" << t.substr(0, dot) << "\" name=\"" << t.substr(dot + 1) << "\" time=\""
+        << seconds.at(t) << "\">";
+    if (failing.count(t)) out << "<failure message=\"boom\"/>";
+    out << "</testcase>\n";
+  }
+  out << "</testsuite></testsuites>\n";
+  return file;
+}
+
+class LearnedOrder : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    for (int i = 0; i < 12; ++i) tests_.push_back("suite.Module" + std::to_string(i % 3) + ".test_" + std::to_string(i));
+    failing_ = {tests_[4], tests_[9], tests_[11]};
+    for (std::size_t i = 0; i < tests_.size(); ++i) seconds_[tests_[i]] = 10.0 + static_cast<double>(i);
+    for (int cycle = 1; cycle <= 6; ++cycle) {
+      const fs::path report = write_cycle(dir_.path(), cycle, tests_, failing_, seconds_);
+      const CliRun run = qprio({"record", "--server", daemon_.base_url(), "--project", "learn", "--cycle",
+                             std::to_string(cycle), report.string()});
+      ASSERT_EQ(run.exit_code, 0) << run.err;
+    }
+    for (const auto& t : tests_) list_ += t + "\n";
+  }
+  CliRun prioritize(std::vector<std::string> extra) {
+    std::vector<std::string> args = {"prioritize", "--server", daemon_.base_url(), "--project", "learn",
+                                     "--tests-from", "-"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return qprio(args, list_);
+  }
+
+  qprio::testing::Daemon daemon_;
+  TempDir dir_;
+  std::vector<std::string> tests_;
+  std::set<std::string> failing_;
+  std::map<std::string, double> seconds_;
+  std::string list_;
+};
+
+TEST_F(LearnedOrder, FailingTestsComeFirst) {
+  const CliRun run = prioritize({});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto order = lines_of(run.out);
+  ASSERT_EQ(order.size(), tests_.size());
+  EXPECT_EQ(std::set<std::string>(order.begin(), order.begin() + 3), failing_) << run.out;
+  EXPECT_EQ(std::set<std::string>(order.begin(), order.end()), std::set<std::string>(tests_.begin(), tests_.end()));
+}
+
+TEST_F(LearnedOrder, OrderWithoutAListCoversEveryKnownTest) {
+  const CliRun run = qprio({"prioritize", "--server", daemon_.base_url(), "--project", "learn"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto order = lines_of(run.out);
+  EXPECT_EQ(std::set<std::string>(order.begin(), order.end()), std::set<std::string>(tests_.begin(), tests_.end()));
+  ASSERT_GE(order.size(), 3u);
+  EXPECT_EQ(std::set<std::string>(order.begin(), order.begin() + 3), failing_);
+}
+
+TEST_F(LearnedOrder, GtestFilterSelectsExactlyTheTests) {
+  const CliRun run = prioritize({"--format", "gtest-filter"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  ASSERT_EQ(run.out.back(), '\n');
+  std::set<std::string> selected;
+  std::istringstream in(run.out.substr(0, run.out.size() - 1));
+  for (std::string part; std::getline(in, part, ':');) selected.insert(part);
+  EXPECT_EQ(selected, std::set<std::string>(tests_.begin(), tests_.end()));
+}
+
+TEST_F(LearnedOrder, CtestRegexSelectsExactlyTheTests) {
+  const CliRun run = prioritize({"--format", "ctest-regex"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::regex re(lines_of(run.out).at(0), std::regex::ECMAScript);
+  for (const auto& t : tests_) EXPECT_TRUE(std::regex_search(t, re)) << t;
+  for (const char* decoy : {"suite.Module0.test_1", "suite.Module1.test_10x", "xsuite.Module0.test_0", "suiteXModule0.test_0"})
+    EXPECT_FALSE(std::regex_search(std::string(decoy), re)) << decoy;
+}
+
+TEST_F(LearnedOrder, MavenAndPytestFormats) {
+  const CliRun maven = prioritize({"--format", "maven"});
+  ASSERT_EQ(maven.exit_code, 0) << maven.err;
+  const std::string value = lines_of(maven.out).at(0);
+  for (int m = 0; m < 3; ++m) EXPECT_NE(value.find("suite/Module" + std::to_string(m) + ".java#"), std::string::npos) << value;
+  const CliRun pytest = prioritize({"--format", "pytest"});
+  ASSERT_EQ(pytest.exit_code, 0) << pytest.err;
+  const auto ids = lines_of(pytest.out);
+  ASSERT_EQ(ids.size(), tests_.size());
+  for (const auto& id : ids) EXPECT_TRUE(std::regex_match(id, std::regex("suite/Module[0-2]\\.py::test_[0-9]+"))) << id;
+}
+
+TEST_F(LearnedOrder, JsonIsTheServersAnswer) {
+  const CliRun run = prioritize({"--format", "json", "--cycle", "next"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto answer = nlohmann::json::parse(run.out);
+  EXPECT_EQ(answer["project"], "learn");
+  EXPECT_EQ(answer["order"].size(), tests_.size());
+  EXPECT_TRUE(answer.contains("model_version"));
+}
+
+TEST_F(LearnedOrder, TimeBudgetPrintsThePrefixThatFits) {
+  const CliRun json = prioritize({"--format", "json", "--time-budget", "45s"});
+  ASSERT_EQ(json.exit_code, 0) << json.err;
+  const auto answer = nlohmann::json::parse(json.out);
+  ASSERT_TRUE(answer.contains("selected")) << json.out;
+  const std::size_t selected = answer["selected"].get<std::size_t>();
+  const CliRun run = prioritize({"--time-budget", "45s"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto order = lines_of(run.out);
+  ASSERT_EQ(order.size(), selected);
+  EXPECT_LT(order.size(), tests_.size());
+  double total = 0;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    EXPECT_EQ(order[i], answer["order"][i].get<std::string>());
+    total += seconds_.at(order[i]);
+  }
+  EXPECT_LE(total, 45.0);
+  // 1h is more than the whole suite takes: every test is printed.
+  EXPECT_EQ(lines_of(prioritize({"--time-budget", "1h"}).out).size(), tests_.size());
+}
+
+TEST_F(LearnedOrder, ServedOrderIsScoredWhenTheCycleArrives) {
+  ASSERT_EQ(prioritize({"--cycle", "7"}).exit_code, 0);
+  const fs::path report = write_cycle(dir_.path(), 7, tests_, failing_, seconds_);
+  ASSERT_EQ(qprio({"record", "--server", daemon_.base_url(), "--project", "learn", "--cycle", "7", report.string()})
+                .exit_code,
+            0);
+  const auto evaluation = get_json(daemon_, "/api/v1/projects/learn/evaluation");
+  ASSERT_FALSE(evaluation["cycles"].empty());
+  const auto& last = evaluation["cycles"].back();
+  EXPECT_EQ(last["cycle"], "7");
+  EXPECT_EQ(last["source"], "served");
+  EXPECT_GT(last["apfd"].get<double>(), 0.7);  // the failing three were served first
+}
+
+TEST(ServerErrors, RejectedRequestFallsBackUnlessStrict) {
+  qprio::testing::Daemon daemon;
+  const std::string list = "a.one\nb.two\n";
+  // An invalid project name: qpriod answers 400, qprio prints the list as given.
+  const CliRun run = qprio({"prioritize", "--server", daemon.base_url(), "--project", "no spaces allowed",
+                         "--tests-from", "-"}, list);
+  EXPECT_EQ(run.exit_code, 0);
+  EXPECT_EQ(run.out, list);
+  EXPECT_NE(run.err.find("400"), std::string::npos) << run.err;
+  EXPECT_NE(qprio({"prioritize", "--strict", "--server", daemon.base_url(), "--project", "no spaces allowed",
+                   "--tests-from", "-"}, list).exit_code,
+            0);
+}
+
+TEST(ServerErrors, TokenIsRequiredAndSent) {
+  qprio::testing::Daemon daemon(qprio::testing::DaemonOptions::with_env({{"QPRIO_TOKEN", "e2e-token"}}));
+  const std::string report = (qprio::testing::fixtures_dir() / "junit" / "ctest.xml").string();
+  const CliRun anonymous = qprio({"record", "--server", daemon.base_url(), "--project", "auth", "--cycle", "1", report});
+  EXPECT_EQ(anonymous.exit_code, 0);
+  EXPECT_NE(anonymous.err.find("401"), std::string::npos) << anonymous.err;
+  const CliRun strict =
+      qprio({"record", "--strict", "--server", daemon.base_url(), "--project", "auth", "--cycle", "1", report});
+  EXPECT_NE(strict.exit_code, 0);
+  const CliRun authorised = qprio({"record", "--server", daemon.base_url(), "--project", "auth", "--token", "e2e-token",
+                                "--cycle", "1", report});
+  EXPECT_EQ(authorised.exit_code, 0) << authorised.err;
+  EXPECT_EQ(get_json(daemon, "/api/v1/projects/auth", "e2e-token")["cycles"], 1);
+}
+
+}  // namespace
