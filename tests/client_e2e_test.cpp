@@ -31,19 +31,6 @@ namespace fs = std::filesystem;
 using qprio::testing::CliRun;
 using qprio::client::IdFormat;
 
-std::string shell_quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> out;
   std::istringstream in(text);
@@ -319,7 +306,8 @@ TEST_F(LearnedOrder, MavenAndPytestFormats) {
   ASSERT_EQ(pytest.exit_code, 0) << pytest.err;
   const auto ids = lines_of(pytest.out);
   ASSERT_EQ(ids.size(), tests_.size());
-  for (const auto& id : ids) EXPECT_TRUE(std::regex_match(id, std::regex("suite/Module[0-2]\\.py::test_[0-9]+"))) << id;
+  // No suite/ directory here: capitalised components are read as classes (pytest's Test* rule).
+  for (const auto& id : ids) EXPECT_TRUE(std::regex_match(id, std::regex("suite\\.py::Module[0-2]::test_[0-9]+"))) << id;
 }
 
 TEST_F(LearnedOrder, JsonIsTheServersAnswer) {
