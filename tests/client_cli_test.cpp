@@ -126,7 +126,7 @@ TEST(PrioritizeFallback, FallbackUsesTheRequestedFormat) {
 TEST(PrioritizeFallback, SlowServerTimesOut) {
   std::atomic<bool> release{false};
   MisbehavingServer slow([&](const httplib::Request&, httplib::Response& res) {
-    for (int i = 0; i < 100 && !release; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    for (int i = 0; i < 500 && !release; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     res.set_content(R"({"order":["a.first","b.second","c.third"]})", "application/json");
   });
   const CliRun run = qprio({"prioritize", "--server", slow.url(), "--project", "demo", "--tests-from", "-",
