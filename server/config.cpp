@@ -78,6 +78,8 @@ ConfigOutcome parse_config(int argc, char** argv) {
   Config config;
   CLI::App app{"qpriod: the qprio daemon (CI test prioritization over HTTP)"};
   app.set_version_flag("--version", std::string("qpriod ") + std::string(version()));
+  // A repeated flag takes its last value, so wrappers can append overrides to a base command line.
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   std::string listen = config.host + ":" + std::to_string(config.port);
   std::string token_file;
   std::string token_env;

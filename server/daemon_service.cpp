@@ -234,6 +234,24 @@ class DaemonService final : public Service {
     const CycleRequest request = parse_cycle_request(parse_json_body(body));
     const double parse_ms = ms_since(t_parse);
     auto lock = cache_.lock_for_write(project);
+    for (int attempt = 0;; ++attempt) {
+      try {
+        return ingest(project, request, lock, parse_ms, res);
+      } catch (const store::StoreError& e) {
+        // The committed model moved under the cached one (a delete raced with this project's writes):
+        // drop the cache entry's snapshot, reload what is committed and train again, once.
+        if (e.kind() != store::StoreErrorKind::conflict || attempt > 0) throw;
+        log_event(spdlog::level::warn, "stale cached model, reloading",
+                  {{"project", project}, {"cycle", request.cycle}, {"error", e.what()}});
+        lock.invalidate();
+      }
+    }
+  }
+
+  void ingest(const std::string& project, const CycleRequest& request, ModelCache::WriteLock& lock, double parse_ms,
+              httplib::Response& res) {
+    using Clock = std::chrono::steady_clock;
+    auto ms_since = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
     if (auto stored = store_.find_cycle(project, request.cycle)) {
       return answer_existing(*stored, request.content_hash, res);
     }

@@ -58,6 +58,8 @@ SnapshotPtr ModelCache::WriteLock::current() {
 
 void ModelCache::WriteLock::publish(SnapshotPtr snapshot) { entry_->write(std::move(snapshot)); }
 
+void ModelCache::WriteLock::invalidate() { entry_->write(nullptr); }
+
 void ModelCache::WriteLock::forget() {
   entry_->write(nullptr);
   std::lock_guard lock(cache_.map_mutex_);

@@ -45,6 +45,8 @@ class ModelCache {
     SnapshotPtr current();
     // Publishes a snapshot that has been committed.
     void publish(SnapshotPtr snapshot);
+    // Drops the cached snapshot so the next current() reloads the committed one.
+    void invalidate();
     // Forgets the project (after it was deleted from the store).
     void forget();
 

@@ -486,3 +486,22 @@ TEST(DaemonTaxi, OutOfRangeValuesAre400NamingTheField) {
   expect_error(post(cli, "/api/v1/benchmarks/taxi", {{"episodes", "many"}}), 400, "invalid_request", "episodes");
   expect_error(cli.Post("/api/v1/benchmarks/taxi", "{\"alpha\":", "application/json"), 400, "invalid_json");
 }
+
+TEST(DaemonApi, MetricsCountIngestedCyclesAndTrainingTime) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  cli.set_keep_alive(true);
+  for (int c = 0; c < 3; ++c) post(cli, "/api/v1/projects/m/cycles", cycle_body(cycle_id(c), json::array({result("a", "failed", 1), result("b", "passed", 2)})));
+  post(cli, "/api/v1/projects/m/cycles", cycle_body(cycle_id(0), json::array({result("a", "failed", 1), result("b", "passed", 2)})));  // a retry: not ingested again
+  auto res = cli.Get("/metrics");
+  ASSERT_TRUE(res);
+  EXPECT_NE(res->body.find("\nqpriod_cycles_ingested_total 3\n"), std::string::npos) << res->body;
+  EXPECT_NE(res->body.find("\nqpriod_training_seconds_count 3\n"), std::string::npos) << res->body;
+  EXPECT_NE(res->body.find("qpriod_http_requests_total{route=\"/api/v1/projects/{project}/cycles\",method=\"POST\",status=\"201\"} 3"),
+            std::string::npos)
+      << res->body;
+  EXPECT_NE(res->body.find("qpriod_http_requests_total{route=\"/api/v1/projects/{project}/cycles\",method=\"POST\",status=\"200\"} 1"),
+            std::string::npos)
+      << res->body;
+  EXPECT_EQ(res->body.find("qpriod_database_size_bytes 0\n"), std::string::npos) << res->body;
+}

@@ -227,3 +227,37 @@ TEST(DaemonDurability, SigtermFinishesTheRequestInFlight) {
   EXPECT_EQ(code, 0) << daemon.log();
   EXPECT_EQ(status, 200) << daemon.log();
 }
+
+TEST(DaemonDurability, DeletesRacingWithWritesKeepCacheAndStoreInStep) {
+  Daemon daemon;
+  std::atomic<int> errors{0};
+  std::vector<std::thread> writers;
+  for (int w = 0; w < 2; ++w) {
+    writers.emplace_back([&, w] {
+      auto cli = daemon.client();
+      for (int c = 0; c < 15; ++c) {
+        auto res = post(cli, "/api/v1/projects/race/cycles", cycle_body(numbered(w == 0 ? "a" : "b", c), c, 20));
+        if (!res || res->status != 201) ++errors;
+      }
+    });
+  }
+  std::thread deleter([&] {
+    auto cli = daemon.client();
+    for (int d = 0; d < 5; ++d) {
+      std::this_thread::sleep_for(5ms);
+      auto res = cli.Delete("/api/v1/projects/race");
+      if (!res || (res->status != 200 && res->status != 404)) ++errors;
+    }
+  });
+  for (auto& t : writers) t.join();
+  deleter.join();
+  EXPECT_EQ(errors, 0) << daemon.log();
+  auto cli = daemon.client();
+  const json summary = get_json(cli, "/api/v1/projects/race");
+  // The cached model is the committed one: the next cycle trains on exactly that version.
+  EXPECT_EQ(summary["model_version"], summary["cycles"]);
+  auto next = post(cli, "/api/v1/projects/race/cycles", cycle_body("final", 99, 20));
+  ASSERT_TRUE(next);
+  ASSERT_EQ(next->status, 201) << next->body;
+  EXPECT_EQ(json::parse(next->body)["model_version"], summary["cycles"].get<int>() + 1);
+}

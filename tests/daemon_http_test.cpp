@@ -1,12 +1,19 @@
 // The HTTP plumbing of a real qpriod: health, routing (404/405 with JSON bodies), metrics, start-up
 // refusals, body limits, SIGTERM.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sqlite3.h>
+#include <sys/socket.h>
+#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <fstream>
 #include <sstream>
+#include <chrono>
 #include <string>
+#include <thread>
 
 #include "tests/support/daemon.h"
 
@@ -236,4 +243,60 @@ TEST(DaemonHttp, JsonLogFormatWritesOneObjectPerLine) {
     }
   }
   EXPECT_TRUE(saw_access) << daemon.log();
+}
+
+TEST(DaemonHttp, SlowClientIsDroppedAfterTheReadTimeout) {
+  Daemon daemon(DaemonOptions::with_args({"--read-timeout", "1", "--threads", "2"}));
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(daemon.port()));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  // Headers promise a body that never comes.
+  const std::string partial = "POST /api/v1/projects/p/cycles HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{";
+  ASSERT_EQ(::send(fd, partial.data(), partial.size(), 0), static_cast<ssize_t>(partial.size()));
+  // Other clients are served meanwhile.
+  auto health = daemon.client().Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+  // The server gives up on the silent client and closes the connection (whatever it answers first).
+  timeval cap{30, 0};  // a safety net for a hung server, far above the 1 s timeout
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &cap, sizeof cap);
+  char buffer[4096];
+  ssize_t n = 0;
+  bool closed = false;
+  while ((n = ::recv(fd, buffer, sizeof buffer, 0)) > 0) {
+  }
+  closed = n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK);
+  ::close(fd);
+  EXPECT_TRUE(closed) << "the server kept a silent client's connection open";
+  // Nothing was written for the abandoned request.
+  auto res = daemon.client().Get("/api/v1/projects/p");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 404);
+}
+
+TEST(DaemonHttp, RefusesAFileThatIsNotADatabase) {
+  Daemon probe;
+  const auto junk = probe.dir() / "junk.db";
+  {
+    std::ofstream(junk) << std::string(8192, 'x');
+  }
+  auto result = run_qpriod({"--db", junk.string(), "--listen", "127.0.0.1:0"});
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_NE(result.output.find("not a SQLite database"), std::string::npos) << result.output;
+}
+
+TEST(DaemonHttp, RefusesADatabaseNewerThanTheBinary) {
+  Daemon daemon;
+  ASSERT_EQ(daemon.stop(), 0);
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(daemon.db_path().c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "PRAGMA user_version = 999", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  auto result = run_qpriod({"--db", daemon.db_path().string(), "--listen", "127.0.0.1:0"});
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_NE(result.output.find("newer"), std::string::npos) << result.output;
 }
