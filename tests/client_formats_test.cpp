@@ -104,6 +104,28 @@ TEST(GtestFilter, JoinsWithColons) {
   EXPECT_EQ(gtest_filter({}), "");
 }
 
+TEST(GtestFilter, RealGoogleTestSelectsExactlyTheNames) {
+  // This very executable is a GoogleTest binary: ask it which of its tests a filter selects.
+  const std::vector<std::string> wanted = {"DurationText.Units", "CtestRegex.EmptyListSelectsNothingSpecial",
+                                           "GtestFilter.JoinsWithColons"};
+  const std::string self = fs::read_symlink("/proc/self/exe").string();
+  const std::string listed = run_command(shell_quote(self) + " --gtest_list_tests --gtest_filter=" +
+                                         shell_quote(gtest_filter(wanted)));
+  std::set<std::string> selected;
+  std::string suite;
+  std::istringstream lines(listed);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.empty()) continue;
+    if (line[0] != ' ') {
+      suite = line.substr(0, line.find(' '));
+    } else {
+      const std::size_t start = line.find_first_not_of(' ');
+      selected.insert(suite + line.substr(start, line.find(' ', start) - start));
+    }
+  }
+  EXPECT_EQ(selected, std::set<std::string>(wanted.begin(), wanted.end())) << listed;
+}
+
 TEST(MavenSelector, GroupsMethodsByClassInOrder) {
   const std::vector<std::string> ids = {"com.example.CalculatorTest.dividesByZero", "com.example.io.FileTest.reads",
                                         "com.example.CalculatorTest.parsesLocale(String)[2]",

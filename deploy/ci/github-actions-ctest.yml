@@ -28,7 +28,7 @@ jobs:
       - run: cmake -S . -B build && cmake --build build -j2
       - name: Order the tests
         run: |
-          ctest --test-dir build -N | sed -n 's/^ *Test *#[0-9]*: //p' > tests.txt
+          ctest --test-dir build -N | sed -n -e 's/ (Disabled)$//' -e 's/^ *Test *#[0-9]*: //p' > tests.txt
           qprio prioritize --id-format ctest --cycle "$QPRIO_CYCLE" --tests-from tests.txt --format lines > order.txt
           qprio prioritize --id-format ctest --tests-from order.txt --format ctest-regex --time-budget 10m > regex.txt
           mkdir -p build/Testing/Temporary

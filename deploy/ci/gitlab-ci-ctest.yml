@@ -7,7 +7,7 @@ ctest:
     QPRIO_PROJECT: $CI_PROJECT_PATH_SLUG
   script:
     - cmake -S . -B build && cmake --build build -j2
-    - ctest --test-dir build -N | sed -n 's/^ *Test *#[0-9]*: //p' > tests.txt
+    - ctest --test-dir build -N | sed -n -e 's/ (Disabled)$//' -e 's/^ *Test *#[0-9]*: //p' > tests.txt
     - qprio prioritize --id-format ctest --cycle "$CI_JOB_ID" --tests-from tests.txt --format lines > order.txt
     - qprio prioritize --id-format ctest --tests-from order.txt --format ctest-regex --time-budget 10m > regex.txt
     - mkdir -p build/Testing/Temporary
