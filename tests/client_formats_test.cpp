@@ -98,6 +98,41 @@ TEST(CtestRegex, RealCtestSelectsExactlyTheNames) {
   fs::remove_all(dir);
 }
 
+// docs/CI.md: ctest takes an order only through cost; parallel ctest starts tests in the order of
+// Testing/Temporary/CTestCostData.txt, which this (documented) awk line writes from qprio's lines.
+TEST(CtestCostFile, ParallelCtestStartsTestsInTheGivenOrder) {
+  if (run_command("command -v ctest").empty()) GTEST_SKIP() << "ctest not installed";
+  const fs::path dir = fs::temp_directory_path() / ("qprio-ctest-cost-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::vector<std::string> declared = {"alpha", "bravo", "charlie", "delta", "echo", "foxtrot"};
+  const std::vector<std::string> order = {"echo", "bravo", "foxtrot", "alpha", "delta", "charlie"};
+  {
+    std::ofstream cm(dir / "CMakeLists.txt");
+    cm << "cmake_minimum_required(VERSION 3.21)\nproject(cost_check NONE)\nenable_testing()\n";
+    for (const std::string& name : declared) cm << "add_test(NAME " << name << " COMMAND true)\n";
+  }
+  const std::string build = (dir / "build").string();
+  run_command("cmake -S " + shell_quote(dir.string()) + " -B " + shell_quote(build) + " >/dev/null 2>&1");
+  {
+    std::ofstream out(dir / "order.txt");
+    for (const std::string& name : order) out << name << "\n";
+  }
+  run_command("cd " + shell_quote(dir.string()) +
+              " && mkdir -p build/Testing/Temporary && awk -v n=\"$(wc -l < order.txt)\" '{print $0, 1, n - NR + 1}' "
+              "order.txt > build/Testing/Temporary/CTestCostData.txt");
+  const std::string log = run_command("cd " + shell_quote(build) + " && ctest -j2 -V 2>&1");
+  std::vector<std::string> started;
+  const std::regex start_line("^ *Start +[0-9]+: (\\S+)$");
+  std::istringstream lines(log);
+  for (std::string line; std::getline(lines, line);) {
+    std::smatch m;
+    if (std::regex_match(line, m, start_line)) started.push_back(m[1].str());
+  }
+  fs::remove_all(dir);
+  EXPECT_EQ(started, order) << log;
+}
+
 TEST(GtestFilter, JoinsWithColons) {
   const std::vector<std::string> ids = {"MathTest.Adds", "Small/RangeTest.InBounds/1", "Widget.Widget"};
   EXPECT_EQ(gtest_filter(ids), "MathTest.Adds:Small/RangeTest.InBounds/1:Widget.Widget");
