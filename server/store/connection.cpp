@@ -114,7 +114,7 @@ void Connection::exec(std::string_view sql) {
 Statement Connection::prepare(std::string_view sql) { return Statement(db_, sql); }
 
 StatementUse Connection::cached(std::string_view sql) {
-  auto it = cache_.find(std::string(sql));
+  auto it = cache_.find(sql);
   if (it == cache_.end()) {
     it = cache_.emplace(std::string(sql), std::make_unique<Statement>(db_, sql, true)).first;
   }

@@ -13,6 +13,10 @@ Connection open_writer(const std::filesystem::path& path, const StoreOptions& op
   connection_options.busy_timeout = options.busy_timeout;
   connection_options.synchronous = options.synchronous;
   Connection writer(path, connection_options);
+  // A 16 MiB page cache keeps the b-tree interior pages of many projects resident for commits; the
+  // journal size limit truncates a WAL that grew under a long reader back to 64 MiB after checkpoints.
+  writer.exec("PRAGMA cache_size=-16384");
+  writer.exec("PRAGMA journal_size_limit=67108864");
   schema_version = migrate(writer).to_version;
   return writer;
 }
