@@ -17,8 +17,9 @@ cleanup() {
 }
 trap cleanup EXIT
 
-# Access lines at info level would put the log writer in the measurement.
-"$qpriod" --listen 127.0.0.1:0 --db "$work/load.db" --port-file "$work/port" --threads 16 --log-level warn \
+# Access lines at info level put the log writer in the measurement; QPRIO_BENCH_LOG_LEVEL=info measures
+# with them (the default configuration).
+"$qpriod" --listen 127.0.0.1:0 --db "$work/load.db" --port-file "$work/port" --threads 16 --log-level ${QPRIO_BENCH_LOG_LEVEL:-warn} \
   >"$work/qpriod.log" 2>&1 &
 pid=$!
 for _ in $(seq 1 200); do [ -s "$work/port" ] && break; sleep 0.05; done

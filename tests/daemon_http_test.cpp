@@ -122,10 +122,13 @@ TEST(DaemonHttp, BodyOverTheLimitIs413BeforeItIsRead) {
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 413);
   EXPECT_EQ(error_of(res)["code"], "payload_too_large");
-  // Still serving afterwards.
+  // Still serving afterwards, and nothing was written.
   auto health = daemon.client().Get("/healthz");
   ASSERT_TRUE(health);
   EXPECT_EQ(health->status, 200);
+  auto project = daemon.client().Get("/api/v1/projects/p");
+  ASSERT_TRUE(project);
+  EXPECT_EQ(project->status, 404);
 }
 
 TEST(DaemonHttp, ChunkedBodyOverTheLimitIs413) {
@@ -147,6 +150,9 @@ TEST(DaemonHttp, ChunkedBodyOverTheLimitIs413) {
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 413);
   EXPECT_EQ(error_of(res)["code"], "payload_too_large");
+  auto project = daemon.client().Get("/api/v1/projects/p");
+  ASSERT_TRUE(project);
+  EXPECT_EQ(project->status, 404);
 }
 
 TEST(DaemonHttp, TokenProtectsApiButNotHealth) {
