@@ -14,7 +14,7 @@ Model trained_model(AgentConfig config) {
   std::vector<Outcome> outcomes(6);
   for (std::size_t i = 0; i < 6; ++i) {
     views[i].is_new = i % 2 == 0;
-    views[i].failures_last3 = static_cast<std::uint8_t>(i % 3);
+    views[i].failure_log_odds = static_cast<double>(i % 3) - 1.0;
     views[i].duration = 1.0 + static_cast<double>(i);
     outcomes[i] = {i % 3 == 0, static_cast<double>(i)};
   }

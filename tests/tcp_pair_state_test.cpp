@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "core/rl/rng.h"
@@ -16,11 +17,8 @@ std::vector<TestView> random_views(std::uint64_t seed, std::size_t n) {
     TestView v;
     v.is_new = rng.below(4) == 0;
     v.last_failed = rng.below(2) == 1;
-    v.failures_last3 = static_cast<std::uint8_t>(rng.below(4));
-    v.failures_last10 = static_cast<std::uint8_t>(v.failures_last3 + rng.below(8));
-    v.runs_since_failure = rng.below(3) == 0 ? TestView::kNeverFailed : static_cast<std::uint32_t>(1 + rng.below(20));
+    v.failures_last10 = static_cast<std::uint8_t>(rng.below(11));
     v.failure_log_odds = rng.uniform() * 8.0 - 4.0;
-    v.flip_rate = rng.uniform();
     v.duration = rng.below(5) == 0 ? 0.0 : rng.uniform() * 100.0;
     views.push_back(v);
   }
@@ -68,11 +66,54 @@ TEST(PairState, NewTestsHaveTheirOwnFlags) {
   EXPECT_NE(encode(fresh, known).duration, encode(known, known).duration);
 }
 
+TEST(PairState, FailureStateOrdersByFailureOdds) {
+  TestView often, rarely;
+  often.is_new = rarely.is_new = false;
+  often.failure_log_odds = 1.0;
+  rarely.failure_log_odds = -2.0;
+  EXPECT_NE(encode(often, rarely).failure, encode(rarely, often).failure);
+  EXPECT_EQ(encode(often, often).failure, encode(rarely, rarely).failure);  // equal odds: one state
+}
+
+TEST(PairState, NewAgainstKnownIsOneBucketWhateverTheOdds) {
+  TestView fresh, a, b;
+  a.is_new = b.is_new = false;
+  a.failure_log_odds = 3.0;
+  b.failure_log_odds = -3.0;
+  EXPECT_EQ(encode(fresh, a).failure, encode(fresh, b).failure);
+}
+
+TEST(PairState, DurationStateSeesWhichIsShorter) {
+  TestView fast, slow;
+  fast.is_new = slow.is_new = false;
+  fast.duration = 1.0;
+  slow.duration = 10.0;
+  EXPECT_NE(encode(fast, slow).duration, encode(slow, fast).duration);
+  EXPECT_EQ(encode(fast, fast).duration, encode(slow, slow).duration);
+}
+
+TEST(PairState, ViewOfKnownTestReadsItsHistory) {
+  TestHistory h;
+  MergedResult r;
+  r.test = std::string(1, 'x');
+  r.runs = 1;
+  r.failed = true;
+  r.duration = 4.0;
+  h.observe(r, 0);
+  const TestView v = TestView::of(&h, 0.1, 7.0);
+  EXPECT_FALSE(v.is_new);
+  EXPECT_TRUE(v.last_failed);
+  EXPECT_EQ(v.failures_last10, 1u);
+  EXPECT_DOUBLE_EQ(v.duration, 4.0);
+  EXPECT_GT(v.failure_log_odds, std::log(0.1 / 0.9));  // one failure lifts it above the project's rate
+}
+
 TEST(PairState, ViewOfUnknownTestUsesColdStart) {
   const TestView v = TestView::of(nullptr, 0.25, 7.0);
   EXPECT_TRUE(v.is_new);
   EXPECT_DOUBLE_EQ(v.duration, 7.0);
-  EXPECT_EQ(v.runs_since_failure, TestView::kNeverFailed);
+  EXPECT_FALSE(v.last_failed);
+  EXPECT_NEAR(v.failure_log_odds, std::log(0.25 / 0.75), 1e-12);
 }
 
 }  // namespace

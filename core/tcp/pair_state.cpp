@@ -6,14 +6,17 @@ namespace qprio::tcp {
 
 namespace {
 
-// Components are signed values in [-k, k] (mirroring negates them) plus the pair of new-test flags
-// (mirroring swaps them). Mixed radix with the flags as the lowest digit.
-constexpr int kOddsRadius = 3;     // log-odds difference buckets: 7
-constexpr int kDurationRadius = 4;  // log duration ratio buckets: 9
-constexpr std::uint32_t kFailureRadices[] = {4, 3, 2 * kOddsRadius + 1, 3};  // flags, f3 sign, odds, recency
-constexpr std::uint32_t kDurationRadices[] = {4, 2 * kDurationRadius + 1};   // flags, log ratio
-
-int sign(long v) { return (v > 0) - (v < 0); }
+// Components are signed buckets in [-k, k] (mirroring negates them) plus the pair of new-test flags
+// (mirroring swaps them); mixed radix with the flags as the lowest digit.
+constexpr int kOddsRadius = 10;       // failure log-odds difference: 21 buckets of 0.25
+constexpr double kOddsWidth = 0.25;
+constexpr int kDurationRadius = 12;   // log duration ratio: 25 buckets of 0.25 (about 28% per step)
+constexpr double kDurationWidth = 0.25;
+constexpr std::uint32_t kFailureRadices[] = {4, 2 * kOddsRadius + 1};
+constexpr std::uint32_t kDurationRadices[] = {4, 2 * kDurationRadius + 1};
+// Weight, in runs, of the global failure rate in a test's smoothed rate: a test with two or three runs
+// is not yet trusted to differ much from the project as a whole.
+constexpr double kPriorWeight = 3.0;
 
 int bucket(double diff, double width, int radius) {
   // Symmetric around zero, so bucket(-x) == -bucket(x): the mirror property rests on this.
@@ -33,16 +36,12 @@ std::uint32_t pack(const std::uint32_t (&radices)[N], const std::uint32_t (&digi
   return s;
 }
 template <std::size_t N>
-void unpack(const std::uint32_t (&radices)[N], std::uint32_t s, std::uint32_t (&digits)[N]) {
-  for (std::size_t i = 0; i < N; ++i) {
-    digits[i] = s % radices[i];
-    s /= radices[i];
-  }
-}
-template <std::size_t N>
 std::uint32_t mirror(const std::uint32_t (&radices)[N], std::uint32_t s) {
   std::uint32_t d[N];
-  unpack(radices, s, d);
+  for (std::size_t i = 0; i < N; ++i) {
+    d[i] = s % radices[i];
+    s /= radices[i];
+  }
   d[0] = swap_flags(d[0]);
   for (std::size_t i = 1; i < N; ++i) d[i] = radices[i] - 1 - d[i];  // offset digit: v + k -> -v + k
   return pack(radices, d);
@@ -65,12 +64,9 @@ TestView TestView::of(const TestHistory* h, double prior, double cold_duration) 
   }
   v.is_new = false;
   v.last_failed = h->last_failed();
-  v.failures_last3 = static_cast<std::uint8_t>(h->failures_in_last(3));
   v.failures_last10 = static_cast<std::uint8_t>(h->failures_in_last(10));
-  if (auto r = h->runs_since_failure()) v.runs_since_failure = *r;
-  const double p = h->failure_rate(prior, 1.0);
+  const double p = h->failure_rate(prior, kPriorWeight);
   v.failure_log_odds = std::log(p / (1.0 - p));
-  v.flip_rate = h->flip_rate();
   v.duration = h->median_recent_duration();
   return v;
 }
@@ -80,14 +76,12 @@ std::size_t duration_states() noexcept { return product(kDurationRadices); }
 
 PairStates encode(const TestView& a, const TestView& b) noexcept {
   const std::uint32_t f = flags(a, b);
-  const int f3 = sign(static_cast<long>(a.failures_last3) - static_cast<long>(b.failures_last3));
-  const int odds = bucket(a.failure_log_odds - b.failure_log_odds, 0.75, kOddsRadius);
-  // Fewer runs since the failure = failed more recently = +1 for a.
-  const int recency = sign(static_cast<long>(b.runs_since_failure) - static_cast<long>(a.runs_since_failure));
-  const std::uint32_t fd[] = {f, static_cast<std::uint32_t>(f3 + 1), static_cast<std::uint32_t>(odds + kOddsRadius),
-                              static_cast<std::uint32_t>(recency + 1)};
+  // A new test has no failure history of its own: against a known test it is its own bucket, so what the
+  // agent learns there is how new tests fare, not noise from the prior it was smoothed toward.
+  const int odds = a.is_new != b.is_new ? 0 : bucket(a.failure_log_odds - b.failure_log_odds, kOddsWidth, kOddsRadius);
+  const std::uint32_t fd[] = {f, static_cast<std::uint32_t>(odds + kOddsRadius)};
   const double ratio = std::log((a.duration + 1e-3) / (b.duration + 1e-3));
-  const int dur = bucket(ratio, 0.5, kDurationRadius);
+  const int dur = bucket(ratio, kDurationWidth, kDurationRadius);
   const std::uint32_t dd[] = {f, static_cast<std::uint32_t>(dur + kDurationRadius)};
   return {pack(kFailureRadices, fd), pack(kDurationRadices, dd)};
 }

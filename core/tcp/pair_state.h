@@ -9,19 +9,17 @@
 
 namespace qprio::tcp {
 
-// What the encoding needs of one test, before the cycle runs (never the cycle's own verdict or duration).
+// What the encoding and the fallback heuristic need of one test, before the cycle runs (never the cycle's
+// own verdict or duration).
 struct TestView {
   bool is_new = true;
   bool last_failed = false;
-  std::uint8_t failures_last3 = 0;
   std::uint8_t failures_last10 = 0;
-  std::uint32_t runs_since_failure = kNeverFailed;  // 1: the last run failed
+  // Log-odds of the recency-weighted failure rate, shrunk toward the project's rate while runs are few.
   double failure_log_odds = 0.0;
-  double flip_rate = 0.0;
   double duration = 0.0;  // expected duration: median of the last three runs, or the cold-start estimate
 
-  static constexpr std::uint32_t kNeverFailed = 0xffffffffu;
-  // `prior` is the base failure rate the smoothing pulls toward, `cold_duration` the estimate for new tests.
+  // `prior` is the project's failure rate, `cold_duration` the duration assumed for a new test.
   static TestView of(const TestHistory* history, double prior, double cold_duration) noexcept;
 };
 
@@ -31,12 +29,14 @@ struct PairStates {
 };
 
 // Bumped whenever the state definition changes: a model trained on another encoding cannot be reused.
-inline constexpr std::uint32_t kEncodingVersion = 1;
+inline constexpr std::uint32_t kEncodingVersion = 2;
 // Sizes of the two component spaces; a joint table has failure x duration states.
 std::size_t failure_states() noexcept;
 std::size_t duration_states() noexcept;
 
 // The state of the ordered pair (a, b). encode(b, a) == mirror(encode(a, b)) for every a, b.
+// Failure state: the new-test flags and the bucketed difference of failure log-odds. Duration state: the
+// flags and the bucketed log ratio of expected durations.
 PairStates encode(const TestView& a, const TestView& b) noexcept;
 std::uint32_t mirror_failure(std::uint32_t state) noexcept;
 std::uint32_t mirror_duration(std::uint32_t state) noexcept;
