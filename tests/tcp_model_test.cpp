@@ -62,6 +62,8 @@ TEST(Model, BytesRoundTripForBothLayouts) {
     AgentConfig c;
     c.split_tables = split;
     c.seed = 77;
+    c.min_visits = 5;
+    c.ranking = RankingRule::preference_sum;
     const Model m = trained_model(c);
     EXPECT_GT(m.pairs_trained, 0u);
     EXPECT_EQ(Model::from_bytes(m.to_bytes()), m);
@@ -95,6 +97,12 @@ TEST(Model, OtherFormatVersionIsRejected) {
   auto bytes = trained_model({}).to_bytes();
   bytes[4] = 42;
   expect_error(bytes, DecodeError::Kind::wrong_version);
+}
+
+TEST(Model, OtherStateEncodingIsRejected) {
+  Model m = trained_model({});
+  m.encoding_version = kEncodingVersion + 1;
+  expect_error(m.to_bytes(), DecodeError::Kind::wrong_version);
 }
 
 TEST(Model, TrailingBytesAreCorrupt) {

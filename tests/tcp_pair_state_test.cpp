@@ -19,6 +19,7 @@ std::vector<TestView> random_views(std::uint64_t seed, std::size_t n) {
     v.last_failed = rng.below(2) == 1;
     v.failures_last10 = static_cast<std::uint8_t>(rng.below(11));
     v.failure_log_odds = rng.uniform() * 8.0 - 4.0;
+    v.lifetime_log_odds = rng.uniform() * 8.0 - 4.0;
     v.duration = rng.below(5) == 0 ? 0.0 : rng.uniform() * 100.0;
     views.push_back(v);
   }

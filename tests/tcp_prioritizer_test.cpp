@@ -164,6 +164,44 @@ TEST(Prioritizer, TenThousandTestCycleTrainsAndRanks) {
   EXPECT_GT(frequent_in_head, 500u);
 }
 
+TEST(Prioritizer, PreferenceSumRankingGivesAPermutationAlsoWhenSampled) {
+  AgentConfig c;
+  c.ranking = RankingRule::preference_sum;
+  c.preference_sum_cap = 16;  // 60 tests: opponents are a seeded sample
+  const Prioritizer p = trained(c, 60, 15, 6);
+  const auto t = names(60);
+  const auto order = p.rank(t);
+  EXPECT_TRUE(is_permutation_of_n(order, 60));
+  EXPECT_EQ(order, p.rank(t));
+  std::size_t in_top = 0;
+  for (std::size_t k = 0; k < 8; ++k) in_top += order[k] % 10 == 0;
+  EXPECT_GE(in_top, 4u);
+}
+
+TEST(Prioritizer, InvalidConfigIsRejected) {
+  AgentConfig c;
+  c.tie_reward = -0.1;
+  EXPECT_THROW(Prioritizer{c}, ConfigError);
+  c = {};
+  c.min_visits = 0;
+  EXPECT_THROW(Prioritizer{c}, ConfigError);
+}
+
+TEST(Prioritizer, SeedHyperparametersStillTrainAndRank) {
+  // The seed's defaults (alpha 0.5, gamma 0.9, one joint table, one action updated) remain available.
+  AgentConfig c;
+  c.alpha = 0.5;
+  c.gamma = 0.9;
+  c.epsilon = 0.1;
+  c.tie_reward = 0.5;
+  c.step_rule = StepRule::constant;
+  c.update_both_actions = false;
+  c.split_tables = false;
+  const Prioritizer p = trained(c, 30, 10, 3);
+  EXPECT_TRUE(is_permutation_of_n(p.rank(names(30)), 30));
+  EXPECT_GT(p.model().pairs_trained, 0u);
+}
+
 TEST(Prioritizer, DuplicateNamesAreRankedAsEntries) {
   const Prioritizer p = trained({}, 5, 3, 1);
   const std::vector<std::string> t = {"t1", "t1", "zz", "t2"};

@@ -37,6 +37,8 @@ struct AgentConfig {
   bool update_both_actions = true;  // both rewards are known once verdicts are: learn from both
   bool split_tables = true;  // separate failure and duration tables instead of one joint table
   RankingRule ranking = RankingRule::comparator_sort;
+  // Visits a state needs before its learned values are trusted over the history heuristic.
+  std::uint32_t min_visits = 1;
   std::uint32_t episodes = 1;          // passes over the cycle's pairs per learn()
   std::uint32_t max_pairs = 20000;     // all pairs while n(n-1)/2 fits, a seeded sample beyond
   std::uint32_t partners_per_failure = 32;  // passing partners drawn for each failing test when sampling

@@ -62,6 +62,7 @@ std::vector<std::uint8_t> Model::to_bytes() const {
   body.u8(c.update_both_actions);
   body.u8(c.split_tables);
   body.u8(static_cast<std::uint8_t>(c.ranking));
+  body.u32(c.min_visits);
   body.u32(c.episodes);
   body.u32(c.max_pairs);
   body.u32(c.partners_per_failure);
@@ -102,6 +103,7 @@ Model Model::from_bytes(std::span<const std::uint8_t> bytes) {
   c.update_both_actions = r.u8() != 0;
   c.split_tables = r.u8() != 0;
   c.ranking = static_cast<RankingRule>(r.u8());
+  c.min_visits = r.u32();
   c.episodes = r.u32();
   c.max_pairs = r.u32();
   c.partners_per_failure = r.u32();

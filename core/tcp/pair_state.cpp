@@ -12,7 +12,11 @@ constexpr int kOddsRadius = 10;       // failure log-odds difference: 21 buckets
 constexpr double kOddsWidth = 0.25;
 constexpr int kDurationRadius = 12;   // log duration ratio: 25 buckets of 0.25 (about 28% per step)
 constexpr double kDurationWidth = 0.25;
-constexpr std::uint32_t kFailureRadices[] = {4, 2 * kOddsRadius + 1};
+// Lifetime log-odds difference: only a large gap (>= 1 on the log-odds scale) counts, as a sign. It keeps
+// a test that failed once recently from passing for one that fails half the time.
+constexpr int kLifeRadius = 1;
+constexpr double kLifeWidth = 2.0;
+constexpr std::uint32_t kFailureRadices[] = {4, 2 * kOddsRadius + 1, 2 * kLifeRadius + 1};
 constexpr std::uint32_t kDurationRadices[] = {4, 2 * kDurationRadius + 1};
 // Weight, in runs, of the global failure rate in a test's smoothed rate: a test with two or three runs
 // is not yet trusted to differ much from the project as a whole.
@@ -60,6 +64,7 @@ TestView TestView::of(const TestHistory* h, double prior, double cold_duration) 
   if (h == nullptr || !h->known()) {
     v.duration = cold_duration;
     v.failure_log_odds = std::log(prior / (1.0 - prior));
+    v.lifetime_log_odds = v.failure_log_odds;
     return v;
   }
   v.is_new = false;
@@ -67,6 +72,8 @@ TestView TestView::of(const TestHistory* h, double prior, double cold_duration) 
   v.failures_last10 = static_cast<std::uint8_t>(h->failures_in_last(10));
   const double p = h->failure_rate(prior, kPriorWeight);
   v.failure_log_odds = std::log(p / (1.0 - p));
+  const double life = (h->failures + prior * kPriorWeight) / (h->runs + kPriorWeight);
+  v.lifetime_log_odds = std::log(life / (1.0 - life));
   v.duration = h->median_recent_duration();
   return v;
 }
@@ -79,7 +86,9 @@ PairStates encode(const TestView& a, const TestView& b) noexcept {
   // A new test has no failure history of its own: against a known test it is its own bucket, so what the
   // agent learns there is how new tests fare, not noise from the prior it was smoothed toward.
   const int odds = a.is_new != b.is_new ? 0 : bucket(a.failure_log_odds - b.failure_log_odds, kOddsWidth, kOddsRadius);
-  const std::uint32_t fd[] = {f, static_cast<std::uint32_t>(odds + kOddsRadius)};
+  const int life = a.is_new != b.is_new ? 0 : bucket(a.lifetime_log_odds - b.lifetime_log_odds, kLifeWidth, kLifeRadius);
+  const std::uint32_t fd[] = {f, static_cast<std::uint32_t>(odds + kOddsRadius),
+                              static_cast<std::uint32_t>(life + kLifeRadius)};
   const double ratio = std::log((a.duration + 1e-3) / (b.duration + 1e-3));
   const int dur = bucket(ratio, kDurationWidth, kDurationRadius);
   const std::uint32_t dd[] = {f, static_cast<std::uint32_t>(dur + kDurationRadius)};

@@ -27,8 +27,8 @@ TableStates mirrored(const Model& m, const PairStates& s) noexcept {
   return table_states(m, PairStates{mirror_failure(s.failure), mirror_duration(s.duration)});
 }
 
-bool visited(const std::vector<std::uint32_t>& visits, std::uint32_t s) noexcept {
-  return visits[2 * s] + visits[2 * s + 1] > 0;
+bool trusted(const Model& m, const std::vector<std::uint32_t>& visits, std::uint32_t s) noexcept {
+  return static_cast<std::uint64_t>(visits[2 * s]) + visits[2 * s + 1] >= m.config.min_visits;
 }
 
 double step(const Model& m, std::uint32_t visits) noexcept {
@@ -57,11 +57,11 @@ std::optional<double> preference(const Model& m, const TestView& a, const TestVi
   const TableStates s = table_states(m, encode(a, b));
   bool any = false;
   double p = 0.0;
-  if (visited(m.failure_visits, s.failure)) {
+  if (trusted(m, m.failure_visits, s.failure)) {
     p += m.failure.at(s.failure, 1) - m.failure.at(s.failure, 0);
     any = true;
   }
-  if (m.config.split_tables && visited(m.duration_visits, s.duration)) {
+  if (m.config.split_tables && trusted(m, m.duration_visits, s.duration)) {
     p += m.duration.at(s.duration, 1) - m.duration.at(s.duration, 0);
     any = true;
   }
