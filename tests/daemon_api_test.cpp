@@ -111,10 +111,13 @@ TEST(DaemonApi, OrderImprovesAsHistoryAccumulates) {
   ASSERT_EQ(order["order"].size(), 30u);
   EXPECT_EQ(order["unknown_tests"], 0);
   EXPECT_EQ(order["model_version"], kCycles);
-  for (int k = 0; k < 3; ++k) {
+  // Within the first four: the agent may rank a rarely failing test that failed recently among them.
+  int fragile_in_head = 0;
+  for (int k = 0; k < 4; ++k) {
     const std::string first = order["order"][k];
-    EXPECT_TRUE(first == "suite.Test7" || first == "suite.Test17" || first == "suite.Test27") << order.dump();
+    fragile_in_head += first == "suite.Test7" || first == "suite.Test17" || first == "suite.Test27";
   }
+  EXPECT_EQ(fragile_in_head, 3) << order.dump();
 
   const json summary = body_of(cli.Get("/api/v1/projects/flow"));
   EXPECT_EQ(summary["project"], "flow");
