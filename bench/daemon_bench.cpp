@@ -6,6 +6,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 #include <stdlib.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -95,6 +96,15 @@ json cycle(const std::string& id, int n, qprio::rl::Rng& rng) {
   return {{"cycle", id}, {"results", std::move(results)}};
 }
 
+// CPU seconds used by the whole process (daemon workers and the client thread) so far: on a shared,
+// loaded machine the wall-clock percentiles include waiting for a core, this does not.
+double process_cpu_seconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_usec) * 1e-6; };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
+
 void report_percentiles(benchmark::State& state, std::vector<double>& ms) {
   if (ms.empty()) return;
   std::sort(ms.begin(), ms.end());
@@ -121,9 +131,13 @@ void BM_PostCycle(benchmark::State& state) {
   qprio::rl::Rng rng(11);
   std::vector<double> ms;
   int c = 0;
+  double cpu_outside_requests = 0.0;
+  const double cpu_start = process_cpu_seconds();
   for (auto _ : state) {
     state.PauseTiming();
+    const double before_body = process_cpu_seconds();
     const std::string body = cycle(std::string("c").append(std::to_string(c++)), n, rng).dump();
+    cpu_outside_requests += process_cpu_seconds() - before_body;
     state.ResumeTiming();
     const auto start = std::chrono::steady_clock::now();
     auto res = cli.Post("/api/v1/projects/" + project + "/cycles", body, "application/json");
@@ -134,6 +148,9 @@ void BM_PostCycle(benchmark::State& state) {
     }
   }
   report_percentiles(state, ms);
+  if (!ms.empty()) {
+    state.counters["cpu_ms_per_post"] = (process_cpu_seconds() - cpu_start - cpu_outside_requests) * 1e3 / static_cast<double>(ms.size());
+  }
 }
 BENCHMARK(BM_PostCycle)->Arg(1000)->Iterations(200)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -146,6 +163,7 @@ void BM_Prioritize(benchmark::State& state) {
   const std::string body = json{{"tests", tests}}.dump();
   auto cli = client();
   std::vector<double> ms;
+  const double cpu_start = process_cpu_seconds();
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
     auto res = cli.Post("/api/v1/projects/" + project + "/prioritize", body, "application/json");
@@ -156,6 +174,7 @@ void BM_Prioritize(benchmark::State& state) {
     }
   }
   report_percentiles(state, ms);
+  if (!ms.empty()) state.counters["cpu_ms_per_request"] = (process_cpu_seconds() - cpu_start) * 1e3 / static_cast<double>(ms.size());
 }
 BENCHMARK(BM_Prioritize)->Arg(1000)->Arg(10000)->Iterations(100)->Unit(benchmark::kMillisecond)->UseRealTime();
 
