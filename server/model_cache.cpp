@@ -61,16 +61,20 @@ void ModelCache::WriteLock::publish(SnapshotPtr snapshot) { entry_->write(std::m
 void ModelCache::WriteLock::invalidate() { entry_->write(nullptr); }
 
 void ModelCache::WriteLock::forget() {
-  entry_->write(nullptr);
+  // The entry stays in the map: its write mutex must remain the one every writer of this project
+  // locks, or a writer queued on a removed entry and one on its replacement could commit concurrently.
   std::lock_guard lock(cache_.map_mutex_);
   ++cache_.generation_;
-  const auto it = cache_.entries_.find(project_);
-  if (it != cache_.entries_.end() && it->second == entry_) cache_.entries_.erase(it);
+  entry_->write(nullptr);
 }
 
 std::size_t ModelCache::size() const {
   std::lock_guard lock(map_mutex_);
-  return entries_.size();
+  std::size_t loaded = 0;
+  for (const auto& [name, entry] : entries_) {
+    if (entry->read()) ++loaded;
+  }
+  return loaded;
 }
 
 }  // namespace qprio::server

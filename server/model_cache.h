@@ -47,7 +47,7 @@ class ModelCache {
     void publish(SnapshotPtr snapshot);
     // Drops the cached snapshot so the next current() reloads the committed one.
     void invalidate();
-    // Forgets the project (after it was deleted from the store).
+    // Forgets the project's model (after it was deleted from the store).
     void forget();
 
    private:
@@ -60,6 +60,7 @@ class ModelCache {
   };
   WriteLock lock_for_write(std::string_view project);
 
+  // Projects whose model is in memory.
   std::size_t size() const;
 
  private:
