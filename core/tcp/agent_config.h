@@ -30,7 +30,7 @@ struct AgentConfig {
   // evidence recorded in README.md ("Agent defaults").
   double alpha = 0.5;    // step size of the constant rule
   double gamma = 0.0;    // discount of the next pair's value (the next pair is unrelated: no bootstrap)
-  double epsilon = 0.1;  // exploration during training
+  double epsilon = 0.1;  // exploration during training (with both actions updated it only orders the updates)
   double tie_reward = 0.05;  // reward for putting the shorter of two equal-verdict tests first
   StepRule step_rule = StepRule::inverse_visits;
   double alpha_floor = 0.0;  // lower bound of the inverse_visits step (0: plain running mean)

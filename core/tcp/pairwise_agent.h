@@ -29,12 +29,13 @@ struct Reward {
 };
 Reward reward(const Outcome& first, const Outcome& second, double tie_reward) noexcept;
 
-// Learned preference for a before b (Q(s, put a first) - Q(s, put b first)); empty when no part of the state
-// was ever visited. Antisymmetric: preference(b, a) == -preference(a, b).
+// Learned preference for a before b (Q(s, put a first) - Q(s, put b first)), summed over the tables whose
+// state has at least config.min_visits visits; empty when none has. Antisymmetric: preference(b, a) ==
+// -preference(a, b).
 std::optional<double> preference(const Model& model, const TestView& a, const TestView& b) noexcept;
 
-// History heuristic for unvisited or indifferent states: last failure first, more recent failures first,
-// then shorter first. Strict: false for equals, so index order decides.
+// History heuristic for unvisited or indifferent states: last failure first, then more failures among the
+// last 10 runs, then shorter first. Strict: false for equals, so index order decides.
 bool heuristic_before(const TestView& a, const TestView& b) noexcept;
 
 // The greedy agent as comparator: learned preference when it has one, else the heuristic.
