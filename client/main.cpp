@@ -1,3 +1,4 @@
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -7,6 +8,9 @@
 
 int main(int argc, char** argv) {
   using namespace qprio::client;
+  // httplib writes without MSG_NOSIGNAL: a server that closes early (413) must be an error we report, not a
+  // SIGPIPE that kills the CI step without a word.
+  std::signal(SIGPIPE, SIG_IGN);
   CLI::App app{"qprio: test prioritization for CI, and the Taxi-v3 Q-learning benchmark"};
   app.set_version_flag("--version", std::string("qprio ") + QPRIO_VERSION);
   app.require_subcommand(1, 1);

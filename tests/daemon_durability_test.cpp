@@ -5,6 +5,9 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <fstream>
+#include <iterator>
+#include <sstream>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -34,6 +37,23 @@ json cycle_body(const std::string& id, int c, int n) {
 
 httplib::Result post(httplib::Client& cli, const std::string& path, const json& body) {
   return cli.Post(path, body.dump(), "application/json");
+}
+
+// CPU time (user + system, in clock ticks) the process has used so far; 0 when /proc cannot tell.
+long cpu_ticks(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // The command name (field 2) may hold spaces; the fields after its closing parenthesis do not.
+  const auto close = stat.rfind(')');
+  if (close == std::string::npos) return 0;
+  std::istringstream fields(stat.substr(close + 2));
+  std::string field;
+  long utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && fields >> field; ++i) {
+    if (i == 14) utime = std::stol(field);
+    if (i == 15) stime = std::stol(field);
+  }
+  return utime + stime;
 }
 
 json get_json(httplib::Client& cli, const std::string& path) {
@@ -92,6 +112,7 @@ TEST(DaemonDurability, KillNineMidStreamLosesNoAcknowledgedCycle) {
   std::vector<std::pair<int, std::string>> acknowledged;  // cycle number, 201 body
   std::atomic<bool> stop{false};
   std::atomic<int> acks{0};
+  std::atomic<bool> writer_done{false};
   std::thread writer([&] {
     auto cli = daemon.client();
     cli.set_keep_alive(true);
@@ -104,8 +125,10 @@ TEST(DaemonDurability, KillNineMidStreamLosesNoAcknowledgedCycle) {
         ++acks;
       }
     }
+    writer_done = true;
   });
-  while (acks < 8) std::this_thread::sleep_for(2ms);
+  // Bounded by the writer: should it stop early, the assertion below reports it instead of a hang.
+  while (acks < 8 && !writer_done) std::this_thread::sleep_for(2ms);
   daemon.kill9();
   stop = true;
   writer.join();
@@ -217,11 +240,17 @@ TEST(DaemonDurability, SigtermFinishesTheRequestInFlight) {
   std::atomic<int> status{0};
   std::thread slow([&] {
     auto cli = daemon.client();
-    // Long enough to be in flight when the signal arrives on this machine (about a second).
+    // About a second of CPU: still in flight well after the daemon has visibly started on it.
     auto res = cli.Get("/api/v1/benchmarks/taxi?episodes=3000000&eval_episodes=1");
     status = res ? res->status : -1;
   });
-  std::this_thread::sleep_for(300ms);
+  // In flight = the daemon is burning CPU on it (an idle daemon uses next to none). A fixed sleep would
+  // signal too early on a loaded machine, before the request was even accepted.
+  const long idle = cpu_ticks(daemon.pid());
+  const auto give_up = std::chrono::steady_clock::now() + 60s;
+  while (cpu_ticks(daemon.pid()) < idle + 10 && std::chrono::steady_clock::now() < give_up) {
+    std::this_thread::sleep_for(5ms);
+  }
   const int code = daemon.stop(std::chrono::milliseconds(60000));
   slow.join();
   EXPECT_EQ(code, 0) << daemon.log();

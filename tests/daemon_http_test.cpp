@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <chrono>
@@ -43,6 +44,42 @@ TEST(DaemonHttp, HealthzAnswersOk) {
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 200);
   EXPECT_EQ(json::parse(res->body), json({{"status", "ok"}}));
+}
+
+TEST(DaemonHttp, ReadyzIs200WhenTheDatabaseAnswers) {
+  Daemon daemon;
+  auto res = daemon.client().Get("/readyz");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200) << res->body;
+  EXPECT_EQ(json::parse(res->body), json({{"status", "ready"}}));
+}
+
+TEST(DaemonHttp, ReadyzIs503WhenTheDatabaseFileWasRemoved) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  ASSERT_EQ(cli.Get("/readyz")->status, 200);
+  // The daemon still holds the unlinked inode: commits would succeed and vanish at exit.
+  std::filesystem::remove(daemon.db_path());
+  auto res = cli.Get("/readyz");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 503) << res->body;
+  EXPECT_EQ(error_of(res)["code"], "not_ready");
+  // Liveness is a different question: the process itself is fine.
+  EXPECT_EQ(cli.Get("/healthz")->status, 200);
+}
+
+TEST(DaemonHttp, ReadyzIs503WhenTheDatabaseFileWasReplaced) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  ASSERT_EQ(cli.Get("/readyz")->status, 200);
+  const auto copy = daemon.dir() / "other.db";
+  std::filesystem::copy_file(daemon.db_path(), copy);
+  std::filesystem::rename(copy, daemon.db_path());
+  auto res = cli.Get("/readyz");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 503) << res->body;
+  EXPECT_EQ(error_of(res)["code"], "not_ready");
+  EXPECT_NE(daemon.log().find("replaced"), std::string::npos) << daemon.log();
 }
 
 TEST(DaemonHttp, UnknownRouteIs404WithJsonError) {
@@ -133,23 +170,43 @@ TEST(DaemonHttp, BodyOverTheLimitIs413BeforeItIsRead) {
 
 TEST(DaemonHttp, ChunkedBodyOverTheLimitIs413) {
   Daemon daemon(DaemonOptions::with_args({"--max-body-bytes", "1024"}));
-  auto cli = daemon.client();
-  std::string chunk(700, ' ');
-  int sent = 0;
-  auto res = cli.Post(
-      "/api/v1/projects/p/cycles",
-      [&](size_t, httplib::DataSink& sink) {
-        if (sent++ < 4) {
-          sink.write(chunk.data(), chunk.size());
-        } else {
-          sink.done();
-        }
-        return true;
-      },
-      "application/json");
-  ASSERT_TRUE(res);
-  EXPECT_EQ(res->status, 413);
-  EXPECT_EQ(error_of(res)["code"], "payload_too_large");
+  // The whole request goes out in one send before the answer is read: a client writing chunk by chunk
+  // races the server's close after its 413 (EPIPE or a reset on a later chunk, depending on load).
+  std::string request = "POST /api/v1/projects/p/cycles HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                        "Transfer-Encoding: chunked\r\n\r\n";
+  const std::string chunk(700, ' ');
+  for (int i = 0; i < 4; ++i) request += "2bc\r\n" + chunk + "\r\n";
+  request += "0\r\n\r\n";
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(daemon.port()));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  ASSERT_EQ(::send(fd, request.data(), request.size(), MSG_NOSIGNAL), static_cast<ssize_t>(request.size()));
+  timeval cap{30, 0};  // a safety net for a hung server
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &cap, sizeof cap);
+  std::string answer;
+  char buffer[4096];
+  ssize_t n = 0;
+  while ((n = ::recv(fd, buffer, sizeof buffer, 0)) > 0) {
+    answer.append(buffer, static_cast<std::size_t>(n));
+    const auto head_end = answer.find("\r\n\r\n");
+    if (head_end == std::string::npos) continue;
+    // Enough once the body announced by Content-Length is in.
+    const auto length_at = answer.find("Content-Length: ");
+    if (length_at != std::string::npos && length_at < head_end &&
+        answer.size() >= head_end + 4 + std::stoul(answer.substr(length_at + 16))) {
+      break;
+    }
+  }
+  ::close(fd);
+  ASSERT_EQ(answer.rfind("HTTP/1.1 413", 0), 0u) << answer;
+  const auto head_end = answer.find("\r\n\r\n");
+  ASSERT_NE(head_end, std::string::npos) << answer;
+  const json body = json::parse(answer.substr(head_end + 4));
+  EXPECT_EQ(body["error"]["code"], "payload_too_large") << answer;
   auto project = daemon.client().Get("/api/v1/projects/p");
   ASSERT_TRUE(project);
   EXPECT_EQ(project->status, 404);

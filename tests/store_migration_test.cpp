@@ -147,6 +147,33 @@ TEST(StoreMigration, FailingMigrationLeavesPreviousVersionIntact) {
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM sqlite_schema WHERE name='two'"), 0);
 }
 
+TEST(StoreMigration, VersionTwoKeepsResultsAndDeletesStillCascade) {
+  TempDir dir;
+  const auto& all = schema::migrations();
+  ASSERT_GE(all.size(), 2u);
+  {
+    // A version-1 database with one cycle of two results, written the way version 1 wrote it.
+    Connection c(dir.file("q.db"), {});
+    migrate(c, std::span(all.data(), 1));
+    c.exec("INSERT INTO projects (id, name, created_at) VALUES (1, 'alpha', 0);"
+           "INSERT INTO tests (id, project_id, name, first_seen_seq, last_seen_seq) VALUES (1, 1, 'a', 1, 1), (2, 1, 'b', 1, 1);"
+           "INSERT INTO cycles (id, project_id, client_id, seq, content_hash, tests, failures, model_version, created_at)"
+           "  VALUES (1, 1, 'c1', 1, 'h', 2, 1, 1, 0);"
+           "INSERT INTO results (cycle_id, test_id, verdict, duration, flaky, runs)"
+           "  VALUES (1, 1, 'passed', 0.5, 0, 1), (1, 2, 'failed', 1.5, 1, 2);");
+  }
+  Store store(dir.file("q.db"));
+  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  Connection c(dir.file("q.db"), {});
+  EXPECT_EQ(count_rows(c, "SELECT count(*) FROM results"), 2);
+  EXPECT_EQ(count_rows(c, "SELECT count(*) FROM results WHERE test_id = 2 AND verdict = 'failed' AND flaky = 1 AND runs = 2"), 1);
+  EXPECT_EQ(count_rows(c, "SELECT count(*) FROM sqlite_schema WHERE name = 'results_by_test'"), 0);
+  EXPECT_EQ(count_rows(c, "SELECT count(*) FROM pragma_foreign_key_check"), 0);
+  EXPECT_TRUE(store.delete_project("alpha"));
+  EXPECT_EQ(count_rows(c, "SELECT count(*) FROM results"), 0);
+  EXPECT_EQ(count_rows(c, "SELECT count(*) FROM tests"), 0);
+}
+
 TEST(StoreMigration, EmbeddedMigrationsAreContiguousFromOne) {
   const auto& all = schema::migrations();
   ASSERT_FALSE(all.empty());

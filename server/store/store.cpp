@@ -1,5 +1,10 @@
 #include "server/store/store.h"
 
+#include <sys/stat.h>
+#include <sys/statvfs.h>
+
+#include <cerrno>
+#include <cstring>
 #include <system_error>
 
 #include "server/store/migrate.h"
@@ -35,6 +40,22 @@ std::uint64_t size_or_zero(const std::filesystem::path& path) {
   return ec ? 0 : static_cast<std::uint64_t>(size);
 }
 
+std::optional<FileIdentity> identity_of(const std::filesystem::path& path, int& error) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    error = errno;
+    return std::nullopt;
+  }
+  return FileIdentity{static_cast<std::uint64_t>(st.st_dev), static_cast<std::uint64_t>(st.st_ino)};
+}
+
+FileIdentity identity_at_open(const std::filesystem::path& path) {
+  int error = 0;
+  if (auto identity = identity_of(path, error)) return *identity;
+  throw StoreError(StoreErrorKind::cannot_open,
+                   "database " + path.string() + " vanished right after opening: " + std::strerror(error));
+}
+
 }  // namespace
 
 // Readers open after the writer has migrated: they then see WAL mode and the finished schema.
@@ -42,9 +63,23 @@ Store::Store(const std::filesystem::path& path, StoreOptions options)
     : path_(path),
       options_(options),
       writer_(open_writer(path, options, schema_version_)),
+      opened_file_(identity_at_open(path)),
       readers_(path, options.readers, reader_options(options)) {}
 
 void Store::ping() const {
+  int error = 0;
+  const auto current = identity_of(path_, error);
+  if (!current) {
+    throw StoreError(StoreErrorKind::io, "database " + path_.string() + " is gone: " + std::strerror(error));
+  }
+  if (*current != opened_file_) {
+    throw StoreError(StoreErrorKind::io,
+                     "database " + path_.string() + " was replaced by another file since it was opened");
+  }
+  struct statvfs fs {};
+  if (::statvfs(path_.c_str(), &fs) == 0 && (fs.f_flag & ST_RDONLY) != 0) {
+    throw StoreError(StoreErrorKind::read_only, "the file system of database " + path_.string() + " is read-only");
+  }
   auto reader = readers_.acquire();
   auto s = reader->cached("SELECT count(*) FROM sqlite_schema");
   s->step();

@@ -25,6 +25,13 @@
 
 namespace qprio::store {
 
+// Device and inode of a file: what stays the same while it is the same file.
+struct FileIdentity {
+  std::uint64_t device = 0;
+  std::uint64_t inode = 0;
+  bool operator==(const FileIdentity&) const = default;
+};
+
 struct StoreOptions {
   std::size_t readers = 4;
   std::chrono::milliseconds busy_timeout{5000};
@@ -78,7 +85,9 @@ class Store {
   // The newest `limit` evaluated cycles, oldest first; empty optional for an unknown project.
   std::optional<std::vector<CycleEvaluation>> evaluations(std::string_view project, std::size_t limit) const;
 
-  // Throws StoreError when the database does not answer a query (for /readyz).
+  // Throws StoreError when the database does not answer a query, when the file at path() is no longer
+  // the one the store opened (removed or replaced under the daemon: commits would go to an unlinked
+  // inode), or when its file system has become read-only (for /readyz).
   void ping() const;
   // Sizes of the database file and its WAL on disk (for /metrics).
   DatabaseSize database_size() const;
@@ -89,6 +98,7 @@ class Store {
   int schema_version_ = 0;
   mutable std::mutex writer_mutex_;
   Connection writer_;
+  FileIdentity opened_file_;  // of path_ right after the writer opened it
   mutable ReaderPool readers_;
 };
 

@@ -1,6 +1,7 @@
 // Daemon: a real qpriod process for tests, on 127.0.0.1 with a kernel-chosen port and a database in a
 // temporary directory that is removed afterwards. Stop with SIGTERM, kill -9, restart on the same db.
-// Not thread-safe: one test thread drives it (clients from other threads may talk to base_url()).
+// Not thread-safe: one test thread drives it (clients from other threads may talk to base_url()). The child
+// dies with the thread that started it (PR_SET_PDEATHSIG), so start and restart it from the test's thread.
 #pragma once
 
 #include <httplib.h>
