@@ -10,6 +10,12 @@ nlohmann::json run(const std::string& test, tcp::Verdict verdict, double duratio
   return {{"test", test}, {"verdict", std::string(tcp::to_string(verdict))}, {"duration", duration}};
 }
 
+nlohmann::json flaky_run(const std::string& test, tcp::Verdict verdict, double duration) {
+  nlohmann::json r = run(test, verdict, duration);
+  r["flaky"] = true;
+  return r;
+}
+
 }  // namespace
 
 CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitReport> reports, IdFormat format,
@@ -19,6 +25,7 @@ CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitRe
   struct Seen {
     bool failed = false;
     bool passed = false;
+    bool marked_flaky = false;
   };
   std::unordered_map<std::string, Seen> seen;
   for (const JunitReport& report : reports) {
@@ -34,16 +41,17 @@ CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitRe
       } else {
         s.passed = true;
       }
-      for (const double d : c.flaky_failed_runs) {
-        results.push_back(run(id, tcp::Verdict::failed, d));
-        s.failed = true;
+      if (c.flaky) {
+        s.marked_flaky = true;
+        results.push_back(flaky_run(id, c.verdict, c.duration));
+      } else {
+        results.push_back(run(id, c.verdict, c.duration));
       }
-      results.push_back(run(id, c.verdict, c.duration));
       for (const double d : c.rerun_failed_runs) results.push_back(run(id, c.verdict, d));
     }
   }
   for (const auto& [id, s] : seen)
-    if (s.failed && s.passed) ++upload.flaky;
+    if ((s.failed && s.passed) || s.marked_flaky) ++upload.flaky;
   upload.runs_sent = results.size();
   upload.body = {{"cycle", cycle}, {"results", std::move(results)}};
   return upload;

@@ -65,6 +65,11 @@ tcp::TestResult parse_result(const json& item, std::size_t index) {
   if (duration == item.end()) reject(at + ".duration is required");
   result.duration = require_seconds(*duration, at + ".duration");
 
+  if (const auto flaky = item.find("flaky"); flaky != item.end() && !flaky->is_null()) {
+    if (!flaky->is_boolean()) reject(at + ".flaky must be a boolean");
+    result.flaky = flaky->get<bool>();
+  }
+
   if (const auto features = item.find("features"); features != item.end() && !features->is_null()) {
     if (!features->is_object()) reject(at + ".features must be an object of numbers");
     if (features->size() > kMaxFeaturesPerResult) {
@@ -111,6 +116,9 @@ double parse_seconds_text(const std::string& text, const char* field) {
   return value;
 }
 
+constexpr std::uint64_t kFlakyMark = ~std::uint64_t{0};
+static_assert(kMaxTestNameBytes < kFlakyMark);
+
 // FNV-1a, 64 bits, over a length-prefixed canonical encoding.
 struct Fnv {
   std::uint64_t h;
@@ -155,6 +163,10 @@ std::string content_hash(const std::string& cycle, const std::vector<tcp::TestRe
         f.str(name);
         f.real(value);
       }
+      // Fed only when set, so the hashes of cycles posted before the field existed are unchanged and
+      // their retries still answer 200. No test name is this long, so the mark cannot read as the
+      // next result's length prefix.
+      if (r.flaky) f.u64(kFlakyMark);
     });
   }
   char out[33];

@@ -47,7 +47,7 @@ PrioritizeQuery parse_prioritize_query(const httplib::Params& params);
 std::size_t parse_evaluation_limit(const httplib::Params& params);
 
 // Hex digest over a canonical encoding of the cycle id and its results (order, names, verdicts,
-// durations, features). Not cryptographic: it guards against accidental reuse of a cycle id.
+// durations, features, flaky marks). Not cryptographic: it guards against accidental reuse of a cycle id.
 std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results);
 
 }  // namespace qprio::server

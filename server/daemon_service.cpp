@@ -102,6 +102,7 @@ class DaemonService final : public Service {
     try {
       switch (route.id) {
         case RouteId::cycles: return post_cycle(route.project, body, res);
+        case RouteId::cycle: return get_cycle(route.project, route.cycle, res);
         case RouteId::prioritize:
           return req.method == "POST" ? post_prioritize(route.project, body, res)
                                       : get_prioritize(route.project, req, res);
@@ -397,6 +398,35 @@ class DaemonService final : public Service {
 
   static ApiError not_found(const std::string& project) {
     return ApiError(404, std::string(error_code::project_not_found), "no project named '" + project + "'");
+  }
+
+  void get_cycle(const std::string& project, const std::string& cycle_id, httplib::Response& res) {
+    if (!valid_cycle_id(cycle_id)) {
+      throw bad_request("cycle must be 1 to " + std::to_string(kMaxCycleIdBytes) +
+                        " bytes of valid UTF-8 without control characters");
+    }
+    const auto found = store_.cycle_results(project, cycle_id);
+    if (!found) {
+      if (!store_.project_exists(project)) throw not_found(project);
+      throw ApiError(404, std::string(error_code::cycle_not_found),
+                     "project '" + project + "' has no cycle '" + cycle_id + "'");
+    }
+    json results = json::array();
+    for (const auto& r : found->results) {
+      results.push_back({{"test", r.test},
+                         {"verdict", std::string(tcp::to_string(r.verdict))},
+                         {"duration", r.duration},
+                         {"flaky", r.flaky},
+                         {"runs", r.runs}});
+    }
+    const auto& c = found->cycle;
+    send_json(res, 200,
+              {{"project", c.project},
+               {"cycle", c.cycle_id},
+               {"tests", c.tests},
+               {"failures", c.failures},
+               {"model_version", c.model_version},
+               {"results", std::move(results)}});
   }
 
   void list_projects(httplib::Response& res) {

@@ -43,7 +43,7 @@ std::vector<std::string_view> split_path(std::string_view path) {
 }
 
 RouteMatch make(RouteId id, std::string_view label, bool get, bool post, bool del, std::string project = {}) {
-  RouteMatch m{id, label, std::move(project)};
+  RouteMatch m{id, label, std::move(project), {}};
   m.get = get;
   m.post = post;
   m.del = del;
@@ -72,6 +72,16 @@ std::optional<RouteMatch> match_route(std::string_view path) {
   if (parts[3].empty()) return std::nullopt;
   std::string project(parts[3]);
   if (n == 4) return make(RouteId::project, "/api/v1/projects/{project}", true, false, true, std::move(project));
+  // A cycle id may hold '/', so everything after ".../cycles/" is the id.
+  if (n >= 6 && parts[4] == "cycles") {
+    const std::string_view prefix = parts[4];
+    const auto start = static_cast<std::size_t>(prefix.data() + prefix.size() + 1 - path.data());
+    std::string cycle(path.substr(start));
+    if (cycle.empty()) return std::nullopt;
+    auto m = make(RouteId::cycle, "/api/v1/projects/{project}/cycles/{cycle}", true, false, false, std::move(project));
+    m.cycle = std::move(cycle);
+    return m;
+  }
   if (n != 5) return std::nullopt;
   if (parts[4] == "cycles")
     return make(RouteId::cycles, "/api/v1/projects/{project}/cycles", false, true, false, std::move(project));

@@ -15,6 +15,7 @@ enum class RouteId {
   projects,
   project,
   cycles,
+  cycle,
   prioritize,
   evaluation,
   taxi,
@@ -24,6 +25,7 @@ struct RouteMatch {
   RouteId id;
   std::string_view label;  // the route template, used in logs and metric labels
   std::string project;     // empty unless the route has {project}
+  std::string cycle;       // empty unless the route has {cycle}
   bool get = false, post = false, del = false;  // methods the route answers (GET implies HEAD)
 
   bool allows(std::string_view method) const noexcept;

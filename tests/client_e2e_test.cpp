@@ -2,7 +2,6 @@
 // fixture recorded and read back, the order learned over cycles, each output format, the time
 // budget, auth, and the fallback when qpriod answers an error.
 #include <gtest/gtest.h>
-#include <sqlite3.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -74,39 +73,28 @@ struct StoredResult {
   int runs = 0;
 };
 
-// What qpriod committed for one cycle, read from its SQLite file (the API has no per-result view).
-std::map<std::string, StoredResult> stored_results(const fs::path& db, const std::string& project,
+// What qpriod committed for one cycle, read back through GET /api/v1/projects/{p}/cycles/{c}.
+std::map<std::string, StoredResult> stored_results(const qprio::testing::Daemon& daemon, const std::string& project,
                                                    const std::string& cycle) {
-  sqlite3* handle = nullptr;
-  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
-    throw std::runtime_error("cannot open " + db.string());
-  std::unique_ptr<sqlite3, decltype(&sqlite3_close)> guard(handle, &sqlite3_close);
-  sqlite3_busy_timeout(handle, 5000);
-  const char* sql =
-      "SELECT t.name, r.verdict, r.duration, r.flaky, r.runs FROM results r JOIN tests t ON t.id = r.test_id "
-      "JOIN cycles c ON c.id = r.cycle_id JOIN projects p ON p.id = c.project_id "
-      "WHERE p.name = ?1 AND c.client_id = ?2";
-  sqlite3_stmt* stmt = nullptr;
-  if (sqlite3_prepare_v2(handle, sql, -1, &stmt, nullptr) != SQLITE_OK)
-    throw std::runtime_error(std::string("prepare: ") + sqlite3_errmsg(handle));
-  std::unique_ptr<sqlite3_stmt, decltype(&sqlite3_finalize)> stmt_guard(stmt, &sqlite3_finalize);
-  sqlite3_bind_text(stmt, 1, project.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(stmt, 2, cycle.c_str(), -1, SQLITE_TRANSIENT);
+  const auto answer = get_json(daemon, "/api/v1/projects/" + project + "/cycles/" + cycle);
+  if (answer["project"] != project || answer["cycle"] != cycle)
+    throw std::runtime_error("read back the wrong cycle: " + answer.dump());
   std::map<std::string, StoredResult> out;
-  while (sqlite3_step(stmt) == SQLITE_ROW) {
+  for (const auto& item : answer["results"]) {
     StoredResult r;
-    r.verdict = reinterpret_cast<const char*>(sqlite3_column_text(stmt, 1));
-    r.duration = sqlite3_column_double(stmt, 2);
-    r.flaky = sqlite3_column_int(stmt, 3) != 0;
-    r.runs = sqlite3_column_int(stmt, 4);
-    out[reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0))] = r;
+    r.verdict = item["verdict"].get<std::string>();
+    r.duration = item["duration"].get<double>();
+    r.flaky = item["flaky"].get<bool>();
+    r.runs = item["runs"].get<int>();
+    if (!out.emplace(item["test"].get<std::string>(), r).second)
+      throw std::runtime_error("a test appears twice: " + item.dump());
   }
   return out;
 }
 
 // The merged result each test should have, from the parsed report (the client side of the contract).
 struct Expected {
-  bool failed = false, passed = false, skipped_only = true;
+  bool failed = false, passed = false, skipped_only = true, marked_flaky = false;
   double duration = 0;
   int runs = 0;
 };
@@ -122,6 +110,7 @@ std::map<std::string, Expected> expected_from(const fs::path& report, IdFormat f
     e.failed |= v == "failed" || v == "error";
     e.passed |= v == "passed";
     e.skipped_only &= v == "skipped";
+    e.marked_flaky |= r.value("flaky", false);
     e.duration += r["duration"].get<double>();
     ++e.runs;
   }
@@ -153,7 +142,7 @@ TEST_P(RecordFixture, RecordedAndReadBack) {
 
   const auto format = *qprio::client::parse_id_format(fc.id_format);
   const auto expected = expected_from(report, format, qprio::client::file_exists_under(tree.path().string()));
-  const auto stored = stored_results(daemon.db_path(), project, "c1");
+  const auto stored = stored_results(daemon, project, "c1");
   ASSERT_EQ(stored.size(), expected.size()) << fc.file;
   std::size_t failures = 0;
   for (const auto& [test, e] : expected) {
@@ -168,7 +157,7 @@ TEST_P(RecordFixture, RecordedAndReadBack) {
       EXPECT_EQ(s.verdict, "passed") << test;
     }
     EXPECT_NEAR(s.duration, e.duration, 1e-9) << test;
-    EXPECT_EQ(s.flaky, e.failed && e.passed) << test;
+    EXPECT_EQ(s.flaky, (e.failed && e.passed) || e.marked_flaky) << test;
     EXPECT_EQ(s.runs, e.runs) << test;
   }
   const auto summary = get_json(daemon, "/api/v1/projects/" + project);
@@ -189,17 +178,29 @@ INSTANTIATE_TEST_SUITE_P(Runners, RecordFixture,
                            return name;
                          });
 
-TEST(RecordFlaky, SurefireFlakyTestIsStoredFlaky) {
+TEST(RecordFlaky, SurefireFlakyTestIsStoredPassedAndFlaky) {
   qprio::testing::Daemon daemon;
   const fs::path report = qprio::testing::fixtures_dir() / "junit" / "TEST-com.example.CalculatorTest.xml";
   const CliRun run = qprio({"record", "--server", daemon.base_url(), "--project", "maven", "--cycle", "1", report.string()});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("recorded 5 results (2 failures, 1 skipped, 1 flaky)"), std::string::npos) << run.out;
-  const auto stored = stored_results(daemon.db_path(), "maven", "1");
-  EXPECT_TRUE(stored.at("com.example.CalculatorTest.loadsRemoteRates").flaky);
-  EXPECT_EQ(stored.at("com.example.CalculatorTest.loadsRemoteRates").runs, 2);
-  EXPECT_FALSE(stored.at("com.example.CalculatorTest.dividesByZero").flaky);
-  EXPECT_EQ(stored.at("com.example.CalculatorTest.dividesByZero").runs, 3);
+  const auto stored = stored_results(daemon, "maven", "1");
+  // flakyFailure: failed, then passed on rerun -> passed and flaky, one run of the final duration.
+  const StoredResult& flaky = stored.at("com.example.CalculatorTest.loadsRemoteRates");
+  EXPECT_EQ(flaky.verdict, "passed");
+  EXPECT_TRUE(flaky.flaky);
+  EXPECT_EQ(flaky.runs, 1);
+  EXPECT_NEAR(flaky.duration, 1.502, 1e-9);
+  // rerunFailure / rerunError: failed on every rerun -> failed (error), one run per attempt, not flaky.
+  const StoredResult& rerun = stored.at("com.example.CalculatorTest.dividesByZero");
+  EXPECT_EQ(rerun.verdict, "failed");
+  EXPECT_FALSE(rerun.flaky);
+  EXPECT_EQ(rerun.runs, 3);
+  EXPECT_EQ(stored.at("com.example.CalculatorTest.parsesLocale(String)[2]").verdict, "error");
+  EXPECT_EQ(stored.at("com.example.CalculatorTest.addsTwoNumbers").verdict, "passed");
+  EXPECT_FALSE(stored.at("com.example.CalculatorTest.addsTwoNumbers").flaky);
+  const auto summary = get_json(daemon, "/api/v1/projects/maven");
+  EXPECT_EQ(summary["failures"], 2);
 }
 
 TEST(RecordRetry, SameCycleAgainIsAcknowledgedUnchanged) {

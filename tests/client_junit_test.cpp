@@ -288,7 +288,7 @@ TEST_F(ReportArguments, NothingMatchedNamesTheArgument) {
   }
 }
 
-TEST(CycleUpload, FlakyAndRerunsBecomeRetries) {
+TEST(CycleUpload, FlakyIsOnePassedRunMarkedFlakyAndRerunsBecomeRetries) {
   const std::vector<JunitReport> reports = {parse_junit_file(fixture("TEST-com.example.CalculatorTest.xml"))};
   const CycleUpload upload = build_cycle_upload("42", reports, IdFormat::canonical, {});
   EXPECT_EQ(upload.results, 5u);
@@ -298,15 +298,22 @@ TEST(CycleUpload, FlakyAndRerunsBecomeRetries) {
   EXPECT_EQ(upload.body["cycle"], "42");
   std::map<std::string, std::vector<std::string>> runs;
   for (const auto& r : upload.body["results"]) {
-    runs[r["test"].get<std::string>()].push_back(r["verdict"].get<std::string>());
+    const std::string test = r["test"].get<std::string>();
+    runs[test].push_back(r["verdict"].get<std::string>());
     EXPECT_TRUE(r["duration"].is_number());
     EXPECT_FALSE(r.contains("features"));
+    if (test == "com.example.CalculatorTest.loadsRemoteRates") {
+      EXPECT_EQ(r["flaky"], true);
+      EXPECT_DOUBLE_EQ(r["duration"].get<double>(), 1.502);  // the final, passing run
+    } else {
+      EXPECT_FALSE(r.contains("flaky")) << test;
+    }
   }
-  EXPECT_EQ(runs["com.example.CalculatorTest.loadsRemoteRates"], (std::vector<std::string>{"failed", "passed"}));
+  EXPECT_EQ(runs["com.example.CalculatorTest.loadsRemoteRates"], (std::vector<std::string>{"passed"}));
   EXPECT_EQ(runs["com.example.CalculatorTest.dividesByZero"], (std::vector<std::string>{"failed", "failed", "failed"}));
   EXPECT_EQ(runs["com.example.CalculatorTest.parsesLocale(String)[2]"], (std::vector<std::string>{"error", "error"}));
   EXPECT_EQ(runs["com.example.CalculatorTest.addsTwoNumbers"], (std::vector<std::string>{"passed"}));
-  EXPECT_EQ(upload.runs_sent, 9u);  // 1 + (1 + 2 reruns) + (1 flake + 1 pass) + (1 + 1 rerun) + 1
+  EXPECT_EQ(upload.runs_sent, 8u);  // 1 + (1 + 2 reruns) + 1 flaky pass + (1 + 1 rerun) + 1
 }
 
 TEST(CycleUpload, RepeatsAcrossReportsAreFlakyWhenTheyDisagree) {

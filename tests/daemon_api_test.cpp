@@ -210,6 +210,101 @@ TEST(DaemonApi, RetriesInsideOneCycleMergeAndSkippedAreRecorded) {
   EXPECT_EQ(summary["failures"], 2);
 }
 
+json flaky_result(const std::string& test, const std::string& verdict, double duration) {
+  json r = result(test, verdict, duration);
+  r["flaky"] = true;
+  return r;
+}
+
+TEST(DaemonApi, CycleReadBackGivesMergedResultsByName) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  const json posted = body_of(post(cli, "/api/v1/projects/p/cycles",
+                                   cycle_body("r", json::array({result("b", "failed", 1), result("b", "passed", 0.5),
+                                                                result("a", "skipped", 0), result("c", "error", 2)}))));
+  auto res = cli.Get("/api/v1/projects/p/cycles/r");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  EXPECT_EQ(res->get_header_value("Content-Type"), "application/json");
+  const json got = json::parse(res->body);
+  EXPECT_EQ(got["project"], "p");
+  EXPECT_EQ(got["cycle"], "r");
+  EXPECT_EQ(got["tests"], 3);
+  EXPECT_EQ(got["failures"], 2);
+  EXPECT_EQ(got["model_version"], posted["model_version"]);
+  const json expected = json::array({
+      {{"test", "a"}, {"verdict", "skipped"}, {"duration", 0.0}, {"flaky", false}, {"runs", 1}},
+      {{"test", "b"}, {"verdict", "failed"}, {"duration", 1.5}, {"flaky", true}, {"runs", 2}},
+      {{"test", "c"}, {"verdict", "error"}, {"duration", 2.0}, {"flaky", false}, {"runs", 1}},
+  });
+  EXPECT_EQ(got["results"], expected);
+}
+
+TEST(DaemonApi, CycleReadBackOfUnknownProjectOrCycleIs404) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  expect_error(cli.Get("/api/v1/projects/nobody/cycles/r"), 404, "project_not_found", "nobody");
+  ASSERT_EQ(post(cli, "/api/v1/projects/p/cycles", cycle_body("r", json::array({result("a", "passed", 1)})))->status,
+            201);
+  expect_error(cli.Get("/api/v1/projects/p/cycles/other"), 404, "cycle_not_found", "other");
+  expect_error(cli.Post("/api/v1/projects/p/cycles/r", "{}", "application/json"), 405, "method_not_allowed");
+}
+
+TEST(DaemonApi, CycleReadBackFindsIdsWithSlashes) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  ASSERT_EQ(post(cli, "/api/v1/projects/p/cycles",
+                 cycle_body("main/build 7", json::array({result("a", "passed", 1)})))->status,
+            201);
+  auto res = cli.Get("/api/v1/projects/p/cycles/main%2Fbuild%207");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  EXPECT_EQ(json::parse(res->body)["cycle"], "main/build 7");
+  res = cli.Get("/api/v1/projects/p/cycles/main/build%207");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  EXPECT_EQ(json::parse(res->body)["results"].size(), 1u);
+}
+
+TEST(DaemonApi, FlakyPassIsStoredPassedAndFlaky) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  const json answer = body_of(post(cli, "/api/v1/projects/p/cycles",
+                                   cycle_body("f", json::array({flaky_result("a", "passed", 3), result("b", "passed", 1),
+                                                                flaky_result("c", "failed", 2)}))));
+  EXPECT_EQ(answer["failures"], 1);
+  const json got = body_of(cli.Get("/api/v1/projects/p/cycles/f"));
+  ASSERT_EQ(got["results"].size(), 3u);
+  EXPECT_EQ(got["results"][0],
+            json({{"test", "a"}, {"verdict", "passed"}, {"duration", 3.0}, {"flaky", true}, {"runs", 1}}));
+  EXPECT_EQ(got["results"][1]["flaky"], false);
+  EXPECT_EQ(got["results"][2]["verdict"], "failed");
+  EXPECT_EQ(got["results"][2]["flaky"], true);
+}
+
+TEST(DaemonApi, FlakyMarkIsPartOfTheRetryContent) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  const json marked = cycle_body("f", json::array({flaky_result("a", "passed", 1)}));
+  ASSERT_EQ(post(cli, "/api/v1/projects/p/cycles", marked)->status, 201);
+  EXPECT_EQ(post(cli, "/api/v1/projects/p/cycles", marked)->status, 200);
+  expect_error(post(cli, "/api/v1/projects/p/cycles", cycle_body("f", json::array({result("a", "passed", 1)}))), 409,
+               "cycle_conflict", "f");
+
+  // flaky false (or null) is the same content as no flaky field at all.
+  const json plain = cycle_body("g", json::array({result("a", "passed", 1)}));
+  ASSERT_EQ(post(cli, "/api/v1/projects/p/cycles", plain)->status, 201);
+  json explicit_false = plain;
+  explicit_false["results"][0]["flaky"] = false;
+  EXPECT_EQ(post(cli, "/api/v1/projects/p/cycles", explicit_false)->status, 200);
+  json explicit_null = plain;
+  explicit_null["results"][0]["flaky"] = nullptr;
+  EXPECT_EQ(post(cli, "/api/v1/projects/p/cycles", explicit_null)->status, 200);
+  expect_error(post(cli, "/api/v1/projects/p/cycles", cycle_body("g", json::array({flaky_result("a", "passed", 1)}))),
+               409, "cycle_conflict", "g");
+  EXPECT_EQ(body_of(cli.Get("/api/v1/projects/p/cycles/g"))["results"][0]["flaky"], false);
+}
+
 TEST(DaemonApi, PrioritizeUnknownProjectIsColdStartNotAnError) {
   Daemon daemon;
   auto cli = daemon.client();
@@ -370,6 +465,17 @@ TEST_F(DaemonValidation, Verdicts) {
   // The second result is bad: the first is not written either.
   expect_cycle_rejected(cycle_body("new", json::array({result("ok", "passed", 1), result("b", "nope", 1)})).dump(), 400,
                         "invalid_request", "results[1].verdict");
+}
+
+TEST_F(DaemonValidation, FlakyMustBeABoolean) {
+  for (const char* bad : {"1", "\"true\"", "0", "[]", "{}"}) {
+    json r = result("a", "passed", 1);
+    r["flaky"] = json::parse(bad);
+    expect_cycle_rejected(cycle_body("new", json::array({result("ok", "passed", 1), result("b", "passed", 1),
+                                                          result("c", "passed", 1), r}))
+                              .dump(),
+                          400, "invalid_request", "results[3].flaky");
+  }
 }
 
 TEST_F(DaemonValidation, Features) {

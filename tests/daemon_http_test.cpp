@@ -85,7 +85,7 @@ TEST(DaemonHttp, ReadyzIs503WhenTheDatabaseFileWasReplaced) {
 TEST(DaemonHttp, UnknownRouteIs404WithJsonError) {
   Daemon daemon;
   auto cli = daemon.client();
-  for (const char* path : {"/nope", "/api/v1", "/api/v1/projects/p/unknown", "/api/v1/projects/p/cycles/x",
+  for (const char* path : {"/nope", "/api/v1", "/api/v1/projects/p/unknown", "/api/v1/projects/p/cycles/",
                            "/api/v2/projects", "/api/v1/benchmarks/other"}) {
     auto res = cli.Get(path);
     ASSERT_TRUE(res) << path;

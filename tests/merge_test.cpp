@@ -88,6 +88,29 @@ TEST(MergeRetries, AgreeingRunsAreNotFlaky) {
   EXPECT_FALSE(passes[0].flaky);
 }
 
+TEST(MergeRetries, SinglePassedRunMarkedFlakyStaysPassedAndFlaky) {
+  TestResult marked = run("t", Verdict::passed, 1.25);
+  marked.flaky = true;
+  const auto out = merge_retries(std::vector{marked, run("u", Verdict::passed, 1.0)});
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_FALSE(out[0].failed);
+  EXPECT_FALSE(out[0].skipped);
+  EXPECT_TRUE(out[0].flaky);
+  EXPECT_EQ(out[0].runs, 1u);
+  EXPECT_DOUBLE_EQ(out[0].duration, 1.25);
+  EXPECT_FALSE(out[1].flaky);
+}
+
+TEST(MergeRetries, FlakyMarkOnAnyRunMarksTheMergedTest) {
+  TestResult second = run("t", Verdict::passed, 1.0);
+  second.flaky = true;
+  const auto out = merge_retries(std::vector{run("t", Verdict::passed, 1.0), second});
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_FALSE(out[0].failed);
+  EXPECT_TRUE(out[0].flaky);
+  EXPECT_EQ(out[0].runs, 2u);
+}
+
 TEST(MergeRetries, SkippedOnlyWhenEveryRunSkipped) {
   const auto all = merge_retries(std::vector{run("t", Verdict::skipped, 0.1), run("t", Verdict::skipped, 0.2)});
   EXPECT_TRUE(all[0].skipped);

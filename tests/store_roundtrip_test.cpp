@@ -53,6 +53,36 @@ TEST(StoreRoundTrip, CommittedCycleIsFoundWithItsAnswer) {
   EXPECT_FALSE(store.find_cycle("nobody", "build-1").has_value());
 }
 
+TEST(StoreRoundTrip, CycleResultsReadBackOneCycleByTestName) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  const auto cycle = make_cycle("alpha", "build-1", 12, 1);
+  ASSERT_TRUE(store.commit_cycle(cycle).committed);
+  auto next = make_cycle("alpha", "build-2", 5, 2, 2);
+  next.base_model_version = 1;
+  ASSERT_TRUE(store.commit_cycle(next).committed);
+  ASSERT_TRUE(store.commit_cycle(make_cycle("beta", "build-1", 3, 1)).committed);
+
+  const auto got = store.cycle_results("alpha", "build-1");
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->cycle.cycle_id, "build-1");
+  EXPECT_EQ(got->cycle.tests, 12u);
+  EXPECT_EQ(got->cycle.model_version, 1u);
+  auto expected = cycle.results;
+  std::sort(expected.begin(), expected.end(), [](const auto& a, const auto& b) { return a.test < b.test; });
+  ASSERT_EQ(got->results.size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(got->results[i].test, expected[i].test) << i;
+    EXPECT_EQ(got->results[i].verdict, expected[i].verdict) << i;
+    EXPECT_DOUBLE_EQ(got->results[i].duration, expected[i].duration) << i;
+    EXPECT_EQ(got->results[i].flaky, expected[i].flaky) << i;
+    EXPECT_EQ(got->results[i].runs, expected[i].runs) << i;
+  }
+  EXPECT_EQ(store.cycle_results("alpha", "build-2")->results.size(), 5u);
+  EXPECT_FALSE(store.cycle_results("alpha", "build-3").has_value());
+  EXPECT_FALSE(store.cycle_results("nobody", "build-1").has_value());
+}
+
 TEST(StoreRoundTrip, NullMetricsStayNull) {
   TempDir dir;
   Store store(dir.file("q.db"));

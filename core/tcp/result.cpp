@@ -48,6 +48,7 @@ void fold_features(FeatureList& into, const FeatureList& from) {
 struct RunOutcomes {
   bool any_failed = false;
   bool any_passed = false;
+  bool any_marked_flaky = false;
 };
 
 }  // namespace
@@ -73,6 +74,7 @@ std::vector<MergedResult> merge_retries(std::span<const TestResult> results) {
     RunOutcomes& seen = outcomes[it->second];
     ++entry.runs;
     entry.duration += run.duration;
+    seen.any_marked_flaky = seen.any_marked_flaky || run.flaky;
     if (run.verdict != Verdict::skipped) {
       entry.skipped = false;
       if (is_failure(run.verdict)) {
@@ -84,7 +86,10 @@ std::vector<MergedResult> merge_retries(std::span<const TestResult> results) {
     }
     fold_features(entry.features, run.features);
   }
-  for (std::size_t i = 0; i < merged.size(); ++i) merged[i].flaky = outcomes[i].any_failed && outcomes[i].any_passed;
+  for (std::size_t i = 0; i < merged.size(); ++i) {
+    const RunOutcomes& seen = outcomes[i];
+    merged[i].flaky = (seen.any_failed && seen.any_passed) || seen.any_marked_flaky;
+  }
   return merged;
 }
 

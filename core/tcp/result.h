@@ -26,6 +26,9 @@ struct TestResult {
   Verdict verdict = Verdict::passed;
   double duration = 0.0;  // seconds, finite, >= 0
   FeatureList features;
+  // The runner itself saw this run disagree with a rerun it reported inside the same result (a
+  // Surefire flakyFailure: failed, then passed), so one passing run can still be a flaky one.
+  bool flaky = false;
 };
 
 // The result of one test in one cycle after merging every run of that name.
@@ -33,7 +36,7 @@ struct MergedResult {
   std::string test;
   bool failed = false;   // any run failed or errored
   bool skipped = false;  // every run was skipped: recorded, not ranked, not scored
-  bool flaky = false;    // the runs disagreed (some failed, some passed)
+  bool flaky = false;    // the runs disagreed (some failed, some passed), or a run came marked flaky
   std::uint32_t runs = 0;
   double duration = 0.0;  // sum over runs
   FeatureList features;   // last value of each feature over the runs

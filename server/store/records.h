@@ -83,6 +83,12 @@ struct StoredCycle {
   std::int64_t created_at_ms = 0;  // Unix time
 };
 
+// A committed cycle read back with its merged results, ordered by test name.
+struct CycleResults {
+  StoredCycle cycle;
+  std::vector<ResultRecord> results;
+};
+
 struct CommitOutcome {
   // False when the cycle id already existed (a retry that raced past find_cycle): nothing was
   // written and `cycle` is the stored one, whose content_hash tells retry from conflict.

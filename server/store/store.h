@@ -74,6 +74,9 @@ class Store {
 
   bool project_exists(std::string_view project) const;
   std::optional<StoredCycle> find_cycle(std::string_view project, std::string_view cycle_id) const;
+  // The cycle and its results in one snapshot; empty when the project or the cycle is unknown
+  // (tell the two apart with project_exists).
+  std::optional<CycleResults> cycle_results(std::string_view project, std::string_view cycle_id) const;
   std::optional<ServedOrder> find_served_order(std::string_view project, std::string_view cycle_id) const;
   // Empty for an unknown project.
   std::optional<ProjectState> load_project_state(std::string_view project) const;

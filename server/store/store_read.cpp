@@ -62,6 +62,33 @@ std::optional<StoredCycle> Store::find_cycle(std::string_view project, std::stri
   return find_cycle_row(*reader, *project_id, project, cycle_id);
 }
 
+std::optional<CycleResults> Store::cycle_results(std::string_view project, std::string_view cycle_id) const {
+  auto reader = readers_.acquire();
+  Transaction snapshot(*reader, TransactionMode::deferred);
+  const auto project_id = find_project_id(*reader, project);
+  if (!project_id) return std::nullopt;
+  auto cycle = find_cycle_row(*reader, *project_id, project, cycle_id);
+  if (!cycle) return std::nullopt;
+  CycleResults out;
+  out.cycle = std::move(*cycle);
+  out.results.reserve(out.cycle.tests);
+  auto s = reader->cached(
+      "SELECT t.name, r.verdict, r.duration, r.flaky, r.runs"
+      "  FROM results r JOIN cycles c ON c.id = r.cycle_id JOIN tests t ON t.id = r.test_id"
+      " WHERE c.project_id = ?1 AND c.client_id = ?2 ORDER BY t.name");
+  s->bind_int(1, *project_id).bind_text(2, cycle_id);
+  while (s->step()) {
+    ResultRecord r;
+    r.test = std::string(s->column_text(0));
+    r.verdict = verdict_from_column(s->column_text(1));
+    r.duration = s->column_double(2);
+    r.flaky = s->column_int(3) != 0;
+    r.runs = static_cast<std::uint32_t>(s->column_int(4));
+    out.results.push_back(std::move(r));
+  }
+  return out;
+}
+
 std::optional<ServedOrder> Store::find_served_order(std::string_view project, std::string_view cycle_id) const {
   auto reader = readers_.acquire();
   auto s = reader->cached(
