@@ -17,16 +17,7 @@ Dataset read_qprio_csv(text::LineCursor& lines, const Header& header) {
                                           text::quote_for_message(header.names[i]));
 
   CycleCollector cycles;
-  text::FieldSplitter row(',');
-  std::size_t rows = 0;
-  std::string_view line;
-  while (lines.next(line)) {
-    if (text::trim(line).empty()) continue;
-    const std::size_t n = lines.line_number();
-    if (auto error = row.split(line)) throw DatasetError(n, *error);
-    check_field_count(row, header, n);
-    const auto& f = row.fields();
-
+  const std::size_t rows = for_each_row(lines, header, ',', [&](const auto& f, std::size_t n) {
     const std::string_view cycle = key_field(f[0], "cycle", "cycle id", n);
     const std::string_view test = key_field(f[1], "test", "test name", n);
     const auto verdict = tcp::parse_verdict(text::trim(f[2]));
@@ -43,8 +34,7 @@ Dataset read_qprio_csv(text::LineCursor& lines, const Header& header) {
       if (text::trim(f[col]).empty()) continue;
       result.features.emplace_back(header.names[col], number_field(f[col], header.names[col], n));
     }
-    ++rows;
-  }
+  });
   return std::move(cycles).finish(Format::csv, rows);
 }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/replay/dataset.h"
+#include "core/replay/dataset_error.h"
 #include "core/replay/delimited_text.h"
 
 namespace qprio::replay::detail {
@@ -45,6 +46,24 @@ void check_field_count(const text::FieldSplitter& row, const Header& header, std
 double number_field(std::string_view field, std::string_view column, std::size_t line);
 double duration_field(std::string_view field, std::string_view column, std::size_t line);
 std::string_view key_field(std::string_view field, std::string_view column, std::string_view what, std::size_t line);
+
+// Splits every non-blank row after the header, checks its field count and hands its fields and 1-based
+// line number to on_row(fields, line); returns how many rows it visited.
+template <class OnRow>
+std::size_t for_each_row(text::LineCursor& lines, const Header& header, char delimiter, OnRow&& on_row) {
+  text::FieldSplitter row(delimiter);
+  std::size_t rows = 0;
+  std::string_view line;
+  while (lines.next(line)) {
+    if (text::trim(line).empty()) continue;
+    const std::size_t n = lines.line_number();
+    if (auto error = row.split(line)) throw DatasetError(n, *error);
+    check_field_count(row, header, n);
+    on_row(row.fields(), n);
+    ++rows;
+  }
+  return rows;
+}
 
 // Each reader consumes the rows after the header. Blank lines are skipped.
 Dataset read_tp_rl(text::LineCursor& lines, const Header& header);

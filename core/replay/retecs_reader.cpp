@@ -11,16 +11,7 @@ Dataset read_retecs(text::LineCursor& lines, const Header& header, char delimite
   const std::size_t cycle_col = header.require("Cycle", Format::retecs);
 
   CycleCollector cycles;
-  text::FieldSplitter row(delimiter);
-  std::size_t rows = 0;
-  std::string_view line;
-  while (lines.next(line)) {
-    if (text::trim(line).empty()) continue;
-    const std::size_t n = lines.line_number();
-    if (auto error = row.split(line)) throw DatasetError(n, *error);
-    check_field_count(row, header, n);
-    const auto& f = row.fields();
-
+  const std::size_t rows = for_each_row(lines, header, delimiter, [&](const auto& f, std::size_t n) {
     const std::string_view test = key_field(f[name_col], "Name", "test name", n);
     const std::string_view cycle = key_field(f[cycle_col], "Cycle", "cycle number", n);
     const double duration = duration_field(f[duration_col], "Duration", n);
@@ -39,8 +30,7 @@ Dataset read_retecs(text::LineCursor& lines, const Header& header, char delimite
     result.test = std::string(test);
     result.verdict = parsed;
     result.duration = duration;
-    ++rows;
-  }
+  });
   return std::move(cycles).finish(Format::retecs, rows);
 }
 

@@ -47,16 +47,7 @@ Dataset read_tp_rl(text::LineCursor& lines, const Header& header) {
     if (is_feature_column(header.names[i])) feature_cols.push_back(i);
 
   CycleCollector cycles;
-  text::FieldSplitter row(',');
-  std::size_t rows = 0;
-  std::string_view line;
-  while (lines.next(line)) {
-    if (text::trim(line).empty()) continue;
-    const std::size_t n = lines.line_number();
-    if (auto error = row.split(line)) throw DatasetError(n, *error);
-    check_field_count(row, header, n);
-    const auto& f = row.fields();
-
+  const std::size_t rows = for_each_row(lines, header, ',', [&](const auto& f, std::size_t n) {
     const std::string_view test = key_field(f[name_col], "test_class_name", "test name", n);
     const std::string_view cycle = key_field(f[cycle_col], "cycle_id", "cycle id", n);
     const double failures = number_field(f[failures_col], "current_failures", n);
@@ -72,8 +63,7 @@ Dataset read_tp_rl(text::LineCursor& lines, const Header& header) {
     result.features.reserve(feature_cols.size());
     for (std::size_t col : feature_cols)
       result.features.emplace_back(header.names[col], number_field(f[col], header.names[col], n));
-    ++rows;
-  }
+  });
   return std::move(cycles).finish(Format::tp_rl, rows);
 }
 
