@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "tests/support/temp_dir.h"
 #include "tests/support/cli_run.h"
 #include "tests/support/paths.h"
 
@@ -26,20 +27,7 @@ namespace {
 namespace fs = std::filesystem;
 using qprio::testing::CliRun;
 
-class TempDir {
- public:
-  TempDir() {
-    path_ = fs::temp_directory_path() / ("qprio-cli-" + std::to_string(::getpid()) + "-" + std::to_string(counter_++));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  static inline int counter_ = 0;
-  fs::path path_;
-};
+using qprio::testing::TempDir;
 
 CliRun qprio(const std::vector<std::string>& args, const std::string& stdin_text = {},
              const std::vector<std::string>& env = {}) {

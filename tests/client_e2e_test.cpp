@@ -20,6 +20,7 @@
 #include "client/cycle_upload.h"
 #include "client/junit_report.h"
 #include "client/test_id.h"
+#include "tests/support/temp_dir.h"
 #include "tests/support/daemon.h"
 #include "tests/support/cli_run.h"
 #include "tests/support/paths.h"
@@ -38,20 +39,7 @@ std::vector<std::string> lines_of(const std::string& text) {
   return out;
 }
 
-class TempDir {
- public:
-  TempDir() {
-    path_ = fs::temp_directory_path() / ("qprio-e2e-" + std::to_string(::getpid()) + "-" + std::to_string(counter_++));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  static inline int counter_ = 0;
-  fs::path path_;
-};
+using qprio::testing::TempDir;
 
 // The real qprio binary, run in `cwd` (pytest ids look at the file system there).
 CliRun qprio(const std::vector<std::string>& args, const std::string& stdin_text = {}, const fs::path& cwd = {}) {

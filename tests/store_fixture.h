@@ -1,4 +1,4 @@
-// Helpers for the storage tests: a temporary directory that removes itself, and synthetic cycles.
+// Helpers for the storage tests: synthetic cycles (TempDir comes from tests/support/temp_dir.h).
 // Not thread-safe to share a TempDir between tests; the builders are pure functions.
 #pragma once
 
@@ -12,29 +12,9 @@
 #include <string_view>
 
 #include "server/store/records.h"
+#include "tests/support/temp_dir.h"
 
 namespace qprio::testing {
-
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "qprio-store-XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  const std::filesystem::path& path() const noexcept { return path_; }
-  std::filesystem::path file(const std::string& name) const { return path_ / name; }
-
- private:
-  std::filesystem::path path_;
-};
 
 // Names are built by appending: "literal" + std::to_string(...) trips GCC 12's false -Wrestrict.
 inline std::string numbered(std::string_view prefix, std::uint64_t i) {
