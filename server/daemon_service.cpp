@@ -85,12 +85,6 @@ void send_json(httplib::Response& res, int status, const json& body) {
 }
 
 // Per-name verdict of a cycle after merging retries: error only when a run errored and none failed.
-tcp::Verdict merged_verdict(const tcp::MergedResult& m, bool any_failed_run, bool any_error_run) {
-  if (m.skipped) return tcp::Verdict::skipped;
-  if (m.failed) return any_failed_run || !any_error_run ? tcp::Verdict::failed : tcp::Verdict::error;
-  return tcp::Verdict::passed;
-}
-
 class DaemonService final : public Service {
  public:
   DaemonService(const Config& config, Metrics& metrics)
@@ -259,13 +253,6 @@ class DaemonService final : public Service {
     const SnapshotPtr base = lock.current();
 
     const auto merged = tcp::merge_retries(request.results);
-    std::unordered_map<std::string_view, std::pair<bool, bool>> run_kinds;  // any failed, any error
-    run_kinds.reserve(request.results.size());
-    for (const auto& r : request.results) {
-      auto& kinds = run_kinds[r.test];
-      kinds.first = kinds.first || r.verdict == tcp::Verdict::failed;
-      kinds.second = kinds.second || r.verdict == tcp::Verdict::error;
-    }
 
     store::NewCycle cycle;
     cycle.project = project;
@@ -285,11 +272,9 @@ class DaemonService final : public Service {
     cycle.features.reserve(merged.size());
     std::uint32_t tests = 0, failures = 0;
     for (const auto& m : merged) {
-      const auto kinds = run_kinds[m.test];
-      const tcp::Verdict verdict = merged_verdict(m, kinds.first, kinds.second);
       ++tests;
       if (!m.skipped && m.failed) ++failures;
-      cycle.results.push_back({m.test, verdict, m.duration, m.flaky, std::max<std::uint32_t>(m.runs, 1)});
+      cycle.results.push_back({m.test, m.verdict, m.duration, m.flaky, std::max<std::uint32_t>(m.runs, 1)});
       store::FeatureRecord feature;
       feature.test = m.test;
       if (const tcp::TestHistory* h = next->prioritizer.history(m.test)) {

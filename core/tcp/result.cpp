@@ -47,6 +47,7 @@ void fold_features(FeatureList& into, const FeatureList& from) {
 // Per merged entry: which non-skipped outcomes its runs showed, to decide flakiness.
 struct RunOutcomes {
   bool any_failed = false;
+  bool any_failed_verdict = false;  // a failing run said "failed", not only "error"
   bool any_passed = false;
   bool any_marked_flaky = false;
 };
@@ -79,6 +80,7 @@ std::vector<MergedResult> merge_retries(std::span<const TestResult> results) {
       entry.skipped = false;
       if (is_failure(run.verdict)) {
         seen.any_failed = true;
+        seen.any_failed_verdict = seen.any_failed_verdict || run.verdict == Verdict::failed;
         entry.failed = true;
       } else {
         seen.any_passed = true;
@@ -89,6 +91,10 @@ std::vector<MergedResult> merge_retries(std::span<const TestResult> results) {
   for (std::size_t i = 0; i < merged.size(); ++i) {
     const RunOutcomes& seen = outcomes[i];
     merged[i].flaky = (seen.any_failed && seen.any_passed) || seen.any_marked_flaky;
+    merged[i].verdict = merged[i].skipped  ? Verdict::skipped
+                        : !merged[i].failed ? Verdict::passed
+                        : seen.any_failed_verdict ? Verdict::failed
+                                                  : Verdict::error;
   }
   return merged;
 }

@@ -40,6 +40,10 @@ struct MergedResult {
   std::uint32_t runs = 0;
   double duration = 0.0;  // sum over runs
   FeatureList features;   // last value of each feature over the runs
+  // The verdict to record: skipped when every run was; failed when any run failed; error when the only
+  // failing runs errored; passed otherwise. Set by merge_retries; last so
+  // positional initialisers of the fields above stay valid.
+  Verdict verdict = Verdict::passed;
 };
 
 // Merges retries: the output holds one entry per distinct name, in order of first appearance.
