@@ -282,11 +282,19 @@ TEST(DaemonDurability, DeletesRacingWithWritesKeepCacheAndStoreInStep) {
   deleter.join();
   EXPECT_EQ(errors, 0) << daemon.log();
   auto cli = daemon.client();
-  const json summary = get_json(cli, "/api/v1/projects/race");
-  // The cached model is the committed one: the next cycle trains on exactly that version.
-  EXPECT_EQ(summary["model_version"], summary["cycles"]);
+  // The deleter may have had the last word: then the project is gone and starts again from version 0.
+  auto found = cli.Get("/api/v1/projects/race");
+  ASSERT_TRUE(found);
+  ASSERT_TRUE(found->status == 200 || found->status == 404) << found->body;
+  int committed_cycles = 0;
+  if (found->status == 200) {
+    const json summary = json::parse(found->body);
+    // The cached model is the committed one: the next cycle trains on exactly that version.
+    EXPECT_EQ(summary.at("model_version"), summary.at("cycles"));
+    committed_cycles = summary.at("cycles").get<int>();
+  }
   auto next = post(cli, "/api/v1/projects/race/cycles", cycle_body("final", 99, 20));
   ASSERT_TRUE(next);
   ASSERT_EQ(next->status, 201) << next->body;
-  EXPECT_EQ(json::parse(next->body)["model_version"], summary["cycles"].get<int>() + 1);
+  EXPECT_EQ(json::parse(next->body).at("model_version"), committed_cycles + 1);
 }
