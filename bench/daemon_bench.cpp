@@ -19,8 +19,7 @@
 
 #include "core/rl/rng.h"
 #include "server/config.h"
-#include "server/daemon_service.h"
-#include "server/http_app.h"
+#include "server/daemon.h"
 #include "server/logging.h"
 #include "server/metrics.h"
 
@@ -41,8 +40,7 @@ class InProcessDaemon {
     config_.db_path = (dir_ / "bench.db").string();
     config_.log_level = "warn";
     configure_logging("text", "warn");
-    service_ = open_daemon_service(config_, metrics_);
-    app_ = std::make_unique<HttpApp>(config_, *service_, metrics_);
+    app_ = std::make_unique<Daemon>(config_);
     port_ = app_->bind();
     thread_ = std::thread([this] { app_->serve(); });
     while (!app_->serving()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -51,7 +49,6 @@ class InProcessDaemon {
     app_->stop();
     thread_.join();
     app_.reset();
-    service_.reset();
     std::error_code ec;
     std::filesystem::remove_all(dir_, ec);
   }
@@ -60,9 +57,7 @@ class InProcessDaemon {
  private:
   std::filesystem::path dir_;
   Config config_;
-  Metrics metrics_;
-  std::unique_ptr<Service> service_;
-  std::unique_ptr<HttpApp> app_;
+  std::unique_ptr<Daemon> app_;
   std::thread thread_;
   int port_ = 0;
 };

@@ -229,9 +229,9 @@ PrioritizeQuery parse_prioritize_query(const httplib::Params& params) {
   if (auto limit = param(params, "limit")) query.limit = parse_count(*limit, "limit", 1, kMaxPrioritizeTests);
   if (auto format = param(params, "format")) {
     if (*format == "json") {
-      query.format = OrderFormat::json;
+      query.format = PrioritizeResponseFormat::json;
     } else if (*format == "text") {
-      query.format = OrderFormat::text;
+      query.format = PrioritizeResponseFormat::text;
     } else {
       reject("format must be json or text, got '" + *format + "'");
     }

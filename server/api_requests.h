@@ -27,13 +27,14 @@ struct PrioritizeRequest {
   std::optional<double> time_budget;
 };
 
-enum class OrderFormat { json, text };
+// The shape of a GET prioritize answer (the CLI's runner formats are client::OrderFormat).
+enum class PrioritizeResponseFormat { json, text };
 
 struct PrioritizeQuery {
   std::optional<std::string> cycle;
   std::optional<double> time_budget;
   std::optional<std::size_t> limit;
-  OrderFormat format = OrderFormat::json;
+  PrioritizeResponseFormat format = PrioritizeResponseFormat::json;
 };
 
 inline constexpr std::size_t kDefaultEvaluationLimit = 100;

@@ -40,8 +40,8 @@ void set_error(httplib::Response& res, int status, std::string_view code, std::s
   res.set_content(error_body(code, message), kJson);
 }
 
-HttpApp::HttpApp(const Config& config, Service& service, Metrics& metrics)
-    : config_(config), service_(service), metrics_(metrics) {
+HttpApp::HttpApp(const Config& config, ApiRoutes& routes, Metrics& metrics)
+    : config_(config), routes_(routes), metrics_(metrics) {
   // httplib owns the queue it gets from this factory (it wraps the pointer in a unique_ptr).
   const int threads = config_.threads;
   server_.new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };
@@ -113,6 +113,7 @@ httplib::Server::HandlerResponse HttpApp::before_body(const httplib::Request& re
   ctx.active = true;
   ctx.route = kUnmatchedRoute;
   ctx.project.clear();
+  ctx.match.reset();
 
   // A refused request's body stays unread; closing the connection keeps it from being parsed as the
   // next request.
@@ -124,7 +125,7 @@ httplib::Server::HandlerResponse HttpApp::before_body(const httplib::Request& re
     return HR::Handled;
   };
 
-  const auto route = match_route(req.path);
+  auto route = match_route(req.path);
   if (!route) return refuse(404, error_code::not_found, "no route for " + req.path);
   ctx.route = route->label;
   ctx.project = route->project;
@@ -153,6 +154,7 @@ httplib::Server::HandlerResponse HttpApp::before_body(const httplib::Request& re
                         std::to_string(config_.max_body_bytes) + " bytes");
     }
   }
+  ctx.match = std::move(route);
   return HR::Unhandled;
 }
 
@@ -184,39 +186,15 @@ void HttpApp::read_body_and_dispatch(const httplib::Request& req, httplib::Respo
 }
 
 void HttpApp::dispatch(const httplib::Request& req, httplib::Response& res, std::string_view body) {
-  const auto route = match_route(req.path);
-  if (!route || !route->allows(req.method)) {
-    // before_body answers these; reaching here means a handler was registered too broadly.
+  const RequestContext& ctx = current_request();
+  if (!ctx.match) {
+    // before_body answers every refused request; reaching here means a handler was registered too broadly.
     set_error(res, 404, error_code::not_found, "no route for " + req.path);
     return;
   }
-  try {
-    switch (route->id) {
-      case RouteId::healthz:
-        res.set_content(R"({"status":"ok"})", kJson);
-        return;
-      case RouteId::readyz:
-        if (service_.ready()) {
-          res.set_content(R"({"status":"ready"})", kJson);
-        } else {
-          set_error(res, 503, error_code::not_ready, "the database does not answer");
-        }
-        return;
-      case RouteId::metrics:
-        res.set_content(metrics_.render(service_.database_bytes(), service_.cached_projects()),
-                        "text/plain; version=0.0.4; charset=utf-8");
-        return;
-      default:
-        service_.handle(*route, req, res, body);
-        return;
-    }
-  } catch (const ApiError& e) {
-    set_error(res, e.status(), e.code(), e.what());
-  } catch (const std::exception& e) {
-    log_event(spdlog::level::err, "request failed",
-              {{"method", req.method}, {"route", route->label}, {"project", route->project}, {"error", e.what()}});
-    set_error(res, 500, error_code::internal_error, "internal error; see the daemon log");
-  }
+  ApiResponse answer = routes_.handle(*ctx.match, req.method, req.params, body);
+  res.status = answer.status;
+  res.set_content(std::move(answer.body), answer.content_type);
 }
 
 void HttpApp::access_log(const httplib::Request& req, const httplib::Response& res) {

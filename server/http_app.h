@@ -11,13 +11,13 @@
 #include "server/config.h"
 #include "server/metrics.h"
 #include "server/router.h"
-#include "server/service.h"
+#include "server/api_routes.h"
 
 namespace qprio::server {
 
 class HttpApp {
  public:
-  HttpApp(const Config& config, Service& service, Metrics& metrics);
+  HttpApp(const Config& config, ApiRoutes& routes, Metrics& metrics);
   HttpApp(const HttpApp&) = delete;
   HttpApp& operator=(const HttpApp&) = delete;
 
@@ -38,7 +38,7 @@ class HttpApp {
   void access_log(const httplib::Request& req, const httplib::Response& res);
 
   const Config& config_;
-  Service& service_;
+  ApiRoutes& routes_;
   Metrics& metrics_;
   httplib::Server server_;
 };

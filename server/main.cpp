@@ -10,8 +10,7 @@
 
 #include "server/build_info.h"
 #include "server/config.h"
-#include "server/daemon_service.h"
-#include "server/http_app.h"
+#include "server/daemon.h"
 #include "server/logging.h"
 #include "server/metrics.h"
 #include "server/signals.h"
@@ -42,9 +41,9 @@ int main(int argc, char** argv) {
   configure_logging(config.log_format, config.log_level);
 
   // Before any thread exists, so every thread inherits the blocked signal mask.
-  std::atomic<HttpApp*> app_ptr{nullptr};
+  std::atomic<Daemon*> app_ptr{nullptr};
   StopSignals signals([&app_ptr](int sig) {
-    HttpApp* app = app_ptr.load();
+    Daemon* app = app_ptr.load();
     if (app == nullptr || !app->serving()) return false;
     log_event(spdlog::level::info, "stopping", {{"signal", sig == SIGTERM ? "SIGTERM" : "SIGINT"}});
     app->stop();
@@ -52,9 +51,8 @@ int main(int argc, char** argv) {
   });
 
   try {
-    Metrics metrics;
-    auto service = open_daemon_service(config, metrics);
-    HttpApp app(config, *service, metrics);
+    auto daemon = std::make_unique<Daemon>(config);
+    Daemon& app = *daemon;
     const int port = app.bind();
     log_event(spdlog::level::info, "starting",
               {{"version", std::string(version())},
@@ -73,7 +71,7 @@ int main(int argc, char** argv) {
     app_ptr = &app;
     app.serve();
     app_ptr = nullptr;
-    service.reset();  // closes the database before we report a clean stop
+    daemon.reset();  // closes the database before we report a clean stop
     log_event(spdlog::level::info, "stopped");
     spdlog::default_logger()->flush();
     return 0;

@@ -2,7 +2,7 @@
 
 namespace qprio::server {
 
-ModelCache::ModelCache(Loader loader) : loader_(std::move(loader)) {}
+ModelCache::ModelCache(ModelRepository& repository) : repository_(repository) {}
 
 std::shared_ptr<ModelCache::Entry> ModelCache::find(std::string_view project) const {
   std::lock_guard lock(map_mutex_);
@@ -17,7 +17,7 @@ std::shared_ptr<ModelCache::Entry> ModelCache::find_or_create(std::string_view p
   return it->second;
 }
 
-SnapshotPtr ModelCache::get(std::string_view project) {
+ProjectModelPtr ModelCache::get(std::string_view project) {
   if (auto entry = find(project)) {
     if (auto snapshot = entry->read()) return snapshot;
   }
@@ -27,7 +27,7 @@ SnapshotPtr ModelCache::get(std::string_view project) {
     generation = generation_;
   }
   // Loaded outside every lock: a slow load never blocks other projects or writers.
-  SnapshotPtr loaded = loader_(project);
+  ProjectModelPtr loaded = repository_.load(project);
   if (!loaded) return nullptr;  // unknown projects are not cached: random names cannot fill memory
   std::lock_guard lock(map_mutex_);
   if (generation != generation_) return loaded;  // a delete raced with the load: serve, do not cache
@@ -47,16 +47,16 @@ ModelCache::WriteLock ModelCache::lock_for_write(std::string_view project) {
 ModelCache::WriteLock::WriteLock(ModelCache& cache, std::shared_ptr<Entry> entry, std::string project)
     : cache_(cache), entry_(std::move(entry)), project_(std::move(project)), lock_(entry_->write_mutex) {}
 
-SnapshotPtr ModelCache::WriteLock::current() {
+ProjectModelPtr ModelCache::WriteLock::current() {
   if (auto snapshot = entry_->read()) return snapshot;
   // Under the write lock nobody else can commit this project, so what the store has is current.
-  SnapshotPtr loaded = cache_.loader_(project_);
-  if (!loaded) loaded = std::make_shared<const ModelSnapshot>(ModelSnapshot{tcp::Prioritizer{}, 0});
+  ProjectModelPtr loaded = cache_.repository_.load(project_);
+  if (!loaded) loaded = std::make_shared<const ProjectModel>();
   entry_->write(loaded);
   return loaded;
 }
 
-void ModelCache::WriteLock::publish(SnapshotPtr snapshot) { entry_->write(std::move(snapshot)); }
+void ModelCache::WriteLock::publish(ProjectModelPtr snapshot) { entry_->write(std::move(snapshot)); }
 
 void ModelCache::WriteLock::invalidate() { entry_->write(nullptr); }
 

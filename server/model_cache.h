@@ -1,12 +1,11 @@
-// ModelCache: the in-memory Prioritizer of every project that has been used, each paired with the
-// model version it was committed as, plus the per-project write lock that serialises cycles.
+// ModelCache: the committed ProjectModel of every project that has been used, loaded through a
+// ModelRepository on first use, plus the per-project write lock that serialises cycles.
 // Thread-safe. Readers get an immutable snapshot without waiting for a write in progress; a writer
 // holds the project's lock, learns on a copy and publishes the copy only after it has committed, so
 // the cached model always equals a committed one.
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -14,38 +13,30 @@
 #include <string_view>
 #include <unordered_map>
 
-#include "core/tcp/prioritizer.h"
+#include "server/model_repository.h"
+#include "server/project_model.h"
 
 namespace qprio::server {
-
-struct ModelSnapshot {
-  tcp::Prioritizer prioritizer;
-  std::uint64_t version = 0;  // 0: no cycle committed yet
-};
-
-using SnapshotPtr = std::shared_ptr<const ModelSnapshot>;
 
 class ModelCache {
   struct Entry;
 
  public:
-  // Loads a project's committed model from the store; nullptr when the project does not exist.
-  using Loader = std::function<SnapshotPtr(std::string_view project)>;
+  // `repository` must outlive the cache.
+  explicit ModelCache(ModelRepository& repository);
 
-  explicit ModelCache(Loader loader);
-
-  // The current snapshot, loading it on first use; nullptr for a project the store does not know.
-  SnapshotPtr get(std::string_view project);
+  // The committed model, loaded on first use; nullptr for a project the repository does not know.
+  ProjectModelPtr get(std::string_view project);
 
   // Exclusive access for one write to `project`. While held, no other writer of the project runs;
   // readers continue on the published snapshot.
   class WriteLock {
    public:
-    // The committed snapshot (loaded if needed); a fresh untrained one for a new project.
-    SnapshotPtr current();
-    // Publishes a snapshot that has been committed.
-    void publish(SnapshotPtr snapshot);
-    // Drops the cached snapshot so the next current() reloads the committed one.
+    // The committed model (loaded if needed); a fresh untrained one for a new project.
+    ProjectModelPtr current();
+    // Publishes a model that has been committed.
+    void publish(ProjectModelPtr model);
+    // Drops the cached model so the next current() reloads the committed one.
     void invalidate();
     // Forgets the project's model (after it was deleted from the store).
     void forget();
@@ -67,12 +58,12 @@ class ModelCache {
   struct Entry {
     std::mutex write_mutex;
     std::mutex snapshot_mutex;
-    SnapshotPtr snapshot;  // guarded by snapshot_mutex
-    SnapshotPtr read() {
+    ProjectModelPtr snapshot;  // guarded by snapshot_mutex
+    ProjectModelPtr read() {
       std::lock_guard lock(snapshot_mutex);
       return snapshot;
     }
-    void write(SnapshotPtr s) {
+    void write(ProjectModelPtr s) {
       std::lock_guard lock(snapshot_mutex);
       snapshot = std::move(s);
     }
@@ -86,7 +77,7 @@ class ModelCache {
   std::shared_ptr<Entry> find(std::string_view project) const;
   std::shared_ptr<Entry> find_or_create(std::string_view project);
 
-  Loader loader_;
+  ModelRepository& repository_;
   mutable std::mutex map_mutex_;
   std::unordered_map<std::string, std::shared_ptr<Entry>, NameHash, std::equal_to<>> entries_;
   // Bumped by every forget(): a reader's load that started before a delete must not resurrect it.

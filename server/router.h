@@ -21,6 +21,12 @@ enum class RouteId {
   taxi,
 };
 
+// Whether the route's path holds a {project}.
+constexpr bool route_names_project(RouteId id) noexcept {
+  return id == RouteId::project || id == RouteId::cycles || id == RouteId::cycle || id == RouteId::prioritize ||
+         id == RouteId::evaluation;
+}
+
 struct RouteMatch {
   RouteId id;
   std::string_view label;  // the route template, used in logs and metric labels

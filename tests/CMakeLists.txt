@@ -1,23 +1,61 @@
-# One GoogleTest executable per *_test.cpp; every test is registered with ctest.
+# One GoogleTest executable per *_test.cpp, registered with ctest, linked only against the layer it tests.
+#
+# The layer and the labels come from what the test source includes, so they cannot drift from it:
+# - includes tests/support/daemon.h or cli_run.h, or calls qprio_binary()/qpriod_binary() (it starts
+#   a real qpriod or qprio process): label
+#   `integration`, linked against everything, built after both binaries;
+# - otherwise label `unit`, linked against the one library it tests: qprio_client when it includes
+#   client/, qpriod_lib when it includes server/ (or schema/), else qprio_core alone.
+# A source line `// ctest-label: slow` adds the `slow` label (suites that take tens of seconds).
+# `ctest -L unit` runs the in-process tests in seconds; `ctest -LE slow` skips the long ones.
 include(GoogleTest)
 file(GLOB QPRIO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-file(GLOB QPRIO_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
-add_library(qprio_test_support STATIC ${QPRIO_TEST_SUPPORT})
-target_include_directories(qprio_test_support PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(qprio_test_support PUBLIC qprio_core qpriod_lib qprio_client GTest::gtest Threads::Threads)
-target_compile_definitions(qprio_test_support PUBLIC
+
+set(QPRIO_TEST_DEFINITIONS
   QPRIO_SHARED_DIR="${QPRIO_SHARED_DIR}"
   QPRIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   QPRIO_TEST_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
   QPRIOD_BINARY="$<TARGET_FILE:qpriod>"
   QPRIO_CLI_BINARY="$<TARGET_FILE:qprio>")
-# Our own main (GoogleTest's plus SIGPIPE ignored), kept out of the support glob.
+
+# Paths of the reference data, fixtures and binaries (no library of ours).
+add_library(qprio_test_paths STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/paths.cpp)
+target_include_directories(qprio_test_paths PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(qprio_test_paths PUBLIC GTest::gtest Threads::Threads)
+target_compile_definitions(qprio_test_paths PUBLIC ${QPRIO_TEST_DEFINITIONS})
+
+# Real qpriod / qprio processes for integration tests.
+file(GLOB QPRIO_TEST_PROCESS_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+list(REMOVE_ITEM QPRIO_TEST_PROCESS_SUPPORT ${CMAKE_CURRENT_SOURCE_DIR}/support/paths.cpp)
+add_library(qprio_test_processes STATIC ${QPRIO_TEST_PROCESS_SUPPORT})
+target_link_libraries(qprio_test_processes PUBLIC qprio_test_paths PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
+
+# Our own main (GoogleTest's plus SIGPIPE ignored).
 add_library(qprio_test_main STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/main/test_main.cpp)
 target_link_libraries(qprio_test_main PUBLIC GTest::gtest)
+
 foreach(src IN LISTS QPRIO_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
+  file(READ ${src} text)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${src})
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE qprio_test_support qprio_test_main)
-  add_dependencies(${name} qpriod qprio)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  target_link_libraries(${name} PRIVATE qprio_test_paths qprio_test_main)
+  if(text MATCHES "#include \"tests/support/(daemon|cli_run)\\.h\"" OR text MATCHES "qpriod?_binary\\(\\)")
+    set(labels integration)
+    target_link_libraries(${name} PRIVATE qprio_test_processes qpriod_lib qprio_client)
+    add_dependencies(${name} qpriod qprio)
+  else()
+    set(labels unit)
+    if(text MATCHES "#include \"client/")
+      target_link_libraries(${name} PRIVATE qprio_client)
+    elseif(text MATCHES "#include \"(server|schema)/")
+      target_link_libraries(${name} PRIVATE qpriod_lib)
+    else()
+      target_link_libraries(${name} PRIVATE qprio_core)
+    endif()
+  endif()
+  if(text MATCHES "// ctest-label: slow")
+    list(APPEND labels slow)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "${labels}")
 endforeach()

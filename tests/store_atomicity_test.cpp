@@ -17,7 +17,7 @@ namespace {
 using qprio::testing::make_cycle;
 using qprio::testing::TempDir;
 
-const char* const kTables[] = {"projects", "tests", "cycles", "results", "test_features", "models", "served_orders",
+const char* const kTables[] = {"projects", "tests", "cycles", "results", "test_histories", "models", "served_orders",
                                "evaluations"};
 
 // Row counts of every table, read through an independent connection.
@@ -48,7 +48,7 @@ class StoreAtomicity : public ::testing::Test {
     const auto state = store_->load_project_state("alpha");
     ASSERT_TRUE(state && state->model);
     EXPECT_EQ(state->model->version, 1u);
-    EXPECT_EQ(state->model->q_table, first_.model.q_table);
+    EXPECT_EQ(state->model->model_blob, first_.model.model_blob);
     EXPECT_EQ(state->last_seq, 1u);
     ASSERT_EQ(state->histories.size(), 20u);
     for (const auto& h : state->histories) EXPECT_EQ(h.last_seen_seq, 1u) << h.test;
@@ -65,7 +65,7 @@ TEST_F(StoreAtomicity, FeatureUpsertFailureMidCommitWritesNothing) {
   // 30 tests: 10 new ones. The CHECK on expected_duration fails at the last feature, after the
   // cycle row, all results, the new tests and 29 feature upserts were written in the transaction.
   auto second = make_cycle("alpha", "c2", 30, 2);
-  second.features.back().expected_duration = -1.0;
+  second.histories.back().expected_duration = -1.0;
   try {
     store_->commit_cycle(second);
     FAIL() << "a CHECK violation was committed";
@@ -100,7 +100,7 @@ TEST_F(StoreAtomicity, DuplicateTestInOneCycleWritesNothing) {
 
 TEST_F(StoreAtomicity, FailedFirstCycleDoesNotCreateTheProject) {
   auto fresh = make_cycle("newproject", "c1", 5, 1);
-  fresh.features.front().expected_duration = -2.0;
+  fresh.histories.front().expected_duration = -2.0;
   EXPECT_THROW(store_->commit_cycle(fresh), StoreError);
   EXPECT_FALSE(store_->project_exists("newproject"));
   expect_unchanged();
@@ -161,7 +161,7 @@ TEST_F(StoreAtomicity, NonFiniteValuesAreRefusedBeforeWriting) {
   auto nan_duration = make_cycle("alpha", "c2", 20, 2);
   nan_duration.results[3].duration = std::numeric_limits<double>::quiet_NaN();
   auto inf_expected = make_cycle("alpha", "c2", 20, 2);
-  inf_expected.features[4].expected_duration = std::numeric_limits<double>::infinity();
+  inf_expected.histories[4].expected_duration = std::numeric_limits<double>::infinity();
   auto nan_metric = make_cycle("alpha", "c2", 20, 2);
   nan_metric.evaluation.apfdc = std::nan("");
   for (const auto* bad : {&nan_duration, &inf_expected, &nan_metric}) {

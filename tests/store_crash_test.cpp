@@ -84,7 +84,7 @@ void expect_whole_cycles(const std::filesystem::path& db, std::uint64_t acknowle
   EXPECT_GE(state->last_seq, acknowledged);
   EXPECT_LE(state->last_seq, acknowledged + 1);
   EXPECT_EQ(state->model->version, state->last_seq);
-  EXPECT_EQ(state->model->q_table, make_cycle("crash", "x", 0, state->last_seq).model.q_table);
+  EXPECT_EQ(state->model->model_blob, make_cycle("crash", "x", 0, state->last_seq).model.model_blob);
   for (std::uint64_t k = 1; k <= acknowledged; ++k) {
     const auto cycle = store.find_cycle("crash", qprio::testing::numbered("c", k));
     ASSERT_TRUE(cycle.has_value()) << "acknowledged cycle " << k << " is missing";

@@ -44,16 +44,16 @@ inline store::NewCycle make_cycle(const std::string& project, const std::string&
     if (failed) ++c.failures;
     c.results.push_back(r);
 
-    store::FeatureRecord f;
+    store::TestHistoryRecord f;
     f.test = r.test;
     f.history = store::Blob(16, static_cast<std::uint8_t>((i + model_version) & 0xff));
     f.runs = model_version;
     f.last_verdict = r.verdict;
     f.expected_duration = r.duration;
-    c.features.push_back(std::move(f));
+    c.histories.push_back(std::move(f));
   }
   c.model.version = model_version;
-  c.model.q_table = store::Blob(256, static_cast<std::uint8_t>(model_version & 0xff));
+  c.model.model_blob = store::Blob(256, static_cast<std::uint8_t>(model_version & 0xff));
   c.model.hyperparameters = R"({"alpha":0.5,"gamma":0.9,"epsilon":0.1})";
   c.model.cycles_seen = model_version;
   if (c.failures > 0) {

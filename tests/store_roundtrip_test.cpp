@@ -117,7 +117,7 @@ TEST(StoreRoundTrip, ProjectStateRestoresModelAndHistories) {
   const auto state = store.load_project_state("alpha");
   ASSERT_TRUE(state && state->model);
   EXPECT_EQ(state->model->version, 2u);
-  EXPECT_EQ(state->model->q_table, second.model.q_table);
+  EXPECT_EQ(state->model->model_blob, second.model.model_blob);
   EXPECT_EQ(state->model->hyperparameters, second.model.hyperparameters);
   EXPECT_EQ(state->cycles_seen, 2u);
   EXPECT_EQ(state->last_seq, 2u);
@@ -127,8 +127,8 @@ TEST(StoreRoundTrip, ProjectStateRestoresModelAndHistories) {
     EXPECT_LT(state->histories[i - 1].test, state->histories[i].test);
   }
   for (const auto& h : state->histories) {
-    const auto& expected = *std::find_if(second.features.begin(), second.features.end(),
-                                         [&](const FeatureRecord& f) { return f.test == h.test; });
+    const auto& expected = *std::find_if(second.histories.begin(), second.histories.end(),
+                                         [&](const TestHistoryRecord& f) { return f.test == h.test; });
     EXPECT_EQ(h.history, expected.history) << h.test;
     EXPECT_EQ(h.runs, expected.runs);
     EXPECT_EQ(h.last_verdict, expected.last_verdict);
@@ -280,7 +280,7 @@ TEST(StoreRoundTrip, DataSurvivesReopen) {
   const auto state = store.load_project_state("alpha");
   ASSERT_TRUE(state && state->model);
   EXPECT_EQ(state->model->version, 7u);
-  EXPECT_EQ(state->model->q_table, cycle.model.q_table);
+  EXPECT_EQ(state->model->model_blob, cycle.model.model_blob);
   EXPECT_EQ(state->histories.size(), 50u);
   EXPECT_TRUE(store.find_cycle("alpha", "c1").has_value());
 }

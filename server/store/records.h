@@ -37,8 +37,9 @@ struct ResultRecord {
   std::uint32_t runs = 1;  // >= 1
 };
 
-// A test's rolling features after a cycle: the opaque history plus columns for inspection.
-struct FeatureRecord {
+// A test's rolling history after a cycle (tcp::TestHistory, opaque) plus columns for inspection.
+// Not to be confused with user features (tcp::FeatureList), which are posted per result.
+struct TestHistoryRecord {
   std::string test;
   Blob history;  // serialized qprio::tcp::TestHistory
   std::uint64_t runs = 0;
@@ -49,7 +50,7 @@ struct FeatureRecord {
 
 struct ModelRecord {
   std::uint64_t version = 0;
-  Blob q_table;                         // serialized qprio::tcp::Model
+  Blob model_blob;                      // serialized qprio::tcp::Model (both Q-tables and visits)
   std::string hyperparameters = "{}";   // JSON object, kept for inspection
   std::uint64_t cycles_seen = 0;        // qprio::tcp::Prioritizer::cycles_seen() after the cycle
 };
@@ -62,7 +63,7 @@ struct NewCycle {
   std::uint32_t tests = 0;
   std::uint32_t failures = 0;
   std::vector<ResultRecord> results;
-  std::vector<FeatureRecord> features;  // upserts, normally one per test of the cycle
+  std::vector<TestHistoryRecord> histories;  // upserts, normally one per test of the cycle
   ModelRecord model;                    // the model after training on this cycle
   Evaluation evaluation;
   // When set, the commit fails with StoreErrorKind::conflict unless the stored model version
@@ -105,7 +106,7 @@ struct ServedOrder {
 // What Prioritizer::restore needs.
 struct ProjectState {
   std::optional<ModelRecord> model;     // empty until the first cycle commits
-  std::vector<FeatureRecord> histories; // every test with features, ordered by name
+  std::vector<TestHistoryRecord> histories; // every test with features, ordered by name
   std::uint64_t cycles_seen = 0;        // the model's, 0 without a model
   std::uint64_t last_seq = 0;           // seq of the newest cycle, 0 without cycles
 };

@@ -69,9 +69,9 @@ void write_cycle_row_by_row(Connection& c, const NewCycle& cycle) {
                   .bind_int(6, r.runs);
             });
   }
-  for (const auto& f : cycle.features) {
+  for (const auto& f : cycle.histories) {
     one_row(c,
-            "INSERT INTO test_features (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at)"
+            "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at)"
             " VALUES ((SELECT id FROM tests WHERE project_id = ?1 AND name = ?2), ?3, ?4, ?5, ?6, ?7, 0)"
             " ON CONFLICT (test_id) DO UPDATE SET history = excluded.history, runs = excluded.runs,"
             "   last_verdict = excluded.last_verdict, last_seen_seq = excluded.last_seen_seq,"
@@ -87,14 +87,14 @@ void write_cycle_row_by_row(Connection& c, const NewCycle& cycle) {
             });
   }
   one_row(c,
-          "INSERT INTO models (project_id, version, q_table, hyperparameters, cycles_seen, updated_at)"
+          "INSERT INTO models (project_id, version, model_blob, hyperparameters, cycles_seen, updated_at)"
           " VALUES (?1, ?2, ?3, ?4, ?5, 0)"
-          " ON CONFLICT (project_id) DO UPDATE SET version = excluded.version, q_table = excluded.q_table,"
+          " ON CONFLICT (project_id) DO UPDATE SET version = excluded.version, model_blob = excluded.model_blob,"
           "   hyperparameters = excluded.hyperparameters, cycles_seen = excluded.cycles_seen",
           [&](Statement& s) {
             s.bind_int(1, project_id)
                 .bind_int(2, static_cast<std::int64_t>(cycle.model.version))
-                .bind_blob(3, cycle.model.q_table)
+                .bind_blob(3, cycle.model.model_blob)
                 .bind_text(4, cycle.model.hyperparameters)
                 .bind_int(5, static_cast<std::int64_t>(cycle.model.cycles_seen));
           });

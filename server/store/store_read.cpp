@@ -117,12 +117,12 @@ std::optional<ProjectState> Store::load_project_state(std::string_view project) 
   if (!project_id) return std::nullopt;
   ProjectState state;
   {
-    auto s = reader->cached("SELECT version, q_table, hyperparameters, cycles_seen FROM models WHERE project_id = ?1");
+    auto s = reader->cached("SELECT version, model_blob, hyperparameters, cycles_seen FROM models WHERE project_id = ?1");
     s->bind_int(1, *project_id);
     if (s->step()) {
       ModelRecord model;
       model.version = static_cast<std::uint64_t>(s->column_int(0));
-      model.q_table = blob_of(s->column_blob(1));
+      model.model_blob = blob_of(s->column_blob(1));
       model.hyperparameters = std::string(s->column_text(2));
       model.cycles_seen = static_cast<std::uint64_t>(s->column_int(3));
       state.cycles_seen = model.cycles_seen;
@@ -132,10 +132,10 @@ std::optional<ProjectState> Store::load_project_state(std::string_view project) 
   {
     auto s = reader->cached(
         "SELECT t.name, f.history, f.runs, f.last_verdict, f.expected_duration, f.last_seen_seq"
-        "  FROM tests t JOIN test_features f ON f.test_id = t.id WHERE t.project_id = ?1 ORDER BY t.name");
+        "  FROM tests t JOIN test_histories f ON f.test_id = t.id WHERE t.project_id = ?1 ORDER BY t.name");
     s->bind_int(1, *project_id);
     while (s->step()) {
-      FeatureRecord f;
+      TestHistoryRecord f;
       f.test = std::string(s->column_text(0));
       f.history = blob_of(s->column_blob(1));
       f.runs = static_cast<std::uint64_t>(s->column_int(2));

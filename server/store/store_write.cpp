@@ -45,7 +45,7 @@ void validate(const NewCycle& cycle) {
     invalid("cycle '" + cycle.cycle_id + "' declares " + std::to_string(cycle.failures) + " failures but its results hold " +
             std::to_string(failing));
   }
-  for (const auto& f : cycle.features) require_finite(f.expected_duration, "expected duration", f.test);
+  for (const auto& f : cycle.histories) require_finite(f.expected_duration, "expected duration", f.test);
   require_metric(cycle.evaluation.apfd, "apfd");
   require_metric(cycle.evaluation.apfdc, "apfdc");
   require_metric(cycle.evaluation.nrpa, "nrpa");
@@ -133,7 +133,7 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
   // INSERT instead of an UPSERT ... RETURNING: SQLite buffers RETURNING rows in an ephemeral table
   // per execution, which made that form about ten times slower per row.
   std::unordered_map<std::string_view, std::int64_t> test_ids;
-  test_ids.reserve(cycle.results.size() + cycle.features.size());
+  test_ids.reserve(cycle.results.size() + cycle.histories.size());
   auto find_test = writer_.cached("SELECT id FROM tests WHERE project_id = ?1 AND name = ?2");
   auto add_test = writer_.cached(
       "INSERT INTO tests (project_id, name, first_seen_seq, last_seen_seq) VALUES (?1, ?2, ?3, ?4)");
@@ -173,12 +173,12 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
 
   {
     auto upsert_feature = writer_.cached(
-        "INSERT INTO test_features (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at)"
+        "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at)"
         " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)"
         " ON CONFLICT (test_id) DO UPDATE SET history = excluded.history, runs = excluded.runs,"
         "   last_verdict = excluded.last_verdict, last_seen_seq = excluded.last_seen_seq,"
         "   expected_duration = excluded.expected_duration, updated_at = excluded.updated_at");
-    for (const auto& f : cycle.features) {
+    for (const auto& f : cycle.histories) {
       const auto it = test_ids.find(f.test);
       // A feature for a test without a result in this cycle creates the test without making it
       // "seen" in this cycle.
@@ -201,14 +201,14 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
 
   {
     auto s = writer_.cached(
-        "INSERT INTO models (project_id, version, q_table, hyperparameters, cycles_seen, updated_at)"
+        "INSERT INTO models (project_id, version, model_blob, hyperparameters, cycles_seen, updated_at)"
         " VALUES (?1, ?2, ?3, ?4, ?5, ?6)"
-        " ON CONFLICT (project_id) DO UPDATE SET version = excluded.version, q_table = excluded.q_table,"
+        " ON CONFLICT (project_id) DO UPDATE SET version = excluded.version, model_blob = excluded.model_blob,"
         "   hyperparameters = excluded.hyperparameters, cycles_seen = excluded.cycles_seen,"
         "   updated_at = excluded.updated_at");
     s->bind_int(1, project_id)
         .bind_int(2, static_cast<std::int64_t>(cycle.model.version))
-        .bind_blob(3, cycle.model.q_table)
+        .bind_blob(3, cycle.model.model_blob)
         .bind_text(4, cycle.model.hyperparameters)
         .bind_int(5, static_cast<std::int64_t>(cycle.model.cycles_seen))
         .bind_int(6, now);

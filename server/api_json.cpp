@@ -1,0 +1,104 @@
+#include "server/api_json.h"
+
+#include <optional>
+
+namespace qprio::server {
+
+namespace {
+
+using nlohmann::json;
+
+json optional_number(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
+
+json evaluation_json(const store::Evaluation& e) {
+  return {{"apfd", optional_number(e.apfd)},
+          {"apfdc", optional_number(e.apfdc)},
+          {"nrpa", optional_number(e.nrpa)},
+          {"source", std::string(store::to_string(e.source))}};
+}
+
+json counts_json(const store::ProjectCounts& c) {
+  return {{"project", c.project},
+          {"cycles", c.cycles},
+          {"tests", c.tests},
+          {"failures", c.failures},
+          {"model_version", c.model_version},
+          {"last_cycle", c.last_cycle ? json(*c.last_cycle) : json(nullptr)}};
+}
+
+}  // namespace
+
+json cycle_json(const store::StoredCycle& c) {
+  json answer = {{"project", c.project},
+                 {"cycle", c.cycle_id},
+                 {"tests", c.tests},
+                 {"failures", c.failures},
+                 {"model_version", c.model_version}};
+  answer["evaluation"] = c.evaluation ? evaluation_json(*c.evaluation) : json(nullptr);
+  return answer;
+}
+
+json cycle_results_json(const store::CycleResults& found) {
+  json results = json::array();
+  for (const auto& r : found.results) {
+    results.push_back({{"test", r.test},
+                       {"verdict", std::string(tcp::to_string(r.verdict))},
+                       {"duration", r.duration},
+                       {"flaky", r.flaky},
+                       {"runs", r.runs}});
+  }
+  const auto& c = found.cycle;
+  return {{"project", c.project},
+          {"cycle", c.cycle_id},
+          {"tests", c.tests},
+          {"failures", c.failures},
+          {"model_version", c.model_version},
+          {"results", std::move(results)}};
+}
+
+json rank_json(const std::string& project, const RankResult& r) {
+  json answer = {{"project", project},
+                 {"cycle", r.cycle ? json(*r.cycle) : json(nullptr)},
+                 {"model_version", r.model_version}};
+  answer["order"] = r.order;
+  answer["unknown_tests"] = r.unknown_tests;
+  if (r.selected) answer["selected"] = *r.selected;
+  return answer;
+}
+
+json projects_json(const std::vector<store::ProjectCounts>& projects) {
+  json list = json::array();
+  for (const auto& p : projects) list.push_back(counts_json(p));
+  return {{"projects", std::move(list)}};
+}
+
+json summary_json(const store::ProjectSummary& summary) {
+  json answer = counts_json(summary.counts);
+  answer["evaluation"] = {{"cycles", summary.evaluation.cycles},
+                          {"mean_apfd", optional_number(summary.evaluation.mean_apfd)},
+                          {"mean_apfdc", optional_number(summary.evaluation.mean_apfdc)},
+                          {"mean_nrpa", optional_number(summary.evaluation.mean_nrpa)}};
+  return answer;
+}
+
+json evaluations_json(const std::vector<store::CycleEvaluation>& rows) {
+  json cycles = json::array();
+  for (const auto& row : rows) {
+    json item = {{"cycle", row.cycle}, {"tests", row.tests}, {"failures", row.failures}};
+    item.update(evaluation_json(row.evaluation));
+    cycles.push_back(std::move(item));
+  }
+  return {{"cycles", std::move(cycles)}};
+}
+
+std::string rank_text(const RankResult& r) {
+  const std::size_t n = r.selected ? *r.selected : r.order.size();
+  std::string text;
+  for (std::size_t k = 0; k < n; ++k) {
+    text += r.order[k];
+    text += '\n';
+  }
+  return text;
+}
+
+}  // namespace qprio::server

@@ -1,0 +1,64 @@
+#include "server/cycle_evaluation.h"
+
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "core/tcp/metrics.h"
+
+namespace qprio::server {
+
+store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served,
+                                 const tcp::Prioritizer& model) {
+  std::vector<std::string> names;
+  std::vector<const tcp::MergedResult*> result_of;  // by index into names
+  names.reserve(cycle.size());
+  result_of.reserve(cycle.size());
+  for (const auto& m : cycle) {
+    if (m.verdict == tcp::Verdict::skipped) continue;
+    names.push_back(m.test);
+    result_of.push_back(&m);
+  }
+
+  store::Evaluation evaluation;
+  std::vector<std::size_t> order;
+  order.reserve(names.size());
+  if (served) {
+    evaluation.source = store::EvaluationSource::served;
+    std::unordered_map<std::string_view, std::size_t> index_of;
+    index_of.reserve(names.size());
+    for (std::size_t i = 0; i < names.size(); ++i) index_of.emplace(names[i], i);
+    std::vector<bool> placed(names.size(), false);
+    for (const auto& name : served->order) {
+      const auto it = index_of.find(name);
+      if (it != index_of.end() && !placed[it->second]) {
+        placed[it->second] = true;
+        order.push_back(it->second);
+      }
+    }
+    std::vector<std::string> rest;
+    std::vector<std::size_t> rest_index;
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (!placed[i]) {
+        rest.push_back(names[i]);
+        rest_index.push_back(i);
+      }
+    }
+    for (std::size_t k : model.rank(rest)) order.push_back(rest_index[k]);
+  } else {
+    evaluation.source = store::EvaluationSource::model;
+    order = model.rank(names);
+  }
+
+  std::vector<tcp::RankedOutcome> ranked;
+  ranked.reserve(order.size());
+  for (std::size_t i : order) ranked.push_back({tcp::is_failure(result_of[i]->verdict), result_of[i]->duration});
+  const auto scores = tcp::score(ranked);
+  evaluation.apfd = scores.apfd;
+  evaluation.apfdc = scores.apfdc;
+  evaluation.nrpa = scores.nrpa;
+  return evaluation;
+}
+
+}  // namespace qprio::server

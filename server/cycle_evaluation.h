@@ -1,0 +1,20 @@
+// Cycle evaluation: how early the order a cycle ran in found its failures, scored before the model
+// learns the cycle — the order prioritize served for the cycle id, else the order the model gives.
+// Pure function of its arguments; thread-safe for distinct arguments.
+#pragma once
+
+#include <optional>
+#include <span>
+
+#include "core/tcp/prioritizer.h"
+#include "core/tcp/result.h"
+#include "server/store/records.h"
+
+namespace qprio::server {
+
+// Skipped tests are neither ranked nor scored. Tests the job ran although prioritize was not asked
+// about them are placed after the served ones, in the model's order.
+store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served,
+                                 const tcp::Prioritizer& model);
+
+}  // namespace qprio::server

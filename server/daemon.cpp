@@ -1,0 +1,13 @@
+#include "server/daemon.h"
+
+namespace qprio::server {
+
+Daemon::Daemon(const Config& config)
+    : store_(config.db_path),
+      repository_(store_),
+      cache_(repository_),
+      service_(store_, cache_),
+      routes_(service_, metrics_),
+      app_(config, routes_, metrics_) {}
+
+}  // namespace qprio::server

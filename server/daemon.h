@@ -1,0 +1,43 @@
+// Daemon: qpriod's parts wired together, each owned once and built in the order they depend on one
+// another — store, model repository, model cache, project service, HTTP routes, HTTP app — and torn
+// down in reverse, so the database closes only after the last request has been answered.
+// bind() and serve() are called from one thread; stop() from any thread (see HttpApp).
+#pragma once
+
+#include "server/api_routes.h"
+#include "server/config.h"
+#include "server/http_app.h"
+#include "server/metrics.h"
+#include "server/model_cache.h"
+#include "server/model_repository.h"
+#include "server/project_service.h"
+#include "server/store/store.h"
+
+namespace qprio::server {
+
+class Daemon {
+ public:
+  // Opens (and migrates) the database. Throws store::StoreError when it cannot be opened or is newer
+  // than this binary. `config` must outlive the daemon.
+  explicit Daemon(const Config& config);
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  int bind() { return app_.bind(); }
+  void serve() { app_.serve(); }
+  void stop() { app_.stop(); }
+  bool serving() const { return app_.serving(); }
+
+  ProjectService& service() noexcept { return service_; }
+
+ private:
+  Metrics metrics_;
+  store::Store store_;
+  StoreModelRepository repository_;
+  ModelCache cache_;
+  ProjectService service_;
+  ApiRoutes routes_;
+  HttpApp app_;
+};
+
+}  // namespace qprio::server

@@ -1,0 +1,70 @@
+#include "server/model_mapping.h"
+
+#include <string>
+#include <utility>
+
+namespace qprio::server {
+
+ProjectModel project_model_from(store::ProjectState state) {
+  std::uint64_t version = 0;
+  tcp::Model model = tcp::Model::fresh(tcp::AgentConfig{});
+  if (state.model) {
+    version = state.model->version;
+    model = tcp::Model::from_bytes(state.model->model_blob);
+  }
+  std::vector<std::pair<std::string, tcp::TestHistory>> histories;
+  histories.reserve(state.histories.size());
+  for (auto& record : state.histories) {
+    histories.emplace_back(std::move(record.test), tcp::TestHistory::from_bytes(record.history));
+  }
+  return ProjectModel{tcp::Prioritizer::restore(std::move(model), std::move(histories), state.cycles_seen), version};
+}
+
+store::ModelRecord model_record(const tcp::Prioritizer& prioritizer, std::uint64_t version) {
+  store::ModelRecord record;
+  record.version = version;
+  record.model_blob = prioritizer.model().to_bytes();
+  record.hyperparameters = hyperparameters_json(prioritizer.config()).dump();
+  record.cycles_seen = prioritizer.cycles_seen();
+  return record;
+}
+
+std::vector<store::TestHistoryRecord> history_records(const tcp::Prioritizer& prioritizer,
+                                                      std::span<const tcp::MergedResult> cycle) {
+  std::vector<store::TestHistoryRecord> records;
+  records.reserve(cycle.size());
+  for (const auto& m : cycle) {
+    store::TestHistoryRecord record;
+    record.test = m.test;
+    if (const tcp::TestHistory* h = prioritizer.history(m.test)) {
+      record.history = h->to_bytes();
+      record.runs = h->runs;
+      if (h->known()) record.last_verdict = h->last_failed() ? tcp::Verdict::failed : tcp::Verdict::passed;
+    } else {
+      record.history = tcp::TestHistory{}.to_bytes();
+    }
+    if (!record.last_verdict && m.verdict == tcp::Verdict::skipped) record.last_verdict = tcp::Verdict::skipped;
+    record.expected_duration = prioritizer.expected_duration(m.test);
+    records.push_back(std::move(record));
+  }
+  return records;
+}
+
+nlohmann::json hyperparameters_json(const tcp::AgentConfig& c) {
+  return {{"alpha", c.alpha},
+          {"gamma", c.gamma},
+          {"epsilon", c.epsilon},
+          {"tie_reward", c.tie_reward},
+          {"step_rule", static_cast<int>(c.step_rule)},
+          {"alpha_floor", c.alpha_floor},
+          {"update_both_actions", c.update_both_actions},
+          {"split_tables", c.split_tables},
+          {"ranking", static_cast<int>(c.ranking)},
+          {"episodes", c.episodes},
+          {"max_pairs", c.max_pairs},
+          {"partners_per_failure", c.partners_per_failure},
+          {"preference_sum_cap", c.preference_sum_cap},
+          {"seed", c.seed}};
+}
+
+}  // namespace qprio::server

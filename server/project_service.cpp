@@ -1,0 +1,211 @@
+#include "server/project_service.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "server/api_error.h"
+#include "server/cycle_evaluation.h"
+#include "server/logging.h"
+#include "server/model_mapping.h"
+#include "server/store/store.h"
+#include "server/validation.h"
+
+namespace qprio::server {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+ApiError project_not_found(const std::string& project) {
+  return ApiError(404, std::string(error_code::project_not_found), "no project named '" + project + "'");
+}
+
+ApiError cycle_conflict(const std::string& cycle_id) {
+  return ApiError(409, std::string(error_code::cycle_conflict),
+                  "cycle '" + cycle_id + "' was already recorded with different results");
+}
+
+}  // namespace
+
+ProjectService::ProjectService(store::Store& store, ModelCache& cache) : store_(store), cache_(cache) {}
+
+IngestResult ProjectService::ingest_cycle(const std::string& project, const CycleRequest& request) {
+  require_project_name(project);
+  const auto merged = tcp::merge_retries(request.results);
+  auto lock = cache_.lock_for_write(project);
+  // Under the project's write lock no other writer of this daemon can commit the project, so the
+  // cached model is the committed one. Whether the cycle id is new is decided once, by the commit
+  // itself: a retry costs one training of the cycle, and the answer can never disagree with the store.
+  const ProjectModelPtr base = lock.current();
+
+  const auto t_eval = Clock::now();
+  store::NewCycle cycle;
+  cycle.project = project;
+  cycle.cycle_id = request.cycle;
+  cycle.content_hash = request.content_hash;
+  cycle.evaluation = evaluate_cycle(merged, store_.find_served_order(project, request.cycle), base->prioritizer);
+  const double evaluate_ms = ms_since(t_eval);
+
+  auto next = std::make_shared<ProjectModel>(*base);  // learn on a copy: readers keep the committed one
+  const auto t_train = Clock::now();
+  const tcp::LearnReport learned = next->prioritizer.learn(merged);
+  const double train_seconds = std::chrono::duration<double>(Clock::now() - t_train).count();
+  next->version = base->version + 1;
+
+  cycle.results.reserve(merged.size());
+  std::uint32_t failures = 0;
+  for (const auto& m : merged) {
+    if (tcp::is_failure(m.verdict)) ++failures;
+    cycle.results.push_back({m.test, m.verdict, m.duration, m.flaky, std::max<std::uint32_t>(m.runs, 1)});
+  }
+  cycle.tests = static_cast<std::uint32_t>(merged.size());
+  cycle.failures = failures;
+  cycle.histories = history_records(next->prioritizer, merged);
+  cycle.model = model_record(next->prioritizer, next->version);
+  // The store refuses the commit (StoreErrorKind::conflict) if another process committed a model of
+  // this project since `base` was loaded; nothing is written then and the cached model is dropped,
+  // so the client's retry trains on what is committed.
+  cycle.base_model_version = base->version;
+
+  const auto t_commit = Clock::now();
+  store::CommitOutcome outcome;
+  try {
+    outcome = store_.commit_cycle(cycle);
+  } catch (const store::StoreError& e) {
+    if (e.kind() == store::StoreErrorKind::conflict) lock.invalidate();
+    throw;
+  }
+  const double commit_ms = ms_since(t_commit);
+  if (!outcome.committed) {
+    if (outcome.cycle.content_hash != request.content_hash) throw cycle_conflict(request.cycle);
+    return IngestResult{false, std::move(outcome.cycle), {}, 0.0};
+  }
+  lock.publish(std::move(next));
+  log_event(spdlog::level::debug, "cycle trained",
+            {{"project", project},
+             {"cycle", request.cycle},
+             {"tests", cycle.tests},
+             {"failures", failures},
+             {"pairs", learned.pairs_trained},
+             {"evaluate_ms", evaluate_ms},
+             {"train_ms", train_seconds * 1e3},
+             {"commit_ms", commit_ms}});
+  return IngestResult{true, std::move(outcome.cycle), learned, train_seconds};
+}
+
+ProjectModelPtr ProjectService::model_or_cold(std::string_view project) {
+  if (auto model = cache_.get(project)) return model;
+  static const ProjectModelPtr cold = std::make_shared<const ProjectModel>();
+  return cold;
+}
+
+RankResult ProjectService::rank_with(const ProjectModel& model, const std::vector<std::string>& tests,
+                                     const std::optional<std::string>& cycle,
+                                     const std::optional<double>& time_budget,
+                                     std::optional<std::size_t> limit) const {
+  RankResult result;
+  result.cycle = cycle;
+  result.model_version = model.version;
+  const auto ranking = model.prioritizer.rank(tests);
+  const std::size_t n = limit ? std::min(*limit, ranking.size()) : ranking.size();
+  result.order.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) result.order.push_back(tests[ranking[k]]);
+  for (const auto& t : tests) {
+    const tcp::TestHistory* h = model.prioritizer.history(t);
+    if (h == nullptr || !h->known()) ++result.unknown_tests;
+  }
+  if (time_budget) {
+    double used = 0.0;
+    std::size_t selected = 0;
+    for (const auto& t : result.order) {
+      used += model.prioritizer.expected_duration(t);
+      if (used > *time_budget) break;
+      ++selected;
+    }
+    result.selected = selected;
+  }
+  return result;
+}
+
+RankResult ProjectService::rank(const std::string& project, const PrioritizeRequest& request) {
+  require_project_name(project);
+  const ProjectModelPtr model = model_or_cold(project);
+  RankResult result = rank_with(*model, request.tests, request.cycle, request.time_budget, std::nullopt);
+  if (result.cycle) store_.save_served_order(project, *result.cycle, result.order, result.model_version);
+  return result;
+}
+
+RankResult ProjectService::rank_recent(const std::string& project, const PrioritizeQuery& query) {
+  require_project_name(project);
+  if (!store_.project_exists(project)) throw project_not_found(project);
+  const ProjectModelPtr model = model_or_cold(project);
+  const std::vector<std::string> tests = store_.recent_tests(project, kRecentCycles);
+  RankResult result = rank_with(*model, tests, query.cycle, query.time_budget, query.limit);
+  if (result.cycle) store_.save_served_order(project, *result.cycle, result.order, result.model_version);
+  return result;
+}
+
+store::CycleResults ProjectService::cycle(const std::string& project, const std::string& cycle_id) {
+  require_project_name(project);
+  if (!valid_cycle_id(cycle_id)) {
+    throw bad_request("cycle must be 1 to " + std::to_string(kMaxCycleIdBytes) +
+                      " bytes of valid UTF-8 without control characters");
+  }
+  auto found = store_.cycle_results(project, cycle_id);
+  if (!found) {
+    if (!store_.project_exists(project)) throw project_not_found(project);
+    throw ApiError(404, std::string(error_code::cycle_not_found),
+                   "project '" + project + "' has no cycle '" + cycle_id + "'");
+  }
+  return std::move(*found);
+}
+
+std::vector<store::ProjectCounts> ProjectService::projects() { return store_.list_projects(); }
+
+store::ProjectSummary ProjectService::summary(const std::string& project) {
+  require_project_name(project);
+  auto summary = store_.project_summary(project);
+  if (!summary) throw project_not_found(project);
+  return std::move(*summary);
+}
+
+std::vector<store::CycleEvaluation> ProjectService::evaluations(const std::string& project, std::size_t limit) {
+  require_project_name(project);
+  auto rows = store_.evaluations(project, limit);
+  if (!rows) throw project_not_found(project);
+  return std::move(*rows);
+}
+
+void ProjectService::delete_project(const std::string& project) {
+  require_project_name(project);
+  auto lock = cache_.lock_for_write(project);
+  const bool deleted = store_.delete_project(project);
+  lock.forget();
+  if (!deleted) throw project_not_found(project);
+}
+
+bool ProjectService::ready() {
+  try {
+    store_.ping();
+    return true;
+  } catch (const std::exception& e) {
+    log_event(spdlog::level::warn, "readiness check failed", {{"error", e.what()}});
+    return false;
+  }
+}
+
+std::uint64_t ProjectService::database_bytes() {
+  try {
+    return store_.database_size().total();
+  } catch (const std::exception& e) {
+    // /metrics must still answer; the gauge reads 0 and the log says why.
+    log_event(spdlog::level::warn, "database size unavailable", {{"error", e.what()}});
+    return 0;
+  }
+}
+
+std::size_t ProjectService::cached_projects() const { return cache_.size(); }
+
+}  // namespace qprio::server

@@ -1,0 +1,88 @@
+// ProjectService: qpriod's project logic with no transport in it — typed, validated requests in, typed
+// results out: ingest a cycle (score it, train on it, commit it), rank tests, read what is recorded,
+// delete a project. The HTTP layer (server/api_routes) maps requests and JSON to and from these types.
+// Refusals are ApiError (the status and code they mean to a client); store::StoreError and
+// tcp::DecodeError propagate to the caller, which decides what they mean to its client.
+// Thread-safe: every method may be called concurrently; cycles of one project are serialised by the
+// model cache's per-project write lock, so each is trained exactly once, in commit order.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/tcp/prioritizer.h"
+#include "server/api_requests.h"
+#include "server/model_cache.h"
+#include "server/store/records.h"
+
+namespace qprio::store {
+class Store;
+}
+
+namespace qprio::server {
+
+struct IngestResult {
+  bool created = false;  // false: the same cycle had been recorded before (an idempotent retry)
+  store::StoredCycle cycle;
+  tcp::LearnReport learned;   // empty unless created
+  double train_seconds = 0.0; // 0 unless created
+};
+
+// The order for a list of tests, as a client receives it.
+struct RankResult {
+  std::optional<std::string> cycle;
+  std::uint64_t model_version = 0;
+  std::vector<std::string> order;       // first to run first (truncated to the limit, if any)
+  std::optional<std::size_t> selected;  // with a time budget: the prefix of `order` that fits
+  std::size_t unknown_tests = 0;        // requested tests without history
+};
+
+class ProjectService {
+ public:
+  // GET prioritize ranks the tests seen in this many newest cycles: tests removed from a suite drop
+  // out after a while, tests skipped now and then stay in.
+  static constexpr std::uint64_t kRecentCycles = 10;
+
+  // `store` and `cache` must outlive the service.
+  ProjectService(store::Store& store, ModelCache& cache);
+
+  // Records one cycle: scores the order it ran in (the served order for its id, else the model's),
+  // trains on it and commits cycle, results, histories, model and evaluation in one transaction.
+  // Throws ApiError 409 when the id was recorded with different content.
+  IngestResult ingest_cycle(const std::string& project, const CycleRequest& request);
+
+  // POST prioritize: the order for the given tests; remembers it as served when a cycle id is given.
+  // An unknown project gets the cold-start order (and is created by a served order).
+  RankResult rank(const std::string& project, const PrioritizeRequest& request);
+  // GET prioritize: the order for the project's recent tests. Throws ApiError 404 for an unknown project.
+  RankResult rank_recent(const std::string& project, const PrioritizeQuery& query);
+
+  // Throws ApiError 404 (project_not_found or cycle_not_found).
+  store::CycleResults cycle(const std::string& project, const std::string& cycle_id);
+  std::vector<store::ProjectCounts> projects();
+  store::ProjectSummary summary(const std::string& project);
+  std::vector<store::CycleEvaluation> evaluations(const std::string& project, std::size_t limit);
+  // Throws ApiError 404 for an unknown project.
+  void delete_project(const std::string& project);
+
+  // The database answers (for /readyz); logs why not.
+  bool ready();
+  // Database file + WAL bytes (for /metrics).
+  std::uint64_t database_bytes();
+  std::size_t cached_projects() const;
+
+ private:
+  ProjectModelPtr model_or_cold(std::string_view project);
+  RankResult rank_with(const ProjectModel& model, const std::vector<std::string>& tests,
+                       const std::optional<std::string>& cycle, const std::optional<double>& time_budget,
+                       std::optional<std::size_t> limit) const;
+
+  store::Store& store_;
+  ModelCache& cache_;
+};
+
+}  // namespace qprio::server
