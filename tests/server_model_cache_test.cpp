@@ -237,6 +237,7 @@ TEST_F(ModelCacheTest, ConcurrentWritersAndADeleterLoseNoUpdateAndTrainEachCycle
           ADD_FAILURE() << "writer " << w << " cycle " << i << ": " << e.what();
           failures.fetch_add(1);
         }
+        std::this_thread::yield();  // give the deleter a chance at the project's lock
       }
     });
   }
