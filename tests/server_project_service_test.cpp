@@ -227,6 +227,24 @@ TEST_F(ProjectServiceTest, RankRecentRanksTheRecentTestsAndHonoursTheLimit) {
   ASSERT_TRUE(store.find_served_order("alpha", "c3").has_value());
 }
 
+TEST_F(ProjectServiceTest, RankRecentDropsTestsAbsentFromTheLastTenCyclesAndKeepsSkippedOnes) {
+  service.ingest_cycle("alpha", cycle_request("c0", {result("old", Verdict::passed), result("t0", Verdict::passed)}));
+  for (std::size_t k = 1; k < ProjectService::kRecentCycles; ++k) {
+    service.ingest_cycle("alpha", cycle_request(cycle_name(k), {result("t0", Verdict::passed), result("sk", Verdict::skipped)}));
+  }
+  auto has = [](const RankResult& r, const std::string& name) {
+    return std::find(r.order.begin(), r.order.end(), name) != r.order.end();
+  };
+  const auto ten = service.rank_recent("alpha", PrioritizeQuery{});
+  EXPECT_TRUE(has(ten, "old"));  // still within the newest 10 cycles
+  EXPECT_TRUE(has(ten, "sk"));
+  service.ingest_cycle("alpha", cycle_request("c10", {result("t0", Verdict::passed), result("sk", Verdict::skipped)}));
+  const auto eleven = service.rank_recent("alpha", PrioritizeQuery{});
+  EXPECT_FALSE(has(eleven, "old"));
+  EXPECT_TRUE(has(eleven, "sk"));  // skipped tests stay in
+  EXPECT_TRUE(has(eleven, "t0"));
+}
+
 TEST_F(ProjectServiceTest, CycleReadsBackTheMergedResultsByName) {
   service.ingest_cycle("alpha", cycle_request("c1", {result("b", Verdict::passed, 2.0), result("a", Verdict::failed, 0.5),
                                                      result("a", Verdict::passed, 0.25)}));
@@ -353,6 +371,63 @@ TEST_F(ProjectServiceTest, ReadyAndDatabaseBytesAnswerForAnOpenStore) {
   service.ingest_cycle("alpha", uniform_cycle("c1", 3, {}));
   EXPECT_GT(service.database_bytes(), 0u);
   EXPECT_EQ(service.cached_projects(), 1u);
+}
+
+// Cycles with varied failures and durations over enough tests that pair sampling matters.
+CycleRequest varied_cycle(std::size_t k) {
+  std::vector<tcp::TestResult> results;
+  for (std::size_t i = 0; i < 40; ++i) {
+    std::string name = "suite.T";
+    name.append(std::to_string(i));
+    const bool fails = (i * 7 + k * 3) % 11 == 0 || (i % 5 == k % 5);
+    results.push_back(result(name, fails ? Verdict::failed : Verdict::passed, 0.1 + static_cast<double>((i * 13 + k) % 17)));
+  }
+  return cycle_request(cycle_name(k), std::move(results));
+}
+
+TEST_F(ProjectServiceTest, TheCachedModelAlwaysEqualsTheCommittedOne) {
+  for (std::size_t k = 0; k < 5; ++k) {
+    service.ingest_cycle("alpha", varied_cycle(k));
+    const auto state = store.load_project_state("alpha");
+    ASSERT_TRUE(state.has_value() && state->model.has_value());
+    const ProjectModelPtr cached = stack.cache->get("alpha");
+    ASSERT_NE(cached, nullptr);
+    EXPECT_EQ(cached->version, state->model->version);
+    EXPECT_EQ(cached->prioritizer.model().to_bytes(), state->model->model_blob) << "after cycle " << k;
+    EXPECT_EQ(cached->prioritizer.cycles_seen(), state->cycles_seen);
+  }
+}
+
+TEST_F(ProjectServiceTest, ARestartBetweenCyclesTrainsTheSameModelAsNoRestart) {
+  ServerStack other;  // a second database: the same cycles, with the daemon restarted halfway
+  for (std::size_t k = 0; k < 6; ++k) service.ingest_cycle("alpha", varied_cycle(k));
+  for (std::size_t k = 0; k < 3; ++k) other.service->ingest_cycle("alpha", varied_cycle(k));
+  {
+    StoreModelRepository repository(*other.store);
+    ModelCache cache(repository);
+    ProjectService restarted(*other.store, cache);
+    for (std::size_t k = 3; k < 6; ++k) restarted.ingest_cycle("alpha", varied_cycle(k));
+  }
+  const auto continuous = store.load_project_state("alpha");
+  const auto resumed = other.store->load_project_state("alpha");
+  ASSERT_TRUE(continuous && continuous->model && resumed && resumed->model);
+  EXPECT_EQ(resumed->model->version, continuous->model->version);
+  EXPECT_EQ(resumed->model->model_blob, continuous->model->model_blob);
+  ASSERT_EQ(resumed->histories.size(), continuous->histories.size());
+  for (std::size_t i = 0; i < resumed->histories.size(); ++i) {
+    EXPECT_EQ(resumed->histories[i].test, continuous->histories[i].test);
+    EXPECT_EQ(resumed->histories[i].history, continuous->histories[i].history) << resumed->histories[i].test;
+  }
+  // And the evaluations the two recorded agree cycle by cycle.
+  const auto a = service.evaluations("alpha", 100);
+  StoreModelRepository repository(*other.store);
+  ModelCache cache(repository);
+  const auto b = ProjectService(*other.store, cache).evaluations("alpha", 100);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].evaluation.apfd, b[i].evaluation.apfd) << a[i].cycle;
+    EXPECT_EQ(a[i].evaluation.nrpa, b[i].evaluation.nrpa) << a[i].cycle;
+  }
 }
 
 TEST_F(ProjectServiceTest, ARestartedServiceRanksLikeTheOneThatTrained) {
