@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/rl/rng.h"
+#include "core/util/percentile.h"
 #include "server/config.h"
 #include "server/daemon.h"
 #include "server/logging.h"
@@ -100,13 +101,11 @@ double process_cpu_seconds() {
   return seconds(usage.ru_utime) + seconds(usage.ru_stime);
 }
 
-void report_percentiles(benchmark::State& state, std::vector<double>& ms) {
+void report_percentiles(benchmark::State& state, const std::vector<double>& ms) {
   if (ms.empty()) return;
-  std::sort(ms.begin(), ms.end());
-  auto at = [&](double q) { return ms[std::min(ms.size() - 1, static_cast<std::size_t>(q * static_cast<double>(ms.size())))]; };
-  state.counters["p50_ms"] = at(0.50);
-  state.counters["p90_ms"] = at(0.90);
-  state.counters["p99_ms"] = at(0.99);
+  state.counters["p50_ms"] = qprio::util::percentile(ms, 0.50);
+  state.counters["p90_ms"] = qprio::util::percentile(ms, 0.90);
+  state.counters["p99_ms"] = qprio::util::percentile(ms, 0.99);
 }
 
 void seed_project(const std::string& project, int n, int cycles) {

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "core/replay/baselines.h"
-#include "core/replay/percentile.h"
+#include "core/util/percentile.h"
 #include "core/replay/replay_json.h"
 #include "core/tcp/prioritizer.h"
 #include "tests/support/paths.h"
@@ -258,14 +258,14 @@ TEST(ReplayReference, CommonsBaselinesMatchTheIndependentImplementation) {
 }
 
 TEST(Percentile, InterpolatesBetweenClosestRanks) {
-  EXPECT_EQ(percentile({}, 0.5), 0.0);
-  EXPECT_EQ(percentile({4.0}, 0.99), 4.0);
-  EXPECT_EQ(percentile({3.0, 1.0, 2.0}, 0.5), 2.0);
-  EXPECT_EQ(percentile({1.0, 2.0, 3.0, 4.0}, 0.5), 2.5);
+  EXPECT_EQ(util::percentile({}, 0.5), 0.0);
+  EXPECT_EQ(util::percentile({4.0}, 0.99), 4.0);
+  EXPECT_EQ(util::percentile({3.0, 1.0, 2.0}, 0.5), 2.0);
+  EXPECT_EQ(util::percentile({1.0, 2.0, 3.0, 4.0}, 0.5), 2.5);
   std::vector<double> hundred_one;
   for (int i = 0; i <= 100; ++i) hundred_one.push_back(i);
-  EXPECT_DOUBLE_EQ(percentile(hundred_one, 0.99), 99.0);
-  EXPECT_DOUBLE_EQ(percentile(hundred_one, 1.0), 100.0);
+  EXPECT_DOUBLE_EQ(util::percentile(hundred_one, 0.99), 99.0);
+  EXPECT_DOUBLE_EQ(util::percentile(hundred_one, 1.0), 100.0);
 }
 
 TEST(Baselines, OptimalOrderPutsFailuresFirstThenShorter) {

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "core/replay/baselines.h"
-#include "core/replay/percentile.h"
+#include "core/util/percentile.h"
 #include "core/rl/rng.h"
 #include "core/tcp/prioritizer.h"
 
@@ -122,10 +122,10 @@ ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const
 
   summary.tests = distinct.size();
   summary.seconds = std::chrono::duration<double>(Clock::now() - started).count();
-  summary.train_ms_per_cycle.median = percentile(train_ms, 0.5);
-  summary.train_ms_per_cycle.p99 = percentile(train_ms, 0.99);
-  summary.rank_ms_per_cycle.median = percentile(rank_ms, 0.5);
-  summary.rank_ms_per_cycle.p99 = percentile(rank_ms, 0.99);
+  summary.train_ms_per_cycle.median = util::percentile(train_ms, 0.5);
+  summary.train_ms_per_cycle.p99 = util::percentile(train_ms, 0.99);
+  summary.rank_ms_per_cycle.median = util::percentile(rank_ms, 0.5);
+  summary.rank_ms_per_cycle.p99 = util::percentile(rank_ms, 0.99);
   return summary;
 }
 

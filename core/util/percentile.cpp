@@ -1,9 +1,9 @@
-#include "core/replay/percentile.h"
+#include "core/util/percentile.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace qprio::replay {
+namespace qprio::util {
 
 double percentile(std::vector<double> sample, double q) {
   if (sample.empty()) return 0.0;
@@ -16,4 +16,4 @@ double percentile(std::vector<double> sample, double q) {
   return sample[below] + (sample[above] - sample[below]) * fraction;
 }
 
-}  // namespace qprio::replay
+}  // namespace qprio::util
