@@ -5,6 +5,7 @@
 #include <cstring>
 #include <unordered_set>
 
+#include "core/util/fnv1a.h"
 #include "server/api_error.h"
 #include "server/validation.h"
 
@@ -121,14 +122,9 @@ static_assert(kMaxTestNameBytes < kFlakyMark);
 
 // FNV-1a, 64 bits, over a length-prefixed canonical encoding.
 struct Fnv {
-  std::uint64_t h;
-  void bytes(const void* data, std::size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) {
-      h ^= p[i];
-      h *= 0x100000001b3ULL;
-    }
-  }
+  util::Fnv1a64 hash;
+  std::uint64_t h() const { return hash.value(); }
+  void bytes(const void* data, std::size_t n) { hash.add(data, n); }
   void u64(std::uint64_t v) { bytes(&v, sizeof v); }
   void str(const std::string& s) {
     u64(s.size());
@@ -146,8 +142,8 @@ struct Fnv {
 
 std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results) {
   // Two independent FNV streams give 128 bits: collisions between honest retries are out of reach.
-  Fnv a{0xcbf29ce484222325ULL};
-  Fnv b{0x84222325cbf29ce4ULL};
+  Fnv a{util::Fnv1a64(util::Fnv1a64::kOffsetBasis)};
+  Fnv b{util::Fnv1a64(0x84222325cbf29ce4ULL)};
   auto feed = [&](auto&& fn) {
     fn(a);
     fn(b);
@@ -170,8 +166,8 @@ std::string content_hash(const std::string& cycle, const std::vector<tcp::TestRe
     });
   }
   char out[33];
-  std::snprintf(out, sizeof out, "%016llx%016llx", static_cast<unsigned long long>(a.h),
-                static_cast<unsigned long long>(b.h));
+  std::snprintf(out, sizeof out, "%016llx%016llx", static_cast<unsigned long long>(a.h()),
+                static_cast<unsigned long long>(b.h()));
   return out;
 }
 

@@ -12,6 +12,8 @@
 #include <string_view>
 #include <vector>
 
+#include "core/util/fnv1a.h"
+
 namespace qprio::tcp {
 
 class DecodeError : public std::runtime_error {
@@ -93,14 +95,8 @@ class ByteReader {
   std::size_t pos_ = 0;
 };
 
-// FNV-1a over a blob's body, so a flipped byte is a typed error rather than a silently wrong model.
-inline std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes) noexcept {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (std::uint8_t b : bytes) {
-    h ^= b;
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
+// Blobs carry an FNV-1a checksum of their body, so a flipped byte is a typed error rather than a
+// silently wrong model.
+using util::fnv1a64;
 
 }  // namespace qprio::tcp
