@@ -4,24 +4,18 @@
 #include <vector>
 
 #include "core/replay/delimited_text.h"
+#include "core/util/enum_names.h"
 
 namespace qprio::replay {
 
-std::string_view to_string(Format f) noexcept {
-  switch (f) {
-    case Format::automatic: return "auto";
-    case Format::tp_rl: return "tp_rl";
-    case Format::retecs: return "retecs";
-    case Format::csv: return "csv";
-  }
-  return "auto";
-}
+namespace {
+constexpr auto kFormatNames = util::make_enum_names<Format>(
+    {{Format::automatic, "auto"}, {Format::tp_rl, "tp_rl"}, {Format::retecs, "retecs"}, {Format::csv, "csv"}});
+}  // namespace
 
-std::optional<Format> parse_format(std::string_view text) noexcept {
-  for (Format f : {Format::automatic, Format::tp_rl, Format::retecs, Format::csv})
-    if (to_string(f) == text) return f;
-  return std::nullopt;
-}
+std::string_view to_string(Format f) noexcept { return kFormatNames.name(f); }
+
+std::optional<Format> parse_format(std::string_view text) noexcept { return kFormatNames.parse(text); }
 
 namespace {
 

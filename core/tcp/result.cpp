@@ -4,24 +4,6 @@
 
 namespace qprio::tcp {
 
-std::string_view to_string(Verdict v) noexcept {
-  switch (v) {
-    case Verdict::passed: return "passed";
-    case Verdict::failed: return "failed";
-    case Verdict::error: return "error";
-    case Verdict::skipped: return "skipped";
-  }
-  return "passed";
-}
-
-std::optional<Verdict> parse_verdict(std::string_view text) noexcept {
-  if (text == "passed") return Verdict::passed;
-  if (text == "failed") return Verdict::failed;
-  if (text == "error") return Verdict::error;
-  if (text == "skipped") return Verdict::skipped;
-  return std::nullopt;
-}
-
 namespace {
 
 // Keeps the first position of each feature name and the latest value, so a retry that

@@ -10,12 +10,18 @@
 #include <utility>
 #include <vector>
 
+#include "core/util/enum_names.h"
+
 namespace qprio::tcp {
 
 enum class Verdict : std::uint8_t { passed, failed, error, skipped };
 
-std::string_view to_string(Verdict v) noexcept;
-std::optional<Verdict> parse_verdict(std::string_view text) noexcept;
+// The one spelling of verdicts: the API, the CLI, the store's TEXT column and the replay readers.
+inline constexpr auto kVerdictNames = util::make_enum_names<Verdict>(
+    {{Verdict::passed, "passed"}, {Verdict::failed, "failed"}, {Verdict::error, "error"}, {Verdict::skipped, "skipped"}});
+
+inline std::string_view to_string(Verdict v) noexcept { return kVerdictNames.name(v); }
+inline std::optional<Verdict> parse_verdict(std::string_view text) noexcept { return kVerdictNames.parse(text); }
 inline bool is_failure(Verdict v) noexcept { return v == Verdict::failed || v == Verdict::error; }
 
 // Named numeric features supplied by the user (code metrics and the like).

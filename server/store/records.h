@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/tcp/result.h"
+#include "core/util/enum_names.h"
 
 namespace qprio::store {
 
@@ -19,6 +20,8 @@ enum class EvaluationSource {
   served,  // the order prioritize served for this cycle id
   model,   // the order the model would have given before training on the cycle
 };
+inline constexpr auto kEvaluationSourceNames =
+    util::make_enum_names<EvaluationSource>({{EvaluationSource::served, "served"}, {EvaluationSource::model, "model"}});
 std::string_view to_string(EvaluationSource source) noexcept;
 
 struct Evaluation {

@@ -6,23 +6,24 @@
 
 #include "server/store/sqlite_error.h"
 
+#include "core/util/enum_names.h"
+
 namespace qprio::store {
 
 std::string_view to_string(StoreErrorKind kind) noexcept {
-  switch (kind) {
-    case StoreErrorKind::busy: return "busy";
-    case StoreErrorKind::constraint: return "constraint";
-    case StoreErrorKind::conflict: return "conflict";
-    case StoreErrorKind::corrupt: return "corrupt";
-    case StoreErrorKind::not_a_database: return "not_a_database";
-    case StoreErrorKind::schema_too_new: return "schema_too_new";
-    case StoreErrorKind::cannot_open: return "cannot_open";
-    case StoreErrorKind::io: return "io";
-    case StoreErrorKind::read_only: return "read_only";
-    case StoreErrorKind::invalid_argument: return "invalid_argument";
-    case StoreErrorKind::other: return "other";
-  }
-  return "other";
+  static constexpr auto kNames = util::make_enum_names<StoreErrorKind>({{StoreErrorKind::busy, "busy"},
+                                                                        {StoreErrorKind::constraint, "constraint"},
+                                                                        {StoreErrorKind::conflict, "conflict"},
+                                                                        {StoreErrorKind::corrupt, "corrupt"},
+                                                                        {StoreErrorKind::not_a_database, "not_a_database"},
+                                                                        {StoreErrorKind::schema_too_new, "schema_too_new"},
+                                                                        {StoreErrorKind::cannot_open, "cannot_open"},
+                                                                        {StoreErrorKind::io, "io"},
+                                                                        {StoreErrorKind::read_only, "read_only"},
+                                                                        {StoreErrorKind::invalid_argument, "invalid_argument"},
+                                                                        {StoreErrorKind::other, "other"}});
+  const std::string_view name = kNames.name(kind);
+  return name.empty() ? "other" : name;
 }
 
 StoreError::StoreError(StoreErrorKind kind, std::string message, int sqlite_code)

@@ -1,5 +1,6 @@
-// The spelling of verdicts and evaluation sources in the database's TEXT columns.
-// Pure functions; safe from any thread.
+// Reading verdicts and evaluation sources back from the database's TEXT columns: the spellings are
+// core's (tcp::kVerdictNames) and records.h's; here a spelling the schema's CHECK would have refused
+// becomes a typed corrupt-database error. Pure functions; safe from any thread.
 #pragma once
 
 #include <optional>
@@ -10,7 +11,7 @@
 
 namespace qprio::store {
 
-std::string_view verdict_column(tcp::Verdict verdict) noexcept;
+inline std::string_view verdict_column(tcp::Verdict verdict) noexcept { return tcp::to_string(verdict); }
 // Throws StoreError(corrupt) for a spelling the schema's CHECK would have refused.
 tcp::Verdict verdict_from_column(std::string_view text);
 EvaluationSource source_from_column(std::string_view text);
