@@ -1,5 +1,6 @@
-// Rng: xoshiro256** seeded through splitmix64; the one source of randomness in qprio.
-// Not thread-safe: one instance per thread or per training run. Deterministic for a given seed.
+// Rng: xoshiro256** seeded through splitmix64, and derive_seed, the one way to split a user's seed into
+// independent streams. Rng is not thread-safe: one instance per thread or per training run.
+// Deterministic for a given seed; derive_seed is a pure function.
 #pragma once
 
 #include <cstdint>
@@ -55,5 +56,16 @@ class Rng {
   static std::uint64_t rotl(std::uint64_t x, int k) noexcept { return (x << k) | (x >> (64 - k)); }
   std::uint64_t s_[4]{};
 };
+
+// The seed of stream `stream` derived from `seed`: each consumer of randomness names its own stream
+// (a constant beside the consumer, or an index such as a cycle number), so two consumers never draw
+// the same numbers and a consumer's numbers do not depend on how many another one drew. Both inputs
+// go through splitmix64, so nearby seeds and nearby streams give unrelated results. Streams nest:
+// derive_seed(derive_seed(seed, kTraining), cycle).
+inline std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t stream) noexcept {
+  std::uint64_t x = seed;
+  std::uint64_t y = stream ^ Rng::splitmix64(x);
+  return Rng::splitmix64(y);
+}
 
 }  // namespace qprio::rl

@@ -286,7 +286,8 @@ TaxiReport run_taxi_benchmark(const TaxiParams& params, const TaxiProgressCallba
 
   // Random starts, as the seed's test loop drew them; a stream of its own so that it does not
   // depend on how many numbers training consumed.
-  rl::Rng eval_rng(params.seed ^ 0x5deece66dULL);
+  constexpr std::uint64_t kEvaluationStream = 1;
+  rl::Rng eval_rng(rl::derive_seed(params.seed, kEvaluationStream));
   std::size_t eval_successes = 0, eval_steps = 0;
   for (std::uint64_t i = 0; i < params.eval_episodes; ++i) {
     const GreedyEpisode e = run_greedy(env, report.q_table, env.reset(eval_rng), params.max_steps);
