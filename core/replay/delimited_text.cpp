@@ -23,7 +23,53 @@ bool LineCursor::next(std::string_view& line) noexcept {
     rest_.remove_prefix(end + 1);
   }
   if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-  ++line_;
+  line_ = next_line_++;
+  return true;
+}
+
+bool LineCursor::next_record(std::string_view& record, char delimiter) noexcept {
+  if (done_) return false;
+  bool in_quotes = false;
+  bool at_field_start = true;
+  std::size_t breaks_inside = 0;  // line breaks inside quoted fields
+  std::size_t end = std::string_view::npos;
+  for (std::size_t i = 0; i < rest_.size(); ++i) {
+    const char c = rest_[i];
+    if (in_quotes) {
+      if (c == '"') {
+        if (i + 1 < rest_.size() && rest_[i + 1] == '"') {
+          ++i;  // a doubled quote stays inside the field
+        } else {
+          in_quotes = false;
+        }
+      } else if (c == '\n') {
+        ++breaks_inside;
+      }
+      continue;
+    }
+    if (c == '\n') {
+      end = i;
+      break;
+    }
+    if (c == '"' && at_field_start) {
+      in_quotes = true;
+      at_field_start = false;
+    } else {
+      at_field_start = (c == delimiter);
+    }
+  }
+  if (end == std::string_view::npos) {
+    done_ = true;
+    if (rest_.empty()) return false;
+    record = rest_;
+    rest_ = {};
+  } else {
+    record = rest_.substr(0, end);
+    rest_.remove_prefix(end + 1);
+  }
+  if (!record.empty() && record.back() == '\r') record.remove_suffix(1);
+  line_ = next_line_;
+  next_line_ += 1 + breaks_inside;
   return true;
 }
 

@@ -11,17 +11,25 @@
 
 namespace qprio::replay::text {
 
-// Walks `text` line by line (LF or CRLF), counting 1-based line numbers; strips a UTF-8 BOM.
+// Walks `text` line by line or record by record (LF or CRLF), counting 1-based line numbers; strips a
+// UTF-8 BOM.
 class LineCursor {
  public:
   explicit LineCursor(std::string_view text) noexcept;
-  // The next line without its terminator; false at the end of the text.
+  // The next physical line without its terminator; false at the end of the text.
   bool next(std::string_view& line) noexcept;
+  // The next RFC 4180 record without its terminator: like next(), except that a line break inside a
+  // quoted field (one that opens with '"' right after a delimiter or at the start of the record)
+  // belongs to the field, so the record runs on to the first line break outside quotes. An
+  // unterminated quote runs to the end of the text (FieldSplitter then reports it).
+  bool next_record(std::string_view& record, char delimiter) noexcept;
+  // The line the last line or record returned starts on.
   std::size_t line_number() const noexcept { return line_; }
 
  private:
   std::string_view rest_;
-  std::size_t line_ = 0;
+  std::size_t line_ = 0;       // first line of the last line/record returned
+  std::size_t next_line_ = 1;  // line the rest of the text starts on
   bool done_ = false;
 };
 

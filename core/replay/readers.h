@@ -47,14 +47,15 @@ double number_field(std::string_view field, std::string_view column, std::size_t
 double duration_field(std::string_view field, std::string_view column, std::size_t line);
 std::string_view key_field(std::string_view field, std::string_view column, std::string_view what, std::size_t line);
 
-// Splits every non-blank row after the header, checks its field count and hands its fields and 1-based
-// line number to on_row(fields, line); returns how many rows it visited.
+// Splits every non-blank RFC 4180 record after the header (a quoted field may hold line breaks), checks
+// its field count and hands its fields and the 1-based line it starts on to on_row(fields, line);
+// returns how many rows it visited.
 template <class OnRow>
 std::size_t for_each_row(text::LineCursor& lines, const Header& header, char delimiter, OnRow&& on_row) {
   text::FieldSplitter row(delimiter);
   std::size_t rows = 0;
   std::string_view line;
-  while (lines.next(line)) {
+  while (lines.next_record(line, delimiter)) {
     if (text::trim(line).empty()) continue;
     const std::size_t n = lines.line_number();
     if (auto error = row.split(line)) throw DatasetError(n, *error);
