@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <condition_variable>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -260,6 +261,13 @@ TEST(DaemonDurability, SigtermFinishesTheRequestInFlight) {
 TEST(DaemonDurability, DeletesRacingWithWritesKeepCacheAndStoreInStep) {
   Daemon daemon;
   std::atomic<int> errors{0};
+  // Writers count their commits; the deleter waits for fresh commits before each delete, so the deletes
+  // land between writes however fast or slow the machine is (no sleeps), and it deletes once more after
+  // the writers are done: the end state is known.
+  std::mutex mutex;
+  std::condition_variable progress;
+  int commits = 0;
+  bool writers_done = false;
   std::vector<std::thread> writers;
   for (int w = 0; w < 2; ++w) {
     writers.emplace_back([&, w] {
@@ -267,34 +275,67 @@ TEST(DaemonDurability, DeletesRacingWithWritesKeepCacheAndStoreInStep) {
       for (int c = 0; c < 15; ++c) {
         auto res = post(cli, "/api/v1/projects/race/cycles", cycle_body(numbered(w == 0 ? "a" : "b", c), c, 20));
         if (!res || res->status != 201) ++errors;
+        std::lock_guard lock(mutex);
+        ++commits;
+        progress.notify_all();
       }
     });
   }
+  int deletes_during_writes = 0;
   std::thread deleter([&] {
     auto cli = daemon.client();
     for (int d = 0; d < 5; ++d) {
-      std::this_thread::sleep_for(5ms);
+      {
+        std::unique_lock lock(mutex);
+        const int seen = commits;
+        progress.wait(lock, [&] { return commits >= seen + 3 || writers_done; });
+        if (writers_done) break;
+      }
       auto res = cli.Delete("/api/v1/projects/race");
       if (!res || (res->status != 200 && res->status != 404)) ++errors;
+      ++deletes_during_writes;
     }
   });
   for (auto& t : writers) t.join();
+  {
+    std::lock_guard lock(mutex);
+    writers_done = true;
+    progress.notify_all();
+  }
   deleter.join();
   EXPECT_EQ(errors, 0) << daemon.log();
+  EXPECT_GE(deletes_during_writes, 1);  // 30 commits, a delete after every 3: the race really ran
   auto cli = daemon.client();
-  // The deleter may have had the last word: then the project is gone and starts again from version 0.
+  auto last_delete = cli.Delete("/api/v1/projects/race");
+  ASSERT_TRUE(last_delete);
+  // 404 only when the deleter's last delete came after the last write; either way it is gone now.
+  ASSERT_TRUE(last_delete->status == 200 || last_delete->status == 404) << last_delete->body;
+  auto gone = cli.Get("/api/v1/projects/race");
+  ASSERT_TRUE(gone);
+  EXPECT_EQ(gone->status, 404) << gone->body;
+
+  // After the deletes the cache must not hold a stale model: concurrent writers start from version 0
+  // and each cycle is trained exactly once, in commit order.
+  std::vector<std::thread> again;
+  for (int w = 0; w < 2; ++w) {
+    again.emplace_back([&, w] {
+      auto c = daemon.client();
+      for (int k = 0; k < 5; ++k) {
+        auto res = post(c, "/api/v1/projects/race/cycles", cycle_body(numbered(w == 0 ? "after-a" : "after-b", k), k, 20));
+        if (!res || res->status != 201) ++errors;
+      }
+    });
+  }
+  for (auto& t : again) t.join();
+  EXPECT_EQ(errors, 0) << daemon.log();
   auto found = cli.Get("/api/v1/projects/race");
   ASSERT_TRUE(found);
-  ASSERT_TRUE(found->status == 200 || found->status == 404) << found->body;
-  int committed_cycles = 0;
-  if (found->status == 200) {
-    const json summary = json::parse(found->body);
-    // The cached model is the committed one: the next cycle trains on exactly that version.
-    EXPECT_EQ(summary.at("model_version"), summary.at("cycles"));
-    committed_cycles = summary.at("cycles").get<int>();
-  }
+  ASSERT_EQ(found->status, 200) << found->body;
+  const json summary = json::parse(found->body);
+  EXPECT_EQ(summary.at("cycles"), 10);
+  EXPECT_EQ(summary.at("model_version"), 10);
   auto next = post(cli, "/api/v1/projects/race/cycles", cycle_body("final", 99, 20));
   ASSERT_TRUE(next);
   ASSERT_EQ(next->status, 201) << next->body;
-  EXPECT_EQ(json::parse(next->body).at("model_version"), committed_cycles + 1);
+  EXPECT_EQ(json::parse(next->body).at("model_version"), 11);
 }

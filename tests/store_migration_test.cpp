@@ -174,6 +174,39 @@ TEST(StoreMigration, VersionTwoKeepsResultsAndDeletesStillCascade) {
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM tests"), 0);
 }
 
+TEST(StoreMigration, VersionThreeRenamesKeepTheModelBlobAndTheHistories) {
+  TempDir dir;
+  const auto& all = schema::migrations();
+  ASSERT_GE(all.size(), 3u);
+  {
+    // A version-2 database with a committed model and one test's history.
+    Connection c(dir.file("q.db"), {});
+    migrate(c, std::span(all.data(), 2));
+    c.exec("INSERT INTO projects (id, name, created_at) VALUES (1, 'alpha', 0);"
+           "INSERT INTO tests (id, project_id, name, first_seen_seq, last_seen_seq) VALUES (1, 1, 'a', 1, 1);"
+           "INSERT INTO cycles (id, project_id, client_id, seq, content_hash, tests, failures, model_version, created_at)"
+           "  VALUES (1, 1, 'c1', 1, 'h', 1, 0, 1, 0);"
+           "INSERT INTO test_features (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at)"
+           "  VALUES (1, x'0102', 1, 'passed', 1, 0.25, 0);"
+           "INSERT INTO models (project_id, version, q_table, hyperparameters, cycles_seen, updated_at)"
+           "  VALUES (1, 1, x'deadbeef', '{}', 1, 0);");
+  }
+  Store store(dir.file("q.db"));
+  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  const auto state = store.load_project_state("alpha");
+  ASSERT_TRUE(state);
+  ASSERT_TRUE(state->model);
+  EXPECT_EQ(state->model->model_blob, (Blob{0xde, 0xad, 0xbe, 0xef}));
+  ASSERT_EQ(state->histories.size(), 1u);
+  EXPECT_EQ(state->histories[0].history, (Blob{0x01, 0x02}));
+  EXPECT_DOUBLE_EQ(state->histories[0].expected_duration, 0.25);
+  Connection c(dir.file("q.db"), {});
+  EXPECT_EQ(count_rows(c, "SELECT count(*) FROM sqlite_schema WHERE name = 'test_features'"), 0);
+  EXPECT_EQ(count_rows(c, "SELECT count(*) FROM pragma_table_info('models') WHERE name = 'q_table'"), 0);
+  EXPECT_TRUE(store.delete_project("alpha"));  // the renamed table still cascades from its project
+  EXPECT_EQ(count_rows(c, "SELECT count(*) FROM test_histories"), 0);
+}
+
 TEST(StoreMigration, EmbeddedMigrationsAreContiguousFromOne) {
   const auto& all = schema::migrations();
   ASSERT_FALSE(all.empty());
