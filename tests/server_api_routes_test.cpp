@@ -114,6 +114,21 @@ TEST_F(ApiRoutesTest, RetryWithDifferentResultsIs409CycleConflict) {
   EXPECT_EQ(body_of(call("GET", "/api/v1/projects/alpha"))["cycles"], 1);
 }
 
+TEST_F(ApiRoutesTest, AModelCommittedBehindTheCachesBackIs503AndTheRetrySucceeds) {
+  ASSERT_EQ(post_cycle("alpha", cycle_body("c1")).status, 201);
+  {
+    StoreModelRepository other_repository(*stack.store);
+    ModelCache other_cache(other_repository);
+    ProjectService other(*stack.store, other_cache);
+    other.ingest_cycle("alpha", qprio::testing::uniform_cycle("c2", 3, {"t0"}));
+  }
+  const std::string message = expect_error(post_cycle("alpha", cycle_body("c3")), 503, "not_ready");
+  EXPECT_NE(message.find("retry"), std::string::npos) << message;
+  const auto retry = post_cycle("alpha", cycle_body("c3"));
+  EXPECT_EQ(retry.status, 201) << retry.body;
+  EXPECT_EQ(body_of(retry)["model_version"], 3);
+}
+
 TEST_F(ApiRoutesTest, InvalidJsonIs400InvalidJson) {
   const std::string message = expect_error(post_cycle("alpha", R"({"cycle": "c1", )"), 400, "invalid_json");
   EXPECT_NE(message.find("at byte"), std::string::npos) << message;

@@ -8,6 +8,7 @@
 #include "server/api_error.h"
 #include "server/project_service.h"
 #include "server/store/store.h"
+#include "server/store/store_error.h"
 #include "tests/support/server_fixture.h"
 
 namespace qprio::server {
@@ -95,6 +96,28 @@ TEST_F(ProjectServiceTest, RetryWithDifferentContentIsAConflictAndWritesNothing)
   EXPECT_EQ(stack.cache->get("alpha")->version, 1u);
   // The next new cycle still trains as version 2.
   EXPECT_EQ(service.ingest_cycle("alpha", uniform_cycle("c2", 3, {"t0"})).cycle.model_version, 2u);
+}
+
+TEST_F(ProjectServiceTest, AStaleCacheIsRefusedAsAConflictWritesNothingAndTheRetryTrainsOnTheCommittedModel) {
+  // A second service with its own cache over the same database (a second daemon, or one restarted).
+  StoreModelRepository other_repository(store);
+  ModelCache other_cache(other_repository);
+  ProjectService other(store, other_cache);
+  service.ingest_cycle("alpha", uniform_cycle("c1", 3, {"t0"}));
+  EXPECT_EQ(other.ingest_cycle("alpha", uniform_cycle("c2", 3, {"t0"})).cycle.model_version, 2u);
+  // This service still caches version 1: its commit must not overwrite version 2.
+  try {
+    service.ingest_cycle("alpha", uniform_cycle("c3", 3, {"t1"}));
+    ADD_FAILURE() << "a model trained from a stale version was committed";
+  } catch (const store::StoreError& e) {
+    EXPECT_EQ(e.kind(), store::StoreErrorKind::conflict);
+  }
+  EXPECT_EQ(service.summary("alpha").counts.cycles, 2u);
+  EXPECT_FALSE(store.find_cycle("alpha", "c3").has_value());
+  const auto retry = service.ingest_cycle("alpha", uniform_cycle("c3", 3, {"t1"}));
+  EXPECT_TRUE(retry.created);
+  EXPECT_EQ(retry.cycle.model_version, 3u);
+  EXPECT_EQ(stack.cache->get("alpha")->version, 3u);
 }
 
 TEST_F(ProjectServiceTest, FlakyMarkAloneMakesARetryAConflict) {
