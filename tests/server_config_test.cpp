@@ -260,6 +260,11 @@ TEST_F(ConfigTest, AMissingValueOrAnUnknownFlagExits2) {
   refused({"stray"}, "stray");
 }
 
+// BUG (left disabled): see SplitListenAddress.DISABLED_AnUnbracketedIpv6AddressIsMalformed.
+TEST_F(ConfigTest, DISABLED_ListenOnAnUnbracketedIpv6AddressIsAFormatError) {
+  refused({"--listen", "::1"}, "--listen must be HOST:PORT");
+}
+
 TEST_F(ConfigTest, HelpAndVersionExit0WithAMessage) {
   const ConfigOutcome help = parse({"--help"});
   EXPECT_EQ(help.exit_code, 0);
@@ -297,8 +302,16 @@ TEST(SplitListenAddress, SplitsHostAndPort) {
   EXPECT_EQ(split_listen_address("[::1]:0"), std::make_pair(std::string("::1"), 0));
   EXPECT_EQ(split_listen_address("[fe80::1%eth0]:443"), std::make_pair(std::string("fe80::1%eth0"), 443));
   EXPECT_EQ(split_listen_address("host:65535"), std::make_pair(std::string("host"), 65535));
-  // Without brackets the last colon separates the port.
-  EXPECT_EQ(split_listen_address("::1:80"), std::make_pair(std::string("::1"), 80));
+}
+
+// BUG (left disabled): an IPv6 address without brackets is split at its last colon, so "::1" (a port
+// forgotten) becomes host ":" port 1 and "fe80::1" host "fe80:" port 1. `qpriod --listen ::1` then fails
+// with "refusing to listen on : without an API token" instead of the --listen format error, and with a
+// token it tries to bind host ":". A host holding ':' must be bracketed ("[v6]:PORT", as config.h says).
+TEST(SplitListenAddress, DISABLED_AnUnbracketedIpv6AddressIsMalformed) {
+  EXPECT_FALSE(split_listen_address("::1").has_value());
+  EXPECT_FALSE(split_listen_address("fe80::1").has_value());
+  EXPECT_FALSE(split_listen_address("::1:8080").has_value());
 }
 
 TEST(SplitListenAddress, RefusesMalformedAddresses) {
