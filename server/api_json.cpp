@@ -10,11 +10,39 @@ using nlohmann::json;
 
 json optional_number(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
 
+json baseline_json(const store::BaselineEvaluation& b) {
+  return {{"name", b.name},
+          {"apfd", optional_number(b.scores.apfd)},
+          {"apfdc", optional_number(b.scores.apfdc)},
+          {"nrpa", optional_number(b.scores.nrpa)},
+          {"first_failure_seconds", optional_number(b.scores.first_failure_seconds)}};
+}
+
+// The POST cycles answer's "evaluation" object.
 json evaluation_json(const store::Evaluation& e) {
+  json out = {{"apfd", optional_number(e.apfd)},
+              {"apfdc", optional_number(e.apfdc)},
+              {"nrpa", optional_number(e.nrpa)},
+              {"source", std::string(store::to_string(e.source))},
+              {"first_failure_seconds", optional_number(e.first_failure_seconds)}};
+  out["baseline"] = e.baseline ? baseline_json(*e.baseline) : json(nullptr);
+  return out;
+}
+
+// One row of GET evaluation: flat columns, so the rows chart and export as they are.
+json evaluation_row_json(const store::Evaluation& e) {
+  const store::OrderScores none;
+  const store::OrderScores& b = e.baseline ? e.baseline->scores : none;
   return {{"apfd", optional_number(e.apfd)},
           {"apfdc", optional_number(e.apfdc)},
           {"nrpa", optional_number(e.nrpa)},
-          {"source", std::string(store::to_string(e.source))}};
+          {"source", std::string(store::to_string(e.source))},
+          {"first_failure_seconds", optional_number(e.first_failure_seconds)},
+          {"baseline", e.baseline ? json(e.baseline->name) : json(nullptr)},
+          {"baseline_apfd", optional_number(b.apfd)},
+          {"baseline_apfdc", optional_number(b.apfdc)},
+          {"baseline_nrpa", optional_number(b.nrpa)},
+          {"baseline_first_failure_seconds", optional_number(b.first_failure_seconds)}};
 }
 
 json counts_json(const store::ProjectCounts& c) {
@@ -77,7 +105,10 @@ json summary_json(const store::ProjectSummary& summary) {
   answer["evaluation"] = {{"cycles", summary.evaluation.cycles},
                           {"mean_apfd", optional_number(summary.evaluation.mean_apfd)},
                           {"mean_apfdc", optional_number(summary.evaluation.mean_apfdc)},
-                          {"mean_nrpa", optional_number(summary.evaluation.mean_nrpa)}};
+                          {"mean_nrpa", optional_number(summary.evaluation.mean_nrpa)},
+                          {"mean_baseline_apfd", optional_number(summary.evaluation.mean_baseline_apfd)},
+                          {"mean_baseline_apfdc", optional_number(summary.evaluation.mean_baseline_apfdc)},
+                          {"mean_baseline_nrpa", optional_number(summary.evaluation.mean_baseline_nrpa)}};
   return answer;
 }
 
@@ -85,7 +116,7 @@ json evaluations_json(const std::vector<store::CycleEvaluation>& rows) {
   json cycles = json::array();
   for (const auto& row : rows) {
     json item = {{"cycle", row.cycle}, {"tests", row.tests}, {"failures", row.failures}};
-    item.update(evaluation_json(row.evaluation));
+    item.update(evaluation_row_json(row.evaluation));
     cycles.push_back(std::move(item));
   }
   return {{"cycles", std::move(cycles)}};

@@ -5,9 +5,23 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/tcp/history_rules.h"
 #include "core/tcp/metrics.h"
 
 namespace qprio::server {
+
+namespace {
+
+store::OrderScores score_order(const std::vector<std::size_t>& order,
+                               const std::vector<const tcp::MergedResult*>& result_of) {
+  std::vector<tcp::RankedOutcome> ranked;
+  ranked.reserve(order.size());
+  for (std::size_t i : order) ranked.push_back({tcp::is_failure(result_of[i]->verdict), result_of[i]->duration});
+  const auto scores = tcp::score(ranked);
+  return {scores.apfd, scores.apfdc, scores.nrpa, tcp::first_failure_seconds(ranked)};
+}
+
+}  // namespace
 
 store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served,
                                  const tcp::Prioritizer& model) {
@@ -51,13 +65,13 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const
     order = model.rank(names);
   }
 
-  std::vector<tcp::RankedOutcome> ranked;
-  ranked.reserve(order.size());
-  for (std::size_t i : order) ranked.push_back({tcp::is_failure(result_of[i]->verdict), result_of[i]->duration});
-  const auto scores = tcp::score(ranked);
+  const store::OrderScores scores = score_order(order, result_of);
   evaluation.apfd = scores.apfd;
   evaluation.apfdc = scores.apfdc;
   evaluation.nrpa = scores.nrpa;
+  evaluation.first_failure_seconds = scores.first_failure_seconds;
+  evaluation.baseline = store::BaselineEvaluation{std::string(kShadowBaseline),
+                                                  score_order(tcp::latest_failure_order(names, model), result_of)};
   return evaluation;
 }
 

@@ -1,16 +1,22 @@
 // Cycle evaluation: how early the order a cycle ran in found its failures, scored before the model
-// learns the cycle — the order prioritize served for the cycle id, else the order the model gives.
-// Pure function of its arguments; thread-safe for distinct arguments.
+// learns the cycle — the order prioritize served for the cycle id, else the order the model gives —
+// beside the shadow baseline: the `latest_failure` rule's order from the same history, so every
+// project shows whether qprio beats the simple rule. Pure function of its arguments; thread-safe for
+// distinct arguments.
 #pragma once
 
 #include <optional>
 #include <span>
+#include <string_view>
 
 #include "core/tcp/prioritizer.h"
 #include "core/tcp/result.h"
 #include "server/store/records.h"
 
 namespace qprio::server {
+
+// The name the shadow baseline is stored and answered under.
+inline constexpr std::string_view kShadowBaseline = "latest_failure";
 
 // Skipped tests are neither ranked nor scored. Tests the job ran although prioritize was not asked
 // about them are placed after the served ones, in the model's order.

@@ -164,7 +164,10 @@ TEST_F(StoreAtomicity, NonFiniteValuesAreRefusedBeforeWriting) {
   inf_expected.histories[4].expected_duration = std::numeric_limits<double>::infinity();
   auto nan_metric = make_cycle("alpha", "c2", 20, 2);
   nan_metric.evaluation.apfdc = std::nan("");
-  for (const auto* bad : {&nan_duration, &inf_expected, &nan_metric}) {
+  auto inf_baseline = make_cycle("alpha", "c2", 20, 2);
+  inf_baseline.evaluation.baseline = BaselineEvaluation{"latest_failure", {}};
+  inf_baseline.evaluation.baseline->scores.first_failure_seconds = std::numeric_limits<double>::infinity();
+  for (const auto* bad : {&nan_duration, &inf_expected, &nan_metric, &inf_baseline}) {
     try {
       store_->commit_cycle(*bad);
       ADD_FAILURE() << "a non-finite value was accepted";

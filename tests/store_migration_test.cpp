@@ -207,6 +207,34 @@ TEST(StoreMigration, VersionThreeRenamesKeepTheModelBlobAndTheHistories) {
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM test_histories"), 0);
 }
 
+TEST(StoreMigration, VersionFourAddsShadowBaselineColumnsAndKeepsOldEvaluations) {
+  TempDir dir;
+  const auto& all = schema::migrations();
+  ASSERT_GE(all.size(), 4u);
+  {
+    Connection c(dir.file("q.db"), {});
+    migrate(c, std::span(all.data(), 3));
+    c.exec("INSERT INTO projects (id, name, created_at) VALUES (1, 'alpha', 0);"
+           "INSERT INTO cycles (id, project_id, client_id, seq, content_hash, tests, failures, model_version, created_at)"
+           "  VALUES (1, 1, 'c1', 1, 'h', 2, 1, 1, 0);"
+           "INSERT INTO evaluations (cycle_id, apfd, apfdc, nrpa, source) VALUES (1, 0.75, 0.5, 0.9, 'model');");
+  }
+  Store store(dir.file("q.db"));
+  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  const auto rows = store.evaluations("alpha", 10);
+  ASSERT_TRUE(rows);
+  ASSERT_EQ(rows->size(), 1u);
+  const Evaluation& e = rows->front().evaluation;
+  EXPECT_EQ(e.apfd, 0.75);
+  EXPECT_EQ(e.apfdc, 0.5);
+  EXPECT_FALSE(e.baseline);  // scored before the baseline existed: no made-up figure
+  EXPECT_FALSE(e.first_failure_seconds);
+  const auto summary = store.project_summary("alpha");
+  ASSERT_TRUE(summary);
+  EXPECT_EQ(summary->evaluation.mean_apfdc, 0.5);
+  EXPECT_FALSE(summary->evaluation.mean_baseline_apfdc);
+}
+
 TEST(StoreMigration, EmbeddedMigrationsAreContiguousFromOne) {
   const auto& all = schema::migrations();
   ASSERT_FALSE(all.empty());

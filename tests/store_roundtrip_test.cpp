@@ -25,6 +25,31 @@ TEST(StoreRoundTrip, EnsureProjectIsIdempotent) {
   EXPECT_TRUE(store.project_exists("alpha"));
 }
 
+TEST(StoreRoundTrip, ShadowBaselineAndFirstFailureTimesRoundTrip) {
+  TempDir dir;
+  Store store(dir.file("q.db"));
+  auto cycle = make_cycle("alpha", "build-1", 10, 1);
+  cycle.evaluation.first_failure_seconds = 1.25;
+  cycle.evaluation.baseline = BaselineEvaluation{"latest_failure", {0.5, 0.25, 0.8, 3.5}};
+  ASSERT_TRUE(store.commit_cycle(cycle).committed);
+  const auto found = store.find_cycle("alpha", "build-1");
+  ASSERT_TRUE(found && found->evaluation && found->evaluation->baseline);
+  EXPECT_EQ(found->evaluation->first_failure_seconds, 1.25);
+  EXPECT_EQ(found->evaluation->baseline->name, "latest_failure");
+  EXPECT_EQ(found->evaluation->baseline->scores.apfd, 0.5);
+  EXPECT_EQ(found->evaluation->baseline->scores.apfdc, 0.25);
+  EXPECT_EQ(found->evaluation->baseline->scores.nrpa, 0.8);
+  EXPECT_EQ(found->evaluation->baseline->scores.first_failure_seconds, 3.5);
+  const auto rows = store.evaluations("alpha", 10);
+  ASSERT_TRUE(rows && rows->size() == 1);
+  ASSERT_TRUE(rows->front().evaluation.baseline);
+  EXPECT_EQ(rows->front().evaluation.baseline->scores.apfdc, 0.25);
+  const auto summary = store.project_summary("alpha");
+  ASSERT_TRUE(summary);
+  EXPECT_EQ(summary->evaluation.mean_baseline_apfdc, 0.25);
+  EXPECT_EQ(summary->evaluation.mean_baseline_nrpa, 0.8);
+}
+
 TEST(StoreRoundTrip, CommittedCycleIsFoundWithItsAnswer) {
   TempDir dir;
   Store store(dir.file("q.db"));

@@ -79,6 +79,15 @@ CycleScores score(std::span<const RankedOutcome> ranked) {
   return CycleScores{apfd(ranked), apfdc(ranked), nrpa(ranked)};
 }
 
+std::optional<double> first_failure_seconds(std::span<const RankedOutcome> ranked) {
+  double spent = 0.0;
+  for (const RankedOutcome& o : ranked) {
+    spent += o.duration;
+    if (o.failed) return spent;
+  }
+  return std::nullopt;
+}
+
 void MetricMeans::add(const CycleScores& s, std::size_t ranked_tests) {
   ++cycles_;
   if (s.apfd) {

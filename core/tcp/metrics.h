@@ -25,6 +25,9 @@ std::optional<double> apfd(std::span<const RankedOutcome> ranked);
 std::optional<double> apfdc(std::span<const RankedOutcome> ranked);
 std::optional<double> nrpa(std::span<const RankedOutcome> ranked);
 CycleScores score(std::span<const RankedOutcome> ranked);
+// Test time spent up to and including the first failing test, in seconds: how long a CI user waits
+// for the first red test. Empty when no test failed.
+std::optional<double> first_failure_seconds(std::span<const RankedOutcome> ranked);
 
 // Running means with the conventions of README.md: APFD/APFDc over cycles with failures,
 // NRPA over all cycles, nrpa6 over cycles with at least 6 ranked tests.

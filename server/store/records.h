@@ -24,11 +24,28 @@ inline constexpr auto kEvaluationSourceNames =
     util::make_enum_names<EvaluationSource>({{EvaluationSource::served, "served"}, {EvaluationSource::model, "model"}});
 std::string_view to_string(EvaluationSource source) noexcept;
 
+// One order's scores on one cycle.
+struct OrderScores {
+  std::optional<double> apfd;   // empty without failures
+  std::optional<double> apfdc;  // empty without failures
+  std::optional<double> nrpa;
+  // Test seconds spent up to and including the first failing test; empty without failures.
+  std::optional<double> first_failure_seconds;
+};
+
+// The shadow baseline: a simple history rule's order scored on the same cycle.
+struct BaselineEvaluation {
+  std::string name;  // e.g. "latest_failure"
+  OrderScores scores;
+};
+
 struct Evaluation {
   std::optional<double> apfd;   // empty without failures
   std::optional<double> apfdc;  // empty without failures
   std::optional<double> nrpa;
   EvaluationSource source = EvaluationSource::model;
+  std::optional<double> first_failure_seconds;  // empty without failures (and on rows before schema 4)
+  std::optional<BaselineEvaluation> baseline;   // empty on rows written before schema 4
 };
 
 // One test's merged result in one cycle (retries already merged: the names are distinct).
@@ -128,6 +145,10 @@ struct EvaluationMeans {
   std::optional<double> mean_apfd;   // over cycles with an apfd (cycles with failures)
   std::optional<double> mean_apfdc;
   std::optional<double> mean_nrpa;
+  // The shadow baseline's means over the same kind of cycles (those that have a baseline score).
+  std::optional<double> mean_baseline_apfd;
+  std::optional<double> mean_baseline_apfdc;
+  std::optional<double> mean_baseline_nrpa;
 };
 
 struct ProjectSummary {

@@ -185,7 +185,8 @@ std::optional<ProjectSummary> Store::project_summary(std::string_view project) c
   }
   {
     auto s = reader->cached(
-        "SELECT count(*), avg(e.apfd), avg(e.apfdc), avg(e.nrpa)"
+        "SELECT count(*), avg(e.apfd), avg(e.apfdc), avg(e.nrpa),"
+        "       avg(e.baseline_apfd), avg(e.baseline_apfdc), avg(e.baseline_nrpa)"
         "  FROM evaluations e JOIN cycles c ON c.id = e.cycle_id WHERE c.project_id = ?1");
     s->bind_int(1, project_id);
     s->step();
@@ -193,6 +194,9 @@ std::optional<ProjectSummary> Store::project_summary(std::string_view project) c
     summary.evaluation.mean_apfd = optional_double(*s, 1);
     summary.evaluation.mean_apfdc = optional_double(*s, 2);
     summary.evaluation.mean_nrpa = optional_double(*s, 3);
+    summary.evaluation.mean_baseline_apfd = optional_double(*s, 4);
+    summary.evaluation.mean_baseline_apfdc = optional_double(*s, 5);
+    summary.evaluation.mean_baseline_nrpa = optional_double(*s, 6);
   }
   return summary;
 }
@@ -203,22 +207,20 @@ std::optional<std::vector<CycleEvaluation>> Store::evaluations(std::string_view 
   const auto project_id = find_project_id(*reader, project);
   if (!project_id) return std::nullopt;
   std::vector<CycleEvaluation> rows;
-  auto s = reader->cached(
-      "SELECT client_id, tests, failures, apfd, apfdc, nrpa, source FROM ("
-      "  SELECT c.seq, c.client_id, c.tests, c.failures, e.apfd, e.apfdc, e.nrpa, e.source"
+  static const std::string sql =
+      "SELECT * FROM ("
+      "  SELECT c.seq, c.client_id, c.tests, c.failures, " + std::string(kEvaluationColumns) +
       "    FROM cycles c JOIN evaluations e ON e.cycle_id = c.id"
       "   WHERE c.project_id = ?1 ORDER BY c.seq DESC LIMIT ?2"
-      ") ORDER BY seq ASC");
+      ") ORDER BY seq ASC";
+  auto s = reader->cached(sql);
   s->bind_int(1, *project_id).bind_int(2, static_cast<std::int64_t>(limit));
   while (s->step()) {
     CycleEvaluation row;
-    row.cycle = std::string(s->column_text(0));
-    row.tests = static_cast<std::uint32_t>(s->column_int(1));
-    row.failures = static_cast<std::uint32_t>(s->column_int(2));
-    row.evaluation.apfd = optional_double(*s, 3);
-    row.evaluation.apfdc = optional_double(*s, 4);
-    row.evaluation.nrpa = optional_double(*s, 5);
-    row.evaluation.source = source_from_column(s->column_text(6));
+    row.cycle = std::string(s->column_text(1));
+    row.tests = static_cast<std::uint32_t>(s->column_int(2));
+    row.failures = static_cast<std::uint32_t>(s->column_int(3));
+    row.evaluation = read_evaluation(*s, 4);
     rows.push_back(std::move(row));
   }
   return rows;

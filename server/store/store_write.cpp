@@ -49,6 +49,14 @@ void validate(const NewCycle& cycle) {
   require_metric(cycle.evaluation.apfd, "apfd");
   require_metric(cycle.evaluation.apfdc, "apfdc");
   require_metric(cycle.evaluation.nrpa, "nrpa");
+  require_metric(cycle.evaluation.first_failure_seconds, "first_failure_seconds");
+  if (const auto& b = cycle.evaluation.baseline) {
+    if (b->name.empty()) invalid("evaluation baseline has no name");
+    require_metric(b->scores.apfd, "baseline_apfd");
+    require_metric(b->scores.apfdc, "baseline_apfdc");
+    require_metric(b->scores.nrpa, "baseline_nrpa");
+    require_metric(b->scores.first_failure_seconds, "baseline_first_failure_seconds");
+  }
 }
 
 std::int64_t ensure_project_row(Connection& writer, std::string_view project, std::int64_t now) {
@@ -216,12 +224,28 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
   }
 
   {
-    auto s = writer_.cached("INSERT INTO evaluations (cycle_id, apfd, apfdc, nrpa, source) VALUES (?1, ?2, ?3, ?4, ?5)");
+    auto s = writer_.cached(
+        "INSERT INTO evaluations (cycle_id, apfd, apfdc, nrpa, source, first_failure_seconds, baseline, baseline_apfd,"
+        " baseline_apfdc, baseline_nrpa, baseline_first_failure_seconds)"
+        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)");
     s->bind_int(1, cycle_row);
     bind_optional(*s, 2, cycle.evaluation.apfd);
     bind_optional(*s, 3, cycle.evaluation.apfdc);
     bind_optional(*s, 4, cycle.evaluation.nrpa);
     s->bind_text(5, to_string(cycle.evaluation.source));
+    bind_optional(*s, 6, cycle.evaluation.first_failure_seconds);
+    const auto& baseline = cycle.evaluation.baseline;
+    if (baseline) {
+      s->bind_text(7, baseline->name);
+    } else {
+      s->bind_null(7);
+    }
+    const OrderScores none;
+    const OrderScores& b = baseline ? baseline->scores : none;
+    bind_optional(*s, 8, b.apfd);
+    bind_optional(*s, 9, b.apfdc);
+    bind_optional(*s, 10, b.nrpa);
+    bind_optional(*s, 11, b.first_failure_seconds);
     s->run();
   }
 
