@@ -313,6 +313,20 @@ TEST_F(ProjectServiceTest, SkippedTestsAreRecordedButNotScored) {
   EXPECT_FALSE(only.cycle.evaluation->apfd.has_value());
 }
 
+TEST_F(ProjectServiceTest, ErrorVerdictsCountAsFailuresAndAnEmptyCycleStillCommits) {
+  const auto r = service.ingest_cycle("alpha", cycle_request("c1", {result("e", Verdict::error), result("f", Verdict::failed),
+                                                                   result("p", Verdict::passed)}));
+  EXPECT_EQ(r.cycle.failures, 2u);
+  EXPECT_EQ(r.learned.failures, 2u);
+  EXPECT_EQ(service.cycle("alpha", "c1").results[0].verdict, Verdict::error);
+  const auto empty = service.ingest_cycle("alpha", cycle_request("c2", {}));
+  EXPECT_TRUE(empty.created);
+  EXPECT_EQ(empty.cycle.tests, 0u);
+  EXPECT_EQ(empty.cycle.model_version, 2u);
+  EXPECT_FALSE(empty.cycle.evaluation->apfd.has_value());
+  EXPECT_FALSE(service.ingest_cycle("alpha", cycle_request("c2", {})).created);
+}
+
 TEST_F(ProjectServiceTest, SummaryEvaluationsAndProjectsReflectTheCycles) {
   service.ingest_cycle("beta", uniform_cycle("c1", 3, {"t0"}));
   service.ingest_cycle("alpha", uniform_cycle("c1", 3, {"t0"}));
