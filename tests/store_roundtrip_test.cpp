@@ -30,7 +30,10 @@ TEST(StoreRoundTrip, ShadowBaselineAndFirstFailureTimesRoundTrip) {
   Store store(dir.file("q.db"));
   auto cycle = make_cycle("alpha", "build-1", 10, 1);
   cycle.evaluation.first_failure_seconds = 1.25;
-  cycle.evaluation.baseline = BaselineEvaluation{"latest_failure", {0.5, 0.25, 0.8, 3.5}};
+  BaselineEvaluation baseline;
+  baseline.name.assign("latest_failure");
+  baseline.scores = OrderScores{0.5, 0.25, 0.8, 3.5};
+  cycle.evaluation.baseline = std::move(baseline);
   ASSERT_TRUE(store.commit_cycle(cycle).committed);
   const auto found = store.find_cycle("alpha", "build-1");
   ASSERT_TRUE(found && found->evaluation && found->evaluation->baseline);
@@ -266,7 +269,7 @@ TEST(StoreRoundTrip, EvaluationsAreTheNewestOldestFirst) {
   Store store(dir.file("q.db"));
   EXPECT_FALSE(store.evaluations("alpha", 10).has_value());
   for (int k = 1; k <= 5; ++k) {
-    auto c = make_cycle("alpha", "c" + std::to_string(k), static_cast<std::size_t>(k + 1), static_cast<std::uint64_t>(k));
+    auto c = make_cycle("alpha", std::string("c").append(std::to_string(k)), static_cast<std::size_t>(k + 1), static_cast<std::uint64_t>(k));
     c.evaluation.nrpa = 0.1 * k;
     store.commit_cycle(c);
   }
