@@ -78,13 +78,14 @@ void print_table(const std::string& input, replay::Format format, std::uint64_t 
               static_cast<unsigned long long>(seed));
   std::printf("  %zu cycles (%zu with failures), %zu distinct tests, %zu rows, %zu after merging retries\n",
               s.cycles, s.cycles_with_failures, s.tests, s.rows, s.merged_rows);
-  std::printf("\n  %-20s %8s %8s %8s %8s\n", "ranker", "APFD", "APFDc", "NRPA", "NRPA6");
+  // APFDc (time to failure, what a CI user waits for) is the headline; NRPA stays for the tp_rl paper.
+  std::printf("\n  %-20s %8s %8s %8s %8s\n", "ranker", "APFDc", "APFD", "NRPA", "NRPA6");
   for (replay::Ranker r : replay::kRankers) {
     const tcp::MetricMeans& m = s.of(r);
-    std::printf("  %-20s %8s %8s %8s %8s\n", std::string(to_string(r)).c_str(), metric_cell(m.apfd()).c_str(),
-                metric_cell(m.apfdc()).c_str(), metric_cell(m.nrpa()).c_str(), metric_cell(m.nrpa6()).c_str());
+    std::printf("  %-20s %8s %8s %8s %8s\n", std::string(to_string(r)).c_str(), metric_cell(m.apfdc()).c_str(),
+                metric_cell(m.apfd()).c_str(), metric_cell(m.nrpa()).c_str(), metric_cell(m.nrpa6()).c_str());
   }
-  std::printf("\n  APFD/APFDc: mean over cycles with failures; NRPA: over all cycles; NRPA6: cycles with >= 6 tests\n");
+  std::printf("\n  APFDc/APFD: mean over cycles with failures; NRPA: over all cycles; NRPA6: cycles with >= 6 tests\n");
   std::printf("  time: %.3f s in all; train ms/cycle median %.3f, p99 %.3f; rank ms/cycle median %.3f, p99 %.3f\n",
               seconds, s.train_ms_per_cycle.median, s.train_ms_per_cycle.p99, s.rank_ms_per_cycle.median,
               s.rank_ms_per_cycle.p99);

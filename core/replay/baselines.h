@@ -1,4 +1,5 @@
 // Baselines: the reference orders (optimal, random, last failure first, shortest first), each a permutation.
+// The `latest_failure` and `smith_rule` baselines live in core/tcp/history_rules.h, shared with the agent.
 // Pure functions of their arguments (random_order advances its Rng); thread-safe for distinct arguments.
 #pragma once
 

@@ -1,6 +1,7 @@
 #include "core/replay/replay.h"
 
 #include <chrono>
+#include <cstdlib>
 #include <stdexcept>
 #include <unordered_set>
 #include <vector>
@@ -8,6 +9,7 @@
 #include "core/replay/baselines.h"
 #include "core/replay/percentile.h"
 #include "core/rl/rng.h"
+#include "core/tcp/history_rules.h"
 #include "core/tcp/prioritizer.h"
 
 namespace qprio::replay {
@@ -19,6 +21,8 @@ std::string_view to_string(Ranker r) noexcept {
     case Ranker::random: return "random";
     case Ranker::last_failure_first: return "last_failure_first";
     case Ranker::shortest_first: return "shortest_first";
+    case Ranker::latest_failure: return "latest_failure";
+    case Ranker::smith_rule: return "smith_rule";
   }
   return "agent";
 }
@@ -56,6 +60,11 @@ tcp::CycleScores score_order(std::span<const tcp::RankedOutcome> outcomes, std::
 ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const CycleObserver& observer) {
   tcp::AgentConfig config = options.agent;
   config.seed = options.seed;
+  if (const char* e = std::getenv("QX_Z")) config.evidence_z = std::atof(e);
+  if (const char* e = std::getenv("QX_K")) config.min_failing_cycles = static_cast<std::uint32_t>(std::atoi(e));
+  if (const char* e = std::getenv("QX_NEW")) config.new_tests = static_cast<tcp::NewTestPlacement>(std::atoi(e));
+  if (const char* e = std::getenv("QX_H")) config.recency_horizon = static_cast<std::uint32_t>(std::atoi(e));
+  if (const char* e = std::getenv("QX_P")) config.max_pairs = static_cast<std::uint32_t>(std::atoi(e));
   config.validate();
   tcp::Prioritizer prioritizer(config);
   rl::Rng shuffle(random_baseline_seed(options.seed));
@@ -105,6 +114,10 @@ ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const
         score_order(outcomes, last_failure_first_order(names, prioritizer), scratch);
     s[static_cast<std::size_t>(Ranker::shortest_first)] =
         score_order(outcomes, shortest_first_order(names, prioritizer), scratch);
+    s[static_cast<std::size_t>(Ranker::latest_failure)] =
+        score_order(outcomes, tcp::latest_failure_order(names, prioritizer), scratch);
+    s[static_cast<std::size_t>(Ranker::smith_rule)] =
+        score_order(outcomes, tcp::smith_rule_order(names, prioritizer), scratch);
 
     const auto train_start = Clock::now();
     prioritizer.learn(merged);

@@ -15,10 +15,19 @@
 
 namespace qprio::replay {
 
-enum class Ranker : std::uint8_t { agent, optimal, random, last_failure_first, shortest_first };
-inline constexpr std::size_t kRankerCount = 5;
-inline constexpr std::array<Ranker, kRankerCount> kRankers = {Ranker::agent, Ranker::optimal, Ranker::random,
-                                                              Ranker::last_failure_first, Ranker::shortest_first};
+enum class Ranker : std::uint8_t {
+  agent,
+  optimal,
+  random,
+  last_failure_first,
+  shortest_first,
+  latest_failure,
+  smith_rule
+};
+inline constexpr std::size_t kRankerCount = 7;
+inline constexpr std::array<Ranker, kRankerCount> kRankers = {
+    Ranker::agent,          Ranker::optimal,        Ranker::random,    Ranker::last_failure_first,
+    Ranker::shortest_first, Ranker::latest_failure, Ranker::smith_rule};
 std::string_view to_string(Ranker r) noexcept;
 
 using RankerScores = std::array<tcp::CycleScores, kRankerCount>;  // indexed by Ranker

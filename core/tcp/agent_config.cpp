@@ -19,7 +19,9 @@ void AgentConfig::validate() const {
   require(in(alpha_floor, 0.0, 1.0), "alpha_floor", "in [0, 1]");
   require(step_rule == StepRule::constant || step_rule == StepRule::inverse_visits, "step_rule", "known");
   require(ranking == RankingRule::comparator_sort || ranking == RankingRule::preference_sum, "ranking", "known");
-  require(min_visits >= 1 && min_visits <= 1'000'000, "min_visits", "in [1, 1000000]");
+  require(min_failing_cycles >= 1 && min_failing_cycles <= 1'000'000, "min_failing_cycles", "in [1, 1000000]");
+  require(in(evidence_z, 0.0, 100.0), "evidence_z", "in [0, 100]");
+  require(static_cast<std::uint8_t>(new_tests) <= 3, "new_tests", "known");
   require(episodes >= 1 && episodes <= 1000, "episodes", "in [1, 1000]");
   require(max_pairs >= 1 && max_pairs <= 10'000'000, "max_pairs", "in [1, 10000000]");
   require(partners_per_failure >= 1 && partners_per_failure <= 100'000, "partners_per_failure", "in [1, 100000]");

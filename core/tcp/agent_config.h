@@ -13,10 +13,10 @@ class ConfigError : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
-// How far one Bellman update moves a value toward its target.
+// Legacy: how the seed agent's Bellman update stepped. Kept so stored configs still parse.
 enum class StepRule : std::uint8_t {
-  constant = 0,        // alpha every time
-  inverse_visits = 1,  // max(1/visits of (state, action), alpha_floor): a running mean of the targets
+  constant = 0,
+  inverse_visits = 1,
 };
 
 // How the greedy agent's preferences become an order.
@@ -25,25 +25,42 @@ enum class RankingRule : std::uint8_t {
   preference_sum = 1,   // sort by summed preference against the other tests (Borda), comparator breaks ties
 };
 
+// Where the prior puts a test never seen before (docs/agent.md, "New tests", has the evidence).
+enum class NewTestPlacement : std::uint8_t {
+  with_never_failed = 0,  // exactly latest_failure: among the tests that never failed, by expected duration
+  first = 1,              // ahead of every known test
+  after_last_failed = 2,  // right after the tests whose last run failed
+  last = 3,               // after every known test
+};
+
 struct AgentConfig {
-  // Defaults differ from the seed's (alpha 0.5, gamma 0.9, constant step, tie reward 0.5) on replay
-  // evidence recorded in README.md ("Agent defaults").
-  double alpha = 0.5;    // step size of the constant rule
-  double gamma = 0.0;    // discount of the next pair's value (the next pair is unrelated: no bootstrap)
-  double epsilon = 0.1;  // exploration during training (with both actions updated it only orders the updates)
-  double tie_reward = 0.05;  // reward for putting the shorter of two equal-verdict tests first
-  StepRule step_rule = StepRule::inverse_visits;
-  double alpha_floor = 0.0;  // lower bound of the inverse_visits step (0: plain running mean)
-  bool update_both_actions = true;  // both rewards are known once verdicts are: learn from both
-  bool split_tables = true;  // separate failure and duration tables instead of one joint table
+  // The learner: a tabular Q-function over pair states with two actions (put a first, put b first), reward
+  // = the APFDc change of the cycle (the delay one test's duration puts on the other's detection), learned
+  // from every pair with a failure of every failing cycle, both actions at once (both rewards are known once
+  // the verdicts are), gamma 0 (a pair is a one-step episode). Its greedy comparator departs from the prior
+  // (latest_failure) only where a state has evidence from enough distinct failing cycles.
+  std::uint32_t min_failing_cycles = 3;  // distinct failing cycles a state needs before it may override
+  double evidence_z = 2.0;  // and its summed APFDc gain must be this many cycle-level standard errors from 0
+  NewTestPlacement new_tests = NewTestPlacement::with_never_failed;
+  std::uint32_t recency_horizon = 0xffffffffu;  // EXPERIMENT
   RankingRule ranking = RankingRule::comparator_sort;
-  // Visits a state needs before its learned values are trusted over the history heuristic.
-  std::uint32_t min_visits = 1;
-  std::uint32_t episodes = 1;          // passes over the cycle's pairs per learn()
-  std::uint32_t max_pairs = 20000;     // all pairs while n(n-1)/2 fits, a seeded sample beyond
-  std::uint32_t partners_per_failure = 32;  // passing partners drawn for each failing test when sampling
+  std::uint32_t max_pairs = 20000;  // pairs with a failure per cycle: all while they fit, a weighted sample beyond
   std::uint32_t preference_sum_cap = 1500;  // tests compared exactly in preference_sum; sampled beyond
   std::uint64_t seed = 1;
+
+  // Legacy fields of the seed agent (Bellman step, exploration, tie reward, table layout). The APFDc learner
+  // needs none of them: it learns both actions' exact rewards without bootstrapping. They are validated,
+  // stored and echoed so existing configs and the daemon's hyperparameter listing keep working.
+  double alpha = 0.5;
+  double gamma = 0.0;
+  double epsilon = 0.1;
+  double tie_reward = 0.05;
+  StepRule step_rule = StepRule::inverse_visits;
+  double alpha_floor = 0.0;
+  bool update_both_actions = true;
+  bool split_tables = true;
+  std::uint32_t episodes = 1;
+  std::uint32_t partners_per_failure = 32;
 
   // Throws ConfigError naming the first out-of-range field.
   void validate() const;

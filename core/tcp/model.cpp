@@ -12,24 +12,61 @@ namespace {
 constexpr std::uint8_t kMagic[4] = {'Q', 'P', 'R', 'M'};
 constexpr std::size_t kHeader = 4 + 4 + 8;  // magic, format version, checksum of the body
 
-void write_table(ByteWriter& w, const rl::QTable& t, const std::vector<std::uint32_t>& visits) {
-  w.u64(t.states());
-  w.u64(t.actions());
-  for (double v : t.values()) w.f64(v);
-  for (std::uint32_t v : visits) w.u32(v);
+// Both versions open their body with the same config fields; version 2 appends the fields it added.
+void write_config(ByteWriter& w, const AgentConfig& c) {
+  w.f64(c.alpha);
+  w.f64(c.gamma);
+  w.f64(c.epsilon);
+  w.f64(c.tie_reward);
+  w.u8(static_cast<std::uint8_t>(c.step_rule));
+  w.f64(c.alpha_floor);
+  w.u8(c.update_both_actions);
+  w.u8(c.split_tables);
+  w.u8(static_cast<std::uint8_t>(c.ranking));
+  w.u32(c.min_failing_cycles);  // version 1: min_visits, read into the same slot
+  w.u32(c.episodes);
+  w.u32(c.max_pairs);
+  w.u32(c.partners_per_failure);
+  w.u32(c.preference_sum_cap);
+  w.u64(c.seed);
 }
 
-void read_table(ByteReader& r, std::size_t want_states, rl::QTable& t, std::vector<std::uint32_t>& visits) {
-  const std::uint64_t states = r.u64();
-  const std::uint64_t actions = r.u64();
-  if (states != want_states || actions != 2) r.fail(DecodeError::Kind::corrupt, "table shape does not match encoding");
-  t = rl::QTable(states, actions);
-  for (double& v : t.values()) {
-    v = r.f64();
-    if (!std::isfinite(v)) r.fail(DecodeError::Kind::corrupt, "non-finite value");
+AgentConfig read_config(ByteReader& r) {
+  AgentConfig c;
+  c.alpha = r.f64();
+  c.gamma = r.f64();
+  c.epsilon = r.f64();
+  c.tie_reward = r.f64();
+  c.step_rule = static_cast<StepRule>(r.u8());
+  c.alpha_floor = r.f64();
+  c.update_both_actions = r.u8() != 0;
+  c.split_tables = r.u8() != 0;
+  c.ranking = static_cast<RankingRule>(r.u8());
+  c.min_failing_cycles = r.u32();
+  c.episodes = r.u32();
+  c.max_pairs = r.u32();
+  c.partners_per_failure = r.u32();
+  c.preference_sum_cap = r.u32();
+  c.seed = r.u64();
+  return c;
+}
+
+void validate_or_fail(ByteReader& r, const AgentConfig& c) {
+  try {
+    c.validate();
+  } catch (const ConfigError& e) {
+    r.fail(DecodeError::Kind::corrupt, e.what());
   }
-  visits.assign(states * actions, 0);
-  for (auto& v : visits) v = r.u32();
+}
+
+// Version 1 held the seed agent's min_visits (default 1) where min_failing_cycles now is: a count of pair
+// visits is no evidence in failing cycles, so an old blob gets the current default.
+Model decode_v1(ByteReader& r) {
+  AgentConfig c = read_config(r);
+  c.min_failing_cycles = AgentConfig{}.min_failing_cycles;
+  validate_or_fail(r, c);
+  // The rest (encoding version, two tables) is the old kind's learned state: not translatable, not read.
+  return Model::fresh(c);
 }
 
 }  // namespace
@@ -39,39 +76,33 @@ Model Model::fresh(const AgentConfig& config) {
   Model m;
   m.config = config;
   m.encoding_version = kEncodingVersion;
-  if (config.split_tables) {
-    m.failure = rl::QTable(failure_states(), 2);
-    m.duration = rl::QTable(duration_states(), 2);
-  } else {
-    m.failure = rl::QTable(failure_states() * duration_states(), 2);
-  }
-  m.failure_visits.assign(m.failure.values().size(), 0);
-  m.duration_visits.assign(m.duration.values().size(), 0);
+  m.q = rl::QTable(pair_states(), 2);
+  m.cycles.assign(pair_states(), 0);
+  m.cycle_sq.assign(pair_states(), 0.0);
   return m;
 }
 
 std::vector<std::uint8_t> Model::to_bytes() const {
   ByteWriter body;
-  const AgentConfig& c = config;
-  body.f64(c.alpha);
-  body.f64(c.gamma);
-  body.f64(c.epsilon);
-  body.f64(c.tie_reward);
-  body.u8(static_cast<std::uint8_t>(c.step_rule));
-  body.f64(c.alpha_floor);
-  body.u8(c.update_both_actions);
-  body.u8(c.split_tables);
-  body.u8(static_cast<std::uint8_t>(c.ranking));
-  body.u32(c.min_visits);
-  body.u32(c.episodes);
-  body.u32(c.max_pairs);
-  body.u32(c.partners_per_failure);
-  body.u32(c.preference_sum_cap);
-  body.u64(c.seed);
+  write_config(body, config);
+  body.f64(config.evidence_z);
+  body.u8(static_cast<std::uint8_t>(config.new_tests));
   body.u32(encoding_version);
   body.u64(pairs_trained);
-  write_table(body, failure, failure_visits);
-  write_table(body, duration, duration_visits);
+  body.u64(failing_cycles);
+  body.u64(q.states());
+  // Sparse: only states some failing cycle reached (a few hundred of thousands), so the daemon's blob stays small.
+  std::uint64_t used = 0;
+  for (std::size_t s = 0; s < cycles.size(); ++s) used += cycles[s] > 0;
+  body.u64(used);
+  for (std::size_t s = 0; s < cycles.size(); ++s) {
+    if (cycles[s] == 0) continue;
+    body.u32(static_cast<std::uint32_t>(s));
+    body.u32(cycles[s]);
+    body.f64(q.at(s, 0));
+    body.f64(q.at(s, 1));
+    body.f64(cycle_sq[s]);
+  }
 
   ByteWriter w;
   w.raw(kMagic);
@@ -86,53 +117,40 @@ Model Model::from_bytes(std::span<const std::uint8_t> bytes) {
   if (bytes.size() < 4 || std::memcmp(bytes.data(), kMagic, 4) != 0)
     head.fail(DecodeError::Kind::bad_magic, "not a qprio model");
   for (int i = 0; i < 4; ++i) head.u8();
-  if (head.u32() != kFormatVersion) head.fail(DecodeError::Kind::wrong_version, "unsupported model format version");
+  const std::uint32_t version = head.u32();
+  if (version != 1 && version != kFormatVersion)
+    head.fail(DecodeError::Kind::wrong_version, "unsupported model format version");
   const std::uint64_t checksum = head.u64();
   const auto body_bytes = bytes.subspan(kHeader);
   if (fnv1a64(body_bytes) != checksum) head.fail(DecodeError::Kind::corrupt, "checksum mismatch");
 
   ByteReader r(body_bytes, "model");
-  Model m;
-  AgentConfig& c = m.config;
-  c.alpha = r.f64();
-  c.gamma = r.f64();
-  c.epsilon = r.f64();
-  c.tie_reward = r.f64();
-  c.step_rule = static_cast<StepRule>(r.u8());
-  c.alpha_floor = r.f64();
-  c.update_both_actions = r.u8() != 0;
-  c.split_tables = r.u8() != 0;
-  c.ranking = static_cast<RankingRule>(r.u8());
-  c.min_visits = r.u32();
-  c.episodes = r.u32();
-  c.max_pairs = r.u32();
-  c.partners_per_failure = r.u32();
-  c.preference_sum_cap = r.u32();
-  c.seed = r.u64();
-  try {
-    c.validate();
-  } catch (const ConfigError& e) {
-    r.fail(DecodeError::Kind::corrupt, e.what());
-  }
+  if (version == 1) return decode_v1(r);
+
+  AgentConfig c = read_config(r);
+  c.evidence_z = r.f64();
+  c.new_tests = static_cast<NewTestPlacement>(r.u8());
+  validate_or_fail(r, c);
+  Model m = fresh(c);
   m.encoding_version = r.u32();
   if (m.encoding_version != kEncodingVersion)
     r.fail(DecodeError::Kind::wrong_version, "model was trained on another state encoding");
   m.pairs_trained = r.u64();
-  const std::size_t joint = failure_states() * duration_states();
-  read_table(r, c.split_tables ? failure_states() : joint, m.failure, m.failure_visits);
-  const std::uint64_t dstates = c.split_tables ? duration_states() : 0;
-  {
-    const std::uint64_t states = r.u64();
-    const std::uint64_t actions = r.u64();
-    if (states != dstates || (actions != 2 && !(states == 0 && actions == 0)))
-      r.fail(DecodeError::Kind::corrupt, "duration table shape does not match encoding");
-    m.duration = rl::QTable(states, actions);
-    for (double& v : m.duration.values()) {
-      v = r.f64();
-      if (!std::isfinite(v)) r.fail(DecodeError::Kind::corrupt, "non-finite value");
-    }
-    m.duration_visits.assign(states * actions, 0);
-    for (auto& v : m.duration_visits) v = r.u32();
+  m.failing_cycles = r.u64();
+  if (r.u64() != pair_states()) r.fail(DecodeError::Kind::corrupt, "table shape does not match encoding");
+  const std::size_t used = r.count(4 + 4 + 8 + 8 + 8);
+  std::uint64_t previous = 0;
+  for (std::size_t k = 0; k < used; ++k) {
+    const std::uint32_t s = r.u32();
+    if (s >= pair_states() || (k > 0 && s <= previous)) r.fail(DecodeError::Kind::corrupt, "state index out of order");
+    previous = s;
+    m.cycles[s] = r.u32();
+    m.q.at(s, 0) = r.f64();
+    m.q.at(s, 1) = r.f64();
+    m.cycle_sq[s] = r.f64();
+    if (m.cycles[s] == 0 || !std::isfinite(m.q.at(s, 0)) || !std::isfinite(m.q.at(s, 1)) ||
+        !std::isfinite(m.cycle_sq[s]) || m.cycle_sq[s] < 0)
+      r.fail(DecodeError::Kind::corrupt, "non-finite or inconsistent value");
   }
   r.expect_end();
   return m;

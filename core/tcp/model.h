@@ -1,5 +1,6 @@
-// Model: the pairwise agent's learned state as plain data (Q-tables, visit counts, hyperparameters, the
-// state-encoding version), serialisable to bytes and back for the daemon's store. Plain copyable value.
+// Model: the pairwise agent's learned state as plain data (the Q-table over pair states, the per-state
+// evidence counted in failing cycles, hyperparameters, the state-encoding version), serialisable to bytes
+// and back for the daemon's store. Plain copyable value.
 #pragma once
 
 #include <cstdint>
@@ -13,23 +14,26 @@
 namespace qprio::tcp {
 
 struct Model {
-  static constexpr std::uint32_t kFormatVersion = 1;
+  // 2: the APFDc learner (one table, evidence per state, sparse blob). A version-1 blob (the seed agent's
+  // two tables) decodes into a fresh, untrained model of the current kind that keeps the stored config:
+  // its values were learned for another reward over another state and cannot be translated.
+  static constexpr std::uint32_t kFormatVersion = 2;
 
   AgentConfig config;
   std::uint32_t encoding_version = 0;
-  // split_tables: `failure` learns the failure reward over failure states and `duration` the tie reward over
-  // duration states. Joint: `failure` holds failure x duration states and the whole reward; `duration` is empty.
-  rl::QTable failure;
-  rl::QTable duration;
-  std::vector<std::uint32_t> failure_visits;   // per (state, action), same layout as the table
-  std::vector<std::uint32_t> duration_visits;
+  // Q(s, 1): summed APFDc reward of putting the pair's first test first; Q(s, 0): of putting it second.
+  // Their difference is the summed APFDc gain of "a before b" over every pair ever seen in state s.
+  rl::QTable q;
+  std::vector<std::uint32_t> cycles;  // per state: distinct failing cycles that reached it
+  std::vector<double> cycle_sq;       // per state: sum over those cycles of (that cycle's gain in s)^2
   std::uint64_t pairs_trained = 0;
+  std::uint64_t failing_cycles = 0;   // cycles learned that had at least one failure
 
   // A fresh, untrained model sized to the current encoding. Validates the config.
   static Model fresh(const AgentConfig& config);
 
   std::vector<std::uint8_t> to_bytes() const;
-  // Throws DecodeError (truncated, bad magic, wrong version, checksum or shape mismatch).
+  // Throws DecodeError (truncated, bad magic, unknown version, checksum or shape mismatch).
   static Model from_bytes(std::span<const std::uint8_t> bytes);
 
   friend bool operator==(const Model&, const Model&) = default;

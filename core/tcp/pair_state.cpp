@@ -6,96 +6,93 @@ namespace qprio::tcp {
 
 namespace {
 
-// Components are signed buckets in [-k, k] (mirroring negates them) plus the pair of new-test flags
-// (mirroring swaps them); mixed radix with the flags as the lowest digit.
-constexpr int kOddsRadius = 10;       // failure log-odds difference: 21 buckets of 0.25
-constexpr double kOddsWidth = 0.25;
-constexpr int kDurationRadius = 12;   // log duration ratio: 25 buckets of 0.25 (about 28% per step)
-constexpr double kDurationWidth = 0.25;
-// Lifetime log-odds difference: only a large gap (>= 1 on the log-odds scale) counts, as a sign. It keeps
-// a test that failed once recently from passing for one that fails half the time.
-constexpr int kLifeRadius = 1;
-constexpr double kLifeWidth = 2.0;
-constexpr std::uint32_t kFailureRadices[] = {4, 2 * kOddsRadius + 1, 2 * kLifeRadius + 1};
-constexpr std::uint32_t kDurationRadices[] = {4, 2 * kDurationRadius + 1};
-// Weight, in runs, of the global failure rate in a test's smoothed rate: a test with two or three runs
-// is not yet trusted to differ much from the project as a whole.
-constexpr double kPriorWeight = 3.0;
+// Recency buckets: failures come in streaks, so how many runs ago a test last failed is the strongest
+// single predictor of its next verdict; the buckets are finest where the streaks live.
+//   0 new, 1..6 runs since failure 1, 2, 3-4, 5-9, 10-29, >= 30, 7 known and never failed.
+constexpr std::uint32_t kRecency = 8;
+// Failures among the last 10 runs: 0-1, 2-4, >= 5 (a one-off against a habit).
+constexpr std::uint32_t kCount = 3;
+constexpr std::uint32_t kFlaky = 2;
+constexpr std::uint32_t kCategories = kRecency * kCount * kFlaky;
+// Log duration ratio buckets: about equal (within x1.5), shorter/longer, much (more than x4).
+constexpr int kDurRadius = 2;
+constexpr double kDurNear = 0.4, kDurFar = 1.4;
+// Smith's rule sign, only when the two scores differ by more than x1.5.
+constexpr int kSmithRadius = 1;
+constexpr double kSmithNear = 0.4;
+constexpr std::uint32_t kDurBuckets = 2 * kDurRadius + 1, kSmithBuckets = 2 * kSmithRadius + 1;
+// A test counts as flaky once it has had a chance to flip (>= 4 runs) and flipped in 30% of them, or when
+// its retries ever disagreed within one cycle.
+constexpr double kFlakyFlipRate = 0.3;
 
-int bucket(double diff, double width, int radius) {
-  // Symmetric around zero, so bucket(-x) == -bucket(x): the mirror property rests on this.
-  const double mag = std::fabs(diff) / width;
-  int b = mag < 0.5 ? 0 : static_cast<int>(std::floor(mag + 0.5));
-  if (b > radius) b = radius;
-  return diff < 0 ? -b : b;
+std::uint32_t recency_bucket(const TestView& v) noexcept {
+  if (v.is_new) return 0;
+  const std::uint32_t r = v.rule.runs_since_failure;
+  if (r == RuleKey::kNeverFailed) return 7;
+  if (r <= 1) return 1;
+  if (r == 2) return 2;
+  if (r <= 4) return 3;
+  if (r <= 9) return 4;
+  if (r <= 29) return 5;
+  return 6;
 }
 
-std::uint32_t flags(const TestView& a, const TestView& b) { return (a.is_new ? 2u : 0u) | (b.is_new ? 1u : 0u); }
-std::uint32_t swap_flags(std::uint32_t f) { return ((f & 1u) << 1) | ((f >> 1) & 1u); }
+std::uint32_t count_bucket(const TestView& v) noexcept {
+  if (v.failures_last10 <= 1) return 0;
+  if (v.failures_last10 <= 4) return 1;
+  return 2;
+}
 
-template <std::size_t N>
-std::uint32_t pack(const std::uint32_t (&radices)[N], const std::uint32_t (&digits)[N]) {
-  std::uint32_t s = 0;
-  for (std::size_t i = N; i-- > 0;) s = s * radices[i] + digits[i];
-  return s;
-}
-template <std::size_t N>
-std::uint32_t mirror(const std::uint32_t (&radices)[N], std::uint32_t s) {
-  std::uint32_t d[N];
-  for (std::size_t i = 0; i < N; ++i) {
-    d[i] = s % radices[i];
-    s /= radices[i];
-  }
-  d[0] = swap_flags(d[0]);
-  for (std::size_t i = 1; i < N; ++i) d[i] = radices[i] - 1 - d[i];  // offset digit: v + k -> -v + k
-  return pack(radices, d);
-}
-template <std::size_t N>
-std::size_t product(const std::uint32_t (&radices)[N]) {
-  std::size_t p = 1;
-  for (auto r : radices) p *= r;
-  return p;
+int signed_bucket(double x, double near, double far, int radius) noexcept {
+  const double m = std::fabs(x);
+  int b = m <= near ? 0 : (radius >= 2 && m > far ? 2 : 1);
+  return x < 0 ? -b : b;
 }
 
 }  // namespace
 
-TestView TestView::of(const TestHistory* h, double prior, double cold_duration) noexcept {
+TestView TestView::of(const TestHistory* h, double expected_duration, double eps, std::string_view name) noexcept {
   TestView v;
-  if (h == nullptr || !h->known()) {
-    v.duration = cold_duration;
-    v.failure_log_odds = std::log(prior / (1.0 - prior));
-    v.lifetime_log_odds = v.failure_log_odds;
-    return v;
-  }
+  v.rule = RuleKey::of(h, expected_duration, name);
+  v.eps = eps;
+  v.smith = smith_score(smith_probability(h), expected_duration, eps);
+  if (h == nullptr || !h->known()) return v;
   v.is_new = false;
-  v.last_failed = h->last_failed();
   v.failures_last10 = static_cast<std::uint8_t>(h->failures_in_last(10));
-  const double p = h->failure_rate(prior, kPriorWeight);
-  v.failure_log_odds = std::log(p / (1.0 - p));
-  const double life = (h->failures + prior * kPriorWeight) / (h->runs + kPriorWeight);
-  v.lifetime_log_odds = std::log(life / (1.0 - life));
-  v.duration = h->median_recent_duration();
+  v.flaky = (h->runs >= 4 && h->flip_rate() >= kFlakyFlipRate) || h->flaky_runs > 0;
   return v;
 }
 
-std::size_t failure_states() noexcept { return product(kFailureRadices); }
-std::size_t duration_states() noexcept { return product(kDurationRadices); }
-
-PairStates encode(const TestView& a, const TestView& b) noexcept {
-  const std::uint32_t f = flags(a, b);
-  // A new test has no failure history of its own: against a known test it is its own bucket, so what the
-  // agent learns there is how new tests fare, not noise from the prior it was smoothed toward.
-  const int odds = a.is_new != b.is_new ? 0 : bucket(a.failure_log_odds - b.failure_log_odds, kOddsWidth, kOddsRadius);
-  const int life = a.is_new != b.is_new ? 0 : bucket(a.lifetime_log_odds - b.lifetime_log_odds, kLifeWidth, kLifeRadius);
-  const std::uint32_t fd[] = {f, static_cast<std::uint32_t>(odds + kOddsRadius),
-                              static_cast<std::uint32_t>(life + kLifeRadius)};
-  const double ratio = std::log((a.duration + 1e-3) / (b.duration + 1e-3));
-  const int dur = bucket(ratio, kDurationWidth, kDurationRadius);
-  const std::uint32_t dd[] = {f, static_cast<std::uint32_t>(dur + kDurationRadius)};
-  return {pack(kFailureRadices, fd), pack(kDurationRadices, dd)};
+std::uint32_t category(const TestView& v) noexcept {
+  return (recency_bucket(v) * kCount + count_bucket(v)) * kFlaky + (v.flaky ? 1u : 0u);
+}
+std::size_t categories() noexcept { return kCategories; }
+std::size_t pair_states() noexcept {
+  return static_cast<std::size_t>(kCategories) * kCategories * kDurBuckets * kSmithBuckets;
 }
 
-std::uint32_t mirror_failure(std::uint32_t s) noexcept { return mirror(kFailureRadices, s); }
-std::uint32_t mirror_duration(std::uint32_t s) noexcept { return mirror(kDurationRadices, s); }
+std::uint32_t encode(const TestView& a, const TestView& b) noexcept {
+  const double e = a.eps > 0 ? a.eps : 1e-9;
+  const double ratio = std::log((a.rule.expected_duration + e) / (b.rule.expected_duration + e));
+  const int dur = signed_bucket(ratio, kDurNear, kDurFar, kDurRadius);
+  const double sr = std::log(a.smith / b.smith);
+  const int smith = signed_bucket(std::isfinite(sr) ? sr : 0.0, kSmithNear, kSmithNear, kSmithRadius);
+  std::uint32_t s = category(a) * kCategories + category(b);
+  s = s * kDurBuckets + static_cast<std::uint32_t>(dur + kDurRadius);
+  s = s * kSmithBuckets + static_cast<std::uint32_t>(smith + kSmithRadius);
+  return s;
+}
+
+std::uint32_t mirror(std::uint32_t s) noexcept {
+  const std::uint32_t smith = s % kSmithBuckets;
+  s /= kSmithBuckets;
+  const std::uint32_t dur = s % kDurBuckets;
+  s /= kDurBuckets;
+  const std::uint32_t cb = s % kCategories, ca = s / kCategories;
+  std::uint32_t m = cb * kCategories + ca;
+  m = m * kDurBuckets + (kDurBuckets - 1 - dur);
+  m = m * kSmithBuckets + (kSmithBuckets - 1 - smith);
+  return m;
+}
 
 }  // namespace qprio::tcp

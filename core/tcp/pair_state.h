@@ -1,45 +1,44 @@
-// PairState: the discrete encoding of how two tests compare on their history (the agent's state), and its
-// mirror. TestView is the per-test summary the encoding reads, computed once per cycle. Pure; thread-safe.
+// PairState: the discrete encoding of how two tests compare on what predicts the next failure (the agent's
+// state), and its mirror. TestView is the per-test summary the encoding and the prior read, computed once
+// per cycle from earlier cycles only. Pure; thread-safe.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <string_view>
 
 #include "core/tcp/features.h"
+#include "core/tcp/history_rules.h"
 
 namespace qprio::tcp {
 
-// What the encoding and the fallback heuristic need of one test, before the cycle runs (never the cycle's
-// own verdict or duration).
+// What the encoding and the prior need of one test, before the cycle runs (never the cycle's own verdict
+// or duration).
 struct TestView {
   bool is_new = true;
-  bool last_failed = false;
+  bool flaky = false;  // verdict flips often, or its retries disagreed within a cycle
   std::uint8_t failures_last10 = 0;
-  // Log-odds of the recency-weighted failure rate, shrunk toward the project's rate while runs are few.
-  double failure_log_odds = 0.0;
-  double lifetime_log_odds = 0.0;  // the same over all runs, unweighted: the long-run tendency
-  double duration = 0.0;  // expected duration: median of the last three runs, or the cold-start estimate
+  RuleKey rule;       // runs since the last failure, expected duration, name: the latest_failure key
+  double smith = 0.0;  // Smith's-rule score p / (d + eps)
+  double eps = 0.0;    // the eps of that score, also the floor of the duration ratio
 
-  // `prior` is the project's failure rate, `cold_duration` the duration assumed for a new test.
-  static TestView of(const TestHistory* history, double prior, double cold_duration) noexcept;
-};
-
-struct PairStates {
-  std::uint32_t failure = 0;   // index into the failure table
-  std::uint32_t duration = 0;  // index into the duration table
+  // `expected_duration` is Prioritizer::expected_duration of the test; `eps` from smith_eps().
+  static TestView of(const TestHistory* history, double expected_duration, double eps, std::string_view name) noexcept;
 };
 
 // Bumped whenever the state definition changes: a model trained on another encoding cannot be reused.
-inline constexpr std::uint32_t kEncodingVersion = 3;
-// Sizes of the two component spaces; a joint table has failure x duration states.
-std::size_t failure_states() noexcept;
-std::size_t duration_states() noexcept;
+inline constexpr std::uint32_t kEncodingVersion = 4;
+// Number of pair states.
+std::size_t pair_states() noexcept;
 
-// The state of the ordered pair (a, b). encode(b, a) == mirror(encode(a, b)) for every a, b.
-// Failure state: the new-test flags, the bucketed difference of recent failure log-odds and the sign of a
-// large lifetime difference. Duration state: the flags and the bucketed log ratio of expected durations.
-PairStates encode(const TestView& a, const TestView& b) noexcept;
-std::uint32_t mirror_failure(std::uint32_t state) noexcept;
-std::uint32_t mirror_duration(std::uint32_t state) noexcept;
+// The state of the ordered pair (a, b): each test's failure-recency bucket and recent-failure-count bucket
+// (with its flakiness flag), the bucketed log ratio of expected durations and the sign of a clear Smith's-
+// rule preference. encode(b, a) == mirror(encode(a, b)) for every a, b.
+std::uint32_t encode(const TestView& a, const TestView& b) noexcept;
+std::uint32_t mirror(std::uint32_t state) noexcept;
+
+// One test's category (exposed for tests and docs): recency bucket x count bucket x flaky flag.
+std::uint32_t category(const TestView& v) noexcept;
+std::size_t categories() noexcept;
 
 }  // namespace qprio::tcp

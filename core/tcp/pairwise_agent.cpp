@@ -3,141 +3,131 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/rl/rng.h"
 #include "core/tcp/comparator_sort.h"
-#include "core/tcp/pair_sampler.h"
 
 namespace qprio::tcp {
 
 namespace {
 
-constexpr double kIndifferent = 1e-9;
+constexpr double kIndifferent = 1e-12;
 
-// Index of the state within the table that learns the given reward part.
-struct TableStates {
-  std::uint32_t failure;  // joint state when tables are not split
-  std::uint32_t duration;
-};
-
-TableStates table_states(const Model& m, const PairStates& s) noexcept {
-  if (m.config.split_tables) return {s.failure, s.duration};
-  return {static_cast<std::uint32_t>(s.failure * duration_states() + s.duration), 0};
-}
-
-TableStates mirrored(const Model& m, const PairStates& s) noexcept {
-  return table_states(m, PairStates{mirror_failure(s.failure), mirror_duration(s.duration)});
-}
-
-bool trusted(const Model& m, const std::vector<std::uint32_t>& visits, std::uint32_t s) noexcept {
-  return static_cast<std::uint64_t>(visits[2 * s]) + visits[2 * s + 1] >= m.config.min_visits;
-}
-
-double step(const Model& m, std::uint32_t visits) noexcept {
-  if (m.config.step_rule == StepRule::constant) return m.config.alpha;
-  return std::max(1.0 / visits, m.config.alpha_floor);
-}
-
-void bellman(const Model& m, rl::QTable& q, std::vector<std::uint32_t>& visits, std::uint32_t s, std::size_t a,
-             double target) noexcept {
-  auto& n = visits[2 * s + a];
-  if (n < 0xffffffffu) ++n;
-  double& v = q.at(s, a);
-  v += step(m, n) * (target - v);
+// Sort position of a test in the prior, before the duration and name tie-breaks: twice the runs since the
+// last failure for known tests, so a new test can sit between two recency levels.
+std::uint64_t prior_rank(const AgentConfig& c, const TestView& v) noexcept {
+  const std::uint64_t never = 2 * std::uint64_t{RuleKey::kNeverFailed};
+  if (!v.is_new) return v.rule.runs_since_failure > c.recency_horizon ? never : 2 * std::uint64_t{v.rule.runs_since_failure};
+  switch (c.new_tests) {
+    case NewTestPlacement::first: return 0;
+    case NewTestPlacement::after_last_failed: return 3;  // after runs-since-failure 1, before 2
+    case NewTestPlacement::last: return never + 1;
+    case NewTestPlacement::with_never_failed: break;
+  }
+  return never;
 }
 
 }  // namespace
 
-Reward reward(const Outcome& first, const Outcome& second, double tie_reward) noexcept {
-  Reward r;
-  if (first.failed && !second.failed) r.failure = 1.0;
-  if (first.failed == second.failed && first.duration <= second.duration) r.duration = tie_reward;
-  return r;
+double apfdc_gain(const Outcome& a, const Outcome& b, double total_time, std::size_t failures) noexcept {
+  if (failures == 0 || total_time <= 0.0 || (!a.failed && !b.failed)) return 0.0;
+  const double va = a.failed ? 1.0 : 0.0, vb = b.failed ? 1.0 : 0.0;
+  return (b.duration * va - a.duration * vb) / (total_time * static_cast<double>(failures));
 }
 
 std::optional<double> preference(const Model& m, const TestView& a, const TestView& b) noexcept {
-  const TableStates s = table_states(m, encode(a, b));
-  bool any = false;
-  double p = 0.0;
-  if (trusted(m, m.failure_visits, s.failure)) {
-    p += m.failure.at(s.failure, 1) - m.failure.at(s.failure, 0);
-    any = true;
-  }
-  if (m.config.split_tables && trusted(m, m.duration_visits, s.duration)) {
-    p += m.duration.at(s.duration, 1) - m.duration.at(s.duration, 0);
-    any = true;
-  }
-  if (!any) return std::nullopt;
-  return p;
+  const std::uint32_t s = encode(a, b);
+  if (m.cycles[s] < m.config.min_failing_cycles) return std::nullopt;
+  const double gain = m.q.at(s, 1) - m.q.at(s, 0);
+  if (std::fabs(gain) <= kIndifferent || std::fabs(gain) < m.config.evidence_z * std::sqrt(m.cycle_sq[s]))
+    return std::nullopt;
+  return gain;
 }
 
-bool heuristic_before(const TestView& a, const TestView& b) noexcept {
-  if (a.last_failed != b.last_failed) return a.last_failed;
-  if (a.failures_last10 != b.failures_last10) return a.failures_last10 > b.failures_last10;
-  return a.duration < b.duration;
+bool prior_before(const AgentConfig& c, const TestView& a, const TestView& b) noexcept {
+  const std::uint64_t ra = prior_rank(c, a), rb = prior_rank(c, b);
+  if (ra != rb) return ra < rb;
+  if (a.rule.expected_duration != b.rule.expected_duration) return a.rule.expected_duration < b.rule.expected_duration;
+  return a.rule.name < b.rule.name;
 }
 
 bool agent_before(const Model& m, const TestView& a, const TestView& b) noexcept {
-  if (auto p = preference(m, a, b); p && std::fabs(*p) > kIndifferent) return *p > 0;
-  return heuristic_before(a, b);
+  if (auto p = preference(m, a, b)) return *p > 0;
+  return prior_before(m.config, a, b);
 }
 
 std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<const Outcome> outcomes,
                            std::uint64_t cycle_index) {
-  const AgentConfig& c = m.config;
-  std::uint64_t mix = c.seed ^ (cycle_index * 0x9e3779b97f4a7c15ULL);
-  rl::Rng rng(rl::Rng::splitmix64(mix));
-  std::vector<std::uint8_t> failed(outcomes.size());
-  for (std::size_t i = 0; i < outcomes.size(); ++i) failed[i] = outcomes[i].failed ? 1 : 0;
-  std::vector<TestPair> pairs;
-  sample_pairs(failed, c.max_pairs, c.partners_per_failure, rng, pairs);
-  if (pairs.empty()) return 0;
+  const std::size_t n = outcomes.size();
+  std::vector<std::uint32_t> failing;
+  double total = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    total += outcomes[i].duration;
+    if (outcomes[i].failed) failing.push_back(static_cast<std::uint32_t>(i));
+  }
+  const std::size_t f = failing.size();
+  if (f == 0 || n < 2) return 0;
+  // A cycle that took no time: APFDc is APFD there, every test weighs 1.
+  const bool unit = total <= 0.0;
+  std::vector<Outcome> unit_outcomes;
+  if (unit) {
+    unit_outcomes.assign(outcomes.begin(), outcomes.end());
+    for (auto& o : unit_outcomes) o.duration = 1.0;
+    outcomes = unit_outcomes;
+    total = static_cast<double>(n);
+  }
 
-  std::vector<PairStates> states(pairs.size());
+  // The cycle's gain per state, folded into the evidence once at the end: one cycle is one observation.
+  std::vector<double> gain(m.q.states(), 0.0);
+  std::vector<std::uint32_t> touched;
+  std::vector<std::uint8_t> mark(m.q.states(), 0);
   std::size_t trained = 0;
-  for (std::uint32_t episode = 0; episode < c.episodes; ++episode) {
-    for (std::size_t k = pairs.size(); k > 1; --k) std::swap(pairs[k - 1], pairs[rng.below(k)]);
-    for (std::size_t k = 0; k < pairs.size(); ++k) states[k] = encode(views[pairs[k].first], views[pairs[k].second]);
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
-      const auto [i, j] = pairs[k];
-      const TableStates s = table_states(m, states[k]);
-      const TableStates ms = mirrored(m, states[k]);
-      // Action 1 puts i first, action 0 puts j first.
-      const Reward rewards[2] = {reward(outcomes[j], outcomes[i], c.tie_reward),
-                                 reward(outcomes[i], outcomes[j], c.tie_reward)};
-      std::size_t action;
-      if (rng.uniform() < c.epsilon) {
-        action = rng.below(2);
-      } else {
-        double q1 = m.failure.at(s.failure, 1), q0 = m.failure.at(s.failure, 0);
-        if (c.split_tables) {
-          q1 += m.duration.at(s.duration, 1);
-          q0 += m.duration.at(s.duration, 0);
-        }
-        action = q1 > q0 ? 1 : 0;
+  auto learn_pair = [&](std::uint32_t i, std::uint32_t j, double weight) {
+    const std::uint32_t s = encode(views[i], views[j]), ms = mirror(s);
+    const Outcome& a = outcomes[i];
+    const Outcome& b = outcomes[j];
+    const double scale = weight / (total * static_cast<double>(f));
+    // Action 1 puts i first and delays j's detection by d_i; action 0 delays i's by d_j.
+    const double r1 = -(b.failed ? a.duration : 0.0) * scale, r0 = -(a.failed ? b.duration : 0.0) * scale;
+    m.q.at(s, 1) += r1;
+    m.q.at(s, 0) += r0;
+    m.q.at(ms, 1) += r0;  // the mirrored pair (j, i): its action 1 puts j first
+    m.q.at(ms, 0) += r1;
+    gain[s] += r1 - r0;
+    gain[ms] -= r1 - r0;
+    for (std::uint32_t t : {s, ms})
+      if (!mark[t]) {
+        mark[t] = 1;
+        touched.push_back(t);
       }
-      const bool last = k + 1 == pairs.size();
-      std::optional<TableStates> next;
-      if (!last && c.gamma > 0.0) next = table_states(m, states[k + 1]);
-      const std::size_t actions[2] = {action, 1 - action};
-      const std::size_t updates = c.update_both_actions ? 2 : 1;
-      for (std::size_t u = 0; u < updates; ++u) {
-        const std::size_t a = actions[u];
-        const Reward& r = rewards[a];
-        if (c.split_tables) {
-          const double tf = r.failure + (next ? c.gamma * m.failure.max_value(next->failure) : 0.0);
-          const double td = r.duration + (next ? c.gamma * m.duration.max_value(next->duration) : 0.0);
-          bellman(m, m.failure, m.failure_visits, s.failure, a, tf);
-          bellman(m, m.failure, m.failure_visits, ms.failure, 1 - a, tf);
-          bellman(m, m.duration, m.duration_visits, s.duration, a, td);
-          bellman(m, m.duration, m.duration_visits, ms.duration, 1 - a, td);
-        } else {
-          const double t = r.total() + (next ? c.gamma * m.failure.max_value(next->failure) : 0.0);
-          bellman(m, m.failure, m.failure_visits, s.failure, a, t);
-          bellman(m, m.failure, m.failure_visits, ms.failure, 1 - a, t);
-        }
-      }
-      ++trained;
+    ++trained;
+  };
+
+  const std::uint64_t exact = static_cast<std::uint64_t>(f) * (n - f) + static_cast<std::uint64_t>(f) * (f - 1) / 2;
+  if (exact <= m.config.max_pairs) {
+    std::vector<std::uint8_t> is_failing(n, 0);
+    for (std::uint32_t i : failing) is_failing[i] = 1;
+    for (std::uint32_t i : failing)
+      for (std::uint32_t j = 0; j < n; ++j)
+        if (j != i && (!is_failing[j] || j > i)) learn_pair(i, j, 1.0);
+  } else {
+    // Each draw: a failing test, then any other test. A pair of two failing tests can be drawn from either
+    // end, so it weighs half; the weights make every summed gain an unbiased estimate of the exact one.
+    std::uint64_t mix = m.config.seed ^ (cycle_index * 0x9e3779b97f4a7c15ULL);
+    rl::Rng rng(rl::Rng::splitmix64(mix));
+    const std::uint32_t draws = m.config.max_pairs;
+    const double w = static_cast<double>(f) * static_cast<double>(n - 1) / draws;
+    for (std::uint32_t k = 0; k < draws; ++k) {
+      const std::uint32_t i = failing[rng.below(f)];
+      auto j = static_cast<std::uint32_t>(rng.below(n - 1));
+      if (j >= i) ++j;
+      learn_pair(i, j, outcomes[j].failed ? 0.5 * w : w);
     }
   }
+  for (std::uint32_t s : touched) {
+    if (m.cycles[s] < 0xffffffffu) ++m.cycles[s];
+    m.cycle_sq[s] += gain[s] * gain[s];
+  }
+  ++m.failing_cycles;
   m.pairs_trained += trained;
   return trained;
 }
@@ -165,7 +155,7 @@ std::vector<std::size_t> rank_views(const Model& m, std::span<const TestView> vi
         if (auto p = preference(m, views[i], views[o])) score[i] += *p;
   return comparator_sort(n, [&](std::size_t a, std::size_t b) {
     const double d = score[a] - score[b];
-    if (std::fabs(d) > kIndifferent * static_cast<double>(opponents.size())) return d > 0;
+    if (std::fabs(d) > kIndifferent) return d > 0;
     return agent_before(m, views[a], views[b]);
   });
 }

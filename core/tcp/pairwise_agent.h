@@ -1,5 +1,6 @@
-// The pairwise Q-agent over a Model: training on one finished cycle's pairs (the environment's episodes)
-// and the greedy preference and ranking it yields. Training mutates the model (one writer); preference and
+// The pairwise Q-agent over a Model: training on one finished cycle's pairs (one-step episodes, both actions
+// rewarded by their APFDc effect) and the greedy comparator and ranking it yields, with latest_failure as
+// the prior wherever a state lacks evidence. Training mutates the model (one writer); preference and
 // ranking only read it and may run concurrently.
 #pragma once
 
@@ -20,29 +21,26 @@ struct Outcome {
   double duration = 0.0;
 };
 
-// Reward of putting `first` before `second` (section 3 of the issue), split into its failure part and its
-// equal-verdict duration part so split tables can learn each over its own state.
-struct Reward {
-  double failure = 0.0;
-  double duration = 0.0;
-  double total() const noexcept { return failure + duration; }
-};
-Reward reward(const Outcome& first, const Outcome& second, double tie_reward) noexcept;
+// APFDc of the cycle with a just before b minus with b just before a: a first delays b's detection by d_a,
+// b first delays a's by d_b, so the difference is (d_b·v_a − d_a·v_b) / (total time · failures). When the
+// whole cycle took no time APFDc is APFD, and every duration counts as 1 (total time = test count).
+double apfdc_gain(const Outcome& a, const Outcome& b, double total_time, std::size_t failures) noexcept;
 
-// Learned preference for a before b (Q(s, put a first) - Q(s, put b first)), summed over the tables whose
-// state has at least config.min_visits visits; empty when none has. Antisymmetric: preference(b, a) ==
-// -preference(a, b).
+// Learned preference for a before b (Q(s, a first) − Q(s, b first)) when the state has evidence: at least
+// min_failing_cycles distinct failing cycles and a summed gain at least evidence_z cycle-level standard
+// errors from 0 (the pairs of one cycle share its failures, so a cycle, not a pair, is one observation).
+// Empty otherwise. Antisymmetric: preference(b, a) == −preference(a, b).
 std::optional<double> preference(const Model& model, const TestView& a, const TestView& b) noexcept;
 
-// History heuristic for unvisited or indifferent states: last failure first, then more failures among the
-// last 10 runs, then shorter first. Strict: false for equals, so index order decides.
-bool heuristic_before(const TestView& a, const TestView& b) noexcept;
+// The prior: latest_failure (history_rules.h), with new tests placed by config.new_tests. Strict weak order.
+bool prior_before(const AgentConfig& config, const TestView& a, const TestView& b) noexcept;
 
-// The greedy agent as comparator: learned preference when it has one, else the heuristic.
+// The greedy agent as comparator: the learned preference where it has evidence, else the prior.
 bool agent_before(const Model& model, const TestView& a, const TestView& b) noexcept;
 
-// Episodes over the cycle's (sampled) pairs with epsilon-greedy actions and Bellman updates, mirrored.
-// `cycle_index` seeds the sampling and exploration, so the same history always trains the same model.
+// Learns one finished cycle: every pair with a failure while they fit in max_pairs, else a seeded,
+// importance-weighted sample (so the summed gains stay unbiased). A cycle without failures carries no APFDc
+// information and trains nothing. `cycle_index` seeds the sampling. Returns the pairs trained.
 std::size_t train_on_cycle(Model& model, std::span<const TestView> views, std::span<const Outcome> outcomes,
                            std::uint64_t cycle_index);
 

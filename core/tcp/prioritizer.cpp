@@ -3,17 +3,12 @@
 #include <algorithm>
 #include <chrono>
 
+#include "core/tcp/history_rules.h"
 #include "core/tcp/pairwise_agent.h"
 
 namespace qprio::tcp {
 
 Prioritizer::Prioritizer(AgentConfig config) : model_(Model::fresh(config)) {}
-
-double Prioritizer::failure_prior() const noexcept {
-  // Laplace-smoothed global rate, kept away from 0 and 1 so log-odds stay finite.
-  const double p = (static_cast<double>(failures_total_) + 1.0) / (static_cast<double>(runs_total_) + 2.0);
-  return std::clamp(p, 0.01, 0.99);
-}
 
 double Prioritizer::cold_duration() const noexcept {
   // A new test is assumed as long as the average known test: neither favoured nor punished by duration.
@@ -21,26 +16,33 @@ double Prioritizer::cold_duration() const noexcept {
 }
 
 std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests) const {
-  const double prior = failure_prior(), cold = cold_duration();
+  const double eps = smith_eps(median_duration_);
   std::vector<TestView> views;
   views.reserve(tests.size());
-  for (const auto& name : tests) views.push_back(TestView::of(history(name), prior, cold));
+  const double cold = cold_duration();
+  for (const auto& name : tests) {
+    const TestHistory* h = history(name);
+    const double d = h != nullptr && h->known() ? h->median_recent_duration() : cold;  // = expected_duration
+    views.push_back(TestView::of(h, d, eps, name));
+  }
   return rank_views(model_, views);
 }
 
 LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
   const auto start = std::chrono::steady_clock::now();
   LearnReport report;
-  const double prior = failure_prior(), cold = cold_duration();
+  const double eps = smith_eps(median_duration_);
   std::vector<TestView> views;
   std::vector<Outcome> outcomes;
   views.reserve(cycle.size());
   outcomes.reserve(cycle.size());
   for (const auto& r : cycle) {
+    // The same fields TestHistory::observe reads, so training and the histories agree on every verdict.
     if (r.skipped) continue;
-    views.push_back(TestView::of(history(r.test), prior, cold));
-    outcomes.push_back({r.failed, r.duration});
-    report.failures += r.failed ? 1 : 0;
+    const bool failed = r.failed;
+    views.push_back(TestView::of(history(r.test), expected_duration(r.test), eps, r.test));
+    outcomes.push_back({failed, r.duration});
+    report.failures += failed ? 1 : 0;
   }
   report.ranked_tests = views.size();
   report.pairs_trained = train_on_cycle(model_, views, outcomes, cycles_seen_);
@@ -55,12 +57,9 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
       ++known_count_;
     h.observe(r, cycles_seen_);
     if (h.known()) duration_sum_ += h.median_recent_duration();
-    if (!r.skipped) {
-      ++runs_total_;
-      failures_total_ += r.failed ? 1 : 0;
-    }
   }
   ++cycles_seen_;
+  update_median();
   report.train_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return report;
 }
@@ -81,17 +80,32 @@ std::uint64_t Prioritizer::cycles_seen() const noexcept { return cycles_seen_; }
 const Model& Prioritizer::model() const noexcept { return model_; }
 const AgentConfig& Prioritizer::config() const noexcept { return model_.config; }
 
+double Prioritizer::median_expected_duration() const noexcept { return median_duration_; }
+
+void Prioritizer::update_median() {
+  std::vector<double> d;
+  d.reserve(known_count_);
+  for (const auto& [name, h] : histories_)
+    if (h.known()) d.push_back(h.median_recent_duration());
+  if (d.empty()) {
+    median_duration_ = 0.0;
+    return;
+  }
+  // Upper median: one element, no interpolation; only a scale for eps.
+  auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+  std::nth_element(d.begin(), mid, d.end());
+  median_duration_ = *mid;
+}
+
 void Prioritizer::recount() {
   duration_sum_ = 0.0;
-  runs_total_ = failures_total_ = 0;
   known_count_ = 0;
   for (const auto& [name, h] : histories_) {
     if (!h.known()) continue;
     ++known_count_;
     duration_sum_ += h.median_recent_duration();
-    runs_total_ += h.runs;
-    failures_total_ += h.failures;
   }
+  update_median();
 }
 
 Prioritizer Prioritizer::restore(Model model, std::vector<std::pair<std::string, TestHistory>> histories,

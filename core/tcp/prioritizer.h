@@ -42,6 +42,8 @@ class Prioritizer {
 
   // Expected duration (seconds) of a test from its history; the cold-start estimate when unknown.
   double expected_duration(std::string_view test) const;
+  // Median expected duration of the known tests (0 before any): the scale of Smith's-rule eps.
+  double median_expected_duration() const noexcept;
   const TestHistory* history(std::string_view test) const;
   std::size_t known_tests() const noexcept;
   std::uint64_t cycles_seen() const noexcept;
@@ -60,10 +62,9 @@ class Prioritizer {
   };
   using HistoryMap = std::unordered_map<std::string, TestHistory, NameHash, std::equal_to<>>;
 
-  // Base failure rate that new and short histories are smoothed toward.
-  double failure_prior() const noexcept;
   double cold_duration() const noexcept;
   void recount();  // the running totals below, from the histories (after restore)
+  void update_median();
 
   Model model_;
   HistoryMap histories_;
@@ -71,8 +72,7 @@ class Prioritizer {
   // Running totals over known tests, kept in step with histories_ so cold-start estimates stay O(1).
   std::size_t known_count_ = 0;
   double duration_sum_ = 0.0;  // of median_recent_duration()
-  std::uint64_t runs_total_ = 0;
-  std::uint64_t failures_total_ = 0;
+  double median_duration_ = 0.0;  // refreshed once per learn()
 };
 
 }  // namespace qprio::tcp
