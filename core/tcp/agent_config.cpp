@@ -22,6 +22,7 @@ void AgentConfig::validate() const {
   require(min_failing_cycles >= 1 && min_failing_cycles <= 1'000'000, "min_failing_cycles", "in [1, 1000000]");
   require(in(evidence_z, 0.0, 100.0), "evidence_z", "in [0, 100]");
   require(static_cast<std::uint8_t>(new_tests) <= 3, "new_tests", "known");
+  require(recency_horizon >= 1, "recency_horizon", ">= 1");
   require(episodes >= 1 && episodes <= 1000, "episodes", "in [1, 1000]");
   require(max_pairs >= 1 && max_pairs <= 10'000'000, "max_pairs", "in [1, 10000000]");
   require(partners_per_failure >= 1 && partners_per_failure <= 100'000, "partners_per_failure", "in [1, 100000]");

@@ -41,8 +41,11 @@ struct AgentConfig {
   // (latest_failure) only where a state has evidence from enough distinct failing cycles.
   std::uint32_t min_failing_cycles = 3;  // distinct failing cycles a state needs before it may override
   double evidence_z = 2.0;  // and its summed APFDc gain must be this many cycle-level standard errors from 0
-  NewTestPlacement new_tests = NewTestPlacement::with_never_failed;
-  std::uint32_t recency_horizon = 0xffffffffu;  // EXPERIMENT
+  NewTestPlacement new_tests = NewTestPlacement::after_last_failed;
+  // In the prior, a failure more than this many runs ago counts as none: the same 10-run window as the
+  // recent-failure count. An old failure says little about the next run, and ranking it ahead of every
+  // never-failed test breaks the short-first order the rare-failure histories depend on.
+  std::uint32_t recency_horizon = 10;
   RankingRule ranking = RankingRule::comparator_sort;
   std::uint32_t max_pairs = 20000;  // pairs with a failure per cycle: all while they fit, a weighted sample beyond
   std::uint32_t preference_sum_cap = 1500;  // tests compared exactly in preference_sum; sampled beyond

@@ -87,9 +87,13 @@ std::vector<std::uint8_t> Model::to_bytes() const {
   write_config(body, config);
   body.f64(config.evidence_z);
   body.u8(static_cast<std::uint8_t>(config.new_tests));
+  body.u32(config.recency_horizon);
   body.u32(encoding_version);
   body.u64(pairs_trained);
   body.u64(failing_cycles);
+  body.u64(rule_cycles);
+  body.f64(rule_diff_sum);
+  body.f64(rule_diff_sq);
   body.u64(q.states());
   // Sparse: only states some failing cycle reached (a few hundred of thousands), so the daemon's blob stays small.
   std::uint64_t used = 0;
@@ -130,6 +134,7 @@ Model Model::from_bytes(std::span<const std::uint8_t> bytes) {
   AgentConfig c = read_config(r);
   c.evidence_z = r.f64();
   c.new_tests = static_cast<NewTestPlacement>(r.u8());
+  c.recency_horizon = r.u32();
   validate_or_fail(r, c);
   Model m = fresh(c);
   m.encoding_version = r.u32();
@@ -137,6 +142,12 @@ Model Model::from_bytes(std::span<const std::uint8_t> bytes) {
     r.fail(DecodeError::Kind::wrong_version, "model was trained on another state encoding");
   m.pairs_trained = r.u64();
   m.failing_cycles = r.u64();
+  m.rule_cycles = r.u64();
+  m.rule_diff_sum = r.f64();
+  m.rule_diff_sq = r.f64();
+  if (!std::isfinite(m.rule_diff_sum) || !std::isfinite(m.rule_diff_sq) || m.rule_diff_sq < 0 ||
+      m.rule_cycles > m.failing_cycles)
+    r.fail(DecodeError::Kind::corrupt, "inconsistent rule evidence");
   if (r.u64() != pair_states()) r.fail(DecodeError::Kind::corrupt, "table shape does not match encoding");
   const std::size_t used = r.count(4 + 4 + 8 + 8 + 8);
   std::uint64_t previous = 0;

@@ -26,6 +26,11 @@ struct Model {
   rl::QTable q;
   std::vector<std::uint32_t> cycles;  // per state: distinct failing cycles that reached it
   std::vector<double> cycle_sq;       // per state: sum over those cycles of (that cycle's gain in s)^2
+  // Which rule the prior follows, learned over whole cycles: per failing cycle, the APFDc of Smith's rule's
+  // order minus that of the latest_failure prior's order, summed (and squared-summed, for diagnosis).
+  std::uint64_t rule_cycles = 0;
+  double rule_diff_sum = 0.0;
+  double rule_diff_sq = 0.0;
   std::uint64_t pairs_trained = 0;
   std::uint64_t failing_cycles = 0;   // cycles learned that had at least one failure
 

@@ -55,7 +55,8 @@ TestView TestView::of(const TestHistory* h, double expected_duration, double eps
   TestView v;
   v.rule = RuleKey::of(h, expected_duration, name);
   v.eps = eps;
-  v.smith = smith_score(smith_probability(h), expected_duration, eps);
+  v.smith_p = smith_probability(h);
+  v.smith = smith_score(v.smith_p, expected_duration, eps);
   if (h == nullptr || !h->known()) return v;
   v.is_new = false;
   v.failures_last10 = static_cast<std::uint8_t>(h->failures_in_last(10));

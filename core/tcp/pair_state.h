@@ -20,6 +20,7 @@ struct TestView {
   std::uint8_t failures_last10 = 0;
   RuleKey rule;       // runs since the last failure, expected duration, name: the latest_failure key
   double smith = 0.0;  // Smith's-rule score p / (d + eps)
+  double smith_p = 0.5;  // its p
   double eps = 0.0;    // the eps of that score, also the floor of the duration ratio
 
   // `expected_duration` is Prioritizer::expected_duration of the test; `eps` from smith_eps().

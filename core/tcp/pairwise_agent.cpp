@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "core/rl/rng.h"
 #include "core/tcp/comparator_sort.h"
+#include "core/tcp/metrics.h"
 
 namespace qprio::tcp {
 
@@ -50,8 +52,21 @@ bool prior_before(const AgentConfig& c, const TestView& a, const TestView& b) no
   return a.rule.name < b.rule.name;
 }
 
+bool smith_before(const TestView& a, const TestView& b) noexcept {
+  if (a.smith != b.smith) return a.smith > b.smith;
+  return a.rule.name < b.rule.name;
+}
+
+bool smith_first(const Model& m) noexcept {
+  // Greedy over the two rules once there is a little evidence: a rule that has found failures sooner over
+  // every failing cycle so far is the better prior, and the per-cycle differences are too skewed (a few
+  // cycles carry most of the gap) for a t-test to switch in time. Ties and too little evidence: latest_failure.
+  return m.rule_cycles >= m.config.min_failing_cycles && m.rule_diff_sum > kIndifferent;
+}
+
 bool agent_before(const Model& m, const TestView& a, const TestView& b) noexcept {
   if (auto p = preference(m, a, b)) return *p > 0;
+  if (smith_first(m)) return smith_before(a, b);
   return prior_before(m.config, a, b);
 }
 
@@ -126,6 +141,22 @@ std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<
   for (std::uint32_t s : touched) {
     if (m.cycles[s] < 0xffffffffu) ++m.cycles[s];
     m.cycle_sq[s] += gain[s] * gain[s];
+  }
+  // The two rules' orders of this cycle, scored on its verdicts: one paired observation of which is better.
+  {
+    std::vector<std::size_t> order(n);
+    std::vector<RankedOutcome> ranked(n);
+    auto apfdc_of = [&](auto&& before) {
+      std::iota(order.begin(), order.end(), std::size_t{0});
+      std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return before(views[x], views[y]); });
+      for (std::size_t k = 0; k < n; ++k) ranked[k] = {outcomes[order[k]].failed, outcomes[order[k]].duration};
+      return apfdc(ranked).value_or(0.0);
+    };
+    const double d = apfdc_of(smith_before) -
+                     apfdc_of([&](const TestView& x, const TestView& y) { return prior_before(m.config, x, y); });
+    ++m.rule_cycles;
+    m.rule_diff_sum += d;
+    m.rule_diff_sq += d * d;
   }
   ++m.failing_cycles;
   m.pairs_trained += trained;

@@ -32,10 +32,19 @@ double apfdc_gain(const Outcome& a, const Outcome& b, double total_time, std::si
 // Empty otherwise. Antisymmetric: preference(b, a) == −preference(a, b).
 std::optional<double> preference(const Model& model, const TestView& a, const TestView& b) noexcept;
 
-// The prior: latest_failure (history_rules.h), with new tests placed by config.new_tests. Strict weak order.
+// The latest_failure prior (history_rules.h), with new tests placed by config.new_tests and failures older
+// than config.recency_horizon runs counted as no failure. Strict weak order.
 bool prior_before(const AgentConfig& config, const TestView& a, const TestView& b) noexcept;
 
-// The greedy agent as comparator: the learned preference where it has evidence, else the prior.
+// Smith's rule as a strict weak order: higher p / (d + eps) first, ties by name.
+bool smith_before(const TestView& a, const TestView& b) noexcept;
+
+// Whether the prior follows Smith's rule instead of latest_failure: once min_failing_cycles failing cycles
+// were learned, the rule whose order had the higher summed APFDc over them (latest_failure on a tie).
+bool smith_first(const Model& model) noexcept;
+
+// The greedy agent as comparator: the learned preference where it has evidence, else the prior (the
+// better-scoring of latest_failure and Smith's rule, see smith_first).
 bool agent_before(const Model& model, const TestView& a, const TestView& b) noexcept;
 
 // Learns one finished cycle: every pair with a failure while they fit in max_pairs, else a seeded,
