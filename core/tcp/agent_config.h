@@ -46,6 +46,9 @@ struct AgentConfig {
   // recent-failure count. An old failure says little about the next run, and ranking it ahead of every
   // never-failed test breaks the short-first order the rare-failure histories depend on.
   std::uint32_t recency_horizon = 10;
+  // Learn, over whole failing cycles, whether Smith's rule orders this project better than latest_failure,
+  // and follow the better one as the prior (Model::rule_diff_sum). Off: latest_failure always.
+  bool choose_rule = true;
   RankingRule ranking = RankingRule::comparator_sort;
   std::uint32_t max_pairs = 20000;  // pairs with a failure per cycle: all while they fit, a weighted sample beyond
   std::uint32_t preference_sum_cap = 1500;  // tests compared exactly in preference_sum; sampled beyond

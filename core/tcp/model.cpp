@@ -88,6 +88,7 @@ std::vector<std::uint8_t> Model::to_bytes() const {
   body.f64(config.evidence_z);
   body.u8(static_cast<std::uint8_t>(config.new_tests));
   body.u32(config.recency_horizon);
+  body.u8(config.choose_rule);
   body.u32(encoding_version);
   body.u64(pairs_trained);
   body.u64(failing_cycles);
@@ -135,6 +136,7 @@ Model Model::from_bytes(std::span<const std::uint8_t> bytes) {
   c.evidence_z = r.f64();
   c.new_tests = static_cast<NewTestPlacement>(r.u8());
   c.recency_horizon = r.u32();
+  c.choose_rule = r.u8() != 0;
   validate_or_fail(r, c);
   Model m = fresh(c);
   m.encoding_version = r.u32();

@@ -61,7 +61,7 @@ bool smith_first(const Model& m) noexcept {
   // Greedy over the two rules once there is a little evidence: a rule that has found failures sooner over
   // every failing cycle so far is the better prior, and the per-cycle differences are too skewed (a few
   // cycles carry most of the gap) for a t-test to switch in time. Ties and too little evidence: latest_failure.
-  return m.rule_cycles >= m.config.min_failing_cycles && m.rule_diff_sum > kIndifferent;
+  return m.config.choose_rule && m.rule_cycles >= m.config.min_failing_cycles && m.rule_diff_sum > kIndifferent;
 }
 
 bool agent_before(const Model& m, const TestView& a, const TestView& b) noexcept {
