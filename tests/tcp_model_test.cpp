@@ -8,17 +8,24 @@
 namespace qprio::tcp {
 namespace {
 
+const std::string kNames[6] = {"a", "b", "c", "d", "e", "f"};
+
 Model trained_model(AgentConfig config) {
   Model m = Model::fresh(config);
   std::vector<TestView> views(6);
   std::vector<Outcome> outcomes(6);
-  for (std::size_t i = 0; i < 6; ++i) {
-    views[i].is_new = i % 2 == 0;
-    views[i].failure_log_odds = static_cast<double>(i % 3) - 1.0;
-    views[i].duration = 1.0 + static_cast<double>(i);
-    outcomes[i] = {i % 3 == 0, static_cast<double>(i)};
+  for (std::uint64_t cycle = 0; cycle < 4; ++cycle) {
+    for (std::size_t i = 0; i < 6; ++i) {
+      views[i].is_new = i % 2 == 0 && cycle == 0;
+      views[i].rule.runs_since_failure = i % 3 == 0 ? 1 : RuleKey::kNeverFailed;
+      views[i].rule.expected_duration = 1.0 + static_cast<double>(i);
+      views[i].rule.name = kNames[i];
+      views[i].eps = 0.01;
+      views[i].smith = 0.5 / (views[i].rule.expected_duration + 0.01);
+      outcomes[i] = {i % 3 == 0, static_cast<double>(i)};
+    }
+    train_on_cycle(m, views, outcomes, cycle);
   }
-  train_on_cycle(m, views, outcomes, 0);
   return m;
 }
 
@@ -32,17 +39,85 @@ void expect_error(std::span<const std::uint8_t> bytes, DecodeError::Kind kind) {
 }
 
 TEST(Model, FreshIsSizedToTheEncodingWithTwoActions) {
-  AgentConfig joint;
-  joint.split_tables = false;
-  const Model j = Model::fresh(joint);
-  EXPECT_EQ(j.failure.states(), failure_states() * duration_states());
-  EXPECT_EQ(j.failure.actions(), 2u);
-  AgentConfig split;
-  split.split_tables = true;
-  const Model s = Model::fresh(split);
-  EXPECT_EQ(s.failure.states(), failure_states());
-  EXPECT_EQ(s.duration.states(), duration_states());
-  EXPECT_EQ(s.duration.actions(), 2u);
+  const Model m = Model::fresh({});
+  EXPECT_EQ(m.q.states(), pair_states());
+  EXPECT_EQ(m.q.actions(), 2u);
+  EXPECT_EQ(m.cycles.size(), pair_states());
+  EXPECT_EQ(m.cycle_sq.size(), pair_states());
+  EXPECT_EQ(m.encoding_version, kEncodingVersion);
+}
+
+TEST(Model, TrainingIsAntisymmetricAndCountsFailingCycles) {
+  const Model m = trained_model({});
+  EXPECT_EQ(m.failing_cycles, 4u);
+  EXPECT_EQ(m.rule_cycles, 4u);
+  for (std::uint32_t s = 0; s < pair_states(); ++s) {
+    const std::uint32_t ms = mirror(s);
+    ASSERT_NEAR(m.q.at(s, 1) - m.q.at(s, 0), -(m.q.at(ms, 1) - m.q.at(ms, 0)), 1e-12);
+    ASSERT_EQ(m.cycles[s], m.cycles[ms]);
+    ASSERT_LE(m.cycles[s], 4u);
+  }
+}
+
+TEST(Model, ACycleWithoutFailuresTrainsNothing) {
+  Model m = Model::fresh({});
+  std::vector<TestView> views(3);
+  std::vector<Outcome> outcomes = {{false, 1.0}, {false, 2.0}, {false, 0.0}};
+  EXPECT_EQ(train_on_cycle(m, views, outcomes, 0), 0u);
+  EXPECT_EQ(m, Model::fresh({}));
+}
+
+TEST(Model, ApfdcGainIsTheExchangeArgument) {
+  // a fails (2 s), b passes (3 s): a first saves b's 3 s of a's detection, over total 5 s and 1 failure.
+  EXPECT_DOUBLE_EQ(apfdc_gain({true, 2.0}, {false, 3.0}, 5.0, 1), 3.0 / 5.0);
+  EXPECT_DOUBLE_EQ(apfdc_gain({false, 3.0}, {true, 2.0}, 5.0, 1), -3.0 / 5.0);
+  // Both fail: the shorter first wins by the difference of durations.
+  EXPECT_DOUBLE_EQ(apfdc_gain({true, 1.0}, {true, 4.0}, 5.0, 2), 3.0 / 10.0);
+  EXPECT_DOUBLE_EQ(apfdc_gain({false, 1.0}, {false, 4.0}, 5.0, 2), 0.0);
+}
+
+// A version-1 blob (the seed agent's two tables) decodes into a fresh model of the current kind that keeps
+// the stored hyperparameters; min_visits, which sat where min_failing_cycles is now, gets the new default.
+TEST(Model, VersionOneBlobDecodesIntoAFreshModelKeepingTheConfig) {
+  ByteWriter body;
+  body.f64(0.25);  // alpha
+  body.f64(0.0);   // gamma
+  body.f64(0.1);   // epsilon
+  body.f64(0.05);  // tie_reward
+  body.u8(1);      // step_rule
+  body.f64(0.0);   // alpha_floor
+  body.u8(1);      // update_both_actions
+  body.u8(1);      // split_tables
+  body.u8(0);      // ranking
+  body.u32(1);     // min_visits
+  body.u32(1);     // episodes
+  body.u32(5000);  // max_pairs
+  body.u32(32);    // partners_per_failure
+  body.u32(1500);  // preference_sum_cap
+  body.u64(99);    // seed
+  body.u32(3);     // encoding version 3
+  body.u64(1234);  // pairs trained
+  for (int t = 0; t < 2; ++t) {  // two tables of one state, as the old layout wrote them
+    body.u64(1);
+    body.u64(2);
+    body.f64(0.5);
+    body.f64(-0.5);
+    body.u32(3);
+    body.u32(3);
+  }
+  ByteWriter w;
+  const std::uint8_t magic[4] = {'Q', 'P', 'R', 'M'};
+  w.raw(magic);
+  w.u32(1);
+  w.u64(fnv1a64(body.bytes()));
+  w.raw(body.bytes());
+  const Model m = Model::from_bytes(w.bytes());
+  AgentConfig want;
+  want.alpha = 0.25;
+  want.max_pairs = 5000;
+  want.seed = 99;
+  EXPECT_EQ(m, Model::fresh(want));
+  EXPECT_EQ(m.pairs_trained, 0u);
 }
 
 TEST(Model, FreshRejectsAnInvalidConfig) {
@@ -57,17 +132,19 @@ TEST(Model, FreshRejectsAnInvalidConfig) {
   EXPECT_THROW(Model::fresh(c), ConfigError);
 }
 
-TEST(Model, BytesRoundTripForBothLayouts) {
-  for (bool split : {false, true}) {
-    AgentConfig c;
-    c.split_tables = split;
-    c.seed = 77;
-    c.min_visits = 5;
-    c.ranking = RankingRule::preference_sum;
-    const Model m = trained_model(c);
-    EXPECT_GT(m.pairs_trained, 0u);
-    EXPECT_EQ(Model::from_bytes(m.to_bytes()), m);
-  }
+TEST(Model, BytesRoundTripWithEveryConfigField) {
+  AgentConfig c;
+  c.seed = 77;
+  c.min_failing_cycles = 5;
+  c.evidence_z = 1.5;
+  c.new_tests = NewTestPlacement::last;
+  c.recency_horizon = 7;
+  c.choose_rule = false;
+  c.ranking = RankingRule::preference_sum;
+  const Model m = trained_model(c);
+  EXPECT_GT(m.pairs_trained, 0u);
+  EXPECT_EQ(Model::from_bytes(m.to_bytes()), m);
+  EXPECT_EQ(Model::from_bytes(trained_model({}).to_bytes()), trained_model({}));
 }
 
 TEST(Model, TruncatedBlobIsATypedError) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "core/rl/rng.h"
@@ -16,11 +17,13 @@ std::vector<TestView> random_views(std::uint64_t seed, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     TestView v;
     v.is_new = rng.below(4) == 0;
-    v.last_failed = rng.below(2) == 1;
+    v.flaky = rng.below(3) == 0;
     v.failures_last10 = static_cast<std::uint8_t>(rng.below(11));
-    v.failure_log_odds = rng.uniform() * 8.0 - 4.0;
-    v.lifetime_log_odds = rng.uniform() * 8.0 - 4.0;
-    v.duration = rng.below(5) == 0 ? 0.0 : rng.uniform() * 100.0;
+    v.rule.runs_since_failure = rng.below(3) == 0 ? RuleKey::kNeverFailed : static_cast<std::uint32_t>(1 + rng.below(60));
+    v.rule.expected_duration = rng.below(5) == 0 ? 0.0 : rng.uniform() * 100.0;
+    v.eps = 0.01;
+    v.smith_p = rng.uniform();
+    v.smith = v.smith_p / (v.rule.expected_duration + v.eps);
     views.push_back(v);
   }
   return views;
@@ -28,93 +31,76 @@ std::vector<TestView> random_views(std::uint64_t seed, std::size_t n) {
 
 TEST(PairState, MirrorOfPairIsStateOfSwappedPair) {
   const auto views = random_views(3, 60);
-  for (const auto& a : views) {
-    for (const auto& b : views) {
-      const PairStates ab = encode(a, b), ba = encode(b, a);
-      ASSERT_EQ(ba.failure, mirror_failure(ab.failure));
-      ASSERT_EQ(ba.duration, mirror_duration(ab.duration));
-    }
-  }
+  for (const auto& a : views)
+    for (const auto& b : views) ASSERT_EQ(encode(b, a), mirror(encode(a, b)));
 }
 
 TEST(PairState, MirrorIsAnInvolutionWithinTheTable) {
-  for (std::uint32_t s = 0; s < failure_states(); ++s) {
-    ASSERT_LT(mirror_failure(s), failure_states());
-    ASSERT_EQ(mirror_failure(mirror_failure(s)), s);
-  }
-  for (std::uint32_t s = 0; s < duration_states(); ++s) {
-    ASSERT_LT(mirror_duration(s), duration_states());
-    ASSERT_EQ(mirror_duration(mirror_duration(s)), s);
+  for (std::uint32_t s = 0; s < pair_states(); ++s) {
+    ASSERT_LT(mirror(s), pair_states());
+    ASSERT_EQ(mirror(mirror(s)), s);
   }
 }
 
 TEST(PairState, IdenticalTestsAreASelfMirroredState) {
-  const auto views = random_views(5, 20);
-  for (const auto& a : views) {
-    const PairStates s = encode(a, a);
-    EXPECT_EQ(mirror_failure(s.failure), s.failure);
-    EXPECT_EQ(mirror_duration(s.duration), s.duration);
-  }
+  for (const auto& a : random_views(5, 20)) EXPECT_EQ(mirror(encode(a, a)), encode(a, a));
 }
 
-TEST(PairState, NewTestsHaveTheirOwnFlags) {
+TEST(PairState, RecencyNewnessAndFlakinessAreSeen) {
   TestView known;
   known.is_new = false;
-  TestView fresh = known;
-  fresh.is_new = true;
-  EXPECT_NE(encode(known, known).failure, encode(fresh, known).failure);
-  EXPECT_NE(encode(fresh, known).failure, encode(known, fresh).failure);
-  EXPECT_NE(encode(fresh, known).duration, encode(known, known).duration);
+  known.rule.runs_since_failure = 1;
+  known.smith = known.smith_p = 0.5;
+  TestView other = known;
+  other.rule.runs_since_failure = 12;
+  EXPECT_NE(category(known), category(other));
+  other = known;
+  other.is_new = true;
+  EXPECT_NE(category(known), category(other));
+  other = known;
+  other.flaky = true;
+  EXPECT_NE(category(known), category(other));
+  other = known;
+  other.rule.runs_since_failure = RuleKey::kNeverFailed;
+  EXPECT_NE(category(known), category(other));
+  EXPECT_LT(category(known), categories());
 }
 
-TEST(PairState, FailureStateOrdersByFailureOdds) {
-  TestView often, rarely;
-  often.is_new = rarely.is_new = false;
-  often.failure_log_odds = 1.0;
-  rarely.failure_log_odds = -2.0;
-  EXPECT_NE(encode(often, rarely).failure, encode(rarely, often).failure);
-  EXPECT_EQ(encode(often, often).failure, encode(rarely, rarely).failure);  // equal odds: one state
-}
-
-TEST(PairState, NewAgainstKnownIsOneBucketWhateverTheOdds) {
-  TestView fresh, a, b;
-  a.is_new = b.is_new = false;
-  a.failure_log_odds = 3.0;
-  b.failure_log_odds = -3.0;
-  EXPECT_EQ(encode(fresh, a).failure, encode(fresh, b).failure);
-}
-
-TEST(PairState, DurationStateSeesWhichIsShorter) {
+TEST(PairState, DurationRatioIsBucketed) {
   TestView fast, slow;
-  fast.is_new = slow.is_new = false;
-  fast.duration = 1.0;
-  slow.duration = 10.0;
-  EXPECT_NE(encode(fast, slow).duration, encode(slow, fast).duration);
-  EXPECT_EQ(encode(fast, fast).duration, encode(slow, slow).duration);
+  fast.eps = slow.eps = 0.01;
+  fast.smith = slow.smith = 1.0;
+  fast.rule.expected_duration = 0.1;
+  slow.rule.expected_duration = 10.0;
+  EXPECT_NE(encode(fast, slow), encode(slow, fast));
+  EXPECT_EQ(encode(fast, fast), encode(slow, slow));
 }
 
 TEST(PairState, ViewOfKnownTestReadsItsHistory) {
   TestHistory h;
   MergedResult r;
-  r.test = std::string(1, 'x');
+  r.test = "x";
   r.runs = 1;
   r.failed = true;
+  r.verdict = Verdict::failed;
   r.duration = 4.0;
   h.observe(r, 0);
-  const TestView v = TestView::of(&h, 0.1, 7.0);
+  const TestView v = TestView::of(&h, 4.0, 0.02, "x");
   EXPECT_FALSE(v.is_new);
-  EXPECT_TRUE(v.last_failed);
+  EXPECT_EQ(v.rule.runs_since_failure, 1u);
   EXPECT_EQ(v.failures_last10, 1u);
-  EXPECT_DOUBLE_EQ(v.duration, 4.0);
-  EXPECT_GT(v.failure_log_odds, std::log(0.1 / 0.9));  // one failure lifts it above the project's rate
+  EXPECT_DOUBLE_EQ(v.rule.expected_duration, 4.0);
+  EXPECT_DOUBLE_EQ(v.smith_p, 1.5 / 2.0);
+  EXPECT_DOUBLE_EQ(v.smith, 0.75 / 4.02);
+  EXPECT_EQ(v.rule.name, "x");
 }
 
 TEST(PairState, ViewOfUnknownTestUsesColdStart) {
-  const TestView v = TestView::of(nullptr, 0.25, 7.0);
+  const TestView v = TestView::of(nullptr, 7.0, 0.1, "y");
   EXPECT_TRUE(v.is_new);
-  EXPECT_DOUBLE_EQ(v.duration, 7.0);
-  EXPECT_FALSE(v.last_failed);
-  EXPECT_NEAR(v.failure_log_odds, std::log(0.25 / 0.75), 1e-12);
+  EXPECT_DOUBLE_EQ(v.rule.expected_duration, 7.0);
+  EXPECT_EQ(v.rule.runs_since_failure, RuleKey::kNeverFailed);
+  EXPECT_DOUBLE_EQ(v.smith_p, 0.5);
 }
 
 }  // namespace

@@ -79,15 +79,28 @@ TEST(Prioritizer, LearnFoldsTheCycleIntoHistories) {
   EXPECT_DOUBLE_EQ(p.expected_duration("unknown"), 1.5);  // cold start: mean of known tests
 }
 
-TEST(Prioritizer, FrequentFailuresRankFirst) {
+// Of the pairs (frequent failer f, rare failer r) in which r is expected to take at least as long as f, the
+// share the order runs f first. The agent optimises time to failure (APFDc), so a rare test far shorter than
+// a frequent one may rightly go first; one at least as long never should.
+double frequent_first_share(const Prioritizer& p, const std::vector<std::string>& t, const std::vector<std::size_t>& order) {
+  std::vector<std::size_t> pos(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) pos[order[k]] = k;
+  std::size_t pairs = 0, right = 0;
+  for (std::size_t f = 0; f < t.size(); f += 10)
+    for (std::size_t r = 0; r < t.size(); ++r)
+      if (r % 10 != 0 && p.expected_duration(t[r]) >= p.expected_duration(t[f])) {
+        ++pairs;
+        right += pos[f] < pos[r];
+      }
+  return pairs == 0 ? 1.0 : static_cast<double>(right) / static_cast<double>(pairs);
+}
+
+TEST(Prioritizer, FrequentFailuresRankAheadOfRareOnesThatTakeAsLong) {
   const Prioritizer p = trained({}, 50, 40, 5);
   const auto t = names(50);
   const auto order = p.rank(t);
   ASSERT_TRUE(is_permutation_of_n(order, 50));
-  // The five frequently failing tests (index multiple of 10) lead the order.
-  std::size_t in_top = 0;
-  for (std::size_t k = 0; k < 8; ++k) in_top += order[k] % 10 == 0;
-  EXPECT_GE(in_top, 4u);
+  EXPECT_GE(frequent_first_share(p, t, order), 0.9);
 }
 
 TEST(Prioritizer, RankingIgnoresTheCurrentCyclesLabels) {
@@ -158,10 +171,8 @@ TEST(Prioritizer, TenThousandTestCycleTrainsAndRanks) {
   }
   const auto order = p.rank(t);
   ASSERT_TRUE(is_permutation_of_n(order, 10000));
-  // The tenth of tests that fail often should crowd the head of the order (random: about 10%).
-  std::size_t frequent_in_head = 0;
-  for (std::size_t k = 0; k < 1000; ++k) frequent_in_head += order[k] % 10 == 0;
-  EXPECT_GT(frequent_in_head, 500u);
+  // The tenth of tests that fail often run ahead of the rare failers that take as long (random: 50%).
+  EXPECT_GE(frequent_first_share(p, t, order), 0.9);
 }
 
 TEST(Prioritizer, PreferenceSumRankingGivesAPermutationAlsoWhenSampled) {
@@ -183,12 +194,16 @@ TEST(Prioritizer, InvalidConfigIsRejected) {
   c.tie_reward = -0.1;
   EXPECT_THROW(Prioritizer{c}, ConfigError);
   c = {};
-  c.min_visits = 0;
+  c.min_failing_cycles = 0;
+  EXPECT_THROW(Prioritizer{c}, ConfigError);
+  c = {};
+  c.recency_horizon = 0;
   EXPECT_THROW(Prioritizer{c}, ConfigError);
 }
 
 TEST(Prioritizer, SeedHyperparametersStillTrainAndRank) {
-  // The seed's defaults (alpha 0.5, gamma 0.9, one joint table, one action updated) remain available.
+  // The seed's hyperparameters (alpha 0.5, gamma 0.9, one joint table, one action updated) are legacy fields
+  // now: still accepted, so stored configs keep working, and the agent still trains and ranks under them.
   AgentConfig c;
   c.alpha = 0.5;
   c.gamma = 0.9;

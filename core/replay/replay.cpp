@@ -1,7 +1,6 @@
 #include "core/replay/replay.h"
 
 #include <chrono>
-#include <cstdlib>
 #include <stdexcept>
 #include <unordered_set>
 #include <vector>
@@ -59,12 +58,6 @@ tcp::CycleScores score_order(std::span<const tcp::RankedOutcome> outcomes, std::
 
 ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const CycleObserver& observer) {
   tcp::AgentConfig config = options.agent;
-  if (const char* e = std::getenv("QX_Z")) config.evidence_z = std::atof(e);
-  if (const char* e = std::getenv("QX_K")) config.min_failing_cycles = static_cast<std::uint32_t>(std::atoi(e));
-  if (const char* e = std::getenv("QX_NEW")) config.new_tests = static_cast<tcp::NewTestPlacement>(std::atoi(e));
-  if (const char* e = std::getenv("QX_H")) config.recency_horizon = static_cast<std::uint32_t>(std::atoi(e));
-  if (const char* e = std::getenv("QX_RC")) config.choose_rule = std::atoi(e) != 0;
-  if (const char* e = std::getenv("QX_P")) config.max_pairs = static_cast<std::uint32_t>(std::atoi(e));
   config.seed = options.seed;
   config.validate();
   tcp::Prioritizer prioritizer(config);

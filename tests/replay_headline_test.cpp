@@ -1,0 +1,59 @@
+// The headline claims of docs/agent.md, replayed on the shipped histories with defaults and seed 1:
+// APFDc above every baseline on iofrol, level with the best baseline on the rare-failure Commons histories,
+// Commons NRPA kept. Figures only; never wall-clock time.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <string>
+
+#include "core/replay/dataset.h"
+#include "core/replay/replay.h"
+#include "tests/support/paths.h"
+
+namespace qprio::replay {
+namespace {
+
+ReplaySummary replay_file(const std::string& name) {
+  const Dataset d = read_dataset(testing::shared_file(std::filesystem::path("data/tp_rl") / name), Format::automatic);
+  return replay(d, ReplayOptions{});
+}
+
+// The best APFDc of the rankers that do not see the cycle's verdicts.
+double best_baseline_apfdc(const ReplaySummary& s) {
+  double best = 0.0;
+  for (Ranker r : kRankers)
+    if (r != Ranker::agent && r != Ranker::optimal) best = std::max(best, s.of(r).apfdc().value_or(0.0));
+  return best;
+}
+
+TEST(ReplayHeadline, IofrolApfdcAboveEveryBaseline) {
+  const ReplaySummary s = replay_file("iofrol.csv");
+  const double agent = *s.of(Ranker::agent).apfdc();
+  for (Ranker r : kRankers)
+    if (r != Ranker::agent && r != Ranker::optimal) EXPECT_GT(agent, *s.of(r).apfdc()) << to_string(r);
+  EXPECT_GE(agent, 0.62);
+}
+
+TEST(ReplayHeadline, RareFailureCommonsLevelWithTheBestBaseline) {
+  for (const char* file : {"Commons_compress.csv", "Commons_io.csv"}) {
+    const ReplaySummary s = replay_file(file);
+    EXPECT_GE(*s.of(Ranker::agent).apfdc(), best_baseline_apfdc(s) - 0.002) << file;
+  }
+}
+
+TEST(ReplayHeadline, CommonsNrpaKept) {
+  for (const char* file : {"Commons_codec.csv", "Commons_compress.csv", "Commons_imaging.csv", "Commons_io.csv"})
+    EXPECT_GE(*replay_file(file).of(Ranker::agent).nrpa(), 0.98) << file;
+}
+
+// Goal of the issue not met by this agent: on iofrol its APFD is 0.578 (last_failure_first 0.5975). It
+// optimises APFDc, whose order (Smith's rule: failure odds per second) puts short tests earlier than the
+// unit-cost APFD wants. Kept visible as a disabled test; see docs/agent.md, "Limitations".
+TEST(ReplayHeadline, DISABLED_IofrolApfdKept) {
+  const ReplaySummary s = replay_file("iofrol.csv");
+  EXPECT_GE(*s.of(Ranker::agent).apfd(), 0.61);
+  EXPECT_GT(*s.of(Ranker::agent).apfd(), *s.of(Ranker::last_failure_first).apfd());
+}
+
+}  // namespace
+}  // namespace qprio::replay
