@@ -21,16 +21,20 @@ ReplaySummary replay_file(const std::string& name) {
 // The best APFDc of the rankers that do not see the cycle's verdicts.
 double best_baseline_apfdc(const ReplaySummary& s) {
   double best = 0.0;
-  for (Ranker r : kRankers)
+  for (Ranker r : kRankers) {
     if (r != Ranker::agent && r != Ranker::optimal) best = std::max(best, s.of(r).apfdc().value_or(0.0));
+  }
   return best;
 }
 
 TEST(ReplayHeadline, IofrolApfdcAboveEveryBaseline) {
   const ReplaySummary s = replay_file("iofrol.csv");
   const double agent = *s.of(Ranker::agent).apfdc();
-  for (Ranker r : kRankers)
-    if (r != Ranker::agent && r != Ranker::optimal) EXPECT_GT(agent, *s.of(r).apfdc()) << to_string(r);
+  for (Ranker r : kRankers) {
+    if (r != Ranker::agent && r != Ranker::optimal) {
+      EXPECT_GT(agent, *s.of(r).apfdc()) << to_string(r);
+    }
+  }
   EXPECT_GE(agent, 0.62);
 }
 

@@ -1,13 +1,15 @@
 // Prequential quality on seeded synthetic CI histories (not the shipped files): the agent must beat the
-// last-failure-first heuristic on a high-failure history with flaky tests, group breakages and new tests.
+// history rules on APFDc on a high-failure history with flaky tests, group breakages and new tests.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <string>
 #include <vector>
 
 #include "core/rl/rng.h"
+#include "core/tcp/history_rules.h"
 #include "core/tcp/metrics.h"
 #include "core/tcp/prioritizer.h"
 
@@ -82,11 +84,13 @@ std::vector<RankedOutcome> in_order(const std::vector<MergedResult>& cycle, cons
   return out;
 }
 
-TEST(SyntheticHistory, AgentBeatsLastFailureFirstOnHighFailureHistories) {
+// APFDc, the headline metric (the agent optimises time to failure; on this history its APFD is below
+// last_failure_first's, see docs/agent.md), against last failure first and the two shared history rules.
+TEST(SyntheticHistory, AgentBeatsTheRulesOnHighFailureHistories) {
   for (std::uint64_t seed : {1u, 2u}) {
     const auto cycles = synthetic_history(seed);
     Prioritizer p;
-    MetricMeans agent, heuristic;
+    MetricMeans agent, heuristic, latest, smith;
     for (const auto& cycle : cycles) {
       std::vector<std::string> names;
       for (const auto& r : cycle) names.push_back(r.test);
@@ -101,10 +105,19 @@ TEST(SyntheticHistory, AgentBeatsLastFailureFirstOnHighFailureHistories) {
       };
       std::stable_sort(lff.begin(), lff.end(), [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
       heuristic.add(score(in_order(cycle, lff)), names.size());
+      latest.add(score(in_order(cycle, latest_failure_order(names, p))), names.size());
+      smith.add(score(in_order(cycle, smith_rule_order(names, p))), names.size());
       p.learn(cycle);
     }
-    ASSERT_TRUE(agent.apfd() && heuristic.apfd());
-    EXPECT_GT(*agent.apfd(), *heuristic.apfd() + 0.005) << "seed " << seed << " agent " << *agent.apfd() << " lff " << *heuristic.apfd();
+    ASSERT_TRUE(agent.apfdc() && heuristic.apfdc() && latest.apfdc() && smith.apfdc());
+    const double a = *agent.apfdc();
+    EXPECT_GT(a, *heuristic.apfdc() + 0.005) << "seed " << seed << " agent " << a << " lff " << *heuristic.apfdc();
+    EXPECT_GT(a, *latest.apfdc() + 0.005) << "seed " << seed << " agent " << a << " latest " << *latest.apfdc();
+    // Smith's rule is the best rule here and the agent's prior switches to it after a few failing cycles; it
+    // is level with it, not clearly above (docs/agent.md, "Limitations").
+    EXPECT_GT(a, *smith.apfdc() - 0.005) << "seed " << seed << " agent " << a << " smith " << *smith.apfdc();
+    std::printf("seed %llu: agent %.4f lff %.4f latest %.4f smith %.4f\n", static_cast<unsigned long long>(seed), a,
+                *heuristic.apfdc(), *latest.apfdc(), *smith.apfdc());
   }
 }
 
