@@ -22,6 +22,7 @@ Model trained_model(AgentConfig config) {
       views[i].rule.name = kNames[i];
       views[i].eps = 0.01;
       views[i].smith = 0.5 / (views[i].rule.expected_duration + 0.01);
+      views[i].finish();
       outcomes[i] = {i % 3 == 0, static_cast<double>(i)};
     }
     train_on_cycle(m, views, outcomes, cycle);

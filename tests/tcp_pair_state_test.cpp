@@ -24,6 +24,7 @@ std::vector<TestView> random_views(std::uint64_t seed, std::size_t n) {
     v.eps = 0.01;
     v.smith_p = rng.uniform();
     v.smith = v.smith_p / (v.rule.expected_duration + v.eps);
+    v.finish();
     views.push_back(v);
   }
   return views;
@@ -72,6 +73,8 @@ TEST(PairState, DurationRatioIsBucketed) {
   fast.smith = slow.smith = 1.0;
   fast.rule.expected_duration = 0.1;
   slow.rule.expected_duration = 10.0;
+  fast.finish();
+  slow.finish();
   EXPECT_NE(encode(fast, slow), encode(slow, fast));
   EXPECT_EQ(encode(fast, fast), encode(slow, slow));
 }

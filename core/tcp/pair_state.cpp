@@ -51,16 +51,24 @@ int signed_bucket(double x, double near, double far, int radius) noexcept {
 
 }  // namespace
 
+void TestView::finish() noexcept {
+  const double e = eps > 0 ? eps : 1e-9;
+  log_duration = std::log(rule.expected_duration + e);
+  log_smith = smith > 0 ? std::log(smith) : -1e300;
+}
+
 TestView TestView::of(const TestHistory* h, double expected_duration, double eps, std::string_view name) noexcept {
   TestView v;
   v.rule = RuleKey::of(h, expected_duration, name);
   v.eps = eps;
   v.smith_p = smith_probability(h);
   v.smith = smith_score(v.smith_p, expected_duration, eps);
-  if (h == nullptr || !h->known()) return v;
-  v.is_new = false;
-  v.failures_last10 = static_cast<std::uint8_t>(h->failures_in_last(10));
-  v.flaky = (h->runs >= 4 && h->flip_rate() >= kFlakyFlipRate) || h->flaky_runs > 0;
+  if (h != nullptr && h->known()) {
+    v.is_new = false;
+    v.failures_last10 = static_cast<std::uint8_t>(h->failures_in_last(10));
+    v.flaky = (h->runs >= 4 && h->flip_rate() >= kFlakyFlipRate) || h->flaky_runs > 0;
+  }
+  v.finish();
   return v;
 }
 
@@ -73,10 +81,8 @@ std::size_t pair_states() noexcept {
 }
 
 std::uint32_t encode(const TestView& a, const TestView& b) noexcept {
-  const double e = a.eps > 0 ? a.eps : 1e-9;
-  const double ratio = std::log((a.rule.expected_duration + e) / (b.rule.expected_duration + e));
-  const int dur = signed_bucket(ratio, kDurNear, kDurFar, kDurRadius);
-  const double sr = std::log(a.smith / b.smith);
+  const int dur = signed_bucket(a.log_duration - b.log_duration, kDurNear, kDurFar, kDurRadius);
+  const double sr = a.log_smith - b.log_smith;
   const int smith = signed_bucket(std::isfinite(sr) ? sr : 0.0, kSmithNear, kSmithNear, kSmithRadius);
   std::uint32_t s = category(a) * kCategories + category(b);
   s = s * kDurBuckets + static_cast<std::uint32_t>(dur + kDurRadius);

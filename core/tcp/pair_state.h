@@ -22,8 +22,13 @@ struct TestView {
   double smith = 0.0;  // Smith's-rule score p / (d + eps)
   double smith_p = 0.5;  // its p
   double eps = 0.0;    // the eps of that score, also the floor of the duration ratio
+  // Logs precomputed once per test, so encoding a pair (once per comparison while ranking) takes none.
+  double log_duration = 0.0;  // log(expected duration + eps)
+  double log_smith = 0.0;     // log(smith)
 
   // `expected_duration` is Prioritizer::expected_duration of the test; `eps` from smith_eps().
+  // Views built by hand (tests) call finish() after setting the fields the logs derive from.
+  void finish() noexcept;
   static TestView of(const TestHistory* history, double expected_duration, double eps, std::string_view name) noexcept;
 };
 

@@ -31,26 +31,36 @@ std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests) c
 LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
   const auto start = std::chrono::steady_clock::now();
   LearnReport report;
-  const double eps = smith_eps(median_duration_);
+  const double eps = smith_eps(median_duration_), cold = cold_duration();
   std::vector<TestView> views;
   std::vector<Outcome> outcomes;
   views.reserve(cycle.size());
   outcomes.reserve(cycle.size());
-  for (const auto& r : cycle) {
+  // One lookup per entry, kept for the history update below (map nodes never move).
+  std::vector<TestHistory*> found(cycle.size(), nullptr);
+  for (std::size_t k = 0; k < cycle.size(); ++k) {
+    const MergedResult& r = cycle[k];
+    if (auto it = histories_.find(r.test); it != histories_.end()) found[k] = &it->second;
     // The same fields TestHistory::observe reads, so training and the histories agree on every verdict.
     if (r.skipped) continue;
     const bool failed = r.failed;
-    views.push_back(TestView::of(history(r.test), expected_duration(r.test), eps, r.test));
+    const TestHistory* h = found[k];
+    views.push_back(TestView::of(h, h != nullptr && h->known() ? h->median_recent_duration() : cold, eps, r.test));
     outcomes.push_back({failed, r.duration});
     report.failures += failed ? 1 : 0;
   }
   report.ranked_tests = views.size();
   report.pairs_trained = train_on_cycle(model_, views, outcomes, cycles_seen_);
 
-  for (const auto& r : cycle) {
-    auto it = histories_.find(r.test);
-    if (it == histories_.end()) it = histories_.emplace(r.test, TestHistory{}).first;
-    TestHistory& h = it->second;
+  for (std::size_t k = 0; k < cycle.size(); ++k) {
+    const MergedResult& r = cycle[k];
+    if (found[k] == nullptr) {
+      // A name twice in one cycle: the second entry finds the node the first created.
+      auto it = histories_.find(r.test);
+      if (it == histories_.end()) it = histories_.emplace(r.test, TestHistory{}).first;
+      found[k] = &it->second;
+    }
+    TestHistory& h = *found[k];
     if (h.known())
       duration_sum_ -= h.median_recent_duration();
     else if (!r.skipped)
