@@ -8,6 +8,7 @@
 #include "core/replay/baselines.h"
 #include "core/util/percentile.h"
 #include "core/rl/rng.h"
+#include "core/tcp/history_rules.h"
 #include "core/tcp/prioritizer.h"
 
 namespace qprio::replay {
@@ -19,6 +20,8 @@ std::string_view to_string(Ranker r) noexcept {
     case Ranker::random: return "random";
     case Ranker::last_failure_first: return "last_failure_first";
     case Ranker::shortest_first: return "shortest_first";
+    case Ranker::latest_failure: return "latest_failure";
+    case Ranker::smith_rule: return "smith_rule";
   }
   return "agent";
 }
@@ -105,6 +108,10 @@ ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const
         score_order(outcomes, last_failure_first_order(names, prioritizer), scratch);
     s[static_cast<std::size_t>(Ranker::shortest_first)] =
         score_order(outcomes, shortest_first_order(names, prioritizer), scratch);
+    s[static_cast<std::size_t>(Ranker::latest_failure)] =
+        score_order(outcomes, tcp::latest_failure_order(names, prioritizer), scratch);
+    s[static_cast<std::size_t>(Ranker::smith_rule)] =
+        score_order(outcomes, tcp::smith_rule_order(names, prioritizer), scratch);
 
     const auto train_start = Clock::now();
     prioritizer.learn(merged);
