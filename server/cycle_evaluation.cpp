@@ -5,6 +5,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/tcp/history_rules.h"
 #include "core/tcp/metrics.h"
 
 namespace qprio::server {
@@ -69,6 +70,8 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const
   evaluation.apfdc = scores.apfdc;
   evaluation.nrpa = scores.nrpa;
   evaluation.first_failure_seconds = scores.first_failure_seconds;
+  evaluation.baseline = store::BaselineEvaluation{std::string(kShadowBaseline),
+                                                  score_order(tcp::latest_failure_order(names, model), result_of)};
   return evaluation;
 }
 

@@ -51,7 +51,12 @@ std::vector<store::TestHistoryRecord> history_records(const tcp::Prioritizer& pr
 }
 
 nlohmann::json hyperparameters_json(const tcp::AgentConfig& c) {
-  return {{"alpha", c.alpha},
+  return {{"min_failing_cycles", c.min_failing_cycles},
+          {"evidence_z", c.evidence_z},
+          {"new_tests", static_cast<int>(c.new_tests)},
+          {"recency_horizon", c.recency_horizon},
+          {"choose_rule", c.choose_rule},
+          {"alpha", c.alpha},
           {"gamma", c.gamma},
           {"epsilon", c.epsilon},
           {"tie_reward", c.tie_reward},
