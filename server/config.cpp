@@ -24,6 +24,8 @@ std::optional<std::pair<std::string, int>> split_listen_address(const std::strin
     if (colon == std::string::npos) return std::nullopt;
     host = address.substr(0, colon);
     port_text = address.substr(colon + 1);
+    // An IPv6 host must be bracketed ("[::1]:8080"): without brackets its own colons are ambiguous.
+    if (host.find(':') != std::string::npos) return std::nullopt;
   }
   if (host.empty() || port_text.empty()) return std::nullopt;
   int port = -1;

@@ -36,7 +36,8 @@ std::optional<std::size_t> find_excess_depth(std::string_view text, std::size_t 
 nlohmann::json parse_json_body(std::string_view body) {
   if (const auto at = find_excess_depth(body, kMaxJsonDepth)) {
     throw ApiError(400, std::string(error_code::invalid_json),
-                   "malformed JSON at byte " + std::to_string(*at) + ": nested deeper than " +
+                   // 1-based, as nlohmann reports syntax errors, so both messages count the same way.
+                   "malformed JSON at byte " + std::to_string(*at + 1) + ": nested deeper than " +
                        std::to_string(kMaxJsonDepth) + " levels");
   }
   try {

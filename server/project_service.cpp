@@ -131,19 +131,28 @@ RankResult ProjectService::rank_with(const ProjectModel& model, const std::vecto
 
 RankResult ProjectService::rank(const std::string& project, const PrioritizeRequest& request) {
   require_project_name(project);
-  const ProjectModelPtr model = model_or_cold(project);
-  RankResult result = rank_with(*model, request.tests, request.cycle, request.time_budget, std::nullopt);
-  if (result.cycle) store_.save_served_order(project, *result.cycle, result.order, result.model_version);
-  return result;
+  if (!request.cycle) return rank_with(*model_or_cold(project), request.tests, std::nullopt, request.time_budget, std::nullopt);
+  return rank_and_serve(project, request.tests, *request.cycle, request.time_budget, std::nullopt);
 }
 
 RankResult ProjectService::rank_recent(const std::string& project, const PrioritizeQuery& query) {
   require_project_name(project);
   if (!store_.project_exists(project)) throw project_not_found(project);
-  const ProjectModelPtr model = model_or_cold(project);
   const std::vector<std::string> tests = store_.recent_tests(project, kRecentCycles);
-  RankResult result = rank_with(*model, tests, query.cycle, query.time_budget, query.limit);
-  if (result.cycle) store_.save_served_order(project, *result.cycle, result.order, result.model_version);
+  if (!query.cycle) return rank_with(*model_or_cold(project), tests, std::nullopt, query.time_budget, query.limit);
+  return rank_and_serve(project, tests, *query.cycle, query.time_budget, query.limit);
+}
+
+RankResult ProjectService::rank_and_serve(const std::string& project, const std::vector<std::string>& tests,
+                                          const std::string& cycle, const std::optional<double>& time_budget,
+                                          std::optional<std::size_t> limit) {
+  // A served order is a write: under the project's write lock, so it is ranked with the committed model
+  // and cannot land after a delete of the project that model belonged to (which would re-create the
+  // project with an order of a deleted model). Orders without a cycle id never wait.
+  auto lock = cache_.lock_for_write(project);
+  const ProjectModelPtr model = lock.current();
+  RankResult result = rank_with(*model, tests, cycle, time_budget, limit);
+  store_.save_served_order(project, cycle, result.order, result.model_version);
   return result;
 }
 

@@ -77,6 +77,8 @@ class ProjectService {
 
  private:
   ProjectModelPtr model_or_cold(std::string_view project);
+  RankResult rank_and_serve(const std::string& project, const std::vector<std::string>& tests, const std::string& cycle,
+                            const std::optional<double>& time_budget, std::optional<std::size_t> limit);
   RankResult rank_with(const ProjectModel& model, const std::vector<std::string>& tests,
                        const std::optional<std::string>& cycle, const std::optional<double>& time_budget,
                        std::optional<std::size_t> limit) const;

@@ -260,8 +260,7 @@ TEST_F(ConfigTest, AMissingValueOrAnUnknownFlagExits2) {
   refused({"stray"}, "stray");
 }
 
-// BUG (left disabled): see SplitListenAddress.DISABLED_AnUnbracketedIpv6AddressIsMalformed.
-TEST_F(ConfigTest, DISABLED_ListenOnAnUnbracketedIpv6AddressIsAFormatError) {
+TEST_F(ConfigTest, ListenOnAnUnbracketedIpv6AddressIsAFormatError) {
   refused({"--listen", "::1"}, "--listen must be HOST:PORT");
 }
 
@@ -304,11 +303,8 @@ TEST(SplitListenAddress, SplitsHostAndPort) {
   EXPECT_EQ(split_listen_address("host:65535"), std::make_pair(std::string("host"), 65535));
 }
 
-// BUG (left disabled): an IPv6 address without brackets is split at its last colon, so "::1" (a port
-// forgotten) becomes host ":" port 1 and "fe80::1" host "fe80:" port 1. `qpriod --listen ::1` then fails
-// with "refusing to listen on : without an API token" instead of the --listen format error, and with a
-// token it tries to bind host ":". A host holding ':' must be bracketed ("[v6]:PORT", as config.h says).
-TEST(SplitListenAddress, DISABLED_AnUnbracketedIpv6AddressIsMalformed) {
+// A host holding ':' must be bracketed ("[v6]:PORT"): unbracketed, "::1" would split into host ":" and port 1.
+TEST(SplitListenAddress, AnUnbracketedIpv6AddressIsMalformed) {
   EXPECT_FALSE(split_listen_address("::1").has_value());
   EXPECT_FALSE(split_listen_address("fe80::1").has_value());
   EXPECT_FALSE(split_listen_address("::1:8080").has_value());

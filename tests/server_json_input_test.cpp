@@ -76,7 +76,8 @@ TEST(ParseJsonBody, TooDeepIsInvalidJsonNamingTheByteAndTheLimit) {
   EXPECT_EQ(e.status(), 400);
   EXPECT_EQ(e.code(), "invalid_json");
   const std::string message = e.what();
-  EXPECT_NE(message.find("at byte " + std::to_string(kMaxJsonDepth)), std::string::npos) << message;
+  // The 33rd '[' sits at 0-based offset 32: byte 33, counted 1-based like the parser's syntax errors.
+  EXPECT_NE(message.find("at byte " + std::to_string(kMaxJsonDepth + 1) + ":"), std::string::npos) << message;
   EXPECT_NE(message.find(std::to_string(kMaxJsonDepth) + " levels"), std::string::npos) << message;
 }
 
@@ -135,13 +136,12 @@ TEST(ParseJsonBody, InvalidUtf8InsideAStringIsInvalidJson) {
   EXPECT_EQ(e.code(), "invalid_json");
 }
 
-// BUG (left disabled): the two invalid_json messages count bytes differently. A syntax error reports
 // nlohmann's e.byte, which is 1-based ("x" -> "at byte 1"; daemon_api_test pins "at byte 37" for a ']'
 // at offset 36), while the depth error reports find_excess_depth's 0-based offset (the 33rd '[' of
 // 33 nested arrays, 1-based byte 33, is reported "at byte 32"). Both read "malformed JSON at byte N",
 // so a client seeking to N lands on different characters depending on the error.
-TEST(ParseJsonBody, DISABLED_DepthAndSyntaxErrorsCountBytesTheSameWay) {
-  EXPECT_EQ(std::string(parse_error_of("x").what()).rfind("malformed JSON at byte 1: ", 0), 0u);  // 1-based today
+TEST(ParseJsonBody, DepthAndSyntaxErrorsCountBytesTheSameWay) {
+  EXPECT_EQ(std::string(parse_error_of("x").what()).rfind("malformed JSON at byte 1: ", 0), 0u);  // 1-based
   const std::string deep = parse_error_of(nested(kMaxJsonDepth + 1)).what();
   EXPECT_EQ(deep.rfind("malformed JSON at byte " + std::to_string(kMaxJsonDepth + 1) + ": ", 0), 0u) << deep;
 }

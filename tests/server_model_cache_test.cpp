@@ -339,14 +339,9 @@ TEST_F(ModelCacheTest, ASecondWriterOfTheSameProjectWaitsForTheFirst) {
   EXPECT_TRUE(second_has_lock.load());
 }
 
-// BUG (left disabled): ProjectService::rank reads the model, then saves the served order without the
-// project's write lock and without checking the model it ranked with is still the committed one. A
-// DELETE that lands in between (here: while rank's load is held, but a cached snapshot read gives the
-// same window) is undone: save_served_order re-creates the deleted project with an order attributed to
-// model version 2 of the deleted model, and the next cycle of the new project is scored "served" with
-// the deleted model's order. Neither order of the two requests gives that outcome: rank-then-delete
-// leaves no project, delete-then-rank records a cold order at model version 0.
-TEST_F(ModelCacheTest, DISABLED_ARankRacingADeleteDoesNotRecreateTheProjectWithTheDeletedModelsOrder) {
+// A served order is a write: a DELETE racing a prioritize-with-cycle must not leave the project re-created
+// with an order of the deleted model (rank-then-delete leaves no project; delete-then-rank a cold order).
+TEST_F(ModelCacheTest, ARankRacingADeleteDoesNotRecreateTheProjectWithTheDeletedModelsOrder) {
   commit_elsewhere("alpha", 2);
   repository.hold_next_load();
   auto ranker = std::async(std::launch::async, [&] {
@@ -355,15 +350,17 @@ TEST_F(ModelCacheTest, DISABLED_ARankRacingADeleteDoesNotRecreateTheProjectWithT
     request.cycle = "c9";
     return service.rank("alpha", request);
   });
-  ASSERT_TRUE(repository.wait_until_held());  // rank has read version 2 of alpha
-  service.delete_project("alpha");
+  ASSERT_TRUE(repository.wait_until_held());  // rank is loading version 2 of alpha
+  // The delete is issued while the rank is in flight; it must either come entirely after the served
+  // order (and remove it with the project) or entirely before the rank read the model.
+  auto deleter = std::async(std::launch::async, [&] { service.delete_project("alpha"); });
   repository.release();
   ASSERT_EQ(ranker.wait_for(kDeadlockBound), std::future_status::ready);
+  ASSERT_EQ(deleter.wait_for(kDeadlockBound), std::future_status::ready);
   EXPECT_EQ(ranker.get().model_version, 2u);
-  const auto served = store.find_served_order("alpha", "c9");
-  if (served) {
-    EXPECT_EQ(served->model_version, 0u) << "the deleted project was re-created with an order of its deleted model";
-  }
+  deleter.get();
+  EXPECT_FALSE(store.project_exists("alpha")) << "the deleted project was re-created by a served order";
+  EXPECT_FALSE(store.find_served_order("alpha", "c9"));
 }
 
 }  // namespace
