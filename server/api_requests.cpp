@@ -32,10 +32,15 @@ std::string require_cycle_id(const json& value, const std::string& field) {
   return id;
 }
 
-double require_seconds(const json& value, const std::string& field) {
+double require_seconds(const json& value, const std::string& field, double max) {
   if (!value.is_number()) reject(field + " must be a number of seconds");
   const double seconds = value.get<double>();
   if (!std::isfinite(seconds) || seconds < 0) reject(field + " must be finite and >= 0");
+  if (seconds > max) {
+    char bound[32];
+    std::snprintf(bound, sizeof bound, "%g", max);
+    reject(field + " must be at most " + bound + " seconds");
+  }
   return seconds;
 }
 
@@ -64,7 +69,7 @@ tcp::TestResult parse_result(const json& item, std::size_t index) {
 
   const auto duration = item.find("duration");
   if (duration == item.end()) reject(at + ".duration is required");
-  result.duration = require_seconds(*duration, at + ".duration");
+  result.duration = require_seconds(*duration, at + ".duration", kMaxDurationSeconds);
 
   if (const auto flaky = item.find("flaky"); flaky != item.end() && !flaky->is_null()) {
     if (!flaky->is_boolean()) reject(at + ".flaky must be a boolean");
@@ -108,11 +113,15 @@ std::size_t parse_count(const std::string& text, const char* field, std::size_t 
   return value;
 }
 
-double parse_seconds_text(const std::string& text, const char* field) {
-  char* end = nullptr;
-  const double value = text.empty() ? 0.0 : std::strtod(text.c_str(), &end);
-  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(value) || value < 0) {
-    reject(std::string(field) + " must be a finite number of seconds >= 0, got '" + text + "'");
+// A plain decimal number (from_chars: no blanks, no hex, no sign games), the same bound as in bodies.
+double parse_seconds_text(const std::string& text, const char* field, double max) {
+  double value = 0.0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value, std::chars_format::general);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value) || value < 0 ||
+      value > max) {
+    char bound[32];
+    std::snprintf(bound, sizeof bound, "%g", max);
+    reject(std::string(field) + " must be a finite number of seconds in 0.." + bound + ", got '" + text + "'");
   }
   return value;
 }
@@ -213,7 +222,7 @@ PrioritizeRequest parse_prioritize_request(const json& body) {
     request.cycle = require_cycle_id(*cycle, "cycle");
   }
   if (const auto budget = body.find("time_budget"); budget != body.end() && !budget->is_null()) {
-    request.time_budget = require_seconds(*budget, "time_budget");
+    request.time_budget = require_seconds(*budget, "time_budget", kMaxTimeBudgetSeconds);
   }
   return request;
 }
@@ -221,7 +230,7 @@ PrioritizeRequest parse_prioritize_request(const json& body) {
 PrioritizeQuery parse_prioritize_query(const httplib::Params& params) {
   PrioritizeQuery query;
   if (auto cycle = param(params, "cycle")) query.cycle = require_cycle_id(json(*cycle), "cycle");
-  if (auto budget = param(params, "time_budget")) query.time_budget = parse_seconds_text(*budget, "time_budget");
+  if (auto budget = param(params, "time_budget")) query.time_budget = parse_seconds_text(*budget, "time_budget", kMaxTimeBudgetSeconds);
   if (auto limit = param(params, "limit")) query.limit = parse_count(*limit, "limit", 1, kMaxPrioritizeTests);
   if (auto format = param(params, "format")) {
     if (*format == "json") {

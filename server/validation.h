@@ -12,6 +12,12 @@ inline constexpr std::size_t kMaxResultsPerCycle = 1'000'000;
 inline constexpr std::size_t kMaxCycleIdBytes = 256;
 inline constexpr std::size_t kMaxFeatureNameBytes = 256;
 inline constexpr std::size_t kMaxFeaturesPerResult = 256;
+// Longest accepted duration of one result (about 116 days). With at most kMaxResultsPerCycle results a
+// cycle's time sums to at most 1e13 s, so every sum, APFDc, NRPA and mean the daemon computes is finite
+// for every accepted input (1e308 s, a finite double, used to overflow the sum to infinity).
+inline constexpr double kMaxDurationSeconds = 1e7;
+// Largest accepted time budget: more than any cycle can hold (kMaxResultsPerCycle x kMaxDurationSeconds).
+inline constexpr double kMaxTimeBudgetSeconds = 1e13;
 
 // ^[A-Za-z0-9][A-Za-z0-9._-]{0,127}$
 bool valid_project_name(std::string_view name) noexcept;

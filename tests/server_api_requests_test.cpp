@@ -313,11 +313,27 @@ TEST(ParsePrioritizeQuery, ReadsEveryParameter) {
 }
 
 TEST(ParsePrioritizeQuery, BadTimeBudgetIsRefusedNamingTheValue) {
-  for (const char* bad : {"", "abc", "-1", "1s", "1 ", "inf", "nan", "1e999"}) {
+  for (const char* bad : {"", "abc", "-1", "1s", "1 ", " 1", "0x10", "inf", "nan", "1e999", "2e13"}) {
     SCOPED_TRACE(bad);
     expect_refusal([&] { parse_prioritize_query({{"time_budget", bad}}); },
-                   std::string("time_budget must be a finite number of seconds >= 0, got '") + bad + "'");
+                   std::string("time_budget must be a finite number of seconds in 0..1e+13, got '") + bad + "'");
   }
+  EXPECT_DOUBLE_EQ(*parse_prioritize_query({{"time_budget", "1e13"}}).time_budget, 1e13);
+}
+
+TEST(ParseCycleRequest, AHugeFiniteDurationIsRefusedNamingTheBound) {
+  // 1e308 is a finite double, but two of them overflow a cycle's time sum to infinity.
+  expect_refusal([] {
+    parse_cycle_request(json::parse(
+        R"({"cycle":"1","results":[{"test":"a","verdict":"failed","duration":1e308},{"test":"b","verdict":"passed","duration":1e308}]})"));
+  }, "results[0].duration must be at most 1e+07 seconds");
+  const auto r = parse_cycle_request(json::parse(R"({"cycle":"1","results":[{"test":"a","verdict":"failed","duration":1e7}]})"));
+  EXPECT_DOUBLE_EQ(r.results[0].duration, 1e7);
+}
+
+TEST(ParsePrioritizeRequest, ATimeBudgetAboveAnyCycleIsRefused) {
+  expect_refusal([] { parse_prioritize_request(json::parse(R"({"tests":[],"time_budget":1e300})")); },
+                 "time_budget must be at most 1e+13 seconds");
 }
 
 TEST(ParsePrioritizeQuery, BadLimitIsRefusedNamingTheRange) {

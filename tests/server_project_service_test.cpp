@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -9,6 +10,7 @@
 #include "server/project_service.h"
 #include "server/store/store.h"
 #include "server/store/store_error.h"
+#include "server/validation.h"
 #include "tests/support/server_fixture.h"
 
 namespace qprio::server {
@@ -479,6 +481,32 @@ TEST_F(ProjectServiceTest, ARestartedServiceRanksLikeTheOneThatTrained) {
   const auto after = restarted.rank("alpha", request);
   EXPECT_EQ(after.model_version, before.model_version);
   EXPECT_EQ(after.order, before.order);
+}
+
+TEST_F(ProjectServiceTest, TheLongestAcceptedDurationsKeepEveryFigureFinite) {
+  // 10,000 tests of the longest accepted duration each: the sums reach 1e11 s, far from overflow.
+  std::vector<tcp::TestResult> results;
+  for (int i = 0; i < 10000; ++i) {
+    results.push_back(result(std::string("t").append(std::to_string(i)), i % 7 == 0 ? Verdict::failed : Verdict::passed, kMaxDurationSeconds));
+  }
+  for (int c = 1; c <= 2; ++c) {
+    const IngestResult r = service.ingest_cycle("huge", cycle_request(std::to_string(c), results));
+    ASSERT_TRUE(r.created);
+    ASSERT_TRUE(r.cycle.evaluation);
+    const store::Evaluation& e = *r.cycle.evaluation;
+    for (const auto& v : {e.apfd, e.apfdc, e.nrpa, e.first_failure_seconds}) {
+      ASSERT_TRUE(v.has_value());
+      EXPECT_TRUE(std::isfinite(*v));
+    }
+    ASSERT_TRUE(e.baseline);
+    EXPECT_TRUE(std::isfinite(*e.baseline->scores.apfdc));
+  }
+  const auto summary = service.summary("huge");
+  EXPECT_TRUE(std::isfinite(*summary.evaluation.mean_apfdc));
+  PrioritizeRequest request;
+  request.tests = {"t0", "t1", "t7"};
+  request.time_budget = kMaxTimeBudgetSeconds;
+  EXPECT_EQ(service.rank("huge", request).selected, 3u);
 }
 
 }  // namespace
