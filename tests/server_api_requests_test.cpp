@@ -10,6 +10,7 @@
 #include <string>
 
 #include "server/api_error.h"
+#include "tests/support/server_fixture.h"
 #include "server/api_requests.h"
 
 namespace qprio::server {
@@ -18,16 +19,7 @@ namespace {
 using nlohmann::json;
 using tcp::Verdict;
 
-template <typename Fn>
-ApiError api_error_of(Fn&& fn) {
-  try {
-    fn();
-  } catch (const ApiError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "expected an ApiError";
-  return ApiError(0, "", "");
-}
+using qprio::testing::api_error_of;
 
 // Expects a 400 whose message contains `needle` (the field it names).
 template <typename Fn>

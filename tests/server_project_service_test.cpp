@@ -23,17 +23,7 @@ using qprio::testing::ServerStack;
 using qprio::testing::uniform_cycle;
 using tcp::Verdict;
 
-// Runs `fn`, expects an ApiError and returns it (a default 0/"" one when nothing was thrown).
-template <typename Fn>
-ApiError api_error_of(Fn&& fn) {
-  try {
-    fn();
-  } catch (const ApiError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "expected an ApiError";
-  return ApiError(0, "", "");
-}
+using qprio::testing::api_error_of;
 
 class ProjectServiceTest : public ::testing::Test {
  protected:

@@ -8,6 +8,9 @@
 #include <utility>
 #include <vector>
 
+#include <gtest/gtest.h>
+
+#include "server/api_error.h"
 #include "server/api_requests.h"
 #include "server/model_cache.h"
 #include "server/model_repository.h"
@@ -70,6 +73,19 @@ inline std::string cycle_name(std::size_t i) {
   std::string name = "c";
   name.append(std::to_string(i));
   return name;
+}
+
+// Runs `fn`, expects an ApiError and returns it (a default 0/"" one, with a test failure, when nothing
+// was thrown).
+template <typename Fn>
+server::ApiError api_error_of(Fn&& fn) {
+  try {
+    fn();
+  } catch (const server::ApiError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "expected an ApiError";
+  return server::ApiError(0, "", "");
 }
 
 }  // namespace qprio::testing
