@@ -58,6 +58,9 @@ HttpApp::HttpApp(const Config& config, ApiRoutes& routes, Metrics& metrics)
       [this](const httplib::Request& req, httplib::Response& res) { return before_body(req, res); });
   server_.set_expect_100_continue_handler([this](const httplib::Request& req, httplib::Response& res) {
     // The client waits for our go-ahead before sending the body: refuse early what would be refused.
+    // httplib runs the pre-routing hook again afterwards, so such a request is matched twice; that is
+    // deliberate: a "checked already" mark that outlived a dropped connection could let the next
+    // request on this worker skip authentication.
     if (before_body(req, res) == httplib::Server::HandlerResponse::Handled) return res.status;
     return 100;
   });
