@@ -94,6 +94,7 @@ std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<
   // The cycle's gain per state, folded into the evidence once at the end: one cycle is one observation.
   std::vector<double> gain(m.q.states(), 0.0);
   std::vector<std::uint32_t> touched;
+  touched.reserve(std::min<std::size_t>(m.q.states(), 2 * std::size_t{m.config.max_pairs}));  // no growth in the pair loop
   std::vector<std::uint8_t> mark(m.q.states(), 0);
   std::size_t trained = 0;
   auto learn_pair = [&](std::uint32_t i, std::uint32_t j, double weight) {
@@ -101,7 +102,8 @@ std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<
     const Outcome& a = outcomes[i];
     const Outcome& b = outcomes[j];
     const double scale = weight / (total * static_cast<double>(f));
-    // Action 1 puts i first and delays j's detection by d_i; action 0 delays i's by d_j.
+    // Action 1 puts i first and delays j's detection by d_i; action 0 delays i's by d_j. Their difference
+    // is weight * apfdc_gain(a, b, total, f).
     const double r1 = -(b.failed ? a.duration : 0.0) * scale, r0 = -(a.failed ? b.duration : 0.0) * scale;
     m.q.at(s, 1) += r1;
     m.q.at(s, 0) += r0;
