@@ -65,7 +65,16 @@ TEST(Model, ACycleWithoutFailuresTrainsNothing) {
   std::vector<TestView> views(3);
   std::vector<Outcome> outcomes = {{false, 1.0}, {false, 2.0}, {false, 0.0}};
   EXPECT_EQ(train_on_cycle(m, views, outcomes, 0), 0u);
-  EXPECT_EQ(m, Model::fresh({}));
+  const Model fresh = Model::fresh({});
+  EXPECT_EQ(m.q, fresh.q);
+  EXPECT_EQ(m.cycles, fresh.cycles);
+  EXPECT_EQ(m.failing_cycles, 0u);
+  EXPECT_EQ(m.rule_cycles, 0u);
+  // It still counts toward the project's failure rates (three first runs, no failure).
+  EXPECT_EQ(m.runs_seen, 3u);
+  EXPECT_EQ(m.first_runs_seen, 3u);
+  EXPECT_EQ(m.failures_seen, 0u);
+  EXPECT_DOUBLE_EQ(m.failure_prior().known, 0.5 / 4.0);
 }
 
 TEST(Model, ApfdcGainIsTheExchangeArgument) {

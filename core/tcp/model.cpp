@@ -82,6 +82,11 @@ Model Model::fresh(const AgentConfig& config) {
   return m;
 }
 
+FailurePrior Model::failure_prior() const noexcept {
+  return {(static_cast<double>(failures_seen) + 0.5) / (static_cast<double>(runs_seen) + 1.0),
+          (static_cast<double>(first_failures_seen) + 0.5) / (static_cast<double>(first_runs_seen) + 1.0)};
+}
+
 std::vector<std::uint8_t> Model::to_bytes() const {
   ByteWriter body;
   write_config(body, config);
@@ -95,6 +100,10 @@ std::vector<std::uint8_t> Model::to_bytes() const {
   body.u64(rule_cycles);
   body.f64(rule_diff_sum);
   body.f64(rule_diff_sq);
+  body.u64(runs_seen);
+  body.u64(failures_seen);
+  body.u64(first_runs_seen);
+  body.u64(first_failures_seen);
   body.u64(q.states());
   // Sparse: only states some failing cycle reached (a few hundred of thousands), so the daemon's blob stays small.
   std::uint64_t used = 0;
@@ -147,6 +156,12 @@ Model Model::from_bytes(std::span<const std::uint8_t> bytes) {
   m.rule_cycles = r.u64();
   m.rule_diff_sum = r.f64();
   m.rule_diff_sq = r.f64();
+  m.runs_seen = r.u64();
+  m.failures_seen = r.u64();
+  m.first_runs_seen = r.u64();
+  m.first_failures_seen = r.u64();
+  if (m.failures_seen > m.runs_seen || m.first_failures_seen > m.first_runs_seen || m.first_runs_seen > m.runs_seen)
+    r.fail(DecodeError::Kind::corrupt, "inconsistent failure counts");
   if (!std::isfinite(m.rule_diff_sum) || !std::isfinite(m.rule_diff_sq) || m.rule_diff_sq < 0 ||
       m.rule_cycles > m.failing_cycles)
     r.fail(DecodeError::Kind::corrupt, "inconsistent rule evidence");

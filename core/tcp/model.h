@@ -10,6 +10,7 @@
 #include "core/rl/q_table.h"
 #include "core/tcp/agent_config.h"
 #include "core/tcp/byte_codec.h"
+#include "core/tcp/pair_state.h"
 
 namespace qprio::tcp {
 
@@ -26,16 +27,23 @@ struct Model {
   rl::QTable q;
   std::vector<std::uint32_t> cycles;  // per state: distinct failing cycles that reached it
   std::vector<double> cycle_sq;       // per state: sum over those cycles of (that cycle's gain in s)^2
-  // Which rule the prior follows, learned over whole cycles: per failing cycle, the APFDc of Smith's rule's
-  // order minus that of the latest_failure prior's order, summed (and squared-summed, for diagnosis).
+  // Which rule the prior follows, learned over whole cycles: per failing cycle, the APFDc of the calibrated
+  // Smith order (pair_state.h) minus that of the latest_failure prior's order, summed (and squared-summed,
+  // for diagnosis).
   std::uint64_t rule_cycles = 0;
   double rule_diff_sum = 0.0;
   double rule_diff_sq = 0.0;
+  // Runs and failures seen (every learned cycle), in all and on first runs: the calibration's FailurePrior.
+  std::uint64_t runs_seen = 0;
+  std::uint64_t failures_seen = 0;
+  std::uint64_t first_runs_seen = 0;
+  std::uint64_t first_failures_seen = 0;
   std::uint64_t pairs_trained = 0;
   std::uint64_t failing_cycles = 0;   // cycles learned that had at least one failure
 
   // A fresh, untrained model sized to the current encoding. Validates the config.
   static Model fresh(const AgentConfig& config);
+  FailurePrior failure_prior() const noexcept;
 
   std::vector<std::uint8_t> to_bytes() const;
   // Throws DecodeError (truncated, bad magic, unknown version, checksum or shape mismatch).

@@ -57,12 +57,16 @@ void TestView::finish() noexcept {
   log_smith = smith > 0 ? std::log(smith) : -1e300;
 }
 
-TestView TestView::of(const TestHistory* h, double expected_duration, double eps, std::string_view name) noexcept {
+TestView TestView::of(const TestHistory* h, double expected_duration, double eps, std::string_view name,
+                      const FailurePrior& prior) noexcept {
   TestView v;
   v.rule = RuleKey::of(h, expected_duration, name);
   v.eps = eps;
   v.smith_p = smith_probability(h);
   v.smith = smith_score(v.smith_p, expected_duration, eps);
+  const bool known = h != nullptr && h->known();
+  const double p = known ? (h->decayed_failures + prior.known) / (h->decayed_runs + 1.0) : prior.first_run;
+  v.calibrated = smith_score(p, expected_duration, eps);
   if (h != nullptr && h->known()) {
     v.is_new = false;
     v.failures_last10 = static_cast<std::uint8_t>(h->failures_in_last(10));

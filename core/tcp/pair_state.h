@@ -12,6 +12,13 @@
 
 namespace qprio::tcp {
 
+// The project's own failure rates, which a test's calibrated failure probability is smoothed toward:
+// of all runs, and of first runs (a new test's). Laplace-smoothed counts from Model (failure_counts).
+struct FailurePrior {
+  double known = 0.5;
+  double first_run = 0.5;
+};
+
 // What the encoding and the prior need of one test, before the cycle runs (never the cycle's own verdict
 // or duration).
 struct TestView {
@@ -21,6 +28,10 @@ struct TestView {
   RuleKey rule;       // runs since the last failure, expected duration, name: the latest_failure key
   double smith = 0.0;  // Smith's-rule score p / (d + eps)
   double smith_p = 0.5;  // its p
+  // Calibrated Smith score: p = (decayed failures + project rate) / (decayed runs + 1), the project's
+  // first-run failure rate for a new test, over (d + eps). The fixed 0.5 of smith_rule keeps a test that
+  // never failed at p >= 0.083 forever (decayed runs cap at 5); the project's rate is the better default.
+  double calibrated = 0.0;
   double eps = 0.0;    // the eps of that score, also the floor of the duration ratio
   // Logs precomputed once per test, so encoding a pair (once per comparison while ranking) takes none.
   double log_duration = 0.0;  // log(expected duration + eps)
@@ -29,7 +40,8 @@ struct TestView {
   // `expected_duration` is Prioritizer::expected_duration of the test; `eps` from smith_eps().
   // Views built by hand (tests) call finish() after setting the fields the logs derive from.
   void finish() noexcept;
-  static TestView of(const TestHistory* history, double expected_duration, double eps, std::string_view name) noexcept;
+  static TestView of(const TestHistory* history, double expected_duration, double eps, std::string_view name,
+                     const FailurePrior& prior = {}) noexcept;
 };
 
 // Bumped whenever the state definition changes: a model trained on another encoding cannot be reused.

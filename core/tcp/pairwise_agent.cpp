@@ -57,6 +57,11 @@ bool smith_before(const TestView& a, const TestView& b) noexcept {
   return a.rule.name < b.rule.name;
 }
 
+bool calibrated_before(const TestView& a, const TestView& b) noexcept {
+  if (a.calibrated != b.calibrated) return a.calibrated > b.calibrated;
+  return a.rule.name < b.rule.name;
+}
+
 bool smith_first(const Model& m) noexcept {
   // Greedy over the two rules once there is a little evidence: a rule that has found failures sooner over
   // every failing cycle so far is the better prior, and the per-cycle differences are too skewed (a few
@@ -66,12 +71,34 @@ bool smith_first(const Model& m) noexcept {
 
 bool agent_before(const Model& m, const TestView& a, const TestView& b) noexcept {
   if (auto p = preference(m, a, b)) return *p > 0;
-  if (smith_first(m)) return smith_before(a, b);
+  if (smith_first(m)) return calibrated_before(a, b);
   return prior_before(m.config, a, b);
 }
 
+namespace {
+std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<const Outcome> outcomes,
+                        std::uint64_t cycle_index);
+}  // namespace
+
 std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<const Outcome> outcomes,
                            std::uint64_t cycle_index) {
+  const std::size_t trained = train_pairs(m, views, outcomes, cycle_index);
+  // Every cycle, failing or not, says how often this project's tests fail, and how often on a first run;
+  // counted after the cycle's own training, so that only used earlier cycles.
+  for (std::size_t i = 0; i < outcomes.size(); ++i) {
+    ++m.runs_seen;
+    m.failures_seen += outcomes[i].failed ? 1 : 0;
+    if (views[i].is_new) {
+      ++m.first_runs_seen;
+      m.first_failures_seen += outcomes[i].failed ? 1 : 0;
+    }
+  }
+  return trained;
+}
+
+namespace {
+std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<const Outcome> outcomes,
+                        std::uint64_t cycle_index) {
   const std::size_t n = outcomes.size();
   std::vector<std::uint32_t> failing;
   double total = 0.0;
@@ -154,7 +181,7 @@ std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<
       for (std::size_t k = 0; k < n; ++k) ranked[k] = {outcomes[order[k]].failed, outcomes[order[k]].duration};
       return apfdc(ranked).value_or(0.0);
     };
-    const double d = apfdc_of(smith_before) -
+    const double d = apfdc_of(calibrated_before) -
                      apfdc_of([&](const TestView& x, const TestView& y) { return prior_before(m.config, x, y); });
     ++m.rule_cycles;
     m.rule_diff_sum += d;
@@ -164,6 +191,7 @@ std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<
   m.pairs_trained += trained;
   return trained;
 }
+}  // namespace
 
 std::vector<std::size_t> rank_views(const Model& m, std::span<const TestView> views) {
   const std::size_t n = views.size();

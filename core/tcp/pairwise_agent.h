@@ -39,12 +39,16 @@ bool prior_before(const AgentConfig& config, const TestView& a, const TestView& 
 // Smith's rule as a strict weak order: higher p / (d + eps) first, ties by name.
 bool smith_before(const TestView& a, const TestView& b) noexcept;
 
-// Whether the prior follows Smith's rule instead of latest_failure: once min_failing_cycles failing cycles
-// were learned, the rule whose order had the higher summed APFDc over them (latest_failure on a tie).
+// The calibrated Smith's rule (TestView::calibrated) as a strict weak order, ties by name.
+bool calibrated_before(const TestView& a, const TestView& b) noexcept;
+
+// Whether the prior follows the calibrated Smith's rule instead of latest_failure: once min_failing_cycles
+// failing cycles were learned, the rule whose order had the higher summed APFDc over them (latest_failure
+// on a tie).
 bool smith_first(const Model& model) noexcept;
 
 // The greedy agent as comparator: the learned preference where it has evidence, else the prior (the
-// better-scoring of latest_failure and Smith's rule, see smith_first).
+// better-scoring of latest_failure and the calibrated Smith's rule, see smith_first).
 bool agent_before(const Model& model, const TestView& a, const TestView& b) noexcept;
 
 // Learns one finished cycle: every pair with a failure while they fit in max_pairs, else a seeded,

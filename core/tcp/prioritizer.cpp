@@ -20,10 +20,11 @@ std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests) c
   std::vector<TestView> views;
   views.reserve(tests.size());
   const double cold = cold_duration();
+  const FailurePrior prior = model_.failure_prior();
   for (const auto& name : tests) {
     const TestHistory* h = history(name);
     const double d = h != nullptr && h->known() ? h->median_recent_duration() : cold;  // = expected_duration
-    views.push_back(TestView::of(h, d, eps, name));
+    views.push_back(TestView::of(h, d, eps, name, prior));
   }
   return rank_views(model_, views);
 }
@@ -32,6 +33,7 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
   const auto start = std::chrono::steady_clock::now();
   LearnReport report;
   const double eps = smith_eps(median_duration_), cold = cold_duration();
+  const FailurePrior prior = model_.failure_prior();
   std::vector<TestView> views;
   std::vector<Outcome> outcomes;
   views.reserve(cycle.size());
@@ -45,7 +47,8 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
     if (r.skipped) continue;
     const bool failed = r.failed;
     const TestHistory* h = found[k];
-    views.push_back(TestView::of(h, h != nullptr && h->known() ? h->median_recent_duration() : cold, eps, r.test));
+    views.push_back(
+        TestView::of(h, h != nullptr && h->known() ? h->median_recent_duration() : cold, eps, r.test, prior));
     outcomes.push_back({failed, r.duration});
     report.failures += failed ? 1 : 0;
   }
