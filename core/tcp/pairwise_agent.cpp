@@ -172,17 +172,33 @@ std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<con
     m.cycle_sq[s] += gain[s] * gain[s];
   }
   // The two rules' orders of this cycle, scored on its verdicts: one paired observation of which is better.
+  // Sorted on flat keys (not through the views) so a 10,000-test cycle stays cheap; ties fall back to the
+  // rules' own comparators, which end in the name.
   {
-    std::vector<std::size_t> order(n);
+    struct Keyed {
+      double primary;
+      double secondary;
+      std::uint32_t index;
+    };
+    std::vector<Keyed> keyed(n);
     std::vector<RankedOutcome> ranked(n);
-    auto apfdc_of = [&](auto&& before) {
-      std::iota(order.begin(), order.end(), std::size_t{0});
-      std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return before(views[x], views[y]); });
-      for (std::size_t k = 0; k < n; ++k) ranked[k] = {outcomes[order[k]].failed, outcomes[order[k]].duration};
+    auto apfdc_of = [&](auto&& key, auto&& before) {
+      for (std::uint32_t i = 0; i < n; ++i) {
+        const auto [p, q] = key(views[i]);
+        keyed[i] = {p, q, i};
+      }
+      std::sort(keyed.begin(), keyed.end(), [&](const Keyed& x, const Keyed& y) {
+        if (x.primary != y.primary) return x.primary < y.primary;
+        if (x.secondary != y.secondary) return x.secondary < y.secondary;
+        return before(views[x.index], views[y.index]);
+      });
+      for (std::size_t k = 0; k < n; ++k) ranked[k] = {outcomes[keyed[k].index].failed, outcomes[keyed[k].index].duration};
       return apfdc(ranked).value_or(0.0);
     };
-    const double d = apfdc_of(calibrated_before) -
-                     apfdc_of([&](const TestView& x, const TestView& y) { return prior_before(m.config, x, y); });
+    const double d =
+        apfdc_of([](const TestView& v) { return std::pair{-v.calibrated, 0.0}; }, calibrated_before) -
+        apfdc_of([&](const TestView& v) { return std::pair{static_cast<double>(prior_rank(m.config, v)), v.rule.expected_duration}; },
+                 [&](const TestView& x, const TestView& y) { return prior_before(m.config, x, y); });
     ++m.rule_cycles;
     m.rule_diff_sum += d;
     m.rule_diff_sq += d * d;
