@@ -50,7 +50,7 @@ TEST(ReplayHeadline, CommonsNrpaKept) {
     EXPECT_GE(*replay_file(file).of(Ranker::agent).nrpa(), 0.98) << file;
 }
 
-// Goal of the issue not met by this agent: on iofrol its APFD is 0.578 (last_failure_first 0.5975). It
+// Goal of the issue not met by this agent: on iofrol its APFD is 0.581 (last_failure_first 0.5975). It
 // optimises APFDc, whose order (Smith's rule: failure odds per second) puts short tests earlier than the
 // unit-cost APFD wants. Kept visible as a disabled test; see docs/agent.md, "Limitations".
 TEST(ReplayHeadline, DISABLED_IofrolApfdKept) {
