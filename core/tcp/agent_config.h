@@ -38,7 +38,8 @@ struct AgentConfig {
   // = the APFDc change of the cycle (the delay one test's duration puts on the other's detection), learned
   // from every pair with a failure of every failing cycle, both actions at once (both rewards are known once
   // the verdicts are), gamma 0 (a pair is a one-step episode). Its greedy comparator departs from the prior
-  // (latest_failure) only where a state has evidence from enough distinct failing cycles.
+  // (latest_failure, or the calibrated Smith's rule once it has scored better) only where a state has
+  // evidence from enough distinct failing cycles.
   std::uint32_t min_failing_cycles = 3;  // distinct failing cycles a state needs before it may override
   double evidence_z = 2.0;  // and its summed APFDc gain must be this many cycle-level standard errors from 0
   NewTestPlacement new_tests = NewTestPlacement::after_last_failed;
@@ -46,8 +47,8 @@ struct AgentConfig {
   // recent-failure count. An old failure says little about the next run, and ranking it ahead of every
   // never-failed test breaks the short-first order the rare-failure histories depend on.
   std::uint32_t recency_horizon = 10;
-  // Learn, over whole failing cycles, whether Smith's rule orders this project better than latest_failure,
-  // and follow the better one as the prior (Model::rule_diff_sum). Off: latest_failure always.
+  // Learn, over whole failing cycles, whether Smith's rule calibrated to this project orders it better than
+  // latest_failure, and follow the better one as the prior (Model::rule_diff_sum). Off: latest_failure always.
   bool choose_rule = true;
   RankingRule ranking = RankingRule::comparator_sort;
   std::uint32_t max_pairs = 20000;  // pairs with a failure per cycle: all while they fit, a weighted sample beyond

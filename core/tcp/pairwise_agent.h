@@ -52,8 +52,10 @@ bool smith_first(const Model& model) noexcept;
 bool agent_before(const Model& model, const TestView& a, const TestView& b) noexcept;
 
 // Learns one finished cycle: every pair with a failure while they fit in max_pairs, else a seeded,
-// importance-weighted sample (so the summed gains stay unbiased). A cycle without failures carries no APFDc
-// information and trains nothing. `cycle_index` seeds the sampling. Returns the pairs trained.
+// importance-weighted sample (so the summed gains stay unbiased), then scores both prior rules on it. A
+// cycle without failures carries no APFDc information and trains no pair; every cycle still counts toward
+// the project's failure rates (Model::failure_prior). `cycle_index` seeds the sampling. Returns the pairs
+// trained.
 std::size_t train_on_cycle(Model& model, std::span<const TestView> views, std::span<const Outcome> outcomes,
                            std::uint64_t cycle_index);
 
