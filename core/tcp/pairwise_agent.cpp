@@ -57,6 +57,11 @@ bool smith_before(const TestView& a, const TestView& b) noexcept {
   return a.rule.name < b.rule.name;
 }
 
+bool calibrated_before(const TestView& a, const TestView& b) noexcept {
+  if (a.calibrated != b.calibrated) return a.calibrated > b.calibrated;
+  return a.rule.name < b.rule.name;
+}
+
 bool smith_first(const Model& m) noexcept {
   // Greedy over the two rules once there is a little evidence: a rule that has found failures sooner over
   // every failing cycle so far is the better prior, and the per-cycle differences are too skewed (a few
@@ -66,12 +71,34 @@ bool smith_first(const Model& m) noexcept {
 
 bool agent_before(const Model& m, const TestView& a, const TestView& b) noexcept {
   if (auto p = preference(m, a, b)) return *p > 0;
-  if (smith_first(m)) return smith_before(a, b);
+  if (smith_first(m)) return calibrated_before(a, b);
   return prior_before(m.config, a, b);
 }
 
+namespace {
+std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<const Outcome> outcomes,
+                        std::uint64_t cycle_index);
+}  // namespace
+
 std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<const Outcome> outcomes,
                            std::uint64_t cycle_index) {
+  const std::size_t trained = train_pairs(m, views, outcomes, cycle_index);
+  // Every cycle, failing or not, says how often this project's tests fail, and how often on a first run;
+  // counted after the cycle's own training, so that only used earlier cycles.
+  for (std::size_t i = 0; i < outcomes.size(); ++i) {
+    ++m.runs_seen;
+    m.failures_seen += outcomes[i].failed ? 1 : 0;
+    if (views[i].is_new) {
+      ++m.first_runs_seen;
+      m.first_failures_seen += outcomes[i].failed ? 1 : 0;
+    }
+  }
+  return trained;
+}
+
+namespace {
+std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<const Outcome> outcomes,
+                        std::uint64_t cycle_index) {
   const std::size_t n = outcomes.size();
   std::vector<std::uint32_t> failing;
   double total = 0.0;
@@ -94,6 +121,7 @@ std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<
   // The cycle's gain per state, folded into the evidence once at the end: one cycle is one observation.
   std::vector<double> gain(m.q.states(), 0.0);
   std::vector<std::uint32_t> touched;
+  touched.reserve(std::min<std::size_t>(m.q.states(), 2 * std::size_t{m.config.max_pairs}));  // no growth in the pair loop
   std::vector<std::uint8_t> mark(m.q.states(), 0);
   std::size_t trained = 0;
   auto learn_pair = [&](std::uint32_t i, std::uint32_t j, double weight) {
@@ -101,7 +129,8 @@ std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<
     const Outcome& a = outcomes[i];
     const Outcome& b = outcomes[j];
     const double scale = weight / (total * static_cast<double>(f));
-    // Action 1 puts i first and delays j's detection by d_i; action 0 delays i's by d_j.
+    // Action 1 puts i first and delays j's detection by d_i; action 0 delays i's by d_j. Their difference
+    // is weight * apfdc_gain(a, b, total, f).
     const double r1 = -(b.failed ? a.duration : 0.0) * scale, r0 = -(a.failed ? b.duration : 0.0) * scale;
     m.q.at(s, 1) += r1;
     m.q.at(s, 0) += r0;
@@ -143,17 +172,33 @@ std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<
     m.cycle_sq[s] += gain[s] * gain[s];
   }
   // The two rules' orders of this cycle, scored on its verdicts: one paired observation of which is better.
+  // Sorted on flat keys (not through the views) so a 10,000-test cycle stays cheap; ties fall back to the
+  // rules' own comparators, which end in the name.
   {
-    std::vector<std::size_t> order(n);
+    struct Keyed {
+      double primary;
+      double secondary;
+      std::uint32_t index;
+    };
+    std::vector<Keyed> keyed(n);
     std::vector<RankedOutcome> ranked(n);
-    auto apfdc_of = [&](auto&& before) {
-      std::iota(order.begin(), order.end(), std::size_t{0});
-      std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return before(views[x], views[y]); });
-      for (std::size_t k = 0; k < n; ++k) ranked[k] = {outcomes[order[k]].failed, outcomes[order[k]].duration};
+    auto apfdc_of = [&](auto&& key, auto&& before) {
+      for (std::uint32_t i = 0; i < n; ++i) {
+        const auto [p, q] = key(views[i]);
+        keyed[i] = {p, q, i};
+      }
+      std::sort(keyed.begin(), keyed.end(), [&](const Keyed& x, const Keyed& y) {
+        if (x.primary != y.primary) return x.primary < y.primary;
+        if (x.secondary != y.secondary) return x.secondary < y.secondary;
+        return before(views[x.index], views[y.index]);
+      });
+      for (std::size_t k = 0; k < n; ++k) ranked[k] = {outcomes[keyed[k].index].failed, outcomes[keyed[k].index].duration};
       return apfdc(ranked).value_or(0.0);
     };
-    const double d = apfdc_of(smith_before) -
-                     apfdc_of([&](const TestView& x, const TestView& y) { return prior_before(m.config, x, y); });
+    const double d =
+        apfdc_of([](const TestView& v) { return std::pair{-v.calibrated, 0.0}; }, calibrated_before) -
+        apfdc_of([&](const TestView& v) { return std::pair{static_cast<double>(prior_rank(m.config, v)), v.rule.expected_duration}; },
+                 [&](const TestView& x, const TestView& y) { return prior_before(m.config, x, y); });
     ++m.rule_cycles;
     m.rule_diff_sum += d;
     m.rule_diff_sq += d * d;
@@ -162,6 +207,7 @@ std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<
   m.pairs_trained += trained;
   return trained;
 }
+}  // namespace
 
 std::vector<std::size_t> rank_views(const Model& m, std::span<const TestView> views) {
   const std::size_t n = views.size();

@@ -39,17 +39,23 @@ bool prior_before(const AgentConfig& config, const TestView& a, const TestView& 
 // Smith's rule as a strict weak order: higher p / (d + eps) first, ties by name.
 bool smith_before(const TestView& a, const TestView& b) noexcept;
 
-// Whether the prior follows Smith's rule instead of latest_failure: once min_failing_cycles failing cycles
-// were learned, the rule whose order had the higher summed APFDc over them (latest_failure on a tie).
+// The calibrated Smith's rule (TestView::calibrated) as a strict weak order, ties by name.
+bool calibrated_before(const TestView& a, const TestView& b) noexcept;
+
+// Whether the prior follows the calibrated Smith's rule instead of latest_failure: once min_failing_cycles
+// failing cycles were learned, the rule whose order had the higher summed APFDc over them (latest_failure
+// on a tie).
 bool smith_first(const Model& model) noexcept;
 
 // The greedy agent as comparator: the learned preference where it has evidence, else the prior (the
-// better-scoring of latest_failure and Smith's rule, see smith_first).
+// better-scoring of latest_failure and the calibrated Smith's rule, see smith_first).
 bool agent_before(const Model& model, const TestView& a, const TestView& b) noexcept;
 
 // Learns one finished cycle: every pair with a failure while they fit in max_pairs, else a seeded,
-// importance-weighted sample (so the summed gains stay unbiased). A cycle without failures carries no APFDc
-// information and trains nothing. `cycle_index` seeds the sampling. Returns the pairs trained.
+// importance-weighted sample (so the summed gains stay unbiased), then scores both prior rules on it. A
+// cycle without failures carries no APFDc information and trains no pair; every cycle still counts toward
+// the project's failure rates (Model::failure_prior). `cycle_index` seeds the sampling. Returns the pairs
+// trained.
 std::size_t train_on_cycle(Model& model, std::span<const TestView> views, std::span<const Outcome> outcomes,
                            std::uint64_t cycle_index);
 
