@@ -1,0 +1,100 @@
+'use strict';
+// Shared by qprio-sequencer.js and qprio-reporter.js: configuration from the environment, one JSON
+// request to qpriod (Node's http/https only), test ids (the file path relative to Jest's rootDir,
+// with '/' separators) and the time budget syntax of `qprio --time-budget`.
+const http = require('http');
+const https = require('https');
+const path = require('path');
+
+function config() {
+  const env = process.env;
+  return {
+    server: env.QPRIO_SERVER || '',
+    project: env.QPRIO_PROJECT || '',
+    cycle: env.QPRIO_CYCLE || '',
+    token: env.QPRIO_TOKEN || '',
+    budget: env.QPRIO_TIME_BUDGET || '',
+    timeout: Number(env.QPRIO_TIMEOUT || 5),
+    strict: env.QPRIO_STRICT === '1' || env.QPRIO_STRICT === 'true',
+  };
+}
+
+// Seconds for 90s, 10m, 1h30m, 1.5h, 500ms or a bare number (0 allowed); null when malformed.
+function parseDuration(text) {
+  const units = {h: [3600, 4], m: [60, 3], s: [1, 2], ms: [0.001, 1]};
+  const s = String(text).trim();
+  if (s === '') return null;
+  const re = /(\d+(?:\.\d*)?|\.\d+)(ms|h|m|s)?/y;
+  let pos = 0, total = 0, last = 5;
+  while (pos < s.length) {
+    re.lastIndex = pos;
+    const m = re.exec(s);
+    if (!m) return null;
+    const [scale, rank] = m[2] ? units[m[2]] : [1, 0];
+    if (rank >= last || (!m[2] && last !== 5)) return null;
+    last = rank;
+    total += Number(m[1]) * scale;
+    pos = re.lastIndex;
+  }
+  return total;
+}
+
+function testId(rootDir, file) {
+  return path.relative(rootDir, file).split(path.sep).join('/');
+}
+
+// Resolves to {status, body}; rejects with an Error whose message is one line.
+function request(cfg, method, apiPath, body) {
+  return new Promise((resolve, reject) => {
+    let base = cfg.server.includes('://') ? cfg.server : 'http://' + cfg.server;
+    base = base.replace(/\/+$/, '');
+    let url;
+    try {
+      url = new URL(base + apiPath);
+    } catch (e) {
+      reject(new Error(`bad qpriod URL ${cfg.server}`));
+      return;
+    }
+    const data = body === undefined ? null : Buffer.from(JSON.stringify(body), 'utf8');
+    const headers = {Accept: 'application/json'};
+    if (data) {
+      headers['Content-Type'] = 'application/json';
+      headers['Content-Length'] = data.length;
+    }
+    if (cfg.token) headers.Authorization = 'Bearer ' + cfg.token;
+    const lib = url.protocol === 'https:' ? https : http;
+    const timeoutMs = (cfg.timeout > 0 ? cfg.timeout : 5) * 1000;
+    const req = lib.request(url, {method, headers, timeout: timeoutMs}, res => {
+      const chunks = [];
+      res.on('data', c => chunks.push(c));
+      res.on('end', () => {
+        const text = Buffer.concat(chunks).toString('utf8');
+        let json = null;
+        try {
+          json = JSON.parse(text);
+        } catch (e) {
+          json = null;
+        }
+        if (res.statusCode < 200 || res.statusCode >= 300) {
+          const err = json && json.error ? `${json.error.code}: ${json.error.message}` : '';
+          reject(new Error(`qpriod at ${base} answered ${res.statusCode} ${err}`.trim()));
+        } else if (json === null) {
+          reject(new Error(`qpriod at ${base} answered something that is not JSON`));
+        } else {
+          resolve({status: res.statusCode, body: json});
+        }
+      });
+      res.on('error', e => reject(new Error(`cannot reach qpriod at ${base}: ${e.message}`)));
+    });
+    req.on('timeout', () => req.destroy(new Error(`no answer within ${timeoutMs / 1000} s`)));
+    req.on('error', e => reject(new Error(`cannot reach qpriod at ${base}: ${e.message}`)));
+    if (data) req.write(data);
+    req.end();
+  });
+}
+
+function say(line) {
+  process.stderr.write(line + '\n');
+}
+
+module.exports = {config, parseDuration, testId, request, say};

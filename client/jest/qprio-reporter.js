@@ -1,0 +1,55 @@
+'use strict';
+// qprio's Jest reporter: posts one result per test file to qpriod when the run completes.
+// The id is the file path relative to Jest's rootDir ('/' separators), the same as the sequencer's.
+//   failed   a test in the file failed
+//   error    the file could not run (it threw at load time, a syntax error, a failing hook: Jest's
+//            "Test suite failed to run")
+//   skipped  every test in the file was skipped or todo
+//   passed   otherwise
+// The duration is the file's run time. Configured by QPRIO_SERVER, QPRIO_PROJECT, QPRIO_CYCLE
+// (nothing is recorded without it), QPRIO_TOKEN. It never changes Jest's exit status: a daemon that
+// is down or answers an error costs one warning line.
+const {config, testId, request, say} = require('./qprio-common.js');
+
+class QprioReporter {
+  constructor(globalConfig) {
+    this.rootDir = (globalConfig && globalConfig.rootDir) || process.cwd();
+    this.results = [];
+  }
+
+  onTestFileResult(test, testResult) {
+    const rootDir = (test && test.context && test.context.config.rootDir) || this.rootDir;
+    let verdict = 'passed';
+    if (testResult.testExecError || (testResult.failureMessage && testResult.numFailingTests === 0)) {
+      verdict = 'error';
+    } else if (testResult.numFailingTests > 0) {
+      verdict = 'failed';
+    } else if (testResult.numPassingTests === 0 && (testResult.numPendingTests > 0 || testResult.numTodoTests > 0)) {
+      verdict = 'skipped';
+    }
+    const stats = testResult.perfStats || {};
+    let duration = 0;
+    if (typeof stats.runtime === 'number' && stats.runtime > 0) duration = stats.runtime / 1000;
+    else if (stats.end > stats.start) duration = (stats.end - stats.start) / 1000;
+    this.results.push({test: testId(rootDir, testResult.testFilePath || test.path), verdict, duration});
+  }
+
+  async onRunComplete() {
+    const cfg = config();
+    if (!cfg.server || !cfg.project || this.results.length === 0) return;
+    if (!cfg.cycle) {
+      say('qprio: warning: no cycle id (QPRIO_CYCLE); results not recorded');
+      return;
+    }
+    try {
+      const {status, body} = await request(cfg, 'POST', `/api/v1/projects/${encodeURIComponent(cfg.project)}/cycles`,
+                                           {cycle: cfg.cycle, results: this.results});
+      say(`qprio: recorded ${body.tests} test files (${body.failures} failures) for cycle ${cfg.cycle} of project ` +
+          `${cfg.project}, model version ${body.model_version}` + (status === 200 ? ' (already recorded, unchanged)' : ''));
+    } catch (e) {
+      say(`qprio: warning: ${e.message}; results not recorded`);
+    }
+  }
+}
+
+module.exports = QprioReporter;

@@ -1,0 +1,114 @@
+'use strict';
+// qprio's Jest test sequencer: runs the test files in the order qpriod answers and, with
+// QPRIO_TIME_BUDGET, only the files qpriod selects for that budget (at least one).
+//
+//   QPRIO_SERVER=... QPRIO_PROJECT=... QPRIO_CYCLE=... npx jest \
+//     --testSequencer=/usr/local/share/qprio/jest/qprio-sequencer.js \
+//     --reporters=default --reporters=/usr/local/share/qprio/jest/qprio-reporter.js
+//
+// CommonJS, Node built-ins only. Jest's default sequencer (@jest/test-sequencer) is resolved from the
+// project's own Jest, not from here, and used for everything but the order (sharding, --onlyFailures,
+// its timing cache) and as the order whenever qpriod cannot answer: then one warning line is printed
+// and every test runs (QPRIO_STRICT=1 fails the run instead). Test ids are the file paths relative
+// to the project's rootDir, the same ids qprio-reporter.js records.
+const path = require('path');
+const {config, parseDuration, testId, request, say} = require('./qprio-common.js');
+
+function loadDefaultSequencer(rootDir) {
+  // @jest/test-sequencer is a dependency of jest-config, which every Jest install has; resolving it
+  // through jest-config from the project works whether or not the package manager hoisted it.
+  for (const from of [rootDir, process.cwd()]) {
+    try {
+      const jestConfig = require.resolve('jest-config', {paths: [from]});
+      const seq = require(require.resolve('@jest/test-sequencer', {paths: [path.dirname(jestConfig)]}));
+      return seq.default || seq;
+    } catch (e) {
+      // try the next place
+    }
+  }
+  return null;
+}
+
+class QprioSequencer {
+  constructor(options) {
+    const ctx = options && options.contexts && options.contexts[0];
+    this.rootDir = (ctx && ctx.config && ctx.config.rootDir) ||
+        (options && options.globalConfig && options.globalConfig.rootDir) || process.cwd();
+    const Base = loadDefaultSequencer(this.rootDir);
+    this.base = Base ? new Base(options) : null;
+  }
+
+  shard(tests, options) {
+    if (this.base) return this.base.shard(tests, options);
+    const size = Math.ceil(tests.length / options.shardCount);
+    return [...tests].sort((a, b) => (a.path < b.path ? -1 : a.path > b.path ? 1 : 0))
+        .slice(size * (options.shardIndex - 1), size * options.shardIndex);
+  }
+
+  allFailedTests(tests) {
+    return this.base ? this.base.allFailedTests(tests) : tests;
+  }
+
+  cacheResults(tests, results) {
+    if (this.base) this.base.cacheResults(tests, results);
+  }
+
+  async defaultOrder(tests) {
+    if (this.base) return this.base.sort(tests);
+    return [...tests].sort((a, b) => (a.path < b.path ? -1 : a.path > b.path ? 1 : 0));
+  }
+
+  async sort(tests) {
+    const cfg = config();
+    if (!cfg.server || !cfg.project || tests.length === 0) {
+      if (cfg.strict && (!cfg.server || !cfg.project))
+        throw new Error('qprio: QPRIO_SERVER and QPRIO_PROJECT must be set (QPRIO_STRICT)');
+      return this.defaultOrder(tests);
+    }
+    let budget = null;
+    if (cfg.budget) {
+      budget = parseDuration(cfg.budget);
+      if (budget === null)
+        throw new Error(`qprio: QPRIO_TIME_BUDGET must look like 90s, 10m, 1h30m, 500ms or a number of seconds, not '${cfg.budget}'`);
+    }
+    const byId = new Map();
+    for (const t of tests) byId.set(testId((t.context && t.context.config.rootDir) || this.rootDir, t.path), t);
+    const ids = [...byId.keys()];
+    let answer;
+    try {
+      if (byId.size !== tests.length) throw new Error('two test files have the same id');
+      const body = {tests: ids};
+      if (cfg.cycle) body.cycle = cfg.cycle;
+      if (budget !== null) body.time_budget = budget;
+      answer = (await request(cfg, 'POST', `/api/v1/projects/${encodeURIComponent(cfg.project)}/prioritize`, body)).body;
+      const order = answer && answer.order;
+      if (!Array.isArray(order) || order.length !== ids.length || !order.every(id => byId.has(id)) ||
+          new Set(order).size !== ids.length)
+        throw new Error("qpriod's answer is not an order of the test files");
+      if (budget !== null && !(Number.isInteger(answer.selected) && answer.selected >= 0))
+        throw new Error('qpriod did not apply the time budget');
+    } catch (e) {
+      if (cfg.strict) throw new Error(`qprio: ${e.message} (QPRIO_STRICT)`);
+      say(`qprio: warning: ${e.message}; running Jest's own order` + (budget !== null ? ', without the time budget' : ''));
+      return this.defaultOrder(tests);
+    }
+    let order = answer.order;
+    let line = `qprio: ${ids.length} test files ordered by project ${cfg.project} (model version ${answer.model_version}, ` +
+        `${ids.length - (answer.unknown_tests || 0)} known)`;
+    if (budget !== null) {
+      let selected = answer.selected;
+      if (selected === 0) {
+        selected = 1;
+        say("qprio: the time budget is below the first file's expected time; running that file only");
+      }
+      if (selected < order.length) line += `; ${selected} selected for the time budget, ${order.length - selected} not run`;
+      order = order.slice(0, selected);
+    }
+    say(line);
+    if ((answer.unknown_tests || 0) === ids.length && (answer.model_version || 0) > 0)
+      say(`qprio: warning: none of the ${ids.length} test files is known to project ${cfg.project} although it has history; were earlier cycles recorded with other ids?`);
+    return order.map(id => byId.get(id));
+  }
+}
+
+module.exports = QprioSequencer;

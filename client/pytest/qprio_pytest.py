@@ -1,0 +1,293 @@
+"""qprio_pytest: run pytest's tests in the order qpriod answers and record the results.
+
+Load it with ``-p qprio_pytest`` and this file's directory on PYTHONPATH (``cmake --install`` puts it
+in ``share/qprio/pytest/``). Python standard library only.
+
+    PYTHONPATH=/usr/local/share/qprio/pytest pytest -p qprio_pytest
+
+Configuration (options win over the environment):
+  --qprio-server URL     QPRIO_SERVER     qpriod, e.g. http://qprio.internal:8080 (host:port means http)
+  --qprio-project NAME   QPRIO_PROJECT
+  --qprio-cycle ID       QPRIO_CYCLE      this CI run's id; without it nothing is recorded
+  (token)                QPRIO_TOKEN      sent as "Authorization: Bearer"
+  --qprio-time-budget D  QPRIO_TIME_BUDGET  90s, 10m, 1h30m, 500ms or bare seconds (0 allowed): run only the
+                                          tests qpriod selects for the budget; the rest is deselected
+  --qprio-group module|none               module: keep each module's tests together (module fixtures are
+                                          set up once), modules ordered by their best-ranked test
+  --qprio-timeout S      (default 5)      seconds per request to qpriod
+  --qprio-strict                          fail when qpriod cannot be used instead of warning
+
+Without a server and a project the plugin does nothing. It never changes what pytest collects nor its
+exit status: when qpriod is down, slow or answers an error, the tests run in pytest's own order and
+one warning line is printed (with --qprio-strict the run fails instead).
+
+Recorded per test (node id exactly as pytest prints it): passed; failed (the test body failed, or a
+strict xpass); error (setup or teardown failed, or the module failed to import: id = the file's node
+id); skipped (skip marks, pytest.skip, and xfail, which is an expected failure and carries no signal);
+a non-strict xpass is passed. The duration is the call phase's. Each rerun of pytest-rerunfailures is
+posted as one more run of the same test, which qpriod merges (failed if any run failed, durations add,
+flaky when the runs disagree).
+"""
+
+import json
+import os
+import re
+import urllib.error
+import urllib.parse
+import urllib.request
+
+import pytest
+
+def pytest_addoption(parser):
+    group = parser.getgroup("qprio", "qprio test prioritization")
+    group.addoption("--qprio-server", default=None, help="qpriod URL (default: $QPRIO_SERVER)")
+    group.addoption("--qprio-project", default=None, help="qprio project (default: $QPRIO_PROJECT)")
+    group.addoption("--qprio-cycle", default=None, help="this CI run's id (default: $QPRIO_CYCLE)")
+    group.addoption("--qprio-time-budget", default=None,
+                    help="run only what qpriod selects for this much expected test time: 90s, 10m, 500ms, 45")
+    group.addoption("--qprio-group", default="none", choices=("none", "module"),
+                    help="module: keep each module's tests together, modules by their best-ranked test")
+    group.addoption("--qprio-timeout", default=5.0, type=float, help="seconds per request to qpriod (default 5)")
+    group.addoption("--qprio-strict", action="store_true", default=False,
+                    help="fail the run when qpriod cannot be used instead of warning")
+
+
+_DURATION = re.compile(r"(\d+(?:\.\d*)?|\.\d+)(ms|h|m|s)?")
+_UNIT = {"h": 3600.0, "m": 60.0, "s": 1.0, "ms": 0.001, None: 1.0}
+_RANK = {"h": 4, "m": 3, "s": 2, "ms": 1, None: 0}
+
+
+def parse_duration(text):
+    """Seconds for 90s, 10m, 1h30m, 1.5h, 500ms or a bare number (0 allowed); None when malformed."""
+    text = text.strip()
+    if not text:
+        return None
+    pos, total, last = 0, 0.0, 5
+    while pos < len(text):
+        m = _DURATION.match(text, pos)
+        if not m:
+            return None
+        unit = m.group(2)
+        rank = _RANK[unit]
+        if rank >= last or (unit is None and last != 5):
+            return None  # units largest first; a bare number only alone
+        last = rank
+        total += float(m.group(1)) * _UNIT[unit]
+        pos = m.end()
+    return total
+
+
+class QprioError(Exception):
+    pass
+
+
+class _Api:
+    def __init__(self, server, token, timeout):
+        if "://" not in server:
+            server = "http://" + server
+        self.base = server.rstrip("/")
+        self.token = token
+        self.timeout = timeout
+
+    def call(self, method, path, body=None):
+        data = None if body is None else json.dumps(body).encode("utf-8")
+        request = urllib.request.Request(self.base + path, data=data, method=method)
+        request.add_header("Accept", "application/json")
+        if data is not None:
+            request.add_header("Content-Type", "application/json")
+        if self.token:
+            request.add_header("Authorization", "Bearer " + self.token)
+        try:
+            with urllib.request.urlopen(request, timeout=self.timeout) as response:
+                return response.status, json.loads(response.read().decode("utf-8"))
+        except urllib.error.HTTPError as e:
+            message = ""
+            try:
+                error = json.loads(e.read().decode("utf-8")).get("error", {})
+                message = "%s: %s" % (error.get("code", ""), error.get("message", ""))
+            except Exception:
+                pass
+            raise QprioError("qpriod at %s answered %d %s" % (self.base, e.code, message)) from None
+        except (urllib.error.URLError, OSError, ValueError) as e:
+            reason = getattr(e, "reason", e)
+            raise QprioError("cannot reach qpriod at %s: %s" % (self.base, reason)) from None
+
+
+def _option(config, name, env):
+    value = config.getoption(name)
+    if value is None or value == "":
+        value = os.environ.get(env, "")
+    return value
+
+
+class QprioPlugin:
+    def __init__(self, config):
+        self.config = config
+        self.server = _option(config, "--qprio-server", "QPRIO_SERVER")
+        self.project = _option(config, "--qprio-project", "QPRIO_PROJECT")
+        self.cycle = _option(config, "--qprio-cycle", "QPRIO_CYCLE")
+        self.token = os.environ.get("QPRIO_TOKEN", "")
+        self.group = config.getoption("--qprio-group")
+        self.strict = config.getoption("--qprio-strict")
+        timeout = config.getoption("--qprio-timeout")
+        if not timeout > 0:
+            raise pytest.UsageError("--qprio-timeout must be a positive number of seconds")
+        budget_text = _option(config, "--qprio-time-budget", "QPRIO_TIME_BUDGET")
+        self.budget = None
+        if budget_text:
+            self.budget = parse_duration(budget_text)
+            if self.budget is None:
+                raise pytest.UsageError(
+                    "--qprio-time-budget must look like 90s, 10m, 1h30m, 500ms or a number of seconds, not %r"
+                    % budget_text)
+        self.api = _Api(self.server, self.token, timeout)
+        self.results = []     # finished runs: {"test", "verdict", "duration"}
+        self.attempts = {}    # node id -> the run in progress
+        self.warned = False
+
+    # -- output ------------------------------------------------------------------------------------
+    def say(self, line):
+        reporter = self.config.pluginmanager.get_plugin("terminalreporter")
+        if reporter is not None:
+            reporter.write_line(line)
+        else:  # -p no:terminal
+            os.write(2, (line + "\n").encode("utf-8", "replace"))
+
+    def problem(self, message, consequence):
+        if self.strict:
+            raise pytest.UsageError("qprio: " + message + " (--qprio-strict)")
+        self.say("qprio: warning: %s; %s" % (message, consequence))
+
+    # -- ordering ----------------------------------------------------------------------------------
+    @pytest.hookimpl(trylast=True)
+    def pytest_collection_modifyitems(self, session, config, items):
+        if not items:
+            return
+        ids = [item.nodeid for item in items]
+        if len(set(ids)) != len(ids):
+            self.problem("pytest collected the same node id twice", "running in pytest's own order")
+            return
+        body = {"tests": ids}
+        if self.cycle:
+            body["cycle"] = self.cycle
+        if self.budget is not None:
+            body["time_budget"] = self.budget
+        try:
+            _, answer = self.api.call("POST", "/api/v1/projects/%s/prioritize" % urllib.parse.quote(self.project, safe=""),
+                                      body)
+            order = answer.get("order") if isinstance(answer, dict) else None
+            if not isinstance(order, list) or sorted(order) != sorted(ids):
+                raise QprioError("qpriod's answer is not an order of the collected tests")
+            selected = len(order)
+            if self.budget is not None:
+                selected = answer.get("selected")
+                if not isinstance(selected, int) or selected < 0:
+                    raise QprioError("qpriod did not apply the time budget")
+        except QprioError as e:
+            self.problem(str(e), "running in pytest's own order" + (", without the time budget" if self.budget is not None else ""))
+            return
+        by_id = {item.nodeid: item for item in items}
+        if self.budget is not None and selected == 0:
+            selected = 1  # never an empty run: the best-ranked test still runs
+            self.say("qprio: the time budget is below the first test's expected time; running that test only")
+        chosen, dropped = order[:selected], order[selected:]
+        if self.group == "module":
+            chosen = _group_by_module(chosen)
+        items[:] = [by_id[i] for i in chosen]
+        if dropped:
+            config.hook.pytest_deselected(items=[by_id[i] for i in dropped])
+        known = len(ids) - int(answer.get("unknown_tests", 0) or 0)
+        line = "qprio: %d tests ordered by project %s (model version %s, %d known)" % (
+            len(ids), self.project, answer.get("model_version"), known)
+        if dropped:
+            line += "; %d selected for the time budget, %d deselected" % (len(chosen), len(dropped))
+        self.say(line)
+        if known == 0 and (answer.get("model_version") or 0) > 0:
+            self.say("qprio: warning: none of the %d tests is known to project %s although it has history; "
+                     "were earlier cycles recorded with other test ids?" % (len(ids), self.project))
+
+    # -- results -----------------------------------------------------------------------------------
+    def _finish(self, nodeid):
+        run = self.attempts.pop(nodeid, None)
+        if run is not None and run["verdict"] is not None:
+            self.results.append({"test": nodeid, "verdict": run["verdict"], "duration": run["duration"]})
+
+    def pytest_collectreport(self, report):
+        if report.failed and report.nodeid:
+            # An import error: pytest fails the run; the file is recorded as an error so it goes first next time.
+            self.results.append({"test": report.nodeid, "verdict": "error", "duration": 0.0})
+
+    def pytest_runtest_logreport(self, report):
+        nodeid, when, outcome = report.nodeid, report.when, report.outcome
+        if when == "setup":
+            self._finish(nodeid)  # a rerun starts: the previous attempt is over
+            self.attempts[nodeid] = {"verdict": None, "duration": 0.0}
+        run = self.attempts.setdefault(nodeid, {"verdict": None, "duration": 0.0})
+        if when == "call":
+            run["duration"] = max(0.0, float(report.duration))
+        if outcome == "rerun":  # pytest-rerunfailures: this attempt failed and will be run again
+            run["verdict"] = "failed" if when == "call" else "error"
+            self._finish(nodeid)
+            return
+        if when == "setup":
+            if outcome == "failed":
+                run["verdict"] = "error"
+            elif outcome == "skipped":
+                run["verdict"] = "skipped"
+        elif when == "call":
+            if outcome == "passed":
+                run["verdict"] = "passed"
+            elif outcome == "failed":
+                run["verdict"] = "failed"
+            else:
+                run["verdict"] = "skipped"  # pytest.skip() or xfail
+        elif when == "teardown":
+            if outcome == "failed" and run["verdict"] not in ("failed", "error"):
+                run["verdict"] = "error"
+            self._finish(nodeid)
+
+    def pytest_sessionfinish(self, session, exitstatus):
+        for nodeid in list(self.attempts):
+            self._finish(nodeid)
+        if not self.cycle:
+            if self.results:
+                self.say("qprio: warning: no cycle id (--qprio-cycle or QPRIO_CYCLE); results not recorded")
+            return
+        if not self.results:
+            return
+        try:
+            status, answer = self.api.call(
+                "POST", "/api/v1/projects/%s/cycles" % urllib.parse.quote(self.project, safe=""),
+                {"cycle": self.cycle, "results": self.results})
+        except QprioError as e:
+            if self.strict:
+                self.say("qprio: error: %s; results not recorded (--qprio-strict)" % e)
+                if session.exitstatus == 0:
+                    session.exitstatus = 1
+                return
+            self.say("qprio: warning: %s; results not recorded" % e)
+            return
+        self.say("qprio: recorded %s tests (%s failures) for cycle %s of project %s, model version %s%s" % (
+            answer.get("tests"), answer.get("failures"), self.cycle, self.project, answer.get("model_version"),
+            " (already recorded, unchanged)" if status == 200 else ""))
+
+
+def _group_by_module(order):
+    """Each module's tests together in rank order; modules in the order of their best-ranked test."""
+    modules = {}
+    for nodeid in order:
+        modules.setdefault(nodeid.split("::", 1)[0], []).append(nodeid)
+    return [nodeid for tests in modules.values() for nodeid in tests]
+
+
+def pytest_configure(config):
+    if hasattr(config, "workerinput"):
+        return  # pytest-xdist worker: the controller records; ordering across workers is xdist's
+    server = _option(config, "--qprio-server", "QPRIO_SERVER")
+    project = _option(config, "--qprio-project", "QPRIO_PROJECT")
+    if not server or not project:
+        if config.getoption("--qprio-strict"):
+            raise pytest.UsageError("qprio: no server or project (--qprio-server/QPRIO_SERVER, "
+                                    "--qprio-project/QPRIO_PROJECT) (--qprio-strict)")
+        return
+    config.pluginmanager.register(QprioPlugin(config), "qprio-plugin")
