@@ -7,3 +7,11 @@ target_link_libraries(qprio_client PUBLIC qprio_core CLI11::CLI11 pugixml::pugix
                       nlohmann_json::nlohmann_json Threads::Threads)
 add_executable(qprio main.cpp)
 target_link_libraries(qprio PRIVATE qprio_client)
+# The runner integrations, installed beside the CLI: PYTHONPATH=<prefix>/share/qprio/pytest pytest -p qprio_pytest,
+# jest --testSequencer=<prefix>/share/qprio/jest/qprio-sequencer.js --reporters=<prefix>/share/qprio/jest/qprio-reporter.js
+include(GNUInstallDirs)
+install(TARGETS qprio RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/pytest/qprio_pytest.py DESTINATION ${CMAKE_INSTALL_DATADIR}/qprio/pytest)
+install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/jest/qprio-sequencer.js ${CMAKE_CURRENT_SOURCE_DIR}/jest/qprio-reporter.js
+              ${CMAKE_CURRENT_SOURCE_DIR}/jest/qprio-common.js
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/qprio/jest)

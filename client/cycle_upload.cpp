@@ -18,8 +18,12 @@ nlohmann::json flaky_run(const std::string& test, tcp::Verdict verdict, double d
 
 }  // namespace
 
-CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitReport> reports, IdFormat format,
-                               const FileExists& exists) {
+IdFormat default_id_format(const JunitReport& report) noexcept {
+  return report.written_by_pytest ? IdFormat::pytest : IdFormat::canonical;
+}
+
+CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitReport> reports,
+                               std::optional<IdFormat> requested, const FileExists& exists) {
   CycleUpload upload;
   nlohmann::json results = nlohmann::json::array();
   struct Seen {
@@ -29,6 +33,7 @@ CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitRe
   };
   std::unordered_map<std::string, Seen> seen;
   for (const JunitReport& report : reports) {
+    const IdFormat format = requested.value_or(default_id_format(report));
     for (const JunitCase& c : report.cases) {
       const std::string id = make_test_id(format, c.identity, exists);
       ++upload.results;

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstddef>
+#include <optional>
 #include <span>
 #include <string>
 
@@ -27,7 +28,11 @@ struct CycleUpload {
 // duration stays the cost of one run, comparable with every other test's. A failing rerun
 // (rerunFailure/rerunError) is sent as one more failed run: qpriod merges runs of one name as
 // retries (failed if any run failed, durations add).
-CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitReport> reports, IdFormat format,
-                               const FileExists& exists);
+// `format` nullopt (record's default, --id-format auto): pytest node ids for a report pytest wrote,
+// canonical ids for every other report (see default_id_format).
+CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitReport> reports,
+                               std::optional<IdFormat> format, const FileExists& exists);
+
+IdFormat default_id_format(const JunitReport& report) noexcept;
 
 }  // namespace qprio::client

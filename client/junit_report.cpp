@@ -210,6 +210,8 @@ JunitReport parse_junit_text(std::string_view xml, const std::string& source) {
       report.cases.push_back(read_case(node, source));
       continue;
     }
+    if (is_named(node, "testsuite") && std::strcmp(node.attribute("name").as_string(), "pytest") == 0)
+      report.written_by_pytest = true;
     const std::size_t first = pending.size();
     for (const pugi::xml_node& child : node.children()) {
       if (child.type() == pugi::node_element &&

@@ -33,6 +33,7 @@ struct JunitCase {
 struct JunitReport {
   std::string source;  // the file name (or label) used in messages
   std::vector<JunitCase> cases;
+  bool written_by_pytest = false;  // a <testsuite name="pytest">: `record` then uses pytest node ids by default
 };
 
 // Throws ReportError naming `source` for malformed XML, a DOCTYPE, or a root that is neither

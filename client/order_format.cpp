@@ -7,13 +7,18 @@
 
 namespace qprio::client {
 
+const std::vector<std::pair<std::string, OrderFormat>>& order_format_names() {
+  static const std::vector<std::pair<std::string, OrderFormat>> names = {
+      {"lines", OrderFormat::lines},           {"json", OrderFormat::json},
+      {"gtest-filter", OrderFormat::gtest_filter}, {"ctest-regex", OrderFormat::ctest_regex},
+      {"pytest", OrderFormat::pytest},
+      {"maven", OrderFormat::maven}};
+  return names;
+}
+
 std::optional<OrderFormat> parse_order_format(std::string_view text) noexcept {
-  if (text == "lines") return OrderFormat::lines;
-  if (text == "json") return OrderFormat::json;
-  if (text == "gtest-filter") return OrderFormat::gtest_filter;
-  if (text == "ctest-regex") return OrderFormat::ctest_regex;
-  if (text == "pytest") return OrderFormat::pytest;
-  if (text == "maven") return OrderFormat::maven;
+  for (const auto& [name, format] : order_format_names())
+    if (name == text) return format;
   return std::nullopt;
 }
 
@@ -30,13 +35,13 @@ std::string ctest_regex(std::span<const std::string> names) {
       out += c;
     }
   }
-  out += ")$";
+  out += ")(  # .*)?$";
   return out;
 }
 
 bool ctest_regex_fits_cmake(std::span<const std::string> names) {
   constexpr std::size_t kProgramLimit = 60000;  // measured: 65,535 bytes; names cost length + ~7
-  std::size_t size = 16;
+  std::size_t size = 32;
   for (const std::string& name : names) {
     size += name.size() + 7;
     if (size > kProgramLimit) return false;
@@ -51,6 +56,16 @@ std::string gtest_filter(std::span<const std::string> names) {
     out += name;
   }
   return out;
+}
+
+bool gtest_filter_fits_argument(std::span<const std::string> names) {
+  constexpr std::size_t kArgumentLimit = 131072 - 64;  // MAX_ARG_STRLEN, less "--gtest_filter=" and margin
+  std::size_t size = 0;
+  for (const std::string& name : names) {
+    size += name.size() + 1;
+    if (size > kArgumentLimit) return false;
+  }
+  return true;
 }
 
 std::string plain_lines(std::span<const std::string> ids) {

@@ -7,6 +7,8 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "client/test_id.h"
 
@@ -14,18 +16,32 @@ namespace qprio::client {
 
 enum class OrderFormat { lines, json, gtest_filter, ctest_regex, pytest, maven };
 
+// The one name <-> value table (also what CLI11 validates --format against).
+const std::vector<std::pair<std::string, OrderFormat>>& order_format_names();
 std::optional<OrderFormat> parse_order_format(std::string_view text) noexcept;
 
-// `^(a|b|c)$` with every regex metacharacter of each name escaped, so `ctest -R` (CMake's regex)
-// and ECMAScript regexes match exactly these names. Empty list -> empty string (ctest runs all).
+// What `qprio prioritize` prints instead of an empty or impossible selection: `ctest -R ""` and an
+// empty --gtest_filter run zero tests, these run every test.
+inline constexpr const char* kCtestRunAll = ".";
+inline constexpr const char* kGtestRunAll = "*";
+
+// `^(a|b|c)(  # .*)?$` with every regex metacharacter of each name escaped, so `ctest -R` (CMake's
+// regex) and ECMAScript regexes match exactly these names, also when gtest_discover_tests appended
+// "  # GetParam() = ..." to a value-parameterised test's name. Empty list -> empty string (callers
+// print kCtestRunAll instead: an empty -R runs nothing).
 std::string ctest_regex(std::span<const std::string> names);
 
 // CMake's regex compiler refuses programs over 64 KiB ("Expression too big") and ctest then runs
 // no test at all; this estimates that size (a few bytes per alternative plus the name) with margin.
 bool ctest_regex_fits_cmake(std::span<const std::string> names);
 
-// Names joined with ':' for --gtest_filter. Empty list -> empty string (GoogleTest runs all).
+// Names joined with ':' for --gtest_filter. Empty list -> empty string (callers print kGtestRunAll
+// instead: an empty filter runs nothing).
 std::string gtest_filter(std::span<const std::string> names);
+
+// Linux refuses a single command-line argument (or environment string) over 128 KiB
+// (MAX_ARG_STRLEN): a longer --gtest_filter=... would not even start the binary.
+bool gtest_filter_fits_argument(std::span<const std::string> names);
 
 // One pytest node id per line; canonical ids are converted (see pytest_node_id).
 std::string pytest_lines(std::span<const std::string> ids, IdFormat ids_format, const FileExists& exists);

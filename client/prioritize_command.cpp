@@ -1,5 +1,6 @@
 // `qprio prioritize`: asks qpriod for the order of a cycle's tests and prints it for the runner.
-// When qpriod cannot answer, it prints the tests as given so the CI job still runs all of them.
+// When qpriod cannot answer, it prints the tests as given so the CI job still runs all of them;
+// no output of it ever selects zero tests while tests exist.
 #include <algorithm>
 #include <fstream>
 #include <iostream>
@@ -10,7 +11,9 @@
 #include <vector>
 
 #include "client/api_client.h"
+#include "client/budget_fill.h"
 #include "client/command.h"
+#include "client/ctest_cost.h"
 #include "client/duration_text.h"
 #include "client/order_format.h"
 #include "client/test_id.h"
@@ -24,16 +27,19 @@ struct PrioritizeOptions {
   std::string project;
   std::string cycle;
   std::string tests_from;
-  std::string format = "lines";
+  OrderFormat format = OrderFormat::lines;
   std::string time_budget;
   std::string token;
-  std::string id_format = "canonical";
+  IdFormat id_format = IdFormat::canonical;
+  std::string ctest_cost_file;
   double timeout = 5.0;
   bool strict = false;
 };
 
 // One test per line; blank lines and surrounding whitespace (CR included) dropped, repeats once.
-std::vector<std::string> read_test_list(std::istream& in) {
+// ctest/gtest ids lose gtest_discover_tests' "  # GetParam() = ..." comment, which holds pointer
+// bytes that change with every link.
+std::vector<std::string> read_test_list(std::istream& in, IdFormat format) {
   std::vector<std::string> tests;
   std::unordered_set<std::string> seen;
   std::string line;
@@ -42,6 +48,7 @@ std::vector<std::string> read_test_list(std::istream& in) {
     if (first == std::string::npos) continue;
     const std::size_t last = line.find_last_not_of(" \t\r");
     std::string test = line.substr(first, last - first + 1);
+    if (format == IdFormat::ctest || format == IdFormat::gtest) test = strip_gtest_param_comment(test);
     if (seen.insert(test).second) tests.push_back(std::move(test));
   }
   return tests;
@@ -66,43 +73,87 @@ std::vector<std::string> checked_order(const nlohmann::json& answer, const std::
   return order;
 }
 
-std::size_t selected_prefix(const nlohmann::json& answer, std::size_t size, bool budgeted) {
-  if (!budgeted) return size;
-  if (!answer.contains("selected") || !answer["selected"].is_number_unsigned()) {
-    std::cerr << "qprio: warning: the server did not apply the time budget (no \"selected\"); printing every test\n";
-    return size;
+// Expected durations from the project's newest cycles (qpriod's own estimate is the median of a
+// test's last three durations). Throws ApiError when the daemon cannot tell.
+RecentDurations fetch_recent_durations(ApiClient& api, const std::string& project) {
+  const std::string base = "/api/v1/projects/" + url_encode(project);
+  const nlohmann::json evaluation = api.get(base + "/evaluation?limit=5").body;
+  if (!evaluation.is_object() || !evaluation.contains("cycles") || !evaluation["cycles"].is_array())
+    throw ApiError("qprio server's evaluation answer has no \"cycles\"", 200);
+  std::vector<std::unordered_map<std::string, double>> cycles;
+  const nlohmann::json& list = evaluation["cycles"];
+  for (auto it = list.rbegin(); it != list.rend(); ++it) {  // newest first
+    if (!it->is_object() || !it->contains("cycle") || !(*it)["cycle"].is_string()) continue;
+    const nlohmann::json cycle = api.get(base + "/cycles/" + url_encode((*it)["cycle"].get<std::string>())).body;
+    std::unordered_map<std::string, double> durations;
+    if (cycle.contains("results") && cycle["results"].is_array())
+      for (const nlohmann::json& r : cycle["results"]) {
+        if (!r.is_object() || !r.contains("test") || !r["test"].is_string() || !r.contains("duration") ||
+            !r["duration"].is_number() || r.value("verdict", "") == "skipped")
+          continue;
+        durations.emplace(r["test"].get<std::string>(), r["duration"].get<double>());
+      }
+    cycles.push_back(std::move(durations));
   }
-  return std::min<std::size_t>(answer["selected"].get<std::size_t>(), size);
+  return expected_durations(cycles);
+}
+
+std::string seconds_text(double s) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.3g s", s);
+  return buffer;
 }
 
 int run_prioritize(const PrioritizeOptions& options) {
-  const std::optional<OrderFormat> format = parse_order_format(options.format);
-  if (!format)
-    throw UsageError("--format must be lines, json, gtest-filter, ctest-regex, pytest or maven, not '" +
-                     options.format + "'");
-  const std::optional<IdFormat> ids_format = parse_id_format(options.id_format);
-  if (!ids_format)
-    throw UsageError("--id-format must be canonical, pytest, gtest or ctest, not '" + options.id_format + "'");
+  const OrderFormat format = options.format;
+  const IdFormat ids_format = options.id_format;
   std::optional<double> budget;
-  if (!options.time_budget.empty()) {
-    budget = parse_duration_seconds(options.time_budget);
-    if (!budget) throw UsageError("--time-budget must look like 90s, 10m, 1h or 1h30m, not '" + options.time_budget + "'");
-  }
-  if (!(options.timeout > 0)) throw UsageError("--timeout must be a positive number of seconds");
+  if (!options.time_budget.empty()) budget = parse_duration_seconds(options.time_budget);  // validated by CLI11
 
   std::optional<std::vector<std::string>> listed;
   if (!options.tests_from.empty()) {
     if (options.tests_from == "-") {
-      listed = read_test_list(std::cin);
+      listed = read_test_list(std::cin, ids_format);
     } else {
       std::ifstream in(options.tests_from);
       if (!in) throw UsageError("--tests-from: cannot read " + options.tests_from);
-      listed = read_test_list(in);
+      listed = read_test_list(in, ids_format);
     }
   }
-  const FileExists exists = file_exists_under(".");
+  // No file system: an id must not depend on the directory qprio runs in.
+  const FileExists no_file_system;
   const std::optional<std::string> cycle =
       options.cycle.empty() ? std::nullopt : std::optional<std::string>(options.cycle);
+
+  // Prints `tests` for the runner; an output that would select nothing (or that the runner cannot
+  // take) becomes one that runs everything, with a warning.
+  const auto emit = [&](const std::vector<std::string>& tests, bool complete) {
+    if (format == OrderFormat::ctest_regex && (tests.empty() || !ctest_regex_fits_cmake(tests))) {
+      if (!tests.empty())
+        std::cerr << "qprio: warning: " << tests.size()
+                  << " tests make a regex too big for ctest -R; printing '" << kCtestRunAll
+                  << "', so ctest runs every test\n";
+      std::cout << kCtestRunAll << "\n";
+      return;
+    }
+    if (format == OrderFormat::gtest_filter && (tests.empty() || !gtest_filter_fits_argument(tests))) {
+      if (!tests.empty())
+        std::cerr << "qprio: warning: " << tests.size() << " tests make a --gtest_filter longer than one "
+                  << "command-line argument may be (128 KiB); printing '" << kGtestRunAll
+                  << "', so GoogleTest runs every test\n";
+      std::cout << kGtestRunAll << "\n";
+      return;
+    }
+    std::cout << render_order(format, tests, ids_format, no_file_system);
+    if (!options.ctest_cost_file.empty() && !tests.empty()) {
+      const CostMerge merge = write_ctest_cost_file(options.ctest_cost_file, tests);
+      if (!merge.unorderable.empty())
+        std::cerr << "qprio: warning: " << merge.unorderable.size()
+                  << " test names contain blanks, which ctest's cost file cannot hold; ctest starts them in its"
+                  << " own order (first: " << merge.unorderable.front() << ")\n";
+    }
+    (void)complete;
+  };
 
   const auto fall_back = [&](const std::string& why) {
     std::cerr << "qprio: " << (options.strict ? "error: " : "warning: ") << why;
@@ -112,14 +163,12 @@ int run_prioritize(const PrioritizeOptions& options) {
     }
     std::cerr << (listed ? "; printing the listed tests in their given order\n" : "; printing no order\n");
     const std::vector<std::string> input = listed ? *listed : std::vector<std::string>{};
-    if (*format == OrderFormat::json) {
+    if (format == OrderFormat::json) {
       nlohmann::json fallback = {{"order", input}, {"fallback", true}, {"warning", why}};
       if (!options.project.empty()) fallback["project"] = options.project;
       std::cout << fallback.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
-    } else if (*format == OrderFormat::ctest_regex && !ctest_regex_fits_cmake(input)) {
-      std::cerr << "qprio: warning: the listed tests make a regex too big for ctest -R; printing none\n";
     } else {
-      std::cout << render_order(*format, input, *ids_format, exists);
+      emit(input, true);
     }
     return 0;
   };
@@ -128,16 +177,18 @@ int run_prioritize(const PrioritizeOptions& options) {
   if (options.project.empty()) return fall_back("no project given (--project or QPRIO_PROJECT)");
   if (listed && listed->empty()) {
     // Nothing to rank: asking the server would only cost a round trip.
-    if (*format == OrderFormat::json) std::cout << nlohmann::json({{"order", nlohmann::json::array()}}).dump(2) << "\n";
+    if (format == OrderFormat::json) std::cout << nlohmann::json({{"order", nlohmann::json::array()}}).dump(2) << "\n";
+    else emit({}, true);
     return 0;
   }
 
   nlohmann::json answer;
   std::vector<std::string> order;
+  std::optional<ApiClient> api;
   try {
-    ApiClient api(ServerConfig{options.server, options.token, options.timeout});
-    answer = listed ? api.prioritize(options.project, *listed, cycle, budget).body
-                    : api.prioritize_known(options.project, cycle, budget).body;
+    api.emplace(ServerConfig{options.server, options.token, options.timeout});
+    answer = listed ? api->prioritize(options.project, *listed, cycle, budget).body
+                    : api->prioritize_known(options.project, cycle, budget).body;
     order = checked_order(answer, listed ? &*listed : nullptr);
   } catch (const ApiError& e) {
     return fall_back(e.what());
@@ -145,19 +196,46 @@ int run_prioritize(const PrioritizeOptions& options) {
     return fall_back(e.what());
   }
 
-  if (*format == OrderFormat::json) {
+  const std::size_t unknown = answer.value("unknown_tests", std::size_t{0});
+  const long long model_version = answer.value("model_version", 0LL);
+  if (!order.empty() && unknown == order.size() && model_version > 0)
+    std::cerr << "qprio: warning: none of the " << order.size() << " requested tests is known to project "
+              << options.project << ", which has history; were its cycles recorded with another --id-format? "
+              << "(record and prioritize must use the same one)\n";
+
+  if (format == OrderFormat::json) {
     std::cout << answer.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     return 0;
   }
-  order.resize(selected_prefix(answer, order.size(), budget.has_value()));
-  if (*format == OrderFormat::ctest_regex && !ctest_regex_fits_cmake(order)) {
-    // ctest would refuse the regex and run nothing; an empty -R runs everything instead.
-    std::cerr << "qprio: warning: " << order.size()
-              << " tests make a regex too big for ctest -R; printing none, so ctest runs all tests\n";
-    return options.strict ? 1 : 0;
+  if (budget) {
+    try {
+      const RecentDurations durations = fetch_recent_durations(*api, options.project);
+      const BudgetFill fill = fill_budget(order, durations.expected, durations.unknown_seconds, *budget);
+      if (fill.forced_first)
+        std::cerr << "qprio: warning: the time budget (" << seconds_text(*budget)
+                  << ") is below the expected time of every test; selecting the first one (" << order.front()
+                  << ", " << seconds_text(fill.expected_seconds) << ") so the run is not empty\n";
+      order = fill.selected;
+    } catch (const ApiError& e) {
+      // No durations: qpriod's own selection, the prefix of its order that fits (at least one test).
+      std::cerr << "qprio: warning: " << e.what() << "; using qpriod's prefix selection for the time budget\n";
+      std::size_t selected = order.size();
+      if (answer.contains("selected") && answer["selected"].is_number_unsigned())
+        selected = std::min<std::size_t>(answer["selected"].get<std::size_t>(), order.size());
+      order.resize(std::max<std::size_t>(selected, 1));
+    }
   }
-  std::cout << render_order(*format, order, *ids_format, exists);
+  emit(order, !budget);
   return 0;
+}
+
+CLI::Validator duration_validator() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        if (parse_duration_seconds(text)) return {};
+        return "must look like 90s, 10m, 1h30m, 500ms or a number of seconds (0 allowed), not '" + text + "'";
+      },
+      "DURATION");
 }
 
 }  // namespace
@@ -168,15 +246,22 @@ Command add_prioritize_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand("prioritize", "Print the order in which to run a cycle's tests");
   app->add_option("--server", options->server, "qpriod URL, e.g. http://qprio.internal:8080")->envname("QPRIO_SERVER");
   app->add_option("--project", options->project, "Project name")->envname("QPRIO_PROJECT");
-  app->add_option("--cycle", options->cycle, "This CI run's id, so qpriod can score its order later");
+  app->add_option("--cycle", options->cycle, "This CI run's id, so qpriod can score its order later")
+      ->envname("QPRIO_CYCLE");
   app->add_option("--tests-from", options->tests_from, "File with one test id per line, or - for stdin");
-  app->add_option("--format", options->format, "lines, json, gtest-filter, ctest-regex, pytest or maven")
-      ->capture_default_str();
-  app->add_option("--time-budget", options->time_budget, "Print only the prefix expected to fit, e.g. 90s, 10m, 1h");
-  app->add_option("--timeout", options->timeout, "Seconds to wait for the server")->capture_default_str();
+  app->add_option("--format", options->format, "lines (default), json, gtest-filter, ctest-regex, pytest or maven")
+      ->transform(CLI::CheckedTransformer(order_format_names()));
+  app->add_option("--time-budget", options->time_budget,
+                  "Select tests in priority order whose expected durations sum to at most this: 90s, 10m, 500ms, 0")
+      ->check(duration_validator());
+  app->add_option("--timeout", options->timeout, "Seconds to wait for the server")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   app->add_option("--token", options->token, "API token")->envname("QPRIO_TOKEN");
-  app->add_option("--id-format", options->id_format, "Test ids: canonical, pytest, gtest or ctest")
-      ->capture_default_str();
+  app->add_option("--id-format", options->id_format, "Test ids: canonical (default), pytest, gtest or ctest")
+      ->transform(CLI::CheckedTransformer(id_format_names()));
+  app->add_option("--ctest-cost-file", options->ctest_cost_file,
+                  "Also merge the order into ctest's cost file, e.g. build/Testing/Temporary/CTestCostData.txt");
   app->add_flag("--strict", options->strict, "Fail (exit 1) instead of printing the given order when qpriod fails");
   command.app = app;
   command.run = [options] { return run_prioritize(*options); };

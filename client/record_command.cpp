@@ -20,7 +20,7 @@ struct RecordOptions {
   std::string project;
   std::string cycle;
   std::string token;
-  std::string id_format = "canonical";
+  std::string id_format = "auto";
   double timeout = 5.0;
   bool strict = false;
   std::vector<std::string> reports;
@@ -34,9 +34,8 @@ int problem(const RecordOptions& options, const std::string& message) {
 }
 
 int run_record(const RecordOptions& options) {
+  // Validated by CLI11; "auto" = per report: pytest node ids for pytest's JUnit, canonical otherwise.
   const std::optional<IdFormat> format = parse_id_format(options.id_format);
-  if (!format) throw UsageError("--id-format must be canonical, pytest, gtest or ctest, not '" + options.id_format + "'");
-  if (!(options.timeout > 0)) throw UsageError("--timeout must be a positive number of seconds");
   if (options.server.empty()) return problem(options, "no server given (--server or QPRIO_SERVER)");
   if (options.project.empty()) return problem(options, "no project given (--project or QPRIO_PROJECT)");
   if (options.cycle.empty()) return problem(options, "no cycle id given (--cycle)");
@@ -62,7 +61,8 @@ int run_record(const RecordOptions& options) {
     }
   }
   if (any_report_problem && options.strict) return 1;
-  const CycleUpload upload = build_cycle_upload(options.cycle, reports, *format, file_exists_under("."));
+  // No file system: the same report gives the same ids from whatever directory record runs in.
+  const CycleUpload upload = build_cycle_upload(options.cycle, reports, format, FileExists{});
   if (upload.results == 0) return problem(options, "no test results found in the given reports");
 
   ApiAnswer answer;
@@ -74,11 +74,20 @@ int run_record(const RecordOptions& options) {
   } catch (const std::invalid_argument& e) {
     return problem(options, e.what());
   }
-  std::cout << "qprio: recorded " << upload.results << " results (" << upload.failures << " failures, "
-            << upload.skipped << " skipped, " << upload.flaky << " flaky) for cycle " << options.cycle
-            << " of project " << options.project;
-  if (answer.body.is_object() && answer.body.contains("model_version"))
-    std::cout << ", model version " << answer.body["model_version"].dump();
+  // What the daemon stored (repeats of one test merged into one), not what the reports held.
+  const nlohmann::json& stored = answer.body;
+  const auto count = [&](const char* key, std::size_t fallback) {
+    return stored.is_object() && stored.contains(key) && stored[key].is_number_unsigned() ? stored[key].get<std::size_t>()
+                                                                                          : fallback;
+  };
+  std::cout << "qprio: recorded " << count("tests", upload.results) << " tests (" << count("failures", upload.failures)
+            << " failures) for cycle " << options.cycle << " of project " << options.project;
+  if (stored.is_object() && stored.contains("model_version"))
+    std::cout << ", model version " << stored["model_version"].dump();
+  std::cout << "; from " << upload.results << " results in the reports (" << upload.skipped << " skipped, "
+            << upload.flaky << " flaky";
+  if (upload.results != count("tests", upload.results)) std::cout << "; repeats of one test are merged";
+  std::cout << ")";
   if (answer.status == 200) std::cout << " (already recorded, unchanged)";
   std::cout << "\n";
   return 0;
@@ -92,11 +101,18 @@ Command add_record_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand("record", "Post a finished cycle's JUnit XML results to qpriod");
   app->add_option("--server", options->server, "qpriod URL, e.g. http://qprio.internal:8080")->envname("QPRIO_SERVER");
   app->add_option("--project", options->project, "Project name")->envname("QPRIO_PROJECT");
-  app->add_option("--cycle", options->cycle, "This CI run's id (pipeline id, commit sha, ...)");
+  app->add_option("--cycle", options->cycle, "This CI run's id (pipeline id, commit sha, ...)")->envname("QPRIO_CYCLE");
   app->add_option("--token", options->token, "API token")->envname("QPRIO_TOKEN");
-  app->add_option("--id-format", options->id_format, "Test ids: canonical, pytest, gtest or ctest")
-      ->capture_default_str();
-  app->add_option("--timeout", options->timeout, "Seconds to wait for the server")->capture_default_str();
+  std::vector<std::string> id_formats = {"auto"};
+  for (const auto& [name, format] : id_format_names()) id_formats.push_back(name);
+  app->add_option("--id-format", options->id_format,
+                  "Test ids: auto (pytest node ids for pytest's reports, canonical otherwise), canonical, pytest, gtest "
+                  "or ctest")
+      ->capture_default_str()
+      ->check(CLI::IsMember(id_formats));
+  app->add_option("--timeout", options->timeout, "Seconds to wait for the server")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   app->add_flag("--strict", options->strict, "Fail (exit 1) instead of warning when anything goes wrong");
   app->add_option("REPORT", options->reports, "JUnit XML files, directories or globs")->required();
   command.app = app;

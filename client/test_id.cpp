@@ -1,6 +1,5 @@
 #include "client/test_id.h"
 
-#include <cctype>
 #include <filesystem>
 #include <system_error>
 #include <vector>
@@ -30,9 +29,9 @@ std::string join(const std::vector<std::string>& parts, std::size_t from, std::s
   return out;
 }
 
-bool starts_upper(const std::string& s) {
-  return !s.empty() && std::isupper(static_cast<unsigned char>(s.front())) != 0;
-}
+// pytest collects classes by their name prefix (python_classes, default "Test"); modules by file name
+// (test_*.py, *_test.py), which may start with any letter ("Widget_test.py").
+bool looks_like_class(const std::string& s) { return s.starts_with("Test"); }
 
 // pytest's own mangling of a file path into the classname prefix ("a/b.py" -> "a.b").
 std::string mangle_pytest_path(std::string_view file) {
@@ -45,21 +44,22 @@ std::string mangle_pytest_path(std::string_view file) {
 
 }  // namespace
 
+const std::vector<std::pair<std::string, IdFormat>>& id_format_names() {
+  static const std::vector<std::pair<std::string, IdFormat>> names = {
+      {"canonical", IdFormat::canonical}, {"pytest", IdFormat::pytest}, {"gtest", IdFormat::gtest},
+      {"ctest", IdFormat::ctest}};
+  return names;
+}
+
 std::optional<IdFormat> parse_id_format(std::string_view text) noexcept {
-  if (text == "canonical") return IdFormat::canonical;
-  if (text == "pytest") return IdFormat::pytest;
-  if (text == "gtest") return IdFormat::gtest;
-  if (text == "ctest") return IdFormat::ctest;
+  for (const auto& [name, format] : id_format_names())
+    if (name == text) return format;
   return std::nullopt;
 }
 
 std::string_view to_string(IdFormat format) noexcept {
-  switch (format) {
-    case IdFormat::canonical: return "canonical";
-    case IdFormat::pytest: return "pytest";
-    case IdFormat::gtest: return "gtest";
-    case IdFormat::ctest: return "ctest";
-  }
+  for (const auto& [name, f] : id_format_names())
+    if (f == format) return name;
   return "canonical";
 }
 
@@ -85,13 +85,21 @@ std::string pytest_node_id(std::string_view classname, std::string_view name, co
   }
   if (module_end == 0) {
     module_end = parts.size();
-    while (module_end > 1 && starts_upper(parts[module_end - 1])) --module_end;
+    while (module_end > 1 && looks_like_class(parts[module_end - 1])) --module_end;
   }
   std::string id = join(parts, 0, module_end, "/") + ".py";
   for (std::size_t i = module_end; i < parts.size(); ++i) id += "::" + parts[i];
   id += "::";
   id += name;
   return id;
+}
+
+std::string strip_gtest_param_comment(std::string_view name) {
+  for (const std::string_view marker : {std::string_view("  # GetParam() = "), std::string_view("  # TypeParam = ")}) {
+    const std::size_t at = name.find(marker);
+    if (at != std::string_view::npos) return std::string(name.substr(0, at));
+  }
+  return std::string(name);
 }
 
 std::string make_test_id(IdFormat format, const CaseIdentity& identity, const FileExists& exists) {
@@ -102,10 +110,10 @@ std::string make_test_id(IdFormat format, const CaseIdentity& identity, const Fi
       if (cls.empty() || cls == name) return name;
       return cls + "." + name;
     case IdFormat::gtest:
-      if (cls.empty()) return name;
-      return cls + "." + name;
+      if (cls.empty()) return strip_gtest_param_comment(name);
+      return cls + "." + strip_gtest_param_comment(name);
     case IdFormat::ctest:
-      return name;
+      return strip_gtest_param_comment(name);
     case IdFormat::pytest: {
       if (!identity.file.empty() && identity.file.ends_with(".py")) {
         // xunit1 names the file: the classes are what the classname adds after the mangled path.

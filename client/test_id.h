@@ -6,6 +6,8 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace qprio::client {
 
@@ -16,6 +18,8 @@ namespace qprio::client {
 //  ctest:     the test case name alone (ctest's own test name; also go test's function name)
 enum class IdFormat { canonical, pytest, gtest, ctest };
 
+// The one name <-> value table (also what CLI11 validates --id-format against).
+const std::vector<std::pair<std::string, IdFormat>>& id_format_names();
 std::optional<IdFormat> parse_id_format(std::string_view text) noexcept;
 std::string_view to_string(IdFormat format) noexcept;
 
@@ -28,16 +32,23 @@ struct CaseIdentity {
 
 // True when `relative_path` (e.g. "tests/test_io.py") names an existing file. pytest's JUnit
 // classname is its node id with '/' and '::' both turned into '.', so only the file system can
-// tell where the module path ends; tests pass their own predicate.
+// tell for sure where the module path ends. `record` and `prioritize` pass none (an empty
+// predicate): their ids must not depend on the directory they run in; tests pass their own.
 using FileExists = std::function<bool(const std::string& relative_path)>;
 FileExists file_exists_under(std::string root);
+
+// gtest_discover_tests names a value-parameterised test "Suite/Fixture.Test/0  # GetParam() = ..."
+// (and a typed one "...  # TypeParam = ..."); the comment can hold pointer bytes that change with
+// every link, so ids drop it: "Suite/Fixture.Test/0".
+std::string strip_gtest_param_comment(std::string_view name);
 
 std::string make_test_id(IdFormat format, const CaseIdentity& identity, const FileExists& exists);
 
 // pytest node id of a dotted pytest classname plus a test name, e.g. ("tests.test_io.TestRead",
 // "test_one[x]") -> "tests/test_io.py::TestRead::test_one[x]". The module is the longest dotted
-// prefix naming an existing .py file; without one, the trailing components that start with an
-// upper-case letter are classes (pytest collects classes named Test* by default).
+// prefix naming an existing .py file when `exists` is given; otherwise (and when none exists) the
+// trailing components that start with "Test" are classes (pytest collects classes named Test* by
+// default) and the rest is the module path, so "tests.Widget_test" is tests/Widget_test.py.
 std::string pytest_node_id(std::string_view classname, std::string_view name, const FileExists& exists);
 
 // Splits a canonical id into (classname, name) at the last '.' before any parameter bracket,

@@ -209,10 +209,16 @@ TEST(DurationText, Units) {
   EXPECT_DOUBLE_EQ(*parse_duration_seconds("1.5h"), 5400.0);
   EXPECT_DOUBLE_EQ(*parse_duration_seconds("45"), 45.0);
   EXPECT_DOUBLE_EQ(*parse_duration_seconds("2m30s"), 150.0);
+  // As the docs say: bare seconds including 0, and milliseconds.
+  EXPECT_DOUBLE_EQ(*parse_duration_seconds("0"), 0.0);
+  EXPECT_DOUBLE_EQ(*parse_duration_seconds("0s"), 0.0);
+  EXPECT_DOUBLE_EQ(*parse_duration_seconds("500ms"), 0.5);
+  EXPECT_DOUBLE_EQ(*parse_duration_seconds("1m30s250ms"), 90.25);
+  EXPECT_DOUBLE_EQ(*parse_duration_seconds("0.5"), 0.5);
 }
 
 TEST(DurationText, RejectsMalformed) {
-  for (const char* bad : {"", "0", "0s", "-5s", "10x", "m", "1h30", "30m1h", "1m1m", "nan", "inf", "1e3s"})
+  for (const char* bad : {"", "-5s", "10x", "m", "1h30", "30m1h", "1m1m", "nan", "inf", "1e3s", "5ms1s", "5msx", "1s1ms1", "ms"})
     EXPECT_FALSE(parse_duration_seconds(bad).has_value()) << bad;
 }
 

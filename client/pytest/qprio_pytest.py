@@ -143,7 +143,7 @@ class QprioPlugin:
         self.api = _Api(self.server, self.token, timeout)
         self.results = []     # finished runs: {"test", "verdict", "duration"}
         self.attempts = {}    # node id -> the run in progress
-        self.warned = False
+        self.final_lines = []  # printed in the terminal summary, after pytest's progress line
 
     # -- output ------------------------------------------------------------------------------------
     def say(self, line):
@@ -251,7 +251,7 @@ class QprioPlugin:
             self._finish(nodeid)
         if not self.cycle:
             if self.results:
-                self.say("qprio: warning: no cycle id (--qprio-cycle or QPRIO_CYCLE); results not recorded")
+                self.say_at_end("qprio: warning: no cycle id (--qprio-cycle or QPRIO_CYCLE); results not recorded")
             return
         if not self.results:
             return
@@ -261,15 +261,25 @@ class QprioPlugin:
                 {"cycle": self.cycle, "results": self.results})
         except QprioError as e:
             if self.strict:
-                self.say("qprio: error: %s; results not recorded (--qprio-strict)" % e)
+                self.say_at_end("qprio: error: %s; results not recorded (--qprio-strict)" % e)
                 if session.exitstatus == 0:
                     session.exitstatus = 1
                 return
-            self.say("qprio: warning: %s; results not recorded" % e)
+            self.say_at_end("qprio: warning: %s; results not recorded" % e)
             return
-        self.say("qprio: recorded %s tests (%s failures) for cycle %s of project %s, model version %s%s" % (
+        self.say_at_end("qprio: recorded %s tests (%s failures) for cycle %s of project %s, model version %s%s" % (
             answer.get("tests"), answer.get("failures"), self.cycle, self.project, answer.get("model_version"),
             " (already recorded, unchanged)" if status == 200 else ""))
+
+    def say_at_end(self, line):
+        if self.config.pluginmanager.get_plugin("terminalreporter") is None:
+            self.say(line)
+        else:
+            self.final_lines.append(line)
+
+    def pytest_terminal_summary(self, terminalreporter):
+        for line in self.final_lines:
+            terminalreporter.write_line(line)
 
 
 def _group_by_module(order):

@@ -1,0 +1,200 @@
+// The pytest plugin (client/pytest/qprio_pytest.py) with Debian's real pytest against a real qpriod:
+// four cycles of tests/fixtures/pytest_project (parametrized ids with spaces, brackets, slashes and a
+// glob character, a nested class in a subdirectory, a module named Widget_test.py, always-failing
+// tests, a flaky one, skip and xfail). The execution order is observed by the fixture's own hook
+// (conftest.py logs every test body and module fixture set-up), never inferred from our output.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "tests/support/daemon.h"
+#include "tests/support/paths.h"
+#include "tests/support/run_command.h"
+#include "tests/support/runner_env.h"
+#include "tests/support/temp_dir.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using qprio::testing::CommandRun;
+using qprio::testing::TempDir;
+
+const std::set<std::string> kAlwaysFailing = {"tests/test_x_failing.py::test_always_fails",
+                                              "tests/sub/test_nested.py::TestOuter::TestInner::test_always_fails_nested"};
+
+// Debian's python3-pytest (deploy/install-deps.sh installs it). Missing pytest fails the test.
+std::string python_with_pytest() {
+  for (const std::string candidate : {"/usr/bin/python3", "python3"}) {
+    if (qprio::testing::run_command({candidate, "-c", "import pytest"}).exit_code == 0) return candidate;
+  }
+  return {};
+}
+
+struct PytestRun {
+  CommandRun run;
+  std::vector<std::string> executed;  // node ids in execution order, from the fixture's hook
+  std::vector<std::string> setups;    // module fixture set-ups, in order
+};
+
+class PytestPlugin : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    python_ = python_with_pytest();
+    ASSERT_FALSE(python_.empty()) << "no python3 with pytest: install python3-pytest (deploy/install-deps.sh)";
+    qprio::testing::copy_tree(qprio::testing::fixtures_dir() / "pytest_project", project_.path());
+  }
+
+  // pytest in the project copy; `plugin` loads qprio_pytest from the source tree.
+  PytestRun pytest(int cycle, bool plugin, std::vector<std::string> env, std::vector<std::string> args = {}) {
+    const fs::path log = project_.path() / ("order-" + std::to_string(runs_++) + ".log");
+    env.push_back("FIXTURE_LOG=" + log.string());
+    env.push_back("FIXTURE_CYCLE=" + std::to_string(cycle));
+    env.push_back("PYTHONDONTWRITEBYTECODE=1");
+    env.push_back("PYTHONPATH=" + (fs::path(QPRIO_SOURCE_DIR) / "client" / "pytest").string());
+    std::vector<std::string> argv = {python_, "-m", "pytest", "-p", "no:cacheprovider"};
+    if (plugin) {
+      argv.push_back("-p");
+      argv.push_back("qprio_pytest");
+    }
+    argv.insert(argv.end(), args.begin(), args.end());
+    PytestRun r;
+    r.run = qprio::testing::run_command(argv, env, project_.path(), std::chrono::seconds(120));
+    r.executed = qprio::testing::log_lines(log, "run ");
+    r.setups = qprio::testing::log_lines(log, "setup ");
+    return r;
+  }
+
+  std::vector<std::string> daemon_env(const qprio::testing::Daemon& daemon, const std::string& cycle) {
+    return {"QPRIO_SERVER=" + daemon.base_url(), "QPRIO_PROJECT=py", "QPRIO_CYCLE=" + cycle};
+  }
+
+  std::string python_;
+  TempDir project_;
+  int runs_ = 0;
+};
+
+std::size_t count_lines_with(const std::string& text, const std::string& needle) {
+  std::size_t n = 0;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    if (text.substr(start, end - start).find(needle) != std::string::npos) ++n;
+    start = end + 1;
+  }
+  return n;
+}
+
+TEST_F(PytestPlugin, FourCyclesPutTheAlwaysFailingTestsFirstWithoutChangingTheExitCode) {
+  qprio::testing::Daemon daemon;
+  const PytestRun baseline = pytest(1, false, {});
+  ASSERT_EQ(baseline.executed.size(), 16u) << baseline.run.out << baseline.run.err;  // 17 collected, 1 skipped
+  for (int cycle = 1; cycle <= 4; ++cycle) {
+    const PytestRun without = pytest(cycle, false, {});
+    const PytestRun with = pytest(cycle, true, daemon_env(daemon, "c" + std::to_string(cycle)));
+    EXPECT_EQ(with.run.exit_code, without.run.exit_code) << "cycle " << cycle << "\n" << with.run.out << with.run.err;
+    EXPECT_EQ(with.run.exit_code, 1) << with.run.out;
+    EXPECT_NE(with.run.out.find("qprio: recorded 17 tests"), std::string::npos) << with.run.out << with.run.err;
+    EXPECT_EQ(count_lines_with(with.run.out + with.run.err, "warning"), 0u) << with.run.out << with.run.err;
+    // Same tests, every one once, whatever the order.
+    EXPECT_EQ(std::multiset<std::string>(with.executed.begin(), with.executed.end()),
+              std::multiset<std::string>(without.executed.begin(), without.executed.end()));
+    if (cycle == 1) EXPECT_EQ(with.executed, without.executed) << "no history: pytest's order (cold start)";
+    if (cycle >= 4) {
+      ASSERT_GE(with.executed.size(), 2u);
+      EXPECT_EQ(std::set<std::string>(with.executed.begin(), with.executed.begin() + 2), kAlwaysFailing)
+          << "cycle " << cycle << ": first " << with.executed[0] << ", " << with.executed[1];
+    }
+  }
+  // Stored with pytest's node ids exactly, and pytest's outcomes mapped to verdicts.
+  const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/py/cycles/c2");
+  std::map<std::string, std::string> verdicts;
+  for (const auto& r : stored["results"]) verdicts[r["test"].get<std::string>()] = r["verdict"].get<std::string>();
+  EXPECT_EQ(verdicts.size(), 17u) << stored.dump();
+  EXPECT_EQ(verdicts["tests/test_params.py::test_param[a b]"], "passed");
+  EXPECT_EQ(verdicts["tests/test_params.py::test_param[x[1]]"], "passed");
+  EXPECT_EQ(verdicts["tests/test_params.py::test_param[p/q]"], "passed");
+  EXPECT_EQ(verdicts["tests/test_params.py::test_param[*]"], "passed");
+  EXPECT_EQ(verdicts["tests/Widget_test.py::test_widget"], "passed");
+  EXPECT_EQ(verdicts["tests/Widget_test.py::TestWidget::test_method"], "passed");
+  EXPECT_EQ(verdicts["tests/sub/test_nested.py::TestOuter::TestInner::test_inner"], "passed");
+  EXPECT_EQ(verdicts["tests/sub/test_nested.py::TestOuter::TestInner::test_always_fails_nested"], "failed");
+  EXPECT_EQ(verdicts["tests/test_flaky.py::test_flaky"], "failed");  // cycle 2 is its failing one
+  EXPECT_EQ(verdicts["tests/test_marks.py::test_skipped"], "skipped");
+  EXPECT_EQ(verdicts["tests/test_marks.py::test_xfail"], "skipped");
+}
+
+TEST_F(PytestPlugin, AnImportErrorStillExitsTwoAndIsRecordedAsAnError) {
+  qprio::testing::Daemon daemon;
+  std::ofstream(project_.path() / "tests" / "test_broken.py") << "import qprio_no_such_module\n\ndef test_x():\n    pass\n";
+  const PytestRun without = pytest(1, false, {});
+  const PytestRun with = pytest(1, true, daemon_env(daemon, "broken-1"));
+  EXPECT_EQ(without.run.exit_code, 2) << without.run.out;
+  EXPECT_EQ(with.run.exit_code, 2) << with.run.out << with.run.err;
+  EXPECT_TRUE(with.executed.empty());  // pytest stops after collection errors; the plugin does not change that
+  const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/py/cycles/broken-1");
+  ASSERT_EQ(stored["results"].size(), 1u) << stored.dump();
+  EXPECT_EQ(stored["results"][0]["test"], "tests/test_broken.py");
+  EXPECT_EQ(stored["results"][0]["verdict"], "error");
+}
+
+TEST_F(PytestPlugin, DaemonDownKeepsPytestsOrderWithOneWarningAndTheSameExitCode) {
+  const std::vector<std::string> env = {"QPRIO_SERVER=http://127.0.0.1:" + std::to_string(qprio::testing::closed_port()),
+                                        "QPRIO_PROJECT=py", "QPRIO_CYCLE=down-1"};
+  const PytestRun without = pytest(1, false, {});
+  const PytestRun with = pytest(1, true, env);
+  EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.out << with.run.err;
+  EXPECT_EQ(with.executed, without.executed);
+  const std::string all = with.run.out + with.run.err;
+  EXPECT_EQ(count_lines_with(all, "qprio: warning"), 2u) << all;  // ordering, then recording: one line each
+  EXPECT_EQ(count_lines_with(all, "running in pytest's own order"), 1u) << all;
+  // --qprio-strict fails instead.
+  const PytestRun strict = pytest(1, true, env, {"--qprio-strict"});
+  EXPECT_NE(strict.run.exit_code, without.run.exit_code);
+  EXPECT_NE(strict.run.exit_code, 0);
+}
+
+TEST_F(PytestPlugin, GroupModuleSetsEachModuleFixtureUpOnce) {
+  qprio::testing::Daemon daemon;
+  for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, "g" + std::to_string(cycle)));
+  const PytestRun grouped = pytest(4, true, daemon_env(daemon, "g4"), {"--qprio-group", "module"});
+  EXPECT_EQ(grouped.run.exit_code, 1) << grouped.run.out << grouped.run.err;
+  std::map<std::string, int> setups;
+  for (const std::string& s : grouped.setups) ++setups[s];
+  EXPECT_EQ(setups.size(), 6u);
+  for (const auto& [module, n] : setups) EXPECT_EQ(n, 1) << module << " set up " << n << " times";
+  // Modules ordered by their best-ranked test: an always-failing test's module runs first.
+  ASSERT_FALSE(grouped.executed.empty());
+  const std::string first_module = grouped.executed.front().substr(0, grouped.executed.front().find("::"));
+  EXPECT_TRUE(first_module == "tests/test_x_failing.py" || first_module == "tests/sub/test_nested.py") << first_module;
+  // Each module's tests are contiguous.
+  std::vector<std::string> modules;
+  for (const std::string& id : grouped.executed) {
+    const std::string m = id.substr(0, id.find("::"));
+    if (modules.empty() || modules.back() != m) modules.push_back(m);
+  }
+  EXPECT_EQ(modules.size(), std::set<std::string>(modules.begin(), modules.end()).size());
+  // Without grouping the same history interleaves modules (that is what the option is for).
+  const PytestRun interleaved = pytest(4, true, daemon_env(daemon, "g5"));
+  EXPECT_GT(interleaved.setups.size(), grouped.setups.size());
+}
+
+TEST_F(PytestPlugin, ABudgetDeselectsTheTailButNeverEverything) {
+  qprio::testing::Daemon daemon;
+  pytest(1, true, daemon_env(daemon, "b1"));
+  const PytestRun zero = pytest(2, true, daemon_env(daemon, "b2"), {"--qprio-time-budget", "0"});
+  EXPECT_EQ(zero.executed.size(), 1u) << zero.run.out;
+  EXPECT_NE(zero.run.out.find("deselected"), std::string::npos) << zero.run.out;
+  const PytestRun ms = pytest(3, true, daemon_env(daemon, "b3"), {"--qprio-time-budget", "500ms"});
+  EXPECT_GE(ms.executed.size(), 1u) << ms.run.out;
+  const PytestRun bad = pytest(3, true, daemon_env(daemon, "b4"), {"--qprio-time-budget", "soon"});
+  EXPECT_EQ(bad.run.exit_code, 4) << bad.run.out << bad.run.err;  // pytest's usage error
+}
+
+}  // namespace
