@@ -34,8 +34,10 @@ CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitRe
   std::unordered_map<std::string, Seen> seen;
   for (const JunitReport& report : reports) {
     const IdFormat format = requested.value_or(default_id_format(report));
+    CtestIdNormalizer normalize;
     for (const JunitCase& c : report.cases) {
-      const std::string id = make_test_id(format, c.identity, exists);
+      std::string id = make_test_id(format, c.identity, exists);
+      if (format == IdFormat::ctest) id = normalize(id);
       ++upload.results;
       Seen& s = seen[id];
       if (tcp::is_failure(c.verdict)) {

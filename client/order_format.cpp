@@ -35,7 +35,7 @@ std::string ctest_regex(std::span<const std::string> names) {
       out += c;
     }
   }
-  out += ")(  # .*)?$";
+  out += ")$";
   return out;
 }
 

@@ -25,10 +25,9 @@ std::optional<OrderFormat> parse_order_format(std::string_view text) noexcept;
 inline constexpr const char* kCtestRunAll = ".";
 inline constexpr const char* kGtestRunAll = "*";
 
-// `^(a|b|c)(  # .*)?$` with every regex metacharacter of each name escaped, so `ctest -R` (CMake's
-// regex) and ECMAScript regexes match exactly these names, also when gtest_discover_tests appended
-// "  # GetParam() = ..." to a value-parameterised test's name. Empty list -> empty string (callers
-// print kCtestRunAll instead: an empty -R runs nothing).
+// `^(a|b|c)$` with every regex metacharacter of each name escaped, so `ctest -R` (CMake's regex)
+// and ECMAScript regexes match exactly these names. Empty list -> empty string (callers print
+// kCtestRunAll instead: an empty -R runs nothing).
 std::string ctest_regex(std::span<const std::string> names);
 
 // CMake's regex compiler refuses programs over 64 KiB ("Expression too big") and ctest then runs

@@ -27,10 +27,10 @@ struct PrioritizeOptions {
   std::string project;
   std::string cycle;
   std::string tests_from;
-  OrderFormat format = OrderFormat::lines;
+  std::string format = "lines";
   std::string time_budget;
   std::string token;
-  IdFormat id_format = IdFormat::canonical;
+  std::string id_format = "canonical";
   std::string ctest_cost_file;
   double timeout = 5.0;
   bool strict = false;
@@ -48,7 +48,7 @@ std::vector<std::string> read_test_list(std::istream& in, IdFormat format) {
     if (first == std::string::npos) continue;
     const std::size_t last = line.find_last_not_of(" \t\r");
     std::string test = line.substr(first, last - first + 1);
-    if (format == IdFormat::ctest || format == IdFormat::gtest) test = strip_gtest_param_comment(test);
+    if (format == IdFormat::gtest) test = strip_gtest_param_comment(test);
     if (seen.insert(test).second) tests.push_back(std::move(test));
   }
   return tests;
@@ -105,8 +105,9 @@ std::string seconds_text(double s) {
 }
 
 int run_prioritize(const PrioritizeOptions& options) {
-  const OrderFormat format = options.format;
-  const IdFormat ids_format = options.id_format;
+  // Both validated by CLI11 against the same tables.
+  const OrderFormat format = parse_order_format(options.format).value_or(OrderFormat::lines);
+  const IdFormat ids_format = parse_id_format(options.id_format).value_or(IdFormat::canonical);
   std::optional<double> budget;
   if (!options.time_budget.empty()) budget = parse_duration_seconds(options.time_budget);  // validated by CLI11
 
@@ -120,6 +121,22 @@ int run_prioritize(const PrioritizeOptions& options) {
       listed = read_test_list(in, ids_format);
     }
   }
+  // ctest names of value-parameterised GoogleTest tests hold bytes that change with each build: qpriod
+  // gets stable ids, the runner gets its own names back.
+  std::unordered_map<std::string, std::string> runner_name;
+  if (listed && ids_format == IdFormat::ctest) {
+    CtestIdNormalizer normalize;
+    for (std::string& test : *listed) {
+      std::string id = normalize(test);
+      if (id != test) runner_name.emplace(id, test);
+      test = std::move(id);
+    }
+  }
+  const auto for_runner = [&](std::vector<std::string> ids) {
+    for (std::string& id : ids)
+      if (const auto it = runner_name.find(id); it != runner_name.end()) id = it->second;
+    return ids;
+  };
   // No file system: an id must not depend on the directory qprio runs in.
   const FileExists no_file_system;
   const std::optional<std::string> cycle =
@@ -127,7 +144,8 @@ int run_prioritize(const PrioritizeOptions& options) {
 
   // Prints `tests` for the runner; an output that would select nothing (or that the runner cannot
   // take) becomes one that runs everything, with a warning.
-  const auto emit = [&](const std::vector<std::string>& tests, bool complete) {
+  const auto emit = [&](const std::vector<std::string>& ids, bool complete) {
+    const std::vector<std::string> tests = for_runner(ids);
     if (format == OrderFormat::ctest_regex && (tests.empty() || !ctest_regex_fits_cmake(tests))) {
       if (!tests.empty())
         std::cerr << "qprio: warning: " << tests.size()
@@ -229,6 +247,13 @@ int run_prioritize(const PrioritizeOptions& options) {
   return 0;
 }
 
+template <typename Enum>
+std::vector<std::string> names_of(const std::vector<std::pair<std::string, Enum>>& table) {
+  std::vector<std::string> names;
+  for (const auto& [name, value] : table) names.push_back(name);
+  return names;
+}
+
 CLI::Validator duration_validator() {
   return CLI::Validator(
       [](std::string& text) -> std::string {
@@ -249,8 +274,9 @@ Command add_prioritize_command(CLI::App& parent) {
   app->add_option("--cycle", options->cycle, "This CI run's id, so qpriod can score its order later")
       ->envname("QPRIO_CYCLE");
   app->add_option("--tests-from", options->tests_from, "File with one test id per line, or - for stdin");
-  app->add_option("--format", options->format, "lines (default), json, gtest-filter, ctest-regex, pytest or maven")
-      ->transform(CLI::CheckedTransformer(order_format_names()));
+  app->add_option("--format", options->format, "lines, json, gtest-filter, ctest-regex, pytest or maven")
+      ->capture_default_str()
+      ->check(CLI::IsMember(names_of(order_format_names())));
   app->add_option("--time-budget", options->time_budget,
                   "Select tests in priority order whose expected durations sum to at most this: 90s, 10m, 500ms, 0")
       ->check(duration_validator());
@@ -258,8 +284,9 @@ Command add_prioritize_command(CLI::App& parent) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   app->add_option("--token", options->token, "API token")->envname("QPRIO_TOKEN");
-  app->add_option("--id-format", options->id_format, "Test ids: canonical (default), pytest, gtest or ctest")
-      ->transform(CLI::CheckedTransformer(id_format_names()));
+  app->add_option("--id-format", options->id_format, "Test ids: canonical, pytest, gtest or ctest")
+      ->capture_default_str()
+      ->check(CLI::IsMember(names_of(id_format_names())));
   app->add_option("--ctest-cost-file", options->ctest_cost_file,
                   "Also merge the order into ctest's cost file, e.g. build/Testing/Temporary/CTestCostData.txt");
   app->add_flag("--strict", options->strict, "Fail (exit 1) instead of printing the given order when qpriod fails");

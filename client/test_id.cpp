@@ -1,5 +1,6 @@
 #include "client/test_id.h"
 
+#include <cctype>
 #include <filesystem>
 #include <system_error>
 #include <vector>
@@ -128,6 +129,36 @@ std::string make_test_id(IdFormat format, const CaseIdentity& identity, const Fi
       return pytest_node_id(cls, name, exists);
     }
   }
+  return name;
+}
+
+namespace {
+
+// Where "<N>-byte object <" starts its byte list; npos when the name does not end in such a dump.
+std::size_t byte_dump_start(std::string_view name) {
+  if (name.empty() || name.back() != '>') return std::string_view::npos;
+  const std::size_t open = name.rfind("-byte object <");
+  if (open == std::string_view::npos) return std::string_view::npos;
+  const std::string_view bytes = name.substr(open + 14, name.size() - open - 15);
+  for (const char c : bytes)
+    if (!std::isxdigit(static_cast<unsigned char>(c)) && c != '-' && c != ' ') return std::string_view::npos;
+  return open + 12;  // the space before '<'
+}
+
+}  // namespace
+
+bool CtestIdNormalizer::has_byte_dump(std::string_view ctest_name) {
+  return byte_dump_start(ctest_name) != std::string_view::npos;
+}
+
+std::string CtestIdNormalizer::operator()(std::string_view ctest_name) {
+  std::string name = strip_gtest_param_comment(ctest_name);
+  const std::size_t at = byte_dump_start(name);
+  if (at == std::string::npos) return name;
+  name.resize(at);
+  const int k = ++seen_[name];
+  name += " #";
+  name += std::to_string(k);
   return name;
 }
 

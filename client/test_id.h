@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -43,6 +44,22 @@ FileExists file_exists_under(std::string root);
 std::string strip_gtest_param_comment(std::string_view name);
 
 std::string make_test_id(IdFormat format, const CaseIdentity& identity, const FileExists& exists);
+
+// CMake 3.25's gtest_discover_tests (without NO_PRETTY_VALUES) names a value-parameterised test after
+// its printed value, and GoogleTest prints a struct as raw bytes: "Values/Param.Positive/40-byte
+// object <B7-30 E5-6E ...>", pointer bytes that change with every link (and ASLR). The id replaces
+// the bytes with the test's position among the tests of that same name, in the order given (ctest's
+// test number order, which `ctest -N` and `--output-junit` both use): ".../40-byte object #1".
+// One instance per list or report; not thread-safe.
+class CtestIdNormalizer {
+ public:
+  std::string operator()(std::string_view ctest_name);
+  // True when `ctest_name` carries such a byte dump.
+  static bool has_byte_dump(std::string_view ctest_name);
+
+ private:
+  std::unordered_map<std::string, int> seen_;
+};
 
 // pytest node id of a dotted pytest classname plus a test name, e.g. ("tests.test_io.TestRead",
 // "test_one[x]") -> "tests/test_io.py::TestRead::test_one[x]". The module is the longest dotted

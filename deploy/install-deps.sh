@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libssl-dev zlib1g-dev libbrotli-dev
   curl
+  python3-pytest
 )
 # Load generator for the daemon benchmark; optional so a minimal build never fails on it.
 optional=(wrk)
@@ -20,6 +21,10 @@ for p in "${packages[@]}" "${optional[@]}"; do
     missing+=("$p")
   fi
 done
+# Jest for the client tests (tests/client_jest_test.cpp installs jest from npm itself). Checked by
+# command, not package: a Node.js from another source (e.g. NodeSource, which bundles npm) counts.
+if ! command -v node >/dev/null 2>&1; then missing+=(nodejs); fi
+if ! command -v npm >/dev/null 2>&1; then missing+=(npm); fi
 ((${#missing[@]} == 0)) && exit 0
 
 sudo=()

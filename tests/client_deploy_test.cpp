@@ -169,15 +169,13 @@ TEST(Compose, NamedVolumeAndTokenFromTheEnvironment) {
 }
 
 TEST(CiExamples, PrioritizeBeforeAndRecordAlwaysAfter) {
-  const std::map<std::string, std::string> always = {{"github-actions-pytest.yml", "if: always()"},
-                                                     {"gitlab-ci-pytest.yml", "after_script:"},
-                                                     {"github-actions-ctest.yml", "if: always()"},
+  const std::map<std::string, std::string> always = {{"github-actions-ctest.yml", "if: always()"},
                                                      {"gitlab-ci-ctest.yml", "after_script:"}};
   for (const auto& [file, marker] : always) {
     const std::string text = slurp(kSource / "deploy/ci" / file);
     ASSERT_FALSE(text.empty()) << file;
     const std::size_t prioritize = text.find("qprio prioritize");
-    const std::size_t run = text.find(file.find("pytest") != std::string::npos ? "pytest -p no:randomly" : "ctest --test-dir build -j2");
+    const std::size_t run = text.find("ctest --test-dir build -j2");
     const std::size_t record = text.find("qprio record");
     ASSERT_NE(prioritize, std::string::npos) << file;
     ASSERT_NE(run, std::string::npos) << file;
@@ -186,6 +184,17 @@ TEST(CiExamples, PrioritizeBeforeAndRecordAlwaysAfter) {
     EXPECT_LT(run, record) << file;
     const std::size_t guard = text.find(marker);
     EXPECT_TRUE(guard != std::string::npos && guard < record) << file << ": record must run even when tests fail";
+    // The cost file is merged by qprio, never overwritten by a shell line.
+    EXPECT_EQ(text.find("awk"), std::string::npos) << file;
+    EXPECT_NE(text.find("--ctest-cost-file"), std::string::npos) << file;
+  }
+  // pytest: the plugin orders and records in the same pytest run; no unquoted $(cat ...) word lists.
+  for (const char* file : {"github-actions-pytest.yml", "gitlab-ci-pytest.yml"}) {
+    const std::string text = slurp(kSource / "deploy/ci" / file);
+    ASSERT_FALSE(text.empty()) << file;
+    EXPECT_NE(text.find("-p qprio_pytest"), std::string::npos) << file;
+    EXPECT_EQ(text.find("$(cat"), std::string::npos) << file;
+    EXPECT_EQ(text.find("grep '::'"), std::string::npos) << file;
   }
 }
 

@@ -12,6 +12,8 @@
 #include <vector>
 
 #include "client/duration_text.h"
+#include "client/budget_fill.h"
+#include "client/ctest_cost.h"
 #include "client/order_format.h"
 #include "client/test_id.h"
 
@@ -220,6 +222,69 @@ TEST(DurationText, Units) {
 TEST(DurationText, RejectsMalformed) {
   for (const char* bad : {"", "-5s", "10x", "m", "1h30", "30m1h", "1m1m", "nan", "inf", "1e3s", "5ms1s", "5msx", "1s1ms1", "ms"})
     EXPECT_FALSE(parse_duration_seconds(bad).has_value()) << bad;
+}
+
+TEST(BudgetFill, KnapsackStyleInPriorityOrderAndNeverEmpty) {
+  // One 1.1 s test no longer blocks the nine 0 s tests after it.
+  std::vector<std::string> order = {"slow"};
+  std::unordered_map<std::string, double> expected = {{"slow", 1.1}};
+  for (int i = 0; i < 9; ++i) {
+    order.push_back("fast" + std::to_string(i));
+    expected["fast" + std::to_string(i)] = 0.0;
+  }
+  BudgetFill fill = fill_budget(order, expected, 0.0, 1.0);
+  EXPECT_EQ(fill.selected.size(), 9u);
+  EXPECT_EQ(fill.selected.front(), "fast0");
+  EXPECT_FALSE(fill.forced_first);
+  // Priority order is kept, and a test that fits after a skipped one is taken.
+  fill = fill_budget(std::vector<std::string>{"a", "b", "c"}, {{"a", 2.0}, {"b", 5.0}, {"c", 1.0}}, 0.0, 3.5);
+  EXPECT_EQ(fill.selected, (std::vector<std::string>{"a", "c"}));
+  // Below every test: the first one anyway.
+  fill = fill_budget(std::vector<std::string>{"a", "b"}, {{"a", 2.0}, {"b", 5.0}}, 0.0, 0.0);
+  EXPECT_EQ(fill.selected, (std::vector<std::string>{"a"}));
+  EXPECT_TRUE(fill.forced_first);
+  // Unknown tests cost the mean of the known ones.
+  const RecentDurations d = expected_durations({{{"a", 1.0}, {"b", 3.0}}, {{"a", 5.0}}, {{"a", 2.0}}, {{"a", 100.0}}});
+  EXPECT_DOUBLE_EQ(d.expected.at("a"), 2.0);  // median of the newest three: 1, 5, 2
+  EXPECT_DOUBLE_EQ(d.expected.at("b"), 3.0);
+  EXPECT_DOUBLE_EQ(d.unknown_seconds, 2.5);
+}
+
+TEST(CtestCost, MergeKeepsCtestsFailedSectionAndRuns) {
+  const std::string existing = "a 4 0.5\nb 2 7.25\nother 3 1.5\n---\nb\nwith space\n";
+  const CostMerge merge = merge_ctest_cost(existing, std::vector<std::string>{"b", "a", "new", "with space"});
+  EXPECT_EQ(merge.text,
+            "a 4 1000003\nb 2 1000004\nother 3 1.5\nnew 1 1000002\n---\nb\nwith space\n");
+  EXPECT_EQ(merge.unorderable, (std::vector<std::string>{"with space"}));
+  EXPECT_EQ(merge_ctest_cost("", std::vector<std::string>{"x"}).text, "x 1 1000001\n---\n");
+}
+
+TEST(TestIds, ValueParameterisedGoogleTestNamesAreStableAcrossBuilds) {
+  EXPECT_EQ(strip_gtest_param_comment("Suite/Fixture.Test/0  # GetParam() = 40-byte object <0B-DD>"),
+            "Suite/Fixture.Test/0");
+  EXPECT_EQ(strip_gtest_param_comment("Typed/0.Test  # TypeParam = int"), "Typed/0.Test");
+  EXPECT_EQ(strip_gtest_param_comment("Plain.Test"), "Plain.Test");
+  CtestIdNormalizer build1, build2;
+  EXPECT_EQ(build1("Values/Param.Positive/40-byte object <B7-30 E5-6E>"), "Values/Param.Positive/40-byte object #1");
+  EXPECT_EQ(build1("Values/Param.Positive/40-byte object <B9-30 E5-6E>"), "Values/Param.Positive/40-byte object #2");
+  EXPECT_EQ(build2("Values/Param.Positive/40-byte object <01-02 03-04>"), "Values/Param.Positive/40-byte object #1");
+  EXPECT_EQ(build1("Range/Numbers.Small/1"), "Range/Numbers.Small/1");
+  EXPECT_EQ(build1("a name <not bytes>"), "a name <not bytes>");
+  EXPECT_TRUE(CtestIdNormalizer::has_byte_dump("X/Y.Z/8-byte object <00-01>"));
+  EXPECT_FALSE(CtestIdNormalizer::has_byte_dump("X/Y.Z/1"));
+}
+
+TEST(GtestFilter, TooLongForOneArgumentIsDetected) {
+  std::vector<std::string> names(2000, std::string(60, 'x'));
+  EXPECT_TRUE(gtest_filter_fits_argument(names));
+  names.resize(2200);
+  EXPECT_FALSE(gtest_filter_fits_argument(names));
+}
+
+TEST(PytestIds, TheGuessDoesNotNeedTheFileSystem) {
+  // A module named with a capital letter, guessed without looking at any directory.
+  EXPECT_EQ(pytest_node_id("tests.Widget_test", "test_widget", {}), "tests/Widget_test.py::test_widget");
+  EXPECT_EQ(pytest_node_id("tests.Widget_test.TestWidget", "test_m", {}), "tests/Widget_test.py::TestWidget::test_m");
 }
 
 }  // namespace

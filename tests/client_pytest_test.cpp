@@ -22,6 +22,13 @@
 namespace {
 
 namespace fs = std::filesystem;
+
+// "c" + "3" (built by appending: GCC 12 warns falsely about operator+ on a temporary here).
+std::string cycle_id(const char* prefix, int n) {
+  std::string id(prefix);
+  id.append(std::to_string(n));
+  return id;
+}
 using qprio::testing::CommandRun;
 using qprio::testing::TempDir;
 
@@ -97,7 +104,7 @@ TEST_F(PytestPlugin, FourCyclesPutTheAlwaysFailingTestsFirstWithoutChangingTheEx
   ASSERT_EQ(baseline.executed.size(), 16u) << baseline.run.out << baseline.run.err;  // 17 collected, 1 skipped
   for (int cycle = 1; cycle <= 4; ++cycle) {
     const PytestRun without = pytest(cycle, false, {});
-    const PytestRun with = pytest(cycle, true, daemon_env(daemon, "c" + std::to_string(cycle)));
+    const PytestRun with = pytest(cycle, true, daemon_env(daemon, cycle_id("c", cycle)));
     EXPECT_EQ(with.run.exit_code, without.run.exit_code) << "cycle " << cycle << "\n" << with.run.out << with.run.err;
     EXPECT_EQ(with.run.exit_code, 1) << with.run.out;
     EXPECT_NE(with.run.out.find("qprio: recorded 17 tests"), std::string::npos) << with.run.out << with.run.err;
@@ -105,7 +112,9 @@ TEST_F(PytestPlugin, FourCyclesPutTheAlwaysFailingTestsFirstWithoutChangingTheEx
     // Same tests, every one once, whatever the order.
     EXPECT_EQ(std::multiset<std::string>(with.executed.begin(), with.executed.end()),
               std::multiset<std::string>(without.executed.begin(), without.executed.end()));
-    if (cycle == 1) EXPECT_EQ(with.executed, without.executed) << "no history: pytest's order (cold start)";
+    if (cycle == 1) {
+      EXPECT_EQ(with.executed, without.executed) << "no history: pytest's order (cold start)";
+    }
     if (cycle >= 4) {
       ASSERT_GE(with.executed.size(), 2u);
       EXPECT_EQ(std::set<std::string>(with.executed.begin(), with.executed.begin() + 2), kAlwaysFailing)
@@ -162,7 +171,7 @@ TEST_F(PytestPlugin, DaemonDownKeepsPytestsOrderWithOneWarningAndTheSameExitCode
 
 TEST_F(PytestPlugin, GroupModuleSetsEachModuleFixtureUpOnce) {
   qprio::testing::Daemon daemon;
-  for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, "g" + std::to_string(cycle)));
+  for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, cycle_id("g", cycle)));
   const PytestRun grouped = pytest(4, true, daemon_env(daemon, "g4"), {"--qprio-group", "module"});
   EXPECT_EQ(grouped.run.exit_code, 1) << grouped.run.out << grouped.run.err;
   std::map<std::string, int> setups;

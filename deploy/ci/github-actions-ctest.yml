@@ -1,7 +1,10 @@
-# GitHub Actions: a CMake project whose tests run under ctest. ctest takes a subset (-R regex) and
-# starts parallel tests in the order of its cost data, so qprio's order is applied through both:
-# the time budget picks which tests run, the cost file decides which start first.
-# Secrets/variables: QPRIO_SERVER, QPRIO_TOKEN. qprio on PATH as in github-actions-pytest.yml.
+# GitHub Actions: a CMake project whose tests run under ctest. ctest takes a subset (-R regex) and,
+# run in parallel (-j), starts the previously failed tests first and then the others by decreasing
+# cost from build/Testing/Temporary/CTestCostData.txt; serial ctest ignores that file (CMake 3.25),
+# so run with -j2 or more. `qprio prioritize --ctest-cost-file` merges its order into that file and
+# keeps ctest's own failed-test section. Every output of prioritize selects at least one test; when
+# it cannot select (no qpriod, a regex too big) it prints "." (every test), never an empty regex.
+# Secrets/variables: QPRIO_SERVER, QPRIO_TOKEN. qprio on PATH (the qprio image or a local build).
 name: tests
 on: [push, pull_request]
 
@@ -21,20 +24,17 @@ jobs:
           cat > "$RUNNER_TEMP/bin/qprio" <<'SH'
           #!/bin/sh
           exec docker run --rm -i --network host -v "$PWD:$PWD" -w "$PWD" \
-            -e QPRIO_SERVER -e QPRIO_PROJECT -e QPRIO_TOKEN --entrypoint qprio qprio:latest "$@"
+            -e QPRIO_SERVER -e QPRIO_PROJECT -e QPRIO_TOKEN -e QPRIO_CYCLE --entrypoint qprio qprio:latest "$@"
           SH
           chmod +x "$RUNNER_TEMP/bin/qprio"
           echo "$RUNNER_TEMP/bin" >> "$GITHUB_PATH"
       - run: cmake -S . -B build && cmake --build build -j2
-      - name: Order the tests
+      - name: Order the tests (a subset for the budget, the start order in ctest's cost file)
         run: |
           ctest --test-dir build -N | sed -n -e 's/ (Disabled)$//' -e 's/^ *Test *#[0-9]*: //p' > tests.txt
-          qprio prioritize --id-format ctest --cycle "$QPRIO_CYCLE" --tests-from tests.txt --format lines > order.txt
-          qprio prioritize --id-format ctest --tests-from order.txt --format ctest-regex --time-budget 10m > regex.txt
-          mkdir -p build/Testing/Temporary
-          awk -v n="$(wc -l < order.txt)" '{print $0, 1, n - NR + 1}' order.txt > build/Testing/Temporary/CTestCostData.txt
+          qprio prioritize --id-format ctest --tests-from tests.txt --time-budget 10m --format ctest-regex --ctest-cost-file build/Testing/Temporary/CTestCostData.txt > regex.txt
       - name: Run the tests
         run: ctest --test-dir build -j2 -R "$(cat regex.txt)" --output-junit "$PWD/ctest.xml" --output-on-failure
       - name: Record the results, also when the tests failed
         if: always()
-        run: qprio record --id-format ctest --cycle "$QPRIO_CYCLE" ctest.xml
+        run: qprio record --id-format ctest ctest.xml

@@ -1,7 +1,8 @@
-# GitHub Actions: run a pytest suite in the order qpriod suggests, then record the results.
+# GitHub Actions: run a pytest suite in the order qpriod suggests and record the results, with the
+# qprio pytest plugin (client/pytest/qprio_pytest.py; `cmake --install` puts it in
+# <prefix>/share/qprio/pytest). pytest's own exit status and collection are never changed: a module
+# that fails to import still fails the job; qpriod down or slow costs one warning line.
 # Secrets/variables: QPRIO_SERVER (e.g. http://qprio.internal:8080), QPRIO_TOKEN.
-# qprio runs from the qprio image (Dockerfile in this repository); any machine with the binary
-# and the libraries in deploy/runtime-packages.txt can run it directly instead.
 name: tests
 on: [push, pull_request]
 
@@ -20,22 +21,14 @@ jobs:
         with:
           python-version: "3.12"
       - run: pip install -r requirements.txt pytest
-      - name: Put qprio on PATH (runs the CLI inside the qprio image, on this checkout)
+      - name: Get the qprio plugin (one file, Python standard library only)
         run: |
-          mkdir -p "$RUNNER_TEMP/bin"
-          cat > "$RUNNER_TEMP/bin/qprio" <<'SH'
-          #!/bin/sh
-          exec docker run --rm -i --network host -v "$PWD:$PWD" -w "$PWD" \
-            -e QPRIO_SERVER -e QPRIO_PROJECT -e QPRIO_TOKEN --entrypoint qprio qprio:latest "$@"
-          SH
-          chmod +x "$RUNNER_TEMP/bin/qprio"
-          echo "$RUNNER_TEMP/bin" >> "$GITHUB_PATH"
-      - name: Order the tests (never fails the job: without qpriod it prints the collected order)
-        run: |
-          pytest --collect-only -q | grep '::' > tests.txt
-          qprio prioritize --id-format pytest --cycle "$QPRIO_CYCLE" --tests-from tests.txt --format pytest > order.txt
-      - name: Run the tests in that order
-        run: pytest -p no:randomly --junitxml=report.xml $(cat order.txt)
-      - name: Record the results, also when the tests failed
-        if: always()
-        run: qprio record --id-format pytest --cycle "$QPRIO_CYCLE" report.xml
+          mkdir -p "$RUNNER_TEMP/qprio"
+          curl -fsSL -o "$RUNNER_TEMP/qprio/qprio_pytest.py" "$QPRIO_PLUGIN_URL"
+          echo "PYTHONPATH=$RUNNER_TEMP/qprio" >> "$GITHUB_ENV"
+        env:
+          # Wherever your qprio install serves share/qprio/pytest/qprio_pytest.py from.
+          QPRIO_PLUGIN_URL: ${{ vars.QPRIO_PLUGIN_URL }}
+      - name: Run the tests in qpriod's order and record them (also when they fail)
+        # --qprio-group module keeps each module's tests together (module fixtures set up once).
+        run: pytest -p no:randomly -p qprio_pytest --qprio-group module

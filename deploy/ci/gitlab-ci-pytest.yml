@@ -1,23 +1,20 @@
-# GitLab CI: run a pytest suite in the order qpriod suggests, then record the results.
+# GitLab CI: run a pytest suite in the order qpriod suggests and record the results, with the qprio
+# pytest plugin (client/pytest/qprio_pytest.py, installed under <prefix>/share/qprio/pytest).
+# pytest's exit status and collection are never changed; qpriod down costs one warning line.
 # CI/CD variables: QPRIO_SERVER (e.g. http://qprio.internal:8080), QPRIO_TOKEN (masked).
-# The job image needs qprio on PATH, e.g. an image built from
+# The job image needs the plugin file, e.g. an image built from
 #   FROM python:3.12-slim-bookworm
-#   COPY deploy/runtime-packages.txt /tmp/
-#   RUN apt-get update && grep -v '^#' /tmp/runtime-packages.txt | xargs apt-get install -y --no-install-recommends
-#   COPY --from=qprio:latest /usr/local/bin/qprio /usr/local/bin/qprio
+#   COPY client/pytest/qprio_pytest.py /usr/local/share/qprio/pytest/
 pytest:
   image: registry.example.com/ci/python-qprio:3.12
   variables:
     QPRIO_PROJECT: $CI_PROJECT_PATH_SLUG
+    QPRIO_CYCLE: $CI_JOB_ID
+    PYTHONPATH: /usr/local/share/qprio/pytest
   script:
     - pip install -r requirements.txt pytest
-    - pytest --collect-only -q | grep '::' > tests.txt
-    # Never fails the job: without qpriod it prints the collected order unchanged.
-    - qprio prioritize --id-format pytest --cycle "$CI_JOB_ID" --tests-from tests.txt --format pytest > order.txt
-    - pytest -p no:randomly --junitxml=report.xml $(cat order.txt)
-  after_script:
-    # Runs even when the tests failed; warns and exits 0 if qpriod is unreachable.
-    - qprio record --id-format pytest --cycle "$CI_JOB_ID" report.xml
+    # Orders, runs and records in one step; --qprio-group module keeps module fixtures warm.
+    - pytest -p no:randomly -p qprio_pytest --qprio-group module --junitxml=report.xml
   artifacts:
     when: always
     reports:

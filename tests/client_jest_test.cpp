@@ -1,0 +1,165 @@
+// The Jest sequencer and reporter (client/jest/) with real Jest 30 (installed from npm, with
+// jest-junit 17, into a cache under the build tree) against a real qpriod: tests/fixtures/jest_project
+// has a file named with a space, an always-failing file, a flaky one, a skipped one and a file that
+// throws at load time. The execution order is observed by the fixture's setup file (log-order.js).
+// Missing node/npm, or an npm install that fails, fails these tests: they never skip.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "tests/support/daemon.h"
+#include "tests/support/paths.h"
+#include "tests/support/run_command.h"
+#include "tests/support/runner_env.h"
+#include "tests/support/temp_dir.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// "c" + "3" (built by appending: GCC 12 warns falsely about operator+ on a temporary here).
+std::string cycle_id(const char* prefix, int n) {
+  std::string id(prefix);
+  id.append(std::to_string(n));
+  return id;
+}
+using qprio::testing::CommandRun;
+using qprio::testing::TempDir;
+
+const std::set<std::string> kFailingFiles = {"__tests__/sub/always.test.js", "__tests__/sub/zz_load_error.test.js"};
+
+// node_modules with jest@30 and jest-junit@17, installed once per build tree (flock: ctest -j runs
+// several of these tests at once). Empty path and `why` set when it cannot be had.
+fs::path jest_modules(std::string& why) {
+  const fs::path cache = qprio::testing::executable_dir() / "jest-cache";
+  fs::create_directories(cache);
+  const fs::path modules = cache / "node_modules";
+  if (fs::exists(modules / "jest" / "package.json") && fs::exists(modules / "jest-junit" / "package.json")) return modules;
+  const std::string script =
+      "cd " + qprio::testing::shell_quote(cache.string()) +
+      " && { test -f package.json || echo '{\"name\":\"qprio-jest-cache\",\"version\":\"1.0.0\",\"private\":true}' > package.json; }"
+      " && { test -f node_modules/jest/package.json && test -f node_modules/jest-junit/package.json"
+      " || npm install --no-audit --no-fund --loglevel=error jest@30 jest-junit@17; }";
+  const CommandRun install = qprio::testing::run_command(
+      {"flock", (cache / ".lock").string(), "sh", "-c", script}, {}, {}, std::chrono::seconds(600));
+  if (install.exit_code != 0 || !fs::exists(modules / "jest" / "package.json")) {
+    why = "npm install jest@30 jest-junit@17 failed (exit " + std::to_string(install.exit_code) + "): " + install.out +
+          install.err;
+    return {};
+  }
+  return modules;
+}
+
+struct JestRun {
+  CommandRun run;
+  std::vector<std::string> executed;  // test files in the order they started
+};
+
+class JestIntegration : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_EQ(qprio::testing::run_command({"node", "--version"}).exit_code, 0)
+        << "node is missing: install nodejs and npm (deploy/install-deps.sh)";
+    std::string why;
+    modules_ = jest_modules(why);
+    ASSERT_FALSE(modules_.empty()) << why;
+    qprio::testing::copy_tree(qprio::testing::fixtures_dir() / "jest_project", project_.path());
+    fs::create_directory_symlink(modules_, project_.path() / "node_modules");
+  }
+
+  JestRun jest(int cycle, bool qprio, std::vector<std::string> env) {
+    const fs::path log = project_.path() / ("order-" + std::to_string(runs_++) + ".log");
+    env.push_back("FIXTURE_LOG=" + log.string());
+    env.push_back("FIXTURE_CYCLE=" + std::to_string(cycle));
+    std::vector<std::string> argv = {"npx", "jest", "--ci", "--runInBand",
+                                     "--cacheDirectory=" + (project_.path() / ".jest-cache").string()};
+    if (qprio) {
+      const fs::path dir = fs::path(QPRIO_SOURCE_DIR) / "client" / "jest";
+      argv.push_back("--testSequencer=" + (dir / "qprio-sequencer.js").string());
+      argv.push_back("--reporters=default");
+      argv.push_back("--reporters=" + (dir / "qprio-reporter.js").string());
+    }
+    JestRun r;
+    r.run = qprio::testing::run_command(argv, env, project_.path(), std::chrono::seconds(180));
+    r.executed = qprio::testing::log_lines(log, "run ");
+    return r;
+  }
+
+  std::vector<std::string> daemon_env(const qprio::testing::Daemon& daemon, const std::string& cycle) {
+    return {"QPRIO_SERVER=" + daemon.base_url(), "QPRIO_PROJECT=js", "QPRIO_CYCLE=" + cycle};
+  }
+
+  fs::path modules_;
+  TempDir project_;
+  int runs_ = 0;
+};
+
+std::size_t count_lines_with(const std::string& text, const std::string& needle) {
+  std::size_t n = 0, start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    if (text.substr(start, end - start).find(needle) != std::string::npos) ++n;
+    start = end + 1;
+  }
+  return n;
+}
+
+TEST_F(JestIntegration, CyclesPutTheFailedFilesFirstAndRecordLoadErrors) {
+  qprio::testing::Daemon daemon;
+  for (int cycle = 1; cycle <= 3; ++cycle) {
+    const JestRun without = jest(cycle, false, {});
+    const JestRun with = jest(cycle, true, daemon_env(daemon, cycle_id("j", cycle)));
+    EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.out << with.run.err;
+    EXPECT_EQ(with.run.exit_code, 1);
+    EXPECT_EQ(count_lines_with(with.run.err, "qprio: warning"), 0u) << with.run.err;
+    EXPECT_NE(with.run.err.find("qprio: recorded 6 test files"), std::string::npos) << with.run.err;
+    EXPECT_EQ(std::set<std::string>(with.executed.begin(), with.executed.end()),
+              std::set<std::string>(without.executed.begin(), without.executed.end()));
+    EXPECT_EQ(with.executed.size(), 6u) << with.run.err;
+    if (cycle >= 2) {
+      ASSERT_GE(with.executed.size(), 2u);
+      EXPECT_EQ(std::set<std::string>(with.executed.begin(), with.executed.begin() + 2), kFailingFiles)
+          << "cycle " << cycle << ": " << with.executed[0] << ", " << with.executed[1];
+    }
+  }
+  const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/js/cycles/j2");
+  std::map<std::string, std::string> verdicts;
+  for (const auto& r : stored["results"]) verdicts[r["test"].get<std::string>()] = r["verdict"].get<std::string>();
+  EXPECT_EQ(verdicts.size(), 6u) << stored.dump();
+  EXPECT_EQ(verdicts["__tests__/my file.test.js"], "passed");
+  EXPECT_EQ(verdicts["__tests__/a.test.js"], "passed");
+  EXPECT_EQ(verdicts["__tests__/flaky.test.js"], "failed");  // cycle 2 is its failing one
+  EXPECT_EQ(verdicts["__tests__/skipped.test.js"], "skipped");
+  EXPECT_EQ(verdicts["__tests__/sub/always.test.js"], "failed");
+  EXPECT_EQ(verdicts["__tests__/sub/zz_load_error.test.js"], "error");
+}
+
+TEST_F(JestIntegration, DaemonDownRunsEveryFileWithOneWarningAndTheSameExitCode) {
+  const std::vector<std::string> env = {"QPRIO_SERVER=http://127.0.0.1:" + std::to_string(qprio::testing::closed_port()),
+                                        "QPRIO_PROJECT=js", "QPRIO_CYCLE=down"};
+  const JestRun without = jest(1, false, {});
+  const JestRun with = jest(1, true, env);
+  EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.err;
+  EXPECT_EQ(std::set<std::string>(with.executed.begin(), with.executed.end()),
+            std::set<std::string>(without.executed.begin(), without.executed.end()));
+  EXPECT_EQ(count_lines_with(with.run.err, "running Jest's own order"), 1u) << with.run.err;
+  EXPECT_EQ(count_lines_with(with.run.err, "qprio: warning"), 2u) << with.run.err;  // order, then record
+}
+
+TEST_F(JestIntegration, ABudgetRunsTheSelectedFilesButNeverNone) {
+  qprio::testing::Daemon daemon;
+  jest(1, true, daemon_env(daemon, "b1"));
+  std::vector<std::string> env = daemon_env(daemon, "b2");
+  env.push_back("QPRIO_TIME_BUDGET=0");
+  const JestRun zero = jest(2, true, env);
+  ASSERT_EQ(zero.executed.size(), 1u) << zero.run.err;
+  EXPECT_TRUE(kFailingFiles.count(zero.executed.front())) << zero.executed.front();
+  EXPECT_EQ(zero.run.exit_code, 1) << zero.run.err;
+}
+
+}  // namespace
