@@ -89,11 +89,11 @@ TEST(PrioritizeFallback, ServerDownWithStrictFails) {
   EXPECT_NE(run.err.find("error"), std::string::npos) << run.err;
 }
 
-TEST(PrioritizeFallback, ServerDownWithoutListPrintsNothing) {
+TEST(PrioritizeFallback, ServerDownWithoutListSelectsEverything) {
   const std::string url = "http://127.0.0.1:" + std::to_string(closed_port());
   const CliRun run = qprio({"prioritize", "--server", url, "--project", "demo", "--format", "gtest-filter"});
   EXPECT_EQ(run.exit_code, 0);
-  EXPECT_EQ(run.out, "");  // an empty --gtest_filter runs every test
+  EXPECT_EQ(run.out, "*\n");  // an empty --gtest_filter would run no test at all
   EXPECT_NE(run.err.find("warning"), std::string::npos);
 }
 
@@ -190,7 +190,7 @@ TEST(RecordReports, MalformedXmlIsNamedAndTheRestIsStillSent) {
   EXPECT_NE(run.err.find("line"), std::string::npos) << run.err;
   EXPECT_EQ(posts.load(), 1);
   EXPECT_NE(body.find("MathTest.Divides"), std::string::npos);
-  EXPECT_NE(run.out.find("recorded 9 results"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("recorded 9 tests (2 failures)"), std::string::npos) << run.out;  // the daemon's counts
   EXPECT_NE(run.out.find("cycle 7"), std::string::npos) << run.out;
 }
 

@@ -182,8 +182,12 @@ TEST_F(CtestIntegration, ParameterisedTestsKeepTheirHistoryAndFailedTestsStartFi
     // ctest's own failed-test section survives qprio's merge.
     const std::string merged = slurp(cost);
     if (id != "1") {
-      EXPECT_NE(merged.find("---\nLogged.AlwaysFails\n"), std::string::npos) << merged;
-      EXPECT_NE(merged.find("always failing script\n"), std::string::npos) << merged;
+      const std::size_t section = merged.find("\n---\n");
+      EXPECT_NE(section, std::string::npos) << merged;
+      if (section != std::string::npos) {
+        EXPECT_NE(merged.find("\nLogged.AlwaysFails\n", section), std::string::npos) << merged;
+        EXPECT_NE(merged.find("\nalways failing script\n", section), std::string::npos) << merged;
+      }
     }
     const std::string junit = (work_.path() / ("ctest-" + id + ".xml")).string();
     EXPECT_EQ(ctest({"-j2", "--output-junit", junit}), static_cast<int>(kTests));

@@ -171,7 +171,9 @@ TEST(RecordFlaky, SurefireFlakyTestIsStoredPassedAndFlaky) {
   const fs::path report = qprio::testing::fixtures_dir() / "junit" / "TEST-com.example.CalculatorTest.xml";
   const CliRun run = qprio({"record", "--server", daemon.base_url(), "--project", "maven", "--cycle", "1", report.string()});
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_NE(run.out.find("recorded 5 results (2 failures, 1 skipped, 1 flaky)"), std::string::npos) << run.out;
+  // The daemon's counts first (distinct tests stored), then what the reports held.
+  EXPECT_NE(run.out.find("recorded 5 tests (2 failures)"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("from 5 results in the reports (1 skipped, 1 flaky)"), std::string::npos) << run.out;
   const auto stored = stored_results(daemon, "maven", "1");
   // flakyFailure: failed, then passed on rerun -> passed and flaky, one run of the final duration.
   const StoredResult& flaky = stored.at("com.example.CalculatorTest.loadsRemoteRates");
@@ -295,8 +297,9 @@ TEST_F(LearnedOrder, MavenAndPytestFormats) {
   ASSERT_EQ(pytest.exit_code, 0) << pytest.err;
   const auto ids = lines_of(pytest.out);
   ASSERT_EQ(ids.size(), tests_.size());
-  // No suite/ directory here: capitalised components are read as classes (pytest's Test* rule).
-  for (const auto& id : ids) EXPECT_TRUE(std::regex_match(id, std::regex("suite\\.py::Module[0-2]::test_[0-9]+"))) << id;
+  // Without the file system: only components starting with "Test" are classes (pytest's default
+  // python_classes), so Module0 is a module, wherever qprio runs.
+  for (const auto& id : ids) EXPECT_TRUE(std::regex_match(id, std::regex("suite/Module[0-2]\\.py::test_[0-9]+"))) << id;
 }
 
 TEST_F(LearnedOrder, JsonIsTheServersAnswer) {
@@ -308,7 +311,7 @@ TEST_F(LearnedOrder, JsonIsTheServersAnswer) {
   EXPECT_TRUE(answer.contains("model_version"));
 }
 
-TEST_F(LearnedOrder, TimeBudgetPrintsThePrefixThatFits) {
+TEST_F(LearnedOrder, TimeBudgetFillsKnapsackStyleInPriorityOrder) {
   const CliRun json = prioritize({"--format", "json", "--time-budget", "45s"});
   ASSERT_EQ(json.exit_code, 0) << json.err;
   const auto answer = nlohmann::json::parse(json.out);
@@ -317,14 +320,26 @@ TEST_F(LearnedOrder, TimeBudgetPrintsThePrefixThatFits) {
   const CliRun run = prioritize({"--time-budget", "45s"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const auto order = lines_of(run.out);
-  ASSERT_EQ(order.size(), selected);
+  // At least qpriod's prefix (which fits), then every later test that still fits, in qpriod's order.
+  ASSERT_GE(order.size(), selected);
   EXPECT_LT(order.size(), tests_.size());
   double total = 0;
+  std::size_t at = 0;
   for (std::size_t i = 0; i < order.size(); ++i) {
-    EXPECT_EQ(order[i], answer["order"][i].get<std::string>());
+    if (i < selected) {
+      EXPECT_EQ(order[i], answer["order"][i].get<std::string>());
+    }
+    while (at < answer["order"].size() && answer["order"][at].get<std::string>() != order[i]) ++at;
+    EXPECT_LT(at, answer["order"].size()) << order[i] << " out of qpriod's order";
     total += seconds_.at(order[i]);
   }
   EXPECT_LE(total, 45.0);
+  // Nothing left out would still have fitted.
+  std::set<std::string> chosen(order.begin(), order.end());
+  for (const auto& t : tests_)
+    if (!chosen.count(t)) {
+      EXPECT_GT(total + seconds_.at(t), 45.0) << t << " would have fitted";
+    }
   // 1h is more than the whole suite takes: every test is printed.
   EXPECT_EQ(lines_of(prioritize({"--time-budget", "1h"}).out).size(), tests_.size());
 }

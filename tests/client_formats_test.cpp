@@ -277,7 +277,7 @@ TEST(TestIds, ValueParameterisedGoogleTestNamesAreStableAcrossBuilds) {
 TEST(GtestFilter, TooLongForOneArgumentIsDetected) {
   std::vector<std::string> names(2000, std::string(60, 'x'));
   EXPECT_TRUE(gtest_filter_fits_argument(names));
-  names.resize(2200);
+  names.resize(2200, std::string(60, 'x'));
   EXPECT_FALSE(gtest_filter_fits_argument(names));
 }
 

@@ -1,7 +1,7 @@
 // The Jest sequencer and reporter (client/jest/) with real Jest 30 (installed from npm, with
 // jest-junit 17, into a cache under the build tree) against a real qpriod: tests/fixtures/jest_project
-// has a file named with a space, an always-failing file, a flaky one, a skipped one and a file that
-// throws at load time. The execution order is observed by the fixture's setup file (log-order.js).
+// has a file named with a space, an always-failing file, a flaky one (fails in cycle 1 only), a
+// skipped one and a file that throws at load time. The execution order is observed by the fixture's setup file (log-order.js).
 // Missing node/npm, or an npm install that fails, fails these tests: they never skip.
 #include <gtest/gtest.h>
 
@@ -111,7 +111,7 @@ std::size_t count_lines_with(const std::string& text, const std::string& needle)
 
 TEST_F(JestIntegration, CyclesPutTheFailedFilesFirstAndRecordLoadErrors) {
   qprio::testing::Daemon daemon;
-  for (int cycle = 1; cycle <= 3; ++cycle) {
+  for (int cycle = 1; cycle <= 4; ++cycle) {
     const JestRun without = jest(cycle, false, {});
     const JestRun with = jest(cycle, true, daemon_env(daemon, cycle_id("j", cycle)));
     EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.out << with.run.err;
@@ -121,19 +121,19 @@ TEST_F(JestIntegration, CyclesPutTheFailedFilesFirstAndRecordLoadErrors) {
     EXPECT_EQ(std::set<std::string>(with.executed.begin(), with.executed.end()),
               std::set<std::string>(without.executed.begin(), without.executed.end()));
     EXPECT_EQ(with.executed.size(), 6u) << with.run.err;
-    if (cycle >= 2) {
-      ASSERT_GE(with.executed.size(), 2u);
+    ASSERT_GE(with.executed.size(), 2u);
+    if (cycle >= 2) {  // the two files that failed every time so far go first
       EXPECT_EQ(std::set<std::string>(with.executed.begin(), with.executed.begin() + 2), kFailingFiles)
           << "cycle " << cycle << ": " << with.executed[0] << ", " << with.executed[1];
     }
   }
-  const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/js/cycles/j2");
+  const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/js/cycles/j1");
   std::map<std::string, std::string> verdicts;
   for (const auto& r : stored["results"]) verdicts[r["test"].get<std::string>()] = r["verdict"].get<std::string>();
   EXPECT_EQ(verdicts.size(), 6u) << stored.dump();
   EXPECT_EQ(verdicts["__tests__/my file.test.js"], "passed");
   EXPECT_EQ(verdicts["__tests__/a.test.js"], "passed");
-  EXPECT_EQ(verdicts["__tests__/flaky.test.js"], "failed");  // cycle 2 is its failing one
+  EXPECT_EQ(verdicts["__tests__/flaky.test.js"], "failed");  // cycle 1 is its failing one
   EXPECT_EQ(verdicts["__tests__/skipped.test.js"], "skipped");
   EXPECT_EQ(verdicts["__tests__/sub/always.test.js"], "failed");
   EXPECT_EQ(verdicts["__tests__/sub/zz_load_error.test.js"], "error");
