@@ -10,7 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libssl-dev zlib1g-dev libbrotli-dev
   curl
-  python3-pytest
+  python3-pytest python3-pytest-rerunfailures
 )
 # Load generator for the daemon benchmark; optional so a minimal build never fails on it.
 optional=(wrk)

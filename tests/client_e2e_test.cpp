@@ -387,4 +387,28 @@ TEST(ServerErrors, TokenIsRequiredAndSent) {
   EXPECT_EQ(get_json(daemon, "/api/v1/projects/auth", "e2e-token")["cycles"], 1);
 }
 
+TEST(PytestIds, RecordDetectsPytestsReportAndPrioritizeWarnsOnForeignIds) {
+  qprio::testing::Daemon daemon;
+  TempDir elsewhere;  // not pytest's root directory: the ids must not depend on it
+  const std::string report = (qprio::testing::fixtures_dir() / "junit" / "pytest.xml").string();
+  const CliRun record = qprio({"record", "--server", daemon.base_url(), "--project", "py", "--cycle", "1", report}, {},
+                              elsewhere.path());
+  ASSERT_EQ(record.exit_code, 0) << record.err;
+  const auto stored = stored_results(daemon, "py", "1");
+  EXPECT_TRUE(stored.count("tests/unit/test_parser.py::TestTokenizer::TestNested::test_inner"));
+  EXPECT_TRUE(stored.count("tests/unit/test_parser.py::test_doubles[2-5]"));
+  // What `pytest --collect-only -q` prints is known...
+  const CliRun known = qprio({"prioritize", "--server", daemon.base_url(), "--project", "py", "--format", "json",
+                              "--tests-from", "-"},
+                             "tests/unit/test_parser.py::test_doubles[2-5]\ntests/unit/test_parser.py::test_parses_empty\n");
+  ASSERT_EQ(known.exit_code, 0) << known.err;
+  EXPECT_EQ(nlohmann::json::parse(known.out)["unknown_tests"], 0) << known.out;
+  EXPECT_EQ(known.err.find("warning"), std::string::npos) << known.err;
+  // ...and ids in another format are not, which prioritize says.
+  const CliRun foreign = qprio({"prioritize", "--server", daemon.base_url(), "--project", "py", "--tests-from", "-"},
+                               "tests.unit.test_parser.test_doubles[2-5]\n");
+  EXPECT_EQ(foreign.exit_code, 0);
+  EXPECT_NE(foreign.err.find("none of the 1 requested tests is known"), std::string::npos) << foreign.err;
+}
+
 }  // namespace

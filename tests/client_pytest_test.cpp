@@ -206,4 +206,36 @@ TEST_F(PytestPlugin, ABudgetDeselectsTheTailButNeverEverything) {
   EXPECT_EQ(bad.run.exit_code, 4) << bad.run.out << bad.run.err;  // pytest's usage error
 }
 
+TEST_F(PytestPlugin, RerunsArePostedAsRunsOfOneTestAndMergedByTheDaemon) {
+  // Debian's python3-pytest-rerunfailures (deploy/install-deps.sh); missing, this test fails.
+  ASSERT_EQ(qprio::testing::run_command({python_, "-c", "import pytest_rerunfailures"}).exit_code, 0)
+      << "install python3-pytest-rerunfailures (deploy/install-deps.sh)";
+  std::ofstream(project_.path() / "tests" / "test_rerun.py")
+      << "import os\n\n\ndef test_fails_once():\n"
+         "    marker = os.path.join(os.path.dirname(__file__), 'ran-once')\n"
+         "    first = not os.path.exists(marker)\n"
+         "    open(marker, 'w').close()\n"
+         "    assert not first\n";
+  qprio::testing::Daemon daemon;
+  const PytestRun run = pytest(1, true, daemon_env(daemon, "rerun-1"), {"--reruns", "1"});
+  EXPECT_EQ(run.run.exit_code, 1) << run.run.out << run.run.err;  // the always-failing tests still fail
+  const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/py/cycles/rerun-1");
+  bool seen_once = false, seen_always = false;
+  for (const auto& r : stored["results"]) {
+    if (r["test"] == "tests/test_rerun.py::test_fails_once") {
+      seen_once = true;
+      EXPECT_EQ(r["runs"], 2) << r.dump();  // the failed attempt and the passing rerun
+      EXPECT_EQ(r["verdict"], "failed") << r.dump();
+      EXPECT_EQ(r["flaky"], true) << r.dump();
+    }
+    if (r["test"] == "tests/test_x_failing.py::test_always_fails") {
+      seen_always = true;
+      EXPECT_EQ(r["runs"], 2) << r.dump();
+      EXPECT_EQ(r["verdict"], "failed") << r.dump();
+      EXPECT_EQ(r["flaky"], false) << r.dump();
+    }
+  }
+  EXPECT_TRUE(seen_once && seen_always) << stored.dump();
+}
+
 }  // namespace
