@@ -72,6 +72,7 @@ int run_taxi(const TaxiOptions& opts) {
   for (std::size_t i = 0; i < std::size(kFlags); ++i)
     if (opts.options[i]->count() > 0) pairs.emplace_back(kFlags[i].field, opts.values[i]);
   const taxi::TaxiParamsResult parsed = taxi::parse_taxi_params(pairs);
+  // Single values were checked by CLI11; this catches combinations the core refuses.
   if (!parsed.ok()) throw UsageError(parsed.error->message_for(flag_name(parsed.error->field)));
 
   taxi::TaxiProgressCallback progress;
@@ -103,9 +104,25 @@ Command add_taxi_command(CLI::App& parent) {
   Command command;
   command.app = parent.add_subcommand(
       "taxi", "Train tabular Q-learning on Taxi-v3 and check the greedy policy against the exact optimum");
-  for (std::size_t i = 0; i < std::size(kFlags); ++i)
+  for (std::size_t i = 0; i < std::size(kFlags); ++i) {
+    // Each value is validated by CLI11 with the core parser the daemon uses too (same ranges, same
+    // messages); what remains for run_taxi is only what involves several flags at once.
+    const std::string field = kFlags[i].field;
+    const CLI::Validator valid(
+        [field](std::string& value) -> std::string {
+          const taxi::TaxiParamsResult one = taxi::parse_taxi_params(std::vector<std::pair<std::string, std::string>>{{field, value}});
+          if (one.ok()) return {};
+          // CLI11 puts "--flag: " in front already.
+          std::string message = one.error->message_for(flag_name(one.error->field));
+          const std::string prefix = flag_name(field) + " ";
+          if (message.rfind(prefix, 0) == 0) message.erase(0, prefix.size());
+          return message;
+        },
+        kFlags[i].type_name);
     opts->options.push_back(command.app->add_option(flag_name(kFlags[i].field), opts->values[i], kFlags[i].help)
-                                ->type_name(kFlags[i].type_name));
+                                ->type_name(kFlags[i].type_name)
+                                ->check(valid));
+  }
   command.app->add_flag("--json", opts->json, "print exactly one JSON object instead of the text report");
   command.run = [opts] { return run_taxi(*opts); };
   return command;
