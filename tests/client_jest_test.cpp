@@ -147,8 +147,9 @@ TEST_F(JestIntegration, DaemonDownRunsEveryFileWithOneWarningAndTheSameExitCode)
   EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.err;
   EXPECT_EQ(std::set<std::string>(with.executed.begin(), with.executed.end()),
             std::set<std::string>(without.executed.begin(), without.executed.end()));
-  EXPECT_EQ(count_lines_with(with.run.err, "running Jest's own order"), 1u) << with.run.err;
-  EXPECT_EQ(count_lines_with(with.run.err, "qprio: warning"), 2u) << with.run.err;  // order, then record
+  EXPECT_EQ(count_lines_with(with.run.err, "running Jest's own order; results will not be recorded"), 1u)
+      << with.run.err;
+  EXPECT_EQ(count_lines_with(with.run.err + with.run.out, "qprio: warning"), 1u) << with.run.err;  // one line in all
 }
 
 TEST_F(JestIntegration, ABudgetRunsTheSelectedFilesButNeverNone) {

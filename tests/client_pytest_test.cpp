@@ -4,6 +4,9 @@
 // tests, a flaky one, skip and xfail). The execution order is observed by the fixture's own hook
 // (conftest.py logs every test body and module fixture set-up), never inferred from our output.
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -161,12 +164,34 @@ TEST_F(PytestPlugin, DaemonDownKeepsPytestsOrderWithOneWarningAndTheSameExitCode
   EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.out << with.run.err;
   EXPECT_EQ(with.executed, without.executed);
   const std::string all = with.run.out + with.run.err;
-  EXPECT_EQ(count_lines_with(all, "qprio: warning"), 2u) << all;  // ordering, then recording: one line each
-  EXPECT_EQ(count_lines_with(all, "running in pytest's own order"), 1u) << all;
+  EXPECT_EQ(count_lines_with(all, "qprio: warning"), 1u) << all;  // one line says it all
+  EXPECT_EQ(count_lines_with(all, "running in pytest's own order; results will not be recorded"), 1u) << all;
   // --qprio-strict fails instead.
   const PytestRun strict = pytest(1, true, env, {"--qprio-strict"});
   EXPECT_NE(strict.run.exit_code, without.run.exit_code);
   EXPECT_NE(strict.run.exit_code, 0);
+}
+
+TEST_F(PytestPlugin, ASlowDaemonTimesOutIntoPytestsOrder) {
+  // A listening socket nobody accepts on: connecting works, no answer ever comes.
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  ASSERT_EQ(::listen(fd, 16), 0);
+  socklen_t len = sizeof addr;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  const std::vector<std::string> env = {"QPRIO_SERVER=http://127.0.0.1:" + std::to_string(ntohs(addr.sin_port)),
+                                        "QPRIO_PROJECT=py", "QPRIO_CYCLE=slow-1"};
+  const PytestRun without = pytest(1, false, {});
+  const PytestRun with = pytest(1, true, env, {"--qprio-timeout", "1"});
+  ::close(fd);
+  EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.out << with.run.err;
+  EXPECT_EQ(with.executed, without.executed);
+  EXPECT_EQ(count_lines_with(with.run.out + with.run.err, "qprio: warning"), 1u) << with.run.out << with.run.err;
+  EXPECT_EQ(count_lines_with(with.run.out + with.run.err, "running in pytest's own order"), 1u)
+      << with.run.out << with.run.err;
 }
 
 TEST_F(PytestPlugin, GroupModuleSetsEachModuleFixtureUpOnce) {

@@ -86,8 +86,9 @@ function request(cfg, method, apiPath, body) {
       });
       res.on('error', e => reject(new Error(`cannot reach qpriod at ${base}: ${e.message}`)));
     });
+    const unreachable = message => Object.assign(new Error(message), {unreachable: true});
     req.on('timeout', () => req.destroy(new Error(`no answer within ${timeoutMs / 1000} s`)));
-    req.on('error', e => reject(new Error(`cannot reach qpriod at ${base}: ${e.message}`)));
+    req.on('error', e => reject(unreachable(`cannot reach qpriod at ${base}: ${e.message}`)));
     if (data) req.write(data);
     req.end();
   });

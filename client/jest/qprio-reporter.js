@@ -37,6 +37,7 @@ class QprioReporter {
   async onRunComplete() {
     const cfg = config();
     if (!cfg.server || !cfg.project || this.results.length === 0) return;
+    if (globalThis.__qprioUnreachable) return;  // the sequencer already warned that qpriod does not answer
     if (!cfg.cycle) {
       say('qprio: warning: no cycle id (QPRIO_CYCLE); results not recorded');
       return;

@@ -89,7 +89,13 @@ class QprioSequencer {
         throw new Error('qpriod did not apply the time budget');
     } catch (e) {
       if (cfg.strict) throw new Error(`qprio: ${e.message} (QPRIO_STRICT)`);
-      say(`qprio: warning: ${e.message}; running Jest's own order` + (budget !== null ? ', without the time budget' : ''));
+      let consequence = "running Jest's own order" + (budget !== null ? ', without the time budget' : '');
+      if (e.unreachable) {
+        // The reporter (same process) then does not try again: one warning line in all.
+        globalThis.__qprioUnreachable = true;
+        if (cfg.cycle) consequence += '; results will not be recorded';
+      }
+      say(`qprio: warning: ${e.message}; ${consequence}`);
       return this.defaultOrder(tests);
     }
     let order = answer.order;

@@ -19,7 +19,8 @@ Configuration (options win over the environment):
 
 Without a server and a project the plugin does nothing. It never changes what pytest collects nor its
 exit status: when qpriod is down, slow or answers an error, the tests run in pytest's own order and
-one warning line is printed (with --qprio-strict the run fails instead).
+one warning line is printed (with --qprio-strict the run fails instead); when it did not answer at
+all, the results are not posted either, and that same line says so.
 
 Recorded per test (node id exactly as pytest prints it): passed; failed (the test body failed, or a
 strict xpass); error (setup or teardown failed, or the module failed to import: id = the file's node
@@ -78,7 +79,9 @@ def parse_duration(text):
 
 
 class QprioError(Exception):
-    pass
+    def __init__(self, message, unreachable=False):
+        super().__init__(message)
+        self.unreachable = unreachable  # no answer at all (refused, timeout): do not try again
 
 
 class _Api:
@@ -108,9 +111,11 @@ class _Api:
             except Exception:
                 pass
             raise QprioError("qpriod at %s answered %d %s" % (self.base, e.code, message)) from None
-        except (urllib.error.URLError, OSError, ValueError) as e:
+        except (urllib.error.URLError, OSError) as e:
             reason = getattr(e, "reason", e)
-            raise QprioError("cannot reach qpriod at %s: %s" % (self.base, reason)) from None
+            raise QprioError("cannot reach qpriod at %s: %s" % (self.base, reason), unreachable=True) from None
+        except ValueError:
+            raise QprioError("qpriod at %s answered something that is not JSON" % self.base) from None
 
 
 def _option(config, name, env):
@@ -144,6 +149,7 @@ class QprioPlugin:
         self.results = []     # finished runs: {"test", "verdict", "duration"}
         self.attempts = {}    # node id -> the run in progress
         self.final_lines = []  # printed in the terminal summary, after pytest's progress line
+        self.unreachable = False  # qpriod did not answer the prioritize request: one warning is enough
 
     # -- output ------------------------------------------------------------------------------------
     def say(self, line):
@@ -184,7 +190,12 @@ class QprioPlugin:
                 if not isinstance(selected, int) or selected < 0:
                     raise QprioError("qpriod did not apply the time budget")
         except QprioError as e:
-            self.problem(str(e), "running in pytest's own order" + (", without the time budget" if self.budget is not None else ""))
+            consequence = "running in pytest's own order" + (", without the time budget" if self.budget is not None else "")
+            if e.unreachable:
+                self.unreachable = True
+                if self.cycle:
+                    consequence += "; results will not be recorded"
+            self.problem(str(e), consequence)
             return
         by_id = {item.nodeid: item for item in items}
         if self.budget is not None and selected == 0:
@@ -253,7 +264,7 @@ class QprioPlugin:
             if self.results:
                 self.say_at_end("qprio: warning: no cycle id (--qprio-cycle or QPRIO_CYCLE); results not recorded")
             return
-        if not self.results:
+        if not self.results or self.unreachable:
             return
         try:
             status, answer = self.api.call(
