@@ -16,6 +16,7 @@
 #include "client/ctest_cost.h"
 #include "client/order_format.h"
 #include "client/test_id.h"
+#include "tests/support/paths.h"
 
 namespace qprio::client {
 namespace {
@@ -120,9 +121,11 @@ TEST(CtestCostFile, ParallelCtestStartsTestsInTheGivenOrder) {
     std::ofstream out(dir / "order.txt");
     for (const std::string& name : order) out << name << "\n";
   }
-  run_command("cd " + shell_quote(dir.string()) +
-              " && mkdir -p build/Testing/Temporary && awk -v n=\"$(wc -l < order.txt)\" '{print $0, 1, n - NR + 1}' "
-              "order.txt > build/Testing/Temporary/CTestCostData.txt");
+  // What the docs say to run: qprio writes (merges) the cost file itself; without a server it uses
+  // the listed order as given.
+  run_command("cd " + shell_quote(dir.string()) + " && env -u QPRIO_SERVER " + shell_quote(qprio::testing::qprio_binary().string()) +
+              " prioritize --id-format ctest --tests-from order.txt --format ctest-regex"
+              " --ctest-cost-file build/Testing/Temporary/CTestCostData.txt 2>/dev/null");
   const std::string log = run_command("cd " + shell_quote(build) + " && ctest -j2 -V 2>&1");
   std::vector<std::string> started;
   const std::regex start_line("^ *Start +[0-9]+: (\\S+)$");
