@@ -2,6 +2,7 @@
 // When qpriod cannot answer, it prints the tests as given so the CI job still runs all of them;
 // no output of it ever selects zero tests while tests exist.
 #include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <optional>
@@ -144,8 +145,19 @@ int run_prioritize(const PrioritizeOptions& options) {
 
   // Prints `tests` for the runner; an output that would select nothing (or that the runner cannot
   // take) becomes one that runs everything, with a warning.
-  const auto emit = [&](const std::vector<std::string>& ids, bool complete) {
+  const auto emit = [&](const std::vector<std::string>& ids) {
     const std::vector<std::string> tests = for_runner(ids);
+    if (!options.ctest_cost_file.empty() && !tests.empty()) {
+      try {
+        const CostMerge merge = write_ctest_cost_file(options.ctest_cost_file, tests);
+        if (!merge.unorderable.empty())
+          std::cerr << "qprio: warning: " << merge.unorderable.size()
+                    << " test names contain blanks, which ctest's cost file cannot hold; ctest starts them in its"
+                    << " own order (first: " << merge.unorderable.front() << ")\n";
+      } catch (const std::runtime_error& e) {
+        std::cerr << "qprio: warning: " << e.what() << "; ctest starts the tests in its own order\n";
+      }
+    }
     if (format == OrderFormat::ctest_regex && (tests.empty() || !ctest_regex_fits_cmake(tests))) {
       if (!tests.empty())
         std::cerr << "qprio: warning: " << tests.size()
@@ -163,14 +175,6 @@ int run_prioritize(const PrioritizeOptions& options) {
       return;
     }
     std::cout << render_order(format, tests, ids_format, no_file_system);
-    if (!options.ctest_cost_file.empty() && !tests.empty()) {
-      const CostMerge merge = write_ctest_cost_file(options.ctest_cost_file, tests);
-      if (!merge.unorderable.empty())
-        std::cerr << "qprio: warning: " << merge.unorderable.size()
-                  << " test names contain blanks, which ctest's cost file cannot hold; ctest starts them in its"
-                  << " own order (first: " << merge.unorderable.front() << ")\n";
-    }
-    (void)complete;
   };
 
   const auto fall_back = [&](const std::string& why) {
@@ -186,7 +190,7 @@ int run_prioritize(const PrioritizeOptions& options) {
       if (!options.project.empty()) fallback["project"] = options.project;
       std::cout << fallback.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     } else {
-      emit(input, true);
+      emit(input);
     }
     return 0;
   };
@@ -196,7 +200,7 @@ int run_prioritize(const PrioritizeOptions& options) {
   if (listed && listed->empty()) {
     // Nothing to rank: asking the server would only cost a round trip.
     if (format == OrderFormat::json) std::cout << nlohmann::json({{"order", nlohmann::json::array()}}).dump(2) << "\n";
-    else emit({}, true);
+    else emit({});
     return 0;
   }
 
@@ -243,7 +247,7 @@ int run_prioritize(const PrioritizeOptions& options) {
       order.resize(std::max<std::size_t>(selected, 1));
     }
   }
-  emit(order, !budget);
+  emit(order);
   return 0;
 }
 
