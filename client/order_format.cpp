@@ -26,14 +26,27 @@ std::string ctest_regex(std::span<const std::string> names) {
   if (names.empty()) return {};
   std::string out = "^(";
   bool first = true;
-  for (const std::string& name : names) {
-    if (!first) out += '|';
-    first = false;
-    for (const char c : name) {
+  const auto escaped = [&out](std::string_view text) {
+    for (const char c : text) {
       // The characters special to CMake's regex or ECMAScript; both read "\c" as a literal c.
       if (std::strchr("\\^$.|?*+()[]{}", c) != nullptr) out += '\\';
       out += c;
     }
+  };
+  for (const std::string& name : names) {
+    if (!first) out += '|';
+    first = false;
+    // A stable id of a value-parameterised test (".../40-byte object #2", see CtestIdNormalizer) that
+    // was not mapped back to ctest's current name: match every byte dump of that test (more, never
+    // fewer tests than asked for).
+    const std::size_t hash = name.rfind("-byte object #");
+    if (hash != std::string::npos && hash + 14 < name.size() &&
+        name.find_first_not_of("0123456789", hash + 14) == std::string::npos) {
+      escaped(std::string_view(name).substr(0, hash + 12));
+      out += " <[-0-9A-F ]*>";
+      continue;
+    }
+    escaped(name);
   }
   out += ")$";
   return out;

@@ -26,8 +26,9 @@ inline constexpr const char* kCtestRunAll = ".";
 inline constexpr const char* kGtestRunAll = "*";
 
 // `^(a|b|c)$` with every regex metacharacter of each name escaped, so `ctest -R` (CMake's regex)
-// and ECMAScript regexes match exactly these names. Empty list -> empty string (callers print
-// kCtestRunAll instead: an empty -R runs nothing).
+// and ECMAScript regexes match exactly these names. An id ".../N-byte object #k" (a
+// value-parameterised test, see CtestIdNormalizer) matches that test with any byte dump. Empty
+// list -> empty string (callers print kCtestRunAll instead: an empty -R runs nothing).
 std::string ctest_regex(std::span<const std::string> names);
 
 // CMake's regex compiler refuses programs over 64 KiB ("Expression too big") and ctest then runs

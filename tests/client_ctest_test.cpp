@@ -128,6 +128,11 @@ TEST_F(CtestIntegration, NoOutputOfQprioRunsZeroTests) {
                             "--format", "ctest-regex"}, env);
   EXPECT_EQ(ctest({"-R", trim(all.out)}), static_cast<int>(kTests)) << all.out;
 
+  // Without --tests-from (every test qpriod knows, under their stable ids): still every test, the
+  // value-parameterised ones matched with whatever bytes this build printed.
+  const CliRun known = qprio({"prioritize", "--id-format", "ctest", "--format", "ctest-regex"}, env);
+  EXPECT_EQ(ctest({"-R", trim(known.out)}), static_cast<int>(kTests)) << known.out << known.err;
+
   // No server, an empty list, a list too big for CMake's regex: a regex that really runs everything.
   const CliRun down = qprio({"prioritize", "--format", "ctest-regex", "--tests-from", tests});
   EXPECT_EQ(ctest({"-R", trim(down.out)}), static_cast<int>(kTests)) << down.out;

@@ -277,6 +277,15 @@ TEST(TestIds, ValueParameterisedGoogleTestNamesAreStableAcrossBuilds) {
   EXPECT_FALSE(CtestIdNormalizer::has_byte_dump("X/Y.Z/1"));
 }
 
+TEST(CtestRegex, AStableParameterIdMatchesThatTestWithAnyBytes) {
+  const std::vector<std::string> ids = {"Values/Param.Positive/40-byte object #2", "Plain.Test"};
+  const std::regex re(ctest_regex(ids), std::regex::ECMAScript);
+  EXPECT_TRUE(std::regex_search(std::string("Values/Param.Positive/40-byte object <B7-30 E5-6E 00-00>"), re));
+  EXPECT_TRUE(std::regex_search(std::string("Plain.Test"), re));
+  EXPECT_FALSE(std::regex_search(std::string("Values/Param.Other/40-byte object <B7-30>"), re));
+  EXPECT_FALSE(std::regex_search(std::string("Values/Param.Positive/40-byte object #2"), re));
+}
+
 TEST(GtestFilter, TooLongForOneArgumentIsDetected) {
   std::vector<std::string> names(2000, std::string(60, 'x'));
   EXPECT_TRUE(gtest_filter_fits_argument(names));
