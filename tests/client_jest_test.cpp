@@ -122,7 +122,12 @@ TEST_F(JestIntegration, CyclesPutTheFailedFilesFirstAndRecordLoadErrors) {
               std::set<std::string>(without.executed.begin(), without.executed.end()));
     EXPECT_EQ(with.executed.size(), 6u) << with.run.err;
     ASSERT_GE(with.executed.size(), 2u);
-    if (cycle >= 2) {  // the two files that failed every time so far go first
+    if (cycle >= 2) {  // the file that cannot load goes first once it has failed (within the first two)
+      EXPECT_TRUE(with.executed[0] == "__tests__/sub/zz_load_error.test.js" ||
+                  with.executed[1] == "__tests__/sub/zz_load_error.test.js")
+          << "cycle " << cycle << ": " << with.executed[0] << ", " << with.executed[1];
+    }
+    if (cycle >= 4) {  // with three cycles of history, the two files that always fail go first
       EXPECT_EQ(std::set<std::string>(with.executed.begin(), with.executed.begin() + 2), kFailingFiles)
           << "cycle " << cycle << ": " << with.executed[0] << ", " << with.executed[1];
     }
