@@ -6,7 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <algorithm>
 #include <map>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <set>
 #include <string>
 #include <vector>
@@ -58,6 +61,17 @@ struct JestRun {
   CommandRun run;
   std::vector<std::string> executed;  // test files in the order they started
 };
+
+// qpriod's order for these test files right now (its ranking does not depend on the order asked in).
+std::vector<std::string> daemon_order(const qprio::testing::Daemon& daemon, std::vector<std::string> files) {
+  std::sort(files.begin(), files.end());
+  auto client = daemon.client();
+  const auto res = client.Post("/api/v1/projects/js/prioritize", nlohmann::json({{"tests", files}}).dump(),
+                               "application/json");
+  if (!res || res->status != 200) throw std::runtime_error("prioritize failed");
+  const nlohmann::json answer = nlohmann::json::parse(res->body);
+  return answer["order"].get<std::vector<std::string>>();
+}
 
 class JestIntegration : public ::testing::Test {
  protected:
@@ -111,8 +125,9 @@ std::size_t count_lines_with(const std::string& text, const std::string& needle)
 
 TEST_F(JestIntegration, CyclesPutTheFailedFilesFirstAndRecordLoadErrors) {
   qprio::testing::Daemon daemon;
-  for (int cycle = 1; cycle <= 4; ++cycle) {
+  for (int cycle = 1; cycle <= 5; ++cycle) {
     const JestRun without = jest(cycle, false, {});
+    const std::vector<std::string> expected = daemon_order(daemon, without.executed);
     const JestRun with = jest(cycle, true, daemon_env(daemon, cycle_id("j", cycle)));
     EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.out << with.run.err;
     EXPECT_EQ(with.run.exit_code, 1);
@@ -122,13 +137,11 @@ TEST_F(JestIntegration, CyclesPutTheFailedFilesFirstAndRecordLoadErrors) {
               std::set<std::string>(without.executed.begin(), without.executed.end()));
     EXPECT_EQ(with.executed.size(), 6u) << with.run.err;
     ASSERT_GE(with.executed.size(), 2u);
+    // Exactly qpriod's order for these files (asked before the run, as the sequencer asks).
+    EXPECT_EQ(with.executed, expected) << "cycle " << cycle;
     if (cycle >= 2) {  // the file that cannot load goes first once it has failed (within the first two)
       EXPECT_TRUE(with.executed[0] == "__tests__/sub/zz_load_error.test.js" ||
                   with.executed[1] == "__tests__/sub/zz_load_error.test.js")
-          << "cycle " << cycle << ": " << with.executed[0] << ", " << with.executed[1];
-    }
-    if (cycle >= 4) {  // with three cycles of history, the two files that always fail go first
-      EXPECT_EQ(std::set<std::string>(with.executed.begin(), with.executed.begin() + 2), kFailingFiles)
           << "cycle " << cycle << ": " << with.executed[0] << ", " << with.executed[1];
     }
   }
@@ -166,6 +179,30 @@ TEST_F(JestIntegration, ABudgetRunsTheSelectedFilesButNeverNone) {
   ASSERT_EQ(zero.executed.size(), 1u) << zero.run.err;
   EXPECT_TRUE(kFailingFiles.count(zero.executed.front())) << zero.executed.front();
   EXPECT_EQ(zero.run.exit_code, 1) << zero.run.err;
+}
+
+TEST(JestSequencerBudget, FillsKnapsackStyleLikeQprio) {
+  // The sequencer's own fill, called through node: the same answers as qprio's and the pytest plugin's.
+  const std::string common = (fs::path(QPRIO_SOURCE_DIR) / "client" / "jest" / "qprio-common.js").string();
+  const CommandRun run = qprio::testing::run_command(
+      {"node", "-e",
+       "const c = require(process.argv[1]);\n"
+       "const order = ['slow', ...Array.from({length: 9}, (_, i) => 'f' + i)];\n"
+       "const expected = new Map([['slow', 1.1], ...Array.from({length: 9}, (_, i) => ['f' + i, 0])]);\n"
+       "console.log(JSON.stringify(c.fillBudget(order, expected, 0, 1)));\n"
+       "console.log(JSON.stringify(c.fillBudget(['a', 'b', 'c'], new Map([['a', 2], ['b', 5], ['c', 1]]), 0, 3.5)));\n"
+       "console.log(JSON.stringify(c.fillBudget(['a', 'b'], new Map([['a', 2], ['b', 5]]), 0, 0)));\n"
+       "const d = c.expectedDurations([new Map([['a', 1], ['b', 3]]), new Map([['a', 5]]), new Map([['a', 2]]), new Map([['a', 100]])]);\n"
+       "console.log(JSON.stringify([...d.expected]), d.unknown);\n"
+       "console.log(JSON.stringify(['0', '500ms', '1h30m', '90', 'soon', '1h30'].map(c.parseDuration)));\n",
+       common});
+  ASSERT_EQ(run.exit_code, 0) << "node is missing or failed: " << run.err;
+  EXPECT_EQ(run.out,
+            "{\"chosen\":[\"f0\",\"f1\",\"f2\",\"f3\",\"f4\",\"f5\",\"f6\",\"f7\",\"f8\"],\"forced\":false}\n"
+            "{\"chosen\":[\"a\",\"c\"],\"forced\":false}\n"
+            "{\"chosen\":[\"a\"],\"forced\":true}\n"
+            "[[\"a\",2],[\"b\",3]] 2.5\n"
+            "[0,0.5,5400,90,null,null]\n");
 }
 
 }  // namespace

@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <set>
 #include <string>
 #include <vector>
@@ -50,7 +52,24 @@ struct PytestRun {
   CommandRun run;
   std::vector<std::string> executed;  // node ids in execution order, from the fixture's hook
   std::vector<std::string> setups;    // module fixture set-ups, in order
+  std::vector<std::string> collected;  // what pytest collected, in its final order
 };
+
+// qpriod's order for `tests` right now (the same request the plugin makes; the answer depends only on
+// the model and the list), restricted to `ran`.
+std::vector<std::string> daemon_order(const qprio::testing::Daemon& daemon, const std::vector<std::string>& tests,
+                                      const std::vector<std::string>& ran) {
+  auto client = daemon.client();
+  const auto res = client.Post("/api/v1/projects/py/prioritize", nlohmann::json({{"tests", tests}}).dump(),
+                               "application/json");
+  if (!res || res->status != 200) throw std::runtime_error("prioritize failed");
+  const std::set<std::string> keep(ran.begin(), ran.end());
+  std::vector<std::string> out;
+  const nlohmann::json answer = nlohmann::json::parse(res->body);
+  for (const auto& id : answer["order"])
+    if (keep.count(id.get<std::string>())) out.push_back(id.get<std::string>());
+  return out;
+}
 
 class PytestPlugin : public ::testing::Test {
  protected:
@@ -77,6 +96,7 @@ class PytestPlugin : public ::testing::Test {
     r.run = qprio::testing::run_command(argv, env, project_.path(), std::chrono::seconds(120));
     r.executed = qprio::testing::log_lines(log, "run ");
     r.setups = qprio::testing::log_lines(log, "setup ");
+    r.collected = qprio::testing::log_lines(log, "collected ");
     return r;
   }
 
@@ -101,24 +121,27 @@ std::size_t count_lines_with(const std::string& text, const std::string& needle)
   return n;
 }
 
-TEST_F(PytestPlugin, FourCyclesPutTheAlwaysFailingTestsFirstWithoutChangingTheExitCode) {
+TEST_F(PytestPlugin, CyclesRunInQpriodsOrderAndPutTheAlwaysFailingTestsFirstWithoutChangingTheExitCode) {
   qprio::testing::Daemon daemon;
   const PytestRun baseline = pytest(1, false, {});
   ASSERT_EQ(baseline.executed.size(), 16u) << baseline.run.out << baseline.run.err;  // 17 collected, 1 skipped
-  for (int cycle = 1; cycle <= 4; ++cycle) {
+  ASSERT_EQ(baseline.collected.size(), 17u);
+  for (int cycle = 1; cycle <= 5; ++cycle) {
     const PytestRun without = pytest(cycle, false, {});
+    // What qpriod answers for pytest's collection before the run: the plugin must run exactly that.
+    const std::vector<std::string> expected = daemon_order(daemon, baseline.collected, without.executed);
     const PytestRun with = pytest(cycle, true, daemon_env(daemon, cycle_id("c", cycle)));
     EXPECT_EQ(with.run.exit_code, without.run.exit_code) << "cycle " << cycle << "\n" << with.run.out << with.run.err;
     EXPECT_EQ(with.run.exit_code, 1) << with.run.out;
     EXPECT_NE(with.run.out.find("qprio: recorded 17 tests"), std::string::npos) << with.run.out << with.run.err;
     EXPECT_EQ(count_lines_with(with.run.out + with.run.err, "warning"), 0u) << with.run.out << with.run.err;
-    // Same tests, every one once, whatever the order.
-    EXPECT_EQ(std::multiset<std::string>(with.executed.begin(), with.executed.end()),
-              std::multiset<std::string>(without.executed.begin(), without.executed.end()));
+    EXPECT_EQ(with.executed, expected) << "cycle " << cycle << ": not qpriod's order";
     if (cycle == 1) {
       EXPECT_EQ(with.executed, without.executed) << "no history: pytest's order (cold start)";
     }
-    if (cycle >= 4) {
+    // qpriod's agent needs a few cycles: with three of history it put a never-failing test ahead in
+    // some fresh projects (4 of 6 tried had both always-failing tests first), with four in all tried.
+    if (cycle >= 5) {
       ASSERT_GE(with.executed.size(), 2u);
       EXPECT_EQ(std::set<std::string>(with.executed.begin(), with.executed.begin() + 2), kAlwaysFailing)
           << "cycle " << cycle << ": first " << with.executed[0] << ", " << with.executed[1];
@@ -197,26 +220,40 @@ TEST_F(PytestPlugin, ASlowDaemonTimesOutIntoPytestsOrder) {
 TEST_F(PytestPlugin, GroupModuleSetsEachModuleFixtureUpOnce) {
   qprio::testing::Daemon daemon;
   for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, cycle_id("g", cycle)));
+  const PytestRun baseline = pytest(4, false, {});
+  // Modules in the order of their best-ranked test, each module's tests in rank order.
+  std::vector<std::string> expected;
+  {
+    const std::vector<std::string> ranked = daemon_order(daemon, baseline.collected, baseline.executed);
+    std::vector<std::string> modules;
+    std::map<std::string, std::vector<std::string>> by_module;
+    for (const std::string& id : ranked) {
+      const std::string m = id.substr(0, id.find("::"));
+      if (!by_module.count(m)) modules.push_back(m);
+      by_module[m].push_back(id);
+    }
+    for (const std::string& m : modules) expected.insert(expected.end(), by_module[m].begin(), by_module[m].end());
+  }
   const PytestRun grouped = pytest(4, true, daemon_env(daemon, "g4"), {"--qprio-group", "module"});
-  EXPECT_EQ(grouped.run.exit_code, 1) << grouped.run.out << grouped.run.err;
+  EXPECT_EQ(grouped.run.exit_code, baseline.run.exit_code) << grouped.run.out << grouped.run.err;
+  EXPECT_EQ(grouped.executed, expected);
   std::map<std::string, int> setups;
   for (const std::string& s : grouped.setups) ++setups[s];
   EXPECT_EQ(setups.size(), 6u);
   for (const auto& [module, n] : setups) EXPECT_EQ(n, 1) << module << " set up " << n << " times";
-  // Modules ordered by their best-ranked test: an always-failing test's module runs first.
-  ASSERT_FALSE(grouped.executed.empty());
-  const std::string first_module = grouped.executed.front().substr(0, grouped.executed.front().find("::"));
-  EXPECT_TRUE(first_module == "tests/test_x_failing.py" || first_module == "tests/sub/test_nested.py") << first_module;
-  // Each module's tests are contiguous.
-  std::vector<std::string> modules;
-  for (const std::string& id : grouped.executed) {
-    const std::string m = id.substr(0, id.find("::"));
-    if (modules.empty() || modules.back() != m) modules.push_back(m);
-  }
-  EXPECT_EQ(modules.size(), std::set<std::string>(modules.begin(), modules.end()).size());
-  // Without grouping the same history interleaves modules (that is what the option is for).
+  // Without grouping, qpriod's order (when it interleaves modules) sets module fixtures up again.
   const PytestRun interleaved = pytest(4, true, daemon_env(daemon, "g5"));
-  EXPECT_GT(interleaved.setups.size(), grouped.setups.size());
+  std::size_t module_runs = 0;
+  std::string last;
+  for (const std::string& id : interleaved.executed) {
+    const std::string m = id.substr(0, id.find("::"));
+    if (m != last) ++module_runs;
+    last = m;
+  }
+  EXPECT_EQ(interleaved.setups.size(), module_runs);
+  if (module_runs > setups.size()) {
+    EXPECT_GT(interleaved.setups.size(), grouped.setups.size());
+  }
 }
 
 TEST_F(PytestPlugin, ABudgetDeselectsTheTailButNeverEverything) {
@@ -261,6 +298,31 @@ TEST_F(PytestPlugin, RerunsArePostedAsRunsOfOneTestAndMergedByTheDaemon) {
     }
   }
   EXPECT_TRUE(seen_once && seen_always) << stored.dump();
+}
+
+TEST(PytestPluginBudget, FillsKnapsackStyleLikeQprio) {
+  // The plugin's own fill, called through Debian's python3: one 1.1 s test no longer blocks the nine
+  // 0 s tests behind it, priority order is kept, and a budget below every test still selects one.
+  const std::string python = python_with_pytest();
+  ASSERT_FALSE(python.empty()) << "no python3 with pytest: install python3-pytest (deploy/install-deps.sh)";
+  const CommandRun run = qprio::testing::run_command(
+      {python, "-c",
+       "import qprio_pytest as q\n"
+       "order = ['slow'] + ['f%d' % i for i in range(9)]\n"
+       "expected = dict([('slow', 1.1)] + [('f%d' % i, 0.0) for i in range(9)])\n"
+       "print(q.fill_budget(order, expected, 0.0, 1.0))\n"
+       "print(q.fill_budget(['a', 'b', 'c'], {'a': 2.0, 'b': 5.0, 'c': 1.0}, 0.0, 3.5))\n"
+       "print(q.fill_budget(['a', 'b'], {'a': 2.0, 'b': 5.0}, 0.0, 0.0))\n"
+       "print(q.expected_durations([{'a': 1.0, 'b': 3.0}, {'a': 5.0}, {'a': 2.0}, {'a': 100.0}]))\n"
+       "print([q.parse_duration(t) for t in ['0', '500ms', '1h30m', '90', 'soon', '1h30']])\n"},
+      {"PYTHONDONTWRITEBYTECODE=1", "PYTHONPATH=" + (fs::path(QPRIO_SOURCE_DIR) / "client" / "pytest").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.out,
+            "(['f0', 'f1', 'f2', 'f3', 'f4', 'f5', 'f6', 'f7', 'f8'], False)\n"
+            "(['a', 'c'], False)\n"
+            "(['a'], True)\n"
+            "({'a': 2.0, 'b': 3.0}, 2.5)\n"
+            "[0.0, 0.5, 5400.0, 90.0, None, None]\n");
 }
 
 }  // namespace

@@ -39,6 +39,69 @@ function parseDuration(text) {
   return total;
 }
 
+// Each test's expected seconds from recent cycles, newest first (an array of Map test -> seconds): the
+// median of its last three durations, qpriod's own estimate; unknown tests cost the mean of the others.
+function expectedDurations(cyclesNewestFirst) {
+  const seen = new Map();
+  for (const cycle of cyclesNewestFirst) {
+    for (const [test, d] of cycle) {
+      if (!seen.has(test)) seen.set(test, []);
+      const runs = seen.get(test);
+      if (runs.length < 3) runs.push(d);
+    }
+  }
+  const expected = new Map();
+  let sum = 0;
+  for (const [test, runs] of seen) {
+    runs.sort((a, b) => a - b);
+    const median = runs.length === 2 ? (runs[0] + runs[1]) / 2 : runs[Math.floor(runs.length / 2)];
+    expected.set(test, median);
+    sum += median;
+  }
+  return {expected, unknown: expected.size ? sum / expected.size : 0};
+}
+
+// Knapsack-style fill in priority order: every test whose expected duration still fits what is left
+// of the budget (a sum of expected durations). Never empty.
+function fillBudget(order, expected, unknown, budget) {
+  const limit = budget * (1 + 1e-12) + 1e-12;
+  let used = 0;
+  const chosen = [];
+  for (const test of order) {
+    const d = expected.has(test) ? expected.get(test) : unknown;
+    if (used + d <= limit) {
+      chosen.push(test);
+      used += d;
+    }
+  }
+  if (chosen.length === 0 && order.length > 0) return {chosen: [order[0]], forced: true};
+  return {chosen, forced: false};
+}
+
+// The project's recent durations through the API (GET .../evaluation, GET .../cycles/{id}).
+async function recentDurations(cfg) {
+  const base = `/api/v1/projects/${encodeURIComponent(cfg.project)}`;
+  let evaluation;
+  try {
+    evaluation = (await request(cfg, 'GET', `${base}/evaluation?limit=5`)).body;
+  } catch (e) {
+    if (e.status === 404) return {expected: new Map(), unknown: 0};  // no history yet
+    throw e;
+  }
+  const cycles = [];
+  const list = Array.isArray(evaluation && evaluation.cycles) ? evaluation.cycles : [];
+  for (const entry of [...list].reverse()) {
+    if (!entry || typeof entry.cycle !== 'string') continue;
+    const stored = (await request(cfg, 'GET', `${base}/cycles/${encodeURIComponent(entry.cycle)}`)).body;
+    const durations = new Map();
+    for (const r of Array.isArray(stored && stored.results) ? stored.results : []) {
+      if (r && r.verdict !== 'skipped' && typeof r.duration === 'number') durations.set(r.test, r.duration);
+    }
+    cycles.push(durations);
+  }
+  return expectedDurations(cycles);
+}
+
 function testId(rootDir, file) {
   return path.relative(rootDir, file).split(path.sep).join('/');
 }
@@ -77,7 +140,8 @@ function request(cfg, method, apiPath, body) {
         }
         if (res.statusCode < 200 || res.statusCode >= 300) {
           const err = json && json.error ? `${json.error.code}: ${json.error.message}` : '';
-          reject(new Error(`qpriod at ${base} answered ${res.statusCode} ${err}`.trim()));
+          reject(Object.assign(new Error(`qpriod at ${base} answered ${res.statusCode} ${err}`.trim()),
+                               {status: res.statusCode}));
         } else if (json === null) {
           reject(new Error(`qpriod at ${base} answered something that is not JSON`));
         } else {
@@ -98,4 +162,4 @@ function say(line) {
   process.stderr.write(line + '\n');
 }
 
-module.exports = {config, parseDuration, testId, request, say};
+module.exports = {config, parseDuration, testId, request, say, expectedDurations, fillBudget, recentDurations};

@@ -1,6 +1,7 @@
 'use strict';
 // qprio's Jest test sequencer: runs the test files in the order qpriod answers and, with
-// QPRIO_TIME_BUDGET, only the files qpriod selects for that budget (at least one).
+// QPRIO_TIME_BUDGET (the sum of the files' expected durations), only the files that fit, filled
+// knapsack-style in that order (at least one).
 //
 //   QPRIO_SERVER=... QPRIO_PROJECT=... QPRIO_CYCLE=... npx jest \
 //     --testSequencer=/usr/local/share/qprio/jest/qprio-sequencer.js \
@@ -12,7 +13,7 @@
 // and every test runs (QPRIO_STRICT=1 fails the run instead). Test ids are the file paths relative
 // to the project's rootDir, the same ids qprio-reporter.js records.
 const path = require('path');
-const {config, parseDuration, testId, request, say} = require('./qprio-common.js');
+const {config, parseDuration, testId, request, say, fillBudget, recentDurations} = require('./qprio-common.js');
 
 function loadDefaultSequencer(rootDir) {
   // @jest/test-sequencer is a dependency of jest-config, which every Jest install has; resolving it
@@ -102,13 +103,19 @@ class QprioSequencer {
     let line = `qprio: ${ids.length} test files ordered by project ${cfg.project} (model version ${answer.model_version}, ` +
         `${ids.length - (answer.unknown_tests || 0)} known)`;
     if (budget !== null) {
-      let selected = answer.selected;
-      if (selected === 0) {
-        selected = 1;
-        say("qprio: the time budget is below the first file's expected time; running that file only");
+      let fill;
+      try {
+        const {expected, unknown} = await recentDurations(cfg);
+        fill = fillBudget(order, expected, unknown, budget);
+      } catch (e) {
+        // No durations: qpriod's own selection, the prefix of its order that fits.
+        say(`qprio: warning: ${e.message}; using qpriod's prefix selection for the time budget`);
+        fill = {chosen: order.slice(0, Math.max(answer.selected, 1)), forced: answer.selected === 0};
       }
-      if (selected < order.length) line += `; ${selected} selected for the time budget, ${order.length - selected} not run`;
-      order = order.slice(0, selected);
+      if (fill.forced) say("qprio: the time budget is below every file's expected time; running the first file only");
+      if (fill.chosen.length < order.length)
+        line += `; ${fill.chosen.length} selected for the time budget, ${order.length - fill.chosen.length} not run`;
+      order = fill.chosen;
     }
     say(line);
     if ((answer.unknown_tests || 0) === ids.length && (answer.model_version || 0) > 0)

@@ -10,8 +10,9 @@ Configuration (options win over the environment):
   --qprio-project NAME   QPRIO_PROJECT
   --qprio-cycle ID       QPRIO_CYCLE      this CI run's id; without it nothing is recorded
   (token)                QPRIO_TOKEN      sent as "Authorization: Bearer"
-  --qprio-time-budget D  QPRIO_TIME_BUDGET  90s, 10m, 1h30m, 500ms or bare seconds (0 allowed): run only the
-                                          tests qpriod selects for the budget; the rest is deselected
+  --qprio-time-budget D  QPRIO_TIME_BUDGET  90s, 10m, 1h30m, 500ms or bare seconds (0 allowed): the sum of
+                                          the selected tests' expected durations, filled knapsack-style in
+                                          qpriod's order (at least one test); the rest is deselected
   --qprio-group module|none               module: keep each module's tests together (module fixtures are
                                           set up once), modules ordered by their best-ranked test
   --qprio-timeout S      (default 5)      seconds per request to qpriod
@@ -78,10 +79,43 @@ def parse_duration(text):
     return total
 
 
+def expected_durations(cycles_newest_first):
+    """Each test's expected seconds: the median of its last three recorded durations (qpriod's own
+    estimate); tests without any cost the mean of the others. Returns (dict, unknown_seconds)."""
+    seen = {}
+    for cycle in cycles_newest_first:
+        for test, duration in cycle.items():
+            runs = seen.setdefault(test, [])
+            if len(runs) < 3:
+                runs.append(duration)
+    expected = {}
+    for test, runs in seen.items():
+        runs.sort()
+        expected[test] = (runs[0] + runs[1]) / 2.0 if len(runs) == 2 else runs[len(runs) // 2]
+    unknown = sum(expected.values()) / len(expected) if expected else 0.0
+    return expected, unknown
+
+
+def fill_budget(order, expected, unknown, budget):
+    """Knapsack-style fill in priority order: every test whose expected duration still fits what is
+    left of the budget (the sum of expected durations). Never empty: (chosen, forced_first)."""
+    limit = budget * (1.0 + 1e-12) + 1e-12
+    used, chosen = 0.0, []
+    for test in order:
+        d = expected.get(test, unknown)
+        if used + d <= limit:
+            chosen.append(test)
+            used += d
+    if not chosen and order:
+        return [order[0]], True
+    return chosen, False
+
+
 class QprioError(Exception):
-    def __init__(self, message, unreachable=False):
+    def __init__(self, message, unreachable=False, status=0):
         super().__init__(message)
         self.unreachable = unreachable  # no answer at all (refused, timeout): do not try again
+        self.status = status  # the HTTP status of an error answer, else 0
 
 
 class _Api:
@@ -110,7 +144,7 @@ class _Api:
                 message = "%s: %s" % (error.get("code", ""), error.get("message", ""))
             except Exception:
                 pass
-            raise QprioError("qpriod at %s answered %d %s" % (self.base, e.code, message)) from None
+            raise QprioError("qpriod at %s answered %d %s" % (self.base, e.code, message), status=e.code) from None
         except (urllib.error.URLError, OSError) as e:
             reason = getattr(e, "reason", e)
             raise QprioError("cannot reach qpriod at %s: %s" % (self.base, reason), unreachable=True) from None
@@ -198,10 +232,21 @@ class QprioPlugin:
             self.problem(str(e), consequence)
             return
         by_id = {item.nodeid: item for item in items}
-        if self.budget is not None and selected == 0:
-            selected = 1  # never an empty run: the best-ranked test still runs
-            self.say("qprio: the time budget is below the first test's expected time; running that test only")
-        chosen, dropped = order[:selected], order[selected:]
+        chosen = order
+        if self.budget is not None:
+            forced = False
+            try:
+                expected, unknown = self.recent_durations()
+                chosen, forced = fill_budget(order, expected, unknown, self.budget)
+            except QprioError as e:
+                # No durations: qpriod's own selection, the prefix of its order that fits.
+                self.say("qprio: warning: %s; using qpriod's prefix selection for the time budget" % e)
+                chosen = order[:max(selected, 1)]
+                forced = selected == 0
+            if forced:
+                self.say("qprio: the time budget is below every test's expected time; running the first test only")
+        taken = set(chosen)
+        dropped = [i for i in order if i not in taken]
         if self.group == "module":
             chosen = _group_by_module(chosen)
         items[:] = [by_id[i] for i in chosen]
@@ -216,6 +261,27 @@ class QprioPlugin:
         if known == 0 and (answer.get("model_version") or 0) > 0:
             self.say("qprio: warning: none of the %d tests is known to project %s although it has history; "
                      "were earlier cycles recorded with other test ids?" % (len(ids), self.project))
+
+    def recent_durations(self):
+        base = "/api/v1/projects/%s" % urllib.parse.quote(self.project, safe="")
+        try:
+            _, evaluation = self.api.call("GET", base + "/evaluation?limit=5")
+        except QprioError as e:
+            if e.status == 404:
+                return {}, 0.0  # a project without history: every test costs 0 so far
+            raise
+        cycles = []
+        for entry in reversed(evaluation.get("cycles", []) if isinstance(evaluation, dict) else []):
+            cycle_id = entry.get("cycle") if isinstance(entry, dict) else None
+            if not isinstance(cycle_id, str):
+                continue
+            _, stored = self.api.call("GET", base + "/cycles/" + urllib.parse.quote(cycle_id, safe=""))
+            durations = {}
+            for r in stored.get("results", []) if isinstance(stored, dict) else []:
+                if isinstance(r, dict) and r.get("verdict") != "skipped" and isinstance(r.get("duration"), (int, float)):
+                    durations[r.get("test")] = float(r["duration"])
+            cycles.append(durations)
+        return expected_durations(cycles)
 
     # -- results -----------------------------------------------------------------------------------
     def _finish(self, nodeid):
