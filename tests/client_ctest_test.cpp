@@ -3,7 +3,7 @@
 // characters, always-failing tests) against a real qpriod. No output of qprio may make ctest or
 // the GoogleTest binary run zero tests; parameterised tests keep their history across a relink;
 // previously failed tests start first under -j2 in a reused build directory. The start order is
-// observed by the fixture's tests themselves ($FIXTURE_LOG).
+// ctest's own ("Start N: name", printed as it launches each test).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -89,19 +89,29 @@ class CtestIntegration : public ::testing::Test {
     const CommandRun run = qprio::testing::run_command(argv, {"FIXTURE_LOG=" + log().string()}, {},
                                                        std::chrono::seconds(300));
     if (out != nullptr) *out = run;
+    // ctest's own "Start N: name" lines: the order it launched the tests in (a test's own log line
+    // would race with process start-up under -j2).
+    starts_.clear();
+    const std::regex start_line(R"(^ *Start +[0-9]+: (.*)$)");
+    std::istringstream lines(run.out);
+    for (std::string l; std::getline(lines, l);) {
+      std::smatch s;
+      if (std::regex_match(l, s, start_line)) starts_.push_back(s[1]);
+    }
     std::smatch m;
     const std::regex total(R"(tests? failed out of ([0-9]+))");
     if (std::regex_search(run.out, m, total)) return std::stoi(m[1]);
     return -1;
   }
 
-  std::vector<std::string> started() { return qprio::testing::log_lines(log(), "start "); }
+  std::vector<std::string> started() const { return starts_; }
 
   CliRun qprio(const std::vector<std::string>& args, const std::vector<std::string>& env = {}) {
     return qprio::testing::run_qprio(args, {}, env, work_.path());
   }
 
   TempDir work_;
+  std::vector<std::string> starts_;
 };
 
 TEST_F(CtestIntegration, NoOutputOfQprioRunsZeroTests) {
