@@ -62,9 +62,8 @@ struct JestRun {
   std::vector<std::string> executed;  // test files in the order they started
 };
 
-// qpriod's order for these test files right now (its ranking does not depend on the order asked in).
-std::vector<std::string> daemon_order(const qprio::testing::Daemon& daemon, std::vector<std::string> files) {
-  std::sort(files.begin(), files.end());
+// qpriod's order for these test files right now, asked with the files in the given order.
+std::vector<std::string> daemon_order(const qprio::testing::Daemon& daemon, const std::vector<std::string>& files) {
   auto client = daemon.client();
   const auto res = client.Post("/api/v1/projects/js/prioritize", nlohmann::json({{"tests", files}}).dump(),
                                "application/json");
@@ -125,9 +124,17 @@ std::size_t count_lines_with(const std::string& text, const std::string& needle)
 
 TEST_F(JestIntegration, CyclesPutTheFailedFilesFirstAndRecordLoadErrors) {
   qprio::testing::Daemon daemon;
+  int checked = 0;  // cycles whose order could be compared exactly
   for (int cycle = 1; cycle <= 5; ++cycle) {
     const JestRun without = jest(cycle, false, {});
-    const std::vector<std::string> expected = daemon_order(daemon, without.executed);
+    // qpriod's order for these files, asked before the run. Ties (no history at all in cycle 1) keep
+    // the order asked in, and Jest's order of asking is its own: compare only when asking in sorted
+    // and in reverse order gives the same answer.
+    std::vector<std::string> files = without.executed;
+    std::sort(files.begin(), files.end());
+    const std::vector<std::string> expected = daemon_order(daemon, files);
+    std::reverse(files.begin(), files.end());
+    const bool order_is_unique = daemon_order(daemon, files) == expected;
     const JestRun with = jest(cycle, true, daemon_env(daemon, cycle_id("j", cycle)));
     EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.out << with.run.err;
     EXPECT_EQ(with.run.exit_code, 1);
@@ -137,14 +144,17 @@ TEST_F(JestIntegration, CyclesPutTheFailedFilesFirstAndRecordLoadErrors) {
               std::set<std::string>(without.executed.begin(), without.executed.end()));
     EXPECT_EQ(with.executed.size(), 6u) << with.run.err;
     ASSERT_GE(with.executed.size(), 2u);
-    // Exactly qpriod's order for these files (asked before the run, as the sequencer asks).
-    EXPECT_EQ(with.executed, expected) << "cycle " << cycle;
+    if (order_is_unique) {
+      EXPECT_EQ(with.executed, expected) << "cycle " << cycle << ": not qpriod's order";
+    }
+    checked += order_is_unique ? 1 : 0;
     if (cycle >= 2) {  // the file that cannot load goes first once it has failed (within the first two)
       EXPECT_TRUE(with.executed[0] == "__tests__/sub/zz_load_error.test.js" ||
                   with.executed[1] == "__tests__/sub/zz_load_error.test.js")
           << "cycle " << cycle << ": " << with.executed[0] << ", " << with.executed[1];
     }
   }
+  EXPECT_GE(checked, 2) << "qpriod's order kept depending on the order asked in";
   const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/js/cycles/j1");
   std::map<std::string, std::string> verdicts;
   for (const auto& r : stored["results"]) verdicts[r["test"].get<std::string>()] = r["verdict"].get<std::string>();
