@@ -7,13 +7,18 @@
 
 namespace qprio::client {
 
+const std::vector<std::pair<std::string, OrderFormat>>& order_format_names() {
+  static const std::vector<std::pair<std::string, OrderFormat>> names = {
+      {"lines", OrderFormat::lines},           {"json", OrderFormat::json},
+      {"gtest-filter", OrderFormat::gtest_filter}, {"ctest-regex", OrderFormat::ctest_regex},
+      {"pytest", OrderFormat::pytest},
+      {"maven", OrderFormat::maven}};
+  return names;
+}
+
 std::optional<OrderFormat> parse_order_format(std::string_view text) noexcept {
-  if (text == "lines") return OrderFormat::lines;
-  if (text == "json") return OrderFormat::json;
-  if (text == "gtest-filter") return OrderFormat::gtest_filter;
-  if (text == "ctest-regex") return OrderFormat::ctest_regex;
-  if (text == "pytest") return OrderFormat::pytest;
-  if (text == "maven") return OrderFormat::maven;
+  for (const auto& [name, format] : order_format_names())
+    if (name == text) return format;
   return std::nullopt;
 }
 
@@ -21,14 +26,27 @@ std::string ctest_regex(std::span<const std::string> names) {
   if (names.empty()) return {};
   std::string out = "^(";
   bool first = true;
-  for (const std::string& name : names) {
-    if (!first) out += '|';
-    first = false;
-    for (const char c : name) {
+  const auto escaped = [&out](std::string_view text) {
+    for (const char c : text) {
       // The characters special to CMake's regex or ECMAScript; both read "\c" as a literal c.
       if (std::strchr("\\^$.|?*+()[]{}", c) != nullptr) out += '\\';
       out += c;
     }
+  };
+  for (const std::string& name : names) {
+    if (!first) out += '|';
+    first = false;
+    // A stable id of a value-parameterised test (".../40-byte object #2", see CtestIdNormalizer) that
+    // was not mapped back to ctest's current name: match every byte dump of that test (more, never
+    // fewer tests than asked for).
+    const std::size_t hash = name.rfind("-byte object #");
+    if (hash != std::string::npos && hash + 14 < name.size() &&
+        name.find_first_not_of("0123456789", hash + 14) == std::string::npos) {
+      escaped(std::string_view(name).substr(0, hash + 12));
+      out += " <[-0-9A-F ]*>";
+      continue;
+    }
+    escaped(name);
   }
   out += ")$";
   return out;
@@ -36,7 +54,7 @@ std::string ctest_regex(std::span<const std::string> names) {
 
 bool ctest_regex_fits_cmake(std::span<const std::string> names) {
   constexpr std::size_t kProgramLimit = 60000;  // measured: 65,535 bytes; names cost length + ~7
-  std::size_t size = 16;
+  std::size_t size = 32;
   for (const std::string& name : names) {
     size += name.size() + 7;
     if (size > kProgramLimit) return false;
@@ -51,6 +69,16 @@ std::string gtest_filter(std::span<const std::string> names) {
     out += name;
   }
   return out;
+}
+
+bool gtest_filter_fits_argument(std::span<const std::string> names) {
+  constexpr std::size_t kArgumentLimit = 131072 - 64;  // MAX_ARG_STRLEN, less "--gtest_filter=" and margin
+  std::size_t size = 0;
+  for (const std::string& name : names) {
+    size += name.size() + 1;
+    if (size > kArgumentLimit) return false;
+  }
+  return true;
 }
 
 std::string plain_lines(std::span<const std::string> ids) {

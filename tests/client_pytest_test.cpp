@@ -1,0 +1,332 @@
+// The pytest plugin (client/pytest/qprio_pytest.py) with Debian's real pytest against a real qpriod:
+// four cycles of tests/fixtures/pytest_project (parametrized ids with spaces, brackets, slashes and a
+// glob character, a nested class in a subdirectory, a module named Widget_test.py, always-failing
+// tests, a flaky one, skip and xfail). The execution order is observed by the fixture's own hook
+// (conftest.py logs every test body and module fixture set-up), never inferred from our output.
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "tests/support/daemon.h"
+#include "tests/support/paths.h"
+#include "tests/support/run_command.h"
+#include "tests/support/runner_env.h"
+#include "tests/support/temp_dir.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// "c" + "3" (built by appending: GCC 12 warns falsely about operator+ on a temporary here).
+std::string cycle_id(const char* prefix, int n) {
+  std::string id(prefix);
+  id.append(std::to_string(n));
+  return id;
+}
+using qprio::testing::CommandRun;
+using qprio::testing::TempDir;
+
+const std::set<std::string> kAlwaysFailing = {"tests/test_x_failing.py::test_always_fails",
+                                              "tests/sub/test_nested.py::TestOuter::TestInner::test_always_fails_nested"};
+
+// Debian's python3-pytest (deploy/install-deps.sh installs it). Missing pytest fails the test.
+std::string python_with_pytest() {
+  for (const std::string candidate : {"/usr/bin/python3", "python3"}) {
+    if (qprio::testing::run_command({candidate, "-c", "import pytest"}).exit_code == 0) return candidate;
+  }
+  return {};
+}
+
+struct PytestRun {
+  CommandRun run;
+  std::vector<std::string> executed;  // node ids in execution order, from the fixture's hook
+  std::vector<std::string> setups;    // module fixture set-ups, in order
+  std::vector<std::string> collected;  // what pytest collected, in its final order
+};
+
+// qpriod's order for `tests` right now (the same request the plugin makes; the answer depends only on
+// the model and the list), restricted to `ran`.
+std::vector<std::string> daemon_order(const qprio::testing::Daemon& daemon, const std::vector<std::string>& tests,
+                                      const std::vector<std::string>& ran) {
+  auto client = daemon.client();
+  const auto res = client.Post("/api/v1/projects/py/prioritize", nlohmann::json({{"tests", tests}}).dump(),
+                               "application/json");
+  if (!res || res->status != 200) throw std::runtime_error("prioritize failed");
+  const std::set<std::string> keep(ran.begin(), ran.end());
+  std::vector<std::string> out;
+  const nlohmann::json answer = nlohmann::json::parse(res->body);
+  for (const auto& id : answer["order"])
+    if (keep.count(id.get<std::string>())) out.push_back(id.get<std::string>());
+  return out;
+}
+
+class PytestPlugin : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    python_ = python_with_pytest();
+    ASSERT_FALSE(python_.empty()) << "no python3 with pytest: install python3-pytest (deploy/install-deps.sh)";
+    qprio::testing::copy_tree(qprio::testing::fixtures_dir() / "pytest_project", project_.path());
+  }
+
+  // pytest in the project copy; `plugin` loads qprio_pytest from the source tree.
+  PytestRun pytest(int cycle, bool plugin, std::vector<std::string> env, std::vector<std::string> args = {}) {
+    const fs::path log = project_.path() / ("order-" + std::to_string(runs_++) + ".log");
+    env.push_back("FIXTURE_LOG=" + log.string());
+    env.push_back("FIXTURE_CYCLE=" + std::to_string(cycle));
+    env.push_back("PYTHONDONTWRITEBYTECODE=1");
+    env.push_back("PYTHONPATH=" + (fs::path(QPRIO_SOURCE_DIR) / "client" / "pytest").string());
+    std::vector<std::string> argv = {python_, "-m", "pytest", "-p", "no:cacheprovider"};
+    if (plugin) {
+      argv.push_back("-p");
+      argv.push_back("qprio_pytest");
+    }
+    argv.insert(argv.end(), args.begin(), args.end());
+    PytestRun r;
+    r.run = qprio::testing::run_command(argv, env, project_.path(), std::chrono::seconds(120));
+    r.executed = qprio::testing::log_lines(log, "run ");
+    r.setups = qprio::testing::log_lines(log, "setup ");
+    r.collected = qprio::testing::log_lines(log, "collected ");
+    return r;
+  }
+
+  std::vector<std::string> daemon_env(const qprio::testing::Daemon& daemon, const std::string& cycle) {
+    return {"QPRIO_SERVER=" + daemon.base_url(), "QPRIO_PROJECT=py", "QPRIO_CYCLE=" + cycle};
+  }
+
+  std::string python_;
+  TempDir project_;
+  int runs_ = 0;
+};
+
+std::size_t count_lines_with(const std::string& text, const std::string& needle) {
+  std::size_t n = 0;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    if (text.substr(start, end - start).find(needle) != std::string::npos) ++n;
+    start = end + 1;
+  }
+  return n;
+}
+
+TEST_F(PytestPlugin, CyclesRunInQpriodsOrderWithTheAlwaysFailingTestsEarlyAndTheSameExitCode) {
+  qprio::testing::Daemon daemon;
+  const PytestRun baseline = pytest(1, false, {});
+  ASSERT_EQ(baseline.executed.size(), 16u) << baseline.run.out << baseline.run.err;  // 17 collected, 1 skipped
+  ASSERT_EQ(baseline.collected.size(), 17u);
+  for (int cycle = 1; cycle <= 5; ++cycle) {
+    const PytestRun without = pytest(cycle, false, {});
+    // What qpriod answers for pytest's collection before the run: the plugin must run exactly that.
+    const std::vector<std::string> expected = daemon_order(daemon, baseline.collected, without.executed);
+    const PytestRun with = pytest(cycle, true, daemon_env(daemon, cycle_id("c", cycle)));
+    EXPECT_EQ(with.run.exit_code, without.run.exit_code) << "cycle " << cycle << "\n" << with.run.out << with.run.err;
+    EXPECT_EQ(with.run.exit_code, 1) << with.run.out;
+    EXPECT_NE(with.run.out.find("qprio: recorded 17 tests"), std::string::npos) << with.run.out << with.run.err;
+    EXPECT_EQ(count_lines_with(with.run.out + with.run.err, "warning"), 0u) << with.run.out << with.run.err;
+    EXPECT_EQ(with.executed, expected) << "cycle " << cycle << ": not qpriod's order";
+    if (cycle == 1) {
+      EXPECT_EQ(with.executed, without.executed) << "no history: pytest's order (cold start)";
+    }
+    // That the always-failing tests lead is qpriod's agent's doing, not the plugin's, and it is not
+    // reliable on this small project: with three or four cycles of history it sometimes put the flaky
+    // test, or even a never-failing one, in the first two places (measured durations differ from run
+    // to run). What holds in every run seen: from cycle 4 both run in the first half.
+    if (cycle >= 4) {
+      for (const std::string& failing : kAlwaysFailing) {
+        const auto at = std::find(with.executed.begin(), with.executed.end(), failing) - with.executed.begin();
+        EXPECT_LT(static_cast<std::size_t>(at), with.executed.size() / 2) << "cycle " << cycle << ": " << failing
+                                                                           << " ran at position " << at;
+      }
+    }
+  }
+  // Stored with pytest's node ids exactly, and pytest's outcomes mapped to verdicts.
+  const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/py/cycles/c2");
+  std::map<std::string, std::string> verdicts;
+  for (const auto& r : stored["results"]) verdicts[r["test"].get<std::string>()] = r["verdict"].get<std::string>();
+  EXPECT_EQ(verdicts.size(), 17u) << stored.dump();
+  EXPECT_EQ(verdicts["tests/test_params.py::test_param[a b]"], "passed");
+  EXPECT_EQ(verdicts["tests/test_params.py::test_param[x[1]]"], "passed");
+  EXPECT_EQ(verdicts["tests/test_params.py::test_param[p/q]"], "passed");
+  EXPECT_EQ(verdicts["tests/test_params.py::test_param[*]"], "passed");
+  EXPECT_EQ(verdicts["tests/Widget_test.py::test_widget"], "passed");
+  EXPECT_EQ(verdicts["tests/Widget_test.py::TestWidget::test_method"], "passed");
+  EXPECT_EQ(verdicts["tests/sub/test_nested.py::TestOuter::TestInner::test_inner"], "passed");
+  EXPECT_EQ(verdicts["tests/sub/test_nested.py::TestOuter::TestInner::test_always_fails_nested"], "failed");
+  EXPECT_EQ(verdicts["tests/test_flaky.py::test_flaky"], "failed");  // cycle 2 is its failing one
+  EXPECT_EQ(verdicts["tests/test_marks.py::test_skipped"], "skipped");
+  EXPECT_EQ(verdicts["tests/test_marks.py::test_xfail"], "skipped");
+}
+
+TEST_F(PytestPlugin, AnImportErrorStillExitsTwoAndIsRecordedAsAnError) {
+  qprio::testing::Daemon daemon;
+  std::ofstream(project_.path() / "tests" / "test_broken.py") << "import qprio_no_such_module\n\ndef test_x():\n    pass\n";
+  const PytestRun without = pytest(1, false, {});
+  const PytestRun with = pytest(1, true, daemon_env(daemon, "broken-1"));
+  EXPECT_EQ(without.run.exit_code, 2) << without.run.out;
+  EXPECT_EQ(with.run.exit_code, 2) << with.run.out << with.run.err;
+  EXPECT_TRUE(with.executed.empty());  // pytest stops after collection errors; the plugin does not change that
+  const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/py/cycles/broken-1");
+  ASSERT_EQ(stored["results"].size(), 1u) << stored.dump();
+  EXPECT_EQ(stored["results"][0]["test"], "tests/test_broken.py");
+  EXPECT_EQ(stored["results"][0]["verdict"], "error");
+}
+
+TEST_F(PytestPlugin, DaemonDownKeepsPytestsOrderWithOneWarningAndTheSameExitCode) {
+  const std::vector<std::string> env = {"QPRIO_SERVER=http://127.0.0.1:" + std::to_string(qprio::testing::closed_port()),
+                                        "QPRIO_PROJECT=py", "QPRIO_CYCLE=down-1"};
+  const PytestRun without = pytest(1, false, {});
+  const PytestRun with = pytest(1, true, env);
+  EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.out << with.run.err;
+  EXPECT_EQ(with.executed, without.executed);
+  const std::string all = with.run.out + with.run.err;
+  EXPECT_EQ(count_lines_with(all, "qprio: warning"), 1u) << all;  // one line says it all
+  EXPECT_EQ(count_lines_with(all, "running in pytest's own order; results will not be recorded"), 1u) << all;
+  // --qprio-strict fails instead.
+  const PytestRun strict = pytest(1, true, env, {"--qprio-strict"});
+  EXPECT_NE(strict.run.exit_code, without.run.exit_code);
+  EXPECT_NE(strict.run.exit_code, 0);
+}
+
+TEST_F(PytestPlugin, ASlowDaemonTimesOutIntoPytestsOrder) {
+  // A listening socket nobody accepts on: connecting works, no answer ever comes.
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  ASSERT_EQ(::listen(fd, 16), 0);
+  socklen_t len = sizeof addr;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  const std::vector<std::string> env = {"QPRIO_SERVER=http://127.0.0.1:" + std::to_string(ntohs(addr.sin_port)),
+                                        "QPRIO_PROJECT=py", "QPRIO_CYCLE=slow-1"};
+  const PytestRun without = pytest(1, false, {});
+  const PytestRun with = pytest(1, true, env, {"--qprio-timeout", "1"});
+  ::close(fd);
+  EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.out << with.run.err;
+  EXPECT_EQ(with.executed, without.executed);
+  EXPECT_EQ(count_lines_with(with.run.out + with.run.err, "qprio: warning"), 1u) << with.run.out << with.run.err;
+  EXPECT_EQ(count_lines_with(with.run.out + with.run.err, "running in pytest's own order"), 1u)
+      << with.run.out << with.run.err;
+}
+
+TEST_F(PytestPlugin, GroupModuleSetsEachModuleFixtureUpOnce) {
+  qprio::testing::Daemon daemon;
+  for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, cycle_id("g", cycle)));
+  const PytestRun baseline = pytest(4, false, {});
+  // Modules in the order of their best-ranked test, each module's tests in rank order.
+  std::vector<std::string> expected;
+  {
+    const std::vector<std::string> ranked = daemon_order(daemon, baseline.collected, baseline.executed);
+    std::vector<std::string> modules;
+    std::map<std::string, std::vector<std::string>> by_module;
+    for (const std::string& id : ranked) {
+      const std::string m = id.substr(0, id.find("::"));
+      if (!by_module.count(m)) modules.push_back(m);
+      by_module[m].push_back(id);
+    }
+    for (const std::string& m : modules) expected.insert(expected.end(), by_module[m].begin(), by_module[m].end());
+  }
+  const PytestRun grouped = pytest(4, true, daemon_env(daemon, "g4"), {"--qprio-group", "module"});
+  EXPECT_EQ(grouped.run.exit_code, baseline.run.exit_code) << grouped.run.out << grouped.run.err;
+  EXPECT_EQ(grouped.executed, expected);
+  std::map<std::string, int> setups;
+  for (const std::string& s : grouped.setups) ++setups[s];
+  EXPECT_EQ(setups.size(), 6u);
+  for (const auto& [module, n] : setups) EXPECT_EQ(n, 1) << module << " set up " << n << " times";
+  // Without grouping, qpriod's order (when it interleaves modules) sets module fixtures up again.
+  const PytestRun interleaved = pytest(4, true, daemon_env(daemon, "g5"));
+  std::size_t module_runs = 0;
+  std::string last;
+  for (const std::string& id : interleaved.executed) {
+    const std::string m = id.substr(0, id.find("::"));
+    if (m != last) ++module_runs;
+    last = m;
+  }
+  EXPECT_EQ(interleaved.setups.size(), module_runs);
+  if (module_runs > setups.size()) {
+    EXPECT_GT(interleaved.setups.size(), grouped.setups.size());
+  }
+}
+
+TEST_F(PytestPlugin, ABudgetDeselectsTheTailButNeverEverything) {
+  qprio::testing::Daemon daemon;
+  pytest(1, true, daemon_env(daemon, "b1"));
+  const PytestRun zero = pytest(2, true, daemon_env(daemon, "b2"), {"--qprio-time-budget", "0"});
+  EXPECT_EQ(zero.executed.size(), 1u) << zero.run.out;
+  EXPECT_NE(zero.run.out.find("deselected"), std::string::npos) << zero.run.out;
+  const PytestRun ms = pytest(3, true, daemon_env(daemon, "b3"), {"--qprio-time-budget", "500ms"});
+  EXPECT_GE(ms.executed.size(), 1u) << ms.run.out;
+  const PytestRun bad = pytest(3, true, daemon_env(daemon, "b4"), {"--qprio-time-budget", "soon"});
+  EXPECT_EQ(bad.run.exit_code, 4) << bad.run.out << bad.run.err;  // pytest's usage error
+}
+
+TEST_F(PytestPlugin, RerunsArePostedAsRunsOfOneTestAndMergedByTheDaemon) {
+  // Debian's python3-pytest-rerunfailures (deploy/install-deps.sh); missing, this test fails.
+  ASSERT_EQ(qprio::testing::run_command({python_, "-c", "import pytest_rerunfailures"}).exit_code, 0)
+      << "install python3-pytest-rerunfailures (deploy/install-deps.sh)";
+  std::ofstream(project_.path() / "tests" / "test_rerun.py")
+      << "import os\n\n\ndef test_fails_once():\n"
+         "    marker = os.path.join(os.path.dirname(__file__), 'ran-once')\n"
+         "    first = not os.path.exists(marker)\n"
+         "    open(marker, 'w').close()\n"
+         "    assert not first\n";
+  qprio::testing::Daemon daemon;
+  const PytestRun run = pytest(1, true, daemon_env(daemon, "rerun-1"), {"--reruns", "1"});
+  EXPECT_EQ(run.run.exit_code, 1) << run.run.out << run.run.err;  // the always-failing tests still fail
+  const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/py/cycles/rerun-1");
+  bool seen_once = false, seen_always = false;
+  for (const auto& r : stored["results"]) {
+    if (r["test"] == "tests/test_rerun.py::test_fails_once") {
+      seen_once = true;
+      EXPECT_EQ(r["runs"], 2) << r.dump();  // the failed attempt and the passing rerun
+      EXPECT_EQ(r["verdict"], "failed") << r.dump();
+      EXPECT_EQ(r["flaky"], true) << r.dump();
+    }
+    if (r["test"] == "tests/test_x_failing.py::test_always_fails") {
+      seen_always = true;
+      EXPECT_EQ(r["runs"], 2) << r.dump();
+      EXPECT_EQ(r["verdict"], "failed") << r.dump();
+      EXPECT_EQ(r["flaky"], false) << r.dump();
+    }
+  }
+  EXPECT_TRUE(seen_once && seen_always) << stored.dump();
+}
+
+TEST(PytestPluginBudget, FillsKnapsackStyleLikeQprio) {
+  // The plugin's own fill, called through Debian's python3: one 1.1 s test no longer blocks the nine
+  // 0 s tests behind it, priority order is kept, and a budget below every test still selects one.
+  const std::string python = python_with_pytest();
+  ASSERT_FALSE(python.empty()) << "no python3 with pytest: install python3-pytest (deploy/install-deps.sh)";
+  const CommandRun run = qprio::testing::run_command(
+      {python, "-c",
+       "import qprio_pytest as q\n"
+       "order = ['slow'] + ['f%d' % i for i in range(9)]\n"
+       "expected = dict([('slow', 1.1)] + [('f%d' % i, 0.0) for i in range(9)])\n"
+       "print(q.fill_budget(order, expected, 0.0, 1.0))\n"
+       "print(q.fill_budget(['a', 'b', 'c'], {'a': 2.0, 'b': 5.0, 'c': 1.0}, 0.0, 3.5))\n"
+       "print(q.fill_budget(['a', 'b'], {'a': 2.0, 'b': 5.0}, 0.0, 0.0))\n"
+       "print(q.expected_durations([{'a': 1.0, 'b': 3.0}, {'a': 5.0}, {'a': 2.0}, {'a': 100.0}]))\n"
+       "print([q.parse_duration(t) for t in ['0', '500ms', '1h30m', '90', 'soon', '1h30']])\n"},
+      {"PYTHONDONTWRITEBYTECODE=1", "PYTHONPATH=" + (fs::path(QPRIO_SOURCE_DIR) / "client" / "pytest").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.out,
+            "(['f0', 'f1', 'f2', 'f3', 'f4', 'f5', 'f6', 'f7', 'f8'], False)\n"
+            "(['a', 'c'], False)\n"
+            "(['a'], True)\n"
+            "({'a': 2.0, 'b': 3.0}, 2.5)\n"
+            "[0.0, 0.5, 5400.0, 90.0, None, None]\n");
+}
+
+}  // namespace
