@@ -108,14 +108,22 @@ RankResult ProjectService::rank_with(const ProjectModel& model, const std::vecto
   RankResult result;
   result.cycle = cycle;
   result.model_version = model.version;
-  const auto ranking = model.prioritizer.rank(tests);
-  const std::size_t n = limit ? std::min(*limit, ranking.size()) : ranking.size();
-  result.order.reserve(n);
-  for (std::size_t k = 0; k < n; ++k) result.order.push_back(tests[ranking[k]]);
   for (const auto& t : tests) {
     const tcp::TestHistory* h = model.prioritizer.history(t);
     if (h == nullptr || !h->known()) ++result.unknown_tests;
   }
+  // With no history for any of the tests there is no evidence to order by: the caller's own order
+  // (the runner's collection order, which keeps its fixtures warm) is kept rather than a name order.
+  std::vector<std::size_t> ranking;
+  if (result.unknown_tests == tests.size()) {
+    ranking.resize(tests.size());
+    for (std::size_t i = 0; i < ranking.size(); ++i) ranking[i] = i;
+  } else {
+    ranking = model.prioritizer.rank(tests);
+  }
+  const std::size_t n = limit ? std::min(*limit, ranking.size()) : ranking.size();
+  result.order.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) result.order.push_back(tests[ranking[k]]);
   if (time_budget) {
     double used = 0.0;
     std::size_t selected = 0;
