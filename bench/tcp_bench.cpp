@@ -26,8 +26,7 @@ std::vector<MergedResult> cycle(const std::vector<std::string>& names, qprio::rl
     MergedResult r;
     r.test = names[i];
     r.runs = 1;
-    r.failed = rng.uniform() < (i % 20 == 0 ? 0.5 : 0.02);
-    r.verdict = r.failed ? qprio::tcp::Verdict::failed : qprio::tcp::Verdict::passed;  // the field MergedResult derives from
+    r.verdict = (rng.uniform() < (i % 20 == 0 ? 0.5 : 0.02)) ? qprio::tcp::Verdict::failed : qprio::tcp::Verdict::passed;
     r.duration = 0.01 * static_cast<double>(1 + (i * 7919) % 1000);
     out.push_back(std::move(r));
   }

@@ -38,16 +38,16 @@ TEST(MergeRetries, SingleRunsPassThroughInOrder) {
   const auto out = merge_retries(in);
   ASSERT_EQ(out.size(), 3u);
   EXPECT_EQ(out[0].test, "b");
-  EXPECT_FALSE(out[0].failed);
-  EXPECT_FALSE(out[0].skipped);
+  EXPECT_FALSE(out[0].failed());
+  EXPECT_FALSE(out[0].skipped());
   EXPECT_EQ(out[0].runs, 1u);
   EXPECT_DOUBLE_EQ(out[0].duration, 1.5);
   EXPECT_EQ(out[1].test, "a");
-  EXPECT_TRUE(out[1].failed);
+  EXPECT_TRUE(out[1].failed());
   EXPECT_FALSE(out[1].flaky);
   EXPECT_EQ(out[2].test, "c");
-  EXPECT_TRUE(out[2].skipped);
-  EXPECT_FALSE(out[2].failed);
+  EXPECT_TRUE(out[2].skipped());
+  EXPECT_FALSE(out[2].failed());
 }
 
 TEST(MergeRetries, OneEntryPerNameInOrderOfFirstAppearance) {
@@ -67,7 +67,7 @@ TEST(MergeRetries, FailedIfAnyRunFailedAndDurationsAdd) {
   const auto out = merge_retries(std::vector{run("t", Verdict::passed, 1.0), run("t", Verdict::failed, 2.5),
                                              run("t", Verdict::passed, 0.5)});
   ASSERT_EQ(out.size(), 1u);
-  EXPECT_TRUE(out[0].failed);
+  EXPECT_TRUE(out[0].failed());
   EXPECT_TRUE(out[0].flaky);
   EXPECT_EQ(out[0].runs, 3u);
   EXPECT_DOUBLE_EQ(out[0].duration, 4.0);
@@ -75,16 +75,16 @@ TEST(MergeRetries, FailedIfAnyRunFailedAndDurationsAdd) {
 
 TEST(MergeRetries, ErrorRunMakesTheTestFailed) {
   const auto out = merge_retries(std::vector{run("t", Verdict::error, 1.0), run("t", Verdict::passed, 1.0)});
-  EXPECT_TRUE(out[0].failed);
+  EXPECT_TRUE(out[0].failed());
   EXPECT_TRUE(out[0].flaky);
 }
 
 TEST(MergeRetries, AgreeingRunsAreNotFlaky) {
   const auto fails = merge_retries(std::vector{run("t", Verdict::failed), run("t", Verdict::error)});
-  EXPECT_TRUE(fails[0].failed);
+  EXPECT_TRUE(fails[0].failed());
   EXPECT_FALSE(fails[0].flaky);
   const auto passes = merge_retries(std::vector{run("t", Verdict::passed), run("t", Verdict::passed)});
-  EXPECT_FALSE(passes[0].failed);
+  EXPECT_FALSE(passes[0].failed());
   EXPECT_FALSE(passes[0].flaky);
 }
 
@@ -93,8 +93,8 @@ TEST(MergeRetries, SinglePassedRunMarkedFlakyStaysPassedAndFlaky) {
   marked.flaky = true;
   const auto out = merge_retries(std::vector{marked, run("u", Verdict::passed, 1.0)});
   ASSERT_EQ(out.size(), 2u);
-  EXPECT_FALSE(out[0].failed);
-  EXPECT_FALSE(out[0].skipped);
+  EXPECT_FALSE(out[0].failed());
+  EXPECT_FALSE(out[0].skipped());
   EXPECT_TRUE(out[0].flaky);
   EXPECT_EQ(out[0].runs, 1u);
   EXPECT_DOUBLE_EQ(out[0].duration, 1.25);
@@ -106,26 +106,26 @@ TEST(MergeRetries, FlakyMarkOnAnyRunMarksTheMergedTest) {
   second.flaky = true;
   const auto out = merge_retries(std::vector{run("t", Verdict::passed, 1.0), second});
   ASSERT_EQ(out.size(), 1u);
-  EXPECT_FALSE(out[0].failed);
+  EXPECT_FALSE(out[0].failed());
   EXPECT_TRUE(out[0].flaky);
   EXPECT_EQ(out[0].runs, 2u);
 }
 
 TEST(MergeRetries, SkippedOnlyWhenEveryRunSkipped) {
   const auto all = merge_retries(std::vector{run("t", Verdict::skipped, 0.1), run("t", Verdict::skipped, 0.2)});
-  EXPECT_TRUE(all[0].skipped);
-  EXPECT_FALSE(all[0].failed);
+  EXPECT_TRUE(all[0].skipped());
+  EXPECT_FALSE(all[0].failed());
   EXPECT_FALSE(all[0].flaky);
   EXPECT_NEAR(all[0].duration, 0.3, 1e-12);
 
   const auto passed = merge_retries(std::vector{run("t", Verdict::skipped), run("t", Verdict::passed, 1.0)});
-  EXPECT_FALSE(passed[0].skipped);
-  EXPECT_FALSE(passed[0].failed);
+  EXPECT_FALSE(passed[0].skipped());
+  EXPECT_FALSE(passed[0].failed());
   EXPECT_FALSE(passed[0].flaky);  // a skip is no disagreement about the outcome
 
   const auto failed = merge_retries(std::vector{run("t", Verdict::failed), run("t", Verdict::skipped)});
-  EXPECT_FALSE(failed[0].skipped);
-  EXPECT_TRUE(failed[0].failed);
+  EXPECT_FALSE(failed[0].skipped());
+  EXPECT_TRUE(failed[0].failed());
   EXPECT_FALSE(failed[0].flaky);
 }
 

@@ -10,6 +10,7 @@
 #include "core/replay/baselines.h"
 #include "core/util/percentile.h"
 #include "core/replay/replay_json.h"
+#include "core/rl/rng.h"
 #include "core/tcp/prioritizer.h"
 #include "tests/support/paths.h"
 
@@ -115,9 +116,9 @@ TEST(ReplayAgent, ScoredExactlyAsThePrioritizerRanksWithEarlierCyclesOnly) {
     std::vector<std::string> names;
     std::vector<tcp::RankedOutcome> outcomes;
     for (const auto& m : merged)
-      if (!m.skipped) {
+      if (!m.skipped()) {
         names.push_back(m.test);
-        outcomes.push_back({m.failed, m.duration});
+        outcomes.push_back({m.failed(), m.duration});
       }
     std::vector<tcp::RankedOutcome> ordered;
     for (std::size_t i : reference.rank(names)) ordered.push_back(outcomes[i]);
@@ -281,6 +282,64 @@ TEST(Baselines, RandomOrderIsASeededPermutation) {
   std::sort(sorted.begin(), sorted.end());
   for (std::size_t i = 0; i < sorted.size(); ++i) EXPECT_EQ(sorted[i], i);
   EXPECT_TRUE(random_order(0, a).empty());
+}
+
+// A seeded history of 40 tests over 30 cycles (a few fail often), as a replay dataset.
+Dataset seeded_history(std::uint64_t seed) {
+  rl::Rng rng(seed);
+  Dataset d;
+  d.format = Format::csv;
+  for (int c = 0; c < 30; ++c) {
+    Cycle cycle;
+    cycle.id = std::string("c").append(std::to_string(c));
+    for (int i = 0; i < 40; ++i) {
+      tcp::TestResult r;
+      r.test = std::string("t").append(std::to_string(i));
+      r.verdict = rng.uniform() < (i % 8 == 0 ? 0.5 : 0.04) ? tcp::Verdict::failed : tcp::Verdict::passed;
+      r.duration = 0.1 * (1 + (i * 37) % 50);
+      cycle.results.push_back(std::move(r));
+    }
+    d.rows += cycle.results.size();
+    d.cycles.push_back(std::move(cycle));
+  }
+  return d;
+}
+
+TEST(ReplayLeakage, ACyclesOwnVerdictsNeverReachItsRankingOrAnEarlierOne) {
+  // Invert every verdict of cycle k. If the harness ranks each cycle before learning it, the agent's
+  // order of cycle k is the same permutation in both runs, so its APFD on the inverted labels follows
+  // from the original one: the failing positions become the complement (their sum is n(n+1)/2 - S).
+  // Any use of cycle k's labels before its ranking (or of a later cycle's before an earlier one's)
+  // changes the order and breaks the identity; cycles before k must score exactly the same.
+  const Dataset original = seeded_history(5);
+  constexpr std::size_t k = 20;
+  Dataset inverted = original;
+  for (auto& r : inverted.cycles[k].results) {
+    r.verdict = tcp::is_failure(r.verdict) ? tcp::Verdict::passed : tcp::Verdict::failed;
+  }
+  const auto a = replay_records(original, {});
+  const auto b = replay_records(inverted, {});
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t c = 0; c < k; ++c) {
+    for (Ranker r : kRankers) {
+      EXPECT_EQ(scores(a[c], r).apfd, scores(b[c], r).apfd) << "cycle " << c << " " << to_string(r);
+      EXPECT_EQ(scores(a[c], r).nrpa, scores(b[c], r).nrpa) << "cycle " << c << " " << to_string(r);
+    }
+  }
+  const double n = static_cast<double>(a[k].tests);
+  const double m = static_cast<double>(a[k].failures);
+  ASSERT_GT(m, 0.0);
+  ASSERT_LT(m, n);
+  ASSERT_EQ(b[k].failures, a[k].tests - a[k].failures);
+  for (Ranker r : {Ranker::agent, Ranker::latest_failure, Ranker::smith_rule, Ranker::last_failure_first}) {
+    const double positions = n * m * (1.0 - *scores(a[k], r).apfd + 1.0 / (2.0 * n));  // sum of failing positions
+    const double expected = 1.0 - (n * (n + 1.0) / 2.0 - positions) / (n * (n - m)) + 1.0 / (2.0 * n);
+    EXPECT_NEAR(*scores(b[k], r).apfd, expected, 1e-9) << to_string(r) << ": cycle k's order saw its labels";
+  }
+  // Its labels do shape what comes after: the runs differ from cycle k + 1 on.
+  bool later_differs = false;
+  for (std::size_t c = k + 1; c < a.size(); ++c) later_differs = later_differs || scores(a[c], Ranker::agent).nrpa != scores(b[c], Ranker::agent).nrpa;
+  EXPECT_TRUE(later_differs);
 }
 
 }  // namespace

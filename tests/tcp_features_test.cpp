@@ -10,7 +10,7 @@ namespace {
 MergedResult run(bool failed, double duration, FeatureList features = {}) {
   MergedResult r;
   r.test = std::string(1, 't');
-  r.failed = failed;
+  r.verdict = failed ? Verdict::failed : Verdict::passed;
   r.runs = 1;
   r.duration = duration;
   r.features = std::move(features);
@@ -66,7 +66,7 @@ TEST(TestHistory, SkippedRunsRefreshFeaturesOnly) {
   TestHistory h;
   h.observe(run(true, 1.0, {{"loc", 10.0}}), 0);
   MergedResult skipped = run(false, 0.0, {{"loc", 12.0}, {"cc", 3.0}});
-  skipped.skipped = true;
+  skipped.verdict = Verdict::skipped;
   h.observe(skipped, 1);
   EXPECT_EQ(h.runs, 1u);
   EXPECT_EQ(h.skips, 1u);

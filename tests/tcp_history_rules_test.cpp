@@ -15,7 +15,6 @@ namespace {
 MergedResult result(std::string test, bool failed, double duration) {
   MergedResult r;
   r.test = std::move(test);
-  r.failed = failed;
   r.verdict = failed ? Verdict::failed : Verdict::passed;
   r.runs = 1;
   r.duration = duration;

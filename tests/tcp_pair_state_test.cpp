@@ -84,7 +84,6 @@ TEST(PairState, ViewOfKnownTestReadsItsHistory) {
   MergedResult r;
   r.test = "x";
   r.runs = 1;
-  r.failed = true;
   r.verdict = Verdict::failed;
   r.duration = 4.0;
   h.observe(r, 0);

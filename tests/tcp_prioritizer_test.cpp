@@ -27,7 +27,7 @@ std::vector<MergedResult> cycle_of(const std::vector<std::string>& tests, rl::Rn
     r.test = tests[i];
     r.runs = 1;
     const double p = i % 10 == 0 ? 0.6 : 0.03;
-    r.failed = rng.uniform() < p;
+    r.verdict = (rng.uniform() < p) ? Verdict::failed : Verdict::passed;
     r.duration = 0.1 * static_cast<double>(1 + (i * 37) % 100) * (0.9 + 0.2 * rng.uniform());
     out.push_back(std::move(r));
   }
@@ -61,9 +61,9 @@ TEST(Prioritizer, ColdStartRanksEveryTestOnce) {
 TEST(Prioritizer, LearnFoldsTheCycleIntoHistories) {
   Prioritizer p;
   std::vector<MergedResult> cycle(3);
-  cycle[0] = {"a", true, false, false, 1, 2.0, {}};
-  cycle[1] = {"b", false, false, false, 1, 1.0, {{"loc", 5.0}}};
-  cycle[2] = {"c", false, true, false, 0, 0.0, {}};
+  cycle[0] = {"a", Verdict::failed, false, 1, 2.0, {}};
+  cycle[1] = {"b", Verdict::passed, false, 1, 1.0, {{"loc", 5.0}}};
+  cycle[2] = {"c", Verdict::skipped, false, 0, 0.0, {}};
   const LearnReport r = p.learn(cycle);
   EXPECT_EQ(r.ranked_tests, 2u);
   EXPECT_EQ(r.failures, 1u);
@@ -103,26 +103,28 @@ TEST(Prioritizer, FrequentFailuresRankAheadOfRareOnesThatTakeAsLong) {
   EXPECT_GE(frequent_first_share(p, t, order), 0.9);
 }
 
-TEST(Prioritizer, RankingIgnoresTheCurrentCyclesLabels) {
-  // Leakage check: rank, then learn the same cycle with its verdicts and durations permuted in many ways.
-  // The ranking was fixed before any of it, and a copy trained to the same point ranks identically.
+TEST(Prioritizer, LearningOnACopyLeavesTheOriginalAloneAndChangesTheCopy) {
+  // The daemon learns on a copy and publishes it after the commit; readers keep ranking the original.
+  // (That a cycle's own verdicts never reach its ranking is checked where it could happen, in the
+  // replay harness: ReplayLeakage.)
   const Prioritizer base = trained({}, 40, 25, 9);
   const auto t = names(40);
   const auto before = base.rank(t);
   rl::Rng rng(21);
-  auto cycle = cycle_of(t, rng);
+  bool some_copy_moved = false;
   for (int trial = 0; trial < 5; ++trial) {
     Prioritizer copy = base;
-    EXPECT_EQ(copy.rank(t), before);
-    for (std::size_t k = cycle.size(); k > 1; --k) {
-      const std::size_t j = rng.below(k);
-      std::swap(cycle[k - 1].failed, cycle[j].failed);
-      std::swap(cycle[k - 1].duration, cycle[j].duration);
+    auto cycle = cycle_of(t, rng);
+    // Make the cycle's news unmistakable: tests that never failed so far fail now, and take no time.
+    for (std::size_t i = 1; i < cycle.size(); i += 10) {
+      cycle[i].verdict = Verdict::failed;
+      cycle[i].duration = 0.0;
     }
-    EXPECT_EQ(copy.rank(t), before);  // labels of the coming cycle are not an input to rank()
     copy.learn(cycle);
-    EXPECT_EQ(base.rank(t), before);  // learning on a copy leaves the original alone
+    some_copy_moved = some_copy_moved || copy.rank(t) != before;
+    EXPECT_EQ(base.rank(t), before);
   }
+  EXPECT_TRUE(some_copy_moved) << "learning a cycle never changed the next order";
 }
 
 TEST(Prioritizer, DeterministicPerSeed) {

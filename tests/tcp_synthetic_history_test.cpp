@@ -67,7 +67,7 @@ std::vector<std::vector<MergedResult>> synthetic_history(std::uint64_t seed) {
       MergedResult r;
       r.test = t.name;
       r.runs = 1;
-      r.failed = rng.uniform() < p;
+      r.verdict = (rng.uniform() < p) ? Verdict::failed : Verdict::passed;
       r.duration = t.duration * std::exp(0.3 * (rng.uniform() - 0.5));
       cycle.push_back(std::move(r));
     }
@@ -80,7 +80,7 @@ std::vector<std::vector<MergedResult>> synthetic_history(std::uint64_t seed) {
 
 std::vector<RankedOutcome> in_order(const std::vector<MergedResult>& cycle, const std::vector<std::size_t>& order) {
   std::vector<RankedOutcome> out;
-  for (std::size_t i : order) out.push_back({cycle[i].failed, cycle[i].duration});
+  for (std::size_t i : order) out.push_back({cycle[i].failed(), cycle[i].duration});
   return out;
 }
 

@@ -22,8 +22,7 @@ TEST(YoungProject, TestsThatFailedThreeOutOfThreeLeadTheOrder) {
       MergedResult r;
       r.test = names[static_cast<std::size_t>(i)];
       r.runs = 1;
-      r.failed = i < 8;
-      r.verdict = r.failed ? Verdict::failed : Verdict::passed;
+      r.verdict = i < 8 ? Verdict::failed : Verdict::passed;
       r.duration = i < 8 ? 5.0 * i / 7.0 : 0.001 * (i - 7);
       out.push_back(std::move(r));
     }

@@ -81,9 +81,9 @@ ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const
     names.clear();
     outcomes.clear();
     for (const tcp::MergedResult& m : merged) {
-      if (m.skipped) continue;
+      if (m.skipped()) continue;
       names.push_back(m.test);
-      outcomes.push_back(tcp::RankedOutcome{m.failed, m.duration});
+      outcomes.push_back(tcp::RankedOutcome{m.failed(), m.duration});
     }
 
     record.index = c;

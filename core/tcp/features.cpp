@@ -15,11 +15,11 @@ void TestHistory::observe(const MergedResult& result, std::uint64_t cycle) {
     else
       it->second = value;
   }
-  if (result.skipped) {
+  if (result.skipped()) {
     ++skips;
     return;
   }
-  const bool failed = result.failed;
+  const bool failed = result.failed();
   if (runs == 0) {
     first_cycle = cycle;
     streak = 1;

@@ -44,8 +44,8 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
     const MergedResult& r = cycle[k];
     if (auto it = histories_.find(r.test); it != histories_.end()) found[k] = &it->second;
     // The same fields TestHistory::observe reads, so training and the histories agree on every verdict.
-    if (r.skipped) continue;
-    const bool failed = r.failed;
+    if (r.skipped()) continue;
+    const bool failed = r.failed();
     const TestHistory* h = found[k];
     views.push_back(
         TestView::of(h, h != nullptr && h->known() ? h->median_recent_duration() : cold, eps, r.test, prior));
@@ -66,7 +66,7 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
     TestHistory& h = *found[k];
     if (h.known())
       duration_sum_ -= h.median_recent_duration();
-    else if (!r.skipped)
+    else if (!r.skipped())
       ++known_count_;
     h.observe(r, cycles_seen_);
     if (h.known()) duration_sum_ += h.median_recent_duration();

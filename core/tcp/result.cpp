@@ -28,6 +28,7 @@ void fold_features(FeatureList& into, const FeatureList& from) {
 
 // Per merged entry: which non-skipped outcomes its runs showed, to decide flakiness.
 struct RunOutcomes {
+  bool all_skipped = true;
   bool any_failed = false;
   bool any_failed_verdict = false;  // a failing run said "failed", not only "error"
   bool any_passed = false;
@@ -49,7 +50,6 @@ std::vector<MergedResult> merge_retries(std::span<const TestResult> results) {
     if (inserted) {
       MergedResult entry;
       entry.test = run.test;
-      entry.skipped = true;  // cleared by the first run that was not skipped
       merged.push_back(std::move(entry));
       outcomes.emplace_back();
     }
@@ -59,11 +59,10 @@ std::vector<MergedResult> merge_retries(std::span<const TestResult> results) {
     entry.duration += run.duration;
     seen.any_marked_flaky = seen.any_marked_flaky || run.flaky;
     if (run.verdict != Verdict::skipped) {
-      entry.skipped = false;
+      seen.all_skipped = false;
       if (is_failure(run.verdict)) {
         seen.any_failed = true;
         seen.any_failed_verdict = seen.any_failed_verdict || run.verdict == Verdict::failed;
-        entry.failed = true;
       } else {
         seen.any_passed = true;
       }
@@ -73,8 +72,8 @@ std::vector<MergedResult> merge_retries(std::span<const TestResult> results) {
   for (std::size_t i = 0; i < merged.size(); ++i) {
     const RunOutcomes& seen = outcomes[i];
     merged[i].flaky = (seen.any_failed && seen.any_passed) || seen.any_marked_flaky;
-    merged[i].verdict = merged[i].skipped  ? Verdict::skipped
-                        : !merged[i].failed ? Verdict::passed
+    merged[i].verdict = seen.all_skipped         ? Verdict::skipped
+                        : !seen.any_failed        ? Verdict::passed
                         : seen.any_failed_verdict ? Verdict::failed
                                                   : Verdict::error;
   }

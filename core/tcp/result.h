@@ -38,18 +38,20 @@ struct TestResult {
 };
 
 // The result of one test in one cycle after merging every run of that name.
+// Failed and skipped are read from the verdict, never stored beside it, so no result can say both
+// "failed" and "passed".
 struct MergedResult {
   std::string test;
-  bool failed = false;   // any run failed or errored
-  bool skipped = false;  // every run was skipped: recorded, not ranked, not scored
+  // skipped when every run was; failed when any run failed; error when the only failing runs errored;
+  // passed otherwise.
+  Verdict verdict = Verdict::passed;
   bool flaky = false;    // the runs disagreed (some failed, some passed), or a run came marked flaky
   std::uint32_t runs = 0;
   double duration = 0.0;  // sum over runs
   FeatureList features;   // last value of each feature over the runs
-  // The verdict to record: skipped when every run was; failed when any run failed; error when the only
-  // failing runs errored; passed otherwise. Set by merge_retries; last so
-  // positional initialisers of the fields above stay valid.
-  Verdict verdict = Verdict::passed;
+
+  bool failed() const noexcept { return is_failure(verdict); }              // failed or errored
+  bool skipped() const noexcept { return verdict == Verdict::skipped; }     // recorded, not ranked or scored
 };
 
 // Merges retries: the output holds one entry per distinct name, in order of first appearance.
