@@ -18,11 +18,19 @@ ReplaySummary replay_file(const std::string& name) {
   return replay(d, ReplayOptions{});
 }
 
-// The best APFDc of the rankers that do not see the cycle's verdicts.
+// A uniformly random order's expected APFD and APFDc are exactly 0.5 (each failing test's share of the
+// time before it is half the rest on average); the seeded `random` baseline is one noisy draw of it (on
+// Commons_io's 9 failing cycles seeds move it between 0.45 and 0.55), so the claims are made against its
+// expectation rather than against a lucky seed.
+constexpr double kRandomOrderExpectation = 0.5;
+
+// The best APFDc of the history rules, and of a random order's expectation.
 double best_baseline_apfdc(const ReplaySummary& s) {
-  double best = 0.0;
+  double best = kRandomOrderExpectation;
   for (Ranker r : kRankers) {
-    if (r != Ranker::agent && r != Ranker::optimal) best = std::max(best, s.of(r).apfdc().value_or(0.0));
+    if (r != Ranker::agent && r != Ranker::optimal && r != Ranker::random) {
+      best = std::max(best, s.of(r).apfdc().value_or(0.0));
+    }
   }
   return best;
 }

@@ -13,7 +13,7 @@ const std::string kNames[6] = {"a", "b", "c", "d", "e", "f"};
 Model trained_model(AgentConfig config) {
   Model m = Model::fresh(config);
   std::vector<TestView> views(6);
-  std::vector<Outcome> outcomes(6);
+  std::vector<RankedOutcome> outcomes(6);
   for (std::uint64_t cycle = 0; cycle < 4; ++cycle) {
     for (std::size_t i = 0; i < 6; ++i) {
       views[i].is_new = i % 2 == 0 && cycle == 0;
@@ -63,7 +63,7 @@ TEST(Model, TrainingIsAntisymmetricAndCountsFailingCycles) {
 TEST(Model, ACycleWithoutFailuresTrainsNothing) {
   Model m = Model::fresh({});
   std::vector<TestView> views(3);
-  std::vector<Outcome> outcomes = {{false, 1.0}, {false, 2.0}, {false, 0.0}};
+  std::vector<RankedOutcome> outcomes = {{false, 1.0}, {false, 2.0}, {false, 0.0}};
   EXPECT_EQ(train_on_cycle(m, views, outcomes, 0), 0u);
   const Model fresh = Model::fresh({});
   EXPECT_EQ(m.q, fresh.q);

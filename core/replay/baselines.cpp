@@ -16,18 +16,20 @@ std::vector<std::size_t> identity(std::size_t n) {
 struct HistoryKey {
   bool last_failed = false;
   std::uint32_t recent_failures = 0;
-  double last_duration = 0.0;
+  double duration = 0.0;  // Prioritizer::expected_duration, the one duration key of every rule
 };
-
-HistoryKey key_of(const tcp::TestHistory* h) {
-  if (h == nullptr || !h->known()) return {};
-  return HistoryKey{h->last_failed(), h->failures_in_last(10), h->last_duration};
-}
 
 std::vector<HistoryKey> keys_of(std::span<const std::string> tests, const tcp::Prioritizer& p) {
   std::vector<HistoryKey> keys;
   keys.reserve(tests.size());
-  for (const std::string& t : tests) keys.push_back(key_of(p.history(t)));
+  for (const std::string& t : tests) {
+    const tcp::TestHistory* h = p.history(t);
+    if (h == nullptr || !h->known()) {
+      keys.push_back({});  // no duration is invented for a test never seen
+    } else {
+      keys.push_back(HistoryKey{h->last_failed(), h->failures_in_last(10), p.expected_duration(t)});
+    }
+  }
   return keys;
 }
 
@@ -56,7 +58,7 @@ std::vector<std::size_t> last_failure_first_order(std::span<const std::string> t
     const HistoryKey& y = keys[b];
     if (x.last_failed != y.last_failed) return x.last_failed;
     if (x.recent_failures != y.recent_failures) return x.recent_failures > y.recent_failures;
-    if (x.last_duration != y.last_duration) return x.last_duration < y.last_duration;
+    if (x.duration != y.duration) return x.duration < y.duration;
     return tests[a] < tests[b];
   });
   return order;
@@ -66,7 +68,7 @@ std::vector<std::size_t> shortest_first_order(std::span<const std::string> tests
   const std::vector<HistoryKey> keys = keys_of(tests, p);
   std::vector<std::size_t> order = identity(tests.size());
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    if (keys[a].last_duration != keys[b].last_duration) return keys[a].last_duration < keys[b].last_duration;
+    if (keys[a].duration != keys[b].duration) return keys[a].duration < keys[b].duration;
     return tests[a] < tests[b];
   });
   return order;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/replay/baselines.h"
+#include "core/util/enum_names.h"
 #include "core/util/percentile.h"
 #include "core/rl/rng.h"
 #include "core/tcp/history_rules.h"
@@ -14,16 +15,14 @@
 namespace qprio::replay {
 
 std::string_view to_string(Ranker r) noexcept {
-  switch (r) {
-    case Ranker::agent: return "agent";
-    case Ranker::optimal: return "optimal";
-    case Ranker::random: return "random";
-    case Ranker::last_failure_first: return "last_failure_first";
-    case Ranker::shortest_first: return "shortest_first";
-    case Ranker::latest_failure: return "latest_failure";
-    case Ranker::smith_rule: return "smith_rule";
-  }
-  return "agent";
+  static constexpr auto kNames = util::make_enum_names<Ranker>({{Ranker::agent, "agent"},
+                                                                {Ranker::optimal, "optimal"},
+                                                                {Ranker::random, "random"},
+                                                                {Ranker::last_failure_first, "last_failure_first"},
+                                                                {Ranker::shortest_first, "shortest_first"},
+                                                                {Ranker::latest_failure, "latest_failure"},
+                                                                {Ranker::smith_rule, "smith_rule"}});
+  return kNames.name(r);
 }
 
 namespace {
@@ -36,8 +35,8 @@ double ms_since(Clock::time_point start) {
 
 // The random baseline draws from its own stream so it never shares numbers with the agent.
 std::uint64_t random_baseline_seed(std::uint64_t seed) {
-  std::uint64_t x = seed ^ 0x5851f42d4c957f2dULL;
-  return rl::Rng::splitmix64(x);
+  constexpr std::uint64_t kRandomBaselineStream = 1;
+  return rl::derive_seed(seed, kRandomBaselineStream);
 }
 
 // Scores `order` (indices into `outcomes`), reusing `scratch` for the reordered outcomes.

@@ -12,6 +12,12 @@ namespace qprio::tcp {
 
 namespace {
 
+// The agent's random streams, derived from its seed (rl::derive_seed): pair sampling per cycle, and the
+// opponents of the preference-sum ranking per cycle size.
+constexpr std::uint64_t kPairSamplingStream = 1;
+constexpr std::uint64_t kOpponentSamplingStream = 2;
+
+
 constexpr double kIndifferent = 1e-12;
 
 // Sort position of a test in the prior, before the duration and name tie-breaks: twice the runs since the
@@ -30,7 +36,7 @@ std::uint64_t prior_rank(const AgentConfig& c, const TestView& v) noexcept {
 
 }  // namespace
 
-double apfdc_gain(const Outcome& a, const Outcome& b, double total_time, std::size_t failures) noexcept {
+double apfdc_gain(const RankedOutcome& a, const RankedOutcome& b, double total_time, std::size_t failures) noexcept {
   if (failures == 0 || total_time <= 0.0 || (!a.failed && !b.failed)) return 0.0;
   const double va = a.failed ? 1.0 : 0.0, vb = b.failed ? 1.0 : 0.0;
   return (b.duration * va - a.duration * vb) / (total_time * static_cast<double>(failures));
@@ -76,11 +82,11 @@ bool agent_before(const Model& m, const TestView& a, const TestView& b) noexcept
 }
 
 namespace {
-std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<const Outcome> outcomes,
+std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                         std::uint64_t cycle_index);
 }  // namespace
 
-std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<const Outcome> outcomes,
+std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                            std::uint64_t cycle_index) {
   const std::size_t trained = train_pairs(m, views, outcomes, cycle_index);
   // Every cycle, failing or not, says how often this project's tests fail, and how often on a first run;
@@ -97,7 +103,7 @@ std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<
 }
 
 namespace {
-std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<const Outcome> outcomes,
+std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                         std::uint64_t cycle_index) {
   const std::size_t n = outcomes.size();
   std::vector<std::uint32_t> failing;
@@ -110,7 +116,7 @@ std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<con
   if (f == 0 || n < 2) return 0;
   // A cycle that took no time: APFDc is APFD there, every test weighs 1.
   const bool unit = total <= 0.0;
-  std::vector<Outcome> unit_outcomes;
+  std::vector<RankedOutcome> unit_outcomes;
   if (unit) {
     unit_outcomes.assign(outcomes.begin(), outcomes.end());
     for (auto& o : unit_outcomes) o.duration = 1.0;
@@ -126,8 +132,8 @@ std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<con
   std::size_t trained = 0;
   auto learn_pair = [&](std::uint32_t i, std::uint32_t j, double weight) {
     const std::uint32_t s = encode(views[i], views[j]), ms = mirror(s);
-    const Outcome& a = outcomes[i];
-    const Outcome& b = outcomes[j];
+    const RankedOutcome& a = outcomes[i];
+    const RankedOutcome& b = outcomes[j];
     const double scale = weight / (total * static_cast<double>(f));
     // Action 1 puts i first and delays j's detection by d_i; action 0 delays i's by d_j. Their difference
     // is weight * apfdc_gain(a, b, total, f).
@@ -156,8 +162,7 @@ std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<con
   } else {
     // Each draw: a failing test, then any other test. A pair of two failing tests can be drawn from either
     // end, so it weighs half; the weights make every summed gain an unbiased estimate of the exact one.
-    std::uint64_t mix = m.config.seed ^ (cycle_index * 0x9e3779b97f4a7c15ULL);
-    rl::Rng rng(rl::Rng::splitmix64(mix));
+    rl::Rng rng(rl::derive_seed(rl::derive_seed(m.config.seed, kPairSamplingStream), cycle_index));
     const std::uint32_t draws = m.config.max_pairs;
     const double w = static_cast<double>(f) * static_cast<double>(n - 1) / draws;
     for (std::uint32_t k = 0; k < draws; ++k) {
@@ -220,8 +225,7 @@ std::vector<std::size_t> rank_views(const Model& m, std::span<const TestView> vi
     opponents.resize(n);
     for (std::size_t i = 0; i < n; ++i) opponents[i] = i;
   } else {
-    std::uint64_t mix = m.config.seed ^ (n * 0xd1b54a32d192ed03ULL);
-    rl::Rng rng(rl::Rng::splitmix64(mix));
+    rl::Rng rng(rl::derive_seed(rl::derive_seed(m.config.seed, kOpponentSamplingStream), n));
     opponents.resize(m.config.preference_sum_cap);
     for (auto& o : opponents) o = rng.below(n);
   }

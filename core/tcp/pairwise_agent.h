@@ -10,21 +10,18 @@
 #include <span>
 #include <vector>
 
+#include "core/tcp/metrics.h"
 #include "core/tcp/model.h"
 #include "core/tcp/pair_state.h"
 
 namespace qprio::tcp {
 
-// A test's outcome in the cycle being learned: the labels, used by training only.
-struct Outcome {
-  bool failed = false;
-  double duration = 0.0;
-};
+// Training reads a cycle's labels as RankedOutcome (core/tcp/metrics.h), the type the metrics score.
 
 // APFDc of the cycle with a just before b minus with b just before a: a first delays b's detection by d_a,
 // b first delays a's by d_b, so the difference is (d_b·v_a − d_a·v_b) / (total time · failures). When the
 // whole cycle took no time APFDc is APFD, and every duration counts as 1 (total time = test count).
-double apfdc_gain(const Outcome& a, const Outcome& b, double total_time, std::size_t failures) noexcept;
+double apfdc_gain(const RankedOutcome& a, const RankedOutcome& b, double total_time, std::size_t failures) noexcept;
 
 // Learned preference for a before b (Q(s, a first) − Q(s, b first)) when the state has evidence: at least
 // min_failing_cycles distinct failing cycles and a summed gain at least evidence_z cycle-level standard
@@ -56,7 +53,7 @@ bool agent_before(const Model& model, const TestView& a, const TestView& b) noex
 // cycle without failures carries no APFDc information and trains no pair; every cycle still counts toward
 // the project's failure rates (Model::failure_prior). `cycle_index` seeds the sampling. Returns the pairs
 // trained.
-std::size_t train_on_cycle(Model& model, std::span<const TestView> views, std::span<const Outcome> outcomes,
+std::size_t train_on_cycle(Model& model, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                            std::uint64_t cycle_index);
 
 // The order (indices into views) in which to run the tests under the model's ranking rule.

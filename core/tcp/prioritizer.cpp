@@ -35,7 +35,7 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
   const double eps = smith_eps(median_duration_), cold = cold_duration();
   const FailurePrior prior = model_.failure_prior();
   std::vector<TestView> views;
-  std::vector<Outcome> outcomes;
+  std::vector<RankedOutcome> outcomes;
   views.reserve(cycle.size());
   outcomes.reserve(cycle.size());
   // One lookup per entry, kept for the history update below (map nodes never move).
