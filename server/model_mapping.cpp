@@ -7,10 +7,10 @@ namespace qprio::server {
 
 ProjectModel project_model_from(store::ProjectState state) {
   std::uint64_t version = 0;
-  tcp::Model model = tcp::Model::fresh(tcp::AgentConfig{});
+  tcp::AgentModel model = tcp::AgentModel::fresh(tcp::AgentConfig{});
   if (state.model) {
     version = state.model->version;
-    model = tcp::Model::from_bytes(state.model->model_blob);
+    model = tcp::AgentModel::from_bytes(state.model->model_blob);
   }
   std::vector<std::pair<std::string, tcp::TestHistory>> histories;
   histories.reserve(state.histories.size());

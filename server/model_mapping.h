@@ -1,4 +1,4 @@
-// Model mapping: the one place where core types meet the store's rows — a committed ProjectModel
+// AgentModel mapping: the one place where core types meet the store's rows — a committed ProjectModel
 // rebuilt from its blobs, and the model and per-test history records a trained prioritizer commits.
 // Pure functions; thread-safe for distinct arguments.
 #pragma once

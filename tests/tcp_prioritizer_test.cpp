@@ -144,7 +144,7 @@ TEST(Prioritizer, RestoreContinuesExactlyWhereItStopped) {
   std::vector<std::pair<std::string, TestHistory>> histories;
   for (const auto& n : names(30)) histories.emplace_back(n, TestHistory::from_bytes(original.history(n)->to_bytes()));
   Prioritizer restored =
-      Prioritizer::restore(Model::from_bytes(original.model().to_bytes()), std::move(histories), original.cycles_seen());
+      Prioritizer::restore(AgentModel::from_bytes(original.model().to_bytes()), std::move(histories), original.cycles_seen());
   const auto t = names(32);
   EXPECT_EQ(restored.rank(t), original.rank(t));
   EXPECT_EQ(restored.known_tests(), original.known_tests());
@@ -156,7 +156,7 @@ TEST(Prioritizer, RestoreContinuesExactlyWhereItStopped) {
 }
 
 TEST(Prioritizer, RestoreRejectsAModelOfAnotherEncoding) {
-  Model m = Model::fresh({});
+  AgentModel m = AgentModel::fresh({});
   m.encoding_version += 1;
   EXPECT_THROW(Prioritizer::restore(m, {}, 0), DecodeError);
 }

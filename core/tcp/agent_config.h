@@ -48,7 +48,7 @@ struct AgentConfig {
   // never-failed test breaks the short-first order the rare-failure histories depend on.
   std::uint32_t recency_horizon = 10;
   // Learn, over whole failing cycles, whether Smith's rule calibrated to this project orders it better than
-  // latest_failure, and follow the better one as the prior (Model::rule_diff_sum). Off: latest_failure always.
+  // latest_failure, and follow the better one as the prior (AgentModel::rule_diff_sum). Off: latest_failure always.
   bool choose_rule = true;
   RankingRule ranking = RankingRule::comparator_sort;
   std::uint32_t max_pairs = 20000;  // pairs with a failure per cycle: all while they fit, a weighted sample beyond

@@ -13,7 +13,7 @@
 namespace qprio::tcp {
 
 // The project's own failure rates, which a test's calibrated failure probability is smoothed toward:
-// of all runs, and of first runs (a new test's). Laplace-smoothed counts from Model (failure_counts).
+// of all runs, and of first runs (a new test's). Laplace-smoothed counts from AgentModel (failure_counts).
 struct FailurePrior {
   double known = 0.5;
   double first_run = 0.5;

@@ -42,7 +42,7 @@ double apfdc_gain(const RankedOutcome& a, const RankedOutcome& b, double total_t
   return (b.duration * va - a.duration * vb) / (total_time * static_cast<double>(failures));
 }
 
-std::optional<double> preference(const Model& m, const TestView& a, const TestView& b) noexcept {
+std::optional<double> preference(const AgentModel& m, const TestView& a, const TestView& b) noexcept {
   const std::uint32_t s = encode(a, b);
   if (m.cycles[s] < m.config.min_failing_cycles) return std::nullopt;
   const double gain = m.q.at(s, 1) - m.q.at(s, 0);
@@ -68,25 +68,25 @@ bool calibrated_before(const TestView& a, const TestView& b) noexcept {
   return a.rule.name < b.rule.name;
 }
 
-bool smith_first(const Model& m) noexcept {
+bool smith_first(const AgentModel& m) noexcept {
   // Greedy over the two rules once there is a little evidence: a rule that has found failures sooner over
   // every failing cycle so far is the better prior, and the per-cycle differences are too skewed (a few
   // cycles carry most of the gap) for a t-test to switch in time. Ties and too little evidence: latest_failure.
   return m.config.choose_rule && m.rule_cycles >= m.config.min_failing_cycles && m.rule_diff_sum > kIndifferent;
 }
 
-bool agent_before(const Model& m, const TestView& a, const TestView& b) noexcept {
+bool agent_before(const AgentModel& m, const TestView& a, const TestView& b) noexcept {
   if (auto p = preference(m, a, b)) return *p > 0;
   if (smith_first(m)) return calibrated_before(a, b);
   return prior_before(m.config, a, b);
 }
 
 namespace {
-std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
+std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                         std::uint64_t cycle_index);
 }  // namespace
 
-std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
+std::size_t train_on_cycle(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                            std::uint64_t cycle_index) {
   const std::size_t trained = train_pairs(m, views, outcomes, cycle_index);
   // Every cycle, failing or not, says how often this project's tests fail, and how often on a first run;
@@ -103,7 +103,7 @@ std::size_t train_on_cycle(Model& m, std::span<const TestView> views, std::span<
 }
 
 namespace {
-std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
+std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                         std::uint64_t cycle_index) {
   const std::size_t n = outcomes.size();
   std::vector<std::uint32_t> failing;
@@ -214,7 +214,7 @@ std::size_t train_pairs(Model& m, std::span<const TestView> views, std::span<con
 }
 }  // namespace
 
-std::vector<std::size_t> rank_views(const Model& m, std::span<const TestView> views) {
+std::vector<std::size_t> rank_views(const AgentModel& m, std::span<const TestView> views) {
   const std::size_t n = views.size();
   if (m.config.ranking == RankingRule::comparator_sort)
     return comparator_sort(n, [&](std::size_t a, std::size_t b) { return agent_before(m, views[a], views[b]); });

@@ -1,4 +1,4 @@
-// The pairwise Q-agent over a Model: training on one finished cycle's pairs (one-step episodes, both actions
+// The pairwise Q-agent over a AgentModel: training on one finished cycle's pairs (one-step episodes, both actions
 // rewarded by their APFDc effect) and the greedy comparator and ranking it yields, with latest_failure as
 // the prior wherever a state lacks evidence. Training mutates the model (one writer); preference and
 // ranking only read it and may run concurrently.
@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "core/tcp/metrics.h"
-#include "core/tcp/model.h"
+#include "core/tcp/agent_model.h"
 #include "core/tcp/pair_state.h"
 
 namespace qprio::tcp {
@@ -27,7 +27,7 @@ double apfdc_gain(const RankedOutcome& a, const RankedOutcome& b, double total_t
 // min_failing_cycles distinct failing cycles and a summed gain at least evidence_z cycle-level standard
 // errors from 0 (the pairs of one cycle share its failures, so a cycle, not a pair, is one observation).
 // Empty otherwise. Antisymmetric: preference(b, a) == −preference(a, b).
-std::optional<double> preference(const Model& model, const TestView& a, const TestView& b) noexcept;
+std::optional<double> preference(const AgentModel& model, const TestView& a, const TestView& b) noexcept;
 
 // The latest_failure prior (history_rules.h), with new tests placed by config.new_tests and failures older
 // than config.recency_horizon runs counted as no failure. Strict weak order.
@@ -42,21 +42,21 @@ bool calibrated_before(const TestView& a, const TestView& b) noexcept;
 // Whether the prior follows the calibrated Smith's rule instead of latest_failure: once min_failing_cycles
 // failing cycles were learned, the rule whose order had the higher summed APFDc over them (latest_failure
 // on a tie).
-bool smith_first(const Model& model) noexcept;
+bool smith_first(const AgentModel& model) noexcept;
 
 // The greedy agent as comparator: the learned preference where it has evidence, else the prior (the
 // better-scoring of latest_failure and the calibrated Smith's rule, see smith_first).
-bool agent_before(const Model& model, const TestView& a, const TestView& b) noexcept;
+bool agent_before(const AgentModel& model, const TestView& a, const TestView& b) noexcept;
 
 // Learns one finished cycle: every pair with a failure while they fit in max_pairs, else a seeded,
 // importance-weighted sample (so the summed gains stay unbiased), then scores both prior rules on it. A
 // cycle without failures carries no APFDc information and trains no pair; every cycle still counts toward
-// the project's failure rates (Model::failure_prior). `cycle_index` seeds the sampling. Returns the pairs
+// the project's failure rates (AgentModel::failure_prior). `cycle_index` seeds the sampling. Returns the pairs
 // trained.
-std::size_t train_on_cycle(Model& model, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
+std::size_t train_on_cycle(AgentModel& model, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                            std::uint64_t cycle_index);
 
 // The order (indices into views) in which to run the tests under the model's ranking rule.
-std::vector<std::size_t> rank_views(const Model& model, std::span<const TestView> views);
+std::vector<std::size_t> rank_views(const AgentModel& model, std::span<const TestView> views);
 
 }  // namespace qprio::tcp

@@ -8,7 +8,7 @@
 
 namespace qprio::tcp {
 
-Prioritizer::Prioritizer(AgentConfig config) : model_(Model::fresh(config)) {}
+Prioritizer::Prioritizer(AgentConfig config) : model_(AgentModel::fresh(config)) {}
 
 double Prioritizer::cold_duration() const noexcept {
   // A new test is assumed as long as the average known test: neither favoured nor punished by duration.
@@ -90,7 +90,7 @@ const TestHistory* Prioritizer::history(std::string_view test) const {
 std::size_t Prioritizer::known_tests() const noexcept { return known_count_; }
 
 std::uint64_t Prioritizer::cycles_seen() const noexcept { return cycles_seen_; }
-const Model& Prioritizer::model() const noexcept { return model_; }
+const AgentModel& Prioritizer::model() const noexcept { return model_; }
 const AgentConfig& Prioritizer::config() const noexcept { return model_.config; }
 
 double Prioritizer::median_expected_duration() const noexcept { return median_duration_; }
@@ -121,7 +121,7 @@ void Prioritizer::recount() {
   update_median();
 }
 
-Prioritizer Prioritizer::restore(Model model, std::vector<std::pair<std::string, TestHistory>> histories,
+Prioritizer Prioritizer::restore(AgentModel model, std::vector<std::pair<std::string, TestHistory>> histories,
                                  std::uint64_t cycles_seen) {
   model.config.validate();
   if (model.encoding_version != kEncodingVersion)

@@ -15,7 +15,7 @@
 
 #include "core/tcp/agent_config.h"
 #include "core/tcp/features.h"
-#include "core/tcp/model.h"
+#include "core/tcp/agent_model.h"
 #include "core/tcp/result.h"
 
 namespace qprio::tcp {
@@ -48,11 +48,11 @@ class Prioritizer {
   std::size_t known_tests() const noexcept;
   std::uint64_t cycles_seen() const noexcept;
 
-  const Model& model() const noexcept;
+  const AgentModel& model() const noexcept;
   const AgentConfig& config() const noexcept;
 
   // Rebuilds a prioritizer from persisted parts (the daemon's store).
-  static Prioritizer restore(Model model, std::vector<std::pair<std::string, TestHistory>> histories,
+  static Prioritizer restore(AgentModel model, std::vector<std::pair<std::string, TestHistory>> histories,
                              std::uint64_t cycles_seen);
 
  private:
@@ -66,7 +66,7 @@ class Prioritizer {
   void recount();  // the running totals below, from the histories (after restore)
   void update_median();
 
-  Model model_;
+  AgentModel model_;
   HistoryMap histories_;
   std::uint64_t cycles_seen_ = 0;
   // Running totals over known tests, kept in step with histories_ so cold-start estimates stay O(1).

@@ -13,7 +13,7 @@
 
 namespace qprio::store {
 
-// Serialized bytes (a qprio::tcp::Model or TestHistory); the store never looks inside.
+// Serialized bytes (a qprio::tcp::AgentModel or TestHistory); the store never looks inside.
 using Blob = std::vector<std::uint8_t>;
 
 enum class EvaluationSource {
@@ -70,7 +70,7 @@ struct TestHistoryRecord {
 
 struct ModelRecord {
   std::uint64_t version = 0;
-  Blob model_blob;                      // serialized qprio::tcp::Model (both Q-tables and visits)
+  Blob model_blob;                      // serialized qprio::tcp::AgentModel (both Q-tables and visits)
   std::string hyperparameters = "{}";   // JSON object, kept for inspection
   std::uint64_t cycles_seen = 0;        // qprio::tcp::Prioritizer::cycles_seen() after the cycle
 };

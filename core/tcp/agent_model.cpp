@@ -1,4 +1,4 @@
-#include "core/tcp/model.h"
+#include "core/tcp/agent_model.h"
 
 #include <cmath>
 #include <cstring>
@@ -61,19 +61,19 @@ void validate_or_fail(ByteReader& r, const AgentConfig& c) {
 
 // Version 1 held the seed agent's min_visits (default 1) where min_failing_cycles now is: a count of pair
 // visits is no evidence in failing cycles, so an old blob gets the current default.
-Model decode_v1(ByteReader& r) {
+AgentModel decode_v1(ByteReader& r) {
   AgentConfig c = read_config(r);
   c.min_failing_cycles = AgentConfig{}.min_failing_cycles;
   validate_or_fail(r, c);
   // The rest (encoding version, two tables) is the old kind's learned state: not translatable, not read.
-  return Model::fresh(c);
+  return AgentModel::fresh(c);
 }
 
 }  // namespace
 
-Model Model::fresh(const AgentConfig& config) {
+AgentModel AgentModel::fresh(const AgentConfig& config) {
   config.validate();
-  Model m;
+  AgentModel m;
   m.config = config;
   m.encoding_version = kEncodingVersion;
   m.q = rl::QTable(pair_states(), 2);
@@ -82,12 +82,12 @@ Model Model::fresh(const AgentConfig& config) {
   return m;
 }
 
-FailurePrior Model::failure_prior() const noexcept {
+FailurePrior AgentModel::failure_prior() const noexcept {
   return {(static_cast<double>(failures_seen) + 0.5) / (static_cast<double>(runs_seen) + 1.0),
           (static_cast<double>(first_failures_seen) + 0.5) / (static_cast<double>(first_runs_seen) + 1.0)};
 }
 
-std::vector<std::uint8_t> Model::to_bytes() const {
+std::vector<std::uint8_t> AgentModel::to_bytes() const {
   ByteWriter body;
   write_config(body, config);
   body.f64(config.evidence_z);
@@ -126,7 +126,7 @@ std::vector<std::uint8_t> Model::to_bytes() const {
   return std::move(w).take();
 }
 
-Model Model::from_bytes(std::span<const std::uint8_t> bytes) {
+AgentModel AgentModel::from_bytes(std::span<const std::uint8_t> bytes) {
   ByteReader head(bytes, "model");
   if (bytes.size() < 4 || std::memcmp(bytes.data(), kMagic, 4) != 0)
     head.fail(DecodeError::Kind::bad_magic, "not a qprio model");
@@ -147,7 +147,7 @@ Model Model::from_bytes(std::span<const std::uint8_t> bytes) {
   c.recency_horizon = r.u32();
   c.choose_rule = r.u8() != 0;
   validate_or_fail(r, c);
-  Model m = fresh(c);
+  AgentModel m = fresh(c);
   m.encoding_version = r.u32();
   if (m.encoding_version != kEncodingVersion)
     r.fail(DecodeError::Kind::wrong_version, "model was trained on another state encoding");

@@ -1,4 +1,4 @@
-// Model: the pairwise agent's learned state as plain data (the Q-table over pair states, the per-state
+// AgentModel: the pairwise agent's learned state as plain data (the Q-table over pair states, the per-state
 // evidence counted in failing cycles, hyperparameters, the state-encoding version), serialisable to bytes
 // and back for the daemon's store. Plain copyable value.
 #pragma once
@@ -14,7 +14,7 @@
 
 namespace qprio::tcp {
 
-struct Model {
+struct AgentModel {
   // 2: the APFDc learner (one table, evidence per state, sparse blob). A version-1 blob (the seed agent's
   // two tables) decodes into a fresh, untrained model of the current kind that keeps the stored config:
   // its values were learned for another reward over another state and cannot be translated.
@@ -42,14 +42,14 @@ struct Model {
   std::uint64_t failing_cycles = 0;   // cycles learned that had at least one failure
 
   // A fresh, untrained model sized to the current encoding. Validates the config.
-  static Model fresh(const AgentConfig& config);
+  static AgentModel fresh(const AgentConfig& config);
   FailurePrior failure_prior() const noexcept;
 
   std::vector<std::uint8_t> to_bytes() const;
   // Throws DecodeError (truncated, bad magic, unknown version, checksum or shape mismatch).
-  static Model from_bytes(std::span<const std::uint8_t> bytes);
+  static AgentModel from_bytes(std::span<const std::uint8_t> bytes);
 
-  friend bool operator==(const Model&, const Model&) = default;
+  friend bool operator==(const AgentModel&, const AgentModel&) = default;
 };
 
 }  // namespace qprio::tcp

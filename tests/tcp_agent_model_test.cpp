@@ -1,4 +1,4 @@
-#include "core/tcp/model.h"
+#include "core/tcp/agent_model.h"
 
 #include <gtest/gtest.h>
 
@@ -10,8 +10,8 @@ namespace {
 
 const std::string kNames[6] = {"a", "b", "c", "d", "e", "f"};
 
-Model trained_model(AgentConfig config) {
-  Model m = Model::fresh(config);
+AgentModel trained_model(AgentConfig config) {
+  AgentModel m = AgentModel::fresh(config);
   std::vector<TestView> views(6);
   std::vector<RankedOutcome> outcomes(6);
   for (std::uint64_t cycle = 0; cycle < 4; ++cycle) {
@@ -32,15 +32,15 @@ Model trained_model(AgentConfig config) {
 
 void expect_error(std::span<const std::uint8_t> bytes, DecodeError::Kind kind) {
   try {
-    Model::from_bytes(bytes);
+    AgentModel::from_bytes(bytes);
     FAIL() << "accepted a bad model blob";
   } catch (const DecodeError& e) {
     EXPECT_EQ(e.kind(), kind) << e.what();
   }
 }
 
-TEST(Model, FreshIsSizedToTheEncodingWithTwoActions) {
-  const Model m = Model::fresh({});
+TEST(AgentModel, FreshIsSizedToTheEncodingWithTwoActions) {
+  const AgentModel m = AgentModel::fresh({});
   EXPECT_EQ(m.q.states(), pair_states());
   EXPECT_EQ(m.q.actions(), 2u);
   EXPECT_EQ(m.cycles.size(), pair_states());
@@ -48,8 +48,8 @@ TEST(Model, FreshIsSizedToTheEncodingWithTwoActions) {
   EXPECT_EQ(m.encoding_version, kEncodingVersion);
 }
 
-TEST(Model, TrainingIsAntisymmetricAndCountsFailingCycles) {
-  const Model m = trained_model({});
+TEST(AgentModel, TrainingIsAntisymmetricAndCountsFailingCycles) {
+  const AgentModel m = trained_model({});
   EXPECT_EQ(m.failing_cycles, 4u);
   EXPECT_EQ(m.rule_cycles, 4u);
   for (std::uint32_t s = 0; s < pair_states(); ++s) {
@@ -60,12 +60,12 @@ TEST(Model, TrainingIsAntisymmetricAndCountsFailingCycles) {
   }
 }
 
-TEST(Model, ACycleWithoutFailuresTrainsNothing) {
-  Model m = Model::fresh({});
+TEST(AgentModel, ACycleWithoutFailuresTrainsNothing) {
+  AgentModel m = AgentModel::fresh({});
   std::vector<TestView> views(3);
   std::vector<RankedOutcome> outcomes = {{false, 1.0}, {false, 2.0}, {false, 0.0}};
   EXPECT_EQ(train_on_cycle(m, views, outcomes, 0), 0u);
-  const Model fresh = Model::fresh({});
+  const AgentModel fresh = AgentModel::fresh({});
   EXPECT_EQ(m.q, fresh.q);
   EXPECT_EQ(m.cycles, fresh.cycles);
   EXPECT_EQ(m.failing_cycles, 0u);
@@ -77,7 +77,7 @@ TEST(Model, ACycleWithoutFailuresTrainsNothing) {
   EXPECT_DOUBLE_EQ(m.failure_prior().known, 0.5 / 4.0);
 }
 
-TEST(Model, ApfdcGainIsTheExchangeArgument) {
+TEST(AgentModel, ApfdcGainIsTheExchangeArgument) {
   // a fails (2 s), b passes (3 s): a first saves b's 3 s of a's detection, over total 5 s and 1 failure.
   EXPECT_DOUBLE_EQ(apfdc_gain({true, 2.0}, {false, 3.0}, 5.0, 1), 3.0 / 5.0);
   EXPECT_DOUBLE_EQ(apfdc_gain({false, 3.0}, {true, 2.0}, 5.0, 1), -3.0 / 5.0);
@@ -88,7 +88,7 @@ TEST(Model, ApfdcGainIsTheExchangeArgument) {
 
 // A version-1 blob (the seed agent's two tables) decodes into a fresh model of the current kind that keeps
 // the stored hyperparameters; min_visits, which sat where min_failing_cycles is now, gets the new default.
-TEST(Model, VersionOneBlobDecodesIntoAFreshModelKeepingTheConfig) {
+TEST(AgentModel, VersionOneBlobDecodesIntoAFreshModelKeepingTheConfig) {
   ByteWriter body;
   body.f64(0.25);  // alpha
   body.f64(0.0);   // gamma
@@ -121,28 +121,28 @@ TEST(Model, VersionOneBlobDecodesIntoAFreshModelKeepingTheConfig) {
   w.u32(1);
   w.u64(fnv1a64(body.bytes()));
   w.raw(body.bytes());
-  const Model m = Model::from_bytes(w.bytes());
+  const AgentModel m = AgentModel::from_bytes(w.bytes());
   AgentConfig want;
   want.alpha = 0.25;
   want.max_pairs = 5000;
   want.seed = 99;
-  EXPECT_EQ(m, Model::fresh(want));
+  EXPECT_EQ(m, AgentModel::fresh(want));
   EXPECT_EQ(m.pairs_trained, 0u);
 }
 
-TEST(Model, FreshRejectsAnInvalidConfig) {
+TEST(AgentModel, FreshRejectsAnInvalidConfig) {
   AgentConfig c;
   c.alpha = 0.0;
-  EXPECT_THROW(Model::fresh(c), ConfigError);
+  EXPECT_THROW(AgentModel::fresh(c), ConfigError);
   c = {};
   c.gamma = 1.0;
-  EXPECT_THROW(Model::fresh(c), ConfigError);
+  EXPECT_THROW(AgentModel::fresh(c), ConfigError);
   c = {};
   c.episodes = 0;
-  EXPECT_THROW(Model::fresh(c), ConfigError);
+  EXPECT_THROW(AgentModel::fresh(c), ConfigError);
 }
 
-TEST(Model, BytesRoundTripWithEveryConfigField) {
+TEST(AgentModel, BytesRoundTripWithEveryConfigField) {
   AgentConfig c;
   c.seed = 77;
   c.min_failing_cycles = 5;
@@ -151,48 +151,48 @@ TEST(Model, BytesRoundTripWithEveryConfigField) {
   c.recency_horizon = 7;
   c.choose_rule = false;
   c.ranking = RankingRule::preference_sum;
-  const Model m = trained_model(c);
+  const AgentModel m = trained_model(c);
   EXPECT_GT(m.pairs_trained, 0u);
-  EXPECT_EQ(Model::from_bytes(m.to_bytes()), m);
-  EXPECT_EQ(Model::from_bytes(trained_model({}).to_bytes()), trained_model({}));
+  EXPECT_EQ(AgentModel::from_bytes(m.to_bytes()), m);
+  EXPECT_EQ(AgentModel::from_bytes(trained_model({}).to_bytes()), trained_model({}));
 }
 
-TEST(Model, TruncatedBlobIsATypedError) {
+TEST(AgentModel, TruncatedBlobIsATypedError) {
   const auto bytes = trained_model({}).to_bytes();
   for (std::size_t n : {std::size_t{0}, std::size_t{3}, std::size_t{10}, bytes.size() / 2, bytes.size() - 1}) {
     try {
-      Model::from_bytes(std::span(bytes).first(n));
+      AgentModel::from_bytes(std::span(bytes).first(n));
       FAIL() << "accepted a blob cut at " << n;
     } catch (const DecodeError&) {
     }
   }
 }
 
-TEST(Model, FlippedByteIsCorrupt) {
+TEST(AgentModel, FlippedByteIsCorrupt) {
   auto bytes = trained_model({}).to_bytes();
   bytes[bytes.size() - 5] ^= 0x40;
   expect_error(bytes, DecodeError::Kind::corrupt);
 }
 
-TEST(Model, BadMagicIsRejected) {
+TEST(AgentModel, BadMagicIsRejected) {
   auto bytes = trained_model({}).to_bytes();
   bytes[0] = 'X';
   expect_error(bytes, DecodeError::Kind::bad_magic);
 }
 
-TEST(Model, OtherFormatVersionIsRejected) {
+TEST(AgentModel, OtherFormatVersionIsRejected) {
   auto bytes = trained_model({}).to_bytes();
   bytes[4] = 42;
   expect_error(bytes, DecodeError::Kind::wrong_version);
 }
 
-TEST(Model, OtherStateEncodingIsRejected) {
-  Model m = trained_model({});
+TEST(AgentModel, OtherStateEncodingIsRejected) {
+  AgentModel m = trained_model({});
   m.encoding_version = kEncodingVersion + 1;
   expect_error(m.to_bytes(), DecodeError::Kind::wrong_version);
 }
 
-TEST(Model, TrailingBytesAreCorrupt) {
+TEST(AgentModel, TrailingBytesAreCorrupt) {
   auto bytes = trained_model({}).to_bytes();
   bytes.push_back(0);
   expect_error(bytes, DecodeError::Kind::corrupt);
