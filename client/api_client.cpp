@@ -96,7 +96,7 @@ ApiAnswer ApiClient::send(const std::string& method, const std::string& path, co
   const std::string target = prefix_ + path;
   httplib::Result result = method == "POST" ? http_->Post(target, *body, "application/json") : http_->Get(target);
   if (!result) {
-    throw ApiError("qprio server " + display_url_ + " did not answer " + method + " " + path + ": " +
+    throw ApiCallError("qprio server " + display_url_ + " did not answer " + method + " " + path + ": " +
                        describe_transport_error(result.error(), timeout_),
                    0);
   }
@@ -104,12 +104,12 @@ ApiAnswer ApiClient::send(const std::string& method, const std::string& path, co
   answer.status = result->status;
   nlohmann::json parsed = nlohmann::json::parse(result->body, nullptr, false);
   if (answer.status < 200 || answer.status >= 300) {
-    throw ApiError("qprio server " + display_url_ + " answered " + std::to_string(answer.status) + " to " + method +
+    throw ApiCallError("qprio server " + display_url_ + " answered " + std::to_string(answer.status) + " to " + method +
                        " " + path + ": " + describe_error_body(parsed, result->body),
                    answer.status);
   }
   if (parsed.is_discarded())
-    throw ApiError("qprio server " + display_url_ + " sent a body that is not JSON for " + method + " " + path,
+    throw ApiCallError("qprio server " + display_url_ + " sent a body that is not JSON for " + method + " " + path,
                    answer.status);
   answer.body = std::move(parsed);
   return answer;

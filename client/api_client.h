@@ -17,11 +17,11 @@ class Client;
 
 namespace qprio::client {
 
-// Anything that keeps an answer from being usable: no connection, a timeout, a non-2xx status
+// ApiCallError (the client side; the daemon's refusals are server::ApiError): anything that keeps an answer from being usable: no connection, a timeout, a non-2xx status
 // (with the server's error code and message), or a body that is not the expected JSON.
-class ApiError : public std::runtime_error {
+class ApiCallError : public std::runtime_error {
  public:
-  ApiError(const std::string& message, int status) : std::runtime_error(message), status_(status) {}
+  ApiCallError(const std::string& message, int status) : std::runtime_error(message), status_(status) {}
   int status() const noexcept { return status_; }  // 0 when no HTTP answer arrived
 
  private:

@@ -58,29 +58,29 @@ std::vector<std::string> read_test_list(std::istream& in, IdFormat format) {
 // The server's order, checked: strings only, and exactly the listed tests when a list was given.
 std::vector<std::string> checked_order(const nlohmann::json& answer, const std::vector<std::string>* listed) {
   if (!answer.is_object() || !answer.contains("order") || !answer["order"].is_array())
-    throw ApiError("qprio server's answer has no \"order\" array", 200);
+    throw ApiCallError("qprio server's answer has no \"order\" array", 200);
   std::vector<std::string> order;
   order.reserve(answer["order"].size());
   for (const nlohmann::json& item : answer["order"]) {
-    if (!item.is_string()) throw ApiError("qprio server's \"order\" holds a non-string entry", 200);
+    if (!item.is_string()) throw ApiCallError("qprio server's \"order\" holds a non-string entry", 200);
     order.push_back(item.get<std::string>());
   }
   if (listed != nullptr) {
     std::vector<std::string> a = order, b = *listed;
     std::sort(a.begin(), a.end());
     std::sort(b.begin(), b.end());
-    if (a != b) throw ApiError("qprio server's order is not a permutation of the listed tests", 200);
+    if (a != b) throw ApiCallError("qprio server's order is not a permutation of the listed tests", 200);
   }
   return order;
 }
 
 // Expected durations from the project's newest cycles (qpriod's own estimate is the median of a
-// test's last three durations). Throws ApiError when the daemon cannot tell.
+// test's last three durations). Throws ApiCallError when the daemon cannot tell.
 RecentDurations fetch_recent_durations(ApiClient& api, const std::string& project) {
   const std::string base = "/api/v1/projects/" + url_encode(project);
   const nlohmann::json evaluation = api.get(base + "/evaluation?limit=5").body;
   if (!evaluation.is_object() || !evaluation.contains("cycles") || !evaluation["cycles"].is_array())
-    throw ApiError("qprio server's evaluation answer has no \"cycles\"", 200);
+    throw ApiCallError("qprio server's evaluation answer has no \"cycles\"", 200);
   std::vector<std::unordered_map<std::string, double>> cycles;
   const nlohmann::json& list = evaluation["cycles"];
   for (auto it = list.rbegin(); it != list.rend(); ++it) {  // newest first
@@ -212,7 +212,7 @@ int run_prioritize(const PrioritizeOptions& options) {
     answer = listed ? api->prioritize(options.project, *listed, cycle, budget).body
                     : api->prioritize_known(options.project, cycle, budget).body;
     order = checked_order(answer, listed ? &*listed : nullptr);
-  } catch (const ApiError& e) {
+  } catch (const ApiCallError& e) {
     return fall_back(e.what());
   } catch (const std::invalid_argument& e) {
     return fall_back(e.what());
@@ -238,7 +238,7 @@ int run_prioritize(const PrioritizeOptions& options) {
                   << ") is below the expected time of every test; selecting the first one (" << order.front()
                   << ", " << seconds_text(fill.expected_seconds) << ") so the run is not empty\n";
       order = fill.selected;
-    } catch (const ApiError& e) {
+    } catch (const ApiCallError& e) {
       // No durations: qpriod's own selection, the prefix of its order that fits (at least one test).
       std::cerr << "qprio: warning: " << e.what() << "; using qpriod's prefix selection for the time budget\n";
       std::size_t selected = order.size();

@@ -69,7 +69,7 @@ int run_record(const RecordOptions& options) {
   try {
     ApiClient api(ServerConfig{options.server, options.token, options.timeout});
     answer = api.post_cycle(options.project, upload.body);
-  } catch (const ApiError& e) {
+  } catch (const ApiCallError& e) {
     return problem(options, e.what());
   } catch (const std::invalid_argument& e) {
     return problem(options, e.what());
