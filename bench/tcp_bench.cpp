@@ -60,8 +60,8 @@ void BM_Rank(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(p.rank(names));
 }
 
-BENCHMARK(BM_Learn)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Rank)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Learn)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Rank)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
