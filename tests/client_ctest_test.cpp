@@ -1,10 +1,11 @@
 // qprio with CMake 3.25's real ctest and a real GoogleTest binary (tests/fixtures/ctest_project:
-// ctest-label: slow (real pytest / Jest / ctest runs, several cycles each)
 // value-parameterised tests whose ctest names carry pointer bytes, names with spaces and regex
 // characters, always-failing tests) against a real qpriod. No output of qprio may make ctest or
 // the GoogleTest binary run zero tests; parameterised tests keep their history across a relink;
 // previously failed tests start first under -j2 in a reused build directory. The start order is
 // ctest's own ("Start N: name", printed as it launches each test).
+// ctest-label: slow (real pytest / Jest / ctest runs, several cycles each)
+
 #include <gtest/gtest.h>
 
 #include <filesystem>

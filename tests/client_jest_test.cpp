@@ -1,9 +1,10 @@
 // The Jest sequencer and reporter (client/jest/) with real Jest 30 (installed from npm, with
-// ctest-label: slow (real pytest / Jest / ctest runs, several cycles each)
 // jest-junit 17, into a cache under the build tree) against a real qpriod: tests/fixtures/jest_project
 // has a file named with a space, an always-failing file, a flaky one (fails in cycle 1 only), a
 // skipped one and a file that throws at load time. The execution order is observed by the fixture's setup file (log-order.js).
 // Missing node/npm, or an npm install that fails, fails these tests: they never skip.
+// ctest-label: slow (real pytest / Jest / ctest runs, several cycles each)
+
 #include <gtest/gtest.h>
 
 #include <filesystem>

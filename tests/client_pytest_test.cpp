@@ -1,9 +1,10 @@
 // The pytest plugin (client/pytest/qprio_pytest.py) with Debian's real pytest against a real qpriod:
-// ctest-label: slow (real pytest / Jest / ctest runs, several cycles each)
 // four cycles of tests/fixtures/pytest_project (parametrized ids with spaces, brackets, slashes and a
 // glob character, a nested class in a subdirectory, a module named Widget_test.py, always-failing
 // tests, a flaky one, skip and xfail). The execution order is observed by the fixture's own hook
 // (conftest.py logs every test body and module fixture set-up), never inferred from our output.
+// ctest-label: slow (real pytest / Jest / ctest runs, several cycles each)
+
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
