@@ -6,7 +6,7 @@
 #   `integration`, linked against everything, built after both binaries;
 # - otherwise label `unit`, linked against the one library it tests: qprio_client when it includes
 #   client/, qpriod_lib when it includes server/ (or schema/), else qprio_core alone.
-# A source line `// ctest-label: slow` adds the `slow` label (suites that take tens of seconds).
+# A source line `// ctest-label: slow` makes the label `integration-slow` (suites that take tens of seconds).
 # `ctest -L unit` runs the in-process tests in seconds; `ctest -LE slow` skips the long ones.
 include(GoogleTest)
 file(GLOB QPRIO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
@@ -54,8 +54,11 @@ foreach(src IN LISTS QPRIO_TEST_SOURCES)
       target_link_libraries(${name} PRIVATE qprio_core)
     endif()
   endif()
+  # One label per test: gtest_discover_tests (CMake 3.25) splits a list of labels into separate
+  # properties. ctest -L/-LE take regular expressions, so "integration-slow" is selected by
+  # -L integration and by -L slow, and skipped by -LE slow.
   if(text MATCHES "// ctest-label: slow")
-    list(APPEND labels slow)
+    set(labels "${labels}-slow")
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "${labels}")
 endforeach()
