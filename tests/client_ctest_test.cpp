@@ -23,6 +23,7 @@
 #include "tests/support/run_command.h"
 #include "tests/support/runner_env.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/text.h"
 
 namespace {
 
@@ -33,12 +34,7 @@ using qprio::testing::TempDir;
 
 constexpr std::size_t kTests = 12;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using qprio::testing::read_text_file;
 
 std::string trim(std::string s) {
   while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
@@ -197,7 +193,7 @@ TEST_F(CtestIntegration, ParameterisedTestsKeepTheirHistoryAndFailedTestsStartFi
                                 "--ctest-cost-file", cost.string()}, env);
     EXPECT_EQ(order.exit_code, 0) << order.err;
     // ctest's own failed-test section survives qprio's merge.
-    const std::string merged = slurp(cost);
+    const std::string merged = read_text_file(cost);
     if (id != "1") {
       const std::size_t section = merged.find("\n---\n");
       EXPECT_NE(section, std::string::npos) << merged;

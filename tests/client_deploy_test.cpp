@@ -17,6 +17,7 @@
 
 #include "tests/support/daemon.h"
 #include "tests/support/paths.h"
+#include "tests/support/text.h"
 
 namespace {
 
@@ -24,12 +25,7 @@ namespace fs = std::filesystem;
 
 const fs::path kSource = QPRIO_SOURCE_DIR;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using qprio::testing::read_text_file;
 
 std::string shell_quote(const std::string& s) {
   std::string out = "'";
@@ -85,7 +81,7 @@ TEST(Dockerfile, CheckImageNoticesAMissingRuntimePackage) {
 
 // ENV lines of the runtime stage: KEY=VALUE pairs, continuation lines joined.
 std::map<std::string, std::string> dockerfile_env() {
-  std::string text = std::regex_replace(slurp(kSource / "Dockerfile"), std::regex("\\\\\n\\s*"), " ");
+  std::string text = std::regex_replace(read_text_file(kSource / "Dockerfile"), std::regex("\\\\\n\\s*"), " ");
   std::map<std::string, std::string> env;
   std::istringstream lines(text);
   for (std::string line; std::getline(lines, line);) {
@@ -129,7 +125,7 @@ TEST(Healthcheck, PassesAgainstARunningDaemonAndFailsWithoutOne) {
 }
 
 TEST(SystemdUnit, HasTheRequiredHardening) {
-  const std::string unit = slurp(kSource / "deploy/qpriod.service");
+  const std::string unit = read_text_file(kSource / "deploy/qpriod.service");
   for (const char* line : {"DynamicUser=yes", "StateDirectory=qprio", "ProtectSystem=strict", "NoNewPrivileges=yes",
                            "Restart=on-failure", "EnvironmentFile=/etc/qprio/qpriod.env",
                            "Environment=QPRIO_DB=/var/lib/qprio/qprio.db"}) {
@@ -143,7 +139,7 @@ TEST(SystemdUnit, VerifiesCleanlyAndScoresAsHardened) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   // Point the unit at the built binary and a real env file so verify checks everything else.
-  std::string unit = slurp(kSource / "deploy/qpriod.service");
+  std::string unit = read_text_file(kSource / "deploy/qpriod.service");
   unit = std::regex_replace(unit, std::regex("/usr/local/bin/qpriod"), qprio::testing::qpriod_binary().string());
   unit = std::regex_replace(unit, std::regex("/etc/qprio/qpriod.env"), (dir / "qpriod.env").string());
   std::ofstream(dir / "qpriod.service") << unit;
@@ -161,7 +157,7 @@ TEST(SystemdUnit, VerifiesCleanlyAndScoresAsHardened) {
 }
 
 TEST(Compose, NamedVolumeAndTokenFromTheEnvironment) {
-  const std::string compose = slurp(kSource / "deploy/docker-compose.yml");
+  const std::string compose = read_text_file(kSource / "deploy/docker-compose.yml");
   EXPECT_NE(compose.find("- qprio-data:/var/lib/qprio"), std::string::npos);
   EXPECT_NE(compose.find("\nvolumes:\n  qprio-data:"), std::string::npos);
   EXPECT_NE(compose.find("QPRIO_TOKEN: ${QPRIO_TOKEN:?"), std::string::npos);
@@ -172,7 +168,7 @@ TEST(CiExamples, PrioritizeBeforeAndRecordAlwaysAfter) {
   const std::map<std::string, std::string> always = {{"github-actions-ctest.yml", "if: always()"},
                                                      {"gitlab-ci-ctest.yml", "after_script:"}};
   for (const auto& [file, marker] : always) {
-    const std::string text = slurp(kSource / "deploy/ci" / file);
+    const std::string text = read_text_file(kSource / "deploy/ci" / file);
     ASSERT_FALSE(text.empty()) << file;
     const std::size_t prioritize = text.find("qprio prioritize");
     const std::size_t run = text.find("ctest --test-dir build -j2");
@@ -190,7 +186,7 @@ TEST(CiExamples, PrioritizeBeforeAndRecordAlwaysAfter) {
   }
   // pytest: the plugin orders and records in the same pytest run; no unquoted $(cat ...) word lists.
   for (const char* file : {"github-actions-pytest.yml", "gitlab-ci-pytest.yml"}) {
-    const std::string text = slurp(kSource / "deploy/ci" / file);
+    const std::string text = read_text_file(kSource / "deploy/ci" / file);
     ASSERT_FALSE(text.empty()) << file;
     EXPECT_NE(text.find("-p qprio_pytest"), std::string::npos) << file;
     EXPECT_EQ(text.find("$(cat"), std::string::npos) << file;

@@ -19,6 +19,7 @@
 #include "tests/support/daemon.h"
 #include "tests/support/paths.h"
 #include "tests/support/run_command.h"
+#include "tests/support/text.h"
 #include "tests/support/runner_env.h"
 #include "tests/support/temp_dir.h"
 
@@ -113,16 +114,7 @@ class JestIntegration : public ::testing::Test {
   int runs_ = 0;
 };
 
-std::size_t count_lines_with(const std::string& text, const std::string& needle) {
-  std::size_t n = 0, start = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    if (text.substr(start, end - start).find(needle) != std::string::npos) ++n;
-    start = end + 1;
-  }
-  return n;
-}
+using qprio::testing::count_lines_with;
 
 TEST_F(JestIntegration, CyclesPutTheFailedFilesFirstAndRecordLoadErrors) {
   qprio::testing::Daemon daemon;

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "tests/support/paths.h"
+#include "tests/support/text.h"
 
 namespace qprio::testing {
 
@@ -27,12 +28,6 @@ void append_quoted(std::string& out, const std::string& word) {
   out.push_back('\'');
 }
 
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 }  // namespace
 
@@ -62,8 +57,8 @@ CliRun run_qprio(const std::vector<std::string>& args, const std::string& stdin_
   const int status = std::system(command.c_str());
   CliRun run;
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  run.out = slurp(io / "out");
-  run.err = slurp(io / "err");
+  run.out = read_text_file(io / "out");
+  run.err = read_text_file(io / "err");
   std::filesystem::remove_all(io);
   return run;
 }

@@ -8,6 +8,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "tests/support/text.h"
+
 namespace qprio::testing {
 
 std::string shell_quote(const std::string& word) {
@@ -19,16 +21,6 @@ std::string shell_quote(const std::string& word) {
   return out + "'";
 }
 
-namespace {
-
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-}  // namespace
 
 CommandRun run_command(const std::vector<std::string>& argv, const std::vector<std::string>& env,
                        const std::filesystem::path& cwd, std::chrono::seconds timeout) {
@@ -66,8 +58,8 @@ CommandRun run_command(const std::vector<std::string>& argv, const std::vector<s
   CommandRun run;
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   if (run.exit_code == 124 || run.exit_code == 137) run.exit_code = -1;
-  run.out = slurp(io / "out");
-  run.err = slurp(io / "err");
+  run.out = read_text_file(io / "out");
+  run.err = read_text_file(io / "err");
   std::filesystem::remove_all(io);
   return run;
 }
