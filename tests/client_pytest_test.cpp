@@ -132,16 +132,14 @@ TEST_F(PytestPlugin, CyclesRunInQpriodsOrderWithTheAlwaysFailingTestsEarlyAndThe
     if (cycle == 1) {
       EXPECT_EQ(with.executed, without.executed) << "no history: pytest's order (cold start)";
     }
-    // That the always-failing tests lead is qpriod's agent's doing, not the plugin's, and it is not
-    // reliable on this small project: with three or four cycles of history it sometimes put the flaky
-    // test, or even a never-failing one, in the first two places (measured durations differ from run
-    // to run). What holds in every run seen: from cycle 4 both run in the first half.
+    // From cycle 4 (three cycles of history) the always-failing tests execute first: qpriod's agent
+    // ranks the tests that failed in their last run ahead of the rest (the flaky test failed in cycle 2
+    // only), and the plugin runs exactly that order.
     if (cycle >= 4) {
-      for (const std::string& failing : kAlwaysFailing) {
-        const auto at = std::find(with.executed.begin(), with.executed.end(), failing) - with.executed.begin();
-        EXPECT_LT(static_cast<std::size_t>(at), with.executed.size() / 2) << "cycle " << cycle << ": " << failing
-                                                                           << " ran at position " << at;
-      }
+      ASSERT_GE(with.executed.size(), kAlwaysFailing.size());
+      const std::set<std::string> head(with.executed.begin(),
+                                       with.executed.begin() + static_cast<std::ptrdiff_t>(kAlwaysFailing.size()));
+      EXPECT_EQ(head, kAlwaysFailing) << "cycle " << cycle << ": the always-failing tests did not run first";
     }
   }
   // Stored with pytest's node ids exactly, and pytest's outcomes mapped to verdicts.
