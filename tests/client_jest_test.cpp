@@ -147,6 +147,11 @@ TEST_F(JestIntegration, CyclesPutTheFailedFilesFirstAndRecordLoadErrors) {
                   with.executed[1] == "__tests__/sub/zz_load_error.test.js")
           << "cycle " << cycle << ": " << with.executed[0] << ", " << with.executed[1];
     }
+    if (cycle >= 4) {  // the always-failing files (one fails to load) run first
+      const std::set<std::string> head(with.executed.begin(), with.executed.begin() + 2);
+      EXPECT_EQ(head, (std::set<std::string>{"__tests__/sub/zz_load_error.test.js", "__tests__/sub/always.test.js"}))
+          << "cycle " << cycle << ": " << with.executed[0] << ", " << with.executed[1];
+    }
   }
   EXPECT_GE(checked, 2) << "qpriod's order kept depending on the order asked in";
   const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/js/cycles/j1");
