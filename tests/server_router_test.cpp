@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <optional>
+#include <ostream>
 #include <string>
 
 #include "server/router.h"
@@ -18,6 +19,9 @@ struct Expected {
   const char* project;
   const char* cycle;
 };
+
+// Printed as its path, so the discovered test names are stable (no byte dump of the struct).
+void PrintTo(const Expected& e, std::ostream* os) { *os << '"' << e.path << '"'; }
 
 class EveryRoute : public ::testing::TestWithParam<Expected> {};
 
