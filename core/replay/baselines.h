@@ -21,16 +21,7 @@ std::vector<std::size_t> optimal_order(std::span<const tcp::RankedOutcome> outco
 // A uniformly random permutation (Fisher-Yates).
 std::vector<std::size_t> random_order(std::size_t n, rl::Rng& rng);
 
-// The history-only rules read the Prioritizer's histories as they stand before the cycle is learned.
-// A test without history counts as one that never failed and whose duration is 0: it comes after
-// every test that failed in its last 10 runs, and otherwise ahead of every known test that took time
-// (new tests are run early, the usual CI habit, and no duration is invented for them). Remaining ties
-// break by test name (byte order), so the score never depends on the file's row order.
-
-// Last verdict failed first, then more failures in the last 10 runs, then shorter expected duration.
-std::vector<std::size_t> last_failure_first_order(std::span<const std::string> tests, const tcp::Prioritizer& p);
-
-// Shorter expected duration first.
-std::vector<std::size_t> shortest_first_order(std::span<const std::string> tests, const tcp::Prioritizer& p);
+// The history rules (latest_failure, smith_rule, last_failure_first, shortest_first) live in
+// core/tcp/history_rules.h beside the agent's prior that uses them.
 
 }  // namespace qprio::replay

@@ -104,9 +104,9 @@ ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const
         score_order(outcomes, random_order(outcomes.size(), shuffle), scratch);
     // The history baselines must see the histories as they were before this cycle: score them before learn().
     s[static_cast<std::size_t>(Ranker::last_failure_first)] =
-        score_order(outcomes, last_failure_first_order(names, prioritizer), scratch);
+        score_order(outcomes, tcp::last_failure_first_order(names, prioritizer), scratch);
     s[static_cast<std::size_t>(Ranker::shortest_first)] =
-        score_order(outcomes, shortest_first_order(names, prioritizer), scratch);
+        score_order(outcomes, tcp::shortest_first_order(names, prioritizer), scratch);
     s[static_cast<std::size_t>(Ranker::latest_failure)] =
         score_order(outcomes, tcp::latest_failure_order(names, prioritizer), scratch);
     s[static_cast<std::size_t>(Ranker::smith_rule)] =

@@ -41,6 +41,26 @@ std::vector<std::size_t> identity(std::size_t n) {
   std::iota(order.begin(), order.end(), std::size_t{0});
   return order;
 }
+struct HistoryKey {
+  bool last_failed = false;
+  std::uint32_t recent_failures = 0;
+  double duration = 0.0;  // Prioritizer::expected_duration, the one duration key of every rule
+};
+
+std::vector<HistoryKey> keys_of(std::span<const std::string> tests, const Prioritizer& p) {
+  std::vector<HistoryKey> keys;
+  keys.reserve(tests.size());
+  for (const std::string& t : tests) {
+    const TestHistory* h = p.history(t);
+    if (h == nullptr || !h->known()) {
+      keys.push_back({});  // no duration is invented for a test never seen
+    } else {
+      keys.push_back(HistoryKey{h->last_failed(), h->failures_in_last(10), p.expected_duration(t)});
+    }
+  }
+  return keys;
+}
+
 }  // namespace
 
 std::vector<std::size_t> latest_failure_order(std::span<const std::string> tests, const Prioritizer& p) {
@@ -62,6 +82,30 @@ std::vector<std::size_t> smith_rule_order(std::span<const std::string> tests, co
   std::vector<std::size_t> order = identity(tests.size());
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     if (score[a] != score[b]) return score[a] > score[b];
+    return tests[a] < tests[b];
+  });
+  return order;
+}
+
+std::vector<std::size_t> last_failure_first_order(std::span<const std::string> tests, const Prioritizer& p) {
+  const std::vector<HistoryKey> keys = keys_of(tests, p);
+  std::vector<std::size_t> order = identity(tests.size());
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const HistoryKey& x = keys[a];
+    const HistoryKey& y = keys[b];
+    if (x.last_failed != y.last_failed) return x.last_failed;
+    if (x.recent_failures != y.recent_failures) return x.recent_failures > y.recent_failures;
+    if (x.duration != y.duration) return x.duration < y.duration;
+    return tests[a] < tests[b];
+  });
+  return order;
+}
+
+std::vector<std::size_t> shortest_first_order(std::span<const std::string> tests, const Prioritizer& p) {
+  const std::vector<HistoryKey> keys = keys_of(tests, p);
+  std::vector<std::size_t> order = identity(tests.size());
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (keys[a].duration != keys[b].duration) return keys[a].duration < keys[b].duration;
     return tests[a] < tests[b];
   });
   return order;

@@ -1,6 +1,7 @@
-// History rules: the one-line orders that read only a test's history and expected duration, the
-// `latest_failure` order and Smith's rule. One definition shared by the agent's prior, the replay baselines
-// and the daemon's shadow baseline, so they can never drift apart. Pure functions; thread-safe.
+// History rules: the one-line orders that read only a test's history and expected duration (the
+// `latest_failure` order, Smith's rule, last_failure_first, shortest_first). One definition shared by the
+// agent's prior, the replay baselines and the daemon's shadow baseline, so they can never drift apart.
+// Pure functions; thread-safe.
 #pragma once
 
 #include <cstddef>
@@ -47,5 +48,17 @@ double smith_eps(double median_expected_duration) noexcept;
 std::vector<std::size_t> latest_failure_order(std::span<const std::string> tests, const Prioritizer& p);
 // Higher Smith score first, ties by name.
 std::vector<std::size_t> smith_rule_order(std::span<const std::string> tests, const Prioritizer& p);
+
+// The history-only rules read the Prioritizer's histories as they stand before the cycle is learned.
+// A test without history counts as one that never failed and whose duration is 0: it comes after
+// every test that failed in its last 10 runs, and otherwise ahead of every known test that took time
+// (new tests are run early, the usual CI habit, and no duration is invented for them). Remaining ties
+// break by test name (byte order), so the score never depends on the file's row order.
+
+// Last verdict failed first, then more failures in the last 10 runs, then shorter expected duration.
+std::vector<std::size_t> last_failure_first_order(std::span<const std::string> tests, const Prioritizer& p);
+
+// Shorter expected duration first.
+std::vector<std::size_t> shortest_first_order(std::span<const std::string> tests, const Prioritizer& p);
 
 }  // namespace qprio::tcp
