@@ -431,6 +431,16 @@ TEST_F(DaemonValidation, InvalidProjectNames) {
   expect_unchanged();
 }
 
+TEST_F(DaemonValidation, AFiniteButHugeDurationIsRefusedAndWritesNothing) {
+  // 1e308 passes a finiteness check, but two of them overflow the cycle's time sum (it used to be a 500).
+  expect_cycle_rejected(
+      R"({"cycle":"1","results":[{"test":"a","verdict":"failed","duration":1e308},{"test":"b","verdict":"passed","duration":1e308}]})",
+      400, "invalid_request", "results[0].duration must be at most 1e+07 seconds");
+  expect_error(post(*cli_, "/api/v1/projects/p/prioritize", {{"tests", {"a"}}, {"time_budget", 1e300}}), 400,
+               "invalid_request", "time_budget");
+  expect_unchanged();
+}
+
 TEST_F(DaemonValidation, TestNames) {
   expect_cycle_rejected(one_result(result("", "passed", 1)), 400, "invalid_request", "results[0].test");
   expect_cycle_rejected(one_result(result(std::string(4097, 'x'), "passed", 1)), 400, "invalid_request", "results[0].test");
