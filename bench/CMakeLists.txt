@@ -5,3 +5,6 @@ foreach(src IN LISTS QPRIO_BENCH_SOURCES)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE qprio_core qpriod_lib benchmark::benchmark)
 endforeach()
+# scale_bench drives the real qpriod binary as a separate process (its RSS and CPU are read from /proc).
+target_compile_definitions(scale_bench PRIVATE QPRIOD_BINARY="$<TARGET_FILE:qpriod>")
+add_dependencies(scale_bench qpriod)

@@ -82,7 +82,7 @@ ApiResponse ApiRoutes::dispatch(const RouteMatch& route, std::string_view method
       if (service_.ready()) return {200, R"({"status":"ready"})", "application/json"};
       return error_response(503, error_code::not_ready, "the database does not answer");
     case RouteId::metrics:
-      return {200, metrics_.render(service_.database_bytes(), service_.cached_projects()),
+      return {200, metrics_.render(service_.database_bytes(), service_.cache_stats()),
               "text/plain; version=0.0.4; charset=utf-8"};
     case RouteId::cycles: {
       const IngestResult result = service_.ingest_cycle(project, parse_cycle_request(parse_json_body(body)));

@@ -106,6 +106,11 @@ ConfigOutcome parse_config(int argc, char** argv) {
   app.add_flag("--allow-unauthenticated", config.allow_unauthenticated,
                "allow a non-loopback listen address without a token");
   app.add_option("--port-file", config.port_file, "write the bound port to this file once listening");
+  app.add_option("--cache-mib", config.cache_mib,
+                 "memory bound of the model cache in MiB; least recently used projects are evicted (0: no bound)")
+      ->envname("QPRIO_CACHE_MIB")
+      ->check(CLI::Range(static_cast<std::size_t>(0), static_cast<std::size_t>(1) << 30))
+      ->capture_default_str();
   app.add_option("--read-timeout", config.read_timeout_seconds, "seconds a client may stay silent mid-request")
       ->check(CLI::Range(1, 3600))
       ->capture_default_str();

@@ -22,6 +22,8 @@ struct Config {
   std::string port_file;  // when set, the bound port is written there once listening
   int read_timeout_seconds = 10;
   int write_timeout_seconds = 10;
+  // Bound of the in-memory model cache in MiB (least recently used projects are evicted); 0 = unbounded.
+  std::size_t cache_mib = 512;
 };
 
 // What parse_config decided: run with the config, or exit now with a status (help, version, bad input).

@@ -44,7 +44,7 @@ void Metrics::record_cycle(double training_seconds) {
   training_.observe(training_seconds);
 }
 
-std::string Metrics::render(std::uint64_t database_bytes, std::size_t cached_projects) const {
+std::string Metrics::render(std::uint64_t database_bytes, const ModelCacheStats& cache) const {
   std::string out;
   out.reserve(4096);
   std::lock_guard lock(mutex_);
@@ -73,7 +73,22 @@ std::string Metrics::render(std::uint64_t database_bytes, std::size_t cached_pro
   out += fmt::format("qpriod_database_size_bytes {}\n", database_bytes);
   out += "# HELP qpriod_projects_cached Projects whose model is held in memory.\n";
   out += "# TYPE qpriod_projects_cached gauge\n";
-  out += fmt::format("qpriod_projects_cached {}\n", cached_projects);
+  out += fmt::format("qpriod_projects_cached {}\n", cache.projects);
+  out += "# HELP qpriod_model_cache_bytes Approximate heap bytes of the cached project models.\n";
+  out += "# TYPE qpriod_model_cache_bytes gauge\n";
+  out += fmt::format("qpriod_model_cache_bytes {}\n", cache.bytes);
+  out += "# HELP qpriod_model_cache_max_bytes The cache bound (--cache-mib); 0 means unbounded.\n";
+  out += "# TYPE qpriod_model_cache_max_bytes gauge\n";
+  out += fmt::format("qpriod_model_cache_max_bytes {}\n", cache.max_bytes);
+  out += "# HELP qpriod_model_cache_hits_total Model lookups served from memory.\n";
+  out += "# TYPE qpriod_model_cache_hits_total counter\n";
+  out += fmt::format("qpriod_model_cache_hits_total {}\n", cache.hits);
+  out += "# HELP qpriod_model_cache_misses_total Model lookups that loaded from the database.\n";
+  out += "# TYPE qpriod_model_cache_misses_total counter\n";
+  out += fmt::format("qpriod_model_cache_misses_total {}\n", cache.misses);
+  out += "# HELP qpriod_model_cache_evictions_total Least recently used models dropped to stay under the bound.\n";
+  out += "# TYPE qpriod_model_cache_evictions_total counter\n";
+  out += fmt::format("qpriod_model_cache_evictions_total {}\n", cache.evictions);
   return out;
 }
 

@@ -11,6 +11,8 @@
 #include <string_view>
 #include <tuple>
 
+#include "server/model_cache_stats.h"
+
 namespace qprio::server {
 
 class Histogram {
@@ -32,7 +34,7 @@ class Metrics {
   void record_request(std::string_view route, std::string_view method, int status, double seconds);
   void record_cycle(double training_seconds);
   // database_bytes is sampled by the caller at scrape time (file size of the db and its WAL).
-  std::string render(std::uint64_t database_bytes, std::size_t cached_projects) const;
+  std::string render(std::uint64_t database_bytes, const ModelCacheStats& cache) const;
 
  private:
   mutable std::mutex mutex_;

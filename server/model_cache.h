@@ -1,18 +1,21 @@
-// ModelCache: the committed ProjectModel of every project that has been used, loaded through a
-// ModelRepository on first use, plus the per-project write lock that serialises cycles.
-// Thread-safe. Readers get an immutable snapshot without waiting for a write in progress; a writer
-// holds the project's lock, learns on a copy and publishes the copy only after it has committed, so
-// the cached model always equals a committed one.
+// ModelCache: the committed ProjectModel of the projects in use, loaded through a ModelRepository on first
+// use and bounded in memory (least recently used projects are evicted, and reloaded on their next request),
+// plus the per-project write lock that serialises cycles.
+// Thread-safe. Readers get an immutable snapshot without waiting for a write in progress; a writer holds
+// the project's lock, learns on a copy and publishes the copy only after it has committed, so the cached
+// model always equals a committed one. Eviction only drops the cache's reference: a request already
+// holding a snapshot keeps using it.
 #pragma once
 
 #include <cstdint>
+#include <list>
 #include <memory>
 #include <mutex>
-#include <optional>
 #include <string>
 #include <string_view>
 #include <unordered_map>
 
+#include "server/model_cache_stats.h"
 #include "server/model_repository.h"
 #include "server/project_model.h"
 
@@ -22,8 +25,9 @@ class ModelCache {
   struct Entry;
 
  public:
-  // `repository` must outlive the cache.
-  explicit ModelCache(ModelRepository& repository);
+  // `repository` must outlive the cache. `max_bytes` 0: no bound. The model being published or loaded is
+  // never evicted to make room for itself, so one project larger than the bound still works (alone).
+  explicit ModelCache(ModelRepository& repository, std::size_t max_bytes = 0);
 
   // The committed model, loaded on first use; nullptr for a project the repository does not know.
   ProjectModelPtr get(std::string_view project);
@@ -53,20 +57,18 @@ class ModelCache {
 
   // Projects whose model is in memory.
   std::size_t size() const;
+  ModelCacheStats stats() const;
 
  private:
+  // One per project that has been used. It stays in the map after eviction or deletion (a few dozen
+  // bytes): its write mutex must remain the one every writer of the project locks.
   struct Entry {
     std::mutex write_mutex;
-    std::mutex snapshot_mutex;
-    ProjectModelPtr snapshot;  // guarded by snapshot_mutex
-    ProjectModelPtr read() {
-      std::lock_guard lock(snapshot_mutex);
-      return snapshot;
-    }
-    void write(ProjectModelPtr s) {
-      std::lock_guard lock(snapshot_mutex);
-      snapshot = std::move(s);
-    }
+    // Guarded by the cache's mutex_:
+    ProjectModelPtr snapshot;
+    std::size_t bytes = 0;
+    bool in_lru = false;
+    std::list<Entry*>::iterator lru;  // valid while in_lru; front = most recently used
   };
 
   struct NameHash {
@@ -74,12 +76,19 @@ class ModelCache {
     std::size_t operator()(std::string_view s) const noexcept { return std::hash<std::string_view>{}(s); }
   };
 
-  std::shared_ptr<Entry> find(std::string_view project) const;
-  std::shared_ptr<Entry> find_or_create(std::string_view project);
+  std::shared_ptr<Entry> find_or_create_locked(std::string_view project);
+  ProjectModelPtr read_locked(Entry& entry);  // the snapshot, marked most recently used; counts hit/miss
+  void store_locked(Entry& entry, ProjectModelPtr model, std::size_t bytes);
+  void drop_locked(Entry& entry);
+  void evict_locked(const Entry& keep);
 
   ModelRepository& repository_;
-  mutable std::mutex map_mutex_;
+  const std::size_t max_bytes_;
+  mutable std::mutex mutex_;  // the map, every entry's snapshot fields, the LRU list and the counters
   std::unordered_map<std::string, std::shared_ptr<Entry>, NameHash, std::equal_to<>> entries_;
+  std::list<Entry*> lru_;
+  std::size_t bytes_ = 0;
+  std::uint64_t hits_ = 0, misses_ = 0, evictions_ = 0;
   // Bumped by every forget(): a reader's load that started before a delete must not resurrect it.
   std::uint64_t generation_ = 0;
 };

@@ -223,6 +223,6 @@ std::uint64_t ProjectService::database_bytes() {
   }
 }
 
-std::size_t ProjectService::cached_projects() const { return cache_.size(); }
+ModelCacheStats ProjectService::cache_stats() const { return cache_.stats(); }
 
 }  // namespace qprio::server

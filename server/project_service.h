@@ -73,7 +73,7 @@ class ProjectService {
   bool ready();
   // Database file + WAL bytes (for /metrics).
   std::uint64_t database_bytes();
-  std::size_t cached_projects() const;
+  ModelCacheStats cache_stats() const;
 
  private:
   ProjectModelPtr model_or_cold(std::string_view project);

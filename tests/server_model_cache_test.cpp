@@ -363,5 +363,76 @@ TEST_F(ModelCacheTest, ARankRacingADeleteDoesNotRecreateTheProjectWithTheDeleted
   EXPECT_FALSE(store.find_served_order("alpha", "c9"));
 }
 
+
+// The bound: least recently used projects are dropped, and come back from the store on their next use.
+class BoundedModelCacheTest : public ModelCacheTest {
+ protected:
+  // Room for two of the small models commit_elsewhere makes, not three.
+  std::size_t two_models() {
+    commit_elsewhere("probe", 2);
+    ModelCache probe(repository);
+    const std::size_t one = probe.get("probe")->prioritizer.memory_bytes() + sizeof(ProjectModel);
+    return 2 * one + one / 2;
+  }
+};
+
+TEST_F(BoundedModelCacheTest, TheLeastRecentlyUsedProjectIsEvictedBeyondTheBound) {
+  ModelCache bounded(repository, two_models());
+  for (const char* p : {"a", "b", "c"}) commit_elsewhere(p, 2);
+  const int loads_before = repository.loads();
+  ASSERT_NE(bounded.get("a"), nullptr);
+  ASSERT_NE(bounded.get("b"), nullptr);
+  ASSERT_NE(bounded.get("a"), nullptr);  // a is now more recent than b
+  ASSERT_NE(bounded.get("c"), nullptr);  // evicts b
+  EXPECT_EQ(bounded.size(), 2u);
+  EXPECT_EQ(bounded.stats().evictions, 1u);
+  EXPECT_EQ(repository.loads(), loads_before + 3);
+  ASSERT_NE(bounded.get("a"), nullptr);  // still cached
+  EXPECT_EQ(repository.loads(), loads_before + 3);
+  const ProjectModelPtr b = bounded.get("b");  // reloaded from the store, same committed version
+  ASSERT_NE(b, nullptr);
+  EXPECT_EQ(b->version, 2u);
+  EXPECT_EQ(repository.loads(), loads_before + 4);
+  EXPECT_LE(bounded.stats().bytes, bounded.stats().max_bytes);
+}
+
+TEST_F(BoundedModelCacheTest, HitsMissesAndBytesAreCounted) {
+  ModelCache bounded(repository, two_models());
+  commit_elsewhere("a", 2);
+  ASSERT_NE(bounded.get("a"), nullptr);
+  ASSERT_NE(bounded.get("a"), nullptr);
+  EXPECT_EQ(bounded.get("unknown"), nullptr);
+  const ModelCacheStats s = bounded.stats();
+  EXPECT_EQ(s.hits, 1u);
+  EXPECT_EQ(s.misses, 2u);
+  EXPECT_EQ(s.projects, 1u);
+  EXPECT_GT(s.bytes, 0u);
+  EXPECT_EQ(s.evictions, 0u);
+}
+
+TEST_F(BoundedModelCacheTest, AModelLargerThanTheBoundIsStillServedAlone) {
+  ModelCache tiny(repository, 1);
+  commit_elsewhere("a", 2);
+  commit_elsewhere("b", 2);
+  ASSERT_NE(tiny.get("a"), nullptr);
+  EXPECT_EQ(tiny.size(), 1u);
+  ASSERT_NE(tiny.get("b"), nullptr);
+  EXPECT_EQ(tiny.size(), 1u);  // a made room for b
+  EXPECT_EQ(tiny.stats().evictions, 1u);
+}
+
+TEST_F(BoundedModelCacheTest, APublishedModelEvictsOthersNotItself) {
+  ModelCache tiny(repository, 1);
+  ProjectService writer(store, tiny);
+  commit_elsewhere("a", 1);
+  ASSERT_NE(tiny.get("a"), nullptr);
+  writer.ingest_cycle("b", uniform_cycle(cycle_name(0), 4, {"t1"}));
+  EXPECT_EQ(tiny.size(), 1u);
+  const ProjectModelPtr b = tiny.get("b");
+  ASSERT_NE(b, nullptr);
+  EXPECT_EQ(b->version, 1u);
+  EXPECT_EQ(tiny.stats().hits, 1u);  // b was the one kept
+}
+
 }  // namespace
 }  // namespace qprio::server

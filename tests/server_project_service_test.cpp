@@ -399,7 +399,7 @@ TEST_F(ProjectServiceTest, ReadyAndDatabaseBytesAnswerForAnOpenStore) {
   EXPECT_TRUE(service.ready());
   service.ingest_cycle("alpha", uniform_cycle("c1", 3, {}));
   EXPECT_GT(service.database_bytes(), 0u);
-  EXPECT_EQ(service.cached_projects(), 1u);
+  EXPECT_EQ(service.cache_stats().projects, 1u);
 }
 
 // Cycles with varied failures and durations over enough tests that pair sampling matters.

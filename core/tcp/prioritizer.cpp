@@ -90,6 +90,23 @@ const TestHistory* Prioritizer::history(std::string_view test) const {
 std::size_t Prioritizer::known_tests() const noexcept { return known_count_; }
 
 std::uint64_t Prioritizer::cycles_seen() const noexcept { return cycles_seen_; }
+
+std::size_t Prioritizer::memory_bytes() const noexcept {
+  // One hash node per history (next pointer, cached hash, key, value) plus its bucket slot.
+  constexpr std::size_t kNode = sizeof(void*) + sizeof(std::size_t) + sizeof(std::string) + sizeof(TestHistory);
+  std::size_t bytes = sizeof(*this) + histories_.bucket_count() * sizeof(void*);
+  for (const auto& [name, h] : histories_) {
+    bytes += kNode;
+    if (name.capacity() > 15) bytes += name.capacity() + 1;  // beyond the small-string buffer
+    bytes += h.features.capacity() * sizeof(FeatureList::value_type);
+    for (const auto& [key, value] : h.features)
+      if (key.capacity() > 15) bytes += key.capacity() + 1;
+  }
+  bytes += model_.q.values().capacity() * sizeof(double);
+  bytes += model_.cycles.capacity() * sizeof(std::uint32_t);
+  bytes += model_.cycle_sq.capacity() * sizeof(double);
+  return bytes;
+}
 const AgentModel& Prioritizer::model() const noexcept { return model_; }
 const AgentConfig& Prioritizer::config() const noexcept { return model_.config; }
 

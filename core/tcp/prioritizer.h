@@ -48,6 +48,11 @@ class Prioritizer {
   std::size_t known_tests() const noexcept;
   std::uint64_t cycles_seen() const noexcept;
 
+  // Approximate heap bytes held (histories with their names and features, the agent's tables): what a cache
+  // of prioritizers budgets with. O(known tests); counts capacities, not allocator overhead beyond one
+  // node header per history.
+  std::size_t memory_bytes() const noexcept;
+
   const AgentModel& model() const noexcept;
   const AgentConfig& config() const noexcept;
 
