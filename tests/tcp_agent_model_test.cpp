@@ -41,10 +41,8 @@ void expect_error(std::span<const std::uint8_t> bytes, DecodeError::Kind kind) {
 
 TEST(AgentModel, FreshIsSizedToTheEncodingWithTwoActions) {
   const AgentModel m = AgentModel::fresh({});
-  EXPECT_EQ(m.q.states(), pair_states());
-  EXPECT_EQ(m.q.actions(), 2u);
-  EXPECT_EQ(m.cycles.size(), pair_states());
-  EXPECT_EQ(m.cycle_sq.size(), pair_states());
+  EXPECT_EQ(m.states.states(), pair_states());
+  EXPECT_LT(m.states.memory_bytes(), 16u * 1024u);  // the page directory alone: nothing learned, nothing allocated
   EXPECT_EQ(m.encoding_version, kEncodingVersion);
 }
 
@@ -54,9 +52,10 @@ TEST(AgentModel, TrainingIsAntisymmetricAndCountsFailingCycles) {
   EXPECT_EQ(m.rule_cycles, 4u);
   for (std::uint32_t s = 0; s < pair_states(); ++s) {
     const std::uint32_t ms = mirror(s);
-    ASSERT_NEAR(m.q.at(s, 1) - m.q.at(s, 0), -(m.q.at(ms, 1) - m.q.at(ms, 0)), 1e-12);
-    ASSERT_EQ(m.cycles[s], m.cycles[ms]);
-    ASSERT_LE(m.cycles[s], 4u);
+    const StateStats &a = m.states.at(s), &b = m.states.at(ms);
+    ASSERT_NEAR(a.a_first - a.b_first, -(b.a_first - b.b_first), 1e-12);
+    ASSERT_EQ(a.cycles, b.cycles);
+    ASSERT_LE(a.cycles, 4u);
   }
 }
 
@@ -66,8 +65,8 @@ TEST(AgentModel, ACycleWithoutFailuresTrainsNothing) {
   std::vector<RankedOutcome> outcomes = {{false, 1.0}, {false, 2.0}, {false, 0.0}};
   EXPECT_EQ(train_on_cycle(m, views, outcomes, 0), 0u);
   const AgentModel fresh = AgentModel::fresh({});
-  EXPECT_EQ(m.q, fresh.q);
-  EXPECT_EQ(m.cycles, fresh.cycles);
+  EXPECT_EQ(m.states, fresh.states);
+  EXPECT_EQ(m.states.memory_bytes(), fresh.states.memory_bytes());  // no page allocated
   EXPECT_EQ(m.failing_cycles, 0u);
   EXPECT_EQ(m.rule_cycles, 0u);
   // It still counts toward the project's failure rates (three first runs, no failure).

@@ -76,9 +76,7 @@ AgentModel AgentModel::fresh(const AgentConfig& config) {
   AgentModel m;
   m.config = config;
   m.encoding_version = kEncodingVersion;
-  m.q = rl::QTable(pair_states(), 2);
-  m.cycles.assign(pair_states(), 0);
-  m.cycle_sq.assign(pair_states(), 0.0);
+  m.states = StateTable(pair_states());
   return m;
 }
 
@@ -104,19 +102,18 @@ std::vector<std::uint8_t> AgentModel::to_bytes() const {
   body.u64(failures_seen);
   body.u64(first_runs_seen);
   body.u64(first_failures_seen);
-  body.u64(q.states());
+  body.u64(states.states());
   // Sparse: only states some failing cycle reached (a few hundred of thousands), so the daemon's blob stays small.
   std::uint64_t used = 0;
-  for (std::size_t s = 0; s < cycles.size(); ++s) used += cycles[s] > 0;
+  states.for_each_reached([&](std::size_t, const StateStats&) { ++used; });
   body.u64(used);
-  for (std::size_t s = 0; s < cycles.size(); ++s) {
-    if (cycles[s] == 0) continue;
+  states.for_each_reached([&](std::size_t s, const StateStats& st) {
     body.u32(static_cast<std::uint32_t>(s));
-    body.u32(cycles[s]);
-    body.f64(q.at(s, 0));
-    body.f64(q.at(s, 1));
-    body.f64(cycle_sq[s]);
-  }
+    body.u32(st.cycles);
+    body.f64(st.b_first);
+    body.f64(st.a_first);
+    body.f64(st.cycle_sq);
+  });
 
   ByteWriter w;
   w.raw(kMagic);
@@ -172,12 +169,13 @@ AgentModel AgentModel::from_bytes(std::span<const std::uint8_t> bytes) {
     const std::uint32_t s = r.u32();
     if (s >= pair_states() || (k > 0 && s <= previous)) r.fail(DecodeError::Kind::corrupt, "state index out of order");
     previous = s;
-    m.cycles[s] = r.u32();
-    m.q.at(s, 0) = r.f64();
-    m.q.at(s, 1) = r.f64();
-    m.cycle_sq[s] = r.f64();
-    if (m.cycles[s] == 0 || !std::isfinite(m.q.at(s, 0)) || !std::isfinite(m.q.at(s, 1)) ||
-        !std::isfinite(m.cycle_sq[s]) || m.cycle_sq[s] < 0)
+    StateStats& st = m.states.write(s);
+    st.cycles = r.u32();
+    st.b_first = r.f64();
+    st.a_first = r.f64();
+    st.cycle_sq = r.f64();
+    if (st.cycles == 0 || !std::isfinite(st.b_first) || !std::isfinite(st.a_first) || !std::isfinite(st.cycle_sq) ||
+        st.cycle_sq < 0)
       r.fail(DecodeError::Kind::corrupt, "non-finite or inconsistent value");
   }
   r.expect_end();

@@ -7,10 +7,10 @@
 #include <span>
 #include <vector>
 
-#include "core/rl/q_table.h"
 #include "core/tcp/agent_config.h"
 #include "core/tcp/byte_codec.h"
 #include "core/tcp/pair_state.h"
+#include "core/tcp/state_table.h"
 
 namespace qprio::tcp {
 
@@ -22,11 +22,11 @@ struct AgentModel {
 
   AgentConfig config;
   std::uint32_t encoding_version = 0;
-  // Q(s, 1): summed APFDc reward of putting the pair's first test first; Q(s, 0): of putting it second.
-  // Their difference is the summed APFDc gain of "a before b" over every pair ever seen in state s.
-  rl::QTable q;
-  std::vector<std::uint32_t> cycles;  // per state: distinct failing cycles that reached it
-  std::vector<double> cycle_sq;       // per state: sum over those cycles of (that cycle's gain in s)^2
+  // Per pair state s = (a, b): a_first, the summed APFDc reward of putting a first (Q(s, 1)); b_first, of
+  // putting it second (Q(s, 0)); their difference is the summed APFDc gain of "a before b" over every pair
+  // ever seen in s. cycles: distinct failing cycles that reached s; cycle_sq: the sum over those cycles of
+  // (that cycle's gain in s)^2.
+  StateTable states;
   // Which rule the prior follows, learned over whole cycles: per failing cycle, the APFDc of the calibrated
   // Smith order (pair_state.h) minus that of the latest_failure prior's order, summed (and squared-summed,
   // for diagnosis).

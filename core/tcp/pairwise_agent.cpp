@@ -43,10 +43,10 @@ double apfdc_gain(const RankedOutcome& a, const RankedOutcome& b, double total_t
 }
 
 std::optional<double> preference(const AgentModel& m, const TestView& a, const TestView& b) noexcept {
-  const std::uint32_t s = encode(a, b);
-  if (m.cycles[s] < m.config.min_failing_cycles) return std::nullopt;
-  const double gain = m.q.at(s, 1) - m.q.at(s, 0);
-  if (std::fabs(gain) <= kIndifferent || std::fabs(gain) < m.config.evidence_z * std::sqrt(m.cycle_sq[s]))
+  const StateStats& st = m.states.at(encode(a, b));
+  if (st.cycles < m.config.min_failing_cycles) return std::nullopt;
+  const double gain = st.a_first - st.b_first;
+  if (std::fabs(gain) <= kIndifferent || std::fabs(gain) < m.config.evidence_z * std::sqrt(st.cycle_sq))
     return std::nullopt;
   return gain;
 }
@@ -125,10 +125,11 @@ std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::spa
   }
 
   // The cycle's gain per state, folded into the evidence once at the end: one cycle is one observation.
-  std::vector<double> gain(m.q.states(), 0.0);
+  const std::size_t states = m.states.states();
+  std::vector<double> gain(states, 0.0);
   std::vector<std::uint32_t> touched;
-  touched.reserve(std::min<std::size_t>(m.q.states(), 2 * std::size_t{m.config.max_pairs}));  // no growth in the pair loop
-  std::vector<std::uint8_t> mark(m.q.states(), 0);
+  touched.reserve(std::min<std::size_t>(states, 2 * std::size_t{m.config.max_pairs}));  // no growth in the pair loop
+  std::vector<std::uint8_t> mark(states, 0);
   std::size_t trained = 0;
   auto learn_pair = [&](std::uint32_t i, std::uint32_t j, double weight) {
     const std::uint32_t s = encode(views[i], views[j]), ms = mirror(s);
@@ -138,10 +139,12 @@ std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::spa
     // Action 1 puts i first and delays j's detection by d_i; action 0 delays i's by d_j. Their difference
     // is weight * apfdc_gain(a, b, total, f).
     const double r1 = -(b.failed ? a.duration : 0.0) * scale, r0 = -(a.failed ? b.duration : 0.0) * scale;
-    m.q.at(s, 1) += r1;
-    m.q.at(s, 0) += r0;
-    m.q.at(ms, 1) += r0;  // the mirrored pair (j, i): its action 1 puts j first
-    m.q.at(ms, 0) += r1;
+    StateStats& direct = m.states.write(s);
+    direct.a_first += r1;
+    direct.b_first += r0;
+    StateStats& mirrored = m.states.write(ms);  // the mirrored pair (j, i): its "a first" puts j first
+    mirrored.a_first += r0;
+    mirrored.b_first += r1;
     gain[s] += r1 - r0;
     gain[ms] -= r1 - r0;
     for (std::uint32_t t : {s, ms})
@@ -173,8 +176,9 @@ std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::spa
     }
   }
   for (std::uint32_t s : touched) {
-    if (m.cycles[s] < 0xffffffffu) ++m.cycles[s];
-    m.cycle_sq[s] += gain[s] * gain[s];
+    StateStats& st = m.states.write(s);
+    if (st.cycles < 0xffffffffu) ++st.cycles;
+    st.cycle_sq += gain[s] * gain[s];
   }
   // The two rules' orders of this cycle, scored on its verdicts: one paired observation of which is better.
   // Sorted on flat keys (not through the views) so a 10,000-test cycle stays cheap; ties fall back to the

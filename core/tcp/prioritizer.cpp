@@ -102,9 +102,7 @@ std::size_t Prioritizer::memory_bytes() const noexcept {
     for (const auto& [key, value] : h.features)
       if (key.capacity() > 15) bytes += key.capacity() + 1;
   }
-  bytes += model_.q.values().capacity() * sizeof(double);
-  bytes += model_.cycles.capacity() * sizeof(std::uint32_t);
-  bytes += model_.cycle_sq.capacity() * sizeof(double);
+  bytes += model_.states.memory_bytes();
   return bytes;
 }
 const AgentModel& Prioritizer::model() const noexcept { return model_; }
