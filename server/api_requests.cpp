@@ -51,44 +51,58 @@ void require_test_name(const json& value, const std::string& field) {
   }
 }
 
+bool is_valid_test_name(const json& value) {
+  return value.is_string() && valid_test_name(value.get_ref<const std::string&>());
+}
+
+bool is_valid_seconds(const json& value, double max) {
+  if (!value.is_number()) return false;
+  const double seconds = value.get<double>();
+  return std::isfinite(seconds) && seconds >= 0 && seconds <= max;
+}
+
 tcp::TestResult parse_result(const json& item, std::size_t index) {
-  const std::string at = "results[" + std::to_string(index) + "]";
-  if (!item.is_object()) reject(at + " must be an object");
+  // The field's name is built only for a message: a 100,000-test body would otherwise build 300,000.
+  auto at = [index](std::string_view member = {}) {
+    return std::string("results[").append(std::to_string(index)).append("]").append(member);
+  };
+  if (!item.is_object()) reject(at() + " must be an object");
   tcp::TestResult result;
   const auto test = item.find("test");
-  if (test == item.end()) reject(at + ".test is required");
-  require_test_name(*test, at + ".test");
+  if (test == item.end()) reject(at(".test") + " is required");
+  if (!is_valid_test_name(*test)) require_test_name(*test, at(".test"));  // throws, naming the field
   result.test = test->get<std::string>();
 
   const auto verdict = item.find("verdict");
-  if (verdict == item.end()) reject(at + ".verdict is required");
-  if (!verdict->is_string()) reject(at + ".verdict must be one of passed, failed, error, skipped");
+  if (verdict == item.end()) reject(at(".verdict") + " is required");
+  if (!verdict->is_string()) reject(at(".verdict") + " must be one of passed, failed, error, skipped");
   const auto parsed = tcp::parse_verdict(verdict->get_ref<const std::string&>());
-  if (!parsed) reject(at + ".verdict must be one of passed, failed, error, skipped");
+  if (!parsed) reject(at(".verdict") + " must be one of passed, failed, error, skipped");
   result.verdict = *parsed;
 
   const auto duration = item.find("duration");
-  if (duration == item.end()) reject(at + ".duration is required");
-  result.duration = require_seconds(*duration, at + ".duration", kMaxDurationSeconds);
+  if (duration == item.end()) reject(at(".duration") + " is required");
+  result.duration = is_valid_seconds(*duration, kMaxDurationSeconds) ? duration->get<double>()
+                                                                     : require_seconds(*duration, at(".duration"), kMaxDurationSeconds);
 
   if (const auto flaky = item.find("flaky"); flaky != item.end() && !flaky->is_null()) {
-    if (!flaky->is_boolean()) reject(at + ".flaky must be a boolean");
+    if (!flaky->is_boolean()) reject(at(".flaky") + " must be a boolean");
     result.flaky = flaky->get<bool>();
   }
 
   if (const auto features = item.find("features"); features != item.end() && !features->is_null()) {
-    if (!features->is_object()) reject(at + ".features must be an object of numbers");
+    if (!features->is_object()) reject(at(".features") + " must be an object of numbers");
     if (features->size() > kMaxFeaturesPerResult) {
-      reject(at + ".features may hold at most " + std::to_string(kMaxFeaturesPerResult) + " entries");
+      reject(at(".features") + " may hold at most " + std::to_string(kMaxFeaturesPerResult) + " entries");
     }
     result.features.reserve(features->size());
     for (const auto& [name, value] : features->items()) {
       if (name.empty() || name.size() > kMaxFeatureNameBytes || !valid_utf8(name)) {
-        reject(at + ".features names must be 1 to " + std::to_string(kMaxFeatureNameBytes) +
+        reject(at(".features") + " names must be 1 to " + std::to_string(kMaxFeatureNameBytes) +
                " bytes of valid UTF-8");
       }
       if (!value.is_number() || !std::isfinite(value.get<double>())) {
-        reject(at + ".features." + name + " must be a finite number");
+        reject(at(".features.") + name + " must be a finite number");
       }
       result.features.emplace_back(name, value.get<double>());
     }
@@ -214,7 +228,8 @@ PrioritizeRequest parse_prioritize_request(const json& body) {
   seen.reserve(tests->size());
   std::size_t index = 0;
   for (const auto& name : *tests) {
-    require_test_name(name, "tests[" + std::to_string(index++) + "]");
+    if (!is_valid_test_name(name)) require_test_name(name, std::string("tests[").append(std::to_string(index)).append("]"));
+    ++index;
     const auto& text = name.get_ref<const std::string&>();
     if (seen.insert(text).second) request.tests.push_back(text);
   }
