@@ -1,6 +1,8 @@
 #include "server/http_app.h"
 
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -9,6 +11,7 @@
 
 #include "server/api_error.h"
 #include "server/auth.h"
+#include "server/heap_release.h"
 #include "server/logging.h"
 #include "server/request_context.h"
 
@@ -164,6 +167,13 @@ httplib::Server::HandlerResponse HttpApp::before_body(const httplib::Request& re
 void HttpApp::read_body_and_dispatch(const httplib::Request& req, httplib::Response& res,
                                      const httplib::ContentReader& reader) {
   std::string body;
+  // The declared length was checked against the limit before the body was read (413 otherwise).
+  if (req.has_header("Content-Length")) {
+    const std::string text = req.get_header_value("Content-Length");
+    std::uint64_t declared = 0;
+    std::from_chars(text.data(), text.data() + text.size(), declared);
+    body.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(declared, config_.max_body_bytes)));
+  }
   bool too_large = false;
   const bool complete = reader([&](const char* data, std::size_t n) {
     // Chunked bodies carry no Content-Length: the limit is enforced while reading.
@@ -186,6 +196,10 @@ void HttpApp::read_body_and_dispatch(const httplib::Request& req, httplib::Respo
     return;
   }
   dispatch(req, res, body);
+  if (body.size() >= kReleaseAfterBodyBytes) {
+    std::string().swap(body);
+    release_free_heap();
+  }
 }
 
 void HttpApp::dispatch(const httplib::Request& req, httplib::Response& res, std::string_view body) {
