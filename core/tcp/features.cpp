@@ -8,7 +8,10 @@
 namespace qprio::tcp {
 
 void TestHistory::observe(const MergedResult& result, std::uint64_t cycle) {
-  for (const auto& [name, value] : result.features) {
+  for (const auto& feature : result.features) {
+    // Not a structured binding: clang 14 (the fuzz and sanitizer builds) cannot capture one in a lambda.
+    const std::string& name = feature.first;
+    const double value = feature.second;
     auto it = std::find_if(features.begin(), features.end(), [&](const auto& f) { return f.first == name; });
     if (it == features.end())
       features.emplace_back(name, value);
