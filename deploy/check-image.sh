@@ -39,7 +39,10 @@ base_packages=(libc6 libgcc-s1 libstdc++6)
 libs=()
 for binary in qpriod qprio; do
   [[ -x $bin_dir/$binary ]] || { fail "$bin_dir/$binary is missing (build it first)"; continue; }
-  while IFS= read -r lib; do libs+=("$lib"); done < <(ldd "$bin_dir/$binary" | awk '$2 == "=>" && $3 ~ /^\// {print $3}')
+  # Sanitizer runtimes (a GCC -DQPRIO_SANITIZE build links libasan, libubsan or libtsan) belong to
+  # that CI build only: the image's build stage never sanitizes, which check 2 holds it to.
+  while IFS= read -r lib; do libs+=("$lib"); done < <(ldd "$bin_dir/$binary" |
+    awk '$2 == "=>" && $3 ~ /^\// && $1 !~ /^lib(asan|ubsan|tsan|lsan|hwasan)\.so/ {print $3}')
 done
 # Merged /usr: dpkg may know a library under /lib or /usr/lib; ask for every spelling at once.
 candidates=()

@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages qprio needs to build, test and benchmark.
-# Idempotent: when every package is present it only asks dpkg and exits quietly.
+# --ci-stages also installs what .ci/run's later stages need (sanitizer and fuzz builds with clang,
+# the image build with podman and mmdebstrap); the plain build, the Dockerfile's build stage and the
+# README's test command do not carry them.
+# Idempotent: when every package is present it only asks dpkg (once) and exits quietly.
 set -euo pipefail
 
 packages=(
@@ -12,14 +15,24 @@ packages=(
   curl
   python3-pytest python3-pytest-rerunfailures
 )
+if [[ ${1:-} == --ci-stages ]]; then
+  packages+=(clang libclang-rt-14-dev podman mmdebstrap)
+elif [[ -n ${1:-} ]]; then
+  echo "usage: install-deps.sh [--ci-stages]" >&2
+  exit 2
+fi
 # Load generator for the daemon benchmark; optional so a minimal build never fails on it.
 optional=(wrk)
 
+# One dpkg-query for every package (it is slow per call on a busy machine); a package it does not
+# know prints nothing and so counts as missing.
+declare -A installed=()
+while IFS=$'\t' read -r name status; do
+  if [[ $status == 'install ok installed' ]]; then installed[$name]=1; fi
+done < <(dpkg-query -W -f='${Package}\t${Status}\n' "${packages[@]}" "${optional[@]}" 2>/dev/null || true)
 missing=()
 for p in "${packages[@]}" "${optional[@]}"; do
-  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q '^install ok installed$'; then
-    missing+=("$p")
-  fi
+  [[ -n ${installed[$p]:-} ]] || missing+=("$p")
 done
 # Jest for the client tests (tests/client_jest_test.cpp installs jest from npm itself). Checked by
 # command, not package: a Node.js from another source (e.g. NodeSource, which bundles npm) counts.
