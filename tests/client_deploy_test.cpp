@@ -195,3 +195,34 @@ TEST(CiExamples, PrioritizeBeforeAndRecordAlwaysAfter) {
 }
 
 }  // namespace
+
+// .ci/run: the README's test command comes first and unchanged, then every hardening stage, each a
+// script that exists and is executable; every fuzz target has a seed corpus.
+TEST(CiRun, RunsTheReadmeCommandFirstThenEveryHardeningStage) {
+  const std::string run = read_text_file(kSource / ".ci/run");
+  const std::string readme = read_text_file(kSource / "README.md");
+  const std::string command =
+      "./deploy/install-deps.sh && cmake -S . -B build && cmake --build build -j2 && ctest --test-dir build --output-on-failure -j2";
+  ASSERT_NE(readme.find(command), std::string::npos) << "README's test command changed";
+  const std::size_t first = run.find(command);
+  ASSERT_NE(first, std::string::npos) << run;
+  std::size_t previous = first;
+  for (const char* stage : {".ci/sanitizers.sh address", ".ci/sanitizers.sh thread", ".ci/fuzz.sh", ".ci/image.sh"}) {
+    const std::size_t at = run.find(stage);
+    ASSERT_NE(at, std::string::npos) << stage;
+    EXPECT_GT(at, previous) << stage << " runs out of order";
+    previous = at;
+    const std::string script = std::string(stage).substr(0, std::string(stage).find(' '));
+    EXPECT_EQ(::access((kSource / script).c_str(), X_OK), 0) << script << " is not executable";
+  }
+  std::size_t targets = 0;
+  for (const auto& entry : fs::directory_iterator(kSource / "tests/fuzz")) {
+    const std::string name = entry.path().filename().string();
+    if (!name.ends_with("_fuzz.cpp")) continue;
+    ++targets;
+    const fs::path corpus = kSource / "tests/fuzz/corpus" / name.substr(0, name.size() - std::string("_fuzz.cpp").size());
+    ASSERT_TRUE(fs::is_directory(corpus)) << corpus;
+    EXPECT_FALSE(fs::is_empty(corpus)) << corpus;
+  }
+  EXPECT_EQ(targets, 9u);
+}
