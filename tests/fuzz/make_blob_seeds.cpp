@@ -37,11 +37,12 @@ int main(int argc, char** argv) {
   tcp::AgentModel model = tcp::AgentModel::fresh(tcp::AgentConfig{});
   write(dir / "agent_model_blob/fresh.bin", model.to_bytes());
   // A few dozen trained states: a realistic sparse blob, small enough for the fuzzer to mutate quickly.
-  for (std::size_t s = 0; s < model.q.states(); s += model.q.states() / 24 + 1) {
-    model.q.at(s, 0) = -0.25 * static_cast<double>(s % 5);
-    model.q.at(s, 1) = 0.5 * static_cast<double>(s % 3);
-    model.cycles[s] = static_cast<std::uint32_t>(s % 4);
-    model.cycle_sq[s] = 0.01 * static_cast<double>(s % 9);
+  for (std::size_t s = 0; s < model.states.states(); s += model.states.states() / 24 + 1) {
+    tcp::StateStats& st = model.states.write(s);
+    st.b_first = -0.25 * static_cast<double>(s % 5);
+    st.a_first = 0.5 * static_cast<double>(s % 3);
+    st.cycles = static_cast<std::uint32_t>(s % 4);
+    st.cycle_sq = 0.01 * static_cast<double>(s % 9);
   }
   model.rule_cycles = 12;
   model.rule_diff_sum = 0.75;
