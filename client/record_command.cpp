@@ -46,6 +46,10 @@ int run_record(const RecordOptions& options) {
     std::vector<std::filesystem::path> files;
     try {
       files = expand_report_argument(argument);
+    } catch (const ReportWalkError& e) {
+      // Some reports may be missing from the cycle; a retry after the cause is fixed must be able
+      // to post the complete cycle under the same id, which a partial post now would turn into a 409.
+      return problem(options, std::string(e.what()) + "; nothing sent, so a retry can record the complete cycle");
     } catch (const ReportError& e) {
       any_report_problem = true;
       std::cerr << "qprio: " << (options.strict ? "error: " : "warning: ") << e.what() << "\n";
@@ -54,6 +58,7 @@ int run_record(const RecordOptions& options) {
     for (const std::filesystem::path& file : files) {
       try {
         reports.push_back(parse_junit_file(file));
+        for (const std::string& warning : reports.back().warnings) std::cerr << "qprio: warning: " << warning << "\n";
       } catch (const ReportError& e) {
         any_report_problem = true;
         std::cerr << "qprio: " << (options.strict ? "error: " : "warning: ") << e.what() << "\n";

@@ -22,6 +22,7 @@
 #include "tests/support/temp_dir.h"
 #include "tests/support/cli_run.h"
 #include "tests/support/paths.h"
+#include "tests/support/run_command.h"
 
 namespace {
 
@@ -229,6 +230,75 @@ TEST(RecordReports, MalformedXmlWithStrictFailsAndSendsNothing) {
   EXPECT_EQ(run.exit_code, 1);
   EXPECT_EQ(posts.load(), 0);
   EXPECT_NE(run.err.find("malformed.xml"), std::string::npos) << run.err;
+}
+
+// A directory below a REPORT argument that cannot be read. As root (CI containers) permissions do
+// not stop reads, so the CLI runs as nobody there.
+CliRun record_as_unprivileged(const std::vector<std::string>& args) {
+  std::vector<std::string> argv;
+  if (::geteuid() == 0) argv = {"setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"};
+  argv.push_back(qprio::testing::qprio_binary().string());
+  argv.insert(argv.end(), args.begin(), args.end());
+  const auto run = qprio::testing::run_command(argv);
+  return CliRun{run.exit_code, run.out, run.err};
+}
+
+TEST(RecordReports, DirectoryWalkErrorSendsNothingSoTheRetryIsNotAConflict) {
+  std::atomic<int> posts{0};
+  MisbehavingServer sink([&](const httplib::Request&, httplib::Response& res) {
+    ++posts;
+    res.status = 201;
+    res.set_content(R"({"tests":1,"failures":0,"model_version":1})", "application/json");
+  });
+  TempDir tmp;
+  const fs::path reports = tmp.path() / "reports";
+  fs::create_directories(reports / "locked");
+  const auto readable = fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
+                        fs::perms::others_exec;
+  fs::permissions(tmp.path(), readable);
+  fs::permissions(reports, readable);
+  fs::copy_file(qprio::testing::fixtures_dir() / "junit" / "gtest.xml", reports / "a.xml");
+  fs::copy_file(qprio::testing::fixtures_dir() / "junit" / "ctest.xml", reports / "locked" / "b.xml");
+  fs::permissions(reports / "locked", fs::perms::none);
+  for (const std::string& argument : {reports.string(), reports.string() + "/**/*.xml", reports.string() + "/*/*.xml"}) {
+    const CliRun run =
+        record_as_unprivileged({"record", "--server", sink.url(), "--project", "demo", "--cycle", "3", argument});
+    EXPECT_EQ(run.exit_code, 0) << argument << "\n" << run.err;
+    EXPECT_NE(run.err.find("locked"), std::string::npos) << argument << "\n" << run.err;
+    EXPECT_NE(run.err.find("nothing sent"), std::string::npos) << argument << "\n" << run.err;
+    const CliRun strict = record_as_unprivileged(
+        {"record", "--strict", "--server", sink.url(), "--project", "demo", "--cycle", "3", argument});
+    EXPECT_EQ(strict.exit_code, 1) << argument << "\n" << strict.err;
+  }
+  EXPECT_EQ(posts.load(), 0);  // no partial cycle: the complete one can still be recorded as cycle 3
+  fs::permissions(reports / "locked", readable);
+  const CliRun complete = record_as_unprivileged(
+      {"record", "--strict", "--server", sink.url(), "--project", "demo", "--cycle", "3", reports.string()});
+  EXPECT_EQ(complete.exit_code, 0) << complete.err;
+  EXPECT_EQ(posts.load(), 1);
+}
+
+TEST(RecordReports, UnreadableTimeIsWarnedAndTheCycleStillSent) {
+  std::atomic<int> posts{0};
+  std::string body;
+  MisbehavingServer sink([&](const httplib::Request& req, httplib::Response& res) {
+    ++posts;
+    body = req.body;
+    res.status = 201;
+    res.set_content(R"({"tests":2,"failures":0,"model_version":1})", "application/json");
+  });
+  TempDir tmp;
+  const fs::path report = tmp.file("times.xml");
+  std::ofstream(report) << "<testsuite><testcase classname=\"S\" name=\"a\" time=\"1,5\"/>"
+                           "<testcase classname=\"S\" name=\"b\" time=\"fast\"/></testsuite>";
+  const CliRun run = qprio({"record", "--server", sink.url(), "--project", "demo", "--cycle", "4", report.string()});
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(posts.load(), 1);
+  EXPECT_NE(run.err.find("time=\"fast\""), std::string::npos) << run.err;
+  const auto posted = nlohmann::json::parse(body);
+  ASSERT_EQ(posted["results"].size(), 2u);
+  EXPECT_DOUBLE_EQ(posted["results"][0]["duration"].get<double>(), 1.5);
+  EXPECT_DOUBLE_EQ(posted["results"][1]["duration"].get<double>(), 0.0);
 }
 
 TEST(RecordReports, MissingFileIsNamed) {

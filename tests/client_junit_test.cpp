@@ -163,7 +163,51 @@ TEST(JunitReport, NestedSuitesInDocumentOrder) {
   EXPECT_EQ(report.cases[2].identity.name, "third");
   EXPECT_DOUBLE_EQ(report.cases[2].duration, 3000.5);  // "3,000.5" as old Surefire wrote it
   EXPECT_EQ(report.cases[3].identity.name, "fourth");
-  EXPECT_DOUBLE_EQ(report.cases[3].duration, 0.0);  // unparsable time
+  EXPECT_DOUBLE_EQ(report.cases[3].duration, 0.0);  // unparsable time...
+  ASSERT_EQ(report.warnings.size(), 1u);             // ...is said, naming the file, the test and the text
+  EXPECT_NE(report.warnings[0].find("nested-suites.xml"), std::string::npos) << report.warnings[0];
+  EXPECT_NE(report.warnings[0].find("'fourth'"), std::string::npos) << report.warnings[0];
+  EXPECT_NE(report.warnings[0].find("not-a-number"), std::string::npos) << report.warnings[0];
+}
+
+TEST(JunitSeconds, PlainDecimalsAndExponents) {
+  EXPECT_EQ(parse_junit_seconds("0.012"), 0.012);
+  EXPECT_EQ(parse_junit_seconds("3"), 3.0);
+  EXPECT_EQ(parse_junit_seconds(" 2.5 "), 2.5);
+  EXPECT_EQ(parse_junit_seconds("1e-3"), 0.001);
+  EXPECT_EQ(parse_junit_seconds(".5"), 0.5);
+}
+
+TEST(JunitSeconds, DecimalCommaIsNotATenfoldTime) {
+  EXPECT_EQ(parse_junit_seconds("1,5"), 1.5);  // was read as 15
+  EXPECT_EQ(parse_junit_seconds("0,012"), 0.012);
+  EXPECT_EQ(parse_junit_seconds("1.234,5"), 1234.5);  // dot groups, comma decimals
+}
+
+TEST(JunitSeconds, CommaGroupsBeforeADecimalDot) {
+  EXPECT_EQ(parse_junit_seconds("3,000.5"), 3000.5);
+  EXPECT_EQ(parse_junit_seconds("1,234,567.25"), 1234567.25);
+}
+
+TEST(JunitSeconds, WhatIsNotANumberOfSecondsIsRefused) {
+  for (const char* text : {"", "abc", "1.5s", "-1", "inf", "nan", "0x10", "1e999", "1,2,3", "12,34.5", "1,5.5.5",
+                           "1.23,4", "1,", ",5", "1..5", "--1"}) {
+    EXPECT_EQ(parse_junit_seconds(text), std::nullopt) << text;
+  }
+}
+
+TEST(JunitReport, UnreadableTimeOfARerunIsWarnedToo) {
+  const JunitReport report = parse_junit_text(
+      "<testsuite><testcase classname=\"S\" name=\"a\" time=\"1,5\"><flakyFailure time=\"soon\"/></testcase>"
+      "<testcase classname=\"S\" name=\"b\"/></testsuite>",
+      "reruns.xml");
+  ASSERT_EQ(report.cases.size(), 2u);
+  EXPECT_DOUBLE_EQ(report.cases[0].duration, 1.5);
+  ASSERT_EQ(report.cases[0].flaky_failed_runs.size(), 1u);
+  EXPECT_DOUBLE_EQ(report.cases[0].flaky_failed_runs[0], 0.0);
+  EXPECT_DOUBLE_EQ(report.cases[1].duration, 0.0);  // absent: no warning, many runners omit it
+  ASSERT_EQ(report.warnings.size(), 1u);
+  EXPECT_NE(report.warnings[0].find("soon"), std::string::npos) << report.warnings[0];
 }
 
 TEST(JunitReport, DeeplyNestedSuitesDoNotRecurse) {
