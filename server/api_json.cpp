@@ -81,6 +81,7 @@ json cycle_results_json(const store::CycleResults& found) {
           {"tests", c.tests},
           {"failures", c.failures},
           {"model_version", c.model_version},
+          {"results_pruned", found.results_pruned},
           {"results", std::move(results)}};
 }
 

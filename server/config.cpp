@@ -112,6 +112,14 @@ ConfigOutcome parse_config(int argc, char** argv) {
   app.add_option("--write-timeout", config.write_timeout_seconds, "seconds a client may stall a response")
       ->check(CLI::Range(1, 3600))
       ->capture_default_str();
+  app.add_option("--retain-cycles", config.retain_cycles,
+                 "keep raw results of each project's newest N cycles, prune older ones (0: keep everything)")
+      ->envname("QPRIO_RETAIN_CYCLES")
+      ->check(CLI::Range(static_cast<std::uint64_t>(0), static_cast<std::uint64_t>(1) << 40))
+      ->capture_default_str();
+  app.footer("Subcommand:\n  qpriod backup --db PATH --to FILE   consistent online copy of the database, checked\n"
+             "  qpriod backup --check FILE          check a backup before restoring it\n"
+             "  (qpriod backup --help for details)");
 
   ConfigOutcome outcome;
   try {

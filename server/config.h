@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -22,6 +23,8 @@ struct Config {
   std::string port_file;  // when set, the bound port is written there once listening
   int read_timeout_seconds = 10;
   int write_timeout_seconds = 10;
+  // Raw results are kept for each project's newest this-many cycles; 0 keeps everything.
+  std::uint64_t retain_cycles = 2000;
 };
 
 // What parse_config decided: run with the config, or exit now with a status (help, version, bad input).

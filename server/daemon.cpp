@@ -8,6 +8,13 @@ Daemon::Daemon(const Config& config)
       cache_(repository_),
       service_(store_, cache_),
       routes_(service_, metrics_),
-      app_(config, routes_, metrics_) {}
+      app_(config, routes_, metrics_) {
+  if (config.retain_cycles > 0) {
+    RetentionOptions options;
+    options.retain_cycles = config.retain_cycles;
+    pruner_ = std::make_unique<RetentionPruner>(store_, metrics_, options);
+    service_.set_commit_listener([pruner = pruner_.get()](const std::string& project) { pruner->notify(project); });
+  }
+}
 
 }  // namespace qprio::server

@@ -1,6 +1,7 @@
 // Daemon: qpriod's parts wired together, each owned once and built in the order they depend on one
 // another — store, model repository, model cache, project service, HTTP routes, HTTP app — and torn
-// down in reverse, so the database closes only after the last request has been answered.
+// down in reverse, so the database closes only after the last request has been answered. With
+// --retain-cycles N > 0 a RetentionPruner runs beside them (stopped before the store closes).
 // bind() and serve() are called from one thread; stop() from any thread (see HttpApp).
 #pragma once
 
@@ -11,7 +12,10 @@
 #include "server/model_cache.h"
 #include "server/model_repository.h"
 #include "server/project_service.h"
+#include "server/retention_pruner.h"
 #include "server/store/store.h"
+
+#include <memory>
 
 namespace qprio::server {
 
@@ -36,6 +40,7 @@ class Daemon {
   StoreModelRepository repository_;
   ModelCache cache_;
   ProjectService service_;
+  std::unique_ptr<RetentionPruner> pruner_;  // null with --retain-cycles 0
   ApiRoutes routes_;
   HttpApp app_;
 };

@@ -7,7 +7,9 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <string_view>
 
+#include "server/backup_command.h"
 #include "server/build_info.h"
 #include "server/config.h"
 #include "server/daemon.h"
@@ -32,6 +34,8 @@ void write_port_file(const std::string& path, int port) {
 
 int main(int argc, char** argv) {
   using namespace qprio::server;
+  // `qpriod backup ...` works on a database file and never starts the daemon.
+  if (argc >= 2 && std::string_view(argv[1]) == "backup") return run_backup_command(argc - 1, argv + 1);
   const ConfigOutcome parsed = parse_config(argc, argv);
   if (!parsed.config) {
     (parsed.exit_code == 0 ? std::cout : std::cerr) << parsed.message;
@@ -62,6 +66,7 @@ int main(int argc, char** argv) {
                {"max_body_bytes", config.max_body_bytes},
                {"read_timeout_s", config.read_timeout_seconds},
                {"write_timeout_s", config.write_timeout_seconds},
+               {"retain_cycles", config.retain_cycles},
                {"log_level", config.log_level},
                {"log_format", config.log_format},
                {"token", config.token ? "configured" : "none"},

@@ -44,7 +44,13 @@ void Metrics::record_cycle(double training_seconds) {
   training_.observe(training_seconds);
 }
 
-std::string Metrics::render(std::uint64_t database_bytes, std::size_t cached_projects) const {
+void Metrics::record_pruned(std::uint64_t rows, std::uint64_t cycles) {
+  std::lock_guard lock(mutex_);
+  pruned_rows_ += rows;
+  pruned_cycles_ += cycles;
+}
+
+std::string Metrics::render(std::optional<std::uint64_t> database_bytes, std::size_t cached_projects) const {
   std::string out;
   out.reserve(4096);
   std::lock_guard lock(mutex_);
@@ -70,7 +76,14 @@ std::string Metrics::render(std::uint64_t database_bytes, std::size_t cached_pro
   training_.render(out, "qpriod_training_seconds", "");
   out += "# HELP qpriod_database_size_bytes Size of the SQLite database file plus its WAL.\n";
   out += "# TYPE qpriod_database_size_bytes gauge\n";
-  out += fmt::format("qpriod_database_size_bytes {}\n", database_bytes);
+  if (database_bytes) out += fmt::format("qpriod_database_size_bytes {}\n", *database_bytes);
+  out += "# HELP qpriod_results_pruned_total Raw result rows removed by retention (--retain-cycles).\n";
+  out += "# TYPE qpriod_results_pruned_total counter\n";
+  out += fmt::format("qpriod_results_pruned_total {}\n", pruned_rows_);
+  out += "# HELP qpriod_cycles_pruned_total Cycles whose raw results retention removed (their counts, evaluation,"
+         " histories and model stay).\n";
+  out += "# TYPE qpriod_cycles_pruned_total counter\n";
+  out += fmt::format("qpriod_cycles_pruned_total {}\n", pruned_cycles_);
   out += "# HELP qpriod_projects_cached Projects whose model is held in memory.\n";
   out += "# TYPE qpriod_projects_cached gauge\n";
   out += fmt::format("qpriod_projects_cached {}\n", cached_projects);

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <tuple>
@@ -31,14 +32,19 @@ class Metrics {
  public:
   void record_request(std::string_view route, std::string_view method, int status, double seconds);
   void record_cycle(double training_seconds);
-  // database_bytes is sampled by the caller at scrape time (file size of the db and its WAL).
-  std::string render(std::uint64_t database_bytes, std::size_t cached_projects) const;
+  // Raw result rows (and the cycles they belonged to) removed by retention (--retain-cycles).
+  void record_pruned(std::uint64_t rows, std::uint64_t cycles);
+  // database_bytes is sampled by the caller at scrape time (file size of the db and its WAL); empty
+  // when it could not be read, and then the gauge has no sample (the caller logs why).
+  std::string render(std::optional<std::uint64_t> database_bytes, std::size_t cached_projects) const;
 
  private:
   mutable std::mutex mutex_;
   std::map<std::tuple<std::string, std::string, int>, std::uint64_t> requests_;
   std::map<std::string, Histogram, std::less<>> latency_;
   std::uint64_t cycles_ = 0;
+  std::uint64_t pruned_rows_ = 0;
+  std::uint64_t pruned_cycles_ = 0;
   Histogram training_;
 };
 

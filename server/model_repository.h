@@ -17,18 +17,21 @@ class ModelRepository {
  public:
   virtual ~ModelRepository() = default;
   // The committed model of `project`; nullptr when the project does not exist.
-  // Throws store::StoreError (busy, corrupt, ...) or tcp::DecodeError for an unreadable blob.
+  // Throws store::StoreError (busy, corrupt, ...); an implementation may throw tcp::DecodeError for
+  // an unreadable blob (StoreModelRepository repairs it instead).
   virtual ProjectModelPtr load(std::string_view project) = 0;
 };
 
 // Reads the committed model and the per-test histories from the store and rebuilds the prioritizer.
+// A blob that cannot be decoded is repaired (server/model_repair.h): the model and histories are
+// rebuilt from the stored results and written back, with a warning in the log.
 class StoreModelRepository final : public ModelRepository {
  public:
-  explicit StoreModelRepository(const store::Store& store) : store_(store) {}
+  explicit StoreModelRepository(store::Store& store) : store_(store) {}
   ProjectModelPtr load(std::string_view project) override;
 
  private:
-  const store::Store& store_;
+  store::Store& store_;
 };
 
 }  // namespace qprio::server

@@ -83,6 +83,7 @@ IngestResult ProjectService::ingest_cycle(const std::string& project, const Cycl
     return IngestResult{false, std::move(outcome.cycle), {}, 0.0};
   }
   lock.publish(std::move(next));
+  if (commit_listener_) commit_listener_(project);
   log_event(spdlog::level::debug, "cycle trained",
             {{"project", project},
              {"cycle", request.cycle},
@@ -213,13 +214,13 @@ bool ProjectService::ready() {
   }
 }
 
-std::uint64_t ProjectService::database_bytes() {
+std::optional<std::uint64_t> ProjectService::database_bytes() {
   try {
     return store_.database_size().total();
   } catch (const std::exception& e) {
-    // /metrics must still answer; the gauge reads 0 and the log says why.
+    // /metrics must still answer; the gauge has no sample (never a false 0) and the log says why.
     log_event(spdlog::level::warn, "database size unavailable", {{"error", e.what()}});
-    return 0;
+    return std::nullopt;
   }
 }
 

@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -71,9 +72,15 @@ class ProjectService {
 
   // The database answers (for /readyz); logs why not.
   bool ready();
-  // Database file + WAL bytes (for /metrics).
-  std::uint64_t database_bytes();
+  // Database file + WAL bytes (for /metrics); empty, with a warning logged, when unreadable.
+  std::optional<std::uint64_t> database_bytes();
   std::size_t cached_projects() const;
+
+  // Called (on the request's thread, after the commit) with the project of every newly committed
+  // cycle; set once before serving. Retention uses it to prune without polling.
+  void set_commit_listener(std::function<void(const std::string& project)> listener) {
+    commit_listener_ = std::move(listener);
+  }
 
  private:
   ProjectModelPtr model_or_cold(std::string_view project);
@@ -85,6 +92,7 @@ class ProjectService {
 
   store::Store& store_;
   ModelCache& cache_;
+  std::function<void(const std::string&)> commit_listener_;
 };
 
 }  // namespace qprio::server

@@ -15,7 +15,7 @@ namespace {
 
 class ConfigTest : public ::testing::Test {
  protected:
-  static constexpr const char* kEnv[] = {"QPRIO_LISTEN", "QPRIO_DB", "QPRIO_TOKEN"};
+  static constexpr const char* kEnv[] = {"QPRIO_LISTEN", "QPRIO_DB", "QPRIO_TOKEN", "QPRIO_RETAIN_CYCLES"};
 
   void SetUp() override {
     for (const char* name : kEnv) {
@@ -278,6 +278,24 @@ TEST_F(ConfigTest, HelpAndVersionExit0WithAMessage) {
   EXPECT_FALSE(version.config.has_value());
   EXPECT_EQ(version.message.rfind("qpriod ", 0), 0u) << version.message;
   EXPECT_EQ(version.message.back(), '\n');
+}
+
+TEST_F(ConfigTest, RetainCyclesDefaultsTo2000AndZeroKeepsEverything) {
+  EXPECT_EQ(ok({}).retain_cycles, 2000u);
+  EXPECT_EQ(ok({"--retain-cycles", "0"}).retain_cycles, 0u);
+  EXPECT_EQ(ok({"--retain-cycles", "1"}).retain_cycles, 1u);
+  ::setenv("QPRIO_RETAIN_CYCLES", "77", 1);
+  EXPECT_EQ(ok({}).retain_cycles, 77u);
+  EXPECT_EQ(ok({"--retain-cycles", "5"}).retain_cycles, 5u);  // the flag wins
+  ::unsetenv("QPRIO_RETAIN_CYCLES");
+  refused({"--retain-cycles", "-1"}, "--retain-cycles");
+  refused({"--retain-cycles", "many"}, "--retain-cycles");
+}
+
+TEST_F(ConfigTest, HelpNamesTheBackupSubcommand) {
+  const ConfigOutcome outcome = parse({"--help"});
+  EXPECT_NE(outcome.message.find("qpriod backup --db PATH --to FILE"), std::string::npos) << outcome.message;
+  EXPECT_NE(outcome.message.find("--retain-cycles"), std::string::npos) << outcome.message;
 }
 
 TEST(IsLoopbackHost, AcceptsOnlyAddressesOfThisMachine) {

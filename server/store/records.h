@@ -108,6 +108,9 @@ struct StoredCycle {
 struct CycleResults {
   StoredCycle cycle;
   std::vector<ResultRecord> results;
+  // Retention (--retain-cycles) removed this cycle's raw results: `results` is empty although the
+  // cycle had tests; its counts and evaluation are still stored.
+  bool results_pruned = false;
 };
 
 struct CommitOutcome {

@@ -34,10 +34,14 @@ ConnectionOptions reader_options(const StoreOptions& options) {
   return connection_options;
 }
 
-std::uint64_t size_or_zero(const std::filesystem::path& path) {
+// The WAL may legitimately not exist (before the first write, after a clean close): 0 then. Any other
+// failure, and any failure for the database file itself, is an error, not a size of 0.
+std::uint64_t file_bytes(const std::filesystem::path& path, bool may_be_absent) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
-  return ec ? 0 : static_cast<std::uint64_t>(size);
+  if (!ec) return static_cast<std::uint64_t>(size);
+  if (may_be_absent && ec == std::errc::no_such_file_or_directory) return 0;
+  throw StoreError(StoreErrorKind::io, "cannot read the size of " + path.string() + ": " + ec.message());
 }
 
 std::optional<FileIdentity> identity_of(const std::filesystem::path& path, int& error) {
@@ -87,8 +91,8 @@ void Store::ping() const {
 
 DatabaseSize Store::database_size() const {
   DatabaseSize size;
-  size.main_bytes = size_or_zero(path_);
-  size.wal_bytes = size_or_zero(std::filesystem::path(path_.string() + "-wal"));
+  size.main_bytes = file_bytes(path_, false);
+  size.wal_bytes = file_bytes(std::filesystem::path(path_.string() + "-wal"), true);
   return size;
 }
 

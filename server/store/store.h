@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <optional>
 #include <span>
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "server/store/connection.h"
+#include "server/store/maintenance.h"
 #include "server/store/reader_pool.h"
 #include "server/store/records.h"
 #include "server/store/store_error.h"
@@ -92,8 +94,29 @@ class Store {
   // the one the store opened (removed or replaced under the daemon: commits would go to an unlinked
   // inode), or when its file system has become read-only (for /readyz).
   void ping() const;
-  // Sizes of the database file and its WAL on disk (for /metrics).
+  // Sizes of the database file and its WAL on disk (for /metrics); a missing WAL counts 0.
+  // Throws StoreError (io) when a size cannot be read: the file is gone, or stat fails.
   DatabaseSize database_size() const;
+
+  // ---- maintenance (server/store/retention.cpp, repair.cpp) ----
+
+  // Every project's name, ordered by name.
+  std::vector<std::string> project_names() const;
+  // One small retention transaction: deletes the raw results of `project`'s cycles older than its
+  // newest `retain_cycles` (> 0), oldest first, from the cycle after `after_seq`, stopping after the
+  // cycle that reaches `max_rows` rows or after `max_cycles` cycles. Cycle rows, evaluations,
+  // histories and the model are kept.
+  PruneStep prune_results(std::string_view project, std::uint64_t retain_cycles, std::uint64_t after_seq,
+                          std::size_t max_rows, std::size_t max_cycles);
+  // Calls `each` with every cycle of `project` that still has results, oldest first, each with its
+  // results ordered by test name, all from one snapshot. Empty optional for an unknown project.
+  std::optional<RetainedHistory> for_each_retained_cycle(std::string_view project,
+                                                         const std::function<void(const CycleResults&)>& each) const;
+  // Replaces the project's model and every test history with rebuilt ones in one transaction (the
+  // repair of an undecodable blob), unless the stored model version is no longer `expected_version`
+  // (0: no model): then nothing is written and the answer is false. Histories carry last_seen_seq.
+  bool replace_model_and_histories(std::string_view project, std::uint64_t expected_version, const ModelRecord& model,
+                                   const std::vector<TestHistoryRecord>& histories);
 
  private:
   std::filesystem::path path_;

@@ -86,6 +86,8 @@ std::optional<CycleResults> Store::cycle_results(std::string_view project, std::
     r.runs = static_cast<std::uint32_t>(s->column_int(4));
     out.results.push_back(std::move(r));
   }
+  // Every commit writes one result per test, so a cycle with tests but no results was pruned.
+  out.results_pruned = out.results.empty() && out.cycle.tests > 0;
   return out;
 }
 

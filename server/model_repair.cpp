@@ -1,0 +1,75 @@
+#include "server/model_repair.h"
+
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "server/logging.h"
+#include "core/tcp/byte_codec.h"
+#include "server/model_mapping.h"
+#include "server/store/store.h"
+
+namespace qprio::server {
+
+ProjectModelPtr repair_project_model(store::Store& store, std::string_view project, const std::string& reason) {
+  // A bounded number of attempts: another repair (or a writer after one) may commit in between.
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    tcp::Prioritizer prioritizer;
+    // The last merged result and seq of every test replayed, for its history row.
+    struct LastSeen {
+      tcp::MergedResult result;
+      std::uint64_t seq = 0;
+    };
+    std::unordered_map<std::string, LastSeen> last;
+    std::vector<tcp::MergedResult> merged;
+    std::uint64_t replayed = 0;
+    const auto history = store.for_each_retained_cycle(project, [&](const store::CycleResults& cycle) {
+      merged.clear();
+      merged.reserve(cycle.results.size());
+      for (const auto& r : cycle.results) {
+        tcp::MergedResult m;
+        m.test = r.test;
+        m.verdict = r.verdict;
+        m.flaky = r.flaky;
+        m.runs = r.runs;
+        m.duration = r.duration;
+        merged.push_back(m);
+        last[r.test] = LastSeen{std::move(m), cycle.cycle.seq};
+      }
+      prioritizer.learn(merged);
+      ++replayed;
+    });
+    if (!history) return nullptr;
+
+    std::vector<tcp::MergedResult> latest;
+    latest.reserve(last.size());
+    for (const auto& [name, seen] : last) latest.push_back(seen.result);
+    std::vector<store::TestHistoryRecord> records = history_records(prioritizer, latest);
+    for (auto& record : records) record.last_seen_seq = last.at(record.test).seq;
+
+    const std::uint64_t version = history->model_version + 1;
+    if (!store.replace_model_and_histories(project, history->model_version, model_record(prioritizer, version),
+                                           records)) {
+      // The stored model moved on meanwhile (a concurrent repair committed first): load that one.
+      auto state = store.load_project_state(project);
+      if (!state) return nullptr;
+      try {
+        return std::make_shared<const ProjectModel>(project_model_from(std::move(*state)));
+      } catch (const tcp::DecodeError&) {
+        continue;
+      }
+    }
+    log_event(spdlog::level::warn, "project model rebuilt from stored results",
+              {{"project", std::string(project)},
+               {"error", reason},
+               {"cycles_replayed", replayed},
+               {"cycles_without_results", history->cycles_without_results},
+               {"tests", records.size()},
+               {"model_version", version}});
+    return std::make_shared<const ProjectModel>(ProjectModel{std::move(prioritizer), version});
+  }
+  throw store::StoreError(store::StoreErrorKind::conflict,
+                          "project '" + std::string(project) + "': the model changed during three repairs in a row");
+}
+
+}  // namespace qprio::server
