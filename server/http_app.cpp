@@ -87,6 +87,10 @@ HttpApp::HttpApp(const Config& config, ApiRoutes& routes, Metrics& metrics)
       [](const httplib::Request&, httplib::Response& res) {
         if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
         set_error(res, res.status, default_code(res.status), "HTTP " + std::to_string(res.status));
+        // A request httplib could not parse (request line, headers, URI length) never reached
+        // before_body: where it ends is unknown, and httplib would read what follows it as the next
+        // request and answer that too. Tell the client to close instead of sending more after it.
+        if (!current_request().active) res.set_header("Connection", "close");
         return httplib::Server::HandlerResponse::Handled;
       }));
   server_.set_logger([this](const httplib::Request& req, const httplib::Response& res) { access_log(req, res); });

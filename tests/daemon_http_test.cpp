@@ -212,6 +212,40 @@ TEST(DaemonHttp, ChunkedBodyOverTheLimitIs413) {
   EXPECT_EQ(project->status, 404);
 }
 
+// Found by the soak test: after a request line httplib cannot parse, it read the header lines that
+// followed as further requests and answered each with another 400 on the same connection.
+TEST(DaemonHttp, UnparsableRequestLineIsAnsweredWithConnectionClose) {
+  Daemon daemon;
+  for (const std::string request : {"FOO /healthz HTTP/1.1\r\nHost: x\r\nX-A: 1\r\n\r\n",
+                                    "GARBAGE\r\nHost: x\r\n\r\n", "GET /healthz HTTP/9.9\r\nHost: x\r\n\r\n"}) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    ASSERT_GE(fd, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons(static_cast<std::uint16_t>(daemon.port()));
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+    ASSERT_EQ(::send(fd, request.data(), request.size(), MSG_NOSIGNAL), static_cast<ssize_t>(request.size()));
+    timeval cap{30, 0};
+    setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &cap, sizeof cap);
+    std::string answer;
+    char buffer[4096];
+    ssize_t n = 0;
+    while (answer.find("}}") == std::string::npos && (n = ::recv(fd, buffer, sizeof buffer, 0)) > 0) {
+      answer.append(buffer, static_cast<std::size_t>(n));
+    }
+    ::close(fd);
+    ASSERT_EQ(answer.rfind("HTTP/1.1 400", 0), 0u) << request << answer;
+    const auto head_end = answer.find("\r\n\r\n");
+    ASSERT_NE(head_end, std::string::npos) << answer;
+    EXPECT_NE(answer.substr(0, head_end).find("Connection: close"), std::string::npos) << request << answer;
+    EXPECT_EQ(json::parse(answer.substr(head_end + 4))["error"]["code"], "invalid_request") << answer;
+  }
+  auto health = daemon.client().Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+}
+
 TEST(DaemonHttp, TokenProtectsApiButNotHealth) {
   Daemon daemon(DaemonOptions::with_env({{"QPRIO_TOKEN", "s3cret-token"}}));
   auto anonymous = daemon.client();
