@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,6 +25,8 @@ struct Config {
   int write_timeout_seconds = 10;
   // Bound of the in-memory model cache in MiB (least recently used projects are evicted); 0 = unbounded.
   std::size_t cache_mib = 512;
+  // Raw results are kept for each project's newest this-many cycles; 0 keeps everything.
+  std::uint64_t retain_cycles = 2000;
 };
 
 // What parse_config decided: run with the config, or exit now with a status (help, version, bad input).
