@@ -1,11 +1,13 @@
 // Storage benchmarks: committing a cycle in one transaction with reused prepared statements versus
-// the naive row-by-row path (one transaction and one prepare per row), and the daemon's reads.
+// the naive row-by-row path (one transaction and one prepare per row), the daemon's reads, one
+// retention step and a backup.
 // Run: build/bin/store_bench [--benchmark_filter=...]. Uses a temporary directory under TMPDIR.
 #include <benchmark/benchmark.h>
 
 #include <memory>
 #include <string>
 
+#include "server/store/backup.h"
 #include "server/store/connection.h"
 #include "server/store/row_by_row_writer.h"
 #include "server/store/store.h"
@@ -119,5 +121,49 @@ void BM_SaveServedOrder(benchmark::State& state) {
 BENCHMARK(BM_SaveServedOrder)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
+
+// One retention step (--retain-cycles): the results of one cycle of n tests deleted in one
+// transaction, as the pruner does after each commit in steady state (synchronous=FULL).
+void BM_PruneStep(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  TempDir dir;
+  Store store(dir.file("bench.db"));
+  auto cycle = make_cycle("bench", "c0", n, 1);
+  store.commit_cycle(cycle);
+  std::uint64_t k = 0;
+  std::uint64_t through = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    cycle.cycle_id = numbered("c", ++k);
+    store.commit_cycle(cycle);
+    state.ResumeTiming();
+    const auto step = store.prune_results("bench", 1, through, 5000, 500);
+    through = step.through_seq;
+    benchmark::DoNotOptimize(step);
+  }
+  state.counters["rows_per_s"] = benchmark::Counter(static_cast<double>(n * state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PruneStep)->Arg(1000)->Arg(5000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// qpriod backup of a database holding `cycles` cycles of 1,000 tests: online backup, fsync, check.
+void BM_Backup(benchmark::State& state) {
+  const auto cycles = static_cast<std::uint64_t>(state.range(0));
+  TempDir dir;
+  {
+    Store store(dir.file("bench.db"), with_sync(Synchronous::normal));
+    auto cycle = make_cycle("bench", "c0", 1000, 1);
+    for (std::uint64_t c = 1; c <= cycles; ++c) {
+      cycle.cycle_id = numbered("c", c);
+      store.commit_cycle(cycle);
+    }
+  }
+  std::uint64_t bytes = 0;
+  for (auto _ : state) {
+    const auto check = qprio::store::backup_database(dir.file("bench.db"), dir.file("backup.db"));
+    bytes = check.bytes;
+  }
+  state.counters["MB"] = static_cast<double>(bytes) / 1e6;
+}
+BENCHMARK(BM_Backup)->Arg(200)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 BENCHMARK_MAIN();

@@ -31,7 +31,7 @@ constexpr auto kDeadlockBound = 30s;
 // until released, to interleave a delete or a write with a load in progress.
 class CountingRepository final : public ModelRepository {
  public:
-  explicit CountingRepository(const store::Store& store) : inner_(store) {}
+  explicit CountingRepository(store::Store& store) : inner_(store) {}
 
   ProjectModelPtr load(std::string_view project) override {
     loads_.fetch_add(1);
