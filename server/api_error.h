@@ -29,6 +29,7 @@ inline constexpr std::string_view unauthorized = "unauthorized";
 inline constexpr std::string_view not_found = "not_found";
 inline constexpr std::string_view project_not_found = "project_not_found";
 inline constexpr std::string_view cycle_not_found = "cycle_not_found";
+inline constexpr std::string_view test_not_found = "test_not_found";
 inline constexpr std::string_view method_not_allowed = "method_not_allowed";
 inline constexpr std::string_view cycle_conflict = "cycle_conflict";
 inline constexpr std::string_view payload_too_large = "payload_too_large";

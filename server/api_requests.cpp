@@ -244,6 +244,12 @@ PrioritizeQuery parse_prioritize_query(const httplib::Params& params) {
   return query;
 }
 
+std::optional<std::string> query_param(const httplib::Params& params, const char* key) { return param(params, key); }
+
+std::size_t parse_count_param(const std::string& text, const char* field, std::size_t min, std::size_t max) {
+  return parse_count(text, field, min, max);
+}
+
 std::size_t parse_evaluation_limit(const httplib::Params& params) {
   if (auto limit = param(params, "limit")) return parse_count(*limit, "limit", 1, kMaxEvaluationLimit);
   return kDefaultEvaluationLimit;

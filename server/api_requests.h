@@ -47,6 +47,11 @@ PrioritizeRequest parse_prioritize_request(const nlohmann::json& body);
 PrioritizeQuery parse_prioritize_query(const httplib::Params& params);
 std::size_t parse_evaluation_limit(const httplib::Params& params);
 
+// The one value of query parameter `key`, empty when absent; throws ApiError 400 when it is given twice.
+std::optional<std::string> query_param(const httplib::Params& params, const char* key);
+// A plain decimal integer in min..max; throws ApiError 400 naming `field` and quoting the text.
+std::size_t parse_count_param(const std::string& text, const char* field, std::size_t min, std::size_t max);
+
 // Hex digest over a canonical encoding of the cycle id and its results (order, names, verdicts,
 // durations, features, flaky marks). Not cryptographic: it guards against accidental reuse of a cycle id.
 std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results);

@@ -11,6 +11,7 @@
 #include "server/json_input.h"
 #include "server/logging.h"
 #include "server/store/store_error.h"
+#include "server/test_views_http.h"
 #include "server/validation.h"
 
 namespace qprio::server {
@@ -110,6 +111,12 @@ ApiResponse ApiRoutes::dispatch(const RouteMatch& route, std::string_view method
       return json_response(200, summary_json(service_.summary(project)));
     case RouteId::evaluation:
       return json_response(200, evaluations_json(service_.evaluations(project, parse_evaluation_limit(params))));
+    case RouteId::tests: {
+      const TestsQuery query = parse_tests_query(params);
+      return json_response(200, tests_json(project, query, service_.tests(project, query)));
+    }
+    case RouteId::test:
+      return json_response(200, test_detail_json(project, service_.test(project, route.test)));
     case RouteId::taxi:
       return json_response(200, taxi::to_json(run_taxi(method, params, body)));
   }

@@ -18,6 +18,7 @@
 #include "server/api_requests.h"
 #include "server/model_cache.h"
 #include "server/store/records.h"
+#include "server/test_views.h"
 
 namespace qprio::store {
 class Store;
@@ -68,6 +69,12 @@ class ProjectService {
   std::vector<store::CycleEvaluation> evaluations(const std::string& project, std::size_t limit);
   // Throws ApiError 404 for an unknown project.
   void delete_project(const std::string& project);
+
+  // GET tests: the project's tests with their recorded figures (project_service_tests.cpp).
+  // GET tests/{test}: one test with its newest results. Throw ApiError 404 (project_not_found,
+  // test_not_found) and 400 for an invalid test name.
+  TestList tests(const std::string& project, const TestsQuery& query);
+  TestDetail test(const std::string& project, const std::string& test);
 
   // The database answers (for /readyz); logs why not.
   bool ready();

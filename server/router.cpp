@@ -82,6 +82,16 @@ std::optional<RouteMatch> match_route(std::string_view path) {
     m.cycle = std::move(cycle);
     return m;
   }
+  // A test id may hold '/' too ("tests/test_api.py::test_get"): everything after ".../tests/" is the id.
+  if (n >= 6 && parts[4] == "tests") {
+    const std::string_view prefix = parts[4];
+    const auto start = static_cast<std::size_t>(prefix.data() + prefix.size() + 1 - path.data());
+    std::string test(path.substr(start));
+    if (test.empty()) return std::nullopt;
+    auto m = make(RouteId::test, "/api/v1/projects/{project}/tests/{test}", true, false, false, std::move(project));
+    m.test = std::move(test);
+    return m;
+  }
   if (n != 5) return std::nullopt;
   if (parts[4] == "cycles")
     return make(RouteId::cycles, "/api/v1/projects/{project}/cycles", false, true, false, std::move(project));
@@ -89,6 +99,8 @@ std::optional<RouteMatch> match_route(std::string_view path) {
     return make(RouteId::prioritize, "/api/v1/projects/{project}/prioritize", true, true, false, std::move(project));
   if (parts[4] == "evaluation")
     return make(RouteId::evaluation, "/api/v1/projects/{project}/evaluation", true, false, false, std::move(project));
+  if (parts[4] == "tests")
+    return make(RouteId::tests, "/api/v1/projects/{project}/tests", true, false, false, std::move(project));
   return std::nullopt;
 }
 

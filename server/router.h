@@ -19,12 +19,14 @@ enum class RouteId {
   prioritize,
   evaluation,
   taxi,
+  tests,
+  test,
 };
 
 // Whether the route's path holds a {project}.
 constexpr bool route_names_project(RouteId id) noexcept {
   return id == RouteId::project || id == RouteId::cycles || id == RouteId::cycle || id == RouteId::prioritize ||
-         id == RouteId::evaluation;
+         id == RouteId::evaluation || id == RouteId::tests || id == RouteId::test;
 }
 
 struct RouteMatch {
@@ -32,6 +34,7 @@ struct RouteMatch {
   std::string_view label;  // the route template, used in logs and metric labels
   std::string project;     // empty unless the route has {project}
   std::string cycle;       // empty unless the route has {cycle}
+  std::string test = {};   // empty unless the route has {test}
   bool get = false, post = false, del = false;  // methods the route answers (GET implies HEAD)
 
   bool allows(std::string_view method) const noexcept;

@@ -22,6 +22,7 @@
 #include "server/store/reader_pool.h"
 #include "server/store/records.h"
 #include "server/store/store_error.h"
+#include "server/store/test_records.h"
 
 namespace qprio::store {
 
@@ -87,6 +88,18 @@ class Store {
   std::optional<ProjectSummary> project_summary(std::string_view project) const;
   // The newest `limit` evaluated cycles, oldest first; empty optional for an unknown project.
   std::optional<std::vector<CycleEvaluation>> evaluations(std::string_view project, std::size_t limit) const;
+
+  // ---- per-test views (store_tests.cpp) ----
+
+  // Every test of the project with its stored history, ordered by name; empty optional for an unknown
+  // project.
+  std::optional<std::vector<TestHistoryRow>> test_histories(std::string_view project) const;
+  // The client ids of the project's cycles with these sequence numbers (same length and order as
+  // `seqs`; empty where no such cycle is stored).
+  std::vector<std::optional<std::string>> cycle_ids(std::string_view project, std::span<const std::uint64_t> seqs) const;
+  // One test with its newest `limit` results, oldest first; empty when the project or the test is
+  // unknown (tell the two apart with project_exists).
+  std::optional<TestResults> test_results(std::string_view project, std::string_view test, std::size_t limit) const;
 
   // Throws StoreError when the database does not answer a query, when the file at path() is no longer
   // the one the store opened (removed or replaced under the daemon: commits would go to an unlinked

@@ -1,0 +1,55 @@
+// ProjectService's per-test views: the stored histories read in one snapshot, summarised, sorted and
+// cut to the limit, and only then the cycles they name looked up (at most one lookup per distinct cycle).
+#include "server/api_error.h"
+#include "server/project_service.h"
+#include "server/store/store.h"
+#include "server/validation.h"
+
+namespace qprio::server {
+
+namespace {
+
+ApiError no_project(const std::string& project) {
+  return ApiError(404, std::string(error_code::project_not_found), "no project named '" + project + "'");
+}
+
+void name_cycles(store::Store& store, const std::string& project, std::span<TestSummary> tests) {
+  const std::vector<std::uint64_t> seqs = failure_cycles_to_name(tests);
+  const auto ids = store.cycle_ids(project, seqs);
+  name_failure_cycles(tests, seqs, ids);
+}
+
+}  // namespace
+
+TestList ProjectService::tests(const std::string& project, const TestsQuery& query) {
+  require_project_name(project);
+  auto rows = store_.test_histories(project);
+  if (!rows) throw no_project(project);
+  TestList list;
+  list.total = rows->size();
+  list.tests.reserve(rows->size());
+  for (const auto& row : *rows) list.tests.push_back(summarize_test(row));
+  sort_and_limit(list.tests, query.sort, query.limit);
+  name_cycles(store_, project, list.tests);
+  return list;
+}
+
+TestDetail ProjectService::test(const std::string& project, const std::string& test) {
+  require_project_name(project);
+  if (!valid_test_name(test)) {
+    throw bad_request("test must be 1 to " + std::to_string(kMaxTestNameBytes) + " bytes of valid UTF-8");
+  }
+  auto found = store_.test_results(project, test, kTestResultsShown);
+  if (!found) {
+    if (!store_.project_exists(project)) throw no_project(project);
+    throw ApiError(404, std::string(error_code::test_not_found),
+                   "project '" + project + "' has no test '" + test + "'");
+  }
+  TestDetail detail;
+  detail.summary = summarize_test(found->test);
+  name_cycles(store_, project, std::span<TestSummary>(&detail.summary, 1));
+  detail.results = std::move(found->results);
+  return detail;
+}
+
+}  // namespace qprio::server

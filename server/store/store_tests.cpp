@@ -1,0 +1,107 @@
+// Store's reads behind the per-test views: each on a pooled reader connection, inside one read
+// transaction so a view never mixes two commits.
+#include <string>
+
+#include "server/store/cycle_row.h"
+#include "server/store/store.h"
+#include "server/store/transaction.h"
+#include "server/store/verdict_text.h"
+
+namespace qprio::store {
+
+namespace {
+
+Blob blob_of(std::span<const std::uint8_t> bytes) { return Blob(bytes.begin(), bytes.end()); }
+
+// The columns read_test_row expects, for tests t LEFT JOIN test_histories f LEFT JOIN cycles c (the
+// cycle the test was last seen in, by sequence number).
+constexpr std::string_view kTestRowColumns = "t.name, f.history, f.expected_duration, t.last_seen_seq, c.client_id";
+constexpr std::string_view kTestRowJoins =
+    "  FROM tests t LEFT JOIN test_histories f ON f.test_id = t.id"
+    "  LEFT JOIN cycles c ON c.project_id = t.project_id AND c.seq = t.last_seen_seq";
+
+TestHistoryRow read_test_row(const Statement& s) {
+  TestHistoryRow row;
+  row.test = std::string(s.column_text(0));
+  if (!s.is_null(1)) row.history = blob_of(s.column_blob(1));
+  if (!s.is_null(2)) row.expected_duration = s.column_double(2);
+  row.last_seen_seq = static_cast<std::uint64_t>(s.column_int(3));
+  if (!s.is_null(4)) row.last_seen_cycle = std::string(s.column_text(4));
+  return row;
+}
+
+}  // namespace
+
+std::optional<std::vector<TestHistoryRow>> Store::test_histories(std::string_view project) const {
+  auto reader = readers_.acquire();
+  Transaction snapshot(*reader, TransactionMode::deferred);
+  const auto project_id = find_project_id(*reader, project);
+  if (!project_id) return std::nullopt;
+  static const std::string sql = "SELECT " + std::string(kTestRowColumns) + std::string(kTestRowJoins) +
+                                 " WHERE t.project_id = ?1 ORDER BY t.name";
+  auto s = reader->cached(sql);
+  s->bind_int(1, *project_id);
+  std::vector<TestHistoryRow> rows;
+  while (s->step()) rows.push_back(read_test_row(*s));
+  return rows;
+}
+
+std::vector<std::optional<std::string>> Store::cycle_ids(std::string_view project,
+                                                         std::span<const std::uint64_t> seqs) const {
+  std::vector<std::optional<std::string>> ids(seqs.size());
+  if (seqs.empty()) return ids;
+  auto reader = readers_.acquire();
+  Transaction snapshot(*reader, TransactionMode::deferred);
+  const auto project_id = find_project_id(*reader, project);
+  if (!project_id) return ids;
+  // One lookup per sequence number on the (project_id, seq) index: at most one per distinct cycle named.
+  auto s = reader->cached("SELECT client_id FROM cycles WHERE project_id = ?1 AND seq = ?2");
+  for (std::size_t i = 0; i < seqs.size(); ++i) {
+    s->bind_int(1, *project_id).bind_int(2, static_cast<std::int64_t>(seqs[i]));
+    if (s->step()) ids[i] = std::string(s->column_text(0));
+    s->reset();
+  }
+  return ids;
+}
+
+std::optional<TestResults> Store::test_results(std::string_view project, std::string_view test,
+                                               std::size_t limit) const {
+  auto reader = readers_.acquire();
+  Transaction snapshot(*reader, TransactionMode::deferred);
+  const auto project_id = find_project_id(*reader, project);
+  if (!project_id) return std::nullopt;
+  TestResults out;
+  std::int64_t test_id = 0;
+  {
+    static const std::string sql = "SELECT " + std::string(kTestRowColumns) + ", t.id" + std::string(kTestRowJoins) +
+                                   " WHERE t.project_id = ?1 AND t.name = ?2";
+    auto s = reader->cached(sql);
+    s->bind_int(1, *project_id).bind_text(2, test);
+    if (!s->step()) return std::nullopt;
+    out.test = read_test_row(*s);
+    test_id = s->column_int(5);
+  }
+  // Walks the project's cycles newest first on the (project_id, seq) index and looks each result up by
+  // its primary key (cycle_id, test_id): results have no index by test (see schema 002), and this stops
+  // after `limit` hits.
+  auto s = reader->cached(
+      "SELECT * FROM ("
+      "  SELECT c.client_id, c.seq, r.verdict, r.duration, r.flaky, r.runs"
+      "    FROM cycles c JOIN results r ON r.cycle_id = c.id AND r.test_id = ?2"
+      "   WHERE c.project_id = ?1 ORDER BY c.seq DESC LIMIT ?3"
+      ") ORDER BY seq ASC");
+  s->bind_int(1, *project_id).bind_int(2, test_id).bind_int(3, static_cast<std::int64_t>(limit));
+  while (s->step()) {
+    TestResultRow r;
+    r.cycle = std::string(s->column_text(0));
+    r.seq = static_cast<std::uint64_t>(s->column_int(1));
+    r.verdict = verdict_from_column(s->column_text(2));
+    r.duration = s->column_double(3);
+    r.flaky = s->column_int(4) != 0;
+    r.runs = static_cast<std::uint32_t>(s->column_int(5));
+    out.results.push_back(std::move(r));
+  }
+  return out;
+}
+
+}  // namespace qprio::store

@@ -1,0 +1,100 @@
+#include "server/test_views.h"
+
+#include <algorithm>
+
+#include "core/tcp/features.h"
+
+namespace qprio::server {
+
+namespace {
+
+// Descending on an optional key, empty ones last.
+template <typename T>
+int compare_desc(const std::optional<T>& a, const std::optional<T>& b) {
+  if (a.has_value() != b.has_value()) return a.has_value() ? -1 : 1;
+  if (!a) return 0;
+  if (*a != *b) return *a > *b ? -1 : 1;
+  return 0;
+}
+
+template <typename T>
+int compare_desc(const T& a, const T& b) {
+  if (a != b) return a > b ? -1 : 1;
+  return 0;
+}
+
+// <0 when `a` comes first under `sort`, before the tie on names.
+int compare(const TestSummary& a, const TestSummary& b, TestSort sort) {
+  switch (sort) {
+    case TestSort::name:
+      return 0;
+    case TestSort::failure_rate:
+      if (int c = compare_desc(a.failure_rate, b.failure_rate)) return c;
+      return compare_desc(a.failures, b.failures);
+    case TestSort::flaky:
+      if (int c = compare_desc(a.flaky_runs, b.flaky_runs)) return c;
+      return compare_desc(a.runs, b.runs) * -1;  // the same flaky count over fewer runs is the flakier
+    case TestSort::duration:
+      return compare_desc(a.expected_duration, b.expected_duration);
+    case TestSort::recent:
+      return compare_desc(a.last_failure_seq, b.last_failure_seq);
+  }
+  return 0;
+}
+
+}  // namespace
+
+TestSummary summarize_test(const store::TestHistoryRow& row) {
+  TestSummary s;
+  s.test = row.test;
+  s.last_seen_cycle = row.last_seen_cycle;
+  if (!row.history) return s;
+  const tcp::TestHistory h = tcp::TestHistory::from_bytes(*row.history);
+  s.runs = h.runs;
+  s.failures = h.failures;
+  s.flaky_runs = h.flaky_runs;
+  if (h.runs > 0) {
+    s.failure_rate = static_cast<double>(h.failures) / h.runs;
+    // What prioritize assumes for the test (Prioritizer::expected_duration of a known test).
+    s.expected_duration = h.median_recent_duration();
+  }
+  if (h.runs > 1) s.flip_rate = h.flip_rate();
+  // A history's cycle index counts the cycles the project's model learned, from 0; cycles are learned
+  // exactly once, in commit order, so index i is the cycle of sequence number i + 1.
+  if (h.last_failure_cycle) s.last_failure_seq = *h.last_failure_cycle + 1;
+  if (auto since = h.runs_since_failure()) s.runs_since_failure = *since - 1;
+  return s;
+}
+
+std::vector<std::uint64_t> failure_cycles_to_name(std::span<const TestSummary> tests) {
+  std::vector<std::uint64_t> seqs;
+  for (const auto& t : tests)
+    if (t.last_failure_seq) seqs.push_back(*t.last_failure_seq);
+  std::sort(seqs.begin(), seqs.end());
+  seqs.erase(std::unique(seqs.begin(), seqs.end()), seqs.end());
+  return seqs;
+}
+
+void name_failure_cycles(std::span<TestSummary> tests, std::span<const std::uint64_t> seqs,
+                         std::span<const std::optional<std::string>> ids) {
+  for (auto& t : tests) {
+    if (!t.last_failure_seq) continue;
+    const auto it = std::lower_bound(seqs.begin(), seqs.end(), *t.last_failure_seq);
+    if (it != seqs.end() && *it == *t.last_failure_seq) {
+      const auto i = static_cast<std::size_t>(it - seqs.begin());
+      if (i < ids.size()) t.last_failure_cycle = ids[i];
+    }
+  }
+}
+
+void sort_and_limit(std::vector<TestSummary>& tests, TestSort sort, std::size_t limit) {
+  const auto less = [sort](const TestSummary& a, const TestSummary& b) {
+    if (int c = compare(a, b, sort)) return c < 0;
+    return a.test < b.test;
+  };
+  const std::size_t n = std::min(limit, tests.size());
+  std::partial_sort(tests.begin(), tests.begin() + static_cast<std::ptrdiff_t>(n), tests.end(), less);
+  tests.resize(n);
+}
+
+}  // namespace qprio::server
