@@ -122,20 +122,23 @@ ApiAnswer ApiClient::post_cycle(const std::string& project, const nlohmann::json
 }
 
 ApiAnswer ApiClient::prioritize(const std::string& project, const std::vector<std::string>& tests,
-                                const std::optional<std::string>& cycle, std::optional<double> time_budget) {
+                                const std::optional<std::string>& cycle, std::optional<double> time_budget,
+                                std::optional<std::size_t> shards) {
   nlohmann::json body = {{"tests", tests}};
   if (cycle) body["cycle"] = *cycle;
   if (time_budget) body["time_budget"] = *time_budget;
+  if (shards) body["shards"] = *shards;
   // Invalid UTF-8 in a report becomes U+FFFD rather than an exception: the id stays stable.
   const std::string text = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   return send("POST", project_path(project, "/prioritize"), &text);
 }
 
 ApiAnswer ApiClient::prioritize_known(const std::string& project, const std::optional<std::string>& cycle,
-                                      std::optional<double> time_budget) {
+                                      std::optional<double> time_budget, std::optional<std::size_t> shards) {
   std::string path = project_path(project, "/prioritize") + "?format=json";
   if (cycle) path += "&cycle=" + url_encode(*cycle);
   if (time_budget) path += "&time_budget=" + format_seconds_text(*time_budget);
+  if (shards) path += "&shards=" + std::to_string(*shards);
   return send("GET", path, nullptr);
 }
 

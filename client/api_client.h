@@ -50,11 +50,13 @@ class ApiClient {
   // POST /api/v1/projects/{project}/cycles
   ApiAnswer post_cycle(const std::string& project, const nlohmann::json& body);
   // POST /api/v1/projects/{project}/prioritize
+  // `shards`: also ask for the order dealt out to that many parallel jobs.
   ApiAnswer prioritize(const std::string& project, const std::vector<std::string>& tests,
-                       const std::optional<std::string>& cycle, std::optional<double> time_budget);
+                       const std::optional<std::string>& cycle, std::optional<double> time_budget,
+                       std::optional<std::size_t> shards = std::nullopt);
   // GET /api/v1/projects/{project}/prioritize: every test the project has seen recently.
   ApiAnswer prioritize_known(const std::string& project, const std::optional<std::string>& cycle,
-                             std::optional<double> time_budget);
+                             std::optional<double> time_budget, std::optional<std::size_t> shards = std::nullopt);
   // Any GET below the server's prefix, e.g. "/api/v1/projects/p/evaluation".
   ApiAnswer get(const std::string& path);
 

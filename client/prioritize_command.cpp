@@ -1,6 +1,8 @@
 // `qprio prioritize`: asks qpriod for the order of a cycle's tests and prints it for the runner.
 // When qpriod cannot answer, it prints the tests as given so the CI job still runs all of them;
-// no output of it ever selects zero tests while tests exist.
+// no output of it ever selects zero tests while tests exist. With --shards N --shard K it prints job
+// K's share of the server's balanced split, or without a server a split by a stable hash of each test
+// id, so N jobs together run every test exactly once either way.
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -18,6 +20,7 @@
 #include "client/duration_text.h"
 #include "client/order_format.h"
 #include "client/test_id.h"
+#include "core/tcp/shards.h"
 
 namespace qprio::client {
 
@@ -35,7 +38,40 @@ struct PrioritizeOptions {
   std::string ctest_cost_file;
   double timeout = 5.0;
   bool strict = false;
+  std::size_t shards = 0;  // 0: not sharded; else with `shard` (1-based)
+  std::size_t shard = 0;
 };
+
+// The tests of shard `k` (0-based) of `n` in the server's answer, checked: exactly n shards of
+// strings, none twice, all of them from the order.
+std::vector<std::string> checked_shard(const nlohmann::json& answer, const std::vector<std::string>& order,
+                                       std::size_t n, std::size_t k) {
+  if (!answer.contains("shards") || !answer["shards"].is_array() || answer["shards"].size() != n)
+    throw ApiCallError("qprio server's answer has no \"shards\" array of " + std::to_string(n) +
+                           " entries (a qpriod older than shards?)",
+                       200);
+  const std::unordered_set<std::string> in_order(order.begin(), order.end());
+  std::unordered_set<std::string> dealt;
+  std::vector<std::string> mine;
+  for (std::size_t i = 0; i < n; ++i) {
+    const nlohmann::json& shard = answer["shards"][i];
+    if (!shard.is_object() || !shard.contains("tests") || !shard["tests"].is_array())
+      throw ApiCallError("qprio server's shard " + std::to_string(i + 1) + " has no \"tests\" array", 200);
+    for (const nlohmann::json& item : shard["tests"]) {
+      if (!item.is_string()) throw ApiCallError("qprio server's shards hold a non-string entry", 200);
+      const std::string& test = item.get_ref<const std::string&>();
+      if (!in_order.count(test) || !dealt.insert(test).second)
+        throw ApiCallError("qprio server's shards are not a split of its order", 200);
+      if (i == k) mine.push_back(test);
+    }
+  }
+  return mine;
+}
+
+// What selects no test at all: a regex no test name matches (names are never empty), a filter that
+// excludes everything.
+constexpr const char* kCtestRunNone = "^$";
+constexpr const char* kGtestRunNone = "-*";
 
 // One test per line; blank lines and surrounding whitespace (CR included) dropped, repeats once.
 // ctest/gtest ids lose gtest_discover_tests' "  # GetParam() = ..." comment, which holds pointer
@@ -106,6 +142,12 @@ std::string seconds_text(double s) {
 }
 
 int run_prioritize(const PrioritizeOptions& options) {
+  if ((options.shards == 0) != (options.shard == 0)) throw UsageError("--shards and --shard go together");
+  if (options.shard > options.shards)
+    throw UsageError("--shard must be in 1..--shards (" + std::to_string(options.shards) + "), got " +
+                     std::to_string(options.shard));
+  const std::optional<std::size_t> shards =
+      options.shards > 0 ? std::optional<std::size_t>(options.shards) : std::nullopt;
   // Both validated by CLI11 against the same tables.
   const OrderFormat format = parse_order_format(options.format).value_or(OrderFormat::lines);
   const IdFormat ids_format = parse_id_format(options.id_format).value_or(IdFormat::canonical);
@@ -147,6 +189,14 @@ int run_prioritize(const PrioritizeOptions& options) {
   // take) becomes one that runs everything, with a warning.
   const auto emit = [&](const std::vector<std::string>& ids) {
     const std::vector<std::string> tests = for_runner(ids);
+    if (shards && tests.empty()) {
+      // An empty share is this job's correct answer (more jobs than tests): the run-everything fallbacks
+      // below would run every test in this job too.
+      std::cerr << "qprio: warning: shard " << options.shard << " of " << options.shards << " has no tests\n";
+      if (format == OrderFormat::ctest_regex) std::cout << kCtestRunNone << "\n";
+      if (format == OrderFormat::gtest_filter) std::cout << kGtestRunNone << "\n";
+      return;
+    }
     if (!options.ctest_cost_file.empty() && !tests.empty()) {
       try {
         const CostMerge merge = write_ctest_cost_file(options.ctest_cost_file, tests);
@@ -183,11 +233,24 @@ int run_prioritize(const PrioritizeOptions& options) {
       std::cerr << "\n";
       return 1;
     }
-    std::cerr << (listed ? "; printing the listed tests in their given order\n" : "; printing no order\n");
-    const std::vector<std::string> input = listed ? *listed : std::vector<std::string>{};
+    const bool sharded = options.shards > 0;
+    if (!listed)
+      std::cerr << "; printing no order\n";
+    else if (sharded)
+      std::cerr << "; printing shard " << options.shard << " of " << options.shards
+                << " of the listed tests (split by a hash of each test id, so the " << options.shards
+                << " jobs together run every test once) in their given order\n";
+    else
+      std::cerr << "; printing the listed tests in their given order\n";
+    std::vector<std::string> input;
+    if (listed) {
+      for (const std::string& test : *listed)
+        if (!sharded || tcp::stable_shard(test, options.shards) == options.shard - 1) input.push_back(test);
+    }
     if (format == OrderFormat::json) {
       nlohmann::json fallback = {{"order", input}, {"fallback", true}, {"warning", why}};
       if (!options.project.empty()) fallback["project"] = options.project;
+      if (sharded) fallback["shard"] = {{"index", options.shard}, {"of", options.shards}};
       std::cout << fallback.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     } else {
       emit(input);
@@ -199,19 +262,44 @@ int run_prioritize(const PrioritizeOptions& options) {
   if (options.project.empty()) return fall_back("no project given (--project or QPRIO_PROJECT)");
   if (listed && listed->empty()) {
     // Nothing to rank: asking the server would only cost a round trip.
-    if (format == OrderFormat::json) std::cout << nlohmann::json({{"order", nlohmann::json::array()}}).dump(2) << "\n";
+    if (format == OrderFormat::json) {
+      nlohmann::json empty = {{"order", nlohmann::json::array()}};
+      if (shards) empty["shard"] = {{"index", options.shard}, {"of", options.shards}, {"expected_seconds", 0.0}};
+      std::cout << empty.dump(2) << "\n";
+    }
     else emit({});
     return 0;
   }
 
   nlohmann::json answer;
   std::vector<std::string> order;
+  std::size_t ranked = 0;  // tests in the server's order (before taking this job's shard)
   std::optional<ApiClient> api;
   try {
     api.emplace(ServerConfig{options.server, options.token, options.timeout});
-    answer = listed ? api->prioritize(options.project, *listed, cycle, budget).body
-                    : api->prioritize_known(options.project, cycle, budget).body;
+    // Sharded, the budget is each job's: the server selects what fits all of them and deals it out.
+    const std::optional<double> asked =
+        budget && shards ? std::optional<double>(*budget * static_cast<double>(*shards)) : budget;
+    answer = listed ? api->prioritize(options.project, *listed, cycle, asked, shards).body
+                    : api->prioritize_known(options.project, cycle, asked, shards).body;
     order = checked_order(answer, listed ? &*listed : nullptr);
+    ranked = order.size();
+    if (shards) {
+      std::vector<std::string> mine = checked_shard(answer, order, *shards, options.shard - 1);
+      const double expected = answer["shards"][options.shard - 1].value("expected_seconds", 0.0);
+      answer.erase("shards");
+      answer.erase("selected");
+      if (answer.contains("new_tests") && answer["new_tests"].is_array()) {
+        const std::unordered_set<std::string> in_shard(mine.begin(), mine.end());
+        nlohmann::json kept = nlohmann::json::array();
+        for (const nlohmann::json& t : answer["new_tests"])
+          if (t.is_string() && in_shard.count(t.get<std::string>())) kept.push_back(t);
+        answer["new_tests"] = std::move(kept);
+      }
+      answer["order"] = mine;
+      answer["shard"] = {{"index", options.shard}, {"of", *shards}, {"expected_seconds", expected}};
+      order = std::move(mine);
+    }
   } catch (const ApiCallError& e) {
     return fall_back(e.what());
   } catch (const std::invalid_argument& e) {
@@ -220,8 +308,8 @@ int run_prioritize(const PrioritizeOptions& options) {
 
   const std::size_t unknown = answer.value("unknown_tests", std::size_t{0});
   const long long model_version = answer.value("model_version", 0LL);
-  if (!order.empty() && unknown == order.size() && model_version > 0)
-    std::cerr << "qprio: warning: none of the " << order.size() << " requested tests is known to project "
+  if (ranked > 0 && unknown == ranked && model_version > 0)
+    std::cerr << "qprio: warning: none of the " << ranked << " requested tests is known to project "
               << options.project << ", which has history; were its cycles recorded with another --id-format? "
               << "(record and prioritize must use the same one)\n";
 
@@ -229,7 +317,7 @@ int run_prioritize(const PrioritizeOptions& options) {
     std::cout << answer.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     return 0;
   }
-  if (budget) {
+  if (budget && !shards) {
     try {
       const RecentDurations durations = fetch_recent_durations(*api, options.project);
       const BudgetFill fill = fill_budget(order, durations.expected, durations.unknown_seconds, *budget);
@@ -293,6 +381,11 @@ Command add_prioritize_command(CLI::App& parent) {
       ->check(CLI::IsMember(names_of(id_format_names())));
   app->add_option("--ctest-cost-file", options->ctest_cost_file,
                   "Also merge the order into ctest's cost file, e.g. build/Testing/Temporary/CTestCostData.txt");
+  app->add_option("--shards", options->shards,
+                  "Split the order among this many parallel jobs (1..256), balanced by expected duration")
+      ->check(CLI::Range(std::size_t{1}, tcp::kMaxShards));
+  app->add_option("--shard", options->shard, "Which of the --shards jobs this is (1..N); prints only its tests")
+      ->check(CLI::Range(std::size_t{1}, tcp::kMaxShards));
   app->add_flag("--strict", options->strict, "Fail (exit 1) instead of printing the given order when qpriod fails");
   command.app = app;
   command.run = [options] { return run_prioritize(*options); };

@@ -90,7 +90,13 @@ json rank_json(const std::string& project, const RankResult& r) {
                  {"model_version", r.model_version}};
   answer["order"] = r.order;
   answer["unknown_tests"] = r.unknown_tests;
+  answer["new_tests"] = r.new_tests;
   if (r.selected) answer["selected"] = *r.selected;
+  if (r.shards) {
+    json shards = json::array();
+    for (const auto& s : *r.shards) shards.push_back({{"tests", s.tests}, {"expected_seconds", s.expected_seconds}});
+    answer["shards"] = std::move(shards);
+  }
   return answer;
 }
 

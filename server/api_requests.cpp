@@ -5,6 +5,7 @@
 #include <cstring>
 #include <unordered_set>
 
+#include "core/tcp/shards.h"
 #include "core/util/fnv1a.h"
 #include "server/api_error.h"
 #include "server/validation.h"
@@ -49,6 +50,27 @@ void require_test_name(const json& value, const std::string& field) {
   if (!valid_test_name(value.get_ref<const std::string&>())) {
     reject(field + " must be 1 to " + std::to_string(kMaxTestNameBytes) + " bytes of valid UTF-8");
   }
+}
+
+// An integer in 1..kMaxShards (2.0 counts as 2; 2.5, "2" and -1 are refused).
+std::size_t require_shards(const json& value) {
+  const auto refuse = [&] {
+    reject("shards must be an integer in 1.." + std::to_string(tcp::kMaxShards) + ", got " +
+           value.dump(-1, ' ', false, json::error_handler_t::replace));
+  };
+  double n = 0.0;
+  if (value.is_number_unsigned()) {
+    const auto u = value.get<std::uint64_t>();
+    if (u > tcp::kMaxShards) refuse();
+    n = static_cast<double>(u);
+  } else if (value.is_number_float()) {
+    n = value.get<double>();
+    if (!std::isfinite(n) || n != std::floor(n)) refuse();
+  } else {
+    refuse();  // negative integers, strings, booleans, ...
+  }
+  if (n < 1 || n > static_cast<double>(tcp::kMaxShards)) refuse();
+  return static_cast<std::size_t>(n);
 }
 
 tcp::TestResult parse_result(const json& item, std::size_t index) {
@@ -224,6 +246,9 @@ PrioritizeRequest parse_prioritize_request(const json& body) {
   if (const auto budget = body.find("time_budget"); budget != body.end() && !budget->is_null()) {
     request.time_budget = require_seconds(*budget, "time_budget", kMaxTimeBudgetSeconds);
   }
+  if (const auto shards = body.find("shards"); shards != body.end() && !shards->is_null()) {
+    request.shards = require_shards(*shards);
+  }
   return request;
 }
 
@@ -232,6 +257,7 @@ PrioritizeQuery parse_prioritize_query(const httplib::Params& params) {
   if (auto cycle = param(params, "cycle")) query.cycle = require_cycle_id(json(*cycle), "cycle");
   if (auto budget = param(params, "time_budget")) query.time_budget = parse_seconds_text(*budget, "time_budget", kMaxTimeBudgetSeconds);
   if (auto limit = param(params, "limit")) query.limit = parse_count(*limit, "limit", 1, kMaxPrioritizeTests);
+  if (auto shards = param(params, "shards")) query.shards = parse_count(*shards, "shards", 1, tcp::kMaxShards);
   if (auto format = param(params, "format")) {
     if (*format == "json") {
       query.format = PrioritizeResponseFormat::json;

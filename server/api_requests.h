@@ -25,6 +25,7 @@ struct PrioritizeRequest {
   std::vector<std::string> tests;  // distinct, in the order given (later duplicates dropped)
   std::optional<std::string> cycle;
   std::optional<double> time_budget;
+  std::optional<std::size_t> shards;  // 1..tcp::kMaxShards: also deal the order out to this many jobs
 };
 
 // The shape of a GET prioritize answer (the CLI's runner formats are client::OrderFormat).
@@ -34,6 +35,7 @@ struct PrioritizeQuery {
   std::optional<std::string> cycle;
   std::optional<double> time_budget;
   std::optional<std::size_t> limit;
+  std::optional<std::size_t> shards;
   PrioritizeResponseFormat format = PrioritizeResponseFormat::json;
 };
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "core/tcp/shards.h"
 #include "server/api_error.h"
 #include "server/cycle_evaluation.h"
 #include "server/logging.h"
@@ -104,13 +105,17 @@ ProjectModelPtr ProjectService::model_or_cold(std::string_view project) {
 RankResult ProjectService::rank_with(const ProjectModel& model, const std::vector<std::string>& tests,
                                      const std::optional<std::string>& cycle,
                                      const std::optional<double>& time_budget,
-                                     std::optional<std::size_t> limit) const {
+                                     std::optional<std::size_t> limit, std::optional<std::size_t> shards) const {
   RankResult result;
   result.cycle = cycle;
   result.model_version = model.version;
-  for (const auto& t : tests) {
-    const tcp::TestHistory* h = model.prioritizer.history(t);
-    if (h == nullptr || !h->known()) ++result.unknown_tests;
+  std::vector<bool> unknown(tests.size(), false);
+  for (std::size_t i = 0; i < tests.size(); ++i) {
+    const tcp::TestHistory* h = model.prioritizer.history(tests[i]);
+    if (h == nullptr || !h->known()) {
+      unknown[i] = true;
+      ++result.unknown_tests;
+    }
   }
   // With no history for any of the tests there is no evidence to order by: the caller's own order
   // (the runner's collection order, which keeps its fixtures warm) is kept rather than a name order.
@@ -123,7 +128,10 @@ RankResult ProjectService::rank_with(const ProjectModel& model, const std::vecto
   }
   const std::size_t n = limit ? std::min(*limit, ranking.size()) : ranking.size();
   result.order.reserve(n);
-  for (std::size_t k = 0; k < n; ++k) result.order.push_back(tests[ranking[k]]);
+  for (std::size_t k = 0; k < n; ++k) {
+    result.order.push_back(tests[ranking[k]]);
+    if (unknown[ranking[k]]) result.new_tests.push_back(tests[ranking[k]]);
+  }
   if (time_budget) {
     double used = 0.0;
     std::size_t selected = 0;
@@ -134,32 +142,52 @@ RankResult ProjectService::rank_with(const ProjectModel& model, const std::vecto
     }
     result.selected = selected;
   }
+  if (shards) {
+    const std::size_t dealt = result.selected.value_or(result.order.size());
+    std::vector<std::optional<double>> durations(dealt);
+    for (std::size_t k = 0; k < dealt; ++k) {
+      const tcp::TestHistory* h = model.prioritizer.history(result.order[k]);
+      if (h != nullptr && h->known()) durations[k] = h->median_recent_duration();  // = expected_duration
+    }
+    auto& out = result.shards.emplace();
+    out.reserve(*shards);
+    for (const tcp::Shard& s : tcp::deal_shards(durations, *shards)) {
+      RankShard shard;
+      shard.expected_seconds = s.expected_seconds;
+      shard.tests.reserve(s.tests.size());
+      for (std::size_t k : s.tests) shard.tests.push_back(result.order[k]);
+      out.push_back(std::move(shard));
+    }
+  }
   return result;
 }
 
 RankResult ProjectService::rank(const std::string& project, const PrioritizeRequest& request) {
   require_project_name(project);
-  if (!request.cycle) return rank_with(*model_or_cold(project), request.tests, std::nullopt, request.time_budget, std::nullopt);
-  return rank_and_serve(project, request.tests, *request.cycle, request.time_budget, std::nullopt);
+  if (!request.cycle)
+    return rank_with(*model_or_cold(project), request.tests, std::nullopt, request.time_budget, std::nullopt,
+                     request.shards);
+  return rank_and_serve(project, request.tests, *request.cycle, request.time_budget, std::nullopt, request.shards);
 }
 
 RankResult ProjectService::rank_recent(const std::string& project, const PrioritizeQuery& query) {
   require_project_name(project);
   if (!store_.project_exists(project)) throw project_not_found(project);
   const std::vector<std::string> tests = store_.recent_tests(project, kRecentCycles);
-  if (!query.cycle) return rank_with(*model_or_cold(project), tests, std::nullopt, query.time_budget, query.limit);
-  return rank_and_serve(project, tests, *query.cycle, query.time_budget, query.limit);
+  if (!query.cycle)
+    return rank_with(*model_or_cold(project), tests, std::nullopt, query.time_budget, query.limit, query.shards);
+  return rank_and_serve(project, tests, *query.cycle, query.time_budget, query.limit, query.shards);
 }
 
 RankResult ProjectService::rank_and_serve(const std::string& project, const std::vector<std::string>& tests,
                                           const std::string& cycle, const std::optional<double>& time_budget,
-                                          std::optional<std::size_t> limit) {
+                                          std::optional<std::size_t> limit, std::optional<std::size_t> shards) {
   // A served order is a write: under the project's write lock, so it is ranked with the committed model
   // and cannot land after a delete of the project that model belonged to (which would re-create the
   // project with an order of a deleted model). Orders without a cycle id never wait.
   auto lock = cache_.lock_for_write(project);
   const ProjectModelPtr model = lock.current();
-  RankResult result = rank_with(*model, tests, cycle, time_budget, limit);
+  RankResult result = rank_with(*model, tests, cycle, time_budget, limit, shards);
   store_.save_served_order(project, cycle, result.order, result.model_version);
   return result;
 }

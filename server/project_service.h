@@ -33,6 +33,12 @@ struct IngestResult {
   double train_seconds = 0.0; // 0 unless created
 };
 
+// One parallel job's share of an order (see tcp::deal_shards).
+struct RankShard {
+  std::vector<std::string> tests;  // in the order's relative order
+  double expected_seconds = 0.0;
+};
+
 // The order for a list of tests, as a client receives it.
 struct RankResult {
   std::optional<std::string> cycle;
@@ -40,6 +46,9 @@ struct RankResult {
   std::vector<std::string> order;       // first to run first (truncated to the limit, if any)
   std::optional<std::size_t> selected;  // with a time budget: the prefix of `order` that fits
   std::size_t unknown_tests = 0;        // requested tests without history
+  std::vector<std::string> new_tests;   // those of them that are in `order`, in their place in it
+  // When shards were asked for: `order` (its `selected` prefix with a budget) dealt out to them.
+  std::optional<std::vector<RankShard>> shards;
 };
 
 class ProjectService {
@@ -85,10 +94,11 @@ class ProjectService {
  private:
   ProjectModelPtr model_or_cold(std::string_view project);
   RankResult rank_and_serve(const std::string& project, const std::vector<std::string>& tests, const std::string& cycle,
-                            const std::optional<double>& time_budget, std::optional<std::size_t> limit);
+                            const std::optional<double>& time_budget, std::optional<std::size_t> limit,
+                            std::optional<std::size_t> shards);
   RankResult rank_with(const ProjectModel& model, const std::vector<std::string>& tests,
                        const std::optional<std::string>& cycle, const std::optional<double>& time_budget,
-                       std::optional<std::size_t> limit) const;
+                       std::optional<std::size_t> limit, std::optional<std::size_t> shards) const;
 
   store::Store& store_;
   ModelCache& cache_;
