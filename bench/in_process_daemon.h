@@ -1,0 +1,68 @@
+// InProcessDaemon: a qpriod serving on 127.0.0.1 (kernel-chosen port) inside the benchmark process, on a
+// database in a temporary directory removed at exit (synchronous=FULL, as shipped), and a keep-alive
+// loopback client for it. Start and stop from one thread; clients may be used from any thread.
+#pragma once
+
+#include <httplib.h>
+#include <stdlib.h>
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "server/config.h"
+#include "server/daemon.h"
+#include "server/logging.h"
+
+namespace qprio::bench {
+
+class InProcessDaemon {
+ public:
+  InProcessDaemon() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "qpriod-bench-XXXXXX").string();
+    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+    dir_ = pattern;
+    config_.host = "127.0.0.1";
+    config_.port = 0;
+    config_.db_path = (dir_ / "bench.db").string();
+    config_.log_level = "warn";
+    server::configure_logging("text", "warn");
+    app_ = std::make_unique<server::Daemon>(config_);
+    port_ = app_->bind();
+    thread_ = std::thread([this] { app_->serve(); });
+    while (!app_->serving()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ~InProcessDaemon() {
+    app_->stop();
+    thread_.join();
+    app_.reset();
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  InProcessDaemon(const InProcessDaemon&) = delete;
+  InProcessDaemon& operator=(const InProcessDaemon&) = delete;
+
+  int port() const { return port_; }
+  const std::filesystem::path& dir() const { return dir_; }
+
+  httplib::Client client() const {
+    httplib::Client cli("127.0.0.1", port_);
+    cli.set_keep_alive(true);
+    // Without it Nagle holds the body back until the server's delayed ACK: +40 ms per request.
+    cli.set_tcp_nodelay(true);
+    cli.set_read_timeout(std::chrono::seconds(120));
+    return cli;
+  }
+
+ private:
+  std::filesystem::path dir_;
+  server::Config config_;
+  std::unique_ptr<server::Daemon> app_;
+  std::thread thread_;
+  int port_ = 0;
+};
+
+}  // namespace qprio::bench
