@@ -15,7 +15,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("qprio ") + QPRIO_VERSION);
   app.require_subcommand(1, 1);
   std::vector<Command> commands = {add_taxi_command(app), add_replay_command(app),
-                                   add_record_command(app), add_prioritize_command(app)};
+                                   add_record_command(app), add_prioritize_command(app),
+                                   add_flaky_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

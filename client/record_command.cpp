@@ -19,6 +19,7 @@ struct RecordOptions {
   std::string server;
   std::string project;
   std::string cycle;
+  std::string revision;
   std::string token;
   std::string id_format = "auto";
   double timeout = 5.0;
@@ -62,8 +63,10 @@ int run_record(const RecordOptions& options) {
   }
   if (any_report_problem && options.strict) return 1;
   // No file system: the same report gives the same ids from whatever directory record runs in.
-  const CycleUpload upload = build_cycle_upload(options.cycle, reports, format, FileExists{});
+  CycleUpload upload = build_cycle_upload(options.cycle, reports, format, FileExists{});
   if (upload.results == 0) return problem(options, "no test results found in the given reports");
+  // Two cycles of one revision that disagree on a test make it flaky (GET .../flaky).
+  if (!options.revision.empty()) upload.body["revision"] = options.revision;
 
   ApiAnswer answer;
   try {
@@ -102,6 +105,14 @@ Command add_record_command(CLI::App& parent) {
   app->add_option("--server", options->server, "qpriod URL, e.g. http://qprio.internal:8080")->envname("QPRIO_SERVER");
   app->add_option("--project", options->project, "Project name")->envname("QPRIO_PROJECT");
   app->add_option("--cycle", options->cycle, "This CI run's id (pipeline id, commit sha, ...)")->envname("QPRIO_CYCLE");
+  app->add_option("--revision", options->revision,
+                  "The commit this cycle tested, e.g. \"$GITHUB_SHA\" or \"$CI_COMMIT_SHA\" (1..256 bytes): reruns of "
+                  "one commit that disagree mark a test flaky")
+      ->envname("QPRIO_REVISION")
+      ->check([](const std::string& text) -> std::string {
+        if (text.size() > 256) return "--revision must be at most 256 bytes";
+        return {};
+      });
   app->add_option("--token", options->token, "API token")->envname("QPRIO_TOKEN");
   std::vector<std::string> id_formats = {"auto"};
   for (const auto& [name, format] : id_format_names()) id_formats.push_back(name);

@@ -171,7 +171,8 @@ struct Fnv {
 
 }  // namespace
 
-std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results) {
+std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results,
+                         const std::optional<std::string>& revision) {
   // Two independent FNV streams give 128 bits: collisions between honest retries are out of reach.
   Fnv a{util::Fnv1a64(util::Fnv1a64::kOffsetBasis)};
   Fnv b{util::Fnv1a64(0x84222325cbf29ce4ULL)};
@@ -196,6 +197,8 @@ std::string content_hash(const std::string& cycle, const std::vector<tcp::TestRe
       if (r.flaky) f.u64(kFlakyMark);
     });
   }
+  // After the counted results nothing else is fed, so the mark cannot be read as part of one.
+  if (revision) feed([&](Fnv& f) { f.u64(kFlakyMark - 1); f.str(*revision); });
   char out[33];
   std::snprintf(out, sizeof out, "%016llx%016llx", static_cast<unsigned long long>(a.h()),
                 static_cast<unsigned long long>(b.h()));
@@ -218,7 +221,15 @@ CycleRequest parse_cycle_request(const json& body) {
   request.results.reserve(results->size());
   std::size_t index = 0;
   for (const auto& item : *results) request.results.push_back(parse_result(item, index++));
-  request.content_hash = content_hash(request.cycle, request.results);
+  if (const auto revision = body.find("revision"); revision != body.end() && !revision->is_null()) {
+    if (!revision->is_string()) reject("revision must be a string");
+    const auto& text = revision->get_ref<const std::string&>();
+    if (text.empty() || text.size() > kMaxRevisionBytes || !valid_utf8(text)) {
+      reject("revision must be 1 to " + std::to_string(kMaxRevisionBytes) + " bytes of valid UTF-8");
+    }
+    request.revision = text;
+  }
+  request.content_hash = content_hash(request.cycle, request.results, request.revision);
   return request;
 }
 

@@ -18,6 +18,7 @@ namespace qprio::server {
 struct CycleRequest {
   std::string cycle;
   std::vector<tcp::TestResult> results;
+  std::optional<std::string> revision;  // the commit the cycle tested (1..256 bytes), part of the content
   std::string content_hash;  // tells a retry (same content) from a conflict (different content)
 };
 
@@ -56,6 +57,9 @@ std::size_t parse_count_param(const std::string& text, const char* field, std::s
 
 // Hex digest over a canonical encoding of the cycle id and its results (order, names, verdicts,
 // durations, features, flaky marks). Not cryptographic: it guards against accidental reuse of a cycle id.
-std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results);
+// The revision is fed only when given, so cycles without one hash as before it existed.
+std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results,
+                         const std::optional<std::string>& revision = std::nullopt);
+inline constexpr std::size_t kMaxRevisionBytes = 256;
 
 }  // namespace qprio::server

@@ -117,6 +117,10 @@ ApiResponse ApiRoutes::dispatch(const RouteMatch& route, std::string_view method
     }
     case RouteId::test:
       return json_response(200, test_detail_json(project, service_.test(project, route.test)));
+    case RouteId::flaky: {
+      const std::size_t window = parse_flaky_window(params);
+      return json_response(200, flaky_json(project, window, service_.flaky(project, window)));
+    }
     case RouteId::taxi:
       return json_response(200, taxi::to_json(run_taxi(method, params, body)));
   }

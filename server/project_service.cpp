@@ -46,6 +46,7 @@ IngestResult ProjectService::ingest_cycle(const std::string& project, const Cycl
   cycle.project = project;
   cycle.cycle_id = request.cycle;
   cycle.content_hash = request.content_hash;
+  cycle.revision = request.revision;
   cycle.evaluation = evaluate_cycle(merged, store_.find_served_order(project, request.cycle), base->prioritizer);
   const double evaluate_ms = ms_since(t_eval);
 

@@ -84,6 +84,8 @@ class ProjectService {
   // test_not_found) and 400 for an invalid test name.
   TestList tests(const std::string& project, const TestsQuery& query);
   TestDetail test(const std::string& project, const std::string& test);
+  // GET flaky: the flaky tests of the newest `window` cycles. Throws ApiError 404 for an unknown project.
+  std::vector<FlakyTest> flaky(const std::string& project, std::size_t window);
 
   // The database answers (for /readyz); logs why not.
   bool ready();

@@ -52,4 +52,11 @@ TestDetail ProjectService::test(const std::string& project, const std::string& t
   return detail;
 }
 
+std::vector<FlakyTest> ProjectService::flaky(const std::string& project, std::size_t window) {
+  require_project_name(project);
+  auto rows = store_.flaky_tests(project, window);
+  if (!rows) throw no_project(project);
+  return flaky_tests_of(std::move(*rows));
+}
+
 }  // namespace qprio::server

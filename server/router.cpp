@@ -101,6 +101,8 @@ std::optional<RouteMatch> match_route(std::string_view path) {
     return make(RouteId::evaluation, "/api/v1/projects/{project}/evaluation", true, false, false, std::move(project));
   if (parts[4] == "tests")
     return make(RouteId::tests, "/api/v1/projects/{project}/tests", true, false, false, std::move(project));
+  if (parts[4] == "flaky")
+    return make(RouteId::flaky, "/api/v1/projects/{project}/flaky", true, false, false, std::move(project));
   return std::nullopt;
 }
 

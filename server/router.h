@@ -21,12 +21,14 @@ enum class RouteId {
   taxi,
   tests,
   test,
+  flaky,
 };
 
 // Whether the route's path holds a {project}.
 constexpr bool route_names_project(RouteId id) noexcept {
   return id == RouteId::project || id == RouteId::cycles || id == RouteId::cycle || id == RouteId::prioritize ||
-         id == RouteId::evaluation || id == RouteId::tests || id == RouteId::test;
+         id == RouteId::evaluation || id == RouteId::tests || id == RouteId::test ||
+         id == RouteId::flaky;
 }
 
 struct RouteMatch {

@@ -97,4 +97,30 @@ void sort_and_limit(std::vector<TestSummary>& tests, TestSort sort, std::size_t 
   tests.resize(n);
 }
 
+std::vector<FlakyTest> flaky_tests_of(std::vector<store::FlakyTestRow> rows) {
+  std::vector<FlakyTest> out;
+  out.reserve(rows.size());
+  for (auto& row : rows) {
+    if (row.evidence.empty()) continue;
+    FlakyTest t;
+    t.test = std::move(row.test);
+    std::vector<std::uint64_t> seqs;
+    for (const auto& e : row.evidence) seqs.push_back(e.seq);
+    seqs.erase(std::unique(seqs.begin(), seqs.end()), seqs.end());  // evidence is oldest first
+    t.flaky_runs = seqs.size();
+    // Evidence is a run of the test, so runs >= flaky_runs; max() guards a skipped-then-rerun oddity.
+    t.runs = std::max<std::uint64_t>(row.runs, t.flaky_runs);
+    t.flaky_rate = static_cast<double>(t.flaky_runs) / static_cast<double>(t.runs);
+    t.last_flaky_cycle = row.evidence.back().cycle;
+    t.evidence = std::move(row.evidence);
+    out.push_back(std::move(t));
+  }
+  std::sort(out.begin(), out.end(), [](const FlakyTest& a, const FlakyTest& b) {
+    if (a.flaky_rate != b.flaky_rate) return a.flaky_rate > b.flaky_rate;
+    if (a.flaky_runs != b.flaky_runs) return a.flaky_runs > b.flaky_runs;
+    return a.test < b.test;
+  });
+  return out;
+}
+
 }  // namespace qprio::server

@@ -79,4 +79,23 @@ void name_failure_cycles(std::span<TestSummary> tests, std::span<const std::uint
 // Sorts by `sort` (ties by name) and keeps the first `limit`.
 void sort_and_limit(std::vector<TestSummary>& tests, TestSort sort, std::size_t limit);
 
+// ---- flaky tests (GET .../flaky) ----
+
+inline constexpr std::size_t kDefaultFlakyWindow = 100;
+inline constexpr std::size_t kMaxFlakyWindow = 10000;
+
+// A test that both failed and passed on the same code in the window: its reruns disagreed inside a
+// cycle, or two cycles of one revision disagreed. A failure alone never makes a test flaky.
+struct FlakyTest {
+  std::string test;
+  std::size_t flaky_runs = 0;  // cycles of the window with evidence (each counted once)
+  std::uint64_t runs = 0;      // cycles of the window in which it ran
+  double flaky_rate = 0.0;     // flaky_runs / runs
+  std::string last_flaky_cycle;
+  std::vector<store::FlakyEvidence> evidence;  // oldest first
+};
+
+// The stored rows as flaky tests, ordered by rate (highest first), then flaky runs, then name.
+std::vector<FlakyTest> flaky_tests_of(std::vector<store::FlakyTestRow> rows);
+
 }  // namespace qprio::server

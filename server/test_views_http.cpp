@@ -64,4 +64,33 @@ json test_detail_json(const std::string& project, const TestDetail& detail) {
   return out;
 }
 
+std::size_t parse_flaky_window(const httplib::Params& params) {
+  if (auto window = query_param(params, "window")) return parse_count_param(*window, "window", 1, kMaxFlakyWindow);
+  return kDefaultFlakyWindow;
+}
+
+json flaky_json(const std::string& project, std::size_t window, const std::vector<FlakyTest>& tests) {
+  json list = json::array();
+  for (const auto& t : tests) {
+    json evidence = json::array();
+    for (const auto& e : t.evidence) {
+      if (e.other_cycle) {
+        evidence.push_back({{"cycle", e.cycle},
+                            {"reason", "revision"},
+                            {"revision", optional_json(e.revision)},
+                            {"other_cycle", *e.other_cycle}});
+      } else {
+        evidence.push_back({{"cycle", e.cycle}, {"reason", "reruns"}});
+      }
+    }
+    list.push_back({{"test", t.test},
+                    {"flaky_runs", t.flaky_runs},
+                    {"runs", t.runs},
+                    {"flaky_rate", t.flaky_rate},
+                    {"last_flaky_cycle", t.last_flaky_cycle},
+                    {"evidence", std::move(evidence)}});
+  }
+  return {{"project", project}, {"window", window}, {"tests", std::move(list)}};
+}
+
 }  // namespace qprio::server

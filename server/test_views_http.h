@@ -17,4 +17,8 @@ nlohmann::json test_summary_json(const TestSummary& test);
 nlohmann::json tests_json(const std::string& project, const TestsQuery& query, const TestList& list);
 nlohmann::json test_detail_json(const std::string& project, const TestDetail& detail);
 
+// window=1..kMaxFlakyWindow (default kDefaultFlakyWindow); throws ApiError 400 naming it.
+std::size_t parse_flaky_window(const httplib::Params& params);
+nlohmann::json flaky_json(const std::string& project, std::size_t window, const std::vector<FlakyTest>& tests);
+
 }  // namespace qprio::server

@@ -80,6 +80,7 @@ struct NewCycle {
   std::string project;
   std::string cycle_id;      // the client's id, unique per project
   std::string content_hash;  // of the posted request: tells a retry (same) from a conflict (different)
+  std::optional<std::string> revision;  // the commit the cycle tested, 1..256 bytes (schema 5)
   std::uint32_t tests = 0;
   std::uint32_t failures = 0;
   std::vector<ResultRecord> results;

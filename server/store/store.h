@@ -100,6 +100,9 @@ class Store {
   // One test with its newest `limit` results, oldest first; empty when the project or the test is
   // unknown (tell the two apart with project_exists).
   std::optional<TestResults> test_results(std::string_view project, std::string_view test, std::size_t limit) const;
+  // The tests with flaky evidence in the newest `window` cycles, by name; empty optional for an
+  // unknown project.
+  std::optional<std::vector<FlakyTestRow>> flaky_tests(std::string_view project, std::uint64_t window) const;
 
   // Throws StoreError when the database does not answer a query, when the file at path() is no longer
   // the one the store opened (removed or replaced under the daemon: commits would go to an unlinked

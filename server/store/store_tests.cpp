@@ -1,5 +1,7 @@
 // Store's reads behind the per-test views: each on a pooled reader connection, inside one read
 // transaction so a view never mixes two commits.
+#include <algorithm>
+#include <map>
 #include <string>
 
 #include "server/store/cycle_row.h"
@@ -102,6 +104,71 @@ std::optional<TestResults> Store::test_results(std::string_view project, std::st
     out.results.push_back(std::move(r));
   }
   return out;
+}
+
+std::optional<std::vector<FlakyTestRow>> Store::flaky_tests(std::string_view project, std::uint64_t window) const {
+  auto reader = readers_.acquire();
+  Transaction snapshot(*reader, TransactionMode::deferred);
+  const auto project_id = find_project_id(*reader, project);
+  if (!project_id) return std::nullopt;
+  std::uint64_t newest = 0;
+  {
+    auto s = reader->cached("SELECT COALESCE(MAX(seq), 0) FROM cycles WHERE project_id = ?1");
+    s->bind_int(1, *project_id);
+    s->step();
+    newest = static_cast<std::uint64_t>(s->column_int(0));
+  }
+  const auto after = static_cast<std::int64_t>(newest > window ? newest - window : 0);
+  std::map<std::int64_t, FlakyTestRow> by_test;  // test id -> row
+  {
+    // Reruns that disagreed: the partial index results_flaky holds only these rows.
+    auto s = reader->cached(
+        "SELECT r.test_id, c.client_id, c.seq FROM cycles c JOIN results r ON r.cycle_id = c.id"
+        " WHERE c.project_id = ?1 AND c.seq > ?2 AND r.flaky = 1");
+    s->bind_int(1, *project_id).bind_int(2, after);
+    while (s->step()) {
+      FlakyEvidence e;
+      e.cycle = std::string(s->column_text(1));
+      e.seq = static_cast<std::uint64_t>(s->column_int(2));
+      by_test[s->column_int(0)].evidence.push_back(std::move(e));
+    }
+  }
+  {
+    auto s = reader->cached(
+        "SELECT d.test_id, c.client_id, c.seq, c.revision, o.client_id"
+        "  FROM cycles c JOIN revision_disagreements d ON d.cycle_id = c.id JOIN cycles o ON o.id = d.other_cycle_id"
+        " WHERE c.project_id = ?1 AND c.seq > ?2");
+    s->bind_int(1, *project_id).bind_int(2, after);
+    while (s->step()) {
+      FlakyEvidence e;
+      e.cycle = std::string(s->column_text(1));
+      e.seq = static_cast<std::uint64_t>(s->column_int(2));
+      if (!s->is_null(3)) e.revision = std::string(s->column_text(3));
+      e.other_cycle = std::string(s->column_text(4));
+      by_test[s->column_int(0)].evidence.push_back(std::move(e));
+    }
+  }
+  std::vector<FlakyTestRow> rows;
+  rows.reserve(by_test.size());
+  auto name = reader->cached("SELECT name FROM tests WHERE id = ?1");
+  // Per flaky test, its results in the window by primary key (results have no index by test).
+  auto runs = reader->cached(
+      "SELECT count(*) FROM cycles c JOIN results r ON r.cycle_id = c.id AND r.test_id = ?2"
+      " WHERE c.project_id = ?1 AND c.seq > ?3 AND r.verdict != 'skipped'");
+  for (auto& [test_id, row] : by_test) {
+    name->bind_int(1, test_id);
+    if (name->step()) row.test = std::string(name->column_text(0));
+    name->reset();
+    runs->bind_int(1, *project_id).bind_int(2, test_id).bind_int(3, after);
+    runs->step();
+    row.runs = static_cast<std::uint64_t>(runs->column_int(0));
+    runs->reset();
+    std::stable_sort(row.evidence.begin(), row.evidence.end(),
+                     [](const FlakyEvidence& a, const FlakyEvidence& b) { return a.seq < b.seq; });
+    rows.push_back(std::move(row));
+  }
+  std::sort(rows.begin(), rows.end(), [](const FlakyTestRow& a, const FlakyTestRow& b) { return a.test < b.test; });
+  return rows;
 }
 
 }  // namespace qprio::store

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <string>
 #include <unordered_map>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -35,6 +36,8 @@ void require_metric(const std::optional<double>& value, std::string_view name) {
 void validate(const NewCycle& cycle) {
   if (cycle.project.empty()) invalid("project name is empty");
   if (cycle.cycle_id.empty()) invalid("cycle id is empty");
+  if (cycle.revision && (cycle.revision->empty() || cycle.revision->size() > 256))
+    invalid("revision of cycle '" + cycle.cycle_id + "' must be 1 to 256 bytes");
   std::uint32_t failing = 0;
   for (const auto& r : cycle.results) {
     require_finite(r.duration, "duration", r.test);
@@ -66,6 +69,49 @@ std::int64_t ensure_project_row(Connection& writer, std::string_view project, st
     insert->run();
   }
   return *find_project_id(writer, project);
+}
+
+// Earlier cycles of the same revision consulted per commit: reruns of one commit are a handful; the bound
+// keeps a revision posted thousands of times from making each commit read thousands of cycles.
+constexpr int kRevisionCyclesCompared = 20;
+
+// For each test of this cycle that passed where an earlier cycle of the same revision failed it (or the
+// other way round), one row naming the newest such cycle: the same code gave both verdicts.
+void record_revision_disagreements(Connection& writer, std::int64_t project_id, std::int64_t cycle_row,
+                                   const std::string& revision, const NewCycle& cycle,
+                                   const std::unordered_map<std::string_view, std::int64_t>& test_ids) {
+  std::vector<std::int64_t> earlier;
+  {
+    auto s = writer.cached(
+        "SELECT id FROM cycles WHERE project_id = ?1 AND revision = ?2 AND id != ?3 ORDER BY seq DESC LIMIT ?4");
+    s->bind_int(1, project_id).bind_text(2, revision).bind_int(3, cycle_row).bind_int(4, kRevisionCyclesCompared);
+    while (s->step()) earlier.push_back(s->column_int(0));
+  }
+  if (earlier.empty()) return;
+  // This cycle's ran tests: test id -> failed.
+  std::unordered_map<std::int64_t, bool> failed_now;
+  failed_now.reserve(cycle.results.size());
+  for (const auto& r : cycle.results) {
+    if (r.verdict == tcp::Verdict::skipped) continue;
+    if (const auto it = test_ids.find(r.test); it != test_ids.end()) failed_now.emplace(it->second, tcp::is_failure(r.verdict));
+  }
+  auto read = writer.cached("SELECT test_id, verdict FROM results WHERE cycle_id = ?1");
+  auto insert = writer.cached(
+      "INSERT INTO revision_disagreements (cycle_id, test_id, other_cycle_id) VALUES (?1, ?2, ?3)"
+      " ON CONFLICT (cycle_id, test_id) DO NOTHING");
+  for (const std::int64_t other : earlier) {  // newest first: the first disagreement found is kept
+    read->bind_int(1, other);
+    while (read->step()) {
+      const auto it = failed_now.find(read->column_int(0));
+      if (it == failed_now.end()) continue;
+      const tcp::Verdict then = verdict_from_column(read->column_text(1));
+      if (then == tcp::Verdict::skipped || tcp::is_failure(then) == it->second) continue;
+      insert->bind_int(1, cycle_row).bind_int(2, it->first).bind_int(3, other);
+      insert->run();
+      insert->reset();
+    }
+    read->reset();
+  }
 }
 
 void bind_optional(Statement& s, int index, const std::optional<double>& value) {
@@ -123,8 +169,8 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
   std::int64_t cycle_row = 0;
   {
     auto s = writer_.cached(
-        "INSERT INTO cycles (project_id, client_id, seq, content_hash, tests, failures, model_version, created_at)"
-        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+        "INSERT INTO cycles (project_id, client_id, seq, content_hash, tests, failures, model_version, created_at,"
+        " revision) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
     s->bind_int(1, project_id)
         .bind_text(2, cycle.cycle_id)
         .bind_int(3, seq)
@@ -133,6 +179,11 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
         .bind_int(6, cycle.failures)
         .bind_int(7, static_cast<std::int64_t>(cycle.model.version))
         .bind_int(8, now);
+    if (cycle.revision) {
+      s->bind_text(9, *cycle.revision);
+    } else {
+      s->bind_null(9);
+    }
     s->run();
     cycle_row = writer_.last_insert_rowid();
   }
@@ -178,6 +229,8 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
       insert_result->reset();
     }
   }
+
+  if (cycle.revision) record_revision_disagreements(writer_, project_id, cycle_row, *cycle.revision, cycle, test_ids);
 
   {
     auto upsert_feature = writer_.cached(

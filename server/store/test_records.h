@@ -38,4 +38,20 @@ struct TestResults {
   std::vector<TestResultRow> results;
 };
 
+// One reason to call a test flaky, found in cycle `cycle`: its reruns disagreed inside the cycle
+// (`revision` empty), or it disagreed with `other_cycle`, an earlier cycle of the same `revision`.
+struct FlakyEvidence {
+  std::string cycle;
+  std::uint64_t seq = 0;
+  std::optional<std::string> revision;
+  std::optional<std::string> other_cycle;
+};
+
+// A test with flaky evidence in a window of the newest cycles.
+struct FlakyTestRow {
+  std::string test;
+  std::uint64_t runs = 0;  // results in the window that ran (skipped excluded)
+  std::vector<FlakyEvidence> evidence;  // oldest first
+};
+
 }  // namespace qprio::store
