@@ -133,5 +133,46 @@ TEST(TestHistory, InconsistentCountersAreCorrupt) {
   }
 }
 
+
+TEST(TestHistory, FlakyFailuresCountFailuresWhoseRerunsDisagreed) {
+  TestHistory h;
+  MergedResult flaky_fail = run(true, 1.0);
+  flaky_fail.flaky = true;
+  MergedResult flaky_pass = run(false, 1.0);
+  flaky_pass.flaky = true;
+  h.observe(flaky_fail, 0);
+  h.observe(run(true, 1.0), 1);
+  h.observe(flaky_pass, 2);
+  EXPECT_EQ(h.failures, 2u);
+  EXPECT_EQ(h.flaky_runs, 2u);
+  EXPECT_EQ(h.flaky_failures, 1u);
+  EXPECT_EQ(h.real_failures(), 1u);
+  EXPECT_EQ(TestHistory::from_bytes(h.to_bytes()), h);
+}
+
+TEST(TestHistory, VersionOneBlobsStillReadWithoutFlakyFailures) {
+  TestHistory h;
+  MergedResult flaky_fail = run(true, 2.0, {{"loc", 3.0}});
+  flaky_fail.flaky = true;
+  h.observe(flaky_fail, 4);
+  h.observe(run(false, 1.0), 5);
+  // A version 1 blob is the version 2 one without the flaky_failures word (bytes 17..20).
+  auto bytes = h.to_bytes();
+  ASSERT_EQ(bytes[0], 2);
+  bytes[0] = 1;
+  bytes.erase(bytes.begin() + 17, bytes.begin() + 21);
+  const TestHistory old = TestHistory::from_bytes(bytes);
+  TestHistory expected = h;
+  expected.flaky_failures = 0;
+  EXPECT_EQ(old, expected);
+}
+
+TEST(TestHistory, MoreFlakyFailuresThanFailuresIsCorrupt) {
+  TestHistory h;
+  h.observe(run(true, 1.0), 0);
+  h.flaky_failures = 1;  // flaky_runs is 0
+  EXPECT_THROW(TestHistory::from_bytes(h.to_bytes()), DecodeError);
+}
+
 }  // namespace
 }  // namespace qprio::tcp

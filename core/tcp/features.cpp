@@ -45,6 +45,7 @@ void TestHistory::observe(const MergedResult& result, std::uint64_t cycle) {
     last_failure_run = runs;
   }
   flaky_runs += result.flaky ? 1u : 0u;
+  flaky_failures += result.flaky && failed ? 1u : 0u;
   last_duration = result.duration;
 }
 
@@ -88,6 +89,7 @@ std::vector<std::uint8_t> TestHistory::to_bytes() const {
   w.u32(failures);
   w.u32(flips);
   w.u32(flaky_runs);
+  w.u32(flaky_failures);
   w.u32(streak);
   w.u32(skips);
   w.u64(verdict_bits);
@@ -113,12 +115,13 @@ std::vector<std::uint8_t> TestHistory::to_bytes() const {
 TestHistory TestHistory::from_bytes(std::span<const std::uint8_t> bytes) {
   ByteReader r(bytes, "test history");
   const std::uint8_t version = r.u8();
-  if (version != kFormatVersion) r.fail(DecodeError::Kind::wrong_version, "unsupported version");
+  if (version != 1 && version != kFormatVersion) r.fail(DecodeError::Kind::wrong_version, "unsupported version");
   TestHistory h;
   h.runs = r.u32();
   h.failures = r.u32();
   h.flips = r.u32();
   h.flaky_runs = r.u32();
+  if (version >= 2) h.flaky_failures = r.u32();
   h.streak = r.u32();
   h.skips = r.u32();
   h.verdict_bits = r.u64();
@@ -143,7 +146,8 @@ TestHistory TestHistory::from_bytes(std::span<const std::uint8_t> bytes) {
     h.features.emplace_back(std::move(name), value);
   }
   r.expect_end();
-  if (h.failures > h.runs || h.flips > h.runs || (h.runs > 0 && h.streak == 0) ||
+  if (h.failures > h.runs || h.flips > h.runs || (h.runs > 0 && h.streak == 0) || h.flaky_failures > h.failures ||
+      h.flaky_failures > h.flaky_runs ||
       (has_lfr && (lfr == 0 || lfr > h.runs)))
     r.fail(DecodeError::Kind::corrupt, "inconsistent counters");
   return h;

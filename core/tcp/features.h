@@ -13,8 +13,9 @@
 namespace qprio::tcp {
 
 struct TestHistory {
-  // Bumped whenever the meaning or the byte layout of a field changes.
-  static constexpr std::uint8_t kFormatVersion = 1;
+  // Bumped whenever the meaning or the byte layout of a field changes. Version 2 adds flaky_failures;
+  // version 1 blobs still read (with flaky_failures 0: they did not count them).
+  static constexpr std::uint8_t kFormatVersion = 2;
   // Weight of the newest run in the exponentially averaged duration.
   static constexpr double kDurationSmoothing = 0.3;
   // Per-run decay of the discounted failure counts: a failure ~3 runs old weighs half a fresh one.
@@ -24,6 +25,9 @@ struct TestHistory {
   std::uint32_t failures = 0;        // cycles in which it failed
   std::uint32_t flips = 0;           // verdict changes between consecutive runs
   std::uint32_t flaky_runs = 0;      // cycles whose retries disagreed
+  // Cycles in which it failed while its reruns disagreed (or the run came marked flaky): failures that
+  // are evidence of flakiness rather than of a fault. <= failures and <= flaky_runs.
+  std::uint32_t flaky_failures = 0;
   std::uint32_t streak = 0;          // length of the current run of equal verdicts (>= 1 once it ran)
   std::uint32_t skips = 0;
   std::uint64_t verdict_bits = 0;    // bit k set: failed k runs ago (bit 0 = the last run)
@@ -50,6 +54,8 @@ struct TestHistory {
   // Cycles between the last failure and `now` (the index of the cycle about to run).
   std::optional<std::uint64_t> cycles_since_failure(std::uint64_t now) const noexcept;
   std::uint64_t age(std::uint64_t now) const noexcept { return runs ? now - first_cycle : 0; }
+  // Failures not explained by flakiness (failures - flaky_failures).
+  std::uint32_t real_failures() const noexcept { return failures - flaky_failures; }
   // Verdict changes per opportunity to change; 0 with fewer than two runs.
   double flip_rate() const noexcept { return runs > 1 ? static_cast<double>(flips) / (runs - 1) : 0.0; }
   // Median of the last (up to) three durations: robust to one slow or fast outlier.

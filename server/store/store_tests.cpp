@@ -121,9 +121,10 @@ std::optional<std::vector<FlakyTestRow>> Store::flaky_tests(std::string_view pro
   const auto after = static_cast<std::int64_t>(newest > window ? newest - window : 0);
   std::map<std::int64_t, FlakyTestRow> by_test;  // test id -> row
   {
-    // Reruns that disagreed: the partial index results_flaky holds only these rows.
+    // Reruns that disagreed: the partial index results_flaky holds only these rows. Named, because
+    // without statistics the planner would walk every result of the window by primary key instead.
     auto s = reader->cached(
-        "SELECT r.test_id, c.client_id, c.seq FROM cycles c JOIN results r ON r.cycle_id = c.id"
+        "SELECT r.test_id, c.client_id, c.seq FROM cycles c JOIN results r INDEXED BY results_flaky ON r.cycle_id = c.id"
         " WHERE c.project_id = ?1 AND c.seq > ?2 AND r.flaky = 1");
     s->bind_int(1, *project_id).bind_int(2, after);
     while (s->step()) {
