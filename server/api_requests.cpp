@@ -5,6 +5,7 @@
 #include <cstring>
 #include <unordered_set>
 
+#include "core/tcp/shards.h"
 #include "core/util/fnv1a.h"
 #include "server/api_error.h"
 #include "server/validation.h"
@@ -59,6 +60,27 @@ bool is_valid_seconds(const json& value, double max) {
   if (!value.is_number()) return false;
   const double seconds = value.get<double>();
   return std::isfinite(seconds) && seconds >= 0 && seconds <= max;
+}
+
+// An integer in 1..kMaxShards (2.0 counts as 2; 2.5, "2" and -1 are refused).
+std::size_t require_shards(const json& value) {
+  const auto refuse = [&] {
+    reject("shards must be an integer in 1.." + std::to_string(tcp::kMaxShards) + ", got " +
+           value.dump(-1, ' ', false, json::error_handler_t::replace));
+  };
+  double n = 0.0;
+  if (value.is_number_unsigned()) {
+    const auto u = value.get<std::uint64_t>();
+    if (u > tcp::kMaxShards) refuse();
+    n = static_cast<double>(u);
+  } else if (value.is_number_float()) {
+    n = value.get<double>();
+    if (!std::isfinite(n) || n != std::floor(n)) refuse();
+  } else {
+    refuse();  // negative integers, strings, booleans, ...
+  }
+  if (n < 1 || n > static_cast<double>(tcp::kMaxShards)) refuse();
+  return static_cast<std::size_t>(n);
 }
 
 tcp::TestResult parse_result(const json& item, std::size_t index) {
@@ -163,7 +185,8 @@ struct Fnv {
 
 }  // namespace
 
-std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results) {
+std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results,
+                         const std::optional<std::string>& revision) {
   // Two independent FNV streams give 128 bits: collisions between honest retries are out of reach.
   Fnv a{util::Fnv1a64(util::Fnv1a64::kOffsetBasis)};
   Fnv b{util::Fnv1a64(0x84222325cbf29ce4ULL)};
@@ -188,6 +211,8 @@ std::string content_hash(const std::string& cycle, const std::vector<tcp::TestRe
       if (r.flaky) f.u64(kFlakyMark);
     });
   }
+  // After the counted results nothing else is fed, so the mark cannot be read as part of one.
+  if (revision) feed([&](Fnv& f) { f.u64(kFlakyMark - 1); f.str(*revision); });
   char out[33];
   std::snprintf(out, sizeof out, "%016llx%016llx", static_cast<unsigned long long>(a.h()),
                 static_cast<unsigned long long>(b.h()));
@@ -210,7 +235,15 @@ CycleRequest parse_cycle_request(const json& body) {
   request.results.reserve(results->size());
   std::size_t index = 0;
   for (const auto& item : *results) request.results.push_back(parse_result(item, index++));
-  request.content_hash = content_hash(request.cycle, request.results);
+  if (const auto revision = body.find("revision"); revision != body.end() && !revision->is_null()) {
+    if (!revision->is_string()) reject("revision must be a string");
+    const auto& text = revision->get_ref<const std::string&>();
+    if (text.empty() || text.size() > kMaxRevisionBytes || !valid_utf8(text)) {
+      reject("revision must be 1 to " + std::to_string(kMaxRevisionBytes) + " bytes of valid UTF-8");
+    }
+    request.revision = text;
+  }
+  request.content_hash = content_hash(request.cycle, request.results, request.revision);
   return request;
 }
 
@@ -239,6 +272,9 @@ PrioritizeRequest parse_prioritize_request(const json& body) {
   if (const auto budget = body.find("time_budget"); budget != body.end() && !budget->is_null()) {
     request.time_budget = require_seconds(*budget, "time_budget", kMaxTimeBudgetSeconds);
   }
+  if (const auto shards = body.find("shards"); shards != body.end() && !shards->is_null()) {
+    request.shards = require_shards(*shards);
+  }
   return request;
 }
 
@@ -247,6 +283,7 @@ PrioritizeQuery parse_prioritize_query(const httplib::Params& params) {
   if (auto cycle = param(params, "cycle")) query.cycle = require_cycle_id(json(*cycle), "cycle");
   if (auto budget = param(params, "time_budget")) query.time_budget = parse_seconds_text(*budget, "time_budget", kMaxTimeBudgetSeconds);
   if (auto limit = param(params, "limit")) query.limit = parse_count(*limit, "limit", 1, kMaxPrioritizeTests);
+  if (auto shards = param(params, "shards")) query.shards = parse_count(*shards, "shards", 1, tcp::kMaxShards);
   if (auto format = param(params, "format")) {
     if (*format == "json") {
       query.format = PrioritizeResponseFormat::json;
@@ -257,6 +294,12 @@ PrioritizeQuery parse_prioritize_query(const httplib::Params& params) {
     }
   }
   return query;
+}
+
+std::optional<std::string> query_param(const httplib::Params& params, const char* key) { return param(params, key); }
+
+std::size_t parse_count_param(const std::string& text, const char* field, std::size_t min, std::size_t max) {
+  return parse_count(text, field, min, max);
 }
 
 std::size_t parse_evaluation_limit(const httplib::Params& params) {
