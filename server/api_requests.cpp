@@ -249,4 +249,10 @@ std::size_t parse_evaluation_limit(const httplib::Params& params) {
   return kDefaultEvaluationLimit;
 }
 
+std::size_t parse_count_param(const httplib::Params& params, const char* key, std::size_t fallback, std::size_t min,
+                              std::size_t max) {
+  if (auto text = param(params, key)) return parse_count(*text, key, min, max);
+  return fallback;
+}
+
 }  // namespace qprio::server

@@ -46,6 +46,9 @@ CycleRequest parse_cycle_request(const nlohmann::json& body);
 PrioritizeRequest parse_prioritize_request(const nlohmann::json& body);
 PrioritizeQuery parse_prioritize_query(const httplib::Params& params);
 std::size_t parse_evaluation_limit(const httplib::Params& params);
+// The integer query parameter `key` in min..max, `fallback` when absent; 400 naming it otherwise.
+std::size_t parse_count_param(const httplib::Params& params, const char* key, std::size_t fallback, std::size_t min,
+                              std::size_t max);
 
 // Hex digest over a canonical encoding of the cycle id and its results (order, names, verdicts,
 // durations, features, flaky marks). Not cryptographic: it guards against accidental reuse of a cycle id.

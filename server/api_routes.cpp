@@ -8,6 +8,7 @@
 #include "server/api_error.h"
 #include "server/api_json.h"
 #include "server/api_requests.h"
+#include "server/dashboard_routes.h"
 #include "server/json_input.h"
 #include "server/logging.h"
 #include "server/store/store_error.h"
@@ -112,6 +113,20 @@ ApiResponse ApiRoutes::dispatch(const RouteMatch& route, std::string_view method
       return json_response(200, evaluations_json(service_.evaluations(project, parse_evaluation_limit(params))));
     case RouteId::taxi:
       return json_response(200, taxi::to_json(run_taxi(method, params, body)));
+    case RouteId::overview:
+    case RouteId::next_order:
+    case RouteId::model:
+    case RouteId::series:
+    case RouteId::detection:
+      return json_response(200, dashboard_answer(service_, route, params));
+    case RouteId::ui_root:
+    case RouteId::ui_projects:
+    case RouteId::ui_project:
+    case RouteId::ui_taxi:
+    case RouteId::ui_login:
+    case RouteId::ui_logout:
+    case RouteId::ui_asset:
+      break;  // pages are served by UiRoutes (HttpApp hands them there), never as API answers
   }
   return error_response(404, error_code::not_found, "no such route");
 }

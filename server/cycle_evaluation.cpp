@@ -1,5 +1,6 @@
 #include "server/cycle_evaluation.h"
 
+#include <algorithm>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -19,6 +20,40 @@ store::OrderScores score_order(const std::vector<std::size_t>& order,
   for (std::size_t i : order) ranked.push_back({tcp::is_failure(result_of[i]->verdict), result_of[i]->duration});
   const auto scores = tcp::score(ranked);
   return {scores.apfd, scores.apfdc, scores.nrpa, tcp::first_failure_seconds(ranked)};
+}
+
+// The share of the cycle's test time spent up to and including each failing test of `order`, in the
+// order they are found. A cycle whose tests all took 0 s counts positions instead of seconds.
+std::vector<double> detection_shares(const std::vector<std::size_t>& order,
+                                     const std::vector<const tcp::MergedResult*>& result_of, double total) {
+  std::vector<double> shares;
+  double spent = 0.0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const tcp::MergedResult& r = *result_of[order[k]];
+    spent += r.duration;
+    if (!tcp::is_failure(r.verdict)) continue;
+    const double share = total > 0.0 ? spent / total : static_cast<double>(k + 1) / static_cast<double>(order.size());
+    shares.push_back(std::min(1.0, share));  // rounding of the running sum must not pass the end
+  }
+  return shares;
+}
+
+store::DetectionPoints detection_points(const std::vector<std::size_t>& evaluated, const std::vector<std::size_t>& baseline,
+                                        const std::vector<const tcp::MergedResult*>& result_of) {
+  store::DetectionPoints points;
+  for (const auto* r : result_of) points.cycle_seconds += r->duration;
+  points.qprio = detection_shares(evaluated, result_of, points.cycle_seconds);
+  points.baseline = detection_shares(baseline, result_of, points.cycle_seconds);
+  // The optimal order for this curve: every failing test first, shortest first (then the rest).
+  std::vector<std::size_t> optimal(result_of.size());
+  for (std::size_t i = 0; i < optimal.size(); ++i) optimal[i] = i;
+  std::stable_sort(optimal.begin(), optimal.end(), [&](std::size_t a, std::size_t b) {
+    const bool fa = tcp::is_failure(result_of[a]->verdict), fb = tcp::is_failure(result_of[b]->verdict);
+    if (fa != fb) return fa;
+    return fa && result_of[a]->duration < result_of[b]->duration;
+  });
+  points.optimal = detection_shares(optimal, result_of, points.cycle_seconds);
+  return points;
 }
 
 }  // namespace
@@ -70,8 +105,9 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const
   evaluation.apfdc = scores.apfdc;
   evaluation.nrpa = scores.nrpa;
   evaluation.first_failure_seconds = scores.first_failure_seconds;
-  evaluation.baseline = store::BaselineEvaluation{std::string(kShadowBaseline),
-                                                  score_order(tcp::latest_failure_order(names, model), result_of)};
+  const std::vector<std::size_t> baseline_order = tcp::latest_failure_order(names, model);
+  evaluation.baseline = store::BaselineEvaluation{std::string(kShadowBaseline), score_order(baseline_order, result_of)};
+  evaluation.detection = detection_points(order, baseline_order, result_of);
   return evaluation;
 }
 

@@ -19,6 +19,8 @@ namespace {
 constexpr const char* kJson = "application/json";
 
 bool is_api_path(std::string_view path) { return path.rfind("/api/v1/", 0) == 0 || path == "/api/v1"; }
+// The dashboard's paths, matched or not: their answers (404s included) carry the UI's security headers.
+bool is_ui_path(std::string_view path) { return path == "/" || path == "/ui" || path.rfind("/ui/", 0) == 0; }
 
 std::string_view default_code(int status) {
   switch (status) {
@@ -129,6 +131,10 @@ httplib::Server::HandlerResponse HttpApp::before_body(const httplib::Request& re
   };
 
   auto route = match_route(req.path);
+  const bool ui = route && route_is_ui(route->id);
+  if (is_ui_path(req.path) && !res.has_header("Content-Security-Policy")) {
+    for (const auto& [name, value] : ui_security_headers()) res.set_header(name, value);
+  }
   if (!route) return refuse(404, error_code::not_found, "no route for " + req.path);
   ctx.route = route->label;
   ctx.project = route->project;
@@ -138,10 +144,20 @@ httplib::Server::HandlerResponse HttpApp::before_body(const httplib::Request& re
                   req.method + " is not allowed on " + std::string(route->label) + " (allowed: " +
                       route->allow_header() + ")");
   }
+  // The dashboard's session cookie stands in for the bearer token on reads only: SameSite=Strict keeps
+  // other sites from sending it, and no write can ride on it.
+  const bool read = req.method == "GET" || req.method == "HEAD";
   if (config_.token && is_api_path(req.path) &&
-      !bearer_matches(req.get_header_value("Authorization"), *config_.token)) {
+      !bearer_matches(req.get_header_value("Authorization"), *config_.token) && !(read && has_session(req))) {
     res.set_header("WWW-Authenticate", "Bearer realm=\"qpriod\"");
     return refuse(401, error_code::unauthorized, "missing or wrong bearer token");
+  }
+  if (config_.token && ui && ui_page_needs_session(route->id) && !has_session(req)) {
+    const UiResponse to_login = UiRoutes::login_redirect(req.target.empty() ? req.path : req.target);
+    res.status = to_login.status;
+    for (const auto& [name, value] : to_login.headers) res.set_header(name, value);
+    res.set_content(to_login.body, to_login.content_type);
+    return HR::Handled;
   }
   if (req.has_header("Content-Length")) {
     const std::string text = req.get_header_value("Content-Length");
@@ -195,9 +211,21 @@ void HttpApp::dispatch(const httplib::Request& req, httplib::Response& res, std:
     set_error(res, 404, error_code::not_found, "no route for " + req.path);
     return;
   }
+  if (route_is_ui(ctx.match->id)) {
+    UiResponse page = ui_.handle(*ctx.match, req.method, req.get_param_value("next"), body);
+    res.status = page.status;
+    for (const auto& [name, value] : page.headers) res.set_header(name, value);
+    res.set_content(std::move(page.body), page.content_type);
+    return;
+  }
   ApiResponse answer = routes_.handle(*ctx.match, req.method, req.params, body);
   res.status = answer.status;
   res.set_content(std::move(answer.body), answer.content_type);
+}
+
+bool HttpApp::has_session(const httplib::Request& req) const {
+  const auto value = cookie_value(req.get_header_value("Cookie"), SessionKeys::kCookieName);
+  return value && sessions_.valid(*value, SessionKeys::now_unix_seconds());
 }
 
 void HttpApp::access_log(const httplib::Request& req, const httplib::Response& res) {

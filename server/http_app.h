@@ -1,4 +1,5 @@
-// HttpApp: qpriod's HTTP front (cpp-httplib): routing with 404/405, bearer auth, body limits before the
+// HttpApp: qpriod's HTTP front (cpp-httplib): routing with 404/405, bearer auth (or, for GETs and the
+// dashboard's pages, its session cookie), body limits before the
 // body is read, JSON error bodies, access log and request metrics, graceful stop.
 // bind() and serve() are called from one thread; stop() may be called from any thread once serving.
 #pragma once
@@ -12,6 +13,8 @@
 #include "server/metrics.h"
 #include "server/router.h"
 #include "server/api_routes.h"
+#include "server/session.h"
+#include "server/ui_routes.h"
 
 namespace qprio::server {
 
@@ -36,10 +39,14 @@ class HttpApp {
   void read_body_and_dispatch(const httplib::Request& req, httplib::Response& res,
                               const httplib::ContentReader& reader);
   void access_log(const httplib::Request& req, const httplib::Response& res);
+  // A valid dashboard session cookie (server/session.h) on the request.
+  bool has_session(const httplib::Request& req) const;
 
   const Config& config_;
   ApiRoutes& routes_;
   Metrics& metrics_;
+  SessionKeys sessions_;  // drawn per start: a restart ends every dashboard session
+  UiRoutes ui_{config_, sessions_};
   httplib::Server server_;
 };
 

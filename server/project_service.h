@@ -41,6 +41,41 @@ struct RankResult {
   std::size_t unknown_tests = 0;        // requested tests without history
 };
 
+// One test of the next order with what put it there (from its history before the next cycle).
+struct NextOrderEntry {
+  std::string test;
+  bool new_test = false;                                  // no run recorded yet
+  std::optional<std::uint64_t> last_failure_cycles_ago;   // 1: failed in the newest cycle; empty: never failed
+  std::uint32_t failures_last_10 = 0;                     // failures among its last 10 runs
+  std::uint32_t flaky_runs = 0;                           // cycles whose retries disagreed
+  double expected_duration = 0.0;                         // seconds, as the budget and the ranking use it
+};
+
+struct NextOrder {
+  std::uint64_t model_version = 0;
+  std::size_t tests = 0;  // tests ranked (the project's recent tests), before the limit
+  std::vector<NextOrderEntry> order;
+};
+
+// The learned model as the dashboard shows it.
+struct ModelInfo {
+  std::uint64_t version = 0;
+  std::uint64_t cycles_seen = 0;
+  std::uint64_t failing_cycles = 0;
+  std::uint64_t pairs_trained = 0;
+  std::size_t known_tests = 0;
+  tcp::AgentConfig config;
+};
+
+// The dashboard's detection curve over the newest failing cycles: at each share x of a cycle's test time,
+// the share of its failures found by then, averaged over the cycles (each cycle weighs the same).
+struct DetectionCurve {
+  std::size_t cycles = 0;    // failing cycles used
+  std::uint64_t failures = 0;
+  std::vector<double> x;     // 0, 1/steps, ..., 1
+  std::vector<double> qprio, baseline, optimal;
+};
+
 class ProjectService {
  public:
   // GET prioritize ranks the tests seen in this many newest cycles: tests removed from a suite drop
@@ -68,6 +103,14 @@ class ProjectService {
   std::vector<store::CycleEvaluation> evaluations(const std::string& project, std::size_t limit);
   // Throws ApiError 404 for an unknown project.
   void delete_project(const std::string& project);
+
+  // ---- dashboard reads (project_service_dashboard.cpp); each throws ApiError 404 for an unknown project ----
+  // The top `limit` of GET prioritize's order (same model, same tests) with each test's reasons.
+  NextOrder next_order(const std::string& project, std::size_t limit);
+  ModelInfo model_info(const std::string& project);
+  std::vector<store::CycleSeriesRow> series(const std::string& project, std::size_t limit);
+  DetectionCurve detection_curve(const std::string& project, std::size_t cycles, std::size_t steps);
+  std::vector<store::ProjectOverview> overview(std::size_t failing_window);
 
   // The database answers (for /readyz); logs why not.
   bool ready();

@@ -50,11 +50,33 @@ RouteMatch make(RouteId id, std::string_view label, bool get, bool post, bool de
   return m;
 }
 
+// The dashboard's pages: "/", "/ui/", "/ui/projects/{project}", "/ui/taxi", "/ui/login", "/ui/logout",
+// "/ui/assets/{name}". The project of a page is not checked here: the page shows the API's refusal.
+std::optional<RouteMatch> match_ui_route(const std::vector<std::string_view>& parts) {
+  const std::size_t n = parts.size();
+  if (n == 1 && parts[0].empty()) return make(RouteId::ui_root, "/", true, false, false);
+  if (parts[0] != "ui") return std::nullopt;
+  if (n == 1 || (n == 2 && parts[1].empty())) return make(RouteId::ui_projects, "/ui/", true, false, false);
+  if (n == 2 && parts[1] == "taxi") return make(RouteId::ui_taxi, "/ui/taxi", true, false, false);
+  if (n == 2 && parts[1] == "login") return make(RouteId::ui_login, "/ui/login", true, true, false);
+  if (n == 2 && parts[1] == "logout") return make(RouteId::ui_logout, "/ui/logout", false, true, false);
+  if (n == 3 && parts[1] == "projects" && !parts[2].empty()) {
+    return make(RouteId::ui_project, "/ui/projects/{project}", true, false, false, std::string(parts[2]));
+  }
+  if (n == 3 && parts[1] == "assets" && !parts[2].empty()) {
+    auto m = make(RouteId::ui_asset, "/ui/assets/{name}", true, false, false);
+    m.cycle = std::string(parts[2]);
+    return m;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::optional<RouteMatch> match_route(std::string_view path) {
   const auto parts = split_path(path);
   const std::size_t n = parts.size();
+  if (n >= 1 && (parts[0].empty() || parts[0] == "ui")) return match_ui_route(parts);
   if (n == 1) {
     if (parts[0] == "healthz") return make(RouteId::healthz, "/healthz", true, false, false);
     if (parts[0] == "readyz") return make(RouteId::readyz, "/readyz", true, false, false);
@@ -66,6 +88,7 @@ std::optional<RouteMatch> match_route(std::string_view path) {
     if (n == 4 && parts[3] == "taxi") return make(RouteId::taxi, "/api/v1/benchmarks/taxi", true, true, false);
     return std::nullopt;
   }
+  if (n == 3 && parts[2] == "overview") return make(RouteId::overview, "/api/v1/overview", true, false, false);
   if (parts[2] != "projects") return std::nullopt;
   if (n == 3) return make(RouteId::projects, "/api/v1/projects", true, false, false);
   // An empty segment (".../projects//cycles") is no project at all.
@@ -89,6 +112,14 @@ std::optional<RouteMatch> match_route(std::string_view path) {
     return make(RouteId::prioritize, "/api/v1/projects/{project}/prioritize", true, true, false, std::move(project));
   if (parts[4] == "evaluation")
     return make(RouteId::evaluation, "/api/v1/projects/{project}/evaluation", true, false, false, std::move(project));
+  if (parts[4] == "next")
+    return make(RouteId::next_order, "/api/v1/projects/{project}/next", true, false, false, std::move(project));
+  if (parts[4] == "model")
+    return make(RouteId::model, "/api/v1/projects/{project}/model", true, false, false, std::move(project));
+  if (parts[4] == "series")
+    return make(RouteId::series, "/api/v1/projects/{project}/series", true, false, false, std::move(project));
+  if (parts[4] == "detection")
+    return make(RouteId::detection, "/api/v1/projects/{project}/detection", true, false, false, std::move(project));
   return std::nullopt;
 }
 

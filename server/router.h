@@ -19,19 +19,40 @@ enum class RouteId {
   prioritize,
   evaluation,
   taxi,
+  // Dashboard reads (server/dashboard_routes.cpp).
+  overview,
+  next_order,
+  model,
+  series,
+  detection,
+  // Dashboard pages and assets (server/ui_routes.cpp).
+  ui_root,
+  ui_projects,
+  ui_project,
+  ui_taxi,
+  ui_login,
+  ui_logout,
+  ui_asset,
 };
 
 // Whether the route's path holds a {project}.
 constexpr bool route_names_project(RouteId id) noexcept {
   return id == RouteId::project || id == RouteId::cycles || id == RouteId::cycle || id == RouteId::prioritize ||
-         id == RouteId::evaluation;
+         id == RouteId::evaluation || id == RouteId::next_order || id == RouteId::model || id == RouteId::series ||
+         id == RouteId::detection;
+}
+
+// Whether the route is a dashboard page or asset (HTML and friends, not JSON; see server/ui_routes.h).
+constexpr bool route_is_ui(RouteId id) noexcept {
+  return id == RouteId::ui_root || id == RouteId::ui_projects || id == RouteId::ui_project || id == RouteId::ui_taxi ||
+         id == RouteId::ui_login || id == RouteId::ui_logout || id == RouteId::ui_asset;
 }
 
 struct RouteMatch {
   RouteId id;
   std::string_view label;  // the route template, used in logs and metric labels
   std::string project;     // empty unless the route has {project}
-  std::string cycle;       // empty unless the route has {cycle}
+  std::string cycle;       // empty unless the route has {cycle}; for ui_asset, the asset's name
   bool get = false, post = false, del = false;  // methods the route answers (GET implies HEAD)
 
   bool allows(std::string_view method) const noexcept;

@@ -66,7 +66,26 @@ INSTANTIATE_TEST_SUITE_P(
         Expected{"/api/v1/projects/alpha/evaluation", RouteId::evaluation, "/api/v1/projects/{project}/evaluation",
                  true, false, false, "GET, HEAD", "alpha", ""},
         Expected{"/api/v1/benchmarks/taxi", RouteId::taxi, "/api/v1/benchmarks/taxi", true, true, false,
-                 "GET, HEAD, POST", "", ""}));
+                 "GET, HEAD, POST", "", ""},
+        Expected{"/api/v1/overview", RouteId::overview, "/api/v1/overview", true, false, false, "GET, HEAD", "", ""},
+        Expected{"/api/v1/projects/alpha/next", RouteId::next_order, "/api/v1/projects/{project}/next", true, false,
+                 false, "GET, HEAD", "alpha", ""},
+        Expected{"/api/v1/projects/alpha/model", RouteId::model, "/api/v1/projects/{project}/model", true, false, false,
+                 "GET, HEAD", "alpha", ""},
+        Expected{"/api/v1/projects/alpha/series", RouteId::series, "/api/v1/projects/{project}/series", true, false,
+                 false, "GET, HEAD", "alpha", ""},
+        Expected{"/api/v1/projects/alpha/detection", RouteId::detection, "/api/v1/projects/{project}/detection", true,
+                 false, false, "GET, HEAD", "alpha", ""},
+        Expected{"/", RouteId::ui_root, "/", true, false, false, "GET, HEAD", "", ""},
+        Expected{"/ui", RouteId::ui_projects, "/ui/", true, false, false, "GET, HEAD", "", ""},
+        Expected{"/ui/", RouteId::ui_projects, "/ui/", true, false, false, "GET, HEAD", "", ""},
+        Expected{"/ui/projects/alpha", RouteId::ui_project, "/ui/projects/{project}", true, false, false, "GET, HEAD",
+                 "alpha", ""},
+        Expected{"/ui/taxi", RouteId::ui_taxi, "/ui/taxi", true, false, false, "GET, HEAD", "", ""},
+        Expected{"/ui/login", RouteId::ui_login, "/ui/login", true, true, false, "GET, HEAD, POST", "", ""},
+        Expected{"/ui/logout", RouteId::ui_logout, "/ui/logout", false, true, false, "POST", "", ""},
+        Expected{"/ui/assets/common.js", RouteId::ui_asset, "/ui/assets/{name}", true, false, false, "GET, HEAD", "",
+                 "common.js"}));
 
 class NoRoute : public ::testing::TestWithParam<const char*> {};
 
@@ -74,7 +93,8 @@ TEST_P(NoRoute, IsNotMatched) { EXPECT_FALSE(match_route(GetParam()).has_value()
 
 INSTANTIATE_TEST_SUITE_P(
     UnknownPaths, NoRoute,
-    ::testing::Values("", "/", "healthz", "api/v1/projects", "/nope", "/healthz/", "/readyz/x", "/metrics/",
+    ::testing::Values("", "healthz", "/ui//", "/ui/projects", "/ui/projects/", "/ui/projects/a/b", "/ui/assets/",
+                      "/ui/assets/a/b", "/ui/other", "/UI/", "/api/v1/overview/", "/api/v1/projects/alpha/next/", "api/v1/projects", "/nope", "/healthz/", "/readyz/x", "/metrics/",
                       "/api", "/api/v1", "/api/v1/", "/api/v2/projects", "/v1/projects", "/api/v1/other",
                       "/api/v1/projects/", "/api/v1/projects//", "/api/v1/projects//cycles",
                       "/api/v1/projects//cycles/c1", "/api/v1/projects//prioritize", "/api/v1/projects/alpha/",
@@ -131,6 +151,13 @@ TEST(RouterProject, RouteNamesProjectExactlyForTheProjectRoutes) {
   EXPECT_TRUE(route_names_project(RouteId::cycle));
   EXPECT_TRUE(route_names_project(RouteId::prioritize));
   EXPECT_TRUE(route_names_project(RouteId::evaluation));
+  EXPECT_TRUE(route_names_project(RouteId::next_order));
+  EXPECT_TRUE(route_names_project(RouteId::detection));
+  EXPECT_FALSE(route_names_project(RouteId::overview));
+  // A dashboard page shows the API's refusal of a bad name instead of answering JSON itself.
+  EXPECT_FALSE(route_names_project(RouteId::ui_project));
+  EXPECT_TRUE(route_is_ui(RouteId::ui_project));
+  EXPECT_FALSE(route_is_ui(RouteId::detection));
   static_assert(route_names_project(RouteId::cycle));
 }
 

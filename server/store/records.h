@@ -39,6 +39,15 @@ struct BaselineEvaluation {
   OrderScores scores;
 };
 
+// When each failure of one cycle was found, for the dashboard's detection curve: per order, the share of
+// the cycle's test time spent up to and including each failing test, ascending (skipped tests excluded).
+struct DetectionPoints {
+  double cycle_seconds = 0.0;  // total test time of the cycle's ranked (non-skipped) tests
+  std::vector<double> qprio;     // the evaluated order (served, else the model's)
+  std::vector<double> baseline;  // the shadow baseline's order
+  std::vector<double> optimal;   // failing tests first, shortest first
+};
+
 struct Evaluation {
   std::optional<double> apfd;   // empty without failures
   std::optional<double> apfdc;  // empty without failures
@@ -46,6 +55,7 @@ struct Evaluation {
   EvaluationSource source = EvaluationSource::model;
   std::optional<double> first_failure_seconds;  // empty without failures (and on rows before schema 4)
   std::optional<BaselineEvaluation> baseline;   // empty on rows written before schema 4
+  std::optional<DetectionPoints> detection;     // written when set; not read back with the scores
 };
 
 // One test's merged result in one cycle (retries already merged: the names are distinct).
@@ -161,6 +171,34 @@ struct CycleEvaluation {
   std::uint32_t tests = 0;
   std::uint32_t failures = 0;
   Evaluation evaluation;
+};
+
+// One evaluated cycle as the dashboard charts it: scores of both orders and the cycle's test time.
+struct CycleSeriesRow {
+  std::uint64_t seq = 0;
+  std::string cycle;
+  std::int64_t created_at_ms = 0;
+  std::uint32_t tests = 0;
+  std::uint32_t failures = 0;
+  Evaluation evaluation;
+  std::optional<double> cycle_seconds;  // empty for cycles recorded before schema 5
+};
+
+// The detection points of one failing cycle (DetectionPoints), newest cycles first as read.
+struct CycleDetection {
+  std::string cycle;
+  std::uint32_t failures = 0;
+  DetectionPoints points;
+};
+
+// A project's line on the dashboard's project list.
+struct ProjectOverview {
+  ProjectCounts counts;
+  std::optional<std::int64_t> last_cycle_at_ms;
+  std::uint64_t failing_cycles = 0;  // of the window below (at most the window size)
+  std::optional<double> mean_apfdc;           // over the newest failing cycles (window)
+  std::optional<double> mean_baseline_apfdc;  // same cycles, the shadow baseline
+  std::vector<std::optional<double>> apfdc_trend;  // apfdc of those cycles, oldest first
 };
 
 struct DatabaseSize {

@@ -88,6 +88,18 @@ class Store {
   // The newest `limit` evaluated cycles, oldest first; empty optional for an unknown project.
   std::optional<std::vector<CycleEvaluation>> evaluations(std::string_view project, std::size_t limit) const;
 
+  // ---- dashboard reads (store_dashboard.cpp) ----
+
+  // The newest `limit` evaluated cycles with their test time, oldest first; empty optional for an
+  // unknown project.
+  std::optional<std::vector<CycleSeriesRow>> cycle_series(std::string_view project, std::size_t limit) const;
+  // The detection points of the newest `limit` failing cycles that have them, newest first; empty
+  // optional for an unknown project.
+  std::optional<std::vector<CycleDetection>> detections(std::string_view project, std::size_t limit) const;
+  // Every project with its counts, when its newest cycle arrived and qprio's and the baseline's APFDc
+  // over its newest `failing_window` failing cycles; ordered by name.
+  std::vector<ProjectOverview> overview(std::size_t failing_window) const;
+
   // Throws StoreError when the database does not answer a query, when the file at path() is no longer
   // the one the store opened (removed or replaced under the daemon: commits would go to an unlinked
   // inode), or when its file system has become read-only (for /readyz).

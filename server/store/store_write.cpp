@@ -57,6 +57,14 @@ void validate(const NewCycle& cycle) {
     require_metric(b->scores.nrpa, "baseline_nrpa");
     require_metric(b->scores.first_failure_seconds, "baseline_first_failure_seconds");
   }
+  if (const auto& d = cycle.evaluation.detection) {
+    if (!std::isfinite(d->cycle_seconds) || d->cycle_seconds < 0) invalid("detection cycle_seconds is not finite and >= 0");
+    for (const auto* shares : {&d->qprio, &d->baseline, &d->optimal}) {
+      for (double x : *shares) {
+        if (!std::isfinite(x) || x < 0 || x > 1) invalid("detection share outside [0, 1]");
+      }
+    }
+  }
 }
 
 std::int64_t ensure_project_row(Connection& writer, std::string_view project, std::int64_t now) {
@@ -246,6 +254,16 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
     bind_optional(*s, 9, b.apfdc);
     bind_optional(*s, 10, b.nrpa);
     bind_optional(*s, 11, b.first_failure_seconds);
+    s->run();
+  }
+
+  if (const auto& d = cycle.evaluation.detection) {
+    auto s = writer_.cached(
+        "INSERT INTO cycle_detections (cycle_id, cycle_seconds, qprio, baseline, optimal) VALUES (?1, ?2, ?3, ?4, ?5)");
+    // bind_text keeps a view: the texts must live until run().
+    const std::string qprio = nlohmann::json(d->qprio).dump(), baseline = nlohmann::json(d->baseline).dump(),
+                      optimal = nlohmann::json(d->optimal).dump();
+    s->bind_int(1, cycle_row).bind_double(2, d->cycle_seconds).bind_text(3, qprio).bind_text(4, baseline).bind_text(5, optimal);
     s->run();
   }
 
