@@ -18,6 +18,7 @@
 #include "server/api_requests.h"
 #include "server/model_cache.h"
 #include "server/store/records.h"
+#include "server/test_views.h"
 
 namespace qprio::store {
 class Store;
@@ -111,6 +112,11 @@ class ProjectService {
   std::vector<store::CycleSeriesRow> series(const std::string& project, std::size_t limit);
   DetectionCurve detection_curve(const std::string& project, std::size_t cycles, std::size_t steps);
   std::vector<store::ProjectOverview> overview(std::size_t failing_window);
+  // GET tests: the project's tests with their recorded figures (project_service_tests.cpp).
+  // GET tests/{test}: one test with its newest results. Throw ApiError 404 (project_not_found,
+  // test_not_found) and 400 for an invalid test name.
+  TestList tests(const std::string& project, const TestsQuery& query);
+  TestDetail test(const std::string& project, const std::string& test);
 
   // The database answers (for /readyz); logs why not.
   bool ready();

@@ -105,6 +105,16 @@ std::optional<RouteMatch> match_route(std::string_view path) {
     m.cycle = std::move(cycle);
     return m;
   }
+  // A test id may hold '/' too ("tests/test_api.py::test_get"): everything after ".../tests/" is the id.
+  if (n >= 6 && parts[4] == "tests") {
+    const std::string_view prefix = parts[4];
+    const auto start = static_cast<std::size_t>(prefix.data() + prefix.size() + 1 - path.data());
+    std::string test(path.substr(start));
+    if (test.empty()) return std::nullopt;
+    auto m = make(RouteId::test, "/api/v1/projects/{project}/tests/{test}", true, false, false, std::move(project));
+    m.test = std::move(test);
+    return m;
+  }
   if (n != 5) return std::nullopt;
   if (parts[4] == "cycles")
     return make(RouteId::cycles, "/api/v1/projects/{project}/cycles", false, true, false, std::move(project));
@@ -120,6 +130,8 @@ std::optional<RouteMatch> match_route(std::string_view path) {
     return make(RouteId::series, "/api/v1/projects/{project}/series", true, false, false, std::move(project));
   if (parts[4] == "detection")
     return make(RouteId::detection, "/api/v1/projects/{project}/detection", true, false, false, std::move(project));
+  if (parts[4] == "tests")
+    return make(RouteId::tests, "/api/v1/projects/{project}/tests", true, false, false, std::move(project));
   return std::nullopt;
 }
 

@@ -33,13 +33,15 @@ enum class RouteId {
   ui_login,
   ui_logout,
   ui_asset,
+  tests,
+  test,
 };
 
 // Whether the route's path holds a {project}.
 constexpr bool route_names_project(RouteId id) noexcept {
   return id == RouteId::project || id == RouteId::cycles || id == RouteId::cycle || id == RouteId::prioritize ||
          id == RouteId::evaluation || id == RouteId::next_order || id == RouteId::model || id == RouteId::series ||
-         id == RouteId::detection;
+         id == RouteId::detection || id == RouteId::tests || id == RouteId::test;
 }
 
 // Whether the route is a dashboard page or asset (HTML and friends, not JSON; see server/ui_routes.h).
@@ -53,6 +55,7 @@ struct RouteMatch {
   std::string_view label;  // the route template, used in logs and metric labels
   std::string project;     // empty unless the route has {project}
   std::string cycle;       // empty unless the route has {cycle}; for ui_asset, the asset's name
+  std::string test = {};   // empty unless the route has {test}
   bool get = false, post = false, del = false;  // methods the route answers (GET implies HEAD)
 
   bool allows(std::string_view method) const noexcept;

@@ -22,6 +22,7 @@
 #include "server/store/reader_pool.h"
 #include "server/store/records.h"
 #include "server/store/store_error.h"
+#include "server/store/test_records.h"
 
 namespace qprio::store {
 
@@ -99,6 +100,17 @@ class Store {
   // Every project with its counts, when its newest cycle arrived and qprio's and the baseline's APFDc
   // over its newest `failing_window` failing cycles; ordered by name.
   std::vector<ProjectOverview> overview(std::size_t failing_window) const;
+  // ---- per-test views (store_tests.cpp) ----
+
+  // Every test of the project with its stored history, ordered by name; empty optional for an unknown
+  // project.
+  std::optional<std::vector<TestHistoryRow>> test_histories(std::string_view project) const;
+  // The client ids of the project's cycles with these sequence numbers (same length and order as
+  // `seqs`; empty where no such cycle is stored).
+  std::vector<std::optional<std::string>> cycle_ids(std::string_view project, std::span<const std::uint64_t> seqs) const;
+  // One test with its newest `limit` results, oldest first; empty when the project or the test is
+  // unknown (tell the two apart with project_exists).
+  std::optional<TestResults> test_results(std::string_view project, std::string_view test, std::size_t limit) const;
 
   // Throws StoreError when the database does not answer a query, when the file at path() is no longer
   // the one the store opened (removed or replaced under the daemon: commits would go to an unlinked
