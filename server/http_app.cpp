@@ -35,6 +35,24 @@ std::string_view default_code(int status) {
   }
 }
 
+// Accept-Encoding without "br": Debian's cpp-httplib (0.11) compresses with brotli at its slowest quality
+// (11) whenever a client accepts it, which took 2 s for the 200 KB of Chart.js and 4 s for a 2,000-test
+// JSON answer on this machine; gzip (chosen next) takes 40 ms for the same bytes at a similar size.
+std::string without_brotli(std::string_view accepted) {
+  std::string out;
+  while (!accepted.empty()) {
+    const auto comma = accepted.find(',');
+    std::string_view item = accepted.substr(0, comma);
+    accepted = comma == std::string_view::npos ? std::string_view{} : accepted.substr(comma + 1);
+    while (!item.empty() && item.front() == ' ') item.remove_prefix(1);
+    const std::string_view coding = item.substr(0, item.find(';'));
+    if (coding == "br" || item.empty()) continue;
+    if (!out.empty()) out += ", ";
+    out += item;
+  }
+  return out;
+}
+
 }  // namespace
 
 void set_error(httplib::Response& res, int status, std::string_view code, std::string_view message) {
@@ -113,6 +131,11 @@ void HttpApp::stop() { server_.stop(); }
 
 httplib::Server::HandlerResponse HttpApp::before_body(const httplib::Request& req, httplib::Response& res) {
   using HR = httplib::Server::HandlerResponse;
+  if (const auto it = req.headers.find("Accept-Encoding"); it != req.headers.end()) {
+    // httplib hands the hook a const view of its own, non-const request object; changing the header it
+    // picks the response's encoding from is well-defined and the only hook it offers before it encodes.
+    const_cast<std::string&>(it->second) = without_brotli(it->second);
+  }
   RequestContext& ctx = current_request();
   ctx.start = std::chrono::steady_clock::now();
   ctx.active = true;
@@ -224,7 +247,8 @@ void HttpApp::dispatch(const httplib::Request& req, httplib::Response& res, std:
 }
 
 bool HttpApp::has_session(const httplib::Request& req) const {
-  const auto value = cookie_value(req.get_header_value("Cookie"), SessionKeys::kCookieName);
+  const std::string header = req.get_header_value("Cookie");  // by value: the view below points into it
+  const auto value = cookie_value(header, SessionKeys::kCookieName);
   return value && sessions_.valid(*value, SessionKeys::now_unix_seconds());
 }
 

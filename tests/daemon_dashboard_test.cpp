@@ -103,6 +103,22 @@ TEST(DashboardPages, RootRedirectsToTheUiAndEveryPageCarriesTheSecurityHeaders) 
   EXPECT_EQ(cli.Post("/ui/", "", "text/plain")->status, 405);
 }
 
+TEST(DashboardPages, ABrowserAcceptingBrotliGetsGzip) {
+  // Brotli at cpp-httplib's quality 11 took seconds for Chart.js; gzip takes milliseconds.
+  Daemon daemon;
+  auto cli = daemon.client();
+  cli.set_decompress(false);
+  const auto res = cli.Get("/ui/assets/chart.min.js", {{"Accept-Encoding", "gzip, deflate, br"}});
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+  EXPECT_EQ(res->get_header_value("Content-Encoding"), "gzip");
+  EXPECT_LT(res->body.size(), 100000u) << "compressed";
+  const auto only_br = cli.Get("/api/v1/projects", {{"Accept-Encoding", "br;q=1.0"}});
+  ASSERT_TRUE(only_br);
+  EXPECT_EQ(only_br->status, 200);
+  EXPECT_FALSE(only_br->has_header("Content-Encoding")) << "identity when brotli was all it accepted";
+}
+
 TEST(DashboardApi, SeriesHasOneRowPerEvaluatedCycleWithItsTestTime) {
   Daemon daemon;
   auto cli = daemon.client();
