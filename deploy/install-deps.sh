@@ -11,6 +11,8 @@ packages=(
   libssl-dev zlib1g-dev libbrotli-dev
   curl
   python3-pytest python3-pytest-rerunfailures
+  # The dashboard: Chart.js is embedded into qpriod at build time; Chromium runs its browser tests.
+  libjs-chart.js chromium
 )
 # Load generator for the daemon benchmark; optional so a minimal build never fails on it.
 optional=(wrk)

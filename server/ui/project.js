@@ -100,7 +100,9 @@
       options: {
         parsing: false, normalized: true, interaction: { mode: 'nearest', intersect: false },
         scales: { x: { type: 'linear', title: { display: true, text: 'cycle' }, ticks: { precision: 0 } },
-                  y: { min: 0, title: { display: true, text: 'test time' }, ticks: { callback: (v) => Q.fmtSeconds(v) } } },
+                  // Logarithmic: a first failure after seconds and a cycle of hours share one chart.
+                  y: { type: 'logarithmic', title: { display: true, text: 'test time (log scale)' },
+                       ticks: { autoSkip: true, maxTicksLimit: 8, callback: (v) => Q.fmtSeconds(v) } } },
         plugins: { tooltip: { callbacks: { label: (c) => c.dataset.label + ': ' + Q.fmtSeconds(c.parsed.y) } } },
       },
     });
@@ -210,7 +212,7 @@
     Q.loading(box, 'tests');
     let t;
     try {
-      t = await Q.api(base + '/tests?sort=failure_rate');
+      t = await Q.api(base + '/tests?sort=failure_rate&limit=10000');
     } catch (e) {
       Q.error(box, e);
       return;
@@ -222,9 +224,13 @@
       { key: 'failures', label: 'Failures', num: true, fmt: Q.fmtInt },
       { key: 'failure_rate', label: 'Failure rate', num: true, fmt: Q.fmt3 },
       { key: 'flaky_runs', label: 'Flaky runs', num: true, fmt: Q.fmtInt },
-      { key: 'runs_since_failure', label: 'Last failure', num: true, fmt: (v) => (v === null ? 'never' : v === 1 ? 'last run' : v + ' runs ago') },
+      { key: 'runs_since_failure', label: 'Last failure', num: true,
+        fmt: (v, r) => (v === null ? 'never' : (v === 0 ? 'last run' : v + ' runs ago') + ' (' + r.last_failure_cycle + ')') },
       { key: 'expected_duration', label: 'Expected duration', num: true, fmt: Q.fmtSeconds },
     ], t.tests, { key: 'failure_rate', desc: true });
+    if (t.total > t.tests.length) {
+      box.prepend(el('p', { class: 'hint' }, 'The ' + Q.fmtInt(t.tests.length) + ' tests with the highest failure rate of ' + Q.fmtInt(t.total) + '.'));
+    }
   }
 
   async function model() {

@@ -14,6 +14,7 @@
   if (!data.projects.length) {
     Q.empty(box, 'No projects yet: post a cycle with ', Q.code('qprio record --server URL --project NAME --cycle ID junit.xml'),
             ' or POST it to ', Q.code('/api/v1/projects/{project}/cycles'), '.');
+    document.body.setAttribute('data-loaded', 'true');
     return;
   }
   const { el } = Q;
@@ -49,4 +50,5 @@
                  scales: { x: { display: false }, y: { display: false, min: 0, max: 1 } } },
     });
   }
+  document.body.setAttribute('data-loaded', 'true');
 })();

@@ -1,0 +1,103 @@
+// Drives Debian's Chromium (playwright-core, no browser download) through qpriod's dashboard and prints what it
+// observed as one JSON object on stdout; tests/daemon_ui_browser_test.cpp decides what is right.
+// Usage: node dashboard_check.js '<json: {base, chromium, modules, visits: [{name, path, width, height,
+//        screenshot, expect_error, login_token, wrong_token_first}]}>'
+'use strict';
+const path = require('path');
+
+async function main() {
+  const cfg = JSON.parse(process.argv[2]);
+  const { chromium } = require(path.join(cfg.modules, 'playwright-core'));
+  const browser = await chromium.launch({
+    executablePath: cfg.chromium,
+    headless: true,
+    // Root in a container: Chromium's sandbox needs user namespaces it does not have there.
+    args: ['--no-sandbox', '--disable-gpu', '--disable-dev-shm-usage'],
+  });
+  const out = { visits: {} };
+  try {
+    for (const v of cfg.visits) {
+      const context = await browser.newContext({ viewport: { width: v.width || 1280, height: v.height || 800 },
+                                                 colorScheme: v.dark ? 'dark' : 'light' });
+      const page = await context.newPage();
+      const seen = { console_errors: [], failed_requests: [], http_errors: [], requests: 0 };
+      page.on('console', (m) => { if (m.type() === 'error') seen.console_errors.push(m.text()); });
+      page.on('pageerror', (e) => seen.console_errors.push('pageerror: ' + e.message));
+      page.on('requestfailed', (r) => seen.failed_requests.push(r.url() + ' ' + (r.failure() ? r.failure().errorText : '')));
+      page.on('response', (r) => { seen.requests++; if (r.status() >= 400) seen.http_errors.push(r.status() + ' ' + r.url()); });
+      page.on('dialog', (d) => { seen.console_errors.push('dialog: ' + d.message()); d.dismiss(); });
+      const t0 = Date.now();
+      await page.goto(cfg.base + v.path, { waitUntil: 'load' });
+      if (v.login_token !== undefined) {
+        seen.login_url = page.url();
+        if (v.wrong_token_first) {
+          await page.fill('#token', 'not-the-token');
+          await Promise.all([page.waitForNavigation(), page.click('button[type=submit]')]);
+          seen.wrong_token_url = page.url();
+          seen.wrong_token_message = await page.textContent('#login-error');
+          seen.http_errors = [];  // the refused login is the point of this step
+        }
+        await page.fill('#token', v.login_token);
+        await Promise.all([page.waitForNavigation(), page.click('button[type=submit]')]);
+      }
+      try {
+        await page.waitForSelector(v.expect_error ? '.state.error' : 'body[data-loaded=true]', { timeout: 30000 });
+      } catch (e) {
+        seen.timeout = e.message.split('\n')[0];  // reported with whatever the page said meanwhile
+      }
+      await page.waitForLoadState('networkidle');
+      seen.load_ms = Date.now() - t0;
+      const nav = await page.evaluate(() => {
+        const n = performance.getEntriesByType('navigation')[0];
+        const res = performance.getEntriesByType('resource');
+        const end = Math.max(n ? n.loadEventEnd : 0, ...res.map((r) => r.responseEnd));
+        return { all_requests_done_ms: end, resources: res.length,
+                 timings: res.map((r) => ({ name: r.name.replace(location.origin, ''), start: Math.round(r.startTime),
+                                             end: Math.round(r.responseEnd) })) };
+      });
+      Object.assign(seen, nav);
+      seen.url = page.url();
+      seen.title = await page.title();
+      seen.scroll_width = await page.evaluate(() => document.documentElement.scrollWidth);
+      seen.errors_shown = await page.$$eval('.state.error', (els) => els.map((e) => e.textContent));
+      seen.img_elements = await page.$$eval('img', (els) => els.length);
+      seen.body_text = await page.evaluate(() => document.body.innerText);
+      seen.charts = await page.evaluate(() => {
+        const out = {};
+        if (!window.Chart) return out;
+        for (const c of document.querySelectorAll('canvas[id]')) {
+          const chart = Chart.getChart(c);
+          if (!chart) continue;
+          out[c.id] = chart.data.datasets.map((d) => ({ label: d.label, points: d.data.length,
+            non_null: d.data.filter((p) => p && p.y !== null && p.y !== undefined).length,
+            last: d.data.length ? d.data[d.data.length - 1] : null }));
+        }
+        return out;
+      });
+      seen.next_tests = await page.$$eval('#next-body tr td.name', (els) => els.map((e) => e.textContent));
+      seen.tests_rows = await page.$$eval('#tests tbody tr', (els) => els.length);
+      // What went wrong while the page loaded and was inspected, before any deliberate refusal below.
+      seen.problems = { console_errors: seen.console_errors.slice(), failed_requests: seen.failed_requests.slice(),
+                        http_errors: seen.http_errors.slice() };
+      if (v.screenshot) await page.screenshot({ path: v.screenshot, fullPage: true });
+      if (v.sort_tests_by) {
+        await page.click('#tests th[data-key="' + v.sort_tests_by + '"]');
+        seen.tests_first_after_sort = await page.$eval('#tests tbody tr td', (e) => e.textContent);
+      }
+      if (v.api_get) {
+        seen.api_get = await page.evaluate(async (p) => { const r = await fetch(p); return r.status; }, v.api_get);
+        seen.api_post = await page.evaluate(async (p) => {
+          const r = await fetch(p, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{"tests":["a"]}' });
+          return r.status;
+        }, v.api_post || v.api_get);
+      }
+      out.visits[v.name] = seen;
+      await context.close();
+    }
+  } finally {
+    await browser.close();
+  }
+  process.stdout.write(JSON.stringify(out));
+}
+
+main().catch((e) => { process.stderr.write(String(e && e.stack ? e.stack : e) + '\n'); process.exit(1); });
