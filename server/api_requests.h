@@ -18,6 +18,7 @@ namespace qprio::server {
 struct CycleRequest {
   std::string cycle;
   std::vector<tcp::TestResult> results;
+  std::optional<std::string> revision;  // the commit the cycle tested (1..256 bytes), part of the content
   std::string content_hash;  // tells a retry (same content) from a conflict (different content)
 };
 
@@ -25,6 +26,7 @@ struct PrioritizeRequest {
   std::vector<std::string> tests;  // distinct, in the order given (later duplicates dropped)
   std::optional<std::string> cycle;
   std::optional<double> time_budget;
+  std::optional<std::size_t> shards;  // 1..tcp::kMaxShards: also deal the order out to this many jobs
 };
 
 // The shape of a GET prioritize answer (the CLI's runner formats are client::OrderFormat).
@@ -34,6 +36,7 @@ struct PrioritizeQuery {
   std::optional<std::string> cycle;
   std::optional<double> time_budget;
   std::optional<std::size_t> limit;
+  std::optional<std::size_t> shards;
   PrioritizeResponseFormat format = PrioritizeResponseFormat::json;
 };
 
@@ -57,6 +60,9 @@ std::size_t parse_count_param(const std::string& text, const char* field, std::s
 
 // Hex digest over a canonical encoding of the cycle id and its results (order, names, verdicts,
 // durations, features, flaky marks). Not cryptographic: it guards against accidental reuse of a cycle id.
-std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results);
+// The revision is fed only when given, so cycles without one hash as before it existed.
+std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results,
+                         const std::optional<std::string>& revision = std::nullopt);
+inline constexpr std::size_t kMaxRevisionBytes = 256;
 
 }  // namespace qprio::server

@@ -31,7 +31,7 @@ NextOrder ProjectService::next_order(const std::string& project, std::size_t lim
   const std::vector<std::string> tests = store_.recent_tests(project, kRecentCycles);
   const ProjectModelPtr model = model_or_cold(project);
   // The same ranking GET prioritize answers: one model snapshot for the order and the reasons.
-  const RankResult ranked = rank_with(*model, tests, std::nullopt, std::nullopt, limit);
+  const RankResult ranked = rank_with(*model, tests, std::nullopt, std::nullopt, limit, std::nullopt);
   NextOrder next;
   next.model_version = ranked.model_version;
   next.tests = tests.size();

@@ -132,6 +132,8 @@ std::optional<RouteMatch> match_route(std::string_view path) {
     return make(RouteId::detection, "/api/v1/projects/{project}/detection", true, false, false, std::move(project));
   if (parts[4] == "tests")
     return make(RouteId::tests, "/api/v1/projects/{project}/tests", true, false, false, std::move(project));
+  if (parts[4] == "flaky")
+    return make(RouteId::flaky, "/api/v1/projects/{project}/flaky", true, false, false, std::move(project));
   return std::nullopt;
 }
 

@@ -35,13 +35,15 @@ enum class RouteId {
   ui_asset,
   tests,
   test,
+  flaky,
 };
 
 // Whether the route's path holds a {project}.
 constexpr bool route_names_project(RouteId id) noexcept {
   return id == RouteId::project || id == RouteId::cycles || id == RouteId::cycle || id == RouteId::prioritize ||
          id == RouteId::evaluation || id == RouteId::next_order || id == RouteId::model || id == RouteId::series ||
-         id == RouteId::detection || id == RouteId::tests || id == RouteId::test;
+         id == RouteId::detection || id == RouteId::tests || id == RouteId::test ||
+         id == RouteId::flaky;
 }
 
 // Whether the route is a dashboard page or asset (HTML and friends, not JSON; see server/ui_routes.h).

@@ -90,6 +90,7 @@ struct NewCycle {
   std::string project;
   std::string cycle_id;      // the client's id, unique per project
   std::string content_hash;  // of the posted request: tells a retry (same) from a conflict (different)
+  std::optional<std::string> revision;  // the commit the cycle tested, 1..256 bytes (schema 5)
   std::uint32_t tests = 0;
   std::uint32_t failures = 0;
   std::vector<ResultRecord> results;
@@ -181,7 +182,7 @@ struct CycleSeriesRow {
   std::uint32_t tests = 0;
   std::uint32_t failures = 0;
   Evaluation evaluation;
-  std::optional<double> cycle_seconds;  // empty for cycles recorded before schema 5
+  std::optional<double> cycle_seconds;  // empty for cycles recorded before schema 6
 };
 
 // The detection points of one failing cycle (DetectionPoints), newest cycles first as read.
