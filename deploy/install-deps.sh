@@ -14,6 +14,8 @@ packages=(
   libssl-dev zlib1g-dev libbrotli-dev
   curl
   python3-pytest python3-pytest-rerunfailures
+  # The dashboard: Chart.js is embedded into qpriod at build time; Chromium runs its browser tests.
+  libjs-chart.js chromium
 )
 if [[ ${1:-} == --ci-stages ]]; then
   packages+=(clang libclang-rt-14-dev podman mmdebstrap)

@@ -49,6 +49,9 @@ CycleRequest parse_cycle_request(const nlohmann::json& body);
 PrioritizeRequest parse_prioritize_request(const nlohmann::json& body);
 PrioritizeQuery parse_prioritize_query(const httplib::Params& params);
 std::size_t parse_evaluation_limit(const httplib::Params& params);
+// The integer query parameter `key` in min..max, `fallback` when absent; 400 naming it otherwise.
+std::size_t parse_count_param(const httplib::Params& params, const char* key, std::size_t fallback, std::size_t min,
+                              std::size_t max);
 
 // The one value of query parameter `key`, empty when absent; throws ApiError 400 when it is given twice.
 std::optional<std::string> query_param(const httplib::Params& params, const char* key);
