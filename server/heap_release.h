@@ -10,7 +10,7 @@
 namespace qprio::server {
 
 // Bodies at least this large are followed by a release.
-inline constexpr std::size_t kReleaseAfterBodyBytes = 1u << 20;
+inline constexpr std::size_t kReleaseAfterBodyBytes = 256u << 10;  // a 10,000-test cycle is ~0.9 MB
 
 void release_free_heap() noexcept;
 
