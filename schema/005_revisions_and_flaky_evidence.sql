@@ -10,6 +10,11 @@ CREATE INDEX cycles_by_revision ON cycles (project_id, revision) WHERE revision 
 -- The rerun-disagreement evidence of the newest cycles without reading all their results: only the
 -- rare flaky rows are in it, so committing an ordinary result does not touch it.
 CREATE INDEX results_flaky ON results (cycle_id, test_id) WHERE flaky = 1;
+-- Each result's count of the test's earlier runs (cycles in which it ran, skips excluded), so a test's
+-- runs in a window of cycles is its current count minus that of its first result in the window: one
+-- lookup instead of one per cycle of the window (results have no index by test, see schema 2).
+-- NULL on rows written before version 5.
+ALTER TABLE results ADD COLUMN runs_before INTEGER CHECK (runs_before IS NULL OR runs_before >= 0);
 -- One row per test whose verdict in `cycle_id` (failed or passed) disagrees with its verdict in
 -- `other_cycle_id`, the newest earlier cycle of the same revision that ran it. Written in the
 -- transaction of the later cycle; both cycles cascade.

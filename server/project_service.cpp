@@ -61,6 +61,8 @@ IngestResult ProjectService::ingest_cycle(const std::string& project, const Cycl
   for (const auto& m : merged) {
     if (tcp::is_failure(m.verdict)) ++failures;
     cycle.results.push_back({m.test, m.verdict, m.duration, m.flaky, std::max<std::uint32_t>(m.runs, 1)});
+    const tcp::TestHistory* before = base->prioritizer.history(m.test);
+    cycle.results.back().runs_before = before != nullptr ? before->runs : 0;
   }
   cycle.tests = static_cast<std::uint32_t>(merged.size());
   cycle.failures = failures;

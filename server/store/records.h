@@ -55,6 +55,7 @@ struct ResultRecord {
   double duration = 0.0;  // seconds, finite, >= 0
   bool flaky = false;
   std::uint32_t runs = 1;  // >= 1
+  std::optional<std::uint64_t> runs_before = {};  // cycles in which the test ran before this one (schema 5)
 };
 
 // A test's rolling history after a cycle (tcp::TestHistory, opaque) plus columns for inspection.

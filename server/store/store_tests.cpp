@@ -150,20 +150,40 @@ std::optional<std::vector<FlakyTestRow>> Store::flaky_tests(std::string_view pro
     }
   }
   std::vector<FlakyTestRow> rows;
-  rows.reserve(by_test.size());
-  auto name = reader->cached("SELECT name FROM tests WHERE id = ?1");
-  // Per flaky test, its results in the window by primary key (results have no index by test).
-  auto runs = reader->cached(
+  if (by_test.empty()) return rows;
+  // Each flaky test's runs in the window: its current count (test_histories.runs) minus the count
+  // before its first result in the window (results.runs_before, schema 5): one walk of the window's
+  // cycles that stops at that first result, usually the first cycle. Rows from before schema 5 carry
+  // no count; then its results in the window are counted one cycle at a time.
+  auto first_in_window = reader->cached(
+      "SELECT r.runs_before, f.runs FROM cycles c JOIN results r ON r.cycle_id = c.id AND r.test_id = ?2"
+      "  JOIN test_histories f ON f.test_id = ?2"
+      " WHERE c.project_id = ?1 AND c.seq > ?3 ORDER BY c.seq LIMIT 1");
+  auto count_in_window = reader->cached(
       "SELECT count(*) FROM cycles c JOIN results r ON r.cycle_id = c.id AND r.test_id = ?2"
       " WHERE c.project_id = ?1 AND c.seq > ?3 AND r.verdict != 'skipped'");
+  auto name = reader->cached("SELECT name FROM tests WHERE id = ?1");
   for (auto& [test_id, row] : by_test) {
+    first_in_window->bind_int(1, *project_id).bind_int(2, test_id).bind_int(3, after);
+    bool counted = false;
+    if (first_in_window->step() && !first_in_window->is_null(0)) {
+      const auto before = first_in_window->column_int(0), now = first_in_window->column_int(1);
+      row.runs = now > before ? static_cast<std::uint64_t>(now - before) : 0;
+      counted = true;
+    }
+    first_in_window->reset();
+    if (!counted) {
+      count_in_window->bind_int(1, *project_id).bind_int(2, test_id).bind_int(3, after);
+      count_in_window->step();
+      row.runs = static_cast<std::uint64_t>(count_in_window->column_int(0));
+      count_in_window->reset();
+    }
     name->bind_int(1, test_id);
     if (name->step()) row.test = std::string(name->column_text(0));
     name->reset();
-    runs->bind_int(1, *project_id).bind_int(2, test_id).bind_int(3, after);
-    runs->step();
-    row.runs = static_cast<std::uint64_t>(runs->column_int(0));
-    runs->reset();
+  }
+  rows.reserve(by_test.size());
+  for (auto& [test_id, row] : by_test) {
     std::stable_sort(row.evidence.begin(), row.evidence.end(),
                      [](const FlakyEvidence& a, const FlakyEvidence& b) { return a.seq < b.seq; });
     rows.push_back(std::move(row));

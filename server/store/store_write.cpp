@@ -211,7 +211,8 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
   {
     auto mark_seen = writer_.cached("UPDATE tests SET last_seen_seq = ?2 WHERE id = ?1");
     auto insert_result = writer_.cached(
-        "INSERT INTO results (cycle_id, test_id, verdict, duration, flaky, runs) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+        "INSERT INTO results (cycle_id, test_id, verdict, duration, flaky, runs, runs_before)"
+        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
     for (const auto& r : cycle.results) {
       const std::int64_t test_id = test_id_of(r.test, seq);
       mark_seen->bind_int(1, test_id).bind_int(2, seq);
@@ -225,6 +226,11 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
           .bind_double(4, r.duration)
           .bind_int(5, r.flaky ? 1 : 0)
           .bind_int(6, r.runs);
+      if (r.runs_before) {
+        insert_result->bind_int(7, static_cast<std::int64_t>(*r.runs_before));
+      } else {
+        insert_result->bind_null(7);
+      }
       insert_result->run();
       insert_result->reset();
     }
