@@ -6,21 +6,25 @@
 # Any crash, leak, sanitizer report, contract check (FUZZ_CHECK) or input slower than 10 s fails the
 # stage; the input is kept as build-asan/fuzz/artifacts/<target>-crash-* (or leak-, timeout-, oom-).
 # New inputs the fuzzer finds go to a scratch directory, never into the repository.
+# Usage: .ci/fuzz.sh [TARGET...]   (default: every tests/fuzz/*_fuzz.cpp; e.g. .ci/fuzz.sh cycle_request_fuzz)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source .ci/lib.sh
 seconds=${QPRIO_FUZZ_SECONDS:-30}
 
 cmake -S . -B build-asan "${sanitizer_cmake[@]}" "${asan_cmake_args[@]}" >/dev/null
-cmake --build build-asan -j2 --target fuzz_targets
+targets=("$@")
+if ((${#targets[@]} == 0)); then
+  for src in tests/fuzz/*_fuzz.cpp; do targets+=("$(basename "$src" .cpp)"); done
+fi
+cmake --build build-asan -j2 --target "${targets[@]}"
 
 out=build-asan/fuzz
 artifacts=$out/artifacts
 scratch=$out/scratch
 mkdir -p "$artifacts"
 failed=()
-for src in tests/fuzz/*_fuzz.cpp; do
-  target=$(basename "$src" .cpp)
+for target in "${targets[@]}"; do
   corpus=tests/fuzz/corpus/${target%_fuzz}
   [[ -d $corpus ]] || { echo "fuzz: $target has no seed corpus $corpus" >&2; failed+=("$target"); continue; }
   rm -rf "${scratch:?}/$target" && mkdir -p "$scratch/$target"
