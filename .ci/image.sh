@@ -64,14 +64,15 @@ podman build --isolation=chroot --network host --pull=never --layers -t "$image"
 # 3. The image's root, writable through a created container's layer.
 ctr=$(podman create "$image")
 root=$(podman mount "$ctr")
-as_user=(env -i PATH=/usr/local/bin:/usr/bin:/bin chroot --userspec=10001:10001 "$root")
+chroot_bin=$(command -v chroot)
+as_user=(env -i PATH=/usr/local/bin:/usr/bin:/bin "$chroot_bin" --userspec=10001:10001 "$root")
 missing=$(chroot "$root" ldd /usr/local/bin/qpriod /usr/local/bin/qprio | grep 'not found' || true)
 [[ -z $missing ]] || fail "the image lacks runtime libraries: $missing"
 "${as_user[@]}" /usr/local/bin/qprio --version >/dev/null || fail "qprio --version fails in the image"
 
 token=$(od -An -N16 -tx1 /dev/urandom | tr -d ' \n')
 env -i PATH=/usr/bin:/bin QPRIO_TOKEN="$token" QPRIO_LISTEN=127.0.0.1:0 QPRIO_DB=/var/lib/qprio/qprio.db \
-  chroot --userspec=10001:10001 "$root" /usr/local/bin/qpriod --port-file /var/lib/qprio/port \
+  "$chroot_bin" --userspec=10001:10001 "$root" /usr/local/bin/qpriod --port-file /var/lib/qprio/port \
   >"$work/qpriod.log" 2>&1 &
 daemon_pid=$!
 for _ in $(seq 300); do
@@ -96,7 +97,7 @@ cycle='{"cycle":"1","results":[{"test":"a","verdict":"failed","duration":2},{"te
 [[ $(status "${auth[@]}" -X POST -H 'Content-Type: application/json' -d '{"tests":["b","a","c"]}' \
       "$base/api/v1/projects/image-check/prioritize") == 200 ]] || fail "prioritize fails: $(cat "$work/body")"
 [[ $(status "${auth[@]}" "$base/api/v1/projects/image-check/cycles/1") == 200 ]] || fail "the posted cycle cannot be read back"
-env -i PATH=/usr/bin:/bin QPRIO_LISTEN="127.0.0.1:$port" chroot --userspec=10001:10001 "$root" /usr/local/bin/qprio-healthcheck \
+env -i PATH=/usr/bin:/bin QPRIO_LISTEN="127.0.0.1:$port" "$chroot_bin" --userspec=10001:10001 "$root" /usr/local/bin/qprio-healthcheck \
   || fail "the image's health-check script fails"
 [[ $(stat -c %u "$root/var/lib/qprio/qprio.db") == 10001 ]] || fail "the database is not owned by the image's user"
 
