@@ -32,6 +32,8 @@ json result(const std::string& test, const std::string& verdict, bool flaky = fa
 
 httplib::Result post_cycle(httplib::Client& cli, const std::string& id, json results,
                            const std::optional<std::string>& revision = std::nullopt) {
+  // `{result(...)}` with one element is an array for GCC but a copy of the element for Clang (CWG 2137).
+  if (!results.is_array()) results = json::array({std::move(results)});
   json body = {{"cycle", id}, {"results", std::move(results)}};
   if (revision) body["revision"] = *revision;
   return cli.Post("/api/v1/projects/p/cycles", body.dump(), "application/json");

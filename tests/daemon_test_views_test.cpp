@@ -22,6 +22,8 @@ json result(const std::string& test, const std::string& verdict, double duration
 }
 
 httplib::Result post_cycle(httplib::Client& cli, const std::string& project, const std::string& id, json results) {
+  // `{result(...)}` with one element is an array for GCC but a copy of the element for Clang (CWG 2137).
+  if (!results.is_array()) results = json::array({std::move(results)});
   const json body = {{"cycle", id}, {"results", std::move(results)}};
   return cli.Post("/api/v1/projects/" + project + "/cycles", body.dump(), "application/json");
 }
