@@ -228,7 +228,7 @@ TEST(DaemonTestViews, OneTestGivesItsNewestHundredResultsOldestFirst) {
   cli.set_keep_alive(true);
   for (int c = 1; c <= 103; ++c) {
     // "rare" runs in every other cycle only, "every" in all of them.
-    json results = {result("every", c % 10 == 0 ? "failed" : "passed", 1)};
+    json results = json::array({result("every", c % 10 == 0 ? "failed" : "passed", 1)});
     if (c % 2 == 0) results.push_back(result("rare", "passed", 2));
     ASSERT_EQ(post_cycle(cli, "p", std::string("c").append(std::to_string(c)), results)->status, 201);
   }
