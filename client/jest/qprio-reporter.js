@@ -4,7 +4,7 @@
 //   failed   a test in the file failed
 //   error    the file could not run (it threw at load time, a syntax error, a failing hook: Jest's
 //            "Test suite failed to run")
-//   skipped  every test in the file was skipped (test.skip) or declared with test.todo
+//   skipped  every test in the file was skipped (test.skip) or only declared, without a body (Jest's test.todo)
 //   passed   otherwise
 // The duration is the file's run time. Configured by QPRIO_SERVER, QPRIO_PROJECT, QPRIO_CYCLE
 // (nothing is recorded without it), QPRIO_TOKEN. It never changes Jest's exit status: a daemon that
