@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/rl/rng.h"
+#include "bench/in_process_daemon.h"
 #include "core/util/percentile.h"
 #include "server/config.h"
 #include "server/daemon.h"
@@ -30,52 +31,13 @@ using nlohmann::json;
 using namespace qprio::server;
 
 // One daemon for the whole run, in a temporary directory removed at exit.
-class InProcessDaemon {
- public:
-  InProcessDaemon() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "qpriod-bench-XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    dir_ = pattern;
-    config_.host = "127.0.0.1";
-    config_.port = 0;
-    config_.db_path = (dir_ / "bench.db").string();
-    config_.log_level = "warn";
-    configure_logging("text", "warn");
-    app_ = std::make_unique<Daemon>(config_);
-    port_ = app_->bind();
-    thread_ = std::thread([this] { app_->serve(); });
-    while (!app_->serving()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
-  ~InProcessDaemon() {
-    app_->stop();
-    thread_.join();
-    app_.reset();
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
-  }
-  int port() const { return port_; }
-
- private:
-  std::filesystem::path dir_;
-  Config config_;
-  std::unique_ptr<Daemon> app_;
-  std::thread thread_;
-  int port_ = 0;
-};
-
-InProcessDaemon& daemon() {
-  static InProcessDaemon instance;
+qprio::bench::InProcessDaemon& daemon() {
+  static qprio::bench::InProcessDaemon instance;
   return instance;
 }
 
-httplib::Client client() {
-  httplib::Client cli("127.0.0.1", daemon().port());
-  cli.set_keep_alive(true);
-  // Without it Nagle holds the body back until the server's delayed ACK: +40 ms per request.
-  cli.set_tcp_nodelay(true);
-  cli.set_read_timeout(std::chrono::seconds(60));
-  return cli;
-}
+// Read timeout 120 s (the shared client's), keep-alive, TCP_NODELAY.
+httplib::Client client() { return daemon().client(); }
 
 std::string test_name(int k) { return std::string("org.example.module").append(std::to_string(k % 37)).append(".Test").append(std::to_string(k)); }
 
