@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cstddef>
+#include <optional>
+#include <vector>
+
 #include "core/tcp/byte_codec.h"
 
 namespace qprio::tcp {
@@ -150,21 +154,116 @@ TEST(TestHistory, FlakyFailuresCountFailuresWhoseRerunsDisagreed) {
   EXPECT_EQ(TestHistory::from_bytes(h.to_bytes()), h);
 }
 
-TEST(TestHistory, VersionOneBlobsStillReadWithoutFlakyFailures) {
+// Byte offsets in a version 3 blob: the flaky_failures word, and the version 3 fields (fault_bits, the
+// flag and word of last_fault_run, decayed_faults, the flag and word of last_result_cycle) between the
+// recent durations and the feature count.
+constexpr std::ptrdiff_t kFlakyFailuresAt = 17, kFaultFieldsAt = 123, kFaultFieldsBytes = 8 + 1 + 4 + 8 + 1 + 8;
+
+std::vector<std::uint8_t> as_older_version(const TestHistory& h, std::uint8_t version) {
+  auto bytes = h.to_bytes();
+  EXPECT_EQ(bytes[0], 3);
+  bytes[0] = version;
+  bytes.erase(bytes.begin() + kFaultFieldsAt, bytes.begin() + kFaultFieldsAt + kFaultFieldsBytes);
+  if (version == 1) bytes.erase(bytes.begin() + kFlakyFailuresAt, bytes.begin() + kFlakyFailuresAt + 4);
+  return bytes;
+}
+
+// What an older blob knew: every failure counted as a fault, and the last result was the last run.
+TestHistory with_failures_as_faults(TestHistory h) {
+  h.last_result_cycle = h.runs > 0 ? std::optional<std::uint64_t>(h.last_cycle) : std::nullopt;
+  h.fault_bits = h.verdict_bits;
+  h.decayed_faults = h.decayed_failures;
+  h.last_fault_run = h.last_failure_run;
+  return h;
+}
+
+TestHistory history_with_a_flaky_failure() {
   TestHistory h;
   MergedResult flaky_fail = run(true, 2.0, {{"loc", 3.0}});
   flaky_fail.flaky = true;
   h.observe(flaky_fail, 4);
   h.observe(run(false, 1.0), 5);
-  // A version 1 blob is the version 2 one without the flaky_failures word (bytes 17..20).
-  auto bytes = h.to_bytes();
-  ASSERT_EQ(bytes[0], 2);
-  bytes[0] = 1;
-  bytes.erase(bytes.begin() + 17, bytes.begin() + 21);
-  const TestHistory old = TestHistory::from_bytes(bytes);
-  TestHistory expected = h;
+  return h;
+}
+
+TEST(TestHistory, AFlakyFailureIsRecordedButIsNoFault) {
+  const TestHistory h = history_with_a_flaky_failure();
+  EXPECT_EQ(h.failures, 1u);
+  EXPECT_EQ(h.runs_since_failure(), 2u);
+  EXPECT_EQ(h.fault_bits, 0u);
+  EXPECT_EQ(h.decayed_faults, 0.0);
+  EXPECT_FALSE(h.runs_since_fault().has_value());
+  TestHistory real = h;
+  real.observe(run(true, 1.0), 6);
+  EXPECT_TRUE(real.last_run_faulted());
+  EXPECT_EQ(real.faults_in_last(10), 1u);
+  EXPECT_EQ(real.failures_in_last(10), 2u);
+  EXPECT_EQ(real.runs_since_fault(), 1u);
+  EXPECT_GT(real.fault_rate(0.5, 1.0), h.fault_rate(0.5, 1.0));
+  EXPECT_EQ(TestHistory::from_bytes(real.to_bytes()), real);
+}
+
+TEST(TestHistory, VersionOneBlobsStillReadWithoutFlakyFailures) {
+  const TestHistory h = history_with_a_flaky_failure();
+  TestHistory expected = with_failures_as_faults(h);
   expected.flaky_failures = 0;
-  EXPECT_EQ(old, expected);
+  EXPECT_EQ(TestHistory::from_bytes(as_older_version(h, 1)), expected);
+}
+
+TEST(TestHistory, VersionTwoBlobsCountTheirFlakyFailuresAsFaults) {
+  const TestHistory h = history_with_a_flaky_failure();
+  EXPECT_EQ(TestHistory::from_bytes(as_older_version(h, 2)), with_failures_as_faults(h));
+}
+
+TEST(TestHistory, TheLastResultCountsSkips) {
+  TestHistory h;
+  EXPECT_FALSE(h.last_result_cycle.has_value());
+  h.observe(run(false, 1.0), 3);
+  EXPECT_EQ(h.last_result_cycle, 3u);
+  MergedResult skipped;
+  skipped.test = "t";
+  skipped.verdict = Verdict::skipped;
+  h.observe(skipped, 7);
+  EXPECT_EQ(h.last_cycle, 3u);
+  EXPECT_EQ(h.last_result_cycle, 7u);
+  EXPECT_EQ(TestHistory::from_bytes(h.to_bytes()), h);
+  // A version 2 blob knows only the last run.
+  TestHistory old = h;
+  old.last_result_cycle = 3;
+  EXPECT_EQ(TestHistory::from_bytes(as_older_version(h, 2)), old);
+}
+
+TEST(TestHistory, AnOlderBlobOfATestThatWasOnlySkippedReadsAndReencodes) {
+  TestHistory h;
+  MergedResult skipped;
+  skipped.test = "t";
+  skipped.verdict = Verdict::skipped;
+  h.observe(skipped, 2);
+  TestHistory old = h;
+  old.last_result_cycle.reset();  // a version 2 blob never knew when a test that never ran was skipped
+  const TestHistory read = TestHistory::from_bytes(as_older_version(h, 2));
+  EXPECT_EQ(read, old);
+  EXPECT_EQ(TestHistory::from_bytes(read.to_bytes()), old);
+}
+
+TEST(TestHistory, ALastResultBeforeTheLastRunIsCorrupt) {
+  TestHistory h;
+  h.observe(run(false, 1.0), 5);
+  h.last_result_cycle = 4;
+  EXPECT_THROW(TestHistory::from_bytes(h.to_bytes()), DecodeError);
+  h.last_result_cycle.reset();
+  EXPECT_THROW(TestHistory::from_bytes(h.to_bytes()), DecodeError);
+}
+
+TEST(TestHistory, AFaultThatIsNoFailureIsCorrupt) {
+  TestHistory h;
+  h.observe(run(false, 1.0), 0);
+  h.fault_bits = 1;
+  EXPECT_THROW(TestHistory::from_bytes(h.to_bytes()), DecodeError);
+  TestHistory no_failure;
+  no_failure.observe(run(false, 1.0), 0);
+  no_failure.last_fault_run = 1;
+  EXPECT_THROW(TestHistory::from_bytes(no_failure.to_bytes()), DecodeError);
 }
 
 TEST(TestHistory, MoreFlakyFailuresThanFailuresIsCorrupt) {

@@ -1,9 +1,10 @@
-// Do flaky failures outrank real ones? Prequential replay of the seeded synthetic flaky history
-// (core/replay/synthetic_flaky) through the Prioritizer as it is, against the same Prioritizer
-// trained on the cycles with their flaky failures relabelled as passes (what an agent that discounts
-// flaky failures would learn). Scored with APFDc over the real failures only (a flaky failure is no
-// fault: running it early finds nothing) and over all failures, and by how often a test whose failures
-// are mostly flaky is ranked ahead of a test failing for real. Prints the figures (docs/agent.md).
+// Does the ranker see flakiness? Prequential replay of the seeded synthetic flaky history
+// (core/replay/synthetic_flaky) through the Prioritizer as it is (it learns a flaky failure as a pass),
+// against the same Prioritizer fed the same cycles with every flaky mark removed (blind to flakiness:
+// each failure looks real, as to a ranker that does not read retries). Scored with APFDc over the real
+// failures only (a flaky failure is no fault: running it early finds nothing) and over all failures, and
+// by how often a test whose failures are mostly flaky is ranked ahead of a test failing for real.
+// Prints the figures (docs/agent.md).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -25,8 +26,8 @@ struct Figures {
   int real_cycles = 0;
 };
 
-// `discount_flaky`: learn flaky failures as passes.
-Figures replay(const std::vector<std::vector<TestResult>>& history, bool discount_flaky) {
+// `show_flaky`: the Prioritizer is told which failures were flaky; otherwise the marks are removed.
+Figures replay(const std::vector<std::vector<TestResult>>& history, bool show_flaky) {
   Prioritizer p;
   Figures f;
   double real_sum = 0, all_sum = 0;
@@ -67,7 +68,7 @@ Figures replay(const std::vector<std::vector<TestResult>>& history, bool discoun
         ++failures[r.test];
         if (r.flaky) ++flaky_failures[r.test];
       }
-      if (discount_flaky && r.flaky && is_failure(r.verdict)) r.verdict = Verdict::passed;
+      if (!show_flaky) r.flaky = false;
     }
     p.learn(merge_retries(learned));
   }
@@ -114,28 +115,29 @@ TEST(SyntheticFlakyHistory, IsSeededAndHoldsBothKindsOfFailure) {
   EXPECT_NEAR(static_cast<double>(flaky_by_test.size()) / 200.0, 0.15, 0.06);
 }
 
-TEST(FlakyRanking, MeasuredWithAndWithoutDiscountingFlakyFailures) {
-  double current_real = 0, aware_real = 0, current_inv = 0, aware_inv = 0;
+TEST(FlakyRanking, RealFailuresOutrankMostlyFlakyTests) {
+  double blind_real = 0, aware_real = 0, blind_inv = 0, aware_inv = 0;
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     replay::SyntheticFlakyParams params;
     params.seed = seed;
     const auto history = replay::synthetic_flaky_history(params);
-    const Figures current = replay(history, false);
+    const Figures blind = replay(history, false);
     const Figures aware = replay(history, true);
-    std::printf("seed %llu: real-failure APFDc %.4f (current) / %.4f (flaky discounted); all-failure APFDc %.4f / %.4f;"
-                " mostly-flaky ahead of a real failure %.3f / %.3f (%d cycles with a real failure)\n",
-                static_cast<unsigned long long>(seed), current.real_apfdc, aware.real_apfdc, current.all_apfdc,
-                aware.all_apfdc, current.inversions, aware.inversions, current.real_cycles);
-    current_real += current.real_apfdc;
+    std::printf("seed %llu: real-failure APFDc %.4f (flaky marks removed) / %.4f (as shipped); all-failure APFDc"
+                " %.4f / %.4f; mostly-flaky ahead of a real failure %.3f / %.3f (%d cycles with a real failure)\n",
+                static_cast<unsigned long long>(seed), blind.real_apfdc, aware.real_apfdc, blind.all_apfdc,
+                aware.all_apfdc, blind.inversions, aware.inversions, blind.real_cycles);
+    blind_real += blind.real_apfdc;
     aware_real += aware.real_apfdc;
-    current_inv += current.inversions;
+    blind_inv += blind.inversions;
     aware_inv += aware.inversions;
   }
-  std::printf("mean over 3 seeds: real-failure APFDc %.4f current, %.4f flaky discounted; inversions %.3f / %.3f\n",
-              current_real / 3, aware_real / 3, current_inv / 3, aware_inv / 3);
-  // Discounting flaky failures must rank real failures earlier: the case for teaching the agent.
-  EXPECT_GT(aware_real, current_real);
-  EXPECT_LT(aware_inv, current_inv);
+  std::printf("mean over 3 seeds: real-failure APFDc %.4f blind, %.4f as shipped; inversions %.3f / %.3f\n",
+              blind_real / 3, aware_real / 3, blind_inv / 3, aware_inv / 3);
+  // Seeing the flaky marks must rank real failures earlier, and mostly-flaky tests behind them.
+  EXPECT_GT(aware_real, blind_real + 3 * 0.03);
+  EXPECT_LT(aware_inv, 0.1 * 3);
+  EXPECT_GT(blind_inv, 0.5 * 3);
 }
 
 }  // namespace

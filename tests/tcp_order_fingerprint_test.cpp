@@ -39,7 +39,7 @@ std::uint64_t order_fingerprint(const std::string& history) {
   return hash.value();
 }
 
-TEST(OrderFingerprint, IofrolOrdersAreUnchanged) { EXPECT_EQ(order_fingerprint("iofrol.csv"), 16646551521333518473ULL); }
+TEST(OrderFingerprint, IofrolOrdersAreUnchanged) { EXPECT_EQ(order_fingerprint("iofrol.csv"), 17861268067716528123ULL); }
 TEST(OrderFingerprint, CommonsCompressOrdersAreUnchanged) {
   EXPECT_EQ(order_fingerprint("Commons_compress.csv"), 2381569003676740691ULL);
 }

@@ -28,6 +28,10 @@ class DecodeError : public std::runtime_error {
 
 class ByteWriter {
  public:
+  // One allocation for a history's blob (about 170 bytes) instead of one per doubling of the buffer.
+  static constexpr std::size_t kInitialCapacity = 256;
+  ByteWriter() { bytes_.reserve(kInitialCapacity); }
+
   void u8(std::uint8_t v) { bytes_.push_back(v); }
   void u32(std::uint32_t v) { put(&v, sizeof v); }
   void u64(std::uint64_t v) { put(&v, sizeof v); }
@@ -43,8 +47,9 @@ class ByteWriter {
  private:
   static_assert(std::endian::native == std::endian::little, "qprio blobs are little-endian");
   void put(const void* p, std::size_t n) {
-    const auto* b = static_cast<const std::uint8_t*>(p);
-    bytes_.insert(bytes_.end(), b, b + n);
+    const std::size_t at = bytes_.size();
+    bytes_.resize(at + n);
+    std::memcpy(bytes_.data() + at, p, n);
   }
   std::vector<std::uint8_t> bytes_;
 };

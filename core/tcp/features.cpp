@@ -18,6 +18,7 @@ void TestHistory::observe(const MergedResult& result, std::uint64_t cycle) {
     else
       it->second = value;
   }
+  last_result_cycle = cycle;
   if (result.skipped()) {
     ++skips;
     return;
@@ -47,6 +48,10 @@ void TestHistory::observe(const MergedResult& result, std::uint64_t cycle) {
     last_failure_cycle = cycle;
     last_failure_run = runs;
   }
+  const bool fault = result.real_failure();
+  fault_bits = (fault_bits << 1) | (fault ? 1u : 0u);
+  decayed_faults = kFailureDecay * decayed_faults + (fault ? 1.0 : 0.0);
+  if (fault) last_fault_run = runs;
   flaky_runs += result.flaky ? 1u : 0u;
   flaky_failures += result.flaky && failed ? 1u : 0u;
   last_duration = result.duration;
@@ -55,6 +60,16 @@ void TestHistory::observe(const MergedResult& result, std::uint64_t cycle) {
 std::uint32_t TestHistory::failures_in_last(unsigned k) const noexcept {
   const std::uint64_t mask = k >= 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << k) - 1);
   return static_cast<std::uint32_t>(std::popcount(verdict_bits & mask));
+}
+
+std::uint32_t TestHistory::faults_in_last(unsigned k) const noexcept {
+  const std::uint64_t mask = k >= 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << k) - 1);
+  return static_cast<std::uint32_t>(std::popcount(fault_bits & mask));
+}
+
+std::optional<std::uint32_t> TestHistory::runs_since_fault() const noexcept {
+  if (!last_fault_run) return std::nullopt;
+  return runs - *last_fault_run + 1;
 }
 
 std::optional<std::uint32_t> TestHistory::runs_since_failure() const noexcept {
@@ -107,6 +122,12 @@ std::vector<std::uint8_t> TestHistory::to_bytes() const {
   w.f64(last_duration);
   w.f64(ewma_duration);
   for (double d : recent_durations) w.f64(d);
+  w.u64(fault_bits);
+  w.u8(last_fault_run.has_value());
+  w.u32(last_fault_run.value_or(0));
+  w.f64(decayed_faults);
+  w.u8(last_result_cycle.has_value());
+  w.u64(last_result_cycle.value_or(0));
   w.u64(features.size());
   for (const auto& [name, value] : features) {
     w.str(name);
@@ -118,7 +139,7 @@ std::vector<std::uint8_t> TestHistory::to_bytes() const {
 TestHistory TestHistory::from_bytes(std::span<const std::uint8_t> bytes) {
   ByteReader r(bytes, "test history");
   const std::uint8_t version = r.u8();
-  if (version != 1 && version != kFormatVersion) r.fail(DecodeError::Kind::wrong_version, "unsupported version");
+  if (version < 1 || version > kFormatVersion) r.fail(DecodeError::Kind::wrong_version, "unsupported version");
   TestHistory h;
   h.runs = r.u32();
   h.failures = r.u32();
@@ -141,6 +162,22 @@ TestHistory TestHistory::from_bytes(std::span<const std::uint8_t> bytes) {
   h.last_duration = r.f64();
   h.ewma_duration = r.f64();
   for (double& d : h.recent_durations) d = r.f64();
+  bool has_lfau = has_lfr;
+  std::uint32_t lfau = lfr;
+  if (version >= 3) {
+    h.fault_bits = r.u64();
+    has_lfau = r.u8() != 0;
+    lfau = r.u32();
+    h.decayed_faults = r.f64();
+    const bool has_lrc = r.u8() != 0;
+    const std::uint64_t lrc = r.u64();
+    if (has_lrc) h.last_result_cycle = lrc;
+  } else {
+    h.fault_bits = h.verdict_bits;
+    h.decayed_faults = h.decayed_failures;
+    if (h.runs > 0) h.last_result_cycle = h.last_cycle;
+  }
+  if (has_lfau) h.last_fault_run = lfau;
   const std::size_t n = r.count(12);
   h.features.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -151,7 +188,9 @@ TestHistory TestHistory::from_bytes(std::span<const std::uint8_t> bytes) {
   r.expect_end();
   if (h.failures > h.runs || h.flips > h.runs || (h.runs > 0 && h.streak == 0) || h.flaky_failures > h.failures ||
       h.flaky_failures > h.flaky_runs ||
-      (has_lfr && (lfr == 0 || lfr > h.runs)))
+      (has_lfr && (lfr == 0 || lfr > h.runs)) || (has_lfau && (lfau == 0 || lfau > h.runs || !has_lfr)) ||
+      (h.fault_bits & ~h.verdict_bits) != 0 ||
+      (h.runs > 0 && (!h.last_result_cycle || *h.last_result_cycle < h.last_cycle)))
     r.fail(DecodeError::Kind::corrupt, "inconsistent counters");
   return h;
 }

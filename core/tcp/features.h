@@ -13,9 +13,12 @@
 namespace qprio::tcp {
 
 struct TestHistory {
-  // Bumped whenever the meaning or the byte layout of a field changes. Version 2 adds flaky_failures;
-  // version 1 blobs still read (with flaky_failures 0: they did not count them).
-  static constexpr std::uint8_t kFormatVersion = 2;
+  // Bumped whenever the meaning or the byte layout of a field changes. Version 2 adds flaky_failures,
+  // version 3 the fault fields and last_result_cycle. Older blobs still read: flaky_failures 0 (version 1
+  // did not count them); the fault fields copied from the failure fields (they did not tell flaky
+  // failures apart, so those count as faults until they age out of the recency window); and
+  // last_result_cycle from last_cycle (a skip after the last run is not known until the next result).
+  static constexpr std::uint8_t kFormatVersion = 3;
   // Weight of the newest run in the exponentially averaged duration.
   static constexpr double kDurationSmoothing = 0.3;
   // Per-run decay of the discounted failure counts: a failure ~3 runs old weighs half a fresh one.
@@ -33,10 +36,18 @@ struct TestHistory {
   std::uint64_t verdict_bits = 0;    // bit k set: failed k runs ago (bit 0 = the last run)
   std::uint64_t first_cycle = 0;     // cycle index of the first run
   std::uint64_t last_cycle = 0;      // cycle index of the last run
+  // Cycle index of the last result of any verdict, skipped included; empty before the first, and empty
+  // for a test that was only ever skipped when its blob predates version 3 (those did not know it).
+  std::optional<std::uint64_t> last_result_cycle;
   std::optional<std::uint64_t> last_failure_cycle;
   std::optional<std::uint32_t> last_failure_run;  // run number (1-based) of the last failure
   double decayed_failures = 0.0;     // sum of kFailureDecay^age over failed runs
   double decayed_runs = 0.0;         // sum of kFailureDecay^age over all runs
+  // The same recency signals over real failures only (MergedResult::real_failure: a flaky failure is a
+  // pass here). The ranker reads these; the failure fields above describe the test as recorded.
+  std::uint64_t fault_bits = 0;      // bit k set: failed for real k runs ago
+  std::optional<std::uint32_t> last_fault_run;  // run number (1-based) of the last real failure
+  double decayed_faults = 0.0;       // sum of kFailureDecay^age over runs that failed for real
   double last_duration = 0.0;
   double ewma_duration = 0.0;
   double recent_durations[3] = {0.0, 0.0, 0.0};  // ring buffer of the last three durations
@@ -56,6 +67,15 @@ struct TestHistory {
   std::uint64_t age(std::uint64_t now) const noexcept { return runs ? now - first_cycle : 0; }
   // Failures not explained by flakiness (failures - flaky_failures).
   std::uint32_t real_failures() const noexcept { return failures - flaky_failures; }
+  // The ranker's view: the last run failed for real; real failures among the last k runs (k <= 64);
+  // runs since the last real failure (1 = the last run), empty when it never failed for real.
+  bool last_run_faulted() const noexcept { return runs > 0 && (fault_bits & 1u) != 0; }
+  std::uint32_t faults_in_last(unsigned k) const noexcept;
+  std::optional<std::uint32_t> runs_since_fault() const noexcept;
+  // Recency-weighted probability of a real failure, with `prior` weighing as `prior_weight` runs.
+  double fault_rate(double prior, double prior_weight) const noexcept {
+    return (decayed_faults + prior * prior_weight) / (decayed_runs + prior_weight);
+  }
   // Verdict changes per opportunity to change; 0 with fewer than two runs.
   double flip_rate() const noexcept { return runs > 1 ? static_cast<double>(flips) / (runs - 1) : 0.0; }
   // Median of the last (up to) three durations: robust to one slow or fast outlier.

@@ -17,6 +17,11 @@ namespace qprio::tcp {
 
 class Prioritizer;
 
+// Which failures a rule counts. The published rules, and so the baselines and the shadow baseline, count
+// every recorded failure; the agent counts only real ones (TestHistory's fault fields: a flaky failure,
+// contradicted by a rerun of the same code, counts as a pass), so a mostly-flaky test sinks.
+enum class FailureEvidence : std::uint8_t { every_failure, real_failures };
+
 // What the rules read of one test before the cycle runs.
 struct RuleKey {
   // Runs since the last failure (1 = the last run failed); kNeverFailed for a test that never failed or
@@ -26,7 +31,8 @@ struct RuleKey {
   double expected_duration = 0.0;  // Prioritizer::expected_duration: the one duration key everywhere
   std::string_view name;
 
-  static RuleKey of(const TestHistory* history, double expected_duration, std::string_view name) noexcept;
+  static RuleKey of(const TestHistory* history, double expected_duration, std::string_view name,
+                    FailureEvidence evidence = FailureEvidence::every_failure) noexcept;
 };
 
 // latest_failure: the test whose latest failure is most recent first (runs since its last failure,
@@ -38,7 +44,8 @@ bool latest_failure_before(const RuleKey& a, const RuleKey& b) noexcept;
 // decay (TestHistory::kFailureDecay, 0.8 per run); a test never seen gets p = 0.5. Score p / (d + eps):
 // expected failures per second of test time, the exchange argument for expected time to first failure.
 inline constexpr double kSmithEpsFraction = 0.01;  // eps = 1% of the median expected duration of known tests
-double smith_probability(const TestHistory* history) noexcept;
+double smith_probability(const TestHistory* history,
+                         FailureEvidence evidence = FailureEvidence::every_failure) noexcept;
 double smith_score(double probability, double expected_duration, double eps) noexcept;
 // eps from the median expected duration of the known tests; a tiny floor keeps the score finite when
 // every known test reports 0 s (many Commons classes do).
@@ -46,6 +53,11 @@ double smith_eps(double median_expected_duration) noexcept;
 
 // Orders of a cycle's tests (indices into `tests`) from the Prioritizer's histories as they stand.
 std::vector<std::size_t> latest_failure_order(std::span<const std::string> tests, const Prioritizer& p);
+// The same from the tests' histories as p.histories_of(tests) returned them.
+std::vector<std::size_t> latest_failure_order(std::span<const std::string> tests,
+                                              std::span<const TestHistory* const> histories, const Prioritizer& p);
+std::vector<std::size_t> latest_failure_order(std::span<const std::string_view> tests,
+                                              std::span<const TestHistory* const> histories, const Prioritizer& p);
 // Higher Smith score first, ties by name.
 std::vector<std::size_t> smith_rule_order(std::span<const std::string> tests, const Prioritizer& p);
 

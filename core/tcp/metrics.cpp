@@ -51,10 +51,17 @@ std::optional<double> apfdc(std::span<const RankedOutcome> ranked) {
 std::optional<double> nrpa(std::span<const RankedOutcome> ranked) {
   const std::size_t n = ranked.size();
   if (n == 0) return std::nullopt;
+  // The optimal order on flat keys. Which of several equal tests comes first changes nothing below (they
+  // share one rank and the normaliser reads positions only), so the sort need not be stable.
+  struct Keyed {
+    RankedOutcome outcome;
+    std::size_t index;
+  };
+  std::vector<Keyed> keyed(n);
+  for (std::size_t i = 0; i < n; ++i) keyed[i] = {ranked[i], i};
+  std::sort(keyed.begin(), keyed.end(), [](const Keyed& a, const Keyed& b) { return optimal_before(a.outcome, b.outcome); });
   std::vector<std::size_t> optimal(n);
-  std::iota(optimal.begin(), optimal.end(), std::size_t{0});
-  std::stable_sort(optimal.begin(), optimal.end(),
-                   [&](std::size_t a, std::size_t b) { return optimal_before(ranked[a], ranked[b]); });
+  for (std::size_t p = 0; p < n; ++p) optimal[p] = keyed[p].index;
 
   // Equal tests share the mean of their optimal ranks, so no tie-break can move the score.
   std::vector<double> rank_star(n);

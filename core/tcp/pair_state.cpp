@@ -60,16 +60,17 @@ void TestView::finish() noexcept {
 TestView TestView::of(const TestHistory* h, double expected_duration, double eps, std::string_view name,
                       const FailurePrior& prior) noexcept {
   TestView v;
-  v.rule = RuleKey::of(h, expected_duration, name);
+  // The agent reads real failures only: a flaky failure is learned, and ranked, as a pass.
+  v.rule = RuleKey::of(h, expected_duration, name, FailureEvidence::real_failures);
   v.eps = eps;
-  v.smith_p = smith_probability(h);
+  v.smith_p = smith_probability(h, FailureEvidence::real_failures);
   v.smith = smith_score(v.smith_p, expected_duration, eps);
   const bool known = h != nullptr && h->known();
-  const double p = known ? (h->decayed_failures + prior.known) / (h->decayed_runs + 1.0) : prior.first_run;
+  const double p = known ? h->fault_rate(prior.known, 1.0) : prior.first_run;
   v.calibrated = smith_score(p, expected_duration, eps);
   if (h != nullptr && h->known()) {
     v.is_new = false;
-    v.failures_last10 = static_cast<std::uint8_t>(h->failures_in_last(10));
+    v.failures_last10 = static_cast<std::uint8_t>(h->faults_in_last(10));
     v.flaky = (h->runs >= 4 && h->flip_rate() >= kFlakyFlipRate) || h->flaky_runs > 0;
   }
   v.finish();
@@ -85,14 +86,21 @@ std::size_t pair_states() noexcept {
 }
 
 std::uint32_t encode(const TestView& a, const TestView& b) noexcept {
-  const int dur = signed_bucket(a.log_duration - b.log_duration, kDurNear, kDurFar, kDurRadius);
-  const double sr = a.log_smith - b.log_smith;
+  return encode(category(a), category(b), a.log_duration - b.log_duration, a.log_smith - b.log_smith);
+}
+
+std::uint32_t encode(std::uint32_t category_a, std::uint32_t category_b, double log_duration_diff,
+                     double log_smith_diff) noexcept {
+  const int dur = signed_bucket(log_duration_diff, kDurNear, kDurFar, kDurRadius);
+  const double sr = log_smith_diff;
   const int smith = signed_bucket(std::isfinite(sr) ? sr : 0.0, kSmithNear, kSmithNear, kSmithRadius);
-  std::uint32_t s = category(a) * kCategories + category(b);
+  std::uint32_t s = category_a * kCategories + category_b;
   s = s * kDurBuckets + static_cast<std::uint32_t>(dur + kDurRadius);
   s = s * kSmithBuckets + static_cast<std::uint32_t>(smith + kSmithRadius);
   return s;
 }
+
+std::uint32_t category_pair(std::uint32_t s) noexcept { return s / (kDurBuckets * kSmithBuckets); }
 
 std::uint32_t mirror(std::uint32_t s) noexcept {
   const std::uint32_t smith = s % kSmithBuckets;

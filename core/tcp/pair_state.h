@@ -53,7 +53,13 @@ std::size_t pair_states() noexcept;
 // (with its flakiness flag), the bucketed log ratio of expected durations and the sign of a clear Smith's-
 // rule preference. encode(b, a) == mirror(encode(a, b)) for every a, b.
 std::uint32_t encode(const TestView& a, const TestView& b) noexcept;
+// The same encoding from its parts: category(a), category(b), a.log_duration - b.log_duration and
+// a.log_smith - b.log_smith (what a ranking that precomputes each test's parts once compares).
+std::uint32_t encode(std::uint32_t category_a, std::uint32_t category_b, double log_duration_diff,
+                     double log_smith_diff) noexcept;
 std::uint32_t mirror(std::uint32_t state) noexcept;
+// The ordered category pair of a state: category_a * categories() + category_b.
+std::uint32_t category_pair(std::uint32_t state) noexcept;
 
 // One test's category (exposed for tests and docs): recency bucket x count bucket x flaky flag.
 std::uint32_t category(const TestView& v) noexcept;

@@ -5,8 +5,10 @@
 #include <numeric>
 
 #include "core/rl/rng.h"
+#include "core/tcp/agent_ranking.h"
 #include "core/tcp/comparator_sort.h"
 #include "core/tcp/metrics.h"
+#include "core/tcp/name_heads.h"
 
 namespace qprio::tcp {
 
@@ -19,6 +21,8 @@ constexpr std::uint64_t kOpponentSamplingStream = 2;
 
 
 constexpr double kIndifferent = 1e-12;
+
+}  // namespace
 
 // Sort position of a test in the prior, before the duration and name tie-breaks: twice the runs since the
 // last failure for known tests, so a new test can sit between two recency levels.
@@ -34,8 +38,6 @@ std::uint64_t prior_rank(const AgentConfig& c, const TestView& v) noexcept {
   return never;
 }
 
-}  // namespace
-
 double apfdc_gain(const RankedOutcome& a, const RankedOutcome& b, double total_time, std::size_t failures) noexcept {
   if (failures == 0 || total_time <= 0.0 || (!a.failed && !b.failed)) return 0.0;
   const double va = a.failed ? 1.0 : 0.0, vb = b.failed ? 1.0 : 0.0;
@@ -43,7 +45,11 @@ double apfdc_gain(const RankedOutcome& a, const RankedOutcome& b, double total_t
 }
 
 std::optional<double> preference(const AgentModel& m, const TestView& a, const TestView& b) noexcept {
-  const StateStats& st = m.states.at(encode(a, b));
+  return state_preference(m, encode(a, b));
+}
+
+std::optional<double> state_preference(const AgentModel& m, std::uint32_t state) noexcept {
+  const StateStats& st = m.states.at(state);
   if (st.cycles < m.config.min_failing_cycles) return std::nullopt;
   const double gain = st.a_first - st.b_first;
   if (std::fabs(gain) <= kIndifferent || std::fabs(gain) < m.config.evidence_z * std::sqrt(st.cycle_sq))
@@ -181,33 +187,36 @@ std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::spa
     st.cycle_sq += gain[s] * gain[s];
   }
   // The two rules' orders of this cycle, scored on its verdicts: one paired observation of which is better.
-  // Sorted on flat keys (not through the views) so a 10,000-test cycle stays cheap; ties fall back to the
-  // rules' own comparators, which end in the name.
+  // Sorted on flat keys (not through the views) so a 100,000-test cycle stays cheap: each rule's keys, then
+  // the name's head (NameHeads), then the name itself, which is what both rules end in.
   {
     struct Keyed {
       double primary;
       double secondary;
+      std::uint64_t head;
       std::uint32_t index;
     };
+    const NameHeads heads = NameHeads::of(n, [&](std::size_t i) { return views[i].rule.name; });
     std::vector<Keyed> keyed(n);
     std::vector<RankedOutcome> ranked(n);
-    auto apfdc_of = [&](auto&& key, auto&& before) {
+    auto apfdc_of = [&](auto&& key) {
       for (std::uint32_t i = 0; i < n; ++i) {
         const auto [p, q] = key(views[i]);
-        keyed[i] = {p, q, i};
+        keyed[i] = {p, q, heads.head(views[i].rule.name), i};
       }
       std::sort(keyed.begin(), keyed.end(), [&](const Keyed& x, const Keyed& y) {
         if (x.primary != y.primary) return x.primary < y.primary;
         if (x.secondary != y.secondary) return x.secondary < y.secondary;
-        return before(views[x.index], views[y.index]);
+        return NameHeads::before(x.head, views[x.index].rule.name, y.head, views[y.index].rule.name);
       });
       for (std::size_t k = 0; k < n; ++k) ranked[k] = {outcomes[keyed[k].index].failed, outcomes[keyed[k].index].duration};
       return apfdc(ranked).value_or(0.0);
     };
-    const double d =
-        apfdc_of([](const TestView& v) { return std::pair{-v.calibrated, 0.0}; }, calibrated_before) -
-        apfdc_of([&](const TestView& v) { return std::pair{static_cast<double>(prior_rank(m.config, v)), v.rule.expected_duration}; },
-                 [&](const TestView& x, const TestView& y) { return prior_before(m.config, x, y); });
+    // calibrated_before and prior_before as keys (prior_rank is below 2^34, exact as a double).
+    const double d = apfdc_of([](const TestView& v) { return std::pair{-v.calibrated, 0.0}; }) -
+                     apfdc_of([&](const TestView& v) {
+                       return std::pair{static_cast<double>(prior_rank(m.config, v)), v.rule.expected_duration};
+                     });
     ++m.rule_cycles;
     m.rule_diff_sum += d;
     m.rule_diff_sq += d * d;
@@ -220,8 +229,8 @@ std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::spa
 
 std::vector<std::size_t> rank_views(const AgentModel& m, std::span<const TestView> views) {
   const std::size_t n = views.size();
-  if (m.config.ranking == RankingRule::comparator_sort)
-    return comparator_sort(n, [&](std::size_t a, std::size_t b) { return agent_before(m, views[a], views[b]); });
+  // The same comparator as agent_before, with each test's parts computed once (agent_ranking.h).
+  if (m.config.ranking == RankingRule::comparator_sort) return rank_by_agent(m, views);
 
   // Summed preference against every other test (or a fixed, seeded sample of opponents in large cycles).
   std::vector<std::size_t> opponents;

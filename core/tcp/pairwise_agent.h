@@ -28,10 +28,15 @@ double apfdc_gain(const RankedOutcome& a, const RankedOutcome& b, double total_t
 // errors from 0 (the pairs of one cycle share its failures, so a cycle, not a pair, is one observation).
 // Empty otherwise. Antisymmetric: preference(b, a) == −preference(a, b).
 std::optional<double> preference(const AgentModel& model, const TestView& a, const TestView& b) noexcept;
+// The same for an already encoded pair state (preference(m, a, b) == state_preference(m, encode(a, b))).
+std::optional<double> state_preference(const AgentModel& model, std::uint32_t state) noexcept;
 
 // The latest_failure prior (history_rules.h), with new tests placed by config.new_tests and failures older
 // than config.recency_horizon runs counted as no failure. Strict weak order.
 bool prior_before(const AgentConfig& config, const TestView& a, const TestView& b) noexcept;
+// The prior's sort position of a test before its duration and name tie-breaks (prior_before compares
+// this, then the expected duration, then the name).
+std::uint64_t prior_rank(const AgentConfig& config, const TestView& v) noexcept;
 
 // Smith's rule as a strict weak order: higher p / (d + eps) first, ties by name.
 bool smith_before(const TestView& a, const TestView& b) noexcept;

@@ -16,54 +16,82 @@ double Prioritizer::cold_duration() const noexcept {
 }
 
 std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests) const {
+  return rank(tests, histories_of(tests));
+}
+
+std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests,
+                                           std::span<const TestHistory* const> found) const {
+  return rank_names(tests, found);
+}
+
+std::vector<std::size_t> Prioritizer::rank(std::span<const std::string_view> tests,
+                                           std::span<const TestHistory* const> found) const {
+  return rank_names(tests, found);
+}
+
+template <class Name>
+std::vector<std::size_t> Prioritizer::rank_names(std::span<const Name> tests,
+                                                 std::span<const TestHistory* const> found) const {
   const double eps = smith_eps(median_duration_);
   std::vector<TestView> views;
   views.reserve(tests.size());
-  const double cold = cold_duration();
   const FailurePrior prior = model_.failure_prior();
-  for (const auto& name : tests) {
-    const TestHistory* h = history(name);
-    const double d = h != nullptr && h->known() ? h->median_recent_duration() : cold;  // = expected_duration
-    views.push_back(TestView::of(h, d, eps, name, prior));
-  }
+  for (std::size_t i = 0; i < tests.size(); ++i)
+    views.push_back(TestView::of(found[i], expected_duration(found[i]), eps, tests[i], prior));
   return rank_views(model_, views);
 }
 
+std::vector<const TestHistory*> Prioritizer::histories_of(std::span<const std::string> tests) const {
+  std::vector<const TestHistory*> found;
+  found.reserve(tests.size());
+  for (const auto& name : tests) found.push_back(history(name));
+  return found;
+}
+
 LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
+  std::vector<TestId> ids;
+  ids.reserve(cycle.size());
+  for (const MergedResult& r : cycle) ids.push_back(id_of(r.test));
+  return learn(cycle, ids);
+}
+
+LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<const TestId> ids) {
   const auto start = std::chrono::steady_clock::now();
   LearnReport report;
-  const double eps = smith_eps(median_duration_), cold = cold_duration();
+  const double eps = smith_eps(median_duration_);
   const FailurePrior prior = model_.failure_prior();
   std::vector<TestView> views;
   std::vector<RankedOutcome> outcomes;
   views.reserve(cycle.size());
   outcomes.reserve(cycle.size());
-  // One lookup per entry, kept for the history update below (map nodes never move).
-  std::vector<TestHistory*> found(cycle.size(), nullptr);
+  std::size_t unknown = 0;
   for (std::size_t k = 0; k < cycle.size(); ++k) {
     const MergedResult& r = cycle[k];
-    if (auto it = histories_.find(r.test); it != histories_.end()) found[k] = &it->second;
+    unknown += ids[k] == kUnknownTest ? 1 : 0;
     // The same fields TestHistory::observe reads, so training and the histories agree on every verdict.
+    // A flaky failure trains as a pass: running it early finds no fault.
     if (r.skipped()) continue;
-    const bool failed = r.failed();
-    const TestHistory* h = found[k];
-    views.push_back(
-        TestView::of(h, h != nullptr && h->known() ? h->median_recent_duration() : cold, eps, r.test, prior));
+    const bool failed = r.real_failure();
+    const TestHistory* h = history_at(ids[k]);
+    views.push_back(TestView::of(h, expected_duration(h), eps, r.test, prior));
     outcomes.push_back({failed, r.duration});
     report.failures += failed ? 1 : 0;
   }
   report.ranked_tests = views.size();
   report.pairs_trained = train_on_cycle(model_, views, outcomes, cycles_seen_);
 
+  // New names get the next ids (a name twice in one cycle: the second entry finds the id the first got).
+  std::vector<TestId> learned(ids.begin(), ids.end());
+  if (unknown > 0) {
+    if (names_.use_count() > 1) names_ = std::make_shared<util::InternedNames>(*names_);
+    names_->reserve(names_->size() + unknown, 0);
+    for (std::size_t k = 0; k < cycle.size(); ++k)
+      if (learned[k] == kUnknownTest) learned[k] = names_->intern(cycle[k].test);
+    histories_.grow_to(names_->size());
+  }
   for (std::size_t k = 0; k < cycle.size(); ++k) {
     const MergedResult& r = cycle[k];
-    if (found[k] == nullptr) {
-      // A name twice in one cycle: the second entry finds the node the first created.
-      auto it = histories_.find(r.test);
-      if (it == histories_.end()) it = histories_.emplace(r.test, TestHistory{}).first;
-      found[k] = &it->second;
-    }
-    TestHistory& h = *found[k];
+    TestHistory& h = histories_.write(learned[k]);
     if (h.known())
       duration_sum_ -= h.median_recent_duration();
     else if (!r.skipped())
@@ -77,31 +105,21 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
   return report;
 }
 
-double Prioritizer::expected_duration(std::string_view test) const {
-  const TestHistory* h = history(test);
+double Prioritizer::expected_duration(std::string_view test) const { return expected_duration(history(test)); }
+
+double Prioritizer::expected_duration(const TestHistory* h) const noexcept {
   return h != nullptr && h->known() ? h->median_recent_duration() : cold_duration();
 }
 
-const TestHistory* Prioritizer::history(std::string_view test) const {
-  auto it = histories_.find(test);
-  return it == histories_.end() ? nullptr : &it->second;
-}
+const TestHistory* Prioritizer::history(std::string_view test) const { return history_at(id_of(test)); }
 
 std::size_t Prioritizer::known_tests() const noexcept { return known_count_; }
 
 std::uint64_t Prioritizer::cycles_seen() const noexcept { return cycles_seen_; }
 
 std::size_t Prioritizer::memory_bytes() const noexcept {
-  // One hash node per history (next pointer, cached hash, key, value) plus its bucket slot.
-  constexpr std::size_t kNode = sizeof(void*) + sizeof(std::size_t) + sizeof(std::string) + sizeof(TestHistory);
-  std::size_t bytes = sizeof(*this) + histories_.bucket_count() * sizeof(void*);
-  for (const auto& [name, h] : histories_) {
-    bytes += kNode;
-    if (name.capacity() > 15) bytes += name.capacity() + 1;  // beyond the small-string buffer
-    bytes += h.features.capacity() * sizeof(FeatureList::value_type);
-    for (const auto& [key, value] : h.features)
-      if (key.capacity() > 15) bytes += key.capacity() + 1;
-  }
+  // The table of names is counted in full by every copy that shares it, as the state table's pages are.
+  std::size_t bytes = sizeof(*this) + names_->memory_bytes() + histories_.memory_bytes();
   bytes += model_.states.memory_bytes();
   return bytes;
 }
@@ -113,8 +131,9 @@ double Prioritizer::median_expected_duration() const noexcept { return median_du
 void Prioritizer::update_median() {
   std::vector<double> d;
   d.reserve(known_count_);
-  for (const auto& [name, h] : histories_)
+  histories_.for_each([&](const TestHistory& h) {
     if (h.known()) d.push_back(h.median_recent_duration());
+  });
   if (d.empty()) {
     median_duration_ = 0.0;
     return;
@@ -128,11 +147,11 @@ void Prioritizer::update_median() {
 void Prioritizer::recount() {
   duration_sum_ = 0.0;
   known_count_ = 0;
-  for (const auto& [name, h] : histories_) {
-    if (!h.known()) continue;
+  histories_.for_each([&](const TestHistory& h) {
+    if (!h.known()) return;
     ++known_count_;
     duration_sum_ += h.median_recent_duration();
-  }
+  });
   update_median();
 }
 
@@ -143,7 +162,14 @@ Prioritizer Prioritizer::restore(AgentModel model, std::vector<std::pair<std::st
     throw DecodeError(DecodeError::Kind::wrong_version, "model was trained on another state encoding");
   Prioritizer p(model.config);
   p.model_ = std::move(model);
-  for (auto& [name, h] : histories) p.histories_.insert_or_assign(std::move(name), std::move(h));
+  std::size_t bytes = 0;
+  for (const auto& entry : histories) bytes += entry.first.size();
+  p.names_->reserve(histories.size(), bytes);
+  for (auto& [name, h] : histories) {
+    const TestId id = p.names_->intern(name);
+    p.histories_.grow_to(std::size_t{id} + 1);
+    p.histories_.write(id) = std::move(h);  // a name given twice: the last history counts
+  }
   p.cycles_seen_ = cycles_seen;
   p.recount();
   return p;

@@ -1,28 +1,33 @@
 // Prioritizer: everything qprio knows about one project (per-test history features and the
 // pairwise Q-agent's model), the one code path shared by `qprio replay` and the daemon.
-// A copyable value (the daemon learns on a copy and swaps it in after the commit). Not thread-safe:
-// callers serialise writers; const methods may run concurrently with each other.
+// A copyable value (the daemon learns on a copy and swaps it in after the commit): each test has a dense
+// id, its history sits at that index of pages shared copy-on-write (HistoryPages), and the table of names
+// is shared between copies until a copy learns a new name, so a copy of 100,000 tests copies no string and
+// no history until it writes one. Not thread-safe: callers
+// serialise writers; const methods may run concurrently with each other (also on copies sharing names).
 #pragma once
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
 #include "core/tcp/agent_config.h"
 #include "core/tcp/features.h"
+#include "core/tcp/history_pages.h"
 #include "core/tcp/agent_model.h"
 #include "core/tcp/result.h"
+#include "core/util/interned_names.h"
 
 namespace qprio::tcp {
 
 struct LearnReport {
   std::size_t ranked_tests = 0;   // non-skipped tests of the cycle
-  std::size_t failures = 0;
+  std::size_t failures = 0;       // real failures (a flaky failure trains as a pass)
   std::size_t pairs_trained = 0;
   double train_ms = 0.0;
 };
@@ -35,16 +40,48 @@ class Prioritizer {
   // Uses only what earlier cycles taught; tests never seen get the cold-start policy.
   // Deterministic for a given state; duplicates in `tests` are ranked like any other entry.
   std::vector<std::size_t> rank(std::span<const std::string> tests) const;
+  // The same order from the tests' histories as histories_of(tests) returned them (callers that read the
+  // histories themselves look each name up once).
+  std::vector<std::size_t> rank(std::span<const std::string> tests, std::span<const TestHistory* const> found) const;
+  // The same for names held elsewhere (a cycle's results).
+  std::vector<std::size_t> rank(std::span<const std::string_view> tests, std::span<const TestHistory* const> found) const;
+  // history(t) for each test, in order (nullptr for a test never seen).
+  std::vector<const TestHistory*> histories_of(std::span<const std::string> tests) const;
+
+  // A test's id: 0, 1, ... in the order tests were first learned, the same in every copy of this
+  // prioritizer and in what they learn later; kUnknownTest for a name never learned. Callers that meet a
+  // cycle's names several times look each up once and pass the ids on.
+  using TestId = std::uint32_t;
+  static constexpr TestId kUnknownTest = util::InternedNames::kAbsent;
+  TestId id_of(std::string_view test) const noexcept { return names_->find(test); }
+  // The history of an id (nullptr for kUnknownTest).
+  const TestHistory* history_at(TestId id) const noexcept {
+    return id == kUnknownTest ? nullptr : &histories_[id];  // ids come from names_: id < histories_.size()
+  }
 
   // Learns from one finished, merged cycle: trains the agent on its verdicts (against the
   // features as they were before this cycle), then folds the cycle into the history features.
   LearnReport learn(std::span<const MergedResult> cycle);
+  // The same with ids[k] == id_of(cycle[k].test), as this prioritizer or the one it was copied from
+  // answered (a name learned since may still be kUnknownTest).
+  LearnReport learn(std::span<const MergedResult> cycle, std::span<const TestId> ids);
 
   // Expected duration (seconds) of a test from its history; the cold-start estimate when unknown.
   double expected_duration(std::string_view test) const;
+  // The same from the test's history (nullptr: never seen).
+  double expected_duration(const TestHistory* history) const noexcept;
   // Median expected duration of the known tests (0 before any): the scale of Smith's-rule eps.
   double median_expected_duration() const noexcept;
   const TestHistory* history(std::string_view test) const;
+  // Calls f(name, history) for every test with a history (skipped-only tests included), in id order
+  // (callers that show them sort them themselves).
+  template <typename F>
+  void for_each_history(F&& f) const {
+    for (std::size_t id = 0; id < histories_.size(); ++id)
+      f(names_->name(static_cast<TestId>(id)), histories_[id]);
+  }
+  // Tests with a history (skipped-only tests included); known_tests() counts those that ran.
+  std::size_t histories() const noexcept { return histories_.size(); }
   std::size_t known_tests() const noexcept;
   std::uint64_t cycles_seen() const noexcept;
 
@@ -61,18 +98,17 @@ class Prioritizer {
                              std::uint64_t cycles_seen);
 
  private:
-  struct NameHash {
-    using is_transparent = void;
-    std::size_t operator()(std::string_view s) const noexcept { return std::hash<std::string_view>{}(s); }
-  };
-  using HistoryMap = std::unordered_map<std::string, TestHistory, NameHash, std::equal_to<>>;
-
+  template <class Name>
+  std::vector<std::size_t> rank_names(std::span<const Name> tests, std::span<const TestHistory* const> found) const;
   double cold_duration() const noexcept;
   void recount();  // the running totals below, from the histories (after restore)
   void update_median();
 
   AgentModel model_;
-  HistoryMap histories_;
+  // The names by id: shared with the copies made since, cloned by a writer before it adds one to a
+  // shared table (readers of the other copies never see it change).
+  std::shared_ptr<util::InternedNames> names_ = std::make_shared<util::InternedNames>();
+  HistoryPages histories_;  // by id, one per name
   std::uint64_t cycles_seen_ = 0;
   // Running totals over known tests, kept in step with histories_ so cold-start estimates stay O(1).
   std::size_t known_count_ = 0;

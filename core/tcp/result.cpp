@@ -1,6 +1,9 @@
 #include "core/tcp/result.h"
 
-#include <unordered_map>
+#include <type_traits>
+#include <utility>
+
+#include "core/util/name_index.h"
 
 namespace qprio::tcp {
 
@@ -8,9 +11,10 @@ namespace {
 
 // Keeps the first position of each feature name and the latest value, so a retry that
 // reports fresher metrics overrides the earlier run without reordering the list.
-void fold_features(FeatureList& into, const FeatureList& from) {
+template <class List>  // FeatureList& (moved from) or const FeatureList&
+void fold_features(FeatureList& into, List&& from) {
   if (into.empty()) {
-    into = from;  // the common case: a single run per test
+    into = std::forward<List>(from);  // the common case: a single run per test
     return;
   }
   for (const auto& [name, value] : from) {
@@ -35,26 +39,31 @@ struct RunOutcomes {
   bool any_marked_flaky = false;
 };
 
-}  // namespace
-
-std::vector<MergedResult> merge_retries(std::span<const TestResult> results) {
+// Run: const TestResult (copied from) or TestResult (each name and feature list moved out once).
+template <class Run>
+std::vector<MergedResult> merge_runs(std::span<Run> results) {
+  constexpr bool moving = !std::is_const_v<Run>;
   std::vector<MergedResult> merged;
   std::vector<RunOutcomes> outcomes;
+  // Reserved in full: merged never reallocates, so its names stay where the index reads them.
   merged.reserve(results.size());
   outcomes.reserve(results.size());
-  std::unordered_map<std::string_view, std::size_t> index_of;
-  index_of.reserve(results.size());
+  util::NameIndex index_of(results.size(), [&](std::uint32_t entry) -> std::string_view { return merged[entry].test; });
 
-  for (const TestResult& run : results) {
-    auto [it, inserted] = index_of.try_emplace(run.test, merged.size());
-    if (inserted) {
+  for (std::size_t r = 0; r < results.size(); ++r) {
+    Run& run = results[r];
+    const std::uint32_t at = index_of.find_or_add(run.test, static_cast<std::uint32_t>(merged.size()));
+    if (at == merged.size()) {
       MergedResult entry;
-      entry.test = run.test;
+      if constexpr (moving)
+        entry.test = std::move(run.test);
+      else
+        entry.test = run.test;
       merged.push_back(std::move(entry));
       outcomes.emplace_back();
     }
-    MergedResult& entry = merged[it->second];
-    RunOutcomes& seen = outcomes[it->second];
+    MergedResult& entry = merged[at];
+    RunOutcomes& seen = outcomes[at];
     ++entry.runs;
     entry.duration += run.duration;
     seen.any_marked_flaky = seen.any_marked_flaky || run.flaky;
@@ -67,7 +76,10 @@ std::vector<MergedResult> merge_retries(std::span<const TestResult> results) {
         seen.any_passed = true;
       }
     }
-    fold_features(entry.features, run.features);
+    if constexpr (moving)
+      fold_features(entry.features, std::move(run.features));
+    else
+      fold_features(entry.features, run.features);
   }
   for (std::size_t i = 0; i < merged.size(); ++i) {
     const RunOutcomes& seen = outcomes[i];
@@ -78,6 +90,14 @@ std::vector<MergedResult> merge_retries(std::span<const TestResult> results) {
                                                   : Verdict::error;
   }
   return merged;
+}
+
+}  // namespace
+
+std::vector<MergedResult> merge_retries(std::span<const TestResult> results) { return merge_runs(results); }
+
+std::vector<MergedResult> merge_retries_consuming(std::vector<TestResult>&& results) {
+  return merge_runs(std::span<TestResult>(results));
 }
 
 }  // namespace qprio::tcp

@@ -52,9 +52,14 @@ struct MergedResult {
 
   bool failed() const noexcept { return is_failure(verdict); }              // failed or errored
   bool skipped() const noexcept { return verdict == Verdict::skipped; }     // recorded, not ranked or scored
+  // A failure that is evidence of a fault: failed, and not on a run that a rerun of the same code
+  // contradicted. What the ranker learns from; a flaky failure is learned as a pass.
+  bool real_failure() const noexcept { return failed() && !flaky; }
 };
 
 // Merges retries: the output holds one entry per distinct name, in order of first appearance.
 std::vector<MergedResult> merge_retries(std::span<const TestResult> results);
+// The same, moving the names and features out of `results` instead of copying them.
+std::vector<MergedResult> merge_retries_consuming(std::vector<TestResult>&& results);
 
 }  // namespace qprio::tcp

@@ -61,6 +61,16 @@ class StateTable {
     }
   }
 
+  // Calls f(state, stats) for every state on an allocated page (written or not), in ascending state
+  // order: every state whose stats may differ from zero.
+  template <class F>
+  void for_each_stored(F&& f) const {
+    for (std::size_t p = 0; p < pages_.size(); ++p) {
+      if (!pages_[p]) continue;
+      for (std::size_t k = 0; k < kPageStates && p * kPageStates + k < states_; ++k) f(p * kPageStates + k, (*pages_[p])[k]);
+    }
+  }
+
   // Equal when every state's stats are equal (an unwritten page equals a page of zeros).
   friend bool operator==(const StateTable& x, const StateTable& y) noexcept;
 

@@ -1,0 +1,144 @@
+#include "core/tcp/agent_ranking.h"
+
+#include <algorithm>
+
+#include "core/tcp/comparator_sort.h"
+#include "core/tcp/name_heads.h"
+#include "core/tcp/pairwise_agent.h"
+
+namespace qprio::tcp {
+
+AgentComparator::AgentComparator(const AgentModel& model, std::span<const TestView> views)
+    : model_(model), smith_first_(smith_first(model)), decisions_(model.states.states(), kUnseen) {
+  const NameHeads heads = NameHeads::of(views.size(), [&](std::size_t i) { return views[i].rule.name; });
+  keys_.reserve(views.size());
+  for (const TestView& v : views)
+    keys_.push_back(Key{category(v), v.log_duration, v.log_smith, prior_rank(model.config, v), v.rule.expected_duration,
+                        v.calibrated, heads.head(v.rule.name), v.rule.name});
+}
+
+AgentComparator::Decision AgentComparator::decision(std::uint32_t state) {
+  Decision& d = decisions_[state];
+  if (d == kUnseen) {
+    const auto p = state_preference(model_, state);
+    d = !p ? kNoEvidence : (*p > 0 ? kFirstFirst : kSecondFirst);
+  }
+  return d;
+}
+
+bool AgentComparator::operator()(std::size_t a, std::size_t b) {
+  const Key& x = keys_[a];
+  const Key& y = keys_[b];
+  // agent_before: the learned preference where the state has evidence ...
+  const Decision d = decision(encode(x.category, y.category, x.log_duration - y.log_duration, x.log_smith - y.log_smith));
+  if (d != kNoEvidence) return d == kFirstFirst;
+  // ... else the prior: calibrated_before or prior_before.
+  if (smith_first_) {
+    if (x.calibrated != y.calibrated) return x.calibrated > y.calibrated;
+    return name_before(x, y);
+  }
+  if (x.prior_rank != y.prior_rank) return x.prior_rank < y.prior_rank;
+  if (x.expected_duration != y.expected_duration) return x.expected_duration < y.expected_duration;
+  return name_before(x, y);
+}
+
+namespace {
+
+// The prior's order (calibrated_before or prior_before) of every view, as flat keys sorted once.
+struct PriorKey {
+  double first = 0.0;   // calibrated score (higher first) or prior rank (lower first)
+  double second = 0.0;  // expected duration under prior_before
+  std::uint64_t head = 0;
+  std::uint32_t index = 0;
+};
+
+// What one comparison of the merge reads, moved with the test through the merge (sequential reads).
+struct MergeKey {
+  double log_duration = 0.0;
+  double log_smith = 0.0;
+  std::uint32_t prior = 0;  // position in the prior's order; equal only where the prior ties
+  std::uint32_t index_category = 0;  // index << kCategoryBits | category
+};
+constexpr unsigned kCategoryBits = 6;
+constexpr std::uint32_t kCategoryMask = (1u << kCategoryBits) - 1;
+constexpr std::size_t kMaxKeyed = std::size_t{1} << (32 - kCategoryBits);
+
+}  // namespace
+
+std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views) {
+  const std::size_t n = views.size();
+  static_assert(kCategoryMask >= 1);
+  if (n >= kMaxKeyed || categories() > kCategoryMask + 1) {
+    AgentComparator before(model, views);
+    return comparator_sort(n, before);
+  }
+  // 1. The prior alone is a strict weak order: sorted once, each test's position in it replaces the
+  // comparator's fallback chain (score or recency, duration, name) by one integer compare. Ties end in the
+  // index, so where no pair state has evidence this order is already the merge sort's answer.
+  const bool smith = smith_first(model);
+  const NameHeads heads = NameHeads::of(n, [&](std::size_t i) { return views[i].rule.name; });
+  std::vector<PriorKey> prior(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const TestView& v = views[i];
+    prior[i] = smith ? PriorKey{v.calibrated, 0.0, heads.head(v.rule.name), static_cast<std::uint32_t>(i)}
+                     : PriorKey{static_cast<double>(prior_rank(model.config, v)), v.rule.expected_duration,
+                                heads.head(v.rule.name), static_cast<std::uint32_t>(i)};
+  }
+  // prior_rank is below 2^34: exact as a double. Three-way: < 0 when x runs first under the prior.
+  const auto prior_compare = [&](const PriorKey& x, const PriorKey& y) -> int {
+    if (x.first != y.first) return (smith ? x.first > y.first : x.first < y.first) ? -1 : 1;
+    if (x.second != y.second) return x.second < y.second ? -1 : 1;
+    if (x.head != y.head) return x.head < y.head ? -1 : 1;
+    return views[x.index].rule.name.compare(views[y.index].rule.name);
+  };
+  std::sort(prior.begin(), prior.end(), [&](const PriorKey& x, const PriorKey& y) {
+    const int c = prior_compare(x, y);
+    return c != 0 ? c < 0 : x.index < y.index;
+  });
+
+  // 2. The learned decisions, from the states on the table's allocated pages (every other state has no
+  // evidence), and which category pairs have any.
+  const std::size_t cats = categories();
+  std::vector<std::int8_t> decisions(model.states.states(), 0);
+  std::vector<std::uint8_t> pair_learned(std::size_t{1} << (2 * kCategoryBits), 0);
+  bool any_learned = false;
+  model.states.for_each_stored([&](std::size_t s, const StateStats&) {
+    const auto p = state_preference(model, static_cast<std::uint32_t>(s));
+    if (!p) return;
+    decisions[s] = *p > 0 ? 1 : -1;
+    const std::uint32_t pair = category_pair(static_cast<std::uint32_t>(s));
+    pair_learned[(pair / cats) << kCategoryBits | (pair % cats)] = 1;
+    any_learned = true;
+  });
+  std::vector<std::size_t> order(n);
+  if (!any_learned) {
+    for (std::size_t k = 0; k < n; ++k) order[k] = prior[k].index;
+    return order;
+  }
+
+  std::vector<MergeKey> keys(n);
+  {
+    std::vector<std::uint32_t> position(n);
+    std::uint32_t at = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (k > 0 && prior_compare(prior[k - 1], prior[k]) != 0) ++at;
+      position[prior[k].index] = at;
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      keys[i] = MergeKey{views[i].log_duration, views[i].log_smith, position[i],
+                         static_cast<std::uint32_t>(i) << kCategoryBits | category(views[i])};
+  }
+  // 3. agent_before on the keys: the learned preference where the state has evidence, else the prior.
+  comparator_sort_items(keys, [&](const MergeKey& x, const MergeKey& y) {
+    const std::uint32_t cx = x.index_category & kCategoryMask, cy = y.index_category & kCategoryMask;
+    if (pair_learned[cx << kCategoryBits | cy]) {
+      const std::int8_t d = decisions[encode(cx, cy, x.log_duration - y.log_duration, x.log_smith - y.log_smith)];
+      if (d != 0) return d > 0;
+    }
+    return x.prior < y.prior;
+  });
+  for (std::size_t k = 0; k < n; ++k) order[k] = keys[k].index_category >> kCategoryBits;
+  return order;
+}
+
+}  // namespace qprio::tcp

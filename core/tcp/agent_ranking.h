@@ -1,0 +1,64 @@
+// AgentComparator: the greedy agent's comparator (agent_before) over flat per-test keys. What the
+// comparison reads of each test (its category, logs, prior position, calibrated score, name) is taken
+// from the views once, and each pair state's learned preference is looked up at most once per ranking
+// instead of once per comparison. Every answer equals agent_before's, so the merge sort's order is the
+// same (tests/tcp_agent_ranking_test.cpp compares both on seeded random views with ties).
+// Thread-safety: one comparator per ranking (it fills its table of decisions as it goes); the model and
+// the views it was built from must outlive it and must not change meanwhile.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "core/tcp/agent_model.h"
+#include "core/tcp/name_heads.h"
+#include "core/tcp/pair_state.h"
+
+namespace qprio::tcp {
+
+class AgentComparator {
+ public:
+  AgentComparator(const AgentModel& model, std::span<const TestView> views);
+
+  // agent_before(model, views[a], views[b]).
+  bool operator()(std::size_t a, std::size_t b);
+
+ private:
+  // What agent_before reads of one test, in one cache line.
+  struct Key {
+    std::uint32_t category = 0;
+    double log_duration = 0.0;
+    double log_smith = 0.0;
+    std::uint64_t prior_rank = 0;
+    double expected_duration = 0.0;
+    double calibrated = 0.0;
+    // The 8 name bytes after the prefix every name shares, big-endian and zero-padded: ordered as the
+    // names are wherever two heads differ, so most name tie-breaks read no name.
+    std::uint64_t name_head = 0;
+    std::string_view name;
+  };
+  static bool name_before(const Key& x, const Key& y) noexcept {
+    return NameHeads::before(x.name_head, x.name, y.name_head, y.name);
+  }
+  // A pair state's learned preference as it decides a comparison.
+  enum Decision : std::int8_t { kUnseen = -2, kSecondFirst = -1, kNoEvidence = 0, kFirstFirst = 1 };
+
+  Decision decision(std::uint32_t state);
+
+  const AgentModel& model_;
+  bool smith_first_ = false;
+  std::vector<Key> keys_;
+  std::vector<Decision> decisions_;  // by pair state, filled on first use
+};
+
+// comparator_sort with agent_before: the order rank_views gives under RankingRule::comparator_sort. The
+// same merge, over 24-byte keys moved through it: the prior's order is sorted once and each test carries
+// its position in it (one integer compare for the fallback), and only category pairs with a learned state
+// encode the pair; with no learned state at all, the prior's order is the answer without a merge
+// (tests/tcp_agent_keyed_rank_test.cpp checks every order against comparator_sort with agent_before).
+std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views);
+
+}  // namespace qprio::tcp

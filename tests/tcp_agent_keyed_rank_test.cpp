@@ -1,0 +1,128 @@
+// rank_by_agent sorts flat keys (the prior's position, each test's category and logs) instead of calling
+// agent_before through indices, and skips the merge when no pair state has evidence. Its orders must equal
+// the merge sort with agent_before on every input: checked on seeded random views (many ties, repeated
+// names, names sharing long prefixes) against models without evidence, with random evidence, and trained
+// by a Prioritizer on seeded cycles, under both priors and every new-test placement.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "core/rl/rng.h"
+#include "core/tcp/agent_ranking.h"
+#include "core/tcp/comparator_sort.h"
+#include "core/tcp/pairwise_agent.h"
+#include "core/tcp/prioritizer.h"
+
+namespace qprio::tcp {
+namespace {
+
+std::vector<std::size_t> reference_order(const AgentModel& m, const std::vector<TestView>& views) {
+  return comparator_sort(views.size(), [&](std::size_t a, std::size_t b) { return agent_before(m, views[a], views[b]); });
+}
+
+std::vector<TestView> random_views(rl::Rng& rng, std::size_t n, const std::vector<std::string>& names) {
+  const double durations[] = {0.0, 0.25, 1.0, 1.5, 3.0, 40.0, 1e-9};
+  const std::uint32_t recencies[] = {1, 2, 3, 4, 5, 9, 10, 29, 30, 100, RuleKey::kNeverFailed};
+  std::vector<TestView> views;
+  for (std::size_t i = 0; i < n; ++i) {
+    TestView v;
+    v.is_new = rng.below(4) == 0;
+    v.flaky = rng.below(5) == 0;
+    v.failures_last10 = static_cast<std::uint8_t>(rng.below(11));
+    v.rule.runs_since_failure = v.is_new ? RuleKey::kNeverFailed : recencies[rng.below(11)];
+    v.rule.expected_duration = durations[rng.below(7)];
+    v.rule.name = names[rng.below(names.size())];
+    v.eps = rng.below(2) == 0 ? 0.01 : 1e-9;
+    v.smith_p = 0.05 * static_cast<double>(1 + rng.below(10));
+    v.smith = rng.below(8) == 0 ? 0.0 : v.smith_p / (v.rule.expected_duration + v.eps);
+    v.calibrated = rng.below(5) == 0 ? 0.0 : 0.1 * static_cast<double>(rng.below(4)) / (v.rule.expected_duration + v.eps);
+    v.finish();
+    views.push_back(v);
+  }
+  return views;
+}
+
+std::vector<std::string> name_pool(rl::Rng& rng, std::size_t n) {
+  const std::vector<std::string> prefixes = {"", "org.example.module", "p.abcdefgh", "x"};
+  const std::string& prefix = prefixes[rng.below(prefixes.size())];
+  std::vector<std::string> names;
+  for (std::size_t k = 0; k < n; ++k) {
+    std::string name = prefix;
+    const std::size_t len = rng.below(14);
+    for (std::size_t c = 0; c < len; ++c) name += "ab\x01\xffz0."[rng.below(7)];
+    names.push_back(std::move(name));
+  }
+  return names;
+}
+
+AgentModel random_evidence(rl::Rng& rng, AgentConfig config, std::size_t writes) {
+  AgentModel m = AgentModel::fresh(config);
+  for (std::size_t k = 0; k < writes; ++k) {
+    StateStats& st = m.states.write(rng.below(m.states.states()));
+    st.cycles = static_cast<std::uint32_t>(rng.below(7));
+    st.a_first = rng.uniform() - 0.5;
+    st.b_first = rng.uniform() - 0.5;
+    st.cycle_sq = rng.below(3) == 0 ? 1.0 : 1e-4;
+  }
+  return m;
+}
+
+TEST(AgentKeyedRank, EqualsTheMergeSortWithAgentBefore) {
+  rl::Rng rng(20261219);
+  for (int round = 0; round < 120; ++round) {
+    AgentConfig config;
+    const NewTestPlacement placements[] = {NewTestPlacement::with_never_failed, NewTestPlacement::first,
+                                           NewTestPlacement::after_last_failed, NewTestPlacement::last};
+    config.new_tests = placements[rng.below(4)];
+    config.recency_horizon = rng.below(2) == 0 ? config.recency_horizon : static_cast<std::uint32_t>(1 + rng.below(20));
+    const std::size_t writes = round % 3 == 0 ? 0 : rng.below(3) == 0 ? 20 : 4000;
+    AgentModel m = random_evidence(rng, config, writes);
+    if (rng.below(2) == 0) {
+      m.rule_cycles = 10;
+      m.rule_diff_sum = 0.5;
+    }
+    const std::vector<std::string> names = name_pool(rng, 1 + rng.below(400));
+    const std::size_t n = rng.below(5) == 0 ? rng.below(4) : rng.below(1500);
+    const std::vector<TestView> views = random_views(rng, n, names);
+    ASSERT_EQ(rank_by_agent(m, views), reference_order(m, views)) << round;
+  }
+}
+
+TEST(AgentKeyedRank, EqualsTheMergeSortOnATrainedModel) {
+  // Cycles with recurring failures train real evidence; every cycle's order is compared before it is learned.
+  for (const bool choose_rule : {false, true}) {
+    AgentConfig config;
+    config.choose_rule = choose_rule;
+    Prioritizer p(config);
+    rl::Rng rng(choose_rule ? 5 : 6);
+    std::vector<std::string> names;
+    for (int k = 0; k < 600; ++k) names.push_back("org.example.m" + std::to_string(k % 9) + ".T" + std::to_string(k));
+    for (int cycle = 0; cycle < 40; ++cycle) {
+      std::vector<MergedResult> results;
+      for (int k = 0; k < 600; ++k) {
+        if (rng.below(10) == 0) continue;
+        MergedResult r;
+        r.test = names[static_cast<std::size_t>(k)];
+        const bool fragile = k % 23 == 1;
+        r.verdict = (fragile ? rng.uniform() < 0.4 : rng.uniform() < 0.01) ? Verdict::failed : Verdict::passed;
+        r.duration = static_cast<double>(k % 7) * 0.5;
+        r.runs = 1;
+        results.push_back(std::move(r));
+      }
+      std::vector<const TestHistory*> found;
+      std::vector<TestView> views;
+      const double eps = smith_eps(p.median_expected_duration());
+      for (const MergedResult& r : results) {
+        const TestHistory* h = p.history(r.test);
+        views.push_back(TestView::of(h, p.expected_duration(h), eps, r.test, p.model().failure_prior()));
+      }
+      ASSERT_EQ(rank_by_agent(p.model(), views), reference_order(p.model(), views)) << cycle;
+      p.learn(results);
+    }
+    EXPECT_GT(p.model().failing_cycles, 3u);
+  }
+}
+
+}  // namespace
+}  // namespace qprio::tcp

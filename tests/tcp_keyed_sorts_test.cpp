@@ -1,0 +1,169 @@
+// The rule orders sorted on flat keys with name heads (latest_failure_order, the two rule orders
+// train_on_cycle scores) must equal the sorts through the rules' own comparators they replaced, and NRPA
+// over an unstable sort of the optimal order must equal NRPA over the stable sort of indices: checked on
+// seeded random cycles with many ties, repeated names and names that share long prefixes.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "core/rl/rng.h"
+#include "core/tcp/history_rules.h"
+#include "core/tcp/metrics.h"
+#include "core/tcp/pairwise_agent.h"
+#include "core/tcp/prioritizer.h"
+
+namespace qprio::tcp {
+namespace {
+
+std::vector<std::string> random_names(rl::Rng& rng, std::size_t n) {
+  const std::vector<std::string> prefixes = {"", "org.example.module", "p.abcdefgh"};
+  const std::string& prefix = prefixes[rng.below(prefixes.size())];
+  std::vector<std::string> names;
+  for (std::size_t k = 0; k < n; ++k) {
+    std::string name = prefix;
+    const std::size_t len = rng.below(13);
+    for (std::size_t c = 0; c < len; ++c) name += "ab\x01\xffz0."[rng.below(7)];
+    names.push_back(std::move(name));
+  }
+  return names;
+}
+
+TestHistory random_history(rl::Rng& rng) {
+  TestHistory h;
+  const double durations[] = {0.0, 0.5, 2.0, 7.25};
+  const std::size_t runs = rng.below(6);
+  for (std::size_t r = 0; r < runs; ++r) {
+    MergedResult m;
+    m.verdict = rng.below(4) == 0 ? Verdict::failed : rng.below(8) == 0 ? Verdict::skipped : Verdict::passed;
+    m.flaky = rng.below(6) == 0;
+    m.runs = 1;
+    m.duration = durations[rng.below(4)];
+    h.observe(m, r);
+  }
+  return h;
+}
+
+TEST(KeyedSorts, LatestFailureOrderEqualsTheStableSort) {
+  rl::Rng rng(41);
+  const Prioritizer p;
+  for (int round = 0; round < 300; ++round) {
+    const std::size_t n = rng.below(400);
+    const std::vector<std::string> pool = random_names(rng, 1 + rng.below(300));
+    std::vector<std::string> tests;
+    std::vector<TestHistory> store;
+    store.reserve(n);
+    std::vector<const TestHistory*> histories;
+    for (std::size_t i = 0; i < n; ++i) {
+      tests.push_back(pool[rng.below(pool.size())]);
+      store.push_back(random_history(rng));
+      histories.push_back(rng.below(5) == 0 ? nullptr : &store.back());
+    }
+    std::vector<RuleKey> keys;
+    for (std::size_t i = 0; i < n; ++i) keys.push_back(RuleKey::of(histories[i], p.expected_duration(histories[i]), tests[i]));
+    std::vector<std::size_t> reference(n);
+    std::iota(reference.begin(), reference.end(), std::size_t{0});
+    std::stable_sort(reference.begin(), reference.end(),
+                     [&](std::size_t a, std::size_t b) { return latest_failure_before(keys[a], keys[b]); });
+    ASSERT_EQ(latest_failure_order(tests, histories, p), reference) << round;
+  }
+}
+
+// The rule comparison train_on_cycle adds to the model, computed with the comparators themselves.
+double reference_rule_diff(const AgentModel& m, const std::vector<TestView>& views,
+                           const std::vector<RankedOutcome>& outcomes) {
+  const auto apfdc_by = [&](auto&& before) {
+    std::vector<std::size_t> order(views.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return before(views[a], views[b]); });
+    std::vector<RankedOutcome> ranked;
+    for (std::size_t i : order) ranked.push_back(outcomes[i]);
+    return apfdc(ranked).value_or(0.0);
+  };
+  return apfdc_by(calibrated_before) -
+         apfdc_by([&](const TestView& a, const TestView& b) { return prior_before(m.config, a, b); });
+}
+
+TEST(KeyedSorts, RuleScoresOfTrainingEqualTheComparatorSorts) {
+  rl::Rng rng(43);
+  for (int round = 0; round < 200; ++round) {
+    const std::size_t n = 2 + rng.below(500);
+    // Distinct names, as in a merged cycle (std::sort's order of equal elements is not specified).
+    std::vector<std::string> names = random_names(rng, 3 * n);
+    std::sort(names.begin(), names.end());
+    names.erase(std::unique(names.begin(), names.end()), names.end());
+    if (names.size() < 2) continue;
+    const std::size_t count = std::min(n, names.size());
+    std::vector<TestView> views;
+    std::vector<RankedOutcome> outcomes;
+    std::vector<TestHistory> histories;
+    histories.reserve(count);
+    for (std::size_t i = 0; i < count; ++i) {
+      histories.push_back(random_history(rng));
+      const TestHistory* h = rng.below(4) == 0 ? nullptr : &histories.back();
+      const double expected = h != nullptr && h->known() ? h->median_recent_duration() : 0.5 * static_cast<double>(rng.below(3));
+      views.push_back(TestView::of(h, expected, 0.01, names[i], FailurePrior{0.1, 0.3}));
+      outcomes.push_back({rng.below(6) == 0, 0.5 * static_cast<double>(rng.below(4))});
+    }
+    if (std::none_of(outcomes.begin(), outcomes.end(), [](const RankedOutcome& o) { return o.failed; }))
+      outcomes[0].failed = true;
+    AgentConfig config;
+    const NewTestPlacement placements[] = {NewTestPlacement::with_never_failed, NewTestPlacement::first,
+                                           NewTestPlacement::after_last_failed, NewTestPlacement::last};
+    config.new_tests = placements[rng.below(4)];
+    AgentModel m = AgentModel::fresh(config);
+    const double want = reference_rule_diff(m, views, outcomes);
+    train_on_cycle(m, views, outcomes, static_cast<std::uint64_t>(round));
+    ASSERT_EQ(m.rule_cycles, 1u);
+    ASSERT_EQ(m.rule_diff_sum, want) << round;
+  }
+}
+
+// NRPA as it was computed before: the optimal order as a stable sort of indices.
+std::optional<double> reference_nrpa(const std::vector<RankedOutcome>& ranked) {
+  const std::size_t n = ranked.size();
+  if (n == 0) return std::nullopt;
+  const auto before = [](const RankedOutcome& a, const RankedOutcome& b) {
+    if (a.failed != b.failed) return a.failed;
+    return a.duration < b.duration;
+  };
+  std::vector<std::size_t> optimal(n);
+  std::iota(optimal.begin(), optimal.end(), std::size_t{0});
+  std::stable_sort(optimal.begin(), optimal.end(), [&](std::size_t a, std::size_t b) { return before(ranked[a], ranked[b]); });
+  std::vector<double> rank_star(n);
+  const auto nd = static_cast<double>(n);
+  double normaliser = 0.0;
+  for (std::size_t begin = 0; begin < n;) {
+    std::size_t end = begin + 1;
+    while (end < n && ranked[optimal[begin]].failed == ranked[optimal[end]].failed &&
+           ranked[optimal[begin]].duration == ranked[optimal[end]].duration)
+      ++end;
+    const double shared = nd - static_cast<double>(begin + end - 1) / 2.0;
+    for (std::size_t p = begin; p < end; ++p) {
+      rank_star[optimal[p]] = shared;
+      normaliser += shared * (nd - static_cast<double>(p));
+    }
+    begin = end;
+  }
+  double rpa = 0.0;
+  for (std::size_t k = 0; k < n; ++k) rpa += rank_star[k] * (nd - static_cast<double>(k));
+  return rpa / normaliser;
+}
+
+TEST(KeyedSorts, NrpaEqualsTheStableSortOfIndices) {
+  rl::Rng rng(47);
+  for (int round = 0; round < 500; ++round) {
+    std::vector<RankedOutcome> ranked(rng.below(300));
+    for (auto& o : ranked) o = {rng.below(5) == 0, 0.25 * static_cast<double>(rng.below(6))};
+    const auto got = nrpa(ranked), want = reference_nrpa(ranked);
+    ASSERT_EQ(got.has_value(), want.has_value());
+    if (got) {
+      ASSERT_EQ(*got, *want) << round;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace qprio::tcp
