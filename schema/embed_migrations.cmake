@@ -1,5 +1,5 @@
-# Writes OUT: a C++ file defining qprio::schema::migrations() from the .sql FILES, in order.
-set(body "// Generated from schema/*.sql by embed_migrations.cmake. Do not edit.\n#include \"migrations.h\"\n\nnamespace qprio::schema {\n\nconst std::vector<Migration>& migrations() {\n  static const std::vector<Migration> all = {\n")
+# Writes OUT: a C++ file defining qprio::schema::FUNCTION() from the .sql FILES, in order.
+set(body "// Generated from schema/*/*.sql by embed_migrations.cmake. Do not edit.\n#include \"migrations.h\"\n\nnamespace qprio::schema {\n\nconst std::vector<Migration>& ${FUNCTION}() {\n  static const std::vector<Migration> all = {\n")
 string(REPLACE "|" ";" FILES "${FILES}")
 foreach(file IN LISTS FILES)
   get_filename_component(name ${file} NAME_WE)

@@ -1,4 +1,4 @@
-// The SQLite schema as ordered migrations, embedded from schema/NNN_name.sql at build time.
+// Each backend's schema as ordered migrations, embedded from schema/<backend>/NNN_name.sql at build time.
 // Immutable after static initialisation; safe to read from any thread.
 #pragma once
 
@@ -8,12 +8,14 @@
 namespace qprio::schema {
 
 struct Migration {
-  int version;            // NNN of the file name; PRAGMA user_version after applying it
+  int version;            // NNN of the file name; the schema version after applying it
   std::string_view name;  // file name without .sql
   std::string_view sql;
 };
 
-// Sorted by version, versions 1..N without gaps.
+// Sorted by version, versions 1..N without gaps. SQLite (schema/sqlite/, PRAGMA user_version).
 const std::vector<Migration>& migrations();
+// PostgreSQL (schema/postgres/, the qprio_schema table), numbered on their own.
+const std::vector<Migration>& postgres_migrations();
 
 }  // namespace qprio::schema

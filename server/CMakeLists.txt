@@ -1,4 +1,4 @@
-# qpriod: HTTP routes, JSON mapping, SQLite store, auth, config, logging.
+# qpriod: HTTP routes, JSON mapping, the SQLite and PostgreSQL stores, auth, config, logging.
 file(GLOB_RECURSE QPRIOD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM QPRIOD_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 
@@ -26,7 +26,7 @@ find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 
 add_library(qpriod_lib STATIC ${QPRIOD_SOURCES} ${QPRIO_UI_CPP})
 target_include_directories(qpriod_lib PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(qpriod_lib PUBLIC qprio_core qprio_schema SQLite::SQLite3 spdlog::spdlog
+target_link_libraries(qpriod_lib PUBLIC qprio_core qprio_schema SQLite::SQLite3 PkgConfig::LIBPQ spdlog::spdlog
                       PkgConfig::HTTPLIB CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads
                       OpenSSL::Crypto)
 add_executable(qpriod main.cpp)

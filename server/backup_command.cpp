@@ -6,6 +6,7 @@
 #include <string>
 
 #include "server/store/backup.h"
+#include "server/store/store.h"
 #include "server/store/store_error.h"
 
 namespace qprio::server {
@@ -58,6 +59,11 @@ int run_backup_command(int argc, char** argv) {
     }
     if (db.empty()) {
       std::cerr << "qpriod backup: --db PATH (or QPRIO_DB) names the database to copy\n";
+      return 2;
+    }
+    if (store::is_postgres_uri(db)) {
+      std::cerr << "qpriod backup: backs up SQLite files; back up PostgreSQL with pg_dump or WAL archiving "
+                   "(docs/deploy.md), or take a SQLite copy with qpriod copy --from URI --to FILE\n";
       return 2;
     }
     const store::DatabaseCheck result = store::backup_database(db, to);

@@ -89,7 +89,9 @@ ConfigOutcome parse_config(int argc, char** argv) {
   app.add_option("--listen", listen, "HOST:PORT to listen on (port 0: any free port)")
       ->envname("QPRIO_LISTEN")
       ->capture_default_str();
-  app.add_option("--db", config.db_path, "SQLite database file")->envname("QPRIO_DB")->capture_default_str();
+  app.add_option("--db", config.db_path,
+                 "SQLite database file, or a PostgreSQL URI (postgresql://user@host:5432/qprio?sslmode=...; "
+                 "the password may come from PGPASSWORD or ~/.pgpass) shared by any number of replicas")->envname("QPRIO_DB")->capture_default_str();
   app.add_option("--threads", config.threads, "HTTP worker threads")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
@@ -124,7 +126,8 @@ ConfigOutcome parse_config(int argc, char** argv) {
       ->capture_default_str();
   app.footer("Subcommand:\n  qpriod backup --db PATH --to FILE   consistent online copy of the database, checked\n"
              "  qpriod backup --check FILE          check a backup before restoring it\n"
-             "  (qpriod backup --help for details)");
+             "  qpriod copy --from SRC --to DST     copy a database into an empty one (SQLite <-> PostgreSQL)\n"
+             "  (qpriod backup --help, qpriod copy --help for details)");
 
   ConfigOutcome outcome;
   try {

@@ -21,8 +21,8 @@ namespace qprio::server {
 
 class Daemon {
  public:
-  // Opens (and migrates) the database. Throws store::StoreError when it cannot be opened or is newer
-  // than this binary. `config` must outlive the daemon.
+  // Opens (and migrates) the database --db names. Throws store::StoreError when it cannot be opened or
+  // is newer than this binary. `config` must outlive the daemon.
   explicit Daemon(const Config& config);
   Daemon(const Daemon&) = delete;
   Daemon& operator=(const Daemon&) = delete;
@@ -36,7 +36,7 @@ class Daemon {
 
  private:
   Metrics metrics_;
-  store::Store store_;
+  std::unique_ptr<store::Store> store_;  // SQLite or PostgreSQL, by --db (store::open_store)
   StoreModelRepository repository_;
   ModelCache cache_;
   ProjectService service_;

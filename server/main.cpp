@@ -11,11 +11,13 @@
 
 #include "server/backup_command.h"
 #include "server/build_info.h"
+#include "server/copy_command.h"
 #include "server/config.h"
 #include "server/daemon.h"
 #include "server/logging.h"
 #include "server/metrics.h"
 #include "server/signals.h"
+#include "server/store/store.h"
 
 namespace {
 
@@ -36,6 +38,8 @@ int main(int argc, char** argv) {
   using namespace qprio::server;
   // `qpriod backup ...` works on a database file and never starts the daemon.
   if (argc >= 2 && std::string_view(argv[1]) == "backup") return run_backup_command(argc - 1, argv + 1);
+  // `qpriod copy ...` copies one database into another (SQLite <-> PostgreSQL), without a daemon.
+  if (argc >= 2 && std::string_view(argv[1]) == "copy") return run_copy_command(argc - 1, argv + 1);
   const ConfigOutcome parsed = parse_config(argc, argv);
   if (!parsed.config) {
     (parsed.exit_code == 0 ? std::cout : std::cerr) << parsed.message;
@@ -61,7 +65,8 @@ int main(int argc, char** argv) {
     log_event(spdlog::level::info, "starting",
               {{"version", std::string(version())},
                {"listen", config.host + ":" + std::to_string(port)},
-               {"db", config.db_path},
+               {"db", qprio::store::redacted_db(config.db_path)},
+               {"backend", qprio::store::is_postgres_uri(config.db_path) ? "postgres" : "sqlite"},
                {"threads", config.threads},
                {"max_body_bytes", config.max_body_bytes},
                {"read_timeout_s", config.read_timeout_seconds},

@@ -6,6 +6,9 @@
 #   `integration`, linked against everything, built after both binaries;
 # - otherwise label `unit`, linked against the one library it tests: qprio_client when it includes
 #   client/, qpriod_lib when it includes server/ (or schema/), else qprio_core alone.
+# - in a unit source that links the PostgreSQL harness (store_fixture.h, postgres_cluster.h), the tests
+#   that run on a real PostgreSQL server (a `/postgres` parameter, the PostgresStore and StoreCopy
+#   suites) are labelled `integration`: each starts a throwaway cluster, about a second.
 # A source line `// ctest-label: slow` makes the label `integration-slow` (suites that take tens of seconds).
 # `ctest -L unit` runs the in-process tests in seconds; `ctest -LE slow` skips the long ones.
 include(GoogleTest)
@@ -24,18 +27,30 @@ target_include_directories(qprio_test_paths PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_C
 target_link_libraries(qprio_test_paths PUBLIC GTest::gtest Threads::Threads)
 target_compile_definitions(qprio_test_paths PUBLIC ${QPRIO_TEST_DEFINITIONS})
 
+# A throwaway PostgreSQL cluster per test process (and run_command, which it starts the server with),
+# for the store's contract tests and the daemon's tests on the PostgreSQL backend. The template data
+# directory is initialised once per build tree and copied for each cluster.
+add_library(qprio_test_postgres STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres_cluster.cpp
+                                       ${CMAKE_CURRENT_SOURCE_DIR}/support/run_command.cpp)
+target_link_libraries(qprio_test_postgres PUBLIC qprio_test_paths PkgConfig::LIBPQ)
+target_compile_definitions(qprio_test_postgres PRIVATE QPRIO_PG_TEMPLATE_DIR="${CMAKE_CURRENT_BINARY_DIR}/pg-template")
+
 # Real qpriod / qprio processes for integration tests.
 file(GLOB QPRIO_TEST_PROCESS_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
-list(REMOVE_ITEM QPRIO_TEST_PROCESS_SUPPORT ${CMAKE_CURRENT_SOURCE_DIR}/support/paths.cpp)
+list(REMOVE_ITEM QPRIO_TEST_PROCESS_SUPPORT ${CMAKE_CURRENT_SOURCE_DIR}/support/paths.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres_cluster.cpp ${CMAKE_CURRENT_SOURCE_DIR}/support/run_command.cpp)
 add_library(qprio_test_processes STATIC ${QPRIO_TEST_PROCESS_SUPPORT})
-target_link_libraries(qprio_test_processes PUBLIC qprio_test_paths PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
+target_link_libraries(qprio_test_processes PUBLIC qprio_test_paths qprio_test_postgres PkgConfig::HTTPLIB
+                      nlohmann_json::nlohmann_json)
 
 # Our own main (GoogleTest's plus SIGPIPE ignored).
 add_library(qprio_test_main STATIC ${CMAKE_CURRENT_SOURCE_DIR}/support/main/test_main.cpp)
 target_link_libraries(qprio_test_main PUBLIC GTest::gtest)
 
+set(QPRIO_POSTGRES_TESTS "*/postgres:PostgresStore.*:StoreCopy.*")
 foreach(src IN LISTS QPRIO_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
+  set(uses_postgres FALSE)
   file(READ ${src} text)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${src})
   add_executable(${name} ${src})
@@ -50,6 +65,11 @@ foreach(src IN LISTS QPRIO_TEST_SOURCES)
       target_link_libraries(${name} PRIVATE qprio_client)
     elseif(text MATCHES "#include \"(server|schema)/")
       target_link_libraries(${name} PRIVATE qpriod_lib)
+      # The store's contract suites run against both backends (store_fixture.h).
+      if(text MATCHES "#include \"(store_fixture|tests/support/postgres_cluster)\\.h\"")
+        target_link_libraries(${name} PRIVATE qprio_test_postgres)
+        set(uses_postgres TRUE)
+      endif()
     else()
       target_link_libraries(${name} PRIVATE qprio_core)
     endif()
@@ -60,5 +80,12 @@ foreach(src IN LISTS QPRIO_TEST_SOURCES)
   if(text MATCHES "// ctest-label: slow")
     set(labels "${labels}-slow")
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "${labels}")
+  if(uses_postgres AND labels STREQUAL "unit")
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${QPRIO_POSTGRES_TESTS}"
+                         PROPERTIES TIMEOUT 600 LABELS unit)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${QPRIO_POSTGRES_TESTS}"
+                         PROPERTIES TIMEOUT 600 LABELS integration)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "${labels}")
+  endif()
 endforeach()

@@ -75,8 +75,11 @@ struct Suite {
 
 }  // namespace
 
-TEST(DaemonApi, OrderImprovesAsHistoryAccumulates) {
-  Daemon daemon;
+class DaemonApi : public qprio::testing::DaemonBackendTest {};
+INSTANTIATE_DAEMON_BACKENDS(DaemonApi);
+
+TEST_P(DaemonApi, OrderImprovesAsHistoryAccumulates) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   cli.set_keep_alive(true);
   Suite suite(30);
@@ -138,8 +141,8 @@ TEST(DaemonApi, OrderImprovesAsHistoryAccumulates) {
   }
 }
 
-TEST(DaemonApi, RetryWithSameContentIs200AndWritesNothing) {
-  Daemon daemon;
+TEST_P(DaemonApi, RetryWithSameContentIs200AndWritesNothing) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   const json body = cycle_body("build-1", json::array({result("a", "passed", 1), result("b", "failed", 2)}));
   auto first = post(cli, "/api/v1/projects/p/cycles", body);
@@ -154,8 +157,8 @@ TEST(DaemonApi, RetryWithSameContentIs200AndWritesNothing) {
   EXPECT_EQ(summary["model_version"], 1);
 }
 
-TEST(DaemonApi, RetryWithDifferentContentIs409) {
-  Daemon daemon;
+TEST_P(DaemonApi, RetryWithDifferentContentIs409) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   ASSERT_EQ(post(cli, "/api/v1/projects/p/cycles", cycle_body("b1", json::array({result("a", "passed", 1)})))->status,
             201);
@@ -166,8 +169,8 @@ TEST(DaemonApi, RetryWithDifferentContentIs409) {
   EXPECT_EQ(summary["failures"], 0);
 }
 
-TEST(DaemonApi, EvaluationScoresTheServedOrderWhenPrioritizeNamedTheCycle) {
-  Daemon daemon;
+TEST_P(DaemonApi, EvaluationScoresTheServedOrderWhenPrioritizeNamedTheCycle) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   // The served order puts the failing test last: APFD of that order is 1 - 3/3 + 1/6.
   auto served = post(cli, "/api/v1/projects/p/prioritize", {{"tests", {"x", "y", "z"}}, {"cycle", "b7"}});
@@ -186,8 +189,8 @@ TEST(DaemonApi, EvaluationScoresTheServedOrderWhenPrioritizeNamedTheCycle) {
   EXPECT_EQ(other["evaluation"]["source"], "model");
 }
 
-TEST(DaemonApi, NoFailuresGiveNullApfd) {
-  Daemon daemon;
+TEST_P(DaemonApi, NoFailuresGiveNullApfd) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   const json answer =
       body_of(post(cli, "/api/v1/projects/p/cycles", cycle_body("ok", json::array({result("a", "passed", 1)}))));
@@ -197,8 +200,8 @@ TEST(DaemonApi, NoFailuresGiveNullApfd) {
   EXPECT_EQ(answer["failures"], 0);
 }
 
-TEST(DaemonApi, RetriesInsideOneCycleMergeAndSkippedAreRecorded) {
-  Daemon daemon;
+TEST_P(DaemonApi, RetriesInsideOneCycleMergeAndSkippedAreRecorded) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   const json answer = body_of(post(cli, "/api/v1/projects/p/cycles",
                                    cycle_body("r", json::array({result("a", "failed", 1), result("a", "passed", 1),
@@ -216,8 +219,8 @@ json flaky_result(const std::string& test, const std::string& verdict, double du
   return r;
 }
 
-TEST(DaemonApi, CycleReadBackGivesMergedResultsByName) {
-  Daemon daemon;
+TEST_P(DaemonApi, CycleReadBackGivesMergedResultsByName) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   const json posted = body_of(post(cli, "/api/v1/projects/p/cycles",
                                    cycle_body("r", json::array({result("b", "failed", 1), result("b", "passed", 0.5),
@@ -240,8 +243,8 @@ TEST(DaemonApi, CycleReadBackGivesMergedResultsByName) {
   EXPECT_EQ(got["results"], expected);
 }
 
-TEST(DaemonApi, CycleReadBackOfUnknownProjectOrCycleIs404) {
-  Daemon daemon;
+TEST_P(DaemonApi, CycleReadBackOfUnknownProjectOrCycleIs404) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   expect_error(cli.Get("/api/v1/projects/nobody/cycles/r"), 404, "project_not_found", "nobody");
   ASSERT_EQ(post(cli, "/api/v1/projects/p/cycles", cycle_body("r", json::array({result("a", "passed", 1)})))->status,
@@ -250,8 +253,8 @@ TEST(DaemonApi, CycleReadBackOfUnknownProjectOrCycleIs404) {
   expect_error(cli.Post("/api/v1/projects/p/cycles/r", "{}", "application/json"), 405, "method_not_allowed");
 }
 
-TEST(DaemonApi, CycleReadBackFindsIdsWithSlashes) {
-  Daemon daemon;
+TEST_P(DaemonApi, CycleReadBackFindsIdsWithSlashes) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   ASSERT_EQ(post(cli, "/api/v1/projects/p/cycles",
                  cycle_body("main/build 7", json::array({result("a", "passed", 1)})))->status,
@@ -266,8 +269,8 @@ TEST(DaemonApi, CycleReadBackFindsIdsWithSlashes) {
   EXPECT_EQ(json::parse(res->body)["results"].size(), 1u);
 }
 
-TEST(DaemonApi, FlakyPassIsStoredPassedAndFlaky) {
-  Daemon daemon;
+TEST_P(DaemonApi, FlakyPassIsStoredPassedAndFlaky) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   const json answer = body_of(post(cli, "/api/v1/projects/p/cycles",
                                    cycle_body("f", json::array({flaky_result("a", "passed", 3), result("b", "passed", 1),
@@ -282,8 +285,8 @@ TEST(DaemonApi, FlakyPassIsStoredPassedAndFlaky) {
   EXPECT_EQ(got["results"][2]["flaky"], true);
 }
 
-TEST(DaemonApi, FlakyMarkIsPartOfTheRetryContent) {
-  Daemon daemon;
+TEST_P(DaemonApi, FlakyMarkIsPartOfTheRetryContent) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   const json marked = cycle_body("f", json::array({flaky_result("a", "passed", 1)}));
   ASSERT_EQ(post(cli, "/api/v1/projects/p/cycles", marked)->status, 201);
@@ -305,8 +308,8 @@ TEST(DaemonApi, FlakyMarkIsPartOfTheRetryContent) {
   EXPECT_EQ(body_of(cli.Get("/api/v1/projects/p/cycles/g"))["results"][0]["flaky"], false);
 }
 
-TEST(DaemonApi, PrioritizeUnknownProjectIsColdStartNotAnError) {
-  Daemon daemon;
+TEST_P(DaemonApi, PrioritizeUnknownProjectIsColdStartNotAnError) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   const json answer = body_of(post(cli, "/api/v1/projects/fresh/prioritize", {{"tests", {"t1", "t2", "t3", "t2"}}}));
   EXPECT_EQ(answer["project"], "fresh");
@@ -319,8 +322,8 @@ TEST(DaemonApi, PrioritizeUnknownProjectIsColdStartNotAnError) {
   expect_error(cli.Get("/api/v1/projects/fresh"), 404, "project_not_found");
 }
 
-TEST(DaemonApi, TimeBudgetSelectsThePrefixThatFits) {
-  Daemon daemon;
+TEST_P(DaemonApi, TimeBudgetSelectsThePrefixThatFits) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   json results = json::array({result("a", "passed", 1.0), result("b", "passed", 2.0), result("c", "passed", 4.0)});
   for (int c = 0; c < 3; ++c) post(cli, "/api/v1/projects/p/cycles", cycle_body(cycle_id(c), results));
@@ -333,8 +336,8 @@ TEST(DaemonApi, TimeBudgetSelectsThePrefixThatFits) {
   EXPECT_EQ(zero["selected"], 0);
 }
 
-TEST(DaemonApi, GetPrioritizeRanksRecentTestsWithFormatsAndLimits) {
-  Daemon daemon;
+TEST_P(DaemonApi, GetPrioritizeRanksRecentTestsWithFormatsAndLimits) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   expect_error(cli.Get("/api/v1/projects/none/prioritize"), 404, "project_not_found");
   json results = json::array({result("a", "passed", 3.0), result("b", "failed", 2.0), result("c", "passed", 1.0)});
@@ -366,8 +369,8 @@ TEST(DaemonApi, GetPrioritizeRanksRecentTestsWithFormatsAndLimits) {
   EXPECT_EQ(posted["evaluation"]["source"], "served");
 }
 
-TEST(DaemonApi, ListProjectsAndDelete) {
-  Daemon daemon;
+TEST_P(DaemonApi, ListProjectsAndDelete) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   post(cli, "/api/v1/projects/alpha/cycles", cycle_body("1", json::array({result("a", "failed", 1)})));
   post(cli, "/api/v1/projects/beta/cycles", cycle_body("1", json::array({result("a", "passed", 1), result("b", "passed", 1)})));
@@ -606,8 +609,8 @@ TEST(DaemonTaxi, OutOfRangeValuesAre400NamingTheField) {
   expect_error(cli.Post("/api/v1/benchmarks/taxi", "{\"alpha\":", "application/json"), 400, "invalid_json");
 }
 
-TEST(DaemonApi, MetricsCountIngestedCyclesAndTrainingTime) {
-  Daemon daemon;
+TEST_P(DaemonApi, MetricsCountIngestedCyclesAndTrainingTime) {
+  Daemon daemon(options());
   auto cli = daemon.client();
   cli.set_keep_alive(true);
   for (int c = 0; c < 3; ++c) post(cli, "/api/v1/projects/m/cycles", cycle_body(cycle_id(c), json::array({result("a", "failed", 1), result("b", "passed", 2)})));

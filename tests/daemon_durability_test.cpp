@@ -67,8 +67,11 @@ json get_json(httplib::Client& cli, const std::string& path) {
 
 }  // namespace
 
-TEST(DaemonDurability, RestartKeepsEveryCycleAndTheSameModelAnswers) {
-  Daemon daemon;
+class DaemonDurability : public qprio::testing::DaemonBackendTest {};
+INSTANTIATE_DAEMON_BACKENDS(DaemonDurability);
+
+TEST_P(DaemonDurability, RestartKeepsEveryCycleAndTheSameModelAnswers) {
+  Daemon daemon(options());
   std::vector<std::string> answers;
   {
     auto cli = daemon.client();
@@ -106,8 +109,8 @@ TEST(DaemonDurability, RestartKeepsEveryCycleAndTheSameModelAnswers) {
   EXPECT_EQ(json::parse(next->body)["model_version"], 13);
 }
 
-TEST(DaemonDurability, KillNineMidStreamLosesNoAcknowledgedCycle) {
-  Daemon daemon;
+TEST_P(DaemonDurability, KillNineMidStreamLosesNoAcknowledgedCycle) {
+  Daemon daemon(options());
   constexpr int kTests = 200;
   std::mutex mutex;
   std::vector<std::pair<int, std::string>> acknowledged;  // cycle number, 201 body
@@ -169,8 +172,8 @@ TEST(DaemonDurability, KillNineMidStreamLosesNoAcknowledgedCycle) {
   EXPECT_EQ(json::parse(next->body)["model_version"], committed + 1);
 }
 
-TEST(DaemonDurability, ConcurrentReadersAndWritersOnSeveralProjects) {
-  Daemon daemon;
+TEST_P(DaemonDurability, ConcurrentReadersAndWritersOnSeveralProjects) {
+  Daemon daemon(options());
   constexpr int kProjects = 4;
   constexpr int kCyclesEach = 8;
   constexpr int kTests = 60;
@@ -236,8 +239,8 @@ TEST(DaemonDurability, ConcurrentReadersAndWritersOnSeveralProjects) {
   }
 }
 
-TEST(DaemonDurability, SigtermFinishesTheRequestInFlight) {
-  Daemon daemon;
+TEST_P(DaemonDurability, SigtermFinishesTheRequestInFlight) {
+  Daemon daemon(options());
   std::atomic<int> status{0};
   std::thread slow([&] {
     auto cli = daemon.client();
@@ -258,8 +261,8 @@ TEST(DaemonDurability, SigtermFinishesTheRequestInFlight) {
   EXPECT_EQ(status, 200) << daemon.log();
 }
 
-TEST(DaemonDurability, DeletesRacingWithWritesKeepCacheAndStoreInStep) {
-  Daemon daemon;
+TEST_P(DaemonDurability, DeletesRacingWithWritesKeepCacheAndStoreInStep) {
+  Daemon daemon(options());
   std::atomic<int> errors{0};
   // Writers count their commits; the deleter waits for fresh commits before each delete, so the deletes
   // land between writes however fast or slow the machine is (no sleeps), and it deletes once more after

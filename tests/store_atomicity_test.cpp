@@ -7,7 +7,6 @@
 #include <map>
 #include <string>
 
-#include "server/store/connection.h"
 #include "server/store/store.h"
 #include "store_fixture.h"
 
@@ -15,36 +14,23 @@ namespace qprio::store {
 namespace {
 
 using qprio::testing::make_cycle;
-using qprio::testing::TempDir;
+using qprio::testing::StoreContract;
 
-const char* const kTables[] = {"projects", "tests", "cycles", "results", "test_histories", "models", "served_orders",
-                               "evaluations"};
+const std::vector<std::string> kTables = {"projects", "tests", "cycles", "results", "test_histories", "models",
+                                          "served_orders", "evaluations"};
 
-// Row counts of every table, read through an independent connection.
-std::map<std::string, std::int64_t> table_counts(const std::filesystem::path& db) {
-  ConnectionOptions options;
-  options.read_only = true;
-  Connection c(db, options);
-  std::map<std::string, std::int64_t> counts;
-  for (const char* table : kTables) {
-    auto s = c.prepare(std::string("SELECT count(*) FROM ") + table);
-    s.step();
-    counts[table] = s.column_int(0);
-  }
-  return counts;
-}
-
-class StoreAtomicity : public ::testing::Test {
+class StoreAtomicity : public qprio::testing::StoreContract {
  protected:
   void SetUp() override {
-    store_ = std::make_unique<Store>(dir_.file("q.db"));
+    StoreContract::SetUp();
+    store_ = open();
     first_ = make_cycle("alpha", "c1", 20, 1);
     ASSERT_TRUE(store_->commit_cycle(first_).committed);
-    before_ = table_counts(dir_.file("q.db"));
+    before_ = row_counts(kTables);
   }
 
   void expect_unchanged() {
-    EXPECT_EQ(table_counts(dir_.file("q.db")), before_);
+    EXPECT_EQ(row_counts(kTables), before_);
     const auto state = store_->load_project_state("alpha");
     ASSERT_TRUE(state && state->model);
     EXPECT_EQ(state->model->version, 1u);
@@ -55,13 +41,14 @@ class StoreAtomicity : public ::testing::Test {
     EXPECT_FALSE(store_->find_cycle("alpha", "c2").has_value());
   }
 
-  TempDir dir_;
   std::unique_ptr<Store> store_;
   NewCycle first_;
   std::map<std::string, std::int64_t> before_;
 };
 
-TEST_F(StoreAtomicity, FeatureUpsertFailureMidCommitWritesNothing) {
+INSTANTIATE_STORE_CONTRACT(StoreAtomicity);
+
+TEST_P(StoreAtomicity, FeatureUpsertFailureMidCommitWritesNothing) {
   // 30 tests: 10 new ones. The CHECK on expected_duration fails at the last feature, after the
   // cycle row, all results, the new tests and 29 feature upserts were written in the transaction.
   auto second = make_cycle("alpha", "c2", 30, 2);
@@ -76,7 +63,7 @@ TEST_F(StoreAtomicity, FeatureUpsertFailureMidCommitWritesNothing) {
   expect_unchanged();
 }
 
-TEST_F(StoreAtomicity, EvaluationFailureAfterModelWriteWritesNothing) {
+TEST_P(StoreAtomicity, EvaluationFailureAfterModelWriteWritesNothing) {
   // The evaluation row is written last, after the model upsert.
   auto second = make_cycle("alpha", "c2", 20, 2);
   second.evaluation.apfd = 5.0;
@@ -84,7 +71,7 @@ TEST_F(StoreAtomicity, EvaluationFailureAfterModelWriteWritesNothing) {
   expect_unchanged();
 }
 
-TEST_F(StoreAtomicity, DuplicateTestInOneCycleWritesNothing) {
+TEST_P(StoreAtomicity, DuplicateTestInOneCycleWritesNothing) {
   auto second = make_cycle("alpha", "c2", 20, 2);
   second.results.push_back(second.results.front());
   second.failures += 1;
@@ -98,7 +85,7 @@ TEST_F(StoreAtomicity, DuplicateTestInOneCycleWritesNothing) {
   expect_unchanged();
 }
 
-TEST_F(StoreAtomicity, FailedFirstCycleDoesNotCreateTheProject) {
+TEST_P(StoreAtomicity, FailedFirstCycleDoesNotCreateTheProject) {
   auto fresh = make_cycle("newproject", "c1", 5, 1);
   fresh.histories.front().expected_duration = -2.0;
   EXPECT_THROW(store_->commit_cycle(fresh), StoreError);
@@ -106,7 +93,7 @@ TEST_F(StoreAtomicity, FailedFirstCycleDoesNotCreateTheProject) {
   expect_unchanged();
 }
 
-TEST_F(StoreAtomicity, WriterRecoversAfterAFailedCommit) {
+TEST_P(StoreAtomicity, WriterRecoversAfterAFailedCommit) {
   auto bad = make_cycle("alpha", "c2", 20, 2);
   bad.evaluation.nrpa = -3.0;
   EXPECT_THROW(store_->commit_cycle(bad), StoreError);
@@ -117,7 +104,7 @@ TEST_F(StoreAtomicity, WriterRecoversAfterAFailedCommit) {
   EXPECT_EQ(store_->load_project_state("alpha")->model->version, 2u);
 }
 
-TEST_F(StoreAtomicity, RetryWithSameContentReturnsStoredAnswerAndWritesNothing) {
+TEST_P(StoreAtomicity, RetryWithSameContentReturnsStoredAnswerAndWritesNothing) {
   auto retry = make_cycle("alpha", "c1", 20, 2);  // a retry trained again: must not replace anything
   const auto outcome = store_->commit_cycle(retry);
   EXPECT_FALSE(outcome.committed);
@@ -126,11 +113,11 @@ TEST_F(StoreAtomicity, RetryWithSameContentReturnsStoredAnswerAndWritesNothing) 
   EXPECT_EQ(outcome.cycle.seq, 1u);
   ASSERT_TRUE(outcome.cycle.evaluation.has_value());
   EXPECT_DOUBLE_EQ(*outcome.cycle.evaluation->apfd, 0.75);
-  EXPECT_EQ(table_counts(dir_.file("q.db")), before_);
+  EXPECT_EQ(row_counts(kTables), before_);
   EXPECT_EQ(store_->load_project_state("alpha")->model->version, 1u);
 }
 
-TEST_F(StoreAtomicity, SameIdWithDifferentContentIsReportedNotWritten) {
+TEST_P(StoreAtomicity, SameIdWithDifferentContentIsReportedNotWritten) {
   auto other = make_cycle("alpha", "c1", 3, 2);
   other.content_hash = "something-else";
   const auto outcome = store_->commit_cycle(other);
@@ -143,7 +130,7 @@ TEST_F(StoreAtomicity, SameIdWithDifferentContentIsReportedNotWritten) {
   EXPECT_EQ(found->content_hash, first_.content_hash);
 }
 
-TEST_F(StoreAtomicity, StaleBaseModelVersionIsAConflict) {
+TEST_P(StoreAtomicity, StaleBaseModelVersionIsAConflict) {
   auto second = make_cycle("alpha", "c2", 20, 2);
   second.base_model_version = 0;  // trained from an empty model, but version 1 is committed
   try {
@@ -157,7 +144,7 @@ TEST_F(StoreAtomicity, StaleBaseModelVersionIsAConflict) {
   EXPECT_TRUE(store_->commit_cycle(second).committed);
 }
 
-TEST_F(StoreAtomicity, NonFiniteValuesAreRefusedBeforeWriting) {
+TEST_P(StoreAtomicity, NonFiniteValuesAreRefusedBeforeWriting) {
   auto nan_duration = make_cycle("alpha", "c2", 20, 2);
   nan_duration.results[3].duration = std::numeric_limits<double>::quiet_NaN();
   auto inf_expected = make_cycle("alpha", "c2", 20, 2);
@@ -178,7 +165,7 @@ TEST_F(StoreAtomicity, NonFiniteValuesAreRefusedBeforeWriting) {
   expect_unchanged();
 }
 
-TEST_F(StoreAtomicity, FailureCountMustMatchResults) {
+TEST_P(StoreAtomicity, FailureCountMustMatchResults) {
   auto second = make_cycle("alpha", "c2", 20, 2);
   second.failures += 1;
   try {
@@ -190,20 +177,23 @@ TEST_F(StoreAtomicity, FailureCountMustMatchResults) {
   expect_unchanged();
 }
 
-TEST(StoreCascade, DeletingAProjectRemovesEverythingOfItOnly) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
-  const auto empty = table_counts(dir.file("q.db"));
+class StoreCascade : public qprio::testing::StoreContract {};
+INSTANTIATE_STORE_CONTRACT(StoreCascade);
+
+TEST_P(StoreCascade, DeletingAProjectRemovesEverythingOfItOnly) {
+  const auto opened = open();
+  Store& store = *opened;
+  const auto empty = row_counts(kTables);
   store.commit_cycle(make_cycle("keep", "k1", 10, 1));
   store.save_served_order("keep", "k2", std::vector<std::string>{"a", "b"}, 1);
-  const auto only_keep = table_counts(dir.file("q.db"));
+  const auto only_keep = row_counts(kTables);
 
   for (int k = 1; k <= 3; ++k) store.commit_cycle(make_cycle("drop", "d" + std::to_string(k), 15, static_cast<std::uint64_t>(k)));
   store.save_served_order("drop", "d4", std::vector<std::string>{"x"}, 3);
-  EXPECT_NE(table_counts(dir.file("q.db")), only_keep);
+  EXPECT_NE(row_counts(kTables), only_keep);
 
   EXPECT_TRUE(store.delete_project("drop"));
-  EXPECT_EQ(table_counts(dir.file("q.db")), only_keep);
+  EXPECT_EQ(row_counts(kTables), only_keep);
   EXPECT_FALSE(store.project_exists("drop"));
   EXPECT_FALSE(store.find_cycle("drop", "d1").has_value());
   EXPECT_FALSE(store.find_served_order("drop", "d4").has_value());
@@ -213,12 +203,12 @@ TEST(StoreCascade, DeletingAProjectRemovesEverythingOfItOnly) {
 
   EXPECT_FALSE(store.delete_project("drop"));
   EXPECT_TRUE(store.delete_project("keep"));
-  EXPECT_EQ(table_counts(dir.file("q.db")), empty);
+  EXPECT_EQ(row_counts(kTables), empty);
 }
 
-TEST(StoreCascade, DeletedProjectCanStartOver) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreCascade, DeletedProjectCanStartOver) {
+  const auto opened = open();
+  Store& store = *opened;
   store.commit_cycle(make_cycle("p", "c1", 5, 1));
   store.delete_project("p");
   const auto outcome = store.commit_cycle(make_cycle("p", "c1", 5, 1));

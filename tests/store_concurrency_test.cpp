@@ -1,5 +1,6 @@
-// Readers never wait for a write (WAL + reader connections); concurrent writers and readers on
-// several projects only ever see whole cycles.
+// Readers never wait for a write (SQLite: WAL + reader connections); concurrent writers and readers on
+// several projects only ever see whole cycles, and racing commits of one cycle id write it once (both
+// backends).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -8,6 +9,7 @@
 #include <vector>
 
 #include "server/store/connection.h"
+#include "server/store/sqlite_store.h"
 #include "server/store/store.h"
 #include "server/store/transaction.h"
 #include "store_fixture.h"
@@ -16,6 +18,7 @@ namespace qprio::store {
 namespace {
 
 using qprio::testing::make_cycle;
+using qprio::testing::StoreContract;
 using qprio::testing::TempDir;
 
 // A zero busy timeout turns any wait for a lock into an immediate StoreError(busy), so "does not
@@ -30,7 +33,7 @@ StoreOptions no_waiting() {
 
 TEST(StoreConcurrency, ReadsDoNotWaitForAnOpenWriteTransaction) {
   TempDir dir;
-  Store store(dir.file("q.db"), no_waiting());
+  SqliteStore store(dir.file("q.db"), no_waiting());
   store.commit_cycle(make_cycle("alpha", "c1", 50, 1));
   store.save_served_order("alpha", "c2", std::vector<std::string>{"x"}, 1);
 
@@ -58,7 +61,7 @@ TEST(StoreConcurrency, ReadsDoNotWaitForAnOpenWriteTransaction) {
 
 TEST(StoreConcurrency, WriteWhileAnotherProcessHoldsTheLockIsBusy) {
   TempDir dir;
-  Store store(dir.file("q.db"), no_waiting());
+  SqliteStore store(dir.file("q.db"), no_waiting());
   Connection other(dir.file("q.db"), {});
   {
     Transaction writing(other, TransactionMode::immediate);
@@ -73,11 +76,14 @@ TEST(StoreConcurrency, WriteWhileAnotherProcessHoldsTheLockIsBusy) {
   EXPECT_TRUE(store.commit_cycle(make_cycle("alpha", "c1", 5, 1)).committed);
 }
 
-TEST(StoreConcurrency, ConcurrentWritersAndReadersSeeOnlyWholeCycles) {
-  TempDir dir;
+class StoreConcurrent : public qprio::testing::StoreContract {};
+INSTANTIATE_STORE_CONTRACT(StoreConcurrent);
+
+TEST_P(StoreConcurrent, ConcurrentWritersAndReadersSeeOnlyWholeCycles) {
   StoreOptions options;
   options.readers = 3;
-  Store store(dir.file("q.db"), options);
+  const auto opened = open(options);
+  Store& store = *opened;
   constexpr int kProjects = 4;
   constexpr int kCycles = 15;
   std::atomic<int> writers_left{kProjects};
@@ -132,9 +138,9 @@ TEST(StoreConcurrency, ConcurrentWritersAndReadersSeeOnlyWholeCycles) {
   }
 }
 
-TEST(StoreConcurrency, RacingCommitsOfOneCycleIdWriteItOnce) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreConcurrent, RacingCommitsOfOneCycleIdWriteItOnce) {
+  const auto opened = open();
+  Store& store = *opened;
   std::atomic<int> committed{0};
   std::vector<std::thread> threads;
   for (int t = 0; t < 4; ++t) {

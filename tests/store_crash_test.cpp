@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "server/store/connection.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 #include "store_fixture.h"
 
 namespace qprio::store {
@@ -27,7 +27,7 @@ constexpr std::size_t kTests = 150;
 // Runs in the forked child: never returns. Continues after whatever the database already holds.
 [[noreturn]] void commit_forever(const std::filesystem::path& db, int ack_fd) {
   try {
-    Store store(db);
+    SqliteStore store(db);
     std::uint64_t next = 1;
     if (const auto state = store.load_project_state("crash")) next = state->last_seq + 1;
     for (;; ++next) {
@@ -77,7 +77,7 @@ std::uint64_t run_and_kill(const std::filesystem::path& db, int acks_before_kill
 }
 
 void expect_whole_cycles(const std::filesystem::path& db, std::uint64_t acknowledged) {
-  Store store(db);  // recovery of the WAL happens here
+  SqliteStore store(db);  // recovery of the WAL happens here
   const auto state = store.load_project_state("crash");
   ASSERT_TRUE(state && state->model);
   // Everything acknowledged is there; at most one more commit finished between ack and kill.

@@ -1,7 +1,11 @@
-// Helpers for the storage tests: synthetic cycles (TempDir comes from tests/support/temp_dir.h).
-// Not thread-safe to share a TempDir between tests; the builders are pure functions.
+// Helpers for the storage tests: synthetic cycles, and StoreContract, the fixture of the store's
+// contract suites, which run every test against both backends (INSTANTIATE_STORE_CONTRACT): a SQLite
+// file in a fresh temporary directory, or a fresh database in the test process's PostgreSQL cluster.
+// Not thread-safe to share a fixture between tests; the builders are pure functions.
 #pragma once
 
+#include <gtest/gtest.h>
+#include <libpq-fe.h>
 #include <unistd.h>
 
 #include <cstdint>
@@ -9,9 +13,15 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <map>
+#include <memory>
 #include <string_view>
+#include <vector>
 
+#include "server/store/connection.h"
 #include "server/store/records.h"
+#include "server/store/store.h"
+#include "tests/support/postgres_cluster.h"
 #include "tests/support/temp_dir.h"
 
 namespace qprio::testing {
@@ -64,5 +74,55 @@ inline store::NewCycle make_cycle(const std::string& project, const std::string&
   c.evaluation.source = store::EvaluationSource::model;
   return c;
 }
+
+enum class Backend { sqlite, postgres };
+
+inline std::string backend_label(const ::testing::TestParamInfo<Backend>& info) {
+  return info.param == Backend::sqlite ? "sqlite" : "postgres";
+}
+
+// A test of the Store interface that holds for every backend.
+class StoreContract : public ::testing::TestWithParam<Backend> {
+ protected:
+  void SetUp() override {
+    db_ = GetParam() == Backend::sqlite ? dir_.file("q.db").string() : PostgresCluster::shared().create_database();
+  }
+
+  // The test's database, opened (and migrated); every call opens the same database again.
+  std::unique_ptr<store::Store> open(store::StoreOptions options = {}) const { return store::open_store(db_, options); }
+  const std::string& db() const noexcept { return db_; }
+
+  // Row counts of `tables`, read through a connection of the test's own, independent of the store.
+  std::map<std::string, std::int64_t> row_counts(const std::vector<std::string>& tables) const {
+    std::map<std::string, std::int64_t> counts;
+    if (GetParam() == Backend::sqlite) {
+      store::ConnectionOptions options;
+      options.read_only = true;
+      store::Connection c(db_, options);
+      for (const auto& table : tables) {
+        auto s = c.prepare("SELECT count(*) FROM " + table);
+        s.step();
+        counts[table] = s.column_int(0);
+      }
+      return counts;
+    }
+    PGconn* conn = PQconnectdb(db_.c_str());
+    for (const auto& table : tables) {
+      PGresult* r = PQexec(conn, ("SELECT count(*) FROM " + table).c_str());
+      counts[table] = PQresultStatus(r) == PGRES_TUPLES_OK ? std::stoll(PQgetvalue(r, 0, 0)) : -1;
+      PQclear(r);
+    }
+    PQfinish(conn);
+    return counts;
+  }
+
+  TempDir dir_;
+  std::string db_;
+};
+
+#define INSTANTIATE_STORE_CONTRACT(suite)                                                                         \
+  INSTANTIATE_TEST_SUITE_P(Backends, suite,                                                                       \
+                           ::testing::Values(::qprio::testing::Backend::sqlite, ::qprio::testing::Backend::postgres), \
+                           ::qprio::testing::backend_label)
 
 }  // namespace qprio::testing

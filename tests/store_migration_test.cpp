@@ -7,7 +7,7 @@
 #include "schema/migrations.h"
 #include "server/store/connection.h"
 #include "server/store/migrate.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 #include "store_fixture.h"
 
 namespace qprio::store {
@@ -23,7 +23,7 @@ std::int64_t count_rows(Connection& c, const std::string& sql) {
 
 TEST(StoreMigration, FreshDatabaseReachesLatestVersion) {
   TempDir dir;
-  Store store(dir.file("q.db"));
+  SqliteStore store(dir.file("q.db"));
   EXPECT_EQ(store.schema_version(), latest_schema_version());
   EXPECT_GE(latest_schema_version(), 1);
 
@@ -39,7 +39,7 @@ TEST(StoreMigration, FreshDatabaseReachesLatestVersion) {
 
 TEST(StoreMigration, ConnectionUsesWalForeignKeysAndFullSync) {
   TempDir dir;
-  Store store(dir.file("q.db"));
+  SqliteStore store(dir.file("q.db"));
   Connection c(dir.file("q.db"), {});
   auto mode = c.prepare("PRAGMA journal_mode");
   ASSERT_TRUE(mode.step());
@@ -51,7 +51,7 @@ TEST(StoreMigration, ConnectionUsesWalForeignKeysAndFullSync) {
 TEST(StoreMigration, ReopeningIsANoOp) {
   TempDir dir;
   {
-    Store store(dir.file("q.db"));
+    SqliteStore store(dir.file("q.db"));
     store.ensure_project("alpha");
   }
   Connection c(dir.file("q.db"), {});
@@ -59,19 +59,19 @@ TEST(StoreMigration, ReopeningIsANoOp) {
   EXPECT_EQ(report.from_version, latest_schema_version());
   EXPECT_EQ(report.to_version, latest_schema_version());
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM projects"), 1);
-  Store again(dir.file("q.db"));
+  SqliteStore again(dir.file("q.db"));
   EXPECT_TRUE(again.project_exists("alpha"));
 }
 
 TEST(StoreMigration, NewerDatabaseIsRefusedWithClearMessage) {
   TempDir dir;
-  { Store store(dir.file("q.db")); }
+  { SqliteStore store(dir.file("q.db")); }
   {
     Connection c(dir.file("q.db"), {});
     c.exec("PRAGMA user_version=" + std::to_string(latest_schema_version() + 5));
   }
   try {
-    Store store(dir.file("q.db"));
+    SqliteStore store(dir.file("q.db"));
     FAIL() << "a newer database was accepted";
   } catch (const StoreError& e) {
     EXPECT_EQ(e.kind(), StoreErrorKind::schema_too_new);
@@ -92,7 +92,7 @@ TEST(StoreMigration, GarbageFileIsNotADatabase) {
     for (int i = 0; i < 4096; ++i) out.put(static_cast<char>((i * 37 + 11) & 0xff));
   }
   try {
-    Store store(dir.file("garbage.db"));
+    SqliteStore store(dir.file("garbage.db"));
     FAIL() << "a garbage file was accepted";
   } catch (const StoreError& e) {
     EXPECT_EQ(e.kind(), StoreErrorKind::not_a_database);
@@ -109,7 +109,7 @@ TEST(StoreMigration, ForeignSqliteDatabaseIsRefused) {
     c.exec("CREATE TABLE invoices (id INTEGER PRIMARY KEY, amount REAL)");
   }
   try {
-    Store store(dir.file("other.db"));
+    SqliteStore store(dir.file("other.db"));
     FAIL() << "another application's database was accepted";
   } catch (const StoreError& e) {
     EXPECT_EQ(e.kind(), StoreErrorKind::not_a_database);
@@ -120,7 +120,7 @@ TEST(StoreMigration, ForeignSqliteDatabaseIsRefused) {
 TEST(StoreMigration, MissingDirectoryCannotOpen) {
   TempDir dir;
   try {
-    Store store(dir.file("no/such/dir/q.db"));
+    SqliteStore store(dir.file("no/such/dir/q.db"));
     FAIL() << "opened a database in a missing directory";
   } catch (const StoreError& e) {
     EXPECT_EQ(e.kind(), StoreErrorKind::cannot_open);
@@ -162,7 +162,7 @@ TEST(StoreMigration, VersionTwoKeepsResultsAndDeletesStillCascade) {
            "INSERT INTO results (cycle_id, test_id, verdict, duration, flaky, runs)"
            "  VALUES (1, 1, 'passed', 0.5, 0, 1), (1, 2, 'failed', 1.5, 1, 2);");
   }
-  Store store(dir.file("q.db"));
+  SqliteStore store(dir.file("q.db"));
   EXPECT_EQ(store.schema_version(), latest_schema_version());
   Connection c(dir.file("q.db"), {});
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM results"), 2);
@@ -191,7 +191,7 @@ TEST(StoreMigration, VersionThreeRenamesKeepTheModelBlobAndTheHistories) {
            "INSERT INTO models (project_id, version, q_table, hyperparameters, cycles_seen, updated_at)"
            "  VALUES (1, 1, x'deadbeef', '{}', 1, 0);");
   }
-  Store store(dir.file("q.db"));
+  SqliteStore store(dir.file("q.db"));
   EXPECT_EQ(store.schema_version(), latest_schema_version());
   const auto state = store.load_project_state("alpha");
   ASSERT_TRUE(state);
@@ -219,7 +219,7 @@ TEST(StoreMigration, VersionFourAddsShadowBaselineColumnsAndKeepsOldEvaluations)
            "  VALUES (1, 1, 'c1', 1, 'h', 2, 1, 1, 0);"
            "INSERT INTO evaluations (cycle_id, apfd, apfdc, nrpa, source) VALUES (1, 0.75, 0.5, 0.9, 'model');");
   }
-  Store store(dir.file("q.db"));
+  SqliteStore store(dir.file("q.db"));
   EXPECT_EQ(store.schema_version(), latest_schema_version());
   const auto rows = store.evaluations("alpha", 10);
   ASSERT_TRUE(rows);
@@ -233,6 +233,55 @@ TEST(StoreMigration, VersionFourAddsShadowBaselineColumnsAndKeepsOldEvaluations)
   ASSERT_TRUE(summary);
   EXPECT_EQ(summary->evaluation.mean_apfdc, 0.5);
   EXPECT_FALSE(summary->evaluation.mean_baseline_apfdc);
+}
+
+TEST(StoreMigration, VersionSevenKeepsEveryTestsLastSeenCycle) {
+  TempDir dir;
+  const auto& all = schema::migrations();
+  ASSERT_GE(all.size(), 7u);
+  {
+    // A version-6 database: "a" last seen in cycle 2, "b" in cycle 1, "c" never (a history only).
+    Connection c(dir.file("q.db"), {});
+    migrate(c, std::span(all.data(), 6));
+    c.exec("INSERT INTO projects (id, name, created_at) VALUES (1, 'alpha', 0);"
+           "INSERT INTO tests (id, project_id, name, first_seen_seq, last_seen_seq)"
+           "  VALUES (1, 1, 'a', 1, 2), (2, 1, 'b', 1, 1), (3, 1, 'c', 2, 0);"
+           "INSERT INTO cycles (id, project_id, client_id, seq, content_hash, tests, failures, model_version, created_at)"
+           "  VALUES (1, 1, 'c1', 1, 'h1', 2, 0, 1, 0), (2, 1, 'c2', 2, 'h2', 1, 0, 2, 0);"
+           "INSERT INTO results (cycle_id, test_id, verdict, duration, flaky, runs)"
+           "  VALUES (1, 1, 'passed', 1, 0, 1), (1, 2, 'passed', 1, 0, 1), (2, 1, 'failed', 1, 0, 1);"
+           "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at)"
+           "  VALUES (1, x'01', 2, 'failed', 2, 1, 0), (2, x'02', 1, 'passed', 1, 1, 0), (3, x'03', 0, NULL, 2, 0, 0);"
+           "INSERT INTO models (project_id, version, model_blob, hyperparameters, cycles_seen, updated_at)"
+           "  VALUES (1, 2, x'00', '{}', 2, 0);");
+  }
+  SqliteStore store(dir.file("q.db"));
+  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  const auto seen = [&](const char* test) {
+    const auto row = store.test_results("alpha", test, 10);
+    return row ? row->test.last_seen_seq : 999;
+  };
+  EXPECT_EQ(seen("a"), 2u);
+  EXPECT_EQ(seen("b"), 1u);
+  EXPECT_EQ(seen("c"), 0u);
+  EXPECT_EQ(store.recent_tests("alpha", 1), (std::vector<std::string>{"a"}));
+  EXPECT_EQ(store.recent_tests("alpha", 2), (std::vector<std::string>{"a", "b"}));
+  {
+    Connection c(dir.file("q.db"), {});
+    EXPECT_EQ(count_rows(c, "SELECT count(*) FROM test_histories WHERE seen_seq = 0"), 3);
+  }
+  // A commit after the migration: "b" and "c" seen in cycle 3 (on their history rows), "a" as before.
+  NewCycle third = qprio::testing::make_cycle("alpha", "c3", 0, 3);
+  for (const char* name : {"b", "c"}) {
+    third.results.push_back(ResultRecord{name, tcp::Verdict::passed, 1.0, false, 1, std::nullopt});
+    third.histories.push_back(TestHistoryRecord{name, Blob{0x09}, 1, tcp::Verdict::passed, 1.0, 0});
+  }
+  third.tests = 2;
+  ASSERT_TRUE(store.commit_cycle(third).committed);
+  EXPECT_EQ(seen("a"), 2u);
+  EXPECT_EQ(seen("b"), 3u);
+  EXPECT_EQ(seen("c"), 3u);
+  EXPECT_EQ(store.recent_tests("alpha", 1), (std::vector<std::string>{"b", "c"}));
 }
 
 TEST(StoreMigration, EmbeddedMigrationsAreContiguousFromOne) {

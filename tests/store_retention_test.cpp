@@ -1,4 +1,4 @@
-// The store's maintenance on a real SQLite file: retention steps (bounded, oldest first, only beyond
+// The store's maintenance on both backends (a real SQLite file, a real PostgreSQL database): retention steps (bounded, oldest first, only beyond
 // the newest N cycles, nothing else touched), the retained history a repair replays, the version-
 // checked replacement of a model and its histories, and the database size that cannot be read.
 #include <gtest/gtest.h>
@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "server/store/sqlite_store.h"
 #include "server/store/store.h"
 #include "store_fixture.h"
 
@@ -16,6 +17,7 @@ namespace {
 
 using qprio::testing::make_cycle;
 using qprio::testing::numbered;
+using qprio::testing::StoreContract;
 using qprio::testing::TempDir;
 
 void commit_cycles(Store& store, const std::string& project, int count, std::size_t tests = 10) {
@@ -29,9 +31,12 @@ std::size_t results_of(const Store& store, const std::string& project, int c) {
   return store.cycle_results(project, numbered("c", static_cast<std::uint64_t>(c)))->results.size();
 }
 
-TEST(StoreRetention, PrunesOnlyCyclesOlderThanTheNewestN) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+class StoreRetention : public qprio::testing::StoreContract {};
+INSTANTIATE_STORE_CONTRACT(StoreRetention);
+
+TEST_P(StoreRetention, PrunesOnlyCyclesOlderThanTheNewestN) {
+  const auto opened = open();
+  Store& store = *opened;
   commit_cycles(store, "p", 12);
   const PruneStep step = store.prune_results("p", 5, 0, 1'000'000, 1000);
   EXPECT_TRUE(step.done);
@@ -60,9 +65,9 @@ TEST(StoreRetention, PrunesOnlyCyclesOlderThanTheNewestN) {
   EXPECT_TRUE(again.done);
 }
 
-TEST(StoreRetention, EachStepIsBoundedByRowsAndByCycles) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRetention, EachStepIsBoundedByRowsAndByCycles) {
+  const auto opened = open();
+  Store& store = *opened;
   commit_cycles(store, "p", 10);
   // 25 rows per step: three cycles of 10 (the one that reaches the bound finishes).
   PruneStep step = store.prune_results("p", 2, 0, 25, 1000);
@@ -81,9 +86,9 @@ TEST(StoreRetention, EachStepIsBoundedByRowsAndByCycles) {
   EXPECT_EQ(results_of(store, "p", 9), 10u);
 }
 
-TEST(StoreRetention, OtherProjectsAndYoungProjectsAreLeftAlone) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRetention, OtherProjectsAndYoungProjectsAreLeftAlone) {
+  const auto opened = open();
+  Store& store = *opened;
   commit_cycles(store, "old", 6);
   commit_cycles(store, "young", 3);
   EXPECT_EQ(store.prune_results("young", 3, 0, 1000, 1000).rows, 0u);
@@ -94,9 +99,9 @@ TEST(StoreRetention, OtherProjectsAndYoungProjectsAreLeftAlone) {
   EXPECT_EQ(store.project_names(), (std::vector<std::string>{"old", "young"}));
 }
 
-TEST(StoreRetention, RetainedHistoryHoldsOnlyCyclesWithResultsOldestFirst) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRetention, RetainedHistoryHoldsOnlyCyclesWithResultsOldestFirst) {
+  const auto opened = open();
+  Store& store = *opened;
   commit_cycles(store, "p", 6, 4);
   store.prune_results("p", 2, 0, 1000, 1000);
   std::vector<std::string> seen;
@@ -113,9 +118,9 @@ TEST(StoreRetention, RetainedHistoryHoldsOnlyCyclesWithResultsOldestFirst) {
   EXPECT_FALSE(store.for_each_retained_cycle("missing", [](const CycleResults&) {}));
 }
 
-TEST(StoreRetention, ReplacingTheModelChecksTheVersionAndReplacesEveryHistory) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRetention, ReplacingTheModelChecksTheVersionAndReplacesEveryHistory) {
+  const auto opened = open();
+  Store& store = *opened;
   commit_cycles(store, "p", 3, 5);
   ModelRecord model;
   model.version = 4;
@@ -142,9 +147,10 @@ TEST(StoreRetention, ReplacingTheModelChecksTheVersionAndReplacesEveryHistory) {
   EXPECT_EQ(store.load_project_state("p")->model->version, 4u);  // rolled back
 }
 
+// SQLite only: a file that vanished under the daemon.
 TEST(StoreDatabaseSize, AMissingDatabaseFileIsAnErrorNotZero) {
   TempDir dir;
-  Store store(dir.file("q.db"));
+  SqliteStore store(dir.file("q.db"));
   commit_cycles(store, "p", 1);
   EXPECT_GT(store.database_size().main_bytes, 0u);
   std::filesystem::remove(dir.file("q.db"));

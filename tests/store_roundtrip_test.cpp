@@ -1,4 +1,4 @@
-// Round trip of every Store function on a real SQLite file.
+// Round trip of every Store function, on a real SQLite file and a real PostgreSQL database.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,13 +11,16 @@
 namespace qprio::store {
 namespace {
 
+class StoreRoundTrip : public qprio::testing::StoreContract {};
+INSTANTIATE_STORE_CONTRACT(StoreRoundTrip);
+
 using qprio::testing::make_cycle;
-using qprio::testing::TempDir;
+using qprio::testing::StoreContract;
 using qprio::testing::test_name;
 
-TEST(StoreRoundTrip, EnsureProjectIsIdempotent) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRoundTrip, EnsureProjectIsIdempotent) {
+  const auto opened = open();
+  Store& store = *opened;
   EXPECT_FALSE(store.project_exists("alpha"));
   const auto id = store.ensure_project("alpha");
   EXPECT_EQ(store.ensure_project("alpha"), id);
@@ -25,9 +28,9 @@ TEST(StoreRoundTrip, EnsureProjectIsIdempotent) {
   EXPECT_TRUE(store.project_exists("alpha"));
 }
 
-TEST(StoreRoundTrip, ShadowBaselineAndFirstFailureTimesRoundTrip) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRoundTrip, ShadowBaselineAndFirstFailureTimesRoundTrip) {
+  const auto opened = open();
+  Store& store = *opened;
   auto cycle = make_cycle("alpha", "build-1", 10, 1);
   cycle.evaluation.first_failure_seconds = 1.25;
   BaselineEvaluation baseline;
@@ -53,9 +56,9 @@ TEST(StoreRoundTrip, ShadowBaselineAndFirstFailureTimesRoundTrip) {
   EXPECT_EQ(summary->evaluation.mean_baseline_nrpa, 0.8);
 }
 
-TEST(StoreRoundTrip, CommittedCycleIsFoundWithItsAnswer) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRoundTrip, CommittedCycleIsFoundWithItsAnswer) {
+  const auto opened = open();
+  Store& store = *opened;
   const auto cycle = make_cycle("alpha", "build-1", 10, 1);
   const auto outcome = store.commit_cycle(cycle);
   ASSERT_TRUE(outcome.committed);
@@ -81,9 +84,9 @@ TEST(StoreRoundTrip, CommittedCycleIsFoundWithItsAnswer) {
   EXPECT_FALSE(store.find_cycle("nobody", "build-1").has_value());
 }
 
-TEST(StoreRoundTrip, CycleResultsReadBackOneCycleByTestName) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRoundTrip, CycleResultsReadBackOneCycleByTestName) {
+  const auto opened = open();
+  Store& store = *opened;
   const auto cycle = make_cycle("alpha", "build-1", 12, 1);
   ASSERT_TRUE(store.commit_cycle(cycle).committed);
   auto next = make_cycle("alpha", "build-2", 5, 2, 2);
@@ -111,9 +114,9 @@ TEST(StoreRoundTrip, CycleResultsReadBackOneCycleByTestName) {
   EXPECT_FALSE(store.cycle_results("nobody", "build-1").has_value());
 }
 
-TEST(StoreRoundTrip, NullMetricsStayNull) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRoundTrip, NullMetricsStayNull) {
+  const auto opened = open();
+  Store& store = *opened;
   auto cycle = make_cycle("alpha", "green", 5, 1, 0);
   ASSERT_EQ(cycle.failures, 0u);
   cycle.evaluation.source = EvaluationSource::served;
@@ -126,9 +129,9 @@ TEST(StoreRoundTrip, NullMetricsStayNull) {
   EXPECT_EQ(found->evaluation->source, EvaluationSource::served);
 }
 
-TEST(StoreRoundTrip, ProjectStateRestoresModelAndHistories) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRoundTrip, ProjectStateRestoresModelAndHistories) {
+  const auto opened = open();
+  Store& store = *opened;
   EXPECT_FALSE(store.load_project_state("alpha").has_value());
   store.ensure_project("alpha");
   const auto empty = store.load_project_state("alpha");
@@ -165,9 +168,9 @@ TEST(StoreRoundTrip, ProjectStateRestoresModelAndHistories) {
   }
 }
 
-TEST(StoreRoundTrip, RecentTestsCoverTheNewestCycles) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRoundTrip, RecentTestsCoverTheNewestCycles) {
+  const auto opened = open();
+  Store& store = *opened;
   EXPECT_TRUE(store.recent_tests("alpha", 10).empty());
   // Cycle k runs tests k .. k+2, so old tests drop out of the recent window.
   for (std::size_t k = 0; k < 5; ++k) {
@@ -190,9 +193,9 @@ TEST(StoreRoundTrip, RecentTestsCoverTheNewestCycles) {
   EXPECT_TRUE(store.recent_tests("alpha", 0).empty());
 }
 
-TEST(StoreRoundTrip, ServedOrderRoundTripsAndIsReplaced) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRoundTrip, ServedOrderRoundTripsAndIsReplaced) {
+  const auto opened = open();
+  Store& store = *opened;
   EXPECT_FALSE(store.find_served_order("alpha", "c1").has_value());
   const std::vector<std::string> first = {"b", "a", "caf\xc3\xa9 \"quoted\"\nline", "c"};
   store.save_served_order("alpha", "c1", first, 3);
@@ -214,9 +217,9 @@ TEST(StoreRoundTrip, ServedOrderRoundTripsAndIsReplaced) {
   EXPECT_TRUE(store.find_served_order("alpha", "empty")->order.empty());
 }
 
-TEST(StoreRoundTrip, ListAndSummaryCountEverything) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRoundTrip, ListAndSummaryCountEverything) {
+  const auto opened = open();
+  Store& store = *opened;
   EXPECT_TRUE(store.list_projects().empty());
   EXPECT_FALSE(store.project_summary("alpha").has_value());
 
@@ -264,9 +267,9 @@ TEST(StoreRoundTrip, ListAndSummaryCountEverything) {
   EXPECT_FALSE(gamma->evaluation.mean_nrpa.has_value());
 }
 
-TEST(StoreRoundTrip, EvaluationsAreTheNewestOldestFirst) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRoundTrip, EvaluationsAreTheNewestOldestFirst) {
+  const auto opened = open();
+  Store& store = *opened;
   EXPECT_FALSE(store.evaluations("alpha", 10).has_value());
   for (int k = 1; k <= 5; ++k) {
     auto c = make_cycle("alpha", std::string("c").append(std::to_string(k)), static_cast<std::size_t>(k + 1), static_cast<std::uint64_t>(k));
@@ -289,9 +292,9 @@ TEST(StoreRoundTrip, EvaluationsAreTheNewestOldestFirst) {
   EXPECT_EQ((*newest)[1].cycle, "c5");
 }
 
-TEST(StoreRoundTrip, PingAndDatabaseSize) {
-  TempDir dir;
-  Store store(dir.file("q.db"));
+TEST_P(StoreRoundTrip, PingAndDatabaseSize) {
+  const auto opened = open();
+  Store& store = *opened;
   EXPECT_NO_THROW(store.ping());
   const auto before = store.database_size();
   EXPECT_GT(before.main_bytes, 0u);
@@ -300,11 +303,11 @@ TEST(StoreRoundTrip, PingAndDatabaseSize) {
   EXPECT_GT(after.total(), before.total());
 }
 
-TEST(StoreRoundTrip, DataSurvivesReopen) {
-  TempDir dir;
+TEST_P(StoreRoundTrip, DataSurvivesReopen) {
   const auto cycle = make_cycle("alpha", "c1", 50, 7);
-  { Store store(dir.file("q.db")); store.commit_cycle(cycle); }
-  Store store(dir.file("q.db"));
+  open()->commit_cycle(cycle);
+  const auto opened = open();
+  Store& store = *opened;
   const auto state = store.load_project_state("alpha");
   ASSERT_TRUE(state && state->model);
   EXPECT_EQ(state->model->version, 7u);

@@ -62,6 +62,12 @@ Connection::Connection(const std::filesystem::path& path, const ConnectionOption
     } else {
       pragma_int("schema_version");
     }
+    if (!options.read_only) {
+      // Each multi-row INSERT of a commit may abort on a CHECK, so SQLite keeps a statement journal of
+      // the pages it changes; in a temporary file that was a third of a 100,000-test commit's wall time
+      // (330-350 -> 226-253 ms). In memory it lives only as long as one statement.
+      exec("PRAGMA temp_store=MEMORY");
+    }
     exec("PRAGMA foreign_keys=ON");
     exec(std::string("PRAGMA synchronous=") + std::string(synchronous_name(options.synchronous)));
   } catch (const StoreError& e) {

@@ -5,13 +5,13 @@
 #include <string>
 
 #include "server/store/cycle_row.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 #include "server/store/transaction.h"
 #include "server/store/verdict_text.h"
 
 namespace qprio::store {
 
-std::optional<RetainedHistory> Store::for_each_retained_cycle(
+std::optional<RetainedHistory> SqliteStore::for_each_retained_cycle(
     std::string_view project, const std::function<void(const CycleResults&)>& each) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
@@ -69,7 +69,7 @@ std::optional<RetainedHistory> Store::for_each_retained_cycle(
   return history;
 }
 
-bool Store::replace_model_and_histories(std::string_view project, std::uint64_t expected_version,
+bool SqliteStore::replace_model_and_histories(std::string_view project, std::uint64_t expected_version,
                                         const ModelRecord& model, const std::vector<TestHistoryRecord>& histories) {
   const auto now = std::chrono::duration_cast<std::chrono::milliseconds>(
                        std::chrono::system_clock::now().time_since_epoch())
@@ -84,6 +84,15 @@ bool Store::replace_model_and_histories(std::string_view project, std::uint64_t 
     s->bind_int(1, *project_id);
     if (s->step()) stored = static_cast<std::uint64_t>(s->column_int(0));
     if (stored != expected_version) return false;
+  }
+  {
+    // Each history row's seen_seq (schema 7) goes back to its tests row first: the rows are replaced
+    // below, and the tests row then keeps the last-seen cycle.
+    auto s = writer_.cached(
+        "UPDATE tests SET last_seen_seq = (SELECT f.seen_seq FROM test_histories f WHERE f.test_id = tests.id)"
+        " WHERE project_id = ?1 AND last_seen_seq < (SELECT f.seen_seq FROM test_histories f WHERE f.test_id = tests.id)");
+    s->bind_int(1, *project_id);
+    s->run();
   }
   {
     auto s = writer_.cached(

@@ -3,12 +3,12 @@
 #include <string>
 
 #include "server/store/cycle_row.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 #include "server/store/transaction.h"
 
 namespace qprio::store {
 
-std::vector<std::string> Store::project_names() const {
+std::vector<std::string> SqliteStore::project_names() const {
   auto reader = readers_.acquire();
   auto s = reader->cached("SELECT name FROM projects ORDER BY name");
   std::vector<std::string> names;
@@ -16,7 +16,7 @@ std::vector<std::string> Store::project_names() const {
   return names;
 }
 
-PruneStep Store::prune_results(std::string_view project, std::uint64_t retain_cycles, std::uint64_t after_seq,
+PruneStep SqliteStore::prune_results(std::string_view project, std::uint64_t retain_cycles, std::uint64_t after_seq,
                                std::size_t max_rows, std::size_t max_cycles) {
   if (retain_cycles == 0) throw StoreError(StoreErrorKind::invalid_argument, "retain_cycles must be at least 1");
   PruneStep step;

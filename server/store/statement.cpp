@@ -109,6 +109,8 @@ void Statement::reset() noexcept {
   sqlite3_clear_bindings(stmt_);
 }
 
+void Statement::rewind() noexcept { sqlite3_reset(stmt_); }
+
 bool Statement::is_null(int column) const { return sqlite3_column_type(stmt_, column) == SQLITE_NULL; }
 
 std::int64_t Statement::column_int(int column) const { return sqlite3_column_int64(stmt_, column); }

@@ -36,6 +36,9 @@ class Statement {
   void run();
   // Ready to run again with fresh bindings; never throws (an earlier step already reported errors).
   void reset() noexcept;
+  // Ready to run again keeping the bindings, for a loop that binds every parameter again before each
+  // run (clearing hundreds of parameters per run was 2% of a 100,000-test commit). Never throws.
+  void rewind() noexcept;
 
   // Columns are 0-based. Views stay valid until the next step or reset.
   bool is_null(int column) const;

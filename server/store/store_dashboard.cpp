@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/store/cycle_row.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 #include "server/store/transaction.h"
 
 namespace qprio::store {
@@ -32,7 +32,7 @@ std::vector<double> shares_column(const Statement& s, int column, std::string_vi
 
 }  // namespace
 
-std::optional<std::vector<CycleSeriesRow>> Store::cycle_series(std::string_view project, std::size_t limit) const {
+std::optional<std::vector<CycleSeriesRow>> SqliteStore::cycle_series(std::string_view project, std::size_t limit) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
   const auto project_id = find_project_id(*reader, project);
@@ -61,7 +61,7 @@ std::optional<std::vector<CycleSeriesRow>> Store::cycle_series(std::string_view 
   return rows;
 }
 
-std::optional<std::vector<CycleDetection>> Store::detections(std::string_view project, std::size_t limit) const {
+std::optional<std::vector<CycleDetection>> SqliteStore::detections(std::string_view project, std::size_t limit) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
   const auto project_id = find_project_id(*reader, project);
@@ -85,7 +85,7 @@ std::optional<std::vector<CycleDetection>> Store::detections(std::string_view pr
   return rows;
 }
 
-std::vector<ProjectOverview> Store::overview(std::size_t failing_window) const {
+std::vector<ProjectOverview> SqliteStore::overview(std::size_t failing_window) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
   std::vector<ProjectOverview> out;

@@ -21,6 +21,7 @@ std::string_view to_string(StoreErrorKind kind) noexcept {
                                                                         {StoreErrorKind::io, "io"},
                                                                         {StoreErrorKind::read_only, "read_only"},
                                                                         {StoreErrorKind::invalid_argument, "invalid_argument"},
+                                                                        {StoreErrorKind::unavailable, "unavailable"},
                                                                         {StoreErrorKind::other, "other"}});
   const std::string_view name = kNames.name(kind);
   return name.empty() ? "other" : name;

@@ -13,12 +13,13 @@ enum class StoreErrorKind {
   constraint,        // a row broke a UNIQUE/CHECK/FOREIGN KEY rule; the whole transaction was undone
   conflict,          // the stored state moved on (e.g. the model version changed under the caller)
   corrupt,           // the database file is damaged
-  not_a_database,    // the file is not a SQLite database, or belongs to another application
-  schema_too_new,    // the database was written by a newer qpriod (PRAGMA user_version too high)
+  not_a_database,    // the file is not a SQLite database, or the database belongs to another application
+  schema_too_new,    // the database was written by a newer qpriod (its schema version is too high)
   cannot_open,       // the file could not be opened (missing directory, permissions)
   io,                // a read, write or sync failed, or the disk is full
   read_only,         // a write was attempted on a read-only database or file system
   invalid_argument,  // the caller passed a value the schema cannot represent; nothing was written
+  unavailable,       // the database server cannot be reached (down, restarting, network); retrying later may succeed
   other,
 };
 
@@ -26,7 +27,7 @@ std::string_view to_string(StoreErrorKind kind) noexcept;
 
 class StoreError : public std::runtime_error {
  public:
-  // `message` is complete: it names the operation and, for SQLite failures, SQLite's own text.
+  // `message` is complete: it names the operation and, for database failures, the database's own text.
   StoreError(StoreErrorKind kind, std::string message, int sqlite_code = 0);
 
   StoreErrorKind kind() const noexcept { return kind_; }

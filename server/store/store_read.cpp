@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/store/cycle_row.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 #include "server/store/transaction.h"
 #include "server/store/verdict_text.h"
 
@@ -49,12 +49,21 @@ std::uint64_t last_seq(Connection& reader, std::int64_t project_id) {
 
 }  // namespace
 
-bool Store::project_exists(std::string_view project) const {
+bool SqliteStore::project_exists(std::string_view project) const {
   auto reader = readers_.acquire();
   return find_project_id(*reader, project).has_value();
 }
 
-std::optional<StoredCycle> Store::find_cycle(std::string_view project, std::string_view cycle_id) const {
+std::optional<std::uint64_t> SqliteStore::model_version(std::string_view project) const {
+  auto reader = readers_.acquire();
+  auto s = reader->cached(
+      "SELECT COALESCE(m.version, 0) FROM projects p LEFT JOIN models m ON m.project_id = p.id WHERE p.name = ?1");
+  s->bind_text(1, project);
+  if (!s->step()) return std::nullopt;
+  return static_cast<std::uint64_t>(s->column_int(0));
+}
+
+std::optional<StoredCycle> SqliteStore::find_cycle(std::string_view project, std::string_view cycle_id) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
   const auto project_id = find_project_id(*reader, project);
@@ -62,7 +71,7 @@ std::optional<StoredCycle> Store::find_cycle(std::string_view project, std::stri
   return find_cycle_row(*reader, *project_id, project, cycle_id);
 }
 
-std::optional<CycleResults> Store::cycle_results(std::string_view project, std::string_view cycle_id) const {
+std::optional<CycleResults> SqliteStore::cycle_results(std::string_view project, std::string_view cycle_id) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
   const auto project_id = find_project_id(*reader, project);
@@ -91,7 +100,7 @@ std::optional<CycleResults> Store::cycle_results(std::string_view project, std::
   return out;
 }
 
-std::optional<ServedOrder> Store::find_served_order(std::string_view project, std::string_view cycle_id) const {
+std::optional<ServedOrder> SqliteStore::find_served_order(std::string_view project, std::string_view cycle_id) const {
   auto reader = readers_.acquire();
   auto s = reader->cached(
       "SELECT s.test_order, s.model_version, s.created_at FROM served_orders s JOIN projects p ON p.id = s.project_id"
@@ -112,7 +121,7 @@ std::optional<ServedOrder> Store::find_served_order(std::string_view project, st
   return served;
 }
 
-std::optional<ProjectState> Store::load_project_state(std::string_view project) const {
+std::optional<ProjectState> SqliteStore::load_project_state(std::string_view project) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
   const auto project_id = find_project_id(*reader, project);
@@ -151,7 +160,7 @@ std::optional<ProjectState> Store::load_project_state(std::string_view project) 
   return state;
 }
 
-std::vector<std::string> Store::recent_tests(std::string_view project, std::uint64_t n_cycles) const {
+std::vector<std::string> SqliteStore::recent_tests(std::string_view project, std::uint64_t n_cycles) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
   std::vector<std::string> names;
@@ -159,13 +168,16 @@ std::vector<std::string> Store::recent_tests(std::string_view project, std::uint
   if (!project_id || n_cycles == 0) return names;
   const std::uint64_t newest = last_seq(*reader, *project_id);
   const std::uint64_t after = newest > n_cycles ? newest - n_cycles : 0;
-  auto s = reader->cached("SELECT name FROM tests WHERE project_id = ?1 AND last_seen_seq > ?2 ORDER BY name");
+  // Last seen: the larger of the tests row's and the history row's (schema 7).
+  auto s = reader->cached(
+      "SELECT t.name FROM tests t LEFT JOIN test_histories f ON f.test_id = t.id"
+      " WHERE t.project_id = ?1 AND max(t.last_seen_seq, coalesce(f.seen_seq, 0)) > ?2 ORDER BY t.name");
   s->bind_int(1, *project_id).bind_int(2, static_cast<std::int64_t>(after));
   while (s->step()) names.emplace_back(s->column_text(0));
   return names;
 }
 
-std::vector<ProjectCounts> Store::list_projects() const {
+std::vector<ProjectCounts> SqliteStore::list_projects() const {
   auto reader = readers_.acquire();
   auto s = reader->cached("SELECT " + std::string(kCountsColumns) + " FROM projects p ORDER BY p.name");
   std::vector<ProjectCounts> projects;
@@ -173,7 +185,7 @@ std::vector<ProjectCounts> Store::list_projects() const {
   return projects;
 }
 
-std::optional<ProjectSummary> Store::project_summary(std::string_view project) const {
+std::optional<ProjectSummary> SqliteStore::project_summary(std::string_view project) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
   ProjectSummary summary;
@@ -203,7 +215,7 @@ std::optional<ProjectSummary> Store::project_summary(std::string_view project) c
   return summary;
 }
 
-std::optional<std::vector<CycleEvaluation>> Store::evaluations(std::string_view project, std::size_t limit) const {
+std::optional<std::vector<CycleEvaluation>> SqliteStore::evaluations(std::string_view project, std::size_t limit) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
   const auto project_id = find_project_id(*reader, project);

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "server/store/cycle_row.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 #include "server/store/transaction.h"
 #include "server/store/verdict_text.h"
 
@@ -16,11 +16,13 @@ namespace {
 Blob blob_of(std::span<const std::uint8_t> bytes) { return Blob(bytes.begin(), bytes.end()); }
 
 // The columns read_test_row expects, for tests t LEFT JOIN test_histories f LEFT JOIN cycles c (the
-// cycle the test was last seen in, by sequence number).
-constexpr std::string_view kTestRowColumns = "t.name, f.history, f.expected_duration, t.last_seen_seq, c.client_id";
+// cycle the test was last seen in, by sequence number: the larger of its tests row's and its history
+// row's, schema 7).
+constexpr std::string_view kTestRowColumns =
+    "t.name, f.history, f.expected_duration, max(t.last_seen_seq, coalesce(f.seen_seq, 0)), c.client_id";
 constexpr std::string_view kTestRowJoins =
     "  FROM tests t LEFT JOIN test_histories f ON f.test_id = t.id"
-    "  LEFT JOIN cycles c ON c.project_id = t.project_id AND c.seq = t.last_seen_seq";
+    "  LEFT JOIN cycles c ON c.project_id = t.project_id AND c.seq = max(t.last_seen_seq, coalesce(f.seen_seq, 0))";
 
 TestHistoryRow read_test_row(const Statement& s) {
   TestHistoryRow row;
@@ -34,21 +36,7 @@ TestHistoryRow read_test_row(const Statement& s) {
 
 }  // namespace
 
-std::optional<std::vector<TestHistoryRow>> Store::test_histories(std::string_view project) const {
-  auto reader = readers_.acquire();
-  Transaction snapshot(*reader, TransactionMode::deferred);
-  const auto project_id = find_project_id(*reader, project);
-  if (!project_id) return std::nullopt;
-  static const std::string sql = "SELECT " + std::string(kTestRowColumns) + std::string(kTestRowJoins) +
-                                 " WHERE t.project_id = ?1 ORDER BY t.name";
-  auto s = reader->cached(sql);
-  s->bind_int(1, *project_id);
-  std::vector<TestHistoryRow> rows;
-  while (s->step()) rows.push_back(read_test_row(*s));
-  return rows;
-}
-
-std::vector<std::optional<std::string>> Store::cycle_ids(std::string_view project,
+std::vector<std::optional<std::string>> SqliteStore::cycle_ids(std::string_view project,
                                                          std::span<const std::uint64_t> seqs) const {
   std::vector<std::optional<std::string>> ids(seqs.size());
   if (seqs.empty()) return ids;
@@ -66,7 +54,7 @@ std::vector<std::optional<std::string>> Store::cycle_ids(std::string_view projec
   return ids;
 }
 
-std::optional<TestResults> Store::test_results(std::string_view project, std::string_view test,
+std::optional<TestResults> SqliteStore::test_results(std::string_view project, std::string_view test,
                                                std::size_t limit) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
@@ -106,7 +94,7 @@ std::optional<TestResults> Store::test_results(std::string_view project, std::st
   return out;
 }
 
-std::optional<std::vector<FlakyTestRow>> Store::flaky_tests(std::string_view project, std::uint64_t window) const {
+std::optional<std::vector<FlakyTestRow>> SqliteStore::flaky_tests(std::string_view project, std::uint64_t window) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
   const auto project_id = find_project_id(*reader, project);

@@ -1,6 +1,5 @@
 // Store's writes: each one transaction on the writer connection, under the writer mutex.
 #include <chrono>
-#include <cmath>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -8,7 +7,10 @@
 #include <nlohmann/json.hpp>
 
 #include "server/store/cycle_row.h"
-#include "server/store/store.h"
+#include "server/store/cycle_validation.h"
+#include "server/store/history_positions.h"
+#include "server/store/sqlite_store.h"
+#include "server/store/test_id_cache.h"
 #include "server/store/transaction.h"
 #include "server/store/verdict_text.h"
 
@@ -23,53 +25,6 @@ std::int64_t now_ms() {
 
 [[noreturn]] void invalid(const std::string& message) { throw StoreError(StoreErrorKind::invalid_argument, message); }
 
-// SQLite stores NaN as NULL and accepts infinity in REAL columns, so the CHECK constraints cannot
-// see them: they are refused here, before the transaction starts.
-void require_finite(double value, std::string_view what, std::string_view test) {
-  if (!std::isfinite(value)) invalid(std::string(what) + " of test '" + std::string(test) + "' is not finite");
-}
-
-void require_metric(const std::optional<double>& value, std::string_view name) {
-  if (value && !std::isfinite(*value)) invalid("evaluation " + std::string(name) + " is not finite");
-}
-
-void validate(const NewCycle& cycle) {
-  if (cycle.project.empty()) invalid("project name is empty");
-  if (cycle.cycle_id.empty()) invalid("cycle id is empty");
-  if (cycle.revision && (cycle.revision->empty() || cycle.revision->size() > 256))
-    invalid("revision of cycle '" + cycle.cycle_id + "' must be 1 to 256 bytes");
-  std::uint32_t failing = 0;
-  for (const auto& r : cycle.results) {
-    require_finite(r.duration, "duration", r.test);
-    if (tcp::is_failure(r.verdict)) ++failing;
-  }
-  // The project summary's failure count sums this column, so it must agree with the results.
-  if (failing != cycle.failures) {
-    invalid("cycle '" + cycle.cycle_id + "' declares " + std::to_string(cycle.failures) + " failures but its results hold " +
-            std::to_string(failing));
-  }
-  for (const auto& f : cycle.histories) require_finite(f.expected_duration, "expected duration", f.test);
-  require_metric(cycle.evaluation.apfd, "apfd");
-  require_metric(cycle.evaluation.apfdc, "apfdc");
-  require_metric(cycle.evaluation.nrpa, "nrpa");
-  require_metric(cycle.evaluation.first_failure_seconds, "first_failure_seconds");
-  if (const auto& b = cycle.evaluation.baseline) {
-    if (b->name.empty()) invalid("evaluation baseline has no name");
-    require_metric(b->scores.apfd, "baseline_apfd");
-    require_metric(b->scores.apfdc, "baseline_apfdc");
-    require_metric(b->scores.nrpa, "baseline_nrpa");
-    require_metric(b->scores.first_failure_seconds, "baseline_first_failure_seconds");
-  }
-  if (const auto& d = cycle.evaluation.detection) {
-    if (!std::isfinite(d->cycle_seconds) || d->cycle_seconds < 0) invalid("detection cycle_seconds is not finite and >= 0");
-    for (const auto* shares : {&d->qprio, &d->baseline, &d->optimal}) {
-      for (double x : *shares) {
-        if (!std::isfinite(x) || x < 0 || x > 1) invalid("detection share outside [0, 1]");
-      }
-    }
-  }
-}
-
 std::int64_t ensure_project_row(Connection& writer, std::string_view project, std::int64_t now) {
   {
     auto insert = writer.cached("INSERT INTO projects (name, created_at) VALUES (?1, ?2) ON CONFLICT (name) DO NOTHING");
@@ -77,6 +32,13 @@ std::int64_t ensure_project_row(Connection& writer, std::string_view project, st
     insert->run();
   }
   return *find_project_id(writer, project);
+}
+
+std::int64_t project_created_at(Connection& writer, std::int64_t project_id) {
+  auto s = writer.cached("SELECT created_at FROM projects WHERE id = ?1");
+  s->bind_int(1, project_id);
+  s->step();
+  return s->column_int(0);
 }
 
 // Earlier cycles of the same revision consulted per commit: reruns of one commit are a handful; the bound
@@ -122,6 +84,71 @@ void record_revision_disagreements(Connection& writer, std::int64_t project_id, 
   }
 }
 
+// The per-test rows of a cycle are written kRowsPerInsert to a statement (multi-row VALUES), the last
+// few one by one. Values the same for every row of a cycle (the cycle's id, its seq, the time) are one
+// parameter shared by all rows of a statement, bound once per run: each bind was about 100 instructions.
+constexpr int kRowsPerInsert = 128;
+constexpr std::string_view kMarkSeen = "UPDATE tests SET last_seen_seq = ?1 WHERE id IN (";
+constexpr std::string_view kInsertResult =
+    "INSERT INTO results (cycle_id, test_id, verdict, duration, flaky, runs, runs_before) VALUES ";
+// Per row: ?1 (the cycle row) shared, then test_id, verdict, duration, flaky, runs, runs_before.
+constexpr int kResultShared = 1;
+constexpr int kResultColumns = 6;
+constexpr std::string_view kResultRow = "(?1, @1, @2, @3, @4, @5, @6)";
+constexpr std::string_view kInsertHistory =
+    "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at,"
+    " seen_seq) VALUES ";
+// Per row: test_id, history, runs, last_verdict, ?1 (the cycle's seq), expected_duration, ?2 (now), seen_seq.
+constexpr int kHistoryShared = 2;
+constexpr int kHistoryColumns = 6;
+constexpr std::string_view kHistoryRow = "(@1, @2, @3, @4, ?1, @5, ?2, @6)";
+constexpr std::string_view kUpsertHistory =
+    " ON CONFLICT (test_id) DO UPDATE SET history = excluded.history, runs = excluded.runs,"
+    "   last_verdict = excluded.last_verdict, last_seen_seq = excluded.last_seen_seq,"
+    "   expected_duration = excluded.expected_duration, updated_at = excluded.updated_at,"
+    "   seen_seq = max(test_histories.seen_seq, excluded.seen_seq)";
+
+// `head` followed by `rows` copies of `row`, where ?k is shared parameter k and @c the row's column c,
+// numbered after the `shared` ones: "(?1, @1, @2)" x 2 -> "(?1, ?2, ?3), (?1, ?4, ?5)".
+std::string rows_sql(std::string_view head, std::string_view row, int shared, int columns, int rows) {
+  std::string sql(head);
+  for (int r = 0; r < rows; ++r) {
+    if (r > 0) sql += ", ";
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      if (row[i] != '@') {
+        sql += row[i];
+        continue;
+      }
+      int c = 0;
+      while (i + 1 < row.size() && row[i + 1] >= '0' && row[i + 1] <= '9') c = c * 10 + (row[++i] - '0');
+      sql.append("?").append(std::to_string(shared + r * columns + c));
+    }
+  }
+  return sql;
+}
+
+// Runs `batch` (kRowsPerInsert rows) over rows 0..n-1 in order while a whole batch is left, then `single`
+// for the rest; bind(statement, first parameter of the row, row k) binds row k's own parameters, and
+// shared(statement) the shared ones before each run.
+template <class Shared, class Bind>
+void insert_rows(Statement& batch, Statement& single, std::size_t n, int shared_count, int columns, Shared&& shared,
+                 Bind&& bind) {
+  std::size_t k = 0;
+  for (; k + kRowsPerInsert <= n; k += kRowsPerInsert) {
+    shared(batch);
+    for (int row = 0; row < kRowsPerInsert; ++row) bind(batch, shared_count + row * columns + 1, k + static_cast<std::size_t>(row));
+    batch.run();
+    batch.rewind();  // every parameter is bound again before the next run
+  }
+  batch.reset();
+  for (; k < n; ++k) {
+    shared(single);
+    bind(single, shared_count + 1, k);
+    single.run();
+    single.reset();
+  }
+}
+
 void bind_optional(Statement& s, int index, const std::optional<double>& value) {
   if (value) {
     s.bind_double(index, *value);
@@ -132,7 +159,7 @@ void bind_optional(Statement& s, int index, const std::optional<double>& value) 
 
 }  // namespace
 
-std::int64_t Store::ensure_project(std::string_view project) {
+std::int64_t SqliteStore::ensure_project(std::string_view project) {
   if (project.empty()) invalid("project name is empty");
   std::lock_guard lock(writer_mutex_);
   Transaction transaction(writer_);
@@ -141,11 +168,12 @@ std::int64_t Store::ensure_project(std::string_view project) {
   return id;
 }
 
-CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
-  validate(cycle);
+CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
+  validate_new_cycle(cycle);
   const std::int64_t now = now_ms();
   std::lock_guard lock(writer_mutex_);
   Transaction transaction(writer_);
+  check_test_id_cache();
 
   const std::int64_t project_id = ensure_project_row(writer_, cycle.project, now);
   if (auto existing = find_cycle_row(writer_, project_id, cycle.project, cycle.cycle_id)) {
@@ -196,82 +224,129 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
     cycle_row = writer_.last_insert_rowid();
   }
 
-  // Test ids of this cycle, so feature upserts need no second lookup. Plain SELECT / UPDATE /
-  // INSERT instead of an UPSERT ... RETURNING: SQLite buffers RETURNING rows in an ephemeral table
-  // per execution, which made that form about ten times slower per row.
-  std::unordered_map<std::string_view, std::int64_t> test_ids;
-  test_ids.reserve(cycle.results.size() + cycle.histories.size());
+  // Test ids of this cycle: from the cache of committed ids, else looked up (or created) by name.
+  // Plain SELECT / INSERT instead of an UPSERT ... RETURNING: SQLite buffers RETURNING rows in an
+  // ephemeral table per execution, which made that form about ten times slower per row.
+  const CachedProject cache_key{project_id, project_created_at(writer_, project_id)};
   auto find_test = writer_.cached("SELECT id FROM tests WHERE project_id = ?1 AND name = ?2");
   auto add_test = writer_.cached(
       "INSERT INTO tests (project_id, name, first_seen_seq, last_seen_seq) VALUES (?1, ?2, ?3, ?4)");
-  // `seen_seq` 0 keeps an existing test's last_seen_seq (a feature without a result this cycle).
+  std::vector<std::string_view> resolved_names;  // looked up or created here: cached once committed
+  std::vector<std::int64_t> resolved_ids;
+  // `seen_seq` 0 keeps an existing test's last_seen_seq (a history without a result this cycle).
   const auto test_id_of = [&](std::string_view name, std::int64_t seen_seq) -> std::int64_t {
     find_test->bind_int(1, project_id).bind_text(2, name);
     const bool exists = find_test->step();
-    const std::int64_t existing = exists ? find_test->column_int(0) : 0;
+    std::int64_t id = exists ? find_test->column_int(0) : 0;
     find_test->reset();
-    if (exists) return existing;
-    add_test->bind_int(1, project_id).bind_text(2, name).bind_int(3, seq).bind_int(4, seen_seq);
-    add_test->run();
-    add_test->reset();
-    return writer_.last_insert_rowid();
+    if (!exists) {
+      add_test->bind_int(1, project_id).bind_text(2, name).bind_int(3, seq).bind_int(4, seen_seq);
+      add_test->run();
+      add_test->reset();
+      id = writer_.last_insert_rowid();
+    }
+    resolved_names.push_back(name);
+    resolved_ids.push_back(id);
+    return id;
   };
+  std::vector<std::int64_t> result_test_ids(cycle.results.size());
   {
-    auto mark_seen = writer_.cached("UPDATE tests SET last_seen_seq = ?2 WHERE id = ?1");
-    auto insert_result = writer_.cached(
-        "INSERT INTO results (cycle_id, test_id, verdict, duration, flaky, runs, runs_before)"
-        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
-    for (const auto& r : cycle.results) {
-      const std::int64_t test_id = test_id_of(r.test, seq);
-      mark_seen->bind_int(1, test_id).bind_int(2, seq);
-      mark_seen->run();
-      mark_seen->reset();
-      test_ids.emplace(r.test, test_id);
-
-      insert_result->bind_int(1, cycle_row)
-          .bind_int(2, test_id)
-          .bind_text(3, verdict_column(r.verdict))
-          .bind_double(4, r.duration)
-          .bind_int(5, r.flaky ? 1 : 0)
-          .bind_int(6, r.runs);
-      if (r.runs_before) {
-        insert_result->bind_int(7, static_cast<std::int64_t>(*r.runs_before));
-      } else {
-        insert_result->bind_null(7);
+    std::vector<std::string_view> names;
+    names.reserve(cycle.results.size());
+    for (const auto& r : cycle.results) names.push_back(r.test);
+    if (test_ids_.find(cache_key, names, result_test_ids) < names.size()) {
+      for (std::size_t k = 0; k < names.size(); ++k) {
+        if (result_test_ids[k] == 0) result_test_ids[k] = test_id_of(names[k], seq);
       }
-      insert_result->run();
-      insert_result->reset();
     }
   }
+  // Which result each history belongs to.
+  const std::vector<std::size_t> history_result = history_result_positions(cycle);
+  std::vector<std::int64_t> history_test_ids(cycle.histories.size());
+  {
+    // A history for a test without a result in this cycle creates the test without making it "seen"
+    // in this cycle.
+    std::vector<std::string_view> names;
+    std::vector<std::size_t> at;
+    for (std::size_t k = 0; k < cycle.histories.size(); ++k) {
+      if (history_result[k] != kNoResult) {
+        history_test_ids[k] = result_test_ids[history_result[k]];
+      } else {
+        names.push_back(cycle.histories[k].test);
+        at.push_back(k);
+      }
+    }
+    std::vector<std::int64_t> ids(names.size());
+    test_ids_.find(cache_key, names, ids);
+    for (std::size_t i = 0; i < names.size(); ++i) history_test_ids[at[i]] = ids[i] != 0 ? ids[i] : test_id_of(names[i], 0);
+  }
+  {
+    // A result's last-seen cycle is written with its history row (seen_seq, schema 7); only a result
+    // without a history in this cycle marks its tests row, one UPDATE per kRowsPerInsert tests.
+    std::vector<char> with_history(cycle.results.size(), 0);
+    for (const std::size_t r : history_result) {
+      if (r != kNoResult) with_history[r] = 1;
+    }
+    std::vector<std::int64_t> unmarked;
+    for (std::size_t k = 0; k < cycle.results.size(); ++k) {
+      if (!with_history[k]) unmarked.push_back(result_test_ids[k]);
+    }
+    if (!unmarked.empty()) {
+      auto batch = writer_.cached(rows_sql(kMarkSeen, "@1", 1, 1, kRowsPerInsert).append(")"));
+      auto single = writer_.cached(rows_sql(kMarkSeen, "@1", 1, 1, 1).append(")"));
+      const auto shared = [&](Statement& s) { s.bind_int(1, seq); };
+      const auto bind = [&](Statement& s, int at, std::size_t k) { s.bind_int(at, unmarked[k]); };
+      insert_rows(*batch, *single, unmarked.size(), 1, 1, shared, bind);
+    }
+  }
+  {
+    // kRowsPerInsert rows per statement, the rest one by one: SQLite's cost per statement run (start,
+    // halt, reset) was about as large as the cost of the row itself.
+    auto batch = writer_.cached(rows_sql(kInsertResult, kResultRow, kResultShared, kResultColumns, kRowsPerInsert));
+    auto single = writer_.cached(rows_sql(kInsertResult, kResultRow, kResultShared, kResultColumns, 1));
+    const auto shared = [&](Statement& s) { s.bind_int(1, cycle_row); };
+    const auto bind = [&](Statement& s, int at, std::size_t k) {
+      const auto& r = cycle.results[k];
+      s.bind_int(at, result_test_ids[k])
+          .bind_text(at + 1, verdict_column(r.verdict))
+          .bind_double(at + 2, r.duration)
+          .bind_int(at + 3, r.flaky ? 1 : 0)
+          .bind_int(at + 4, r.runs);
+      if (r.runs_before) {
+        s.bind_int(at + 5, static_cast<std::int64_t>(*r.runs_before));
+      } else {
+        s.bind_null(at + 5);
+      }
+    };
+    insert_rows(*batch, *single, cycle.results.size(), kResultShared, kResultColumns, shared, bind);
+  }
 
-  if (cycle.revision) record_revision_disagreements(writer_, project_id, cycle_row, *cycle.revision, cycle, test_ids);
+  if (cycle.revision) {
+    std::unordered_map<std::string_view, std::int64_t> test_ids;
+    test_ids.reserve(cycle.results.size());
+    for (std::size_t k = 0; k < cycle.results.size(); ++k) test_ids.emplace(cycle.results[k].test, result_test_ids[k]);
+    record_revision_disagreements(writer_, project_id, cycle_row, *cycle.revision, cycle, test_ids);
+  }
 
   {
-    auto upsert_feature = writer_.cached(
-        "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at)"
-        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)"
-        " ON CONFLICT (test_id) DO UPDATE SET history = excluded.history, runs = excluded.runs,"
-        "   last_verdict = excluded.last_verdict, last_seen_seq = excluded.last_seen_seq,"
-        "   expected_duration = excluded.expected_duration, updated_at = excluded.updated_at");
-    for (const auto& f : cycle.histories) {
-      const auto it = test_ids.find(f.test);
-      // A feature for a test without a result in this cycle creates the test without making it
-      // "seen" in this cycle.
-      const std::int64_t test_id = it != test_ids.end() ? it->second : test_id_of(f.test, 0);
-      upsert_feature->bind_int(1, test_id)
-          .bind_blob(2, f.history)
-          .bind_int(3, static_cast<std::int64_t>(f.runs))
-          .bind_int(5, seq)
-          .bind_double(6, f.expected_duration)
-          .bind_int(7, now);
+    auto batch = writer_.cached(
+        rows_sql(kInsertHistory, kHistoryRow, kHistoryShared, kHistoryColumns, kRowsPerInsert).append(kUpsertHistory));
+    auto single = writer_.cached(rows_sql(kInsertHistory, kHistoryRow, kHistoryShared, kHistoryColumns, 1).append(kUpsertHistory));
+    const auto shared = [&](Statement& s) { s.bind_int(1, seq).bind_int(2, now); };
+    const auto bind = [&](Statement& s, int at, std::size_t k) {
+      const auto& f = cycle.histories[k];
+      s.bind_int(at, history_test_ids[k])
+          .bind_blob(at + 1, f.history)
+          .bind_int(at + 2, static_cast<std::int64_t>(f.runs))
+          .bind_double(at + 4, f.expected_duration)
+          .bind_int(at + 5, history_result[k] != kNoResult ? seq : 0);
       if (f.last_verdict) {
-        upsert_feature->bind_text(4, verdict_column(*f.last_verdict));
+        s.bind_text(at + 3, verdict_column(*f.last_verdict));
       } else {
-        upsert_feature->bind_null(4);
+        s.bind_null(at + 3);
       }
-      upsert_feature->run();
-      upsert_feature->reset();
-    }
+    };
+    insert_rows(*batch, *single, cycle.histories.size(), kHistoryShared, kHistoryColumns, shared, bind);
   }
 
   {
@@ -327,6 +402,8 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
   }
 
   transaction.commit();
+  // Committed: the ids this commit looked up or created may be trusted by the next ones.
+  test_ids_.remember(cache_key, resolved_names, resolved_ids);
 
   CommitOutcome outcome;
   outcome.committed = true;
@@ -342,7 +419,7 @@ CommitOutcome Store::commit_cycle(const NewCycle& cycle) {
   return outcome;
 }
 
-void Store::save_served_order(std::string_view project, std::string_view cycle_id, std::span<const std::string> order,
+void SqliteStore::save_served_order(std::string_view project, std::string_view cycle_id, std::span<const std::string> order,
                               std::uint64_t model_version) {
   if (project.empty()) invalid("project name is empty");
   if (cycle_id.empty()) invalid("cycle id is empty");
@@ -374,18 +451,20 @@ void Store::save_served_order(std::string_view project, std::string_view cycle_i
   transaction.commit();
 }
 
-bool Store::delete_project(std::string_view project) {
+bool SqliteStore::delete_project(std::string_view project) {
   std::lock_guard lock(writer_mutex_);
   Transaction transaction(writer_);
-  bool existed = false;
+  const auto project_id = find_project_id(writer_, project);
+  if (!project_id) return false;
   {
-    auto s = writer_.cached("DELETE FROM projects WHERE name = ?1");
-    s->bind_text(1, project);
+    auto s = writer_.cached("DELETE FROM projects WHERE id = ?1");
+    s->bind_int(1, *project_id);
     s->run();
-    existed = writer_.changes() > 0;
   }
+  // Forgotten before the commit: should the commit fail, the ids would only be looked up again.
+  test_ids_.forget(*project_id);
   transaction.commit();
-  return existed;
+  return true;
 }
 
 }  // namespace qprio::store

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "tests/support/paths.h"
+#include "tests/support/postgres_cluster.h"
 
 extern char** environ;
 
@@ -92,6 +93,9 @@ int decode_status(int status) {
 }  // namespace
 
 Daemon::Daemon(DaemonOptions options) : options_(std::move(options)) {
+  if (options_.backend == DaemonBackend::postgres && !options_.db) {
+    options_.db = PostgresCluster::shared().create_database();
+  }
   if (options_.dir) {
     dir_ = *options_.dir;
     std::filesystem::create_directories(dir_);
@@ -127,7 +131,7 @@ void Daemon::start(int port) {
                                    "--listen",
                                    "127.0.0.1:" + std::to_string(port),
                                    "--db",
-                                   db_path().string(),
+                                   db(),
                                    "--port-file",
                                    port_file.string(),
                                    "--threads",

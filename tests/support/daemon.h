@@ -1,9 +1,12 @@
 // Daemon: a real qpriod process for tests, on 127.0.0.1 with a kernel-chosen port and a database in a
-// temporary directory that is removed afterwards. Stop with SIGTERM, kill -9, restart on the same db.
+// temporary directory that is removed afterwards (SQLite), or a fresh database of the test process's
+// PostgreSQL cluster (DaemonBackend::postgres; several daemons on one `db` are replicas). Stop with
+// SIGTERM, kill -9, restart on the same db. DaemonBackendTest runs a suite on both backends.
 // Not thread-safe: one test thread drives it (clients from other threads may talk to base_url()). The child
 // dies with the thread that started it (PR_SET_PDEATHSIG), so start and restart it from the test's thread.
 #pragma once
 
+#include <gtest/gtest.h>
 #include <httplib.h>
 #include <sys/types.h>
 
@@ -16,7 +19,12 @@
 
 namespace qprio::testing {
 
+enum class DaemonBackend { sqlite, postgres };
+
 struct DaemonOptions {
+  DaemonBackend backend = DaemonBackend::sqlite;
+  // The --db to use instead of a fresh one: another daemon's db() makes this daemon its replica.
+  std::optional<std::string> db;
   std::vector<std::string> extra_args;                       // appended to qpriod's command line
   std::vector<std::pair<std::string, std::string>> env;      // set in the child (e.g. QPRIO_TOKEN)
   std::optional<std::filesystem::path> dir;  // reuse this directory (not removed) instead of a new temp one
@@ -31,6 +39,18 @@ struct DaemonOptions {
   static DaemonOptions with_env(std::vector<std::pair<std::string, std::string>> env) {
     DaemonOptions o;
     o.env = std::move(env);
+    return o;
+  }
+  static DaemonOptions on(DaemonBackend backend) {
+    DaemonOptions o;
+    o.backend = backend;
+    return o;
+  }
+  // Another replica of `db` (a PostgreSQL URI).
+  static DaemonOptions replica_of(const std::string& db) {
+    DaemonOptions o;
+    o.backend = DaemonBackend::postgres;
+    o.db = db;
     return o;
   }
 };
@@ -51,7 +71,8 @@ class Daemon {
   httplib::Client client(const std::string& token = {}) const;
 
   std::filesystem::path dir() const { return dir_; }
-  std::filesystem::path db_path() const { return dir_ / "qprio.db"; }
+  std::filesystem::path db_path() const { return dir_ / "qprio.db"; }  // the SQLite file (sqlite backend)
+  std::string db() const { return options_.db.value_or(db_path().string()); }  // what --db is
   std::string log() const;  // everything the daemon wrote to stdout/stderr so far
   pid_t pid() const noexcept { return pid_; }
   bool running();
@@ -74,6 +95,25 @@ class Daemon {
   int port_ = 0;
   int launches_ = 0;
 };
+
+// A suite that runs each of its tests against a daemon on SQLite and on PostgreSQL.
+class DaemonBackendTest : public ::testing::TestWithParam<DaemonBackend> {
+ protected:
+  DaemonOptions options(DaemonOptions base = {}) const {
+    base.backend = GetParam();
+    return base;
+  }
+};
+
+inline std::string daemon_backend_label(const ::testing::TestParamInfo<DaemonBackend>& info) {
+  return info.param == DaemonBackend::sqlite ? "sqlite" : "postgres";
+}
+
+#define INSTANTIATE_DAEMON_BACKENDS(suite)                                                                           \
+  INSTANTIATE_TEST_SUITE_P(Backends, suite,                                                                          \
+                           ::testing::Values(::qprio::testing::DaemonBackend::sqlite,                               \
+                                             ::qprio::testing::DaemonBackend::postgres),                            \
+                           ::qprio::testing::daemon_backend_label)
 
 struct ProcessResult {
   int exit_code = -1;

@@ -15,7 +15,7 @@
 #include "server/model_cache.h"
 #include "server/model_repository.h"
 #include "server/project_service.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 #include "tests/support/temp_dir.h"
 
 namespace qprio::testing {
@@ -31,7 +31,7 @@ struct ServerStack {
   ServerStack() {
     store::StoreOptions options;
     options.synchronous = store::Synchronous::off;  // durability is the store tests' business
-    store = std::make_unique<store::Store>(dir.file("qprio.db"), options);
+    store = std::make_unique<store::SqliteStore>(dir.file("qprio.db"), options);
     repository = std::make_unique<server::StoreModelRepository>(*store);
     cache = std::make_unique<server::ModelCache>(*repository);
     service = std::make_unique<server::ProjectService>(*store, *cache);

@@ -1,4 +1,4 @@
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 
 #include <sys/stat.h>
 #include <sys/statvfs.h>
@@ -63,14 +63,21 @@ FileIdentity identity_at_open(const std::filesystem::path& path) {
 }  // namespace
 
 // Readers open after the writer has migrated: they then see WAL mode and the finished schema.
-Store::Store(const std::filesystem::path& path, StoreOptions options)
+SqliteStore::SqliteStore(const std::filesystem::path& path, StoreOptions options)
     : path_(path),
       options_(options),
       writer_(open_writer(path, options, schema_version_)),
       opened_file_(identity_at_open(path)),
-      readers_(path, options.readers, reader_options(options)) {}
+      readers_(path, options.readers, reader_options(options)),
+      test_ids_(options.test_id_cache_bytes) {}
 
-void Store::ping() const {
+void SqliteStore::check_test_id_cache() {
+  const std::int64_t now = writer_.pragma_int("data_version");
+  if (now != data_version_) test_ids_.clear();
+  data_version_ = now;
+}
+
+void SqliteStore::ping() const {
   int error = 0;
   const auto current = identity_of(path_, error);
   if (!current) {
@@ -89,7 +96,7 @@ void Store::ping() const {
   s->step();
 }
 
-DatabaseSize Store::database_size() const {
+DatabaseSize SqliteStore::database_size() const {
   DatabaseSize size;
   size.main_bytes = file_bytes(path_, false);
   size.wal_bytes = file_bytes(std::filesystem::path(path_.string() + "-wal"), true);

@@ -1,0 +1,111 @@
+// Copying a whole database across backends: SQLite -> PostgreSQL -> SQLite gives back every row of
+// every table (projects, cycles, results, histories, model blobs, evaluations, detection points,
+// served orders, revision disagreements) with its ids, the copy answers the Store reads as the
+// source does, and a copy never merges into a database that already holds projects.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "server/store/copy.h"
+#include "server/store/store.h"
+#include "store_fixture.h"
+
+namespace qprio::store {
+namespace {
+
+using qprio::testing::make_cycle;
+using qprio::testing::numbered;
+using qprio::testing::PostgresCluster;
+using qprio::testing::TempDir;
+
+class CollectingSink final : public RowSink {
+ public:
+  void row(const TableSpec& table, Row row) override { rows.emplace_back(std::string(table.name), std::move(row)); }
+  std::vector<std::pair<std::string, Row>> rows;
+};
+
+std::vector<std::pair<std::string, Row>> all_rows(const std::string& db) {
+  CollectingSink sink;
+  open_store(db)->export_rows(sink);
+  return sink.rows;
+}
+
+// Two projects with what the daemon writes: cycles with flaky results and revisions (so revision
+// disagreements), detection points, served orders, pruned results, a project without cycles.
+void fill(Store& store) {
+  for (int c = 1; c <= 12; ++c) {
+    auto cycle = make_cycle("alpha", numbered("a", static_cast<std::uint64_t>(c)), 30 + static_cast<std::size_t>(c),
+                            static_cast<std::uint64_t>(c), static_cast<std::size_t>(2 + c % 3));
+    cycle.revision = numbered("rev", static_cast<std::uint64_t>(c / 2));
+    for (std::size_t i = 0; i < cycle.results.size(); ++i) cycle.results[i].runs_before = c - 1;
+    DetectionPoints points;
+    points.cycle_seconds = 12.5 + c;
+    points.qprio = {0.125, 0.5};
+    points.baseline = {0.25, 0.75};
+    points.optimal = {0.0625, 0.1};
+    cycle.evaluation.detection = points;
+    cycle.evaluation.first_failure_seconds = 1.0 / 3.0;
+    cycle.evaluation.baseline = BaselineEvaluation{"latest_failure", OrderScores{0.5, 0.25, 0.8, 3.5}};
+    ASSERT_TRUE(store.commit_cycle(cycle).committed);
+  }
+  for (int c = 1; c <= 3; ++c) {
+    ASSERT_TRUE(store.commit_cycle(make_cycle("beta", numbered("b", static_cast<std::uint64_t>(c)), 5,
+                                              static_cast<std::uint64_t>(c), 0))
+                    .committed);
+  }
+  store.save_served_order("alpha", "a13", std::vector<std::string>{"suite.Test2", "suite.Test1", "ünïcode \"quoted\""}, 12);
+  store.ensure_project("empty");
+  store.prune_results("alpha", 5, 0, 1'000'000, 1000);
+}
+
+TEST(StoreCopy, SqliteToPostgresToSqliteGivesBackEveryRow) {
+  TempDir dir;
+  const std::string source = dir.file("source.db").string();
+  fill(*open_store(source));
+  const std::string postgres = PostgresCluster::shared().create_database();
+  const std::string back = dir.file("back.db").string();
+
+  const CopyReport there = copy_database(source, postgres);
+  EXPECT_EQ(there.projects(), 3u);
+  EXPECT_EQ(there.cycles(), 15u);
+  const CopyReport home = copy_database(postgres, back);
+  EXPECT_EQ(home.rows, there.rows);
+
+  const auto original = all_rows(source);
+  ASSERT_GT(original.size(), 400u);
+  EXPECT_TRUE(original == all_rows(postgres)) << "PostgreSQL's rows differ from the source's";
+  EXPECT_TRUE(original == all_rows(back)) << "the round trip's rows differ from the source's";
+
+  // And the copies answer as the source does.
+  const auto a = open_store(source), b = open_store(postgres);
+  EXPECT_EQ(a->load_project_state("alpha")->model->model_blob, b->load_project_state("alpha")->model->model_blob);
+  EXPECT_EQ(a->flaky_tests("alpha", 100)->size(), b->flaky_tests("alpha", 100)->size());
+  EXPECT_EQ(a->find_served_order("alpha", "a13")->order, b->find_served_order("alpha", "a13")->order);
+  EXPECT_EQ(a->detections("alpha", 100)->size(), b->detections("alpha", 100)->size());
+  EXPECT_TRUE(b->cycle_results("alpha", "a1")->results_pruned);
+  // New commits on the copy get fresh ids (the sequences moved past the copied rows).
+  EXPECT_TRUE(b->commit_cycle(make_cycle("gamma", "g1", 5, 1)).committed);
+  EXPECT_TRUE(b->commit_cycle(make_cycle("alpha", "a13", 5, 13)).committed);
+}
+
+TEST(StoreCopy, ADestinationWithProjectsIsRefusedAndLeftAsItWas) {
+  TempDir dir;
+  const std::string source = dir.file("source.db").string();
+  fill(*open_store(source));
+  const std::string postgres = PostgresCluster::shared().create_database();
+  open_store(postgres)->commit_cycle(make_cycle("other", "o1", 3, 1));
+  for (const std::string& to : {postgres, source}) {
+    try {
+      copy_database(dir.file("x.db").string(), to);
+      ADD_FAILURE() << "copied into a database with projects";
+    } catch (const StoreError& e) {
+      EXPECT_EQ(e.kind(), StoreErrorKind::invalid_argument) << e.what();
+    }
+  }
+  EXPECT_EQ(open_store(postgres)->project_names(), std::vector<std::string>{"other"});
+  EXPECT_THROW(copy_database(source, source), StoreError);
+}
+
+}  // namespace
+}  // namespace qprio::store
