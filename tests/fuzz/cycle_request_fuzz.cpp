@@ -1,9 +1,11 @@
-// Fuzzes a POST .../cycles body: the JSON depth check and parse, then the cycle validation. Contract:
-// a refusal is an ApiError with a 4xx status (anything else escaping would be a 500), and an accepted
-// cycle has finite, bounded durations whose aggregates (sums, APFD, APFDc, NRPA) are finite.
+// Fuzzes a POST .../cycles body: the JSON depth check and parse, then the cycle validation, on both the
+// fast scan and the json tree path (tests/fuzz/request_paths.h: they must agree). Contract: a refusal is
+// an ApiError with a 4xx status (anything else escaping would be a 500), and an accepted cycle has
+// finite, bounded durations whose aggregates (sums, APFD, APFDc, NRPA) are finite.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -14,18 +16,18 @@
 #include "server/json_input.h"
 #include "server/validation.h"
 #include "tests/fuzz/fuzz_check.h"
+#include "tests/fuzz/request_paths.h"
 
 using namespace qprio;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view body(reinterpret_cast<const char*>(data), size);
-  server::CycleRequest request;
-  try {
-    request = server::parse_cycle_request(server::parse_json_body(body));
-  } catch (const server::ApiError& e) {
-    FUZZ_CHECK(e.status() >= 400 && e.status() < 500);
-    return 0;
-  }
+  const std::optional<server::CycleRequest> read = fuzz::read_all_ways<server::CycleRequest>(
+      body, [](std::string_view b) { return server::parse_cycle_request(server::parse_json_body(b)); },
+      [](std::string_view b) { return server::parse_cycle_body(b); },
+      [](std::string_view b) { return server::scan_cycle_body(b); });
+  if (!read) return 0;
+  const server::CycleRequest& request = *read;
   FUZZ_CHECK(!request.cycle.empty());
   FUZZ_CHECK(!request.content_hash.empty());
   double total = 0.0;

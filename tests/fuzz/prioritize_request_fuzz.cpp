@@ -1,4 +1,5 @@
-// Fuzzes the prioritize inputs: the POST .../prioritize body (JSON depth check, parse, validation) and,
+// Fuzzes the prioritize inputs: the POST .../prioritize body (JSON depth check, parse, validation, on
+// both the fast scan and the json tree path, which must agree: tests/fuzz/request_paths.h) and,
 // when the input starts with '?', the GET query string (split on '&' and '=' the way the HTTP layer
 // hands it over) for parse_prioritize_query and parse_evaluation_limit. Contract: refusals are 4xx
 // ApiErrors; accepted values are in their documented ranges.
@@ -10,11 +11,13 @@
 #include <string>
 #include <string_view>
 
+#include "core/tcp/shards.h"
 #include "server/api_error.h"
 #include "server/api_requests.h"
 #include "server/json_input.h"
 #include "server/validation.h"
 #include "tests/fuzz/fuzz_check.h"
+#include "tests/fuzz/request_paths.h"
 
 using namespace qprio;
 
@@ -58,16 +61,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     return 0;
   }
-  try {
-    const server::PrioritizeRequest request = server::parse_prioritize_request(server::parse_json_body(input));
-    check_budget(request.time_budget);
-    FUZZ_CHECK(request.tests.size() <= server::kMaxPrioritizeTests);
-    const std::set<std::string_view> distinct(request.tests.begin(), request.tests.end());
-    FUZZ_CHECK(distinct.size() == request.tests.size());
-    for (const std::string& t : request.tests) FUZZ_CHECK(server::valid_test_name(t));
-    if (request.cycle) FUZZ_CHECK(server::valid_cycle_id(*request.cycle));
-  } catch (const server::ApiError& e) {
-    FUZZ_CHECK(e.status() >= 400 && e.status() < 500);
-  }
+  const std::optional<server::PrioritizeRequest> read = fuzz::read_all_ways<server::PrioritizeRequest>(
+      input, [](std::string_view b) { return server::parse_prioritize_request(server::parse_json_body(b)); },
+      [](std::string_view b) { return server::parse_prioritize_body(b); },
+      [](std::string_view b) { return server::scan_prioritize_body(b); });
+  if (!read) return 0;
+  const server::PrioritizeRequest& request = *read;
+  check_budget(request.time_budget);
+  FUZZ_CHECK(request.tests.size() <= server::kMaxPrioritizeTests);
+  const std::set<std::string_view> distinct(request.tests.begin(), request.tests.end());
+  FUZZ_CHECK(distinct.size() == request.tests.size());
+  for (const std::string& t : request.tests) FUZZ_CHECK(server::valid_test_name(t));
+  if (request.cycle) FUZZ_CHECK(server::valid_cycle_id(*request.cycle));
+  if (request.shards) FUZZ_CHECK(*request.shards >= 1 && *request.shards <= tcp::kMaxShards);
   return 0;
 }
