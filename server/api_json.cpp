@@ -1,6 +1,9 @@
 #include "server/api_json.h"
 
 #include <optional>
+#include <string_view>
+
+#include "server/json_text.h"
 
 namespace qprio::server {
 
@@ -85,20 +88,46 @@ json cycle_results_json(const store::CycleResults& found) {
           {"results", std::move(results)}};
 }
 
-json rank_json(const std::string& project, const RankResult& r) {
-  json answer = {{"project", project},
-                 {"cycle", r.cycle ? json(*r.cycle) : json(nullptr)},
-                 {"model_version", r.model_version}};
-  answer["order"] = r.order;
-  answer["unknown_tests"] = r.unknown_tests;
-  answer["new_tests"] = r.new_tests;
-  if (r.selected) answer["selected"] = *r.selected;
-  if (r.shards) {
-    json shards = json::array();
-    for (const auto& s : *r.shards) shards.push_back({{"tests", s.tests}, {"expected_seconds", s.expected_seconds}});
-    answer["shards"] = std::move(shards);
+std::string rank_json(const std::string& project, const RankResult& r) {
+  // Written directly rather than through a json tree: a 100,000-test order would be 100,000 tree nodes and
+  // as many string copies. Members in nlohmann's (sorted) order, so the bytes equal its dump of the same
+  // object (tests/server_api_json_test.cpp compares them).
+  std::size_t bytes = 256 + project.size();
+  for (const auto& t : r.order) bytes += t.size() + 3;
+  for (const auto& t : r.new_tests) bytes += t.size() + 3;
+  if (r.shards)
+    for (const auto& s : *r.shards)
+      for (const auto& t : s.tests) bytes += t.size() + 3;
+  std::string out;
+  out.reserve(bytes);
+  out += "{\"cycle\":";
+  if (r.cycle) {
+    append_json_string(out, *r.cycle);
+  } else {
+    out += "null";
   }
-  return answer;
+  out.append(",\"model_version\":").append(std::to_string(r.model_version));
+  out += ",\"new_tests\":";
+  append_json_strings(out, r.new_tests);
+  out += ",\"order\":";
+  append_json_strings(out, r.order);
+  out += ",\"project\":";
+  append_json_string(out, project);
+  if (r.selected) out.append(",\"selected\":").append(std::to_string(*r.selected));
+  if (r.shards) {
+    out += ",\"shards\":[";
+    for (std::size_t k = 0; k < r.shards->size(); ++k) {
+      const RankShard& s = (*r.shards)[k];
+      if (k > 0) out += ',';
+      // nlohmann's own number format for the double (shortest round-trip digits, its exponent style).
+      out.append("{\"expected_seconds\":").append(json(s.expected_seconds).dump()).append(",\"tests\":");
+      append_json_strings(out, s.tests);
+      out += '}';
+    }
+    out += ']';
+  }
+  out.append(",\"unknown_tests\":").append(std::to_string(r.unknown_tests)).append("}");
+  return out;
 }
 
 json projects_json(const std::vector<store::ProjectCounts>& projects) {

@@ -15,7 +15,8 @@ namespace qprio::server {
 
 nlohmann::json cycle_json(const store::StoredCycle& cycle);            // POST cycles answer
 nlohmann::json cycle_results_json(const store::CycleResults& found);   // GET cycles/{cycle}
-nlohmann::json rank_json(const std::string& project, const RankResult& result);
+// The prioritize answer as its JSON text (an order can hold a million names: written without a json tree).
+std::string rank_json(const std::string& project, const RankResult& result);
 nlohmann::json projects_json(const std::vector<store::ProjectCounts>& projects);
 nlohmann::json summary_json(const store::ProjectSummary& summary);
 nlohmann::json evaluations_json(const std::vector<store::CycleEvaluation>& rows);

@@ -1,13 +1,17 @@
 #include "server/api_requests.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstring>
 #include <unordered_set>
+#include <utility>
 
 #include "core/tcp/shards.h"
 #include "core/util/fnv1a.h"
+#include "core/util/name_index.h"
 #include "server/api_error.h"
+#include "server/json_input.h"
 #include "server/validation.h"
 
 namespace qprio::server {
@@ -83,11 +87,34 @@ std::size_t require_shards(const json& value) {
   return static_cast<std::size_t>(n);
 }
 
+// The message name of results[index] (or of one of its members): built only for a message, since a
+// 100,000-test body would otherwise build 300,000 of them.
+std::string result_field(std::size_t index, std::string_view member = {}) {
+  return std::string("results[").append(std::to_string(index)).append("]").append(member);
+}
+
+// results[index].features, a non-null value.
+void parse_features(const json& features, std::size_t index, tcp::TestResult& result) {
+  const auto at = [index](std::string_view member) { return result_field(index, member); };
+  if (!features.is_object()) reject(at(".features") + " must be an object of numbers");
+  if (features.size() > kMaxFeaturesPerResult) {
+    reject(at(".features") + " may hold at most " + std::to_string(kMaxFeaturesPerResult) + " entries");
+  }
+  result.features.reserve(features.size());
+  for (const auto& [name, value] : features.items()) {
+    if (name.empty() || name.size() > kMaxFeatureNameBytes || !valid_utf8(name)) {
+      reject(at(".features") + " names must be 1 to " + std::to_string(kMaxFeatureNameBytes) +
+             " bytes of valid UTF-8");
+    }
+    if (!value.is_number() || !std::isfinite(value.get<double>())) {
+      reject(at(".features.") + name + " must be a finite number");
+    }
+    result.features.emplace_back(name, value.get<double>());
+  }
+}
+
 tcp::TestResult parse_result(const json& item, std::size_t index) {
-  // The field's name is built only for a message: a 100,000-test body would otherwise build 300,000.
-  auto at = [index](std::string_view member = {}) {
-    return std::string("results[").append(std::to_string(index)).append("]").append(member);
-  };
+  auto at = [index](std::string_view member = {}) { return result_field(index, member); };
   if (!item.is_object()) reject(at() + " must be an object");
   tcp::TestResult result;
   const auto test = item.find("test");
@@ -113,21 +140,7 @@ tcp::TestResult parse_result(const json& item, std::size_t index) {
   }
 
   if (const auto features = item.find("features"); features != item.end() && !features->is_null()) {
-    if (!features->is_object()) reject(at(".features") + " must be an object of numbers");
-    if (features->size() > kMaxFeaturesPerResult) {
-      reject(at(".features") + " may hold at most " + std::to_string(kMaxFeaturesPerResult) + " entries");
-    }
-    result.features.reserve(features->size());
-    for (const auto& [name, value] : features->items()) {
-      if (name.empty() || name.size() > kMaxFeatureNameBytes || !valid_utf8(name)) {
-        reject(at(".features") + " names must be 1 to " + std::to_string(kMaxFeatureNameBytes) +
-               " bytes of valid UTF-8");
-      }
-      if (!value.is_number() || !std::isfinite(value.get<double>())) {
-        reject(at(".features.") + name + " must be a finite number");
-      }
-      result.features.emplace_back(name, value.get<double>());
-    }
+    parse_features(*features, index, result);
   }
   return result;
 }
@@ -165,11 +178,20 @@ double parse_seconds_text(const std::string& text, const char* field, double max
 constexpr std::uint64_t kFlakyMark = ~std::uint64_t{0};
 static_assert(kMaxTestNameBytes < kFlakyMark);
 
-// FNV-1a, 64 bits, over a length-prefixed canonical encoding.
+// Two FNV-1a streams of 64 bits (different bases) over a length-prefixed canonical encoding, fed in one
+// loop: the same values as two Fnv1a64 fed one after the other, with the two multiply chains overlapping.
 struct Fnv {
-  util::Fnv1a64 hash;
-  std::uint64_t h() const { return hash.value(); }
-  void bytes(const void* data, std::size_t n) { hash.add(data, n); }
+  std::uint64_t a, b;
+  void bytes(const void* data, std::size_t n) {
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    std::uint64_t x = a, y = b;
+    for (std::size_t k = 0; k < n; ++k) {
+      x = (x ^ p[k]) * util::Fnv1a64::kPrime;
+      y = (y ^ p[k]) * util::Fnv1a64::kPrime;
+    }
+    a = x;
+    b = y;
+  }
   void u64(std::uint64_t v) { bytes(&v, sizeof v); }
   void str(const std::string& s) {
     u64(s.size());
@@ -183,39 +205,203 @@ struct Fnv {
   }
 };
 
+// ---- the fast path of the two large bodies ----
+// A POST of a 100,000-test cycle is 8 MB of JSON; its json tree (a std::map per result) cost more than
+// everything else but the store. The bodies are read straight into the typed request by JsonScanner
+// instead. The fast path only ever answers for a body the tree path accepts, with the same request: on
+// anything unusual (a syntax error, a duplicate member, a \u escape, a signed number, a value that fails
+// validation) it answers nothing and the body goes through parse_json_body and the parse_*_request below,
+// the one home of every error message. Small members (cycle, time_budget, shards, features) are parsed
+// from their own text by nlohmann and checked by the same functions the tree path uses.
+
+// The member's value as nlohmann parses it (its text was checked by the scanner).
+std::optional<json> small_value(JsonScanner& in) {
+  const auto text = in.value(1);
+  if (!text) return std::nullopt;
+  return json::parse(*text);
+}
+
+// A scanned string is well-formed UTF-8 already (JsonScanner::string), so of valid_test_name only the
+// length bounds are left to check.
+bool valid_scanned_test_name(std::string_view name) noexcept { return !name.empty() && name.size() <= kMaxTestNameBytes; }
+
+bool scan_tests(JsonScanner& in, std::string_view rest, std::vector<std::string>& tests) {
+  if (!in.consume('[')) return false;
+  if (in.consume(']')) return true;
+  // Room for every name in the index at once: each name takes two of the quotes left in the body (the few
+  // other strings only make the bound loose), so it never rehashes 100,000 names. The list itself grows
+  // by doubling: one exact 3 MB block per request, on a new worker thread each time, stayed resident in
+  // the threads' malloc arenas (steady RSS 66 -> 180 MiB after 20 such requests, scale_bench).
+  const std::size_t bound = std::min<std::size_t>(static_cast<std::size_t>(std::count(rest.begin(), rest.end(), '"')) / 2,
+                                                  kMaxPrioritizeTests);
+  // Distinct names in first-seen order; the index holds positions in `tests`, no copies of names.
+  util::NameIndex distinct(bound, [&](std::uint32_t k) -> std::string_view { return tests[k]; });
+  std::size_t count = 0;
+  std::string name;
+  do {
+    if (!in.string(name) || !valid_scanned_test_name(name) || ++count > kMaxPrioritizeTests) return false;
+    if (distinct.find_or_add(name, static_cast<std::uint32_t>(tests.size())) == tests.size()) tests.push_back(std::move(name));
+    name = std::string();
+  } while (in.consume(','));
+  return in.consume(']');
+}
+
+std::optional<PrioritizeRequest> scan_prioritize_request(std::string_view body) {
+  JsonScanner in(body);
+  PrioritizeRequest request;
+  bool tests = false, cycle = false, budget = false, shards = false;
+  if (!in.consume('{')) return std::nullopt;
+  if (!in.consume('}')) {
+    std::string key;
+    do {
+      if (!in.string(key) || !in.consume(':')) return std::nullopt;
+      const auto once = [](bool& seen) { return !std::exchange(seen, true); };
+      if (key == "tests") {
+        if (!once(tests) || !scan_tests(in, in.rest(), request.tests)) return std::nullopt;
+      } else if (key == "cycle" || key == "time_budget" || key == "shards") {
+        if (!once(key == "cycle" ? cycle : key == "shards" ? shards : budget)) return std::nullopt;
+        const auto value = small_value(in);
+        if (!value) return std::nullopt;
+        if (value->is_null()) continue;
+        if (key == "cycle") request.cycle = require_cycle_id(*value, "cycle");
+        if (key == "time_budget") request.time_budget = require_seconds(*value, "time_budget", kMaxTimeBudgetSeconds);
+        if (key == "shards") request.shards = require_shards(*value);
+      } else if (!in.value(1)) {
+        return std::nullopt;
+      }
+    } while (in.consume(','));
+    if (!in.consume('}')) return std::nullopt;
+  }
+  if (!in.at_end() || !tests) return std::nullopt;
+  return request;
+}
+
+bool scan_result(JsonScanner& in, std::size_t index, std::string& key, tcp::TestResult& result) {
+  if (!in.consume('{')) return false;
+  bool test = false, verdict = false, duration = false, flaky = false, features = false;
+  if (!in.consume('}')) {
+    do {
+      if (!in.string(key) || !in.consume(':')) return false;
+      const auto once = [](bool& seen) { return !std::exchange(seen, true); };
+      if (key == "test") {
+        if (!once(test) || !in.string(result.test) || !valid_scanned_test_name(result.test)) return false;
+      } else if (key == "verdict") {
+        if (!once(verdict) || !in.string(key)) return false;
+        const auto parsed = tcp::parse_verdict(key);
+        if (!parsed) return false;
+        result.verdict = *parsed;
+      } else if (key == "duration") {
+        const auto seconds = once(duration) ? in.unsigned_number() : std::nullopt;
+        if (!seconds || !is_valid_seconds(json(*seconds), kMaxDurationSeconds)) return false;
+        result.duration = *seconds;
+      } else if (key == "flaky") {
+        const auto value = once(flaky) ? in.literal() : std::nullopt;
+        if (!value) return false;
+        result.flaky = value->is_boolean() && value->get<bool>();
+      } else if (key == "features") {
+        const auto value = once(features) ? small_value(in) : std::nullopt;
+        if (!value) return false;
+        if (!value->is_null()) parse_features(*value, index, result);
+      } else if (!in.value(3)) {
+        return false;
+      }
+    } while (in.consume(','));
+    if (!in.consume('}')) return false;
+  }
+  return test && verdict && duration;
+}
+
+bool scan_results(JsonScanner& in, std::vector<tcp::TestResult>& results) {
+  if (!in.consume('[')) return false;
+  if (in.consume(']')) return true;
+  // Every result is an object, so the braces left bound their count: one allocation for the list.
+  const std::string_view rest = in.rest();
+  results.reserve(std::min<std::size_t>(static_cast<std::size_t>(std::count(rest.begin(), rest.end(), '{')),
+                                        kMaxResultsPerCycle));
+  std::string key;
+  do {
+    if (results.size() == kMaxResultsPerCycle) return false;
+    const std::size_t index = results.size();
+    if (!scan_result(in, index, key, results.emplace_back())) return false;
+  } while (in.consume(','));
+  return in.consume(']');
+}
+
+std::optional<CycleRequest> scan_cycle_request(std::string_view body) {
+  JsonScanner in(body);
+  CycleRequest request;
+  bool cycle = false, results = false, revision = false;
+  if (!in.consume('{')) return std::nullopt;
+  if (!in.consume('}')) {
+    std::string key;
+    do {
+      if (!in.string(key) || !in.consume(':')) return std::nullopt;
+      const auto once = [](bool& seen) { return !std::exchange(seen, true); };
+      if (key == "results") {
+        if (!once(results) || !scan_results(in, request.results)) return std::nullopt;
+      } else if (key == "cycle") {
+        const auto value = once(cycle) ? small_value(in) : std::nullopt;
+        if (!value) return std::nullopt;
+        request.cycle = require_cycle_id(*value, "cycle");
+      } else if (key == "revision") {
+        const auto value = once(revision) ? small_value(in) : std::nullopt;
+        if (!value || !(value->is_null() || value->is_string())) return std::nullopt;
+        if (value->is_null()) continue;
+        const auto& text = value->get_ref<const std::string&>();
+        if (text.empty() || text.size() > kMaxRevisionBytes || !valid_utf8(text)) return std::nullopt;
+        request.revision = text;
+      } else if (!in.value(1)) {
+        return std::nullopt;
+      }
+    } while (in.consume(','));
+    if (!in.consume('}')) return std::nullopt;
+  }
+  if (!in.at_end() || !cycle || !results) return std::nullopt;
+  return request;
+}
+
+// The fast path's answer, or nothing when the body is left to the tree path (a refusal it met included).
+template <class Scan>
+auto scanned(Scan&& scan, std::string_view body) -> decltype(scan(body)) {
+  try {
+    return scan(body);
+  } catch (const ApiError&) {
+    return std::nullopt;
+  } catch (const json::exception&) {
+    return std::nullopt;
+  }
+}
+
 }  // namespace
 
 std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results,
                          const std::optional<std::string>& revision) {
   // Two independent FNV streams give 128 bits: collisions between honest retries are out of reach.
-  Fnv a{util::Fnv1a64(util::Fnv1a64::kOffsetBasis)};
-  Fnv b{util::Fnv1a64(0x84222325cbf29ce4ULL)};
-  auto feed = [&](auto&& fn) {
-    fn(a);
-    fn(b);
-  };
-  feed([&](Fnv& f) { f.str(cycle); f.u64(results.size()); });
+  Fnv f{util::Fnv1a64::kOffsetBasis, 0x84222325cbf29ce4ULL};
+  f.str(cycle);
+  f.u64(results.size());
   for (const auto& r : results) {
-    feed([&](Fnv& f) {
-      f.str(r.test);
-      f.u64(static_cast<std::uint64_t>(r.verdict));
-      f.real(r.duration);
-      f.u64(r.features.size());
-      for (const auto& [name, value] : r.features) {
-        f.str(name);
-        f.real(value);
-      }
-      // Fed only when set, so the hashes of cycles posted before the field existed are unchanged and
-      // their retries still answer 200. No test name is this long, so the mark cannot read as the
-      // next result's length prefix.
-      if (r.flaky) f.u64(kFlakyMark);
-    });
+    f.str(r.test);
+    f.u64(static_cast<std::uint64_t>(r.verdict));
+    f.real(r.duration);
+    f.u64(r.features.size());
+    for (const auto& [name, value] : r.features) {
+      f.str(name);
+      f.real(value);
+    }
+    // Fed only when set, so the hashes of cycles posted before the field existed are unchanged and
+    // their retries still answer 200. No test name is this long, so the mark cannot read as the
+    // next result's length prefix.
+    if (r.flaky) f.u64(kFlakyMark);
   }
   // After the counted results nothing else is fed, so the mark cannot be read as part of one.
-  if (revision) feed([&](Fnv& f) { f.u64(kFlakyMark - 1); f.str(*revision); });
+  if (revision) {
+    f.u64(kFlakyMark - 1);
+    f.str(*revision);
+  }
   char out[33];
-  std::snprintf(out, sizeof out, "%016llx%016llx", static_cast<unsigned long long>(a.h()),
-                static_cast<unsigned long long>(b.h()));
+  std::snprintf(out, sizeof out, "%016llx%016llx", static_cast<unsigned long long>(f.a),
+                static_cast<unsigned long long>(f.b));
   return out;
 }
 
@@ -245,6 +431,26 @@ CycleRequest parse_cycle_request(const json& body) {
   }
   request.content_hash = content_hash(request.cycle, request.results, request.revision);
   return request;
+}
+
+std::optional<CycleRequest> scan_cycle_body(std::string_view body) {
+  auto request = scanned(scan_cycle_request, body);
+  if (request) request->content_hash = content_hash(request->cycle, request->results, request->revision);
+  return request;
+}
+
+std::optional<PrioritizeRequest> scan_prioritize_body(std::string_view body) {
+  return scanned(scan_prioritize_request, body);
+}
+
+CycleRequest parse_cycle_body(std::string_view body) {
+  if (auto request = scan_cycle_body(body)) return std::move(*request);
+  return parse_cycle_request(parse_json_body(body));
+}
+
+PrioritizeRequest parse_prioritize_body(std::string_view body) {
+  if (auto request = scan_prioritize_body(body)) return std::move(*request);
+  return parse_prioritize_request(parse_json_body(body));
 }
 
 PrioritizeRequest parse_prioritize_request(const json& body) {

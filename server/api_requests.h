@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/tcp/result.h"
@@ -47,6 +48,14 @@ inline constexpr std::size_t kMaxPrioritizeTests = 1'000'000;
 // Throw ApiError 400 (invalid_json / invalid_request) naming the field.
 CycleRequest parse_cycle_request(const nlohmann::json& body);
 PrioritizeRequest parse_prioritize_request(const nlohmann::json& body);
+// The same from the body's text: parse_json_body, then the function above, for the same request or the
+// same refusal; a well-formed body is read straight into the request without a json tree.
+CycleRequest parse_cycle_body(std::string_view body);
+PrioritizeRequest parse_prioritize_body(std::string_view body);
+// That fast path alone: the request, or empty when it leaves the body to the tree path. Never throws
+// ApiError (a body it would refuse is left to the tree path, which names the reason).
+std::optional<CycleRequest> scan_cycle_body(std::string_view body);
+std::optional<PrioritizeRequest> scan_prioritize_body(std::string_view body);
 PrioritizeQuery parse_prioritize_query(const httplib::Params& params);
 std::size_t parse_evaluation_limit(const httplib::Params& params);
 // The integer query parameter `key` in min..max, `fallback` when absent; 400 naming it otherwise.

@@ -60,6 +60,10 @@ ApiResponse ApiRoutes::handle(const RouteMatch& route, std::string_view method, 
       // Both are transient: the next attempt sees a free database / the model now committed.
       return error_response(503, error_code::not_ready, "the database is busy; retry");
     }
+    if (e.kind() == store::StoreErrorKind::unavailable) {
+      // The database server is down or unreachable; the store reconnects by itself when it is back.
+      return error_response(503, error_code::not_ready, "the database does not answer; retry");
+    }
     return error_response(500, error_code::internal_error, "database error; see the daemon log");
   } catch (const tcp::DecodeError& e) {
     log_event(spdlog::level::err, "stored model cannot be decoded",
@@ -87,7 +91,7 @@ ApiResponse ApiRoutes::dispatch(const RouteMatch& route, std::string_view method
       return {200, metrics_.render(service_.database_bytes(), service_.cache_stats()),
               "text/plain; version=0.0.4; charset=utf-8"};
     case RouteId::cycles: {
-      const IngestResult result = service_.ingest_cycle(project, parse_cycle_request(parse_json_body(body)));
+      const IngestResult result = service_.ingest_cycle(project, parse_cycle_body(body));
       if (result.created) metrics_.record_cycle(result.train_seconds);
       return json_response(result.created ? 201 : 200, cycle_json(result.cycle));
     }
@@ -95,12 +99,12 @@ ApiResponse ApiRoutes::dispatch(const RouteMatch& route, std::string_view method
       return json_response(200, cycle_results_json(service_.cycle(project, route.cycle)));
     case RouteId::prioritize: {
       if (method == "POST") {
-        return json_response(200, rank_json(project, service_.rank(project, parse_prioritize_request(parse_json_body(body)))));
+        return {200, rank_json(project, service_.rank(project, parse_prioritize_body(body))), "application/json"};
       }
       const PrioritizeQuery query = parse_prioritize_query(params);
       const RankResult result = service_.rank_recent(project, query);
       if (query.format == PrioritizeResponseFormat::text) return {200, rank_text(result), "text/plain; charset=utf-8"};
-      return json_response(200, rank_json(project, result));
+      return {200, rank_json(project, result), "application/json"};
     }
     case RouteId::projects:
       return json_response(200, projects_json(service_.projects()));
@@ -114,13 +118,13 @@ ApiResponse ApiRoutes::dispatch(const RouteMatch& route, std::string_view method
       return json_response(200, evaluations_json(service_.evaluations(project, parse_evaluation_limit(params))));
     case RouteId::tests: {
       const TestsQuery query = parse_tests_query(params);
-      return json_response(200, tests_json(project, query, service_.tests(project, query)));
+      return {200, tests_json(project, query, service_.tests(project, query)), "application/json"};
     }
     case RouteId::test:
-      return json_response(200, test_detail_json(project, service_.test(project, route.test)));
+      return {200, test_detail_json(project, service_.test(project, route.test)), "application/json"};
     case RouteId::flaky: {
       const std::size_t window = parse_flaky_window(params);
-      return json_response(200, flaky_json(project, window, service_.flaky(project, window)));
+      return {200, flaky_json(project, window, service_.flaky(project, window)), "application/json"};
     }
     case RouteId::taxi:
       return json_response(200, taxi::to_json(run_taxi(method, params, body)));

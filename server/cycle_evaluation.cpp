@@ -44,14 +44,15 @@ store::DetectionPoints detection_points(const std::vector<std::size_t>& evaluate
   for (const auto* r : result_of) points.cycle_seconds += r->duration;
   points.qprio = detection_shares(evaluated, result_of, points.cycle_seconds);
   points.baseline = detection_shares(baseline, result_of, points.cycle_seconds);
-  // The optimal order for this curve: every failing test first, shortest first (then the rest).
-  std::vector<std::size_t> optimal(result_of.size());
-  for (std::size_t i = 0; i < optimal.size(); ++i) optimal[i] = i;
-  std::stable_sort(optimal.begin(), optimal.end(), [&](std::size_t a, std::size_t b) {
-    const bool fa = tcp::is_failure(result_of[a]->verdict), fb = tcp::is_failure(result_of[b]->verdict);
-    if (fa != fb) return fa;
-    return fa && result_of[a]->duration < result_of[b]->duration;
-  });
+  // The optimal order for this curve: every failing test first, shortest first (equal durations in index
+  // order), then the rest in index order. Only the few failing tests need sorting.
+  std::vector<std::size_t> optimal, rest;
+  optimal.reserve(result_of.size());
+  for (std::size_t i = 0; i < result_of.size(); ++i)
+    (tcp::is_failure(result_of[i]->verdict) ? optimal : rest).push_back(i);
+  std::stable_sort(optimal.begin(), optimal.end(),
+                   [&](std::size_t a, std::size_t b) { return result_of[a]->duration < result_of[b]->duration; });
+  optimal.insert(optimal.end(), rest.begin(), rest.end());
   points.optimal = detection_shares(optimal, result_of, points.cycle_seconds);
   return points;
 }
@@ -60,14 +61,27 @@ store::DetectionPoints detection_points(const std::vector<std::size_t>& evaluate
 
 store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served,
                                  const tcp::Prioritizer& model) {
-  std::vector<std::string> names;
+  std::vector<tcp::Prioritizer::TestId> ids;
+  ids.reserve(cycle.size());
+  for (const auto& m : cycle) ids.push_back(model.id_of(m.test));
+  return evaluate_cycle(cycle, ids, served, model);
+}
+
+store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::span<const tcp::Prioritizer::TestId> ids,
+                                 const std::optional<store::ServedOrder>& served, const tcp::Prioritizer& model) {
+  std::vector<std::string_view> names;
   std::vector<const tcp::MergedResult*> result_of;  // by index into names
+  // One lookup per ranked test (by the caller), shared by the model's order and the baseline's.
+  std::vector<const tcp::TestHistory*> histories;
   names.reserve(cycle.size());
   result_of.reserve(cycle.size());
-  for (const auto& m : cycle) {
+  histories.reserve(cycle.size());
+  for (std::size_t k = 0; k < cycle.size(); ++k) {
+    const auto& m = cycle[k];
     if (m.verdict == tcp::Verdict::skipped) continue;
     names.push_back(m.test);
     result_of.push_back(&m);
+    histories.push_back(model.history_at(ids[k]));
   }
 
   store::Evaluation evaluation;
@@ -86,18 +100,20 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const
         order.push_back(it->second);
       }
     }
-    std::vector<std::string> rest;
+    std::vector<std::string_view> rest;
+    std::vector<const tcp::TestHistory*> rest_histories;
     std::vector<std::size_t> rest_index;
     for (std::size_t i = 0; i < names.size(); ++i) {
       if (!placed[i]) {
         rest.push_back(names[i]);
+        rest_histories.push_back(histories[i]);
         rest_index.push_back(i);
       }
     }
-    for (std::size_t k : model.rank(rest)) order.push_back(rest_index[k]);
+    for (std::size_t k : model.rank(rest, rest_histories)) order.push_back(rest_index[k]);
   } else {
     evaluation.source = store::EvaluationSource::model;
-    order = model.rank(names);
+    order = model.rank(names, histories);
   }
 
   const store::OrderScores scores = score_order(order, result_of);
@@ -105,7 +121,8 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const
   evaluation.apfdc = scores.apfdc;
   evaluation.nrpa = scores.nrpa;
   evaluation.first_failure_seconds = scores.first_failure_seconds;
-  const std::vector<std::size_t> baseline_order = tcp::latest_failure_order(names, model);
+  const std::vector<std::size_t> baseline_order =
+      tcp::latest_failure_order(std::span<const std::string_view>(names), histories, model);
   evaluation.baseline = store::BaselineEvaluation{std::string(kShadowBaseline), score_order(baseline_order, result_of)};
   evaluation.detection = detection_points(order, baseline_order, result_of);
   return evaluation;

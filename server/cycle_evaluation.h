@@ -22,5 +22,8 @@ inline constexpr std::string_view kShadowBaseline = "latest_failure";
 // about them are placed after the served ones, in the model's order.
 store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served,
                                  const tcp::Prioritizer& model);
+// The same with ids[k] == model.id_of(cycle[k].test) (the caller looked each name up once).
+store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::span<const tcp::Prioritizer::TestId> ids,
+                                 const std::optional<store::ServedOrder>& served, const tcp::Prioritizer& model);
 
 }  // namespace qprio::server

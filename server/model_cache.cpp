@@ -93,6 +93,14 @@ ModelCache::WriteLock ModelCache::lock_for_write(std::string_view project) {
   return WriteLock(*this, std::move(entry), std::string(project));
 }
 
+void ModelCache::discard_unless(std::string_view project, std::optional<std::uint64_t> committed) {
+  std::lock_guard lock(mutex_);
+  const auto it = entries_.find(project);
+  if (it == entries_.end() || !it->second->snapshot) return;
+  if (committed && it->second->snapshot->version == *committed) return;
+  drop_locked(*it->second);
+}
+
 ModelCache::WriteLock::WriteLock(ModelCache& cache, std::shared_ptr<Entry> entry, std::string project)
     : cache_(cache), entry_(std::move(entry)), project_(std::move(project)), lock_(entry_->write_mutex) {}
 

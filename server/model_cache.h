@@ -11,6 +11,7 @@
 #include <list>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -54,6 +55,10 @@ class ModelCache {
     std::unique_lock<std::mutex> lock_;
   };
   WriteLock lock_for_write(std::string_view project);
+
+  // Drops the cached model of `project` unless it has version `committed` (nullopt: drops it in any
+  // case), so the next get() loads what is committed: how a replica follows commits of another one.
+  void discard_unless(std::string_view project, std::optional<std::uint64_t> committed);
 
   // Projects whose model is in memory.
   std::size_t size() const;

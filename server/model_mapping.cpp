@@ -36,7 +36,8 @@ std::vector<store::TestHistoryRecord> history_records(const tcp::Prioritizer& pr
   for (const auto& m : cycle) {
     store::TestHistoryRecord record;
     record.test = m.test;
-    if (const tcp::TestHistory* h = prioritizer.history(m.test)) {
+    const tcp::TestHistory* h = prioritizer.history(m.test);  // one lookup for the blob and the duration
+    if (h != nullptr) {
       record.history = h->to_bytes();
       record.runs = h->runs;
       if (h->known()) record.last_verdict = h->last_failed() ? tcp::Verdict::failed : tcp::Verdict::passed;
@@ -44,7 +45,7 @@ std::vector<store::TestHistoryRecord> history_records(const tcp::Prioritizer& pr
       record.history = tcp::TestHistory{}.to_bytes();
     }
     if (!record.last_verdict && m.verdict == tcp::Verdict::skipped) record.last_verdict = tcp::Verdict::skipped;
-    record.expected_duration = prioritizer.expected_duration(m.test);
+    record.expected_duration = prioritizer.expected_duration(h);
     records.push_back(std::move(record));
   }
   return records;

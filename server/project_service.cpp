@@ -34,12 +34,27 @@ ProjectService::ProjectService(store::Store& store, ModelCache& cache) : store_(
 
 IngestResult ProjectService::ingest_cycle(const std::string& project, const CycleRequest& request) {
   require_project_name(project);
-  const auto merged = tcp::merge_retries(request.results);
+  return ingest_merged(project, request, tcp::merge_retries(request.results));
+}
+
+IngestResult ProjectService::ingest_cycle(const std::string& project, CycleRequest&& request) {
+  require_project_name(project);
+  const auto merged = tcp::merge_retries_consuming(std::move(request.results));
+  return ingest_merged(project, request, merged);
+}
+
+IngestResult ProjectService::ingest_merged(const std::string& project, const CycleRequest& request,
+                                           const std::vector<tcp::MergedResult>& merged) {
   auto lock = cache_.lock_for_write(project);
-  // Under the project's write lock no other writer of this daemon can commit the project, so the
-  // cached model is the committed one. Whether the cycle id is new is decided once, by the commit
-  // itself: a retry costs one training of the cycle, and the answer can never disagree with the store.
-  const ProjectModelPtr base = lock.current();
+  // Under the project's write lock no other writer of this daemon can commit the project, and under
+  // the store's project lock no other replica can (a no-op for SQLite, which one daemon owns), so
+  // after the version check the model is the committed one. Whether the cycle id is new is decided
+  // once, by the commit itself: a retry costs one training of the cycle, and the answer can never
+  // disagree with the store.
+  const auto t_lock = Clock::now();
+  const store::ProjectLock replicas = store_.lock_project(project);
+  const ProjectModelPtr base = current_model(lock, project);
+  const double lock_ms = ms_since(t_lock);
 
   const auto t_eval = Clock::now();
   store::NewCycle cycle;
@@ -47,21 +62,26 @@ IngestResult ProjectService::ingest_cycle(const std::string& project, const Cycl
   cycle.cycle_id = request.cycle;
   cycle.content_hash = request.content_hash;
   cycle.revision = request.revision;
-  cycle.evaluation = evaluate_cycle(merged, store_.find_served_order(project, request.cycle), base->prioritizer);
+  // Each name looked up once: the evaluation, the learning and the results' runs_before share the ids.
+  std::vector<tcp::Prioritizer::TestId> ids;
+  ids.reserve(merged.size());
+  for (const auto& m : merged) ids.push_back(base->prioritizer.id_of(m.test));
+  cycle.evaluation = evaluate_cycle(merged, ids, store_.find_served_order(project, request.cycle), base->prioritizer);
   const double evaluate_ms = ms_since(t_eval);
 
   auto next = std::make_shared<ProjectModel>(*base);  // learn on a copy: readers keep the committed one
   const auto t_train = Clock::now();
-  const tcp::LearnReport learned = next->prioritizer.learn(merged);
+  const tcp::LearnReport learned = next->prioritizer.learn(merged, ids);
   const double train_seconds = std::chrono::duration<double>(Clock::now() - t_train).count();
   next->version = base->version + 1;
 
   cycle.results.reserve(merged.size());
   std::uint32_t failures = 0;
-  for (const auto& m : merged) {
+  for (std::size_t k = 0; k < merged.size(); ++k) {
+    const auto& m = merged[k];
     if (tcp::is_failure(m.verdict)) ++failures;
     cycle.results.push_back({m.test, m.verdict, m.duration, m.flaky, std::max<std::uint32_t>(m.runs, 1)});
-    const tcp::TestHistory* before = base->prioritizer.history(m.test);
+    const tcp::TestHistory* before = base->prioritizer.history_at(ids[k]);
     cycle.results.back().runs_before = before != nullptr ? before->runs : 0;
   }
   cycle.tests = static_cast<std::uint32_t>(merged.size());
@@ -94,33 +114,49 @@ IngestResult ProjectService::ingest_cycle(const std::string& project, const Cycl
              {"tests", cycle.tests},
              {"failures", failures},
              {"pairs", learned.pairs_trained},
+             {"lock_ms", lock_ms},
              {"evaluate_ms", evaluate_ms},
              {"train_ms", train_seconds * 1e3},
              {"commit_ms", commit_ms}});
   return IngestResult{true, std::move(outcome.cycle), learned, train_seconds};
 }
 
+ProjectModelPtr ProjectService::current_model(ModelCache::WriteLock& lock, std::string_view project) {
+  ProjectModelPtr model = lock.current();
+  if (!store_.shared()) return model;
+  // Another replica may have committed since this one cached the model: reload when the stored
+  // version differs (one indexed read; the reload happens once per foreign commit).
+  if (store_.model_version(project).value_or(0) == model->version) return model;
+  lock.invalidate();
+  return lock.current();
+}
+
+ProjectModelPtr ProjectService::committed_model(std::string_view project) {
+  if (store_.shared()) {
+    // A replica serves what is committed, not what it cached: the stored version decides whether the
+    // cached model is still current (an unknown project, e.g. deleted through another replica, has none).
+    cache_.discard_unless(project, store_.model_version(project));
+  }
+  return cache_.get(project);
+}
+
 ProjectModelPtr ProjectService::model_or_cold(std::string_view project) {
-  if (auto model = cache_.get(project)) return model;
+  if (auto model = committed_model(project)) return model;
   static const ProjectModelPtr cold = std::make_shared<const ProjectModel>();
   return cold;
 }
 
-RankResult ProjectService::rank_with(const ProjectModel& model, const std::vector<std::string>& tests,
+RankResult ProjectService::rank_with(const ProjectModel& model, std::vector<std::string> tests,
                                      const std::optional<std::string>& cycle,
                                      const std::optional<double>& time_budget,
                                      std::optional<std::size_t> limit, std::optional<std::size_t> shards) const {
   RankResult result;
   result.cycle = cycle;
   result.model_version = model.version;
-  std::vector<bool> unknown(tests.size(), false);
-  for (std::size_t i = 0; i < tests.size(); ++i) {
-    const tcp::TestHistory* h = model.prioritizer.history(tests[i]);
-    if (h == nullptr || !h->known()) {
-      unknown[i] = true;
-      ++result.unknown_tests;
-    }
-  }
+  // Each name is looked up once; the ranking, the budget and the shards read the same histories.
+  const std::vector<const tcp::TestHistory*> found = model.prioritizer.histories_of(tests);
+  const auto unknown = [&](std::size_t i) { return found[i] == nullptr || !found[i]->known(); };
+  for (std::size_t i = 0; i < tests.size(); ++i) result.unknown_tests += unknown(i) ? 1 : 0;
   // With no history for any of the tests there is no evidence to order by: the caller's own order
   // (the runner's collection order, which keeps its fixtures warm) is kept rather than a name order.
   std::vector<std::size_t> ranking;
@@ -128,19 +164,19 @@ RankResult ProjectService::rank_with(const ProjectModel& model, const std::vecto
     ranking.resize(tests.size());
     for (std::size_t i = 0; i < ranking.size(); ++i) ranking[i] = i;
   } else {
-    ranking = model.prioritizer.rank(tests);
+    ranking = model.prioritizer.rank(tests, found);
   }
   const std::size_t n = limit ? std::min(*limit, ranking.size()) : ranking.size();
   result.order.reserve(n);
   for (std::size_t k = 0; k < n; ++k) {
-    result.order.push_back(tests[ranking[k]]);
-    if (unknown[ranking[k]]) result.new_tests.push_back(tests[ranking[k]]);
+    if (unknown(ranking[k])) result.new_tests.push_back(tests[ranking[k]]);
+    result.order.push_back(std::move(tests[ranking[k]]));  // a permutation: each name is moved once
   }
   if (time_budget) {
     double used = 0.0;
     std::size_t selected = 0;
-    for (const auto& t : result.order) {
-      used += model.prioritizer.expected_duration(t);
+    for (std::size_t k = 0; k < n; ++k) {
+      used += model.prioritizer.expected_duration(found[ranking[k]]);
       if (used > *time_budget) break;
       ++selected;
     }
@@ -150,7 +186,7 @@ RankResult ProjectService::rank_with(const ProjectModel& model, const std::vecto
     const std::size_t dealt = result.selected.value_or(result.order.size());
     std::vector<std::optional<double>> durations(dealt);
     for (std::size_t k = 0; k < dealt; ++k) {
-      const tcp::TestHistory* h = model.prioritizer.history(result.order[k]);
+      const tcp::TestHistory* h = found[ranking[k]];
       if (h != nullptr && h->known()) durations[k] = h->median_recent_duration();  // = expected_duration
     }
     auto& out = result.shards.emplace();
@@ -167,31 +203,38 @@ RankResult ProjectService::rank_with(const ProjectModel& model, const std::vecto
 }
 
 RankResult ProjectService::rank(const std::string& project, const PrioritizeRequest& request) {
+  return rank(project, PrioritizeRequest(request));
+}
+
+RankResult ProjectService::rank(const std::string& project, PrioritizeRequest&& request) {
   require_project_name(project);
   if (!request.cycle)
-    return rank_with(*model_or_cold(project), request.tests, std::nullopt, request.time_budget, std::nullopt,
+    return rank_with(*model_or_cold(project), std::move(request.tests), std::nullopt, request.time_budget, std::nullopt,
                      request.shards);
-  return rank_and_serve(project, request.tests, *request.cycle, request.time_budget, std::nullopt, request.shards);
+  return rank_and_serve(project, std::move(request.tests), *request.cycle, request.time_budget, std::nullopt,
+                        request.shards);
 }
 
 RankResult ProjectService::rank_recent(const std::string& project, const PrioritizeQuery& query) {
   require_project_name(project);
   if (!store_.project_exists(project)) throw project_not_found(project);
-  const std::vector<std::string> tests = store_.recent_tests(project, kRecentCycles);
+  std::vector<std::string> tests = store_.recent_tests(project, kRecentCycles);
   if (!query.cycle)
-    return rank_with(*model_or_cold(project), tests, std::nullopt, query.time_budget, query.limit, query.shards);
-  return rank_and_serve(project, tests, *query.cycle, query.time_budget, query.limit, query.shards);
+    return rank_with(*model_or_cold(project), std::move(tests), std::nullopt, query.time_budget, query.limit,
+                     query.shards);
+  return rank_and_serve(project, std::move(tests), *query.cycle, query.time_budget, query.limit, query.shards);
 }
 
-RankResult ProjectService::rank_and_serve(const std::string& project, const std::vector<std::string>& tests,
+RankResult ProjectService::rank_and_serve(const std::string& project, std::vector<std::string> tests,
                                           const std::string& cycle, const std::optional<double>& time_budget,
                                           std::optional<std::size_t> limit, std::optional<std::size_t> shards) {
   // A served order is a write: under the project's write lock, so it is ranked with the committed model
   // and cannot land after a delete of the project that model belonged to (which would re-create the
   // project with an order of a deleted model). Orders without a cycle id never wait.
   auto lock = cache_.lock_for_write(project);
-  const ProjectModelPtr model = lock.current();
-  RankResult result = rank_with(*model, tests, cycle, time_budget, limit, shards);
+  const store::ProjectLock replicas = store_.lock_project(project);
+  const ProjectModelPtr model = current_model(lock, project);
+  RankResult result = rank_with(*model, std::move(tests), cycle, time_budget, limit, shards);
   store_.save_served_order(project, cycle, result.order, result.model_version);
   return result;
 }
@@ -230,6 +273,7 @@ std::vector<store::CycleEvaluation> ProjectService::evaluations(const std::strin
 void ProjectService::delete_project(const std::string& project) {
   require_project_name(project);
   auto lock = cache_.lock_for_write(project);
+  const store::ProjectLock replicas = store_.lock_project(project);
   const bool deleted = store_.delete_project(project);
   lock.forget();
   if (!deleted) throw project_not_found(project);

@@ -4,7 +4,8 @@
 // Refusals are ApiError (the status and code they mean to a client); store::StoreError and
 // tcp::DecodeError propagate to the caller, which decides what they mean to its client.
 // Thread-safe: every method may be called concurrently; cycles of one project are serialised by the
-// model cache's per-project write lock, so each is trained exactly once, in commit order.
+// model cache's per-project write lock and, when other replicas share the store, by the store's
+// project lock (Store::lock_project), so each is trained exactly once, in commit order.
 #pragma once
 
 #include <cstddef>
@@ -100,10 +101,14 @@ class ProjectService {
   // trains on it and commits cycle, results, histories, model and evaluation in one transaction.
   // Throws ApiError 409 when the id was recorded with different content.
   IngestResult ingest_cycle(const std::string& project, const CycleRequest& request);
+  // The same, moving the request's names into the merged results instead of copying them.
+  IngestResult ingest_cycle(const std::string& project, CycleRequest&& request);
 
   // POST prioritize: the order for the given tests; remembers it as served when a cycle id is given.
   // An unknown project gets the cold-start order (and is created by a served order).
   RankResult rank(const std::string& project, const PrioritizeRequest& request);
+  // The same, moving the request's names into the answer instead of copying them.
+  RankResult rank(const std::string& project, PrioritizeRequest&& request);
   // GET prioritize: the order for the project's recent tests. Throws ApiError 404 for an unknown project.
   RankResult rank_recent(const std::string& project, const PrioritizeQuery& query);
 
@@ -143,11 +148,22 @@ class ProjectService {
   }
 
  private:
+  // The committed model for reading: the cached one, checked against the stored version when other
+  // replicas may commit (store shared()); nullptr for an unknown project.
+  ProjectModelPtr committed_model(std::string_view project);
+  // committed_model, or an untrained one for an unknown project.
   ProjectModelPtr model_or_cold(std::string_view project);
-  RankResult rank_and_serve(const std::string& project, const std::vector<std::string>& tests, const std::string& cycle,
+  // The committed model under the project's write lock (and the store's project lock), reloaded when
+  // another replica committed a newer version.
+  ProjectModelPtr current_model(ModelCache::WriteLock& lock, std::string_view project);
+  // ingest_cycle once the results are merged (`request`'s results are not read).
+  IngestResult ingest_merged(const std::string& project, const CycleRequest& request,
+                             const std::vector<tcp::MergedResult>& merged);
+  RankResult rank_and_serve(const std::string& project, std::vector<std::string> tests, const std::string& cycle,
                             const std::optional<double>& time_budget, std::optional<std::size_t> limit,
                             std::optional<std::size_t> shards);
-  RankResult rank_with(const ProjectModel& model, const std::vector<std::string>& tests,
+  // `tests` are moved into the answer's order (a 100,000-name request is not copied a second time).
+  RankResult rank_with(const ProjectModel& model, std::vector<std::string> tests,
                        const std::optional<std::string>& cycle, const std::optional<double>& time_budget,
                        std::optional<std::size_t> limit, std::optional<std::size_t> shards) const;
 

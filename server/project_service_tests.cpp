@@ -1,5 +1,7 @@
-// ProjectService's per-test views: the stored histories read in one snapshot, summarised, sorted and
-// cut to the limit, and only then the cycles they name looked up (at most one lookup per distinct cycle).
+// ProjectService's per-test views. The list is summarised from the project's committed model (the
+// histories it ranks with, in memory and checked against the stored version as prioritize's are),
+// sorted and cut to the limit, and only then the cycles it names looked up (one query for the distinct
+// cycles). One test's detail reads its stored row and newest results.
 #include "server/api_error.h"
 #include "server/project_service.h"
 #include "server/store/store.h"
@@ -13,24 +15,21 @@ ApiError no_project(const std::string& project) {
   return ApiError(404, std::string(error_code::project_not_found), "no project named '" + project + "'");
 }
 
-void name_cycles(store::Store& store, const std::string& project, std::span<TestSummary> tests) {
-  const std::vector<std::uint64_t> seqs = failure_cycles_to_name(tests);
+void name_cycles_from(store::Store& store, const std::string& project, std::span<TestSummary> tests) {
+  const std::vector<std::uint64_t> seqs = cycles_to_name(tests);
+  if (seqs.empty()) return;
   const auto ids = store.cycle_ids(project, seqs);
-  name_failure_cycles(tests, seqs, ids);
+  name_cycles(tests, seqs, ids);
 }
 
 }  // namespace
 
 TestList ProjectService::tests(const std::string& project, const TestsQuery& query) {
   require_project_name(project);
-  auto rows = store_.test_histories(project);
-  if (!rows) throw no_project(project);
-  TestList list;
-  list.total = rows->size();
-  list.tests.reserve(rows->size());
-  for (const auto& row : *rows) list.tests.push_back(summarize_test(row));
-  sort_and_limit(list.tests, query.sort, query.limit);
-  name_cycles(store_, project, list.tests);
+  const ProjectModelPtr model = committed_model(project);
+  if (!model) throw no_project(project);
+  TestList list = test_list_of(model->prioritizer, query);
+  name_cycles_from(store_, project, list.tests);
   return list;
 }
 
@@ -47,7 +46,7 @@ TestDetail ProjectService::test(const std::string& project, const std::string& t
   }
   TestDetail detail;
   detail.summary = summarize_test(found->test);
-  name_cycles(store_, project, std::span<TestSummary>(&detail.summary, 1));
+  name_cycles_from(store_, project, std::span<TestSummary>(&detail.summary, 1));
   detail.results = std::move(found->results);
   return detail;
 }

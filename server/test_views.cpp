@@ -44,12 +44,9 @@ int compare(const TestSummary& a, const TestSummary& b, TestSort sort) {
 
 }  // namespace
 
-TestSummary summarize_test(const store::TestHistoryRow& row) {
+TestSummary summarize_test(std::string_view test, const tcp::TestHistory& h) {
   TestSummary s;
-  s.test = row.test;
-  s.last_seen_cycle = row.last_seen_cycle;
-  if (!row.history) return s;
-  const tcp::TestHistory h = tcp::TestHistory::from_bytes(*row.history);
+  s.test = std::string(test);
   s.runs = h.runs;
   s.failures = h.failures;
   s.flaky_runs = h.flaky_runs;
@@ -62,28 +59,55 @@ TestSummary summarize_test(const store::TestHistoryRow& row) {
   // A history's cycle index counts the cycles the project's model learned, from 0; cycles are learned
   // exactly once, in commit order, so index i is the cycle of sequence number i + 1.
   if (h.last_failure_cycle) s.last_failure_seq = *h.last_failure_cycle + 1;
+  if (h.last_result_cycle) s.last_seen_seq = *h.last_result_cycle + 1;
   if (auto since = h.runs_since_failure()) s.runs_since_failure = *since - 1;
   return s;
 }
 
-std::vector<std::uint64_t> failure_cycles_to_name(std::span<const TestSummary> tests) {
+TestSummary summarize_test(const store::TestHistoryRow& row) {
+  TestSummary s;
+  if (row.history) {
+    s = summarize_test(row.test, tcp::TestHistory::from_bytes(*row.history));
+  } else {
+    s.test = row.test;
+  }
+  s.last_seen_seq = row.last_seen_seq > 0 ? std::optional<std::uint64_t>(row.last_seen_seq) : std::nullopt;
+  s.last_seen_cycle = row.last_seen_cycle;
+  return s;
+}
+
+TestList test_list_of(const tcp::Prioritizer& prioritizer, const TestsQuery& query) {
+  TestList list;
+  list.total = prioritizer.histories();
+  list.tests.reserve(list.total);
+  prioritizer.for_each_history(
+      [&](std::string_view test, const tcp::TestHistory& h) { list.tests.push_back(summarize_test(test, h)); });
+  sort_and_limit(list.tests, query.sort, query.limit);
+  return list;
+}
+
+std::vector<std::uint64_t> cycles_to_name(std::span<const TestSummary> tests) {
   std::vector<std::uint64_t> seqs;
-  for (const auto& t : tests)
+  for (const auto& t : tests) {
     if (t.last_failure_seq) seqs.push_back(*t.last_failure_seq);
+    if (t.last_seen_seq && !t.last_seen_cycle) seqs.push_back(*t.last_seen_seq);
+  }
   std::sort(seqs.begin(), seqs.end());
   seqs.erase(std::unique(seqs.begin(), seqs.end()), seqs.end());
   return seqs;
 }
 
-void name_failure_cycles(std::span<TestSummary> tests, std::span<const std::uint64_t> seqs,
-                         std::span<const std::optional<std::string>> ids) {
+void name_cycles(std::span<TestSummary> tests, std::span<const std::uint64_t> seqs,
+                 std::span<const std::optional<std::string>> ids) {
+  const auto id_of = [&](std::uint64_t seq) -> std::optional<std::string> {
+    const auto it = std::lower_bound(seqs.begin(), seqs.end(), seq);
+    if (it == seqs.end() || *it != seq) return std::nullopt;
+    const auto i = static_cast<std::size_t>(it - seqs.begin());
+    return i < ids.size() ? ids[i] : std::nullopt;
+  };
   for (auto& t : tests) {
-    if (!t.last_failure_seq) continue;
-    const auto it = std::lower_bound(seqs.begin(), seqs.end(), *t.last_failure_seq);
-    if (it != seqs.end() && *it == *t.last_failure_seq) {
-      const auto i = static_cast<std::size_t>(it - seqs.begin());
-      if (i < ids.size()) t.last_failure_cycle = ids[i];
-    }
+    if (t.last_failure_seq) t.last_failure_cycle = id_of(*t.last_failure_seq);
+    if (t.last_seen_seq && !t.last_seen_cycle) t.last_seen_cycle = id_of(*t.last_seen_seq);
   }
 }
 

@@ -12,6 +12,8 @@
 #include <string_view>
 #include <vector>
 
+#include "core/tcp/features.h"
+#include "core/tcp/prioritizer.h"
 #include "core/util/enum_names.h"
 #include "server/store/test_records.h"
 
@@ -53,6 +55,7 @@ struct TestSummary {
   std::optional<std::string> last_failure_cycle;  // the client id; empty when it never failed
   std::optional<std::uint32_t> runs_since_failure;  // runs after the last failure (0: the last run failed)
   std::optional<double> expected_duration;  // seconds, what prioritize assumes; empty before its first run
+  std::optional<std::uint64_t> last_seen_seq;
   std::optional<std::string> last_seen_cycle;  // the newest cycle with a result of it (skipped included)
 };
 
@@ -66,15 +69,25 @@ struct TestDetail {
   std::vector<store::TestResultRow> results;  // the newest kTestResultsShown, oldest first
 };
 
-// The figures of one stored test (decodes its history; throws tcp::DecodeError on a corrupt blob).
-// last_failure_cycle is left empty: it needs the cycle ids (see cycles_to_name).
+// The figures of one test from its rolling history, as the project's model holds it. The cycles are
+// given as sequence numbers; last_failure_cycle and last_seen_cycle are left empty: they need the
+// cycle ids (see cycles_to_name).
+TestSummary summarize_test(std::string_view test, const tcp::TestHistory& history);
+// The same from a stored row (decodes its history; throws tcp::DecodeError on a corrupt blob); takes
+// last_seen_cycle from the row.
 TestSummary summarize_test(const store::TestHistoryRow& row);
 
-// The sequence numbers of the cycles the summaries' last failures lie in, distinct and ascending.
-std::vector<std::uint64_t> failure_cycles_to_name(std::span<const TestSummary> tests);
-// Fills last_failure_cycle from `seqs` (as failure_cycles_to_name gave them) and their client ids.
-void name_failure_cycles(std::span<TestSummary> tests, std::span<const std::uint64_t> seqs,
-                         std::span<const std::optional<std::string>> ids);
+// Every test the prioritizer has a history of, summarised, sorted by `query.sort` (ties by name) and
+// cut to `query.limit`; total counts them all. Reads the in-memory histories only, so its cost is a
+// pass over them and a partial sort, whatever the stored history holds.
+TestList test_list_of(const tcp::Prioritizer& prioritizer, const TestsQuery& query);
+
+// The sequence numbers of the cycles the summaries name (last failure, last seen), distinct and ascending.
+std::vector<std::uint64_t> cycles_to_name(std::span<const TestSummary> tests);
+// Fills last_failure_cycle and last_seen_cycle from `seqs` (as cycles_to_name gave them) and their
+// client ids; a cycle whose id is missing stays empty.
+void name_cycles(std::span<TestSummary> tests, std::span<const std::uint64_t> seqs,
+                 std::span<const std::optional<std::string>> ids);
 
 // Sorts by `sort` (ties by name) and keeps the first `limit`.
 void sort_and_limit(std::vector<TestSummary>& tests, TestSort sort, std::size_t limit);

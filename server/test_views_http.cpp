@@ -2,19 +2,9 @@
 
 #include "server/api_error.h"
 #include "server/api_requests.h"
+#include "server/json_text.h"
 
 namespace qprio::server {
-
-namespace {
-
-using nlohmann::json;
-
-template <typename T>
-json optional_json(const std::optional<T>& v) {
-  return v ? json(*v) : json(nullptr);
-}
-
-}  // namespace
 
 TestsQuery parse_tests_query(const httplib::Params& params) {
   TestsQuery query;
@@ -27,41 +17,59 @@ TestsQuery parse_tests_query(const httplib::Params& params) {
   return query;
 }
 
-json test_summary_json(const TestSummary& t) {
-  return {{"test", t.test},
-          {"runs", t.runs},
-          {"failures", t.failures},
-          {"failure_rate", optional_json(t.failure_rate)},
-          {"flaky_runs", t.flaky_runs},
-          {"flip_rate", optional_json(t.flip_rate)},
-          {"last_failure_cycle", optional_json(t.last_failure_cycle)},
-          {"runs_since_failure", optional_json(t.runs_since_failure)},
-          {"expected_duration", optional_json(t.expected_duration)},
-          {"last_seen_cycle", optional_json(t.last_seen_cycle)}};
+namespace {
+
+// The members of a tests entry (the caller opens and closes the object).
+void write_summary_members(JsonText& w, const TestSummary& t) {
+  w.key("expected_duration").value(t.expected_duration);
+  w.key("failure_rate").value(t.failure_rate);
+  w.key("failures").value(t.failures);
+  w.key("flaky_runs").value(t.flaky_runs);
+  w.key("flip_rate").value(t.flip_rate);
+  w.key("last_failure_cycle").value(t.last_failure_cycle);
+  w.key("last_seen_cycle").value(t.last_seen_cycle);
+  w.key("runs").value(t.runs);
+  w.key("runs_since_failure").value(t.runs_since_failure);
+  w.key("test").value(t.test);
 }
 
-json tests_json(const std::string& project, const TestsQuery& query, const TestList& list) {
-  json tests = json::array();
-  for (const auto& t : list.tests) tests.push_back(test_summary_json(t));
-  return {{"project", project},
-          {"sort", std::string(kTestSortNames.name(query.sort))},
-          {"total", list.total},
-          {"tests", std::move(tests)}};
-}
+}  // namespace
 
-json test_detail_json(const std::string& project, const TestDetail& detail) {
-  json out = test_summary_json(detail.summary);
-  json results = json::array();
-  for (const auto& r : detail.results) {
-    results.push_back({{"cycle", r.cycle},
-                       {"verdict", std::string(tcp::to_string(r.verdict))},
-                       {"duration", r.duration},
-                       {"flaky", r.flaky},
-                       {"runs", r.runs}});
+std::string tests_json(const std::string& project, const TestsQuery& query, const TestList& list) {
+  JsonText w(256 + list.tests.size() * 320);
+  w.begin_object();
+  w.key("project").value(project);
+  w.key("sort").value(kTestSortNames.name(query.sort));
+  w.key("tests").begin_array();
+  for (const auto& t : list.tests) {
+    w.begin_object();
+    write_summary_members(w, t);
+    w.end_object();
   }
-  out["project"] = project;
-  out["results"] = std::move(results);
-  return out;
+  w.end_array();
+  w.key("total").value(static_cast<std::uint64_t>(list.total));
+  w.end_object();
+  return std::move(w).take();
+}
+
+std::string test_detail_json(const std::string& project, const TestDetail& detail) {
+  JsonText w(512 + detail.results.size() * 96);
+  w.begin_object();
+  write_summary_members(w, detail.summary);
+  w.key("project").value(project);
+  w.key("results").begin_array();
+  for (const auto& r : detail.results) {
+    w.begin_object();
+    w.key("cycle").value(r.cycle);
+    w.key("duration").value(r.duration);
+    w.key("flaky").value(r.flaky);
+    w.key("runs").value(r.runs);
+    w.key("verdict").value(tcp::to_string(r.verdict));
+    w.end_object();
+  }
+  w.end_array();
+  w.end_object();
+  return std::move(w).take();
 }
 
 std::size_t parse_flaky_window(const httplib::Params& params) {
@@ -69,28 +77,40 @@ std::size_t parse_flaky_window(const httplib::Params& params) {
   return kDefaultFlakyWindow;
 }
 
-json flaky_json(const std::string& project, std::size_t window, const std::vector<FlakyTest>& tests) {
-  json list = json::array();
+std::string flaky_json(const std::string& project, std::size_t window, const std::vector<FlakyTest>& tests) {
+  std::size_t bytes = 256;
+  for (const auto& t : tests) bytes += 160 + t.test.size() + t.evidence.size() * 96;
+  JsonText w(bytes);
+  w.begin_object();
+  w.key("project").value(project);
+  w.key("tests").begin_array();
   for (const auto& t : tests) {
-    json evidence = json::array();
+    w.begin_object();
+    w.key("evidence").begin_array();
     for (const auto& e : t.evidence) {
+      w.begin_object();
+      w.key("cycle").value(e.cycle);
       if (e.other_cycle) {
-        evidence.push_back({{"cycle", e.cycle},
-                            {"reason", "revision"},
-                            {"revision", optional_json(e.revision)},
-                            {"other_cycle", *e.other_cycle}});
+        w.key("other_cycle").value(*e.other_cycle);
+        w.key("reason").value("revision");
+        w.key("revision").value(e.revision);
       } else {
-        evidence.push_back({{"cycle", e.cycle}, {"reason", "reruns"}});
+        w.key("reason").value("reruns");
       }
+      w.end_object();
     }
-    list.push_back({{"test", t.test},
-                    {"flaky_runs", t.flaky_runs},
-                    {"runs", t.runs},
-                    {"flaky_rate", t.flaky_rate},
-                    {"last_flaky_cycle", t.last_flaky_cycle},
-                    {"evidence", std::move(evidence)}});
+    w.end_array();
+    w.key("flaky_rate").value(t.flaky_rate);
+    w.key("flaky_runs").value(static_cast<std::uint64_t>(t.flaky_runs));
+    w.key("last_flaky_cycle").value(t.last_flaky_cycle);
+    w.key("runs").value(static_cast<std::uint64_t>(t.runs));
+    w.key("test").value(t.test);
+    w.end_object();
   }
-  return {{"project", project}, {"window", window}, {"tests", std::move(list)}};
+  w.end_array();
+  w.key("window").value(static_cast<std::uint64_t>(window));
+  w.end_object();
+  return std::move(w).take();
 }
 
 }  // namespace qprio::server

@@ -14,7 +14,7 @@
 #include "server/model_cache.h"
 #include "server/model_repository.h"
 #include "server/project_service.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 #include "tests/support/server_fixture.h"
 
 namespace qprio::server {
@@ -91,7 +91,7 @@ class ModelCacheTest : public ::testing::Test {
   }
 
   qprio::testing::TempDir dir;
-  store::Store store;
+  store::SqliteStore store;
   CountingRepository repository;
   ModelCache cache;
   ProjectService service;

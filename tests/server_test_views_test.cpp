@@ -8,6 +8,7 @@
 
 #include "core/tcp/byte_codec.h"
 #include "core/tcp/features.h"
+#include "core/tcp/prioritizer.h"
 #include "server/api_error.h"
 #include "server/router.h"
 #include "server/test_views.h"
@@ -131,19 +132,57 @@ TEST(TestViewSort, EachOrderBreaksTiesByNameAndPutsMissingValuesLast) {
   EXPECT_EQ(sorted(TestSort::name, 0), V{});
 }
 
-TEST(TestViewSort, FailureCyclesAreLookedUpOncePerDistinctCycle) {
+TEST(TestViewSort, CyclesAreLookedUpOncePerDistinctCycle) {
   std::vector<TestSummary> tests = {summary("a", 1, 1.0, 0, 1.0, 7), summary("b", 1, 1.0, 0, 1.0, 3),
                                     summary("c", 1, 1.0, 0, 1.0, 7), summary("d", 1, 0.0, 0, 1.0, std::nullopt),
                                     summary("e", 1, 1.0, 0, 1.0, 9)};
-  const auto seqs = failure_cycles_to_name(tests);
-  EXPECT_EQ(seqs, (std::vector<std::uint64_t>{3, 7, 9}));
-  const std::vector<std::optional<std::string>> ids = {"three", "seven", std::nullopt};
-  name_failure_cycles(tests, seqs, ids);
+  tests[0].last_seen_seq = 9;
+  tests[3].last_seen_seq = 8;
+  tests[4].last_seen_seq = 8;
+  tests[4].last_seen_cycle = "eight";  // already named (from the stored row): not looked up again
+  const auto seqs = cycles_to_name(tests);
+  EXPECT_EQ(seqs, (std::vector<std::uint64_t>{3, 7, 8, 9}));
+  const std::vector<std::optional<std::string>> ids = {"three", "seven", "eight", std::nullopt};
+  name_cycles(tests, seqs, ids);
   EXPECT_EQ(tests[0].last_failure_cycle, "seven");
+  EXPECT_FALSE(tests[0].last_seen_cycle);  // a cycle no longer stored names nothing
   EXPECT_EQ(tests[1].last_failure_cycle, "three");
   EXPECT_EQ(tests[2].last_failure_cycle, "seven");
   EXPECT_FALSE(tests[3].last_failure_cycle);
-  EXPECT_FALSE(tests[4].last_failure_cycle);  // a cycle no longer stored names nothing
+  EXPECT_EQ(tests[3].last_seen_cycle, "eight");
+  EXPECT_FALSE(tests[4].last_failure_cycle);
+  EXPECT_EQ(tests[4].last_seen_cycle, "eight");
+}
+
+TEST(TestViewList, TheModelsHistoriesGiveTheStoredFigures) {
+  tcp::Prioritizer p;
+  p.learn(std::vector<tcp::MergedResult>{run("a", tcp::Verdict::failed, 2.0), run("b", tcp::Verdict::passed, 1.0),
+                                         run("s", tcp::Verdict::skipped, 0.0)});
+  p.learn(std::vector<tcp::MergedResult>{run("a", tcp::Verdict::passed, 4.0), run("b", tcp::Verdict::failed, 1.0)});
+  const TestList list = test_list_of(p, TestsQuery{TestSort::recent, 2});
+  EXPECT_EQ(list.total, 3u);
+  ASSERT_EQ(names(list.tests), (std::vector<std::string>{"b", "a"}));
+  EXPECT_EQ(list.tests[0].last_failure_seq, 2u);
+  EXPECT_EQ(list.tests[0].last_seen_seq, 2u);
+  EXPECT_EQ(list.tests[1].last_failure_seq, 1u);
+  EXPECT_EQ(list.tests[1].runs_since_failure, 1u);
+  EXPECT_DOUBLE_EQ(*list.tests[1].expected_duration, 3.0);
+  const TestList all = test_list_of(p, TestsQuery{TestSort::name, 10});
+  ASSERT_EQ(names(all.tests), (std::vector<std::string>{"a", "b", "s"}));
+  EXPECT_EQ(all.tests[2].runs, 0u);
+  EXPECT_EQ(all.tests[2].last_seen_seq, 1u);  // skipped only: seen, never run
+  // The same figures as the stored row of the same history.
+  for (const TestSummary& t : all.tests) {
+    store::TestHistoryRow row = row_of(t.test, *p.history(t.test));
+    row.last_seen_seq = *t.last_seen_seq;
+    const TestSummary stored = summarize_test(row);
+    EXPECT_EQ(stored.runs, t.runs);
+    EXPECT_EQ(stored.failures, t.failures);
+    EXPECT_EQ(stored.failure_rate, t.failure_rate);
+    EXPECT_EQ(stored.last_failure_seq, t.last_failure_seq);
+    EXPECT_EQ(stored.last_seen_seq, t.last_seen_seq);
+    EXPECT_EQ(stored.expected_duration, t.expected_duration);
+  }
 }
 
 TEST(TestViewQuery, DefaultsAndRefusalsNameTheParameter) {
