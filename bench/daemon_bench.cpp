@@ -1,7 +1,12 @@
 // qpriod latency figures over real HTTP on loopback, with the daemon running in this process on a temp
-// database (synchronous=FULL, as shipped): POST of a 1,000-test cycle (parse, validate, evaluate,
-// train, commit), prioritize of 1,000 and 10,000 tests. Each benchmark reports p50/p90/p99 in ms as
-// counters. Throughput and memory under load: bench/daemon_load.sh (wrk).
+// SQLite database (synchronous=FULL, as shipped) or, with --db URI, on that PostgreSQL database: POST
+// of a 1,000-test cycle (parse, validate, evaluate, train, commit), prioritize of 1,000 and 10,000
+// tests (on PostgreSQL: served from the cache after the stored-version check), and the write throughput
+// of 8 writers posting one project's cycles (on PostgreSQL: alternately to two replicas on the same
+// database). Each latency benchmark reports p50/p90/p99 in ms as counters. Throughput and memory
+// under load: bench/daemon_load.sh (wrk).
+// Run: build/bin/daemon_bench [--db postgresql://...] [--benchmark_filter=...]; bench/postgres_cluster.sh
+// starts a local PostgreSQL 15 with synchronous_commit=on for it.
 #include <benchmark/benchmark.h>
 #include <httplib.h>
 #include <nlohmann/json.hpp>
@@ -9,6 +14,7 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <memory>
@@ -24,16 +30,37 @@
 #include "server/daemon.h"
 #include "server/logging.h"
 #include "server/metrics.h"
+#include "server/store/store.h"
 
 namespace {
 
 using nlohmann::json;
 using namespace qprio::server;
 
-// One daemon for the whole run, in a temporary directory removed at exit.
+// --db: empty for a SQLite file in a temporary directory.
+std::string& db_flag() {
+  static std::string db;
+  return db;
+}
+
+bool on_postgres() { return qprio::store::is_postgres_uri(db_flag()); }
+
+// One daemon for the whole run (its temporary directory removed at exit).
 qprio::bench::InProcessDaemon& daemon() {
-  static qprio::bench::InProcessDaemon instance;
+  static qprio::bench::InProcessDaemon instance(db_flag());
   return instance;
+}
+
+// A second replica on the same PostgreSQL database (the SQLite daemon has none).
+qprio::bench::InProcessDaemon& second_replica() {
+  static qprio::bench::InProcessDaemon instance(db_flag());
+  return instance;
+}
+
+// Project names unique to this run, so a run on a database used before starts afresh.
+std::string run_project(const std::string& name) {
+  static const std::string run = std::to_string(std::chrono::system_clock::now().time_since_epoch().count());
+  return name + "-" + run;
 }
 
 // Read timeout 120 s (the shared client's), keep-alive, TCP_NODELAY.
@@ -82,7 +109,7 @@ void seed_project(const std::string& project, int n, int cycles) {
 
 void BM_PostCycle(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const std::string project = std::string("post").append(std::to_string(n));
+  const std::string project = run_project(std::string("post").append(std::to_string(n)));
   auto cli = client();
   qprio::rl::Rng rng(11);
   std::vector<double> ms;
@@ -112,7 +139,7 @@ BENCHMARK(BM_PostCycle)->Arg(1000)->Iterations(200)->Unit(benchmark::kMillisecon
 
 void BM_Prioritize(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const std::string project = std::string("prio").append(std::to_string(n));
+  const std::string project = run_project(std::string("prio").append(std::to_string(n)));
   seed_project(project, n, 10);
   json tests = json::array();
   for (int k = 0; k < n; ++k) tests.push_back(test_name(k));
@@ -134,6 +161,63 @@ void BM_Prioritize(benchmark::State& state) {
 }
 BENCHMARK(BM_Prioritize)->Arg(1000)->Arg(10000)->Iterations(100)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// 8 writers post distinct cycles of one project of n tests: on PostgreSQL alternately to two replicas
+// (every cycle trained once, the replicas taking turns through the project lock), on SQLite to the one
+// daemon. Reports committed cycles per second.
+void BM_ConcurrentWriters(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  constexpr int kWriters = 8, kCyclesEach = 25;
+  int round = 0;
+  for (auto _ : state) {
+    const std::string project = run_project(std::string("writers").append(std::to_string(round++)));
+    std::atomic<int> failed{0};
+    std::vector<std::thread> writers;
+    for (int w = 0; w < kWriters; ++w) {
+      writers.emplace_back([&, w] {
+        auto first = daemon().client();
+        auto second = on_postgres() ? second_replica().client() : daemon().client();
+        qprio::rl::Rng rng(static_cast<std::uint64_t>(100 + w));
+        for (int i = 0; i < kCyclesEach; ++i) {
+          auto& cli = (w + i) % 2 == 0 ? first : second;
+          const std::string id = std::string("w").append(std::to_string(w)).append("-").append(std::to_string(i));
+          auto res = cli.Post("/api/v1/projects/" + project + "/cycles", cycle(id, n, rng).dump(), "application/json");
+          if (!res || res->status != 201) ++failed;
+        }
+      });
+    }
+    for (auto& t : writers) t.join();
+    if (failed > 0) {
+      state.SkipWithError("a concurrent POST was not created");
+      break;
+    }
+  }
+  state.SetLabel(on_postgres() ? "two replicas, PostgreSQL" : "one daemon, SQLite");
+  state.counters["cycles_per_s"] =
+      benchmark::Counter(static_cast<double>(kWriters * kCyclesEach) * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ConcurrentWriters)->Arg(1000)->Iterations(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 }  // namespace
 
-BENCHMARK_MAIN();
+// --db URI (or --db=URI) is ours; everything else goes to Google Benchmark.
+int main(int argc, char** argv) {
+  std::vector<char*> rest;
+  for (int i = 0; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--db" && i + 1 < argc) {
+      db_flag() = argv[++i];
+    } else if (arg.rfind("--db=", 0) == 0) {
+      db_flag() = arg.substr(5);
+    } else {
+      rest.push_back(argv[i]);
+    }
+  }
+  int rest_count = static_cast<int>(rest.size());
+  benchmark::Initialize(&rest_count, rest.data());
+  if (benchmark::ReportUnrecognizedArguments(rest_count, rest.data())) return 1;
+  benchmark::AddCustomContext("db", on_postgres() ? qprio::store::redacted_db(db_flag()) : "SQLite, temporary file");
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

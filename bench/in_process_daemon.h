@@ -1,6 +1,8 @@
 // InProcessDaemon: a qpriod serving on 127.0.0.1 (kernel-chosen port) inside the benchmark process, on a
-// database in a temporary directory removed at exit (synchronous=FULL, as shipped), and a keep-alive
-// loopback client for it. Start and stop from one thread; clients may be used from any thread.
+// SQLite database in a temporary directory removed at exit (synchronous=FULL, as shipped) or on the
+// database a --db string names (a PostgreSQL URI: several InProcessDaemons on one are replicas, each
+// with its own pools and model cache), and a keep-alive loopback client for it. Start and stop from
+// one thread; clients may be used from any thread.
 #pragma once
 
 #include <httplib.h>
@@ -21,15 +23,20 @@ namespace qprio::bench {
 
 class InProcessDaemon {
  public:
-  InProcessDaemon() {
+  explicit InProcessDaemon(const std::string& db = {}) {
     std::string pattern = (std::filesystem::temp_directory_path() / "qpriod-bench-XXXXXX").string();
     if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
     dir_ = pattern;
     config_.host = "127.0.0.1";
     config_.port = 0;
-    config_.db_path = (dir_ / "bench.db").string();
+    config_.db_path = db.empty() ? (dir_ / "bench.db").string() : db;
     config_.log_level = "warn";
-    server::configure_logging("text", "warn");
+    // Once per process: a second daemon (a replica) shares the logger.
+    static const bool logging_configured = [] {
+      server::configure_logging("text", "warn");
+      return true;
+    }();
+    (void)logging_configured;
     app_ = std::make_unique<server::Daemon>(config_);
     port_ = app_->bind();
     thread_ = std::thread([this] { app_->serve(); });

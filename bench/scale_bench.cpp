@@ -9,6 +9,10 @@
 //  - projects of 1,000 tests (default 1 / 100 / 1,000 / 10,000): RSS once every project's model is in the
 //    cache, prioritize latency cold (first request after a restart, model loaded from the store) and warm.
 //
+// --write-bodies DIR N: writes the bodies of the size curve's N-test run instead (cycle-0.json ... and
+// prioritize.json, byte for byte what the curve posts), so a profiler can replay them against one qpriod
+// (bench/callgrind_requests.sh).
+//
 // Output: one JSON object on stdout (bench/plot_scale.py draws it), a readable table on stderr.
 // Single-threaded client; not run by ctest.
 #include <httplib.h>
@@ -196,7 +200,19 @@ struct Options {
   int cycles = 5;
   int prioritize_requests = 20;
   std::vector<std::string> qpriod_args;
+  std::optional<std::filesystem::path> bodies_dir;  // --write-bodies: write, do not measure
+  int bodies_tests = 100000;
 };
+
+// The bodies size_curve posts for n tests, written to files.
+void write_bodies(const std::filesystem::path& dir, int n, const Options& o) {
+  std::filesystem::create_directories(dir);
+  qprio::rl::Rng rng(7);  // the same stream as size_curve's
+  for (int c = 0; c < o.cycles; ++c)
+    std::ofstream(dir / ("cycle-" + std::to_string(c) + ".json"), std::ios::binary)
+        << cycle_body(std::string("c").append(std::to_string(c)), n, rng);
+  std::ofstream(dir / "prioritize.json", std::ios::binary) << prioritize_body(n);
+}
 
 json size_curve(const std::filesystem::path& root, const Options& o) {
   json rows = json::array();
@@ -288,11 +304,18 @@ int main(int argc, char** argv) {
     else if (arg == "--cycles") o.cycles = std::stoi(value());
     else if (arg == "--prioritize-requests") o.prioritize_requests = std::stoi(value());
     else if (arg == "--qpriod-arg") o.qpriod_args.push_back(value());
-    else {
+    else if (arg == "--write-bodies") {
+      o.bodies_dir = value();
+      o.bodies_tests = std::stoi(value());
+    } else {
       std::cerr << "usage: scale_bench [--sizes 1000,10000,100000] [--projects 1,100,1000,10000] [--cycles 5]\n"
-                   "                   [--prioritize-requests 20] [--qpriod-arg ARG]...\n";
+                   "                   [--prioritize-requests 20] [--qpriod-arg ARG]... | --write-bodies DIR N\n";
       return arg == "--help" ? 0 : 2;
     }
+  }
+  if (o.bodies_dir) {
+    write_bodies(*o.bodies_dir, o.bodies_tests, o);
+    return 0;
   }
   std::string pattern = (std::filesystem::temp_directory_path() / "qprio-scale-XXXXXX").string();
   if (mkdtemp(pattern.data()) == nullptr) {

@@ -1,26 +1,48 @@
 // Storage benchmarks: committing a cycle in one transaction with reused prepared statements versus
 // the naive row-by-row path (one transaction and one prepare per row), the daemon's reads, one
 // retention step and a backup.
-// Run: build/bin/store_bench [--benchmark_filter=...]. Uses a temporary directory under TMPDIR.
+// Run: build/bin/store_bench [--db postgresql://...] [--benchmark_filter=...]. Without --db every
+// benchmark uses a SQLite file in a temporary directory under TMPDIR; with a PostgreSQL URI the commit,
+// read, served-order and retention benchmarks run on that database (projects named per run) and the
+// SQLite-only ones (row by row, backup) are skipped. bench/postgres_cluster.sh starts a local server.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
+#include <cstdio>
 #include <memory>
+#include <vector>
 #include <string>
 
 #include "server/store/backup.h"
 #include "server/store/connection.h"
 #include "server/store/row_by_row_writer.h"
+#include "server/store/sqlite_store.h"
 #include "server/store/store.h"
 #include "tests/store_fixture.h"
 
 namespace {
 
+using qprio::store::SqliteStore;
 using qprio::store::Store;
 using qprio::store::StoreOptions;
 using qprio::store::Synchronous;
 using qprio::testing::make_cycle;
 using qprio::testing::numbered;
 using qprio::testing::TempDir;
+
+// --db: empty for SQLite files in temporary directories.
+std::string& db_flag() {
+  static std::string db;
+  return db;
+}
+bool on_postgres() { return qprio::store::is_postgres_uri(db_flag()); }
+
+// A project name unique to this run and call, so benchmarks on one PostgreSQL database never meet.
+std::string fresh_project() {
+  static const std::string run = std::to_string(std::chrono::system_clock::now().time_since_epoch().count());
+  static int k = 0;
+  return "bench-" + run + "-" + std::to_string(++k);
+}
 
 StoreOptions with_sync(Synchronous sync) {
   StoreOptions options;
@@ -29,15 +51,29 @@ StoreOptions with_sync(Synchronous sync) {
 }
 
 Synchronous sync_arg(std::int64_t arg) { return arg == 0 ? Synchronous::normal : Synchronous::full; }
-const char* sync_label(std::int64_t arg) { return arg == 0 ? "synchronous=NORMAL" : "synchronous=FULL"; }
+const char* sync_label(std::int64_t arg) {
+  if (on_postgres()) return "PostgreSQL, the server's synchronous_commit";
+  return arg == 0 ? "synchronous=NORMAL" : "synchronous=FULL";
+}
+
+// The store a benchmark runs on: a SQLite file in `dir`, or the --db PostgreSQL database.
+std::unique_ptr<Store> bench_store(const TempDir& dir, StoreOptions options = {}) {
+  if (on_postgres()) return qprio::store::open_store(db_flag(), options);
+  return std::make_unique<SqliteStore>(dir.file("bench.db"), options);
+}
 
 // Steady state: the same tests every cycle, so tests and features are upserts of existing rows.
 void BM_CommitCycle(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
+  if (on_postgres() && state.range(1) == 0) {
+    state.SkipWithError("synchronous=NORMAL is SQLite's; PostgreSQL keeps the server's setting");
+    return;
+  }
   TempDir dir;
-  Store store(dir.file("bench.db"), with_sync(sync_arg(state.range(1))));
+  const auto opened = bench_store(dir, with_sync(sync_arg(state.range(1))));
+  Store& store = *opened;
   // Built before timing: only the store's work is measured. The id changes each iteration.
-  auto cycle = make_cycle("bench", "warm", n, 1);
+  auto cycle = make_cycle(fresh_project(), "warm", n, 1);
   store.commit_cycle(cycle);
   std::uint64_t k = 0;
   for (auto _ : state) {
@@ -53,9 +89,13 @@ BENCHMARK(BM_CommitCycle)
     ->UseRealTime();
 
 void BM_CommitRowByRow(benchmark::State& state) {
+  if (on_postgres()) {
+    state.SkipWithError("SQLite only");
+    return;
+  }
   const auto n = static_cast<std::size_t>(state.range(0));
   TempDir dir;
-  { Store migrate_only(dir.file("bench.db")); }
+  { SqliteStore migrate_only(dir.file("bench.db")); }
   qprio::store::ConnectionOptions options;
   options.synchronous = sync_arg(state.range(1));
   qprio::store::Connection connection(dir.file("bench.db"), options);
@@ -77,46 +117,49 @@ BENCHMARK(BM_CommitRowByRow)
 
 // A project with `cycles` committed cycles of 1,000 tests, for the read benchmarks.
 struct ReadFixture {
-  explicit ReadFixture(std::size_t cycles) : store(dir.file("bench.db"), with_sync(Synchronous::normal)) {
-    for (std::size_t k = 1; k <= cycles; ++k) store.commit_cycle(make_cycle("bench", numbered("c", k), 1000, k));
+  explicit ReadFixture(std::size_t cycles) : opened(bench_store(dir, with_sync(Synchronous::normal))), store(*opened) {
+    for (std::size_t k = 1; k <= cycles; ++k) store.commit_cycle(make_cycle(project, numbered("c", k), 1000, k));
   }
   TempDir dir;
-  Store store;
+  std::string project = fresh_project();
+  std::unique_ptr<Store> opened;
+  Store& store;
 };
 
 void BM_LoadProjectState(benchmark::State& state) {
   ReadFixture fixture(5);
-  for (auto _ : state) benchmark::DoNotOptimize(fixture.store.load_project_state("bench"));
+  for (auto _ : state) benchmark::DoNotOptimize(fixture.store.load_project_state(fixture.project));
 }
 BENCHMARK(BM_LoadProjectState)->Unit(benchmark::kMillisecond);
 
 void BM_FindCycle(benchmark::State& state) {
   ReadFixture fixture(50);
-  for (auto _ : state) benchmark::DoNotOptimize(fixture.store.find_cycle("bench", "c25"));
+  for (auto _ : state) benchmark::DoNotOptimize(fixture.store.find_cycle(fixture.project, "c25"));
 }
 BENCHMARK(BM_FindCycle)->Unit(benchmark::kMicrosecond);
 
 void BM_RecentTests(benchmark::State& state) {
   ReadFixture fixture(50);
-  for (auto _ : state) benchmark::DoNotOptimize(fixture.store.recent_tests("bench", 20));
+  for (auto _ : state) benchmark::DoNotOptimize(fixture.store.recent_tests(fixture.project, 20));
 }
 BENCHMARK(BM_RecentTests)->Unit(benchmark::kMicrosecond);
 
 void BM_ProjectSummary(benchmark::State& state) {
   ReadFixture fixture(50);
-  for (auto _ : state) benchmark::DoNotOptimize(fixture.store.project_summary("bench"));
+  for (auto _ : state) benchmark::DoNotOptimize(fixture.store.project_summary(fixture.project));
 }
 BENCHMARK(BM_ProjectSummary)->Unit(benchmark::kMicrosecond);
 
 void BM_SaveServedOrder(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
   TempDir dir;
-  Store store(dir.file("bench.db"));
+  const auto opened = bench_store(dir);
+  const std::string project = fresh_project();
   std::vector<std::string> order;
   for (std::size_t i = 0; i < n; ++i) order.push_back(qprio::testing::test_name(i));
   std::uint64_t k = 0;
-  for (auto _ : state) store.save_served_order("bench", numbered("c", ++k), order, 1);
-  state.SetLabel("synchronous=FULL");
+  for (auto _ : state) opened->save_served_order(project, numbered("c", ++k), order, 1);
+  state.SetLabel(sync_label(1));
 }
 BENCHMARK(BM_SaveServedOrder)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -127,8 +170,10 @@ BENCHMARK(BM_SaveServedOrder)->Arg(1000)->Unit(benchmark::kMillisecond)->UseReal
 void BM_PruneStep(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
   TempDir dir;
-  Store store(dir.file("bench.db"));
-  auto cycle = make_cycle("bench", "c0", n, 1);
+  const auto opened = bench_store(dir);
+  Store& store = *opened;
+  const std::string project = fresh_project();
+  auto cycle = make_cycle(project, "c0", n, 1);
   store.commit_cycle(cycle);
   std::uint64_t k = 0;
   std::uint64_t through = 0;
@@ -137,7 +182,7 @@ void BM_PruneStep(benchmark::State& state) {
     cycle.cycle_id = numbered("c", ++k);
     store.commit_cycle(cycle);
     state.ResumeTiming();
-    const auto step = store.prune_results("bench", 1, through, 5000, 500);
+    const auto step = store.prune_results(project, 1, through, 5000, 500);
     through = step.through_seq;
     benchmark::DoNotOptimize(step);
   }
@@ -147,10 +192,14 @@ BENCHMARK(BM_PruneStep)->Arg(1000)->Arg(5000)->Unit(benchmark::kMillisecond)->Us
 
 // qpriod backup of a database holding `cycles` cycles of 1,000 tests: online backup, fsync, check.
 void BM_Backup(benchmark::State& state) {
+  if (on_postgres()) {
+    state.SkipWithError("SQLite only (PostgreSQL: pg_dump)");
+    return;
+  }
   const auto cycles = static_cast<std::uint64_t>(state.range(0));
   TempDir dir;
   {
-    Store store(dir.file("bench.db"), with_sync(Synchronous::normal));
+    SqliteStore store(dir.file("bench.db"), with_sync(Synchronous::normal));
     auto cycle = make_cycle("bench", "c0", 1000, 1);
     for (std::uint64_t c = 1; c <= cycles; ++c) {
       cycle.cycle_id = numbered("c", c);
@@ -166,4 +215,63 @@ void BM_Backup(benchmark::State& state) {
 }
 BENCHMARK(BM_Backup)->Arg(200)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
-BENCHMARK_MAIN();
+// The steady commits of --probe, kept out of line so that callgrind can count only them:
+//   valgrind --tool=callgrind --toggle-collect='*probe_steady_commits*' build/bin/store_bench --probe 100000
+// Each cycle's history blobs are 200 bytes, about what tcp::TestHistory::to_bytes writes.
+[[gnu::noinline]] std::vector<double> probe_steady_commits(Store& store, qprio::store::NewCycle& cycle, int commits) {
+  std::vector<double> ms;
+  for (int k = 1; k <= commits; ++k) {
+    cycle.cycle_id = numbered("steady", static_cast<std::uint64_t>(k));
+    cycle.model.version += 1;
+    const auto start = std::chrono::steady_clock::now();
+    store.commit_cycle(cycle);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  }
+  return ms;
+}
+
+int run_probe(std::size_t n, int commits) {
+  TempDir dir;
+  const auto opened = bench_store(dir);
+  auto cycle = make_cycle(fresh_project(), "warm", n, 1);
+  for (auto& h : cycle.histories) h.history.resize(200, 0x5a);
+  const auto start = std::chrono::steady_clock::now();
+  opened->commit_cycle(cycle);
+  const double warm = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  const auto ms = probe_steady_commits(*opened, cycle, commits);
+  std::printf("%s, %zu tests: first commit %.1f ms; steady commits", opened->backend().data(), n, warm);
+  for (const double m : ms) std::printf(" %.1f", m);
+  std::printf(" ms\n");
+  return 0;
+}
+
+// --db URI (or --db=URI) and --probe N [--probe-commits K] are ours; everything else goes to Google
+// Benchmark. --probe commits one cycle of N tests, then K (default 3) more of the same tests, and
+// prints their wall times.
+int main(int argc, char** argv) {
+  std::vector<char*> rest;
+  std::size_t probe = 0;
+  int probe_commits = 3;
+  for (int i = 0; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--db" && i + 1 < argc) {
+      db_flag() = argv[++i];
+    } else if (arg.rfind("--db=", 0) == 0) {
+      db_flag() = arg.substr(5);
+    } else if (arg == "--probe" && i + 1 < argc) {
+      probe = std::stoul(argv[++i]);
+    } else if (arg == "--probe-commits" && i + 1 < argc) {
+      probe_commits = std::stoi(argv[++i]);
+    } else {
+      rest.push_back(argv[i]);
+    }
+  }
+  if (probe > 0) return run_probe(probe, probe_commits);
+  int rest_count = static_cast<int>(rest.size());
+  benchmark::Initialize(&rest_count, rest.data());
+  if (benchmark::ReportUnrecognizedArguments(rest_count, rest.data())) return 1;
+  benchmark::AddCustomContext("db", on_postgres() ? qprio::store::redacted_db(db_flag()) : "SQLite, temporary files");
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
