@@ -225,23 +225,24 @@ std::optional<json> small_value(JsonScanner& in) {
 // length bounds are left to check.
 bool valid_scanned_test_name(std::string_view name) noexcept { return !name.empty() && name.size() <= kMaxTestNameBytes; }
 
-bool scan_tests(JsonScanner& in, std::string_view rest, std::vector<std::string>& tests) {
+bool scan_tests(JsonScanner& in, std::string_view rest, util::NameList& tests) {
   if (!in.consume('[')) return false;
   if (in.consume(']')) return true;
   // Room for every name in the index at once: each name takes two of the quotes left in the body (the few
   // other strings only make the bound loose), so it never rehashes 100,000 names. The list itself grows
   // by doubling: one exact 3 MB block per request, on a new worker thread each time, stayed resident in
-  // the threads' malloc arenas (steady RSS 66 -> 180 MiB after 20 such requests, scale_bench).
+  // the threads' malloc arenas (steady RSS 66 -> 180 MiB after 20 such requests, scale_bench). The names
+  // are copied from the body into the list's one buffer: no allocation per name.
   const std::size_t bound = std::min<std::size_t>(static_cast<std::size_t>(std::count(rest.begin(), rest.end(), '"')) / 2,
                                                   kMaxPrioritizeTests);
   // Distinct names in first-seen order; the index holds positions in `tests`, no copies of names.
   util::NameIndex distinct(bound, [&](std::uint32_t k) -> std::string_view { return tests[k]; });
   std::size_t count = 0;
-  std::string name;
+  std::string_view name;
+  std::string escaped;
   do {
-    if (!in.string(name) || !valid_scanned_test_name(name) || ++count > kMaxPrioritizeTests) return false;
-    if (distinct.find_or_add(name, static_cast<std::uint32_t>(tests.size())) == tests.size()) tests.push_back(std::move(name));
-    name = std::string();
+    if (!in.string(name, escaped) || !valid_scanned_test_name(name) || ++count > kMaxPrioritizeTests) return false;
+    if (distinct.find_or_add(name, static_cast<std::uint32_t>(tests.size())) == tests.size()) tests.push_back(name);
   } while (in.consume(','));
   return in.consume(']');
 }
@@ -462,7 +463,7 @@ PrioritizeRequest parse_prioritize_request(const json& body) {
   if (tests->size() > kMaxPrioritizeTests) {
     reject("tests may hold at most " + std::to_string(kMaxPrioritizeTests) + " names");
   }
-  request.tests.reserve(tests->size());
+  request.tests.reserve(tests->size(), 0);
   std::unordered_set<std::string_view> seen;
   seen.reserve(tests->size());
   std::size_t index = 0;

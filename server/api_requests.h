@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/tcp/result.h"
+#include "core/util/name_list.h"
 
 namespace qprio::server {
 
@@ -24,7 +25,7 @@ struct CycleRequest {
 };
 
 struct PrioritizeRequest {
-  std::vector<std::string> tests;  // distinct, in the order given (later duplicates dropped)
+  util::NameList tests;  // distinct, in the order given (later duplicates dropped)
   std::optional<std::string> cycle;
   std::optional<double> time_budget;
   std::optional<std::size_t> shards;  // 1..tcp::kMaxShards: also deal the order out to this many jobs

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <string>
+#include <utility>
 
 #include "server/api_error.h"
 #include "server/json_text.h"
@@ -81,8 +82,14 @@ bool JsonScanner::at_end() noexcept {
 }
 
 bool JsonScanner::string(std::string& out) {
+  std::string_view view;
+  if (!string(view, out)) return false;
+  if (view.data() != out.data() || view.size() != out.size()) out.assign(view);
+  return true;
+}
+
+bool JsonScanner::string(std::string_view& out, std::string& scratch) {
   if (!consume('"')) return false;
-  out.clear();
   // Bytes the loop must look at: the closing quote, escapes, control bytes and >= 0x80 (UTF-8 to check).
   static constexpr auto kNotPlain = [] {
     std::array<bool, 256> not_plain{};
@@ -91,8 +98,10 @@ bool JsonScanner::string(std::string& out) {
     not_plain['"'] = not_plain['\\'] = true;
     return not_plain;
   }();
-  bool high = false;  // a byte >= 0x80: the text must be checked as UTF-8
-  const char* run = p_;
+  bool high = false;     // a byte >= 0x80: the text must be checked as UTF-8
+  bool escaped = false;  // an escape was decoded: the string is in `scratch`
+  const char* const start = p_;
+  const char* run = p_;  // the plain bytes since the last escape
   while (p_ < end_) {
     // Eight plain bytes at a time (no control byte, quote, backslash or byte >= 0x80 among them).
     while (end_ - p_ >= 8) {
@@ -106,23 +115,29 @@ bool JsonScanner::string(std::string& out) {
     if (p_ == end_) break;
     const auto c = static_cast<unsigned char>(*p_);
     if (c == '"') {
-      out.append(run, p_);
+      if (escaped) {
+        scratch.append(run, p_);
+        out = scratch;
+      } else {
+        out = std::string_view(start, static_cast<std::size_t>(p_ - start));
+      }
       ++p_;
       return !high || valid_utf8(out);
     }
     if (c < 0x20) return false;  // nlohmann refuses raw control bytes in strings
     if (c == '\\') {
-      out.append(run, p_);
+      if (!std::exchange(escaped, true)) scratch.clear();
+      scratch.append(run, p_);
       if (++p_ == end_) return false;
       switch (*p_) {
-        case '"': out += '"'; break;
-        case '\\': out += '\\'; break;
-        case '/': out += '/'; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
-        case 'n': out += '\n'; break;
-        case 'r': out += '\r'; break;
-        case 't': out += '\t'; break;
+        case '"': scratch += '"'; break;
+        case '\\': scratch += '\\'; break;
+        case '/': scratch += '/'; break;
+        case 'b': scratch += '\b'; break;
+        case 'f': scratch += '\f'; break;
+        case 'n': scratch += '\n'; break;
+        case 'r': scratch += '\r'; break;
+        case 't': scratch += '\t'; break;
         default: return false;  // \u (surrogate rules) and invalid escapes: the full parser decides
       }
       run = ++p_;

@@ -40,6 +40,9 @@ class JsonScanner {
   std::string_view rest() const noexcept { return std::string_view(p_, static_cast<std::size_t>(end_ - p_)); }
   // A string without \u escapes or raw control bytes, in well-formed UTF-8, decoded into `out`.
   bool string(std::string& out);
+  // The same string as a view: into the text when it has no escape (no copy), else into `scratch`, which
+  // holds the decoded bytes (the view is valid until the text or `scratch` changes).
+  bool string(std::string_view& out, std::string& scratch);
   // A non-negative number (no sign) as nlohmann reads it (strtod and from_chars both round correctly).
   std::optional<double> unsigned_number() noexcept;
   // true, false or null (empty for anything else).

@@ -62,7 +62,9 @@ void append_json_string(std::string& out, std::string_view text) {
   out += '"';
 }
 
-void append_json_strings(std::string& out, const std::vector<std::string>& texts) {
+namespace {
+template <class Texts>
+void append_strings(std::string& out, const Texts& texts) {
   out += '[';
   for (std::size_t k = 0; k < texts.size(); ++k) {
     if (k > 0) out += ',';
@@ -70,6 +72,10 @@ void append_json_strings(std::string& out, const std::vector<std::string>& texts
   }
   out += ']';
 }
+}  // namespace
+
+void append_json_strings(std::string& out, const std::vector<std::string>& texts) { append_strings(out, texts); }
+void append_json_strings(std::string& out, const util::NameList& texts) { append_strings(out, texts); }
 
 JsonText::JsonText(std::size_t reserve_bytes) { out_.reserve(reserve_bytes); }
 

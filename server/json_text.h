@@ -12,6 +12,8 @@
 #include <string_view>
 #include <vector>
 
+#include "core/util/name_list.h"
+
 namespace qprio::server {
 
 // Whether none of the 8 bytes packed in `word` is one a JSON string reads or writes specially: a control
@@ -31,6 +33,7 @@ constexpr bool plain_json_word(std::uint64_t word) noexcept {
 void append_json_string(std::string& out, std::string_view text);
 // A JSON array of strings.
 void append_json_strings(std::string& out, const std::vector<std::string>& texts);
+void append_json_strings(std::string& out, const util::NameList& texts);
 
 class JsonText {
  public:

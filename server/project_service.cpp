@@ -146,7 +146,7 @@ ProjectModelPtr ProjectService::model_or_cold(std::string_view project) {
   return cold;
 }
 
-RankResult ProjectService::rank_with(const ProjectModel& model, std::vector<std::string> tests,
+RankResult ProjectService::rank_with(const ProjectModel& model, const util::NameList& tests,
                                      const std::optional<std::string>& cycle,
                                      const std::optional<double>& time_budget,
                                      std::optional<std::size_t> limit, std::optional<std::size_t> shards) const {
@@ -154,7 +154,8 @@ RankResult ProjectService::rank_with(const ProjectModel& model, std::vector<std:
   result.cycle = cycle;
   result.model_version = model.version;
   // Each name is looked up once; the ranking, the budget and the shards read the same histories.
-  const std::vector<const tcp::TestHistory*> found = model.prioritizer.histories_of(tests);
+  const std::vector<std::string_view> names = tests.views();
+  const std::vector<const tcp::TestHistory*> found = model.prioritizer.histories_of(names);
   const auto unknown = [&](std::size_t i) { return found[i] == nullptr || !found[i]->known(); };
   for (std::size_t i = 0; i < tests.size(); ++i) result.unknown_tests += unknown(i) ? 1 : 0;
   // With no history for any of the tests there is no evidence to order by: the caller's own order
@@ -164,13 +165,13 @@ RankResult ProjectService::rank_with(const ProjectModel& model, std::vector<std:
     ranking.resize(tests.size());
     for (std::size_t i = 0; i < ranking.size(); ++i) ranking[i] = i;
   } else {
-    ranking = model.prioritizer.rank(tests, found);
+    ranking = model.prioritizer.rank(names, found);
   }
   const std::size_t n = limit ? std::min(*limit, ranking.size()) : ranking.size();
-  result.order.reserve(n);
+  result.order.reserve(n, n == tests.size() ? tests.name_bytes() : 0);
   for (std::size_t k = 0; k < n; ++k) {
-    if (unknown(ranking[k])) result.new_tests.push_back(tests[ranking[k]]);
-    result.order.push_back(std::move(tests[ranking[k]]));  // a permutation: each name is moved once
+    if (unknown(ranking[k])) result.new_tests.push_back(names[ranking[k]]);
+    result.order.push_back(names[ranking[k]]);
   }
   if (time_budget) {
     double used = 0.0;
@@ -195,7 +196,7 @@ RankResult ProjectService::rank_with(const ProjectModel& model, std::vector<std:
       RankShard shard;
       shard.expected_seconds = s.expected_seconds;
       shard.tests.reserve(s.tests.size());
-      for (std::size_t k : s.tests) shard.tests.push_back(result.order[k]);
+      for (std::size_t k : s.tests) shard.tests.emplace_back(result.order[k]);
       out.push_back(std::move(shard));
     }
   }
@@ -203,29 +204,23 @@ RankResult ProjectService::rank_with(const ProjectModel& model, std::vector<std:
 }
 
 RankResult ProjectService::rank(const std::string& project, const PrioritizeRequest& request) {
-  return rank(project, PrioritizeRequest(request));
-}
-
-RankResult ProjectService::rank(const std::string& project, PrioritizeRequest&& request) {
   require_project_name(project);
   if (!request.cycle)
-    return rank_with(*model_or_cold(project), std::move(request.tests), std::nullopt, request.time_budget, std::nullopt,
+    return rank_with(*model_or_cold(project), request.tests, std::nullopt, request.time_budget, std::nullopt,
                      request.shards);
-  return rank_and_serve(project, std::move(request.tests), *request.cycle, request.time_budget, std::nullopt,
-                        request.shards);
+  return rank_and_serve(project, request.tests, *request.cycle, request.time_budget, std::nullopt, request.shards);
 }
 
 RankResult ProjectService::rank_recent(const std::string& project, const PrioritizeQuery& query) {
   require_project_name(project);
   if (!store_.project_exists(project)) throw project_not_found(project);
-  std::vector<std::string> tests = store_.recent_tests(project, kRecentCycles);
+  const util::NameList tests = util::NameList::of(store_.recent_tests(project, kRecentCycles));
   if (!query.cycle)
-    return rank_with(*model_or_cold(project), std::move(tests), std::nullopt, query.time_budget, query.limit,
-                     query.shards);
-  return rank_and_serve(project, std::move(tests), *query.cycle, query.time_budget, query.limit, query.shards);
+    return rank_with(*model_or_cold(project), tests, std::nullopt, query.time_budget, query.limit, query.shards);
+  return rank_and_serve(project, tests, *query.cycle, query.time_budget, query.limit, query.shards);
 }
 
-RankResult ProjectService::rank_and_serve(const std::string& project, std::vector<std::string> tests,
+RankResult ProjectService::rank_and_serve(const std::string& project, const util::NameList& tests,
                                           const std::string& cycle, const std::optional<double>& time_budget,
                                           std::optional<std::size_t> limit, std::optional<std::size_t> shards) {
   // A served order is a write: under the project's write lock, so it is ranked with the committed model
@@ -234,8 +229,8 @@ RankResult ProjectService::rank_and_serve(const std::string& project, std::vecto
   auto lock = cache_.lock_for_write(project);
   const store::ProjectLock replicas = store_.lock_project(project);
   const ProjectModelPtr model = current_model(lock, project);
-  RankResult result = rank_with(*model, std::move(tests), cycle, time_budget, limit, shards);
-  store_.save_served_order(project, cycle, result.order, result.model_version);
+  RankResult result = rank_with(*model, tests, cycle, time_budget, limit, shards);
+  store_.save_served_order(project, cycle, result.order.strings(), result.model_version);
   return result;
 }
 

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/tcp/prioritizer.h"
+#include "core/util/name_list.h"
 #include "server/api_requests.h"
 #include "server/model_cache.h"
 #include "server/store/records.h"
@@ -45,10 +46,10 @@ struct RankShard {
 struct RankResult {
   std::optional<std::string> cycle;
   std::uint64_t model_version = 0;
-  std::vector<std::string> order;       // first to run first (truncated to the limit, if any)
+  util::NameList order;                 // first to run first (truncated to the limit, if any)
   std::optional<std::size_t> selected;  // with a time budget: the prefix of `order` that fits
   std::size_t unknown_tests = 0;        // requested tests without history
-  std::vector<std::string> new_tests;   // those of them that are in `order`, in their place in it
+  util::NameList new_tests;             // those of them that are in `order`, in their place in it
   // When shards were asked for: `order` (its `selected` prefix with a budget) dealt out to them.
   std::optional<std::vector<RankShard>> shards;
 };
@@ -107,8 +108,6 @@ class ProjectService {
   // POST prioritize: the order for the given tests; remembers it as served when a cycle id is given.
   // An unknown project gets the cold-start order (and is created by a served order).
   RankResult rank(const std::string& project, const PrioritizeRequest& request);
-  // The same, moving the request's names into the answer instead of copying them.
-  RankResult rank(const std::string& project, PrioritizeRequest&& request);
   // GET prioritize: the order for the project's recent tests. Throws ApiError 404 for an unknown project.
   RankResult rank_recent(const std::string& project, const PrioritizeQuery& query);
 
@@ -159,11 +158,11 @@ class ProjectService {
   // ingest_cycle once the results are merged (`request`'s results are not read).
   IngestResult ingest_merged(const std::string& project, const CycleRequest& request,
                              const std::vector<tcp::MergedResult>& merged);
-  RankResult rank_and_serve(const std::string& project, std::vector<std::string> tests, const std::string& cycle,
+  RankResult rank_and_serve(const std::string& project, const util::NameList& tests, const std::string& cycle,
                             const std::optional<double>& time_budget, std::optional<std::size_t> limit,
                             std::optional<std::size_t> shards);
-  // `tests` are moved into the answer's order (a 100,000-name request is not copied a second time).
-  RankResult rank_with(const ProjectModel& model, std::vector<std::string> tests,
+  // The answer's lists are NameLists too: a 100,000-name order is two buffers, not 100,000 strings.
+  RankResult rank_with(const ProjectModel& model, const util::NameList& tests,
                        const std::optional<std::string>& cycle, const std::optional<double>& time_budget,
                        std::optional<std::size_t> limit, std::optional<std::size_t> shards) const;
 

@@ -31,15 +31,15 @@ NextOrder ProjectService::next_order(const std::string& project, std::size_t lim
   const std::vector<std::string> tests = store_.recent_tests(project, kRecentCycles);
   const ProjectModelPtr model = model_or_cold(project);
   // The same ranking GET prioritize answers: one model snapshot for the order and the reasons.
-  const RankResult ranked = rank_with(*model, tests, std::nullopt, std::nullopt, limit, std::nullopt);
+  const RankResult ranked = rank_with(*model, util::NameList::of(tests), std::nullopt, std::nullopt, limit, std::nullopt);
   NextOrder next;
   next.model_version = ranked.model_version;
   next.tests = tests.size();
   next.order.reserve(ranked.order.size());
   const std::uint64_t now = model->prioritizer.cycles_seen();
-  for (const auto& test : ranked.order) {
+  for (const std::string_view test : ranked.order) {
     NextOrderEntry entry;
-    entry.test = test;
+    entry.test = std::string(test);
     entry.expected_duration = model->prioritizer.expected_duration(test);
     const tcp::TestHistory* h = model->prioritizer.history(test);
     entry.new_test = h == nullptr || !h->known();

@@ -61,7 +61,7 @@ TEST(RankJson, EqualsTheDumpOfTheJsonTree) {
         const double seconds[] = {0.0, 1.0, 0.1, 1e-7, 123456789.125, 1e21, 2.5};
         shard.expected_seconds = seconds[rng.below(7)] * (1.0 + rng.uniform());
         for (const auto& t : r.order)
-          if (rng.below(count) == s) shard.tests.push_back(t);
+          if (rng.below(count) == s) shard.tests.emplace_back(t);
         shards.push_back(std::move(shard));
       }
     }

@@ -129,9 +129,9 @@ TEST_F(ProjectServiceTest, TestsThatKeepFailingRankAheadOfTestsThatKeepPassing) 
   EXPECT_EQ(ranked.model_version, 4u);
   EXPECT_EQ(ranked.unknown_tests, 0u);
   ASSERT_EQ(ranked.order.size(), 8u);
-  std::vector<std::string> sorted = ranked.order;
+  std::vector<std::string> sorted = ranked.order.strings();
   std::sort(sorted.begin(), sorted.end());
-  std::vector<std::string> expected = request.tests;
+  std::vector<std::string> expected = request.tests.strings();
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(sorted, expected);  // a permutation of what was asked
   std::vector<std::string> head(ranked.order.begin(), ranked.order.begin() + 2);
@@ -229,7 +229,7 @@ TEST_F(ProjectServiceTest, RankRecentRanksTheRecentTestsAndHonoursTheLimit) {
   PrioritizeQuery query;
   const auto all = service.rank_recent("alpha", query);
   EXPECT_EQ(all.model_version, 2u);
-  std::vector<std::string> sorted = all.order;
+  std::vector<std::string> sorted = all.order.strings();
   std::sort(sorted.begin(), sorted.end());
   EXPECT_EQ(sorted, (std::vector<std::string>{"t0", "t1", "t2", "t3"}));
   query.limit = 2;

@@ -48,6 +48,13 @@ std::vector<const TestHistory*> Prioritizer::histories_of(std::span<const std::s
   return found;
 }
 
+std::vector<const TestHistory*> Prioritizer::histories_of(std::span<const std::string_view> tests) const {
+  std::vector<const TestHistory*> found;
+  found.reserve(tests.size());
+  for (const std::string_view name : tests) found.push_back(history(name));
+  return found;
+}
+
 LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
   std::vector<TestId> ids;
   ids.reserve(cycle.size());

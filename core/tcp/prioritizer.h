@@ -47,6 +47,7 @@ class Prioritizer {
   std::vector<std::size_t> rank(std::span<const std::string_view> tests, std::span<const TestHistory* const> found) const;
   // history(t) for each test, in order (nullptr for a test never seen).
   std::vector<const TestHistory*> histories_of(std::span<const std::string> tests) const;
+  std::vector<const TestHistory*> histories_of(std::span<const std::string_view> tests) const;
 
   // A test's id: 0, 1, ... in the order tests were first learned, the same in every copy of this
   // prioritizer and in what they learn later; kUnknownTest for a name never learned. Callers that meet a

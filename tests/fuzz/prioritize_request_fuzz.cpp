@@ -71,7 +71,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   FUZZ_CHECK(request.tests.size() <= server::kMaxPrioritizeTests);
   const std::set<std::string_view> distinct(request.tests.begin(), request.tests.end());
   FUZZ_CHECK(distinct.size() == request.tests.size());
-  for (const std::string& t : request.tests) FUZZ_CHECK(server::valid_test_name(t));
+  for (const std::string_view t : request.tests) FUZZ_CHECK(server::valid_test_name(t));
   if (request.cycle) FUZZ_CHECK(server::valid_cycle_id(*request.cycle));
   if (request.shards) FUZZ_CHECK(*request.shards >= 1 && *request.shards <= tcp::kMaxShards);
   return 0;
