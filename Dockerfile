@@ -1,14 +1,16 @@
 # qprio image: qpriod (the daemon) and qprio (the CLI) on Debian 12.
 # A thin wrapper over what CI already runs: the build stage uses deploy/install-deps.sh and the
-# exact CMake commands of .ci/run; deploy/check-image.sh (run by the test suite) checks that every
-# file copied here exists and that deploy/runtime-packages.txt matches what the binaries link.
+# exact CMake commands of .ci/run, building only the two binaries the image ships (the tests and
+# benchmarks would double the build and are not in the image); deploy/check-image.sh (run by the test
+# suite) checks that, that every file copied here exists and that deploy/runtime-packages.txt matches
+# what the binaries link.
 
 FROM debian:bookworm AS build
 WORKDIR /src
 COPY deploy/install-deps.sh deploy/install-deps.sh
 RUN ./deploy/install-deps.sh
 COPY . .
-RUN cmake -S . -B build && cmake --build build -j2
+RUN cmake -S . -B build && cmake --build build -j2 --target qpriod qprio
 
 FROM debian:bookworm-slim
 COPY deploy/runtime-packages.txt /tmp/runtime-packages.txt

@@ -30,7 +30,9 @@ done < <(grep -E '^COPY[[:space:]]' "$dockerfile")
 grep -q '^RUN ./deploy/install-deps.sh$' "$dockerfile" || fail "the build stage does not run ./deploy/install-deps.sh"
 build_cmd=$(sed -n 's/^RUN \(cmake -S .*\)$/\1/p' "$dockerfile")
 [[ -n $build_cmd ]] || fail "the build stage has no 'RUN cmake -S ...' line"
-[[ -n $build_cmd ]] && ! grep -qF -- "$build_cmd" "$root/.ci/run" && fail "'$build_cmd' is not what .ci/run runs"
+# The image may build only the binaries it ships: CI's command plus `--target qpriod qprio`.
+ci_cmd=${build_cmd% --target qpriod qprio}
+[[ -n $build_cmd ]] && ! grep -qF -- "$ci_cmd" "$root/.ci/run" && fail "'$ci_cmd' is not what .ci/run runs"
 
 # 3. Runtime packages against ldd. One dpkg call for all paths and one for all dependencies:
 # dpkg is slow per call on a busy machine.

@@ -79,6 +79,31 @@ TEST(Dockerfile, CheckImageNoticesAMissingRuntimePackage) {
   EXPECT_NE(check.output.find("libpugixml1v5"), std::string::npos) << check.output;
 }
 
+TEST(Dockerfile, CheckImageNoticesABuildUnlikeCi) {
+  if (!have("dpkg") || !have("ldd")) GTEST_SKIP() << "needs dpkg and ldd (Debian)";
+  // The build stage may only narrow CI's command to the shipped binaries; other options must fail.
+  const fs::path dir = fs::temp_directory_path() / ("qprio-check-build-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "deploy");
+  fs::create_directories(dir / ".ci");
+  for (const char* f : {".ci/run", "deploy/check-image.sh", "deploy/install-deps.sh", "deploy/healthcheck.sh",
+                        "deploy/runtime-packages.txt"})
+    fs::copy_file(kSource / f, dir / f);
+  const std::string dockerfile = read_text_file(kSource / "Dockerfile");
+  const std::string ci_build = "RUN cmake -S . -B build && cmake --build build -j2 --target qpriod qprio\n";
+  ASSERT_NE(dockerfile.find(ci_build), std::string::npos);
+  std::string changed = dockerfile;
+  changed.replace(changed.find(ci_build), ci_build.size(),
+                  "RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Debug && cmake --build build -j2 --target qpriod qprio\n");
+  std::ofstream(dir / "Dockerfile") << changed;
+  const fs::path bin = qprio::testing::qpriod_binary().parent_path();
+  const Shell check = sh("bash " + shell_quote((dir / "deploy/check-image.sh").string()) + " " +
+                         shell_quote(bin.string()));
+  fs::remove_all(dir);
+  EXPECT_NE(check.exit_code, 0) << check.output;
+  EXPECT_NE(check.output.find("is not what .ci/run runs"), std::string::npos) << check.output;
+}
+
 // ENV lines of the runtime stage: KEY=VALUE pairs, continuation lines joined.
 std::map<std::string, std::string> dockerfile_env() {
   std::string text = std::regex_replace(read_text_file(kSource / "Dockerfile"), std::regex("\\\\\n\\s*"), " ");
