@@ -60,21 +60,28 @@ TEST(Dockerfile, MatchesTheBuiltBinariesAndCi) {
   EXPECT_NE(check.output.find("check-image: ok"), std::string::npos) << check.output;
 }
 
-TEST(Dockerfile, CheckImageNoticesAMissingRuntimePackage) {
-  if (!have("dpkg") || !have("ldd")) GTEST_SKIP() << "needs dpkg and ldd (Debian)";
-  // A copy of the deploy files with one package dropped must fail the check.
+// check-image.sh run on a copy of the files it reads, with one of them replaced: `file` gets `text`.
+Shell check_image_with(const std::string& file, const std::string& text) {
   const fs::path dir = fs::temp_directory_path() / ("qprio-check-image-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir / "deploy");
   fs::create_directories(dir / ".ci");
   for (const char* f : {"Dockerfile", ".ci/run", "deploy/check-image.sh", "deploy/install-deps.sh",
-                        "deploy/healthcheck.sh"})
+                        "deploy/healthcheck.sh", "deploy/runtime-packages.txt"})
     fs::copy_file(kSource / f, dir / f);
-  std::ofstream(dir / "deploy/runtime-packages.txt") << "libcpp-httplib0.11\nlibfmt9\nlibspdlog1.10\nlibsqlite3-0\n";
+  std::ofstream(dir / file, std::ios::trunc) << text;
   const fs::path bin = qprio::testing::qpriod_binary().parent_path();
   const Shell check = sh("bash " + shell_quote((dir / "deploy/check-image.sh").string()) + " " +
                          shell_quote(bin.string()));
   fs::remove_all(dir);
+  return check;
+}
+
+TEST(Dockerfile, CheckImageNoticesAMissingRuntimePackage) {
+  if (!have("dpkg") || !have("ldd")) GTEST_SKIP() << "needs dpkg and ldd (Debian)";
+  // A copy of the deploy files with one package dropped must fail the check.
+  const Shell check =
+      check_image_with("deploy/runtime-packages.txt", "libcpp-httplib0.11\nlibfmt9\nlibspdlog1.10\nlibsqlite3-0\n");
   EXPECT_NE(check.exit_code, 0) << check.output;
   EXPECT_NE(check.output.find("libpugixml1v5"), std::string::npos) << check.output;
 }
@@ -82,24 +89,12 @@ TEST(Dockerfile, CheckImageNoticesAMissingRuntimePackage) {
 TEST(Dockerfile, CheckImageNoticesABuildUnlikeCi) {
   if (!have("dpkg") || !have("ldd")) GTEST_SKIP() << "needs dpkg and ldd (Debian)";
   // The build stage may only narrow CI's command to the shipped binaries; other options must fail.
-  const fs::path dir = fs::temp_directory_path() / ("qprio-check-build-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir / "deploy");
-  fs::create_directories(dir / ".ci");
-  for (const char* f : {".ci/run", "deploy/check-image.sh", "deploy/install-deps.sh", "deploy/healthcheck.sh",
-                        "deploy/runtime-packages.txt"})
-    fs::copy_file(kSource / f, dir / f);
-  const std::string dockerfile = read_text_file(kSource / "Dockerfile");
+  std::string dockerfile = read_text_file(kSource / "Dockerfile");
   const std::string ci_build = "RUN cmake -S . -B build && cmake --build build -j2 --target qpriod qprio\n";
   ASSERT_NE(dockerfile.find(ci_build), std::string::npos);
-  std::string changed = dockerfile;
-  changed.replace(changed.find(ci_build), ci_build.size(),
-                  "RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Debug && cmake --build build -j2 --target qpriod qprio\n");
-  std::ofstream(dir / "Dockerfile") << changed;
-  const fs::path bin = qprio::testing::qpriod_binary().parent_path();
-  const Shell check = sh("bash " + shell_quote((dir / "deploy/check-image.sh").string()) + " " +
-                         shell_quote(bin.string()));
-  fs::remove_all(dir);
+  dockerfile.replace(dockerfile.find(ci_build), ci_build.size(),
+                     "RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Debug && cmake --build build -j2 --target qpriod qprio\n");
+  const Shell check = check_image_with("Dockerfile", dockerfile);
   EXPECT_NE(check.exit_code, 0) << check.output;
   EXPECT_NE(check.output.find("is not what .ci/run runs"), std::string::npos) << check.output;
 }
