@@ -9,6 +9,7 @@
 #include "server/api_json.h"
 #include "server/api_requests.h"
 #include "server/dashboard_routes.h"
+#include "server/heap_policy.h"
 #include "server/json_input.h"
 #include "server/logging.h"
 #include "server/store/store_error.h"
@@ -88,7 +89,7 @@ ApiResponse ApiRoutes::dispatch(const RouteMatch& route, std::string_view method
       if (service_.ready()) return {200, R"({"status":"ready"})", "application/json"};
       return error_response(503, error_code::not_ready, "the database does not answer");
     case RouteId::metrics:
-      return {200, metrics_.render(service_.database_bytes(), service_.cache_stats()),
+      return {200, metrics_.render(service_.database_bytes(), service_.cache_stats(), free_heap_bytes()),
               "text/plain; version=0.0.4; charset=utf-8"};
     case RouteId::cycles: {
       const IngestResult result = service_.ingest_cycle(project, parse_cycle_body(body));

@@ -124,6 +124,17 @@ ConfigOutcome parse_config(int argc, char** argv) {
       ->envname("QPRIO_RETAIN_CYCLES")
       ->check(CLI::Range(static_cast<std::uint64_t>(0), static_cast<std::uint64_t>(1) << 40))
       ->capture_default_str();
+  app.add_option("--large-request-threads", config.large_request_threads,
+                 "threads serving requests with bodies of 256 KiB or more (about 3,000 tests), one at a time each;"
+                 " each keeps the memory such a request needs warm (more: large requests in parallel, more memory)")
+      ->envname("QPRIO_LARGE_REQUEST_THREADS")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--heap-retain-mib", config.heap_retain_mib,
+                 "free heap kept for the next large request, in MiB; beyond it free memory goes back to the kernel")
+      ->envname("QPRIO_HEAP_RETAIN_MIB")
+      ->check(CLI::Range(static_cast<std::size_t>(0), static_cast<std::size_t>(2047)))
+      ->capture_default_str();
   app.footer("Subcommand:\n  qpriod backup --db PATH --to FILE   consistent online copy of the database, checked\n"
              "  qpriod backup --check FILE          check a backup before restoring it\n"
              "  qpriod copy --from SRC --to DST     copy a database into an empty one (SQLite <-> PostgreSQL)\n"

@@ -27,6 +27,10 @@ struct Config {
   std::size_t cache_mib = 512;
   // Raw results are kept for each project's newest this-many cycles; 0 keeps everything.
   std::uint64_t retain_cycles = 2000;
+  // Threads that serve requests with large bodies, one at a time each (server/large_request_lane.h).
+  int large_request_threads = 1;
+  // Free heap kept for the next large request, in MiB; more is handed back to the kernel (server/heap_policy.h).
+  std::size_t heap_retain_mib = 256;
 };
 
 // What parse_config decided: run with the config, or exit now with a status (help, version, bad input).

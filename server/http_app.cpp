@@ -11,7 +11,8 @@
 
 #include "server/api_error.h"
 #include "server/auth.h"
-#include "server/heap_release.h"
+#include "server/body_buffer.h"
+#include "server/heap_policy.h"
 #include "server/logging.h"
 #include "server/request_context.h"
 
@@ -87,7 +88,12 @@ HttpApp::HttpApp(const Config& config, ApiRoutes& routes, Metrics& metrics)
     if (before_body(req, res) == httplib::Server::HandlerResponse::Handled) return res.status;
     return 100;
   });
-  auto plain = [this](const httplib::Request& req, httplib::Response& res) { dispatch(req, res, req.body); };
+  auto plain = [this](const httplib::Request& req, httplib::Response& res) {
+    const std::optional<RouteMatch>& match = current_request().match;
+    if (req.body.size() >= kLargeBodyBytes) return dispatch_large(match, req, res, req.body);
+    dispatch(match, req, res, req.body);
+    if (res.body.size() >= kLargeBodyBytes) bound_free_heap();
+  };
   auto with_reader = [this](const httplib::Request& req, httplib::Response& res,
                             const httplib::ContentReader& reader) { read_body_and_dispatch(req, res, reader); };
   server_.Get(".*", plain);
@@ -209,7 +215,7 @@ httplib::Server::HandlerResponse HttpApp::before_body(const httplib::Request& re
 
 void HttpApp::read_body_and_dispatch(const httplib::Request& req, httplib::Response& res,
                                      const httplib::ContentReader& reader) {
-  std::string body;
+  BodyBuffer body;
   // The declared length was checked against the limit before the body was read (413 otherwise).
   if (req.has_header("Content-Length")) {
     const std::string text = req.get_header_value("Content-Length");
@@ -238,28 +244,42 @@ void HttpApp::read_body_and_dispatch(const httplib::Request& req, httplib::Respo
     set_error(res, 400, error_code::invalid_request, "request body could not be read completely");
     return;
   }
-  dispatch(req, res, body);
-  if (body.size() >= kReleaseAfterBodyBytes) {
-    std::string().swap(body);
-    release_free_heap();
-  }
+  // Read here, on the worker: a slow upload holds a worker, not the lane.
+  const std::optional<RouteMatch>& match = current_request().match;
+  if (body.size() >= kLargeBodyBytes) return dispatch_large(match, req, res, body.view());
+  dispatch(match, req, res, body.view());
+  if (res.body.size() >= kLargeBodyBytes) bound_free_heap();
 }
 
-void HttpApp::dispatch(const httplib::Request& req, httplib::Response& res, std::string_view body) {
-  const RequestContext& ctx = current_request();
-  if (!ctx.match) {
+void HttpApp::dispatch_large(const std::optional<RouteMatch>& match, const httplib::Request& req,
+                             httplib::Response& res, std::string_view body) {
+  struct BoundHeapAfter {  // also when dispatch throws (httplib then answers 500)
+    HttpApp& app;
+    ~BoundHeapAfter() { app.bound_free_heap(); }
+  } bound{*this};
+  const double waited = lane_.run([&] { dispatch(match, req, res, body); });
+  metrics_.record_large_request(waited);
+}
+
+void HttpApp::bound_free_heap() {
+  if (release_free_heap_beyond(config_.heap_retain_mib << 20)) metrics_.record_heap_release();
+}
+
+void HttpApp::dispatch(const std::optional<RouteMatch>& match, const httplib::Request& req, httplib::Response& res,
+                       std::string_view body) {
+  if (!match) {
     // before_body answers every refused request; reaching here means a handler was registered too broadly.
     set_error(res, 404, error_code::not_found, "no route for " + req.path);
     return;
   }
-  if (route_is_ui(ctx.match->id)) {
-    UiResponse page = ui_.handle(*ctx.match, req.method, req.get_param_value("next"), body);
+  if (route_is_ui(match->id)) {
+    UiResponse page = ui_.handle(*match, req.method, req.get_param_value("next"), body);
     res.status = page.status;
     for (const auto& [name, value] : page.headers) res.set_header(name, value);
     res.set_content(std::move(page.body), page.content_type);
     return;
   }
-  ApiResponse answer = routes_.handle(*ctx.match, req.method, req.params, body);
+  ApiResponse answer = routes_.handle(*match, req.method, req.params, body);
   res.status = answer.status;
   res.set_content(std::move(answer.body), answer.content_type);
 }

@@ -7,9 +7,11 @@
 #include <httplib.h>
 
 #include <memory>
+#include <optional>
 #include <string_view>
 
 #include "server/config.h"
+#include "server/large_request_lane.h"
 #include "server/metrics.h"
 #include "server/router.h"
 #include "server/api_routes.h"
@@ -35,7 +37,14 @@ class HttpApp {
 
  private:
   httplib::Server::HandlerResponse before_body(const httplib::Request& req, httplib::Response& res);
-  void dispatch(const httplib::Request& req, httplib::Response& res, std::string_view body);
+  // `match` is the worker's RequestContext::match, passed because a large request runs on a lane thread.
+  void dispatch(const std::optional<RouteMatch>& match, const httplib::Request& req, httplib::Response& res,
+                std::string_view body);
+  // dispatch on the large-request lane, then the heap policy's bound.
+  void dispatch_large(const std::optional<RouteMatch>& match, const httplib::Request& req, httplib::Response& res,
+                      std::string_view body);
+  // After a request that built or read a large body: free heap beyond --heap-retain-mib goes back to the kernel.
+  void bound_free_heap();
   void read_body_and_dispatch(const httplib::Request& req, httplib::Response& res,
                               const httplib::ContentReader& reader);
   void access_log(const httplib::Request& req, const httplib::Response& res);
@@ -47,6 +56,7 @@ class HttpApp {
   Metrics& metrics_;
   SessionKeys sessions_;  // drawn per start: a restart ends every dashboard session
   UiRoutes ui_{config_, sessions_};
+  LargeRequestLane lane_{config_.large_request_threads};  // outlives server_: its workers wait on the lane
   httplib::Server server_;
 };
 

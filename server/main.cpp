@@ -14,6 +14,7 @@
 #include "server/copy_command.h"
 #include "server/config.h"
 #include "server/daemon.h"
+#include "server/heap_policy.h"
 #include "server/logging.h"
 #include "server/metrics.h"
 #include "server/signals.h"
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
     return parsed.exit_code;
   }
   const Config& config = *parsed.config;
+  configure_heap(config.heap_retain_mib << 20);  // glibc's thresholds, before any thread allocates
   configure_logging(config.log_format, config.log_level);
 
   // Before any thread exists, so every thread inherits the blocked signal mask.

@@ -50,7 +50,18 @@ void Metrics::record_pruned(std::uint64_t rows, std::uint64_t cycles) {
   pruned_cycles_ += cycles;
 }
 
-std::string Metrics::render(std::optional<std::uint64_t> database_bytes, const ModelCacheStats& cache) const {
+void Metrics::record_large_request(double queued_seconds) {
+  std::lock_guard lock(mutex_);
+  large_request_queue_.observe(queued_seconds);
+}
+
+void Metrics::record_heap_release() {
+  std::lock_guard lock(mutex_);
+  ++heap_releases_;
+}
+
+std::string Metrics::render(std::optional<std::uint64_t> database_bytes, const ModelCacheStats& cache,
+                            std::size_t heap_free_bytes) const {
   std::string out;
   out.reserve(4096);
   std::lock_guard lock(mutex_);
@@ -102,6 +113,17 @@ std::string Metrics::render(std::optional<std::uint64_t> database_bytes, const M
   out += "# HELP qpriod_model_cache_evictions_total Least recently used models dropped to stay under the bound.\n";
   out += "# TYPE qpriod_model_cache_evictions_total counter\n";
   out += fmt::format("qpriod_model_cache_evictions_total {}\n", cache.evictions);
+  out += "# HELP qpriod_large_request_queue_seconds Time a request with a large body waited for a thread of the"
+         " large-request lane (--large-request-threads); its _count is the number of such requests.\n";
+  out += "# TYPE qpriod_large_request_queue_seconds histogram\n";
+  large_request_queue_.render(out, "qpriod_large_request_queue_seconds", "");
+  out += "# HELP qpriod_heap_free_bytes Heap memory the allocator holds free for the next requests.\n";
+  out += "# TYPE qpriod_heap_free_bytes gauge\n";
+  out += fmt::format("qpriod_heap_free_bytes {}\n", heap_free_bytes);
+  out += "# HELP qpriod_heap_releases_total Times more than --heap-retain-mib was free and all of it went back to"
+         " the kernel.\n";
+  out += "# TYPE qpriod_heap_releases_total counter\n";
+  out += fmt::format("qpriod_heap_releases_total {}\n", heap_releases_);
   return out;
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <mutex>
@@ -36,9 +37,15 @@ class Metrics {
   void record_cycle(double training_seconds);
   // Raw result rows (and the cycles they belonged to) removed by retention (--retain-cycles).
   void record_pruned(std::uint64_t rows, std::uint64_t cycles);
+  // A request served on the large-request lane, after waiting this long for a lane thread.
+  void record_large_request(double queued_seconds);
+  // Free heap handed back to the kernel because more than --heap-retain-mib was held.
+  void record_heap_release();
   // database_bytes is sampled by the caller at scrape time (file size of the db and its WAL); empty
-  // when it could not be read, and then the gauge has no sample (the caller logs why).
-  std::string render(std::optional<std::uint64_t> database_bytes, const ModelCacheStats& cache) const;
+  // when it could not be read, and then the gauge has no sample (the caller logs why). heap_free_bytes
+  // likewise (server/heap_policy.h).
+  std::string render(std::optional<std::uint64_t> database_bytes, const ModelCacheStats& cache,
+                     std::size_t heap_free_bytes) const;
 
  private:
   mutable std::mutex mutex_;
@@ -47,6 +54,8 @@ class Metrics {
   std::uint64_t cycles_ = 0;
   std::uint64_t pruned_rows_ = 0;
   std::uint64_t pruned_cycles_ = 0;
+  std::uint64_t heap_releases_ = 0;
+  Histogram large_request_queue_;
   Histogram training_;
 };
 

@@ -15,7 +15,9 @@ namespace {
 
 class ConfigTest : public ::testing::Test {
  protected:
-  static constexpr const char* kEnv[] = {"QPRIO_LISTEN", "QPRIO_DB", "QPRIO_TOKEN", "QPRIO_RETAIN_CYCLES"};
+  static constexpr const char* kEnv[] = {"QPRIO_LISTEN",        "QPRIO_DB",
+                                         "QPRIO_TOKEN",         "QPRIO_RETAIN_CYCLES",
+                                         "QPRIO_LARGE_REQUEST_THREADS", "QPRIO_HEAP_RETAIN_MIB"};
 
   void SetUp() override {
     for (const char* name : kEnv) {
@@ -270,7 +272,7 @@ TEST_F(ConfigTest, HelpAndVersionExit0WithAMessage) {
   EXPECT_FALSE(help.config.has_value());
   for (const char* flag : {"--listen", "--db", "--threads", "--max-body-bytes", "--log-level", "--log-format",
                            "--token-file", "--allow-unauthenticated", "--port-file", "--read-timeout",
-                           "--write-timeout", "--version"}) {
+                           "--write-timeout", "--large-request-threads", "--heap-retain-mib", "--version"}) {
     EXPECT_NE(help.message.find(flag), std::string::npos) << flag;
   }
   const ConfigOutcome version = parse({"--version"});
@@ -290,6 +292,31 @@ TEST_F(ConfigTest, RetainCyclesDefaultsTo2000AndZeroKeepsEverything) {
   ::unsetenv("QPRIO_RETAIN_CYCLES");
   refused({"--retain-cycles", "-1"}, "--retain-cycles");
   refused({"--retain-cycles", "many"}, "--retain-cycles");
+}
+
+TEST_F(ConfigTest, LargeRequestThreadsDefaultToOneAndComeFromFlagOrEnvironment) {
+  EXPECT_EQ(ok({}).large_request_threads, 1);
+  EXPECT_EQ(ok({"--large-request-threads", "4"}).large_request_threads, 4);
+  EXPECT_EQ(ok({"--large-request-threads", "64"}).large_request_threads, 64);
+  ::setenv("QPRIO_LARGE_REQUEST_THREADS", "3", 1);
+  EXPECT_EQ(ok({}).large_request_threads, 3);
+  EXPECT_EQ(ok({"--large-request-threads", "2"}).large_request_threads, 2);  // the flag wins
+  ::unsetenv("QPRIO_LARGE_REQUEST_THREADS");
+  refused({"--large-request-threads", "0"}, "--large-request-threads");
+  refused({"--large-request-threads", "65"}, "--large-request-threads");
+  refused({"--large-request-threads", "two"}, "--large-request-threads");
+}
+
+TEST_F(ConfigTest, HeapRetainDefaultsTo256MibAndZeroKeepsNothing) {
+  EXPECT_EQ(ok({}).heap_retain_mib, 256u);
+  EXPECT_EQ(ok({"--heap-retain-mib", "0"}).heap_retain_mib, 0u);
+  EXPECT_EQ(ok({"--heap-retain-mib", "2047"}).heap_retain_mib, 2047u);
+  ::setenv("QPRIO_HEAP_RETAIN_MIB", "64", 1);
+  EXPECT_EQ(ok({}).heap_retain_mib, 64u);
+  EXPECT_EQ(ok({"--heap-retain-mib", "32"}).heap_retain_mib, 32u);  // the flag wins
+  ::unsetenv("QPRIO_HEAP_RETAIN_MIB");
+  refused({"--heap-retain-mib", "2048"}, "--heap-retain-mib");
+  refused({"--heap-retain-mib", "-1"}, "--heap-retain-mib");
 }
 
 TEST_F(ConfigTest, HelpNamesTheBackupSubcommand) {
