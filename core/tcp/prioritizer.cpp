@@ -41,18 +41,20 @@ std::vector<std::size_t> Prioritizer::rank_names(std::span<const Name> tests,
   return rank_views(model_, views);
 }
 
-std::vector<const TestHistory*> Prioritizer::histories_of(std::span<const std::string> tests) const {
+template <class Name>
+std::vector<const TestHistory*> Prioritizer::histories_of_names(std::span<const Name> tests) const {
   std::vector<const TestHistory*> found;
   found.reserve(tests.size());
-  for (const auto& name : tests) found.push_back(history(name));
+  for (const Name& name : tests) found.push_back(history(name));
   return found;
 }
 
+std::vector<const TestHistory*> Prioritizer::histories_of(std::span<const std::string> tests) const {
+  return histories_of_names(tests);
+}
+
 std::vector<const TestHistory*> Prioritizer::histories_of(std::span<const std::string_view> tests) const {
-  std::vector<const TestHistory*> found;
-  found.reserve(tests.size());
-  for (const std::string_view name : tests) found.push_back(history(name));
-  return found;
+  return histories_of_names(tests);
 }
 
 LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {

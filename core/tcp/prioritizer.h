@@ -101,6 +101,8 @@ class Prioritizer {
  private:
   template <class Name>
   std::vector<std::size_t> rank_names(std::span<const Name> tests, std::span<const TestHistory* const> found) const;
+  template <class Name>
+  std::vector<const TestHistory*> histories_of_names(std::span<const Name> tests) const;
   double cold_duration() const noexcept;
   void recount();  // the running totals below, from the histories (after restore)
   void update_median();
