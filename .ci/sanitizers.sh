@@ -22,15 +22,16 @@ case ${1:-} in
     # qpriod under concurrent readers and writers, kill -9, SIGTERM in flight; on SQLite and
     # PostgreSQL), store_postgres (two stores on one database), daemon_replicas (replicas on one
     # PostgreSQL database under concurrent writers), server_large_request_lane (callers handing tasks
-    # to the lane's threads) and daemon_large_requests (the workers waiting on the lane in a real qpriod).
+    # to the lane's threads), daemon_large_requests (the workers waiting on the lane in a real qpriod) and
+    # store_wal_checkpointer (the writer's commit hook signalling the checkpoint thread).
     # Parameterised suites are Backends/<Suite>.
     targets=(store_concurrency_test server_model_cache_test store_atomicity_test store_crash_test
              store_postgres_test daemon_durability_test daemon_replicas_test server_large_request_lane_test
-             daemon_large_requests_test qpriod qprio)
+             daemon_large_requests_test store_wal_checkpointer_test qpriod qprio)
     cmake -S . -B build-tsan "${sanitizer_cmake[@]}" -DQPRIO_SANITIZE=thread >/dev/null
     cmake --build build-tsan -j2 --target "${targets[@]}"
     ctest --test-dir build-tsan --output-on-failure -j2 \
-      -R '^(Backends/)?(StoreConcurrency|StoreConcurrent|ModelCacheTest|StoreAtomicity|StoreCascade|StoreCrash|PostgresStore|DaemonDurability|DaemonReplicas|LargeRequestLane|DaemonLargeRequests)\.'
+      -R '^(Backends/)?(StoreConcurrency|StoreConcurrent|ModelCacheTest|StoreAtomicity|StoreCascade|StoreCrash|PostgresStore|DaemonDurability|DaemonReplicas|LargeRequestLane|DaemonLargeRequests|WalCheckpointer)\.'
     ;;
   *)
     echo "usage: .ci/sanitizers.sh address|thread" >&2

@@ -34,6 +34,13 @@ ConnectionOptions reader_options(const StoreOptions& options) {
   return connection_options;
 }
 
+ConnectionOptions checkpointer_options(const StoreOptions& options) {
+  ConnectionOptions connection_options;
+  connection_options.busy_timeout = options.busy_timeout;
+  connection_options.synchronous = options.synchronous;  // FULL: the database file is synced before the WAL restarts
+  return connection_options;
+}
+
 // The WAL may legitimately not exist (before the first write, after a clean close): 0 then. Any other
 // failure, and any failure for the database file itself, is an error, not a size of 0.
 std::uint64_t file_bytes(const std::filesystem::path& path, bool may_be_absent) {
@@ -69,7 +76,10 @@ SqliteStore::SqliteStore(const std::filesystem::path& path, StoreOptions options
       writer_(open_writer(path, options, schema_version_)),
       opened_file_(identity_at_open(path)),
       readers_(path, options.readers, reader_options(options)),
-      test_ids_(options.test_id_cache_bytes) {}
+      checkpointer_(path, checkpointer_options(options)),
+      test_ids_(options.test_id_cache_bytes) {
+  checkpointer_.install(writer_);
+}
 
 void SqliteStore::check_test_id_cache() {
   const std::int64_t now = writer_.pragma_int("data_version");
@@ -94,6 +104,7 @@ void SqliteStore::ping() const {
   auto reader = readers_.acquire();
   auto s = reader->cached("SELECT count(*) FROM sqlite_schema");
   s->step();
+  checkpointer_.check();
 }
 
 DatabaseSize SqliteStore::database_size() const {

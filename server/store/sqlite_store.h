@@ -25,6 +25,7 @@
 #include "server/store/store_error.h"
 #include "server/store/test_id_cache.h"
 #include "server/store/test_records.h"
+#include "server/store/wal_checkpointer.h"
 
 namespace qprio::store {
 
@@ -112,7 +113,7 @@ class SqliteStore final : public Store {
 
   // Throws StoreError when the database does not answer a query, when the file at path() is no longer
   // the one the store opened (removed or replaced under the daemon: commits would go to an unlinked
-  // inode), or when its file system has become read-only (for /readyz).
+  // inode), when its file system has become read-only, or when the latest WAL checkpoint failed (for /readyz).
   void ping() const override;
   // Sizes of the database file and its WAL on disk (for /metrics); a missing WAL counts 0.
   // Throws StoreError (io) when a size cannot be read: the file is gone, or stat fails.
@@ -150,6 +151,8 @@ class SqliteStore final : public Store {
   Connection writer_;
   FileIdentity opened_file_;  // of path_ right after the writer opened it
   mutable ReaderPool readers_;
+  // Checkpoints the writer's WAL off the commit path; its health is part of ping().
+  WalCheckpointer checkpointer_;
   // Under writer_mutex_: ids committed through writer_. data_version_ is the writer's PRAGMA
   // data_version after its last write transaction: another value means another connection (another
   // process) wrote the file since, and the cache is cleared before it is trusted again.

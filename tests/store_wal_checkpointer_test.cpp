@@ -1,0 +1,133 @@
+// WalCheckpointer: a commit that takes the WAL past the signal threshold is copied into the database file
+// by the checkpoint thread, not by the commit; a WAL past the writer threshold is checkpointed by the
+// committing writer itself; a checkpoint that fails makes check() throw; the store's ping() reports it.
+#include <gtest/gtest.h>
+
+#include <sqlite3.h>
+
+#include <chrono>
+#include <functional>
+#include <vector>
+#include <filesystem>
+#include <string>
+#include <thread>
+
+#include "server/store/connection.h"
+#include "server/store/sqlite_store.h"
+#include "server/store/store_error.h"
+#include "server/store/wal_checkpointer.h"
+#include "tests/support/temp_dir.h"
+
+namespace qprio::store {
+namespace {
+
+std::uintmax_t bytes_on_disk(const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  return ec ? 0 : size;
+}
+
+// A writer in WAL mode with a table of blobs, SQLite's own checkpoint off (the hook replaces it).
+Connection open_writer(const std::filesystem::path& path) {
+  Connection writer(path, ConnectionOptions{});
+  writer.exec("CREATE TABLE IF NOT EXISTS blobs (id INTEGER PRIMARY KEY, bytes BLOB NOT NULL)");
+  return writer;
+}
+
+// Commits `megabytes` MiB of blobs in one transaction (about 256 WAL pages per MiB).
+void commit_blobs(Connection& writer, int megabytes) {
+  writer.exec("BEGIN");
+  for (int i = 0; i < megabytes; ++i) writer.exec("INSERT INTO blobs (bytes) VALUES (zeroblob(1048576))");
+  writer.exec("COMMIT");
+}
+
+bool eventually(const std::function<bool()>& condition) {
+  // A bound so that a broken checkpointer fails the test instead of hanging it; not a timing assertion.
+  for (int i = 0; i < 3000; ++i) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return condition();
+}
+
+TEST(WalCheckpointer, APastThresholdWalIsCopiedIntoTheDatabaseByTheThread) {
+  qprio::testing::TempDir dir;
+  const auto path = dir.file("wal.db");
+  Connection writer = open_writer(path);
+  WalCheckpointer checkpointer(path, ConnectionOptions{});
+  checkpointer.install(writer);
+  const auto before = bytes_on_disk(path);
+  commit_blobs(writer, 8);  // ~2,000 pages: past the signal threshold of 1,000
+  EXPECT_TRUE(eventually([&] { return checkpointer.completed() >= 1; }));
+  EXPECT_GE(bytes_on_disk(path), before + (std::uintmax_t{8} << 20));
+  EXPECT_NO_THROW(checkpointer.check());
+}
+
+TEST(WalCheckpointer, ASmallCommitDoesNotWakeTheThread) {
+  qprio::testing::TempDir dir;
+  const auto path = dir.file("wal.db");
+  Connection writer = open_writer(path);
+  WalCheckpointer checkpointer(path, ConnectionOptions{});
+  checkpointer.install(writer);
+  writer.exec("INSERT INTO blobs (bytes) VALUES (zeroblob(100))");
+  EXPECT_EQ(checkpointer.completed(), 0u);
+}
+
+TEST(WalCheckpointer, AWalPastTheWriterThresholdIsCheckpointedByTheCommit) {
+  qprio::testing::TempDir dir;
+  const auto path = dir.file("wal.db");
+  Connection writer = open_writer(path);
+  // The thread is never woken: whatever is checkpointed, the committing writer did.
+  WalCheckpointer checkpointer(path, ConnectionOptions{}, CheckpointThresholds{1 << 30, 500});
+  checkpointer.install(writer);
+  const auto before = bytes_on_disk(path);
+  commit_blobs(writer, 4);  // ~1,000 pages: past 500
+  EXPECT_EQ(checkpointer.completed(), 1u);  // synchronously, in the commit
+  EXPECT_GE(bytes_on_disk(path), before + (std::uintmax_t{4} << 20));
+}
+
+TEST(WalCheckpointer, AFailedCheckpointIsReportedByCheck) {
+  qprio::testing::TempDir dir;
+  const auto path = dir.file("wal.db");
+  Connection writer = open_writer(path);
+  // A read-only connection cannot write the database file: its checkpoints fail.
+  ConnectionOptions read_only;
+  read_only.read_only = true;
+  WalCheckpointer checkpointer(path, read_only);
+  checkpointer.install(writer);
+  commit_blobs(writer, 8);
+  EXPECT_TRUE(eventually([&] {
+    try {
+      checkpointer.check();
+      return false;
+    } catch (const StoreError&) {
+      return true;
+    }
+  }));
+  try {
+    checkpointer.check();
+    ADD_FAILURE() << "check() did not throw";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("WAL checkpoint"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(checkpointer.completed(), 0u);
+}
+
+TEST(WalCheckpointer, TheStoresWalIsCheckpointedAndPingStaysHealthy) {
+  qprio::testing::TempDir dir;
+  const auto path = dir.file("store.db");
+  SqliteStore store(path);
+  {
+    // Through the store's own writer (whose hook is the store's checkpointer): orders of 10,000 names.
+    std::vector<std::string> order;
+    for (int k = 0; k < 10000; ++k) order.push_back(std::string("pkg.SomeReasonablyLongTestName").append(std::to_string(k)));
+    for (int c = 0; c < 20; ++c) store.save_served_order("p", std::string("cycle-").append(std::to_string(c)), order, 0);
+  }
+  // 20 orders of ~380 KB: ~1,900 pages of WAL in all, each commit small; the hook counts the WAL's size,
+  // so the thread has been woken once the WAL passed 1,000 pages, and the WAL restarts after it.
+  EXPECT_TRUE(eventually([&] { return bytes_on_disk(path) > (std::uintmax_t{4} << 20); }));
+  EXPECT_NO_THROW(store.ping());
+}
+
+}  // namespace
+}  // namespace qprio::store
