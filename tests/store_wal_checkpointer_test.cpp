@@ -86,6 +86,26 @@ TEST(WalCheckpointer, AWalPastTheWriterThresholdIsCheckpointedByTheCommit) {
   EXPECT_GE(bytes_on_disk(path), before + (std::uintmax_t{4} << 20));
 }
 
+TEST(WalCheckpointer, BackToBackCommitsKeepTheWalBounded) {
+  qprio::testing::TempDir dir;
+  const auto path = dir.file("wal.db");
+  Connection writer = open_writer(path);
+  // Small thresholds: the thread is woken after 100 pages, the writer steps in at 400. Commits of 128
+  // pages back to back leave the thread no pause to finish in; the WAL must still restart.
+  WalCheckpointer checkpointer(path, ConnectionOptions{}, CheckpointThresholds{100, 400});
+  checkpointer.install(writer);
+  for (int c = 0; c < 60; ++c) {
+    writer.exec("BEGIN");
+    writer.exec("INSERT INTO blobs (bytes) VALUES (zeroblob(524288))");
+    writer.exec("COMMIT");
+  }
+  const std::filesystem::path wal(path.string() + "-wal");
+  // At most the writer's bound plus one commit of ~132 frames (4,096 bytes and a 24-byte header each,
+  // after the 32-byte WAL header), far below the 60 x 0.5 MiB written.
+  EXPECT_LE(bytes_on_disk(wal), std::uintmax_t{(400 + 140) * 4120 + 32}) << bytes_on_disk(wal);
+  EXPECT_GE(checkpointer.completed(), 1u);
+}
+
 TEST(WalCheckpointer, AFailedCheckpointIsReportedByCheck) {
   qprio::testing::TempDir dir;
   const auto path = dir.file("wal.db");

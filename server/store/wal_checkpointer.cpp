@@ -2,6 +2,8 @@
 
 #include <sqlite3.h>
 
+#include <chrono>
+
 #include "server/store/sqlite_error.h"
 
 namespace qprio::store {
@@ -38,7 +40,17 @@ std::uint64_t WalCheckpointer::completed() const {
 int WalCheckpointer::on_commit(void* self, sqlite3* db, const char*, int pages) noexcept {
   auto& checkpointer = *static_cast<WalCheckpointer*>(self);
   if (pages >= checkpointer.thresholds_.writer_pages) {
-    checkpointer.checkpoint(db);
+    // The thread has fallen behind: wait for it and for readers of the old frames (busy timeout), copy
+    // the rest, and make the next commit start the WAL from its beginning.
+    if (checkpointer.checkpoint(db, SQLITE_CHECKPOINT_RESTART) == SQLITE_BUSY) {
+      // The thread is checkpointing (SQLite does not wait for another checkpointer): once it is done,
+      // again. Bounded by the busy timeout's order of magnitude, like any wait of this writer.
+      {
+        std::unique_lock lock(checkpointer.mutex_);
+        checkpointer.idle_.wait_for(lock, std::chrono::seconds(5), [&] { return !checkpointer.running_; });
+      }
+      checkpointer.checkpoint(db, SQLITE_CHECKPOINT_RESTART);
+    }
   } else if (pages >= checkpointer.thresholds_.signal_pages) {
     {
       std::lock_guard lock(checkpointer.mutex_);
@@ -58,15 +70,21 @@ void WalCheckpointer::serve() {
       wake_.wait(lock, [this] { return stopping_ || pending_; });
       if (stopping_) return;  // the last connection to close checkpoints the WAL anyway
       pending_ = false;
+      running_ = true;
     }
-    checkpoint(connection_.handle());
+    checkpoint(connection_.handle(), SQLITE_CHECKPOINT_PASSIVE);
+    {
+      std::lock_guard lock(mutex_);
+      running_ = false;
+    }
+    idle_.notify_all();
   }
 }
 
-void WalCheckpointer::checkpoint(sqlite3* db) {
+int WalCheckpointer::checkpoint(sqlite3* db, int mode) {
   int wal_pages = 0;
   int copied_pages = 0;
-  const int rc = sqlite3_wal_checkpoint_v2(db, "main", SQLITE_CHECKPOINT_PASSIVE, &wal_pages, &copied_pages);
+  const int rc = sqlite3_wal_checkpoint_v2(db, "main", mode, &wal_pages, &copied_pages);
   std::optional<StoreError> failure;
   if (rc != SQLITE_OK && (rc & 0xff) != SQLITE_BUSY) {  // busy: another checkpoint is running; the next one catches up
     try {
@@ -78,6 +96,7 @@ void WalCheckpointer::checkpoint(sqlite3* db) {
   std::lock_guard lock(mutex_);
   if (rc == SQLITE_OK) ++completed_;
   if (failure || rc == SQLITE_OK) failure_ = std::move(failure);
+  return rc & 0xff;
 }
 
 }  // namespace qprio::store

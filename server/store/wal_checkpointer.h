@@ -3,8 +3,11 @@
 // 1,000 pages: a 100,000-test cycle writes about 26 MB of WAL, and its commit then also copied them into
 // the database file and synced it (45 of the commit's 94 ms). Here the writer's WAL hook only signals;
 // this thread runs PASSIVE checkpoints on its own connection, which wait for no reader and no writer.
-// Should the thread fall behind, a WAL past `writer_pages` is checkpointed by the committing writer
-// itself, as SQLite would, so the WAL stays bounded. A checkpoint that fails (other than for being busy)
+// Back-to-back commits can keep a PASSIVE checkpoint from ever finishing before the next commit begins,
+// and the WAL only starts over from its beginning after one has: so a WAL past `writer_pages` is
+// checkpointed by the committing writer itself in RESTART mode (it waits for the thread to finish and,
+// up to the busy timeout, for readers of the old frames), which bounds the WAL to about writer_pages
+// plus one commit. A checkpoint that fails (other than for being busy)
 // is kept as the store's health: check() throws it until a later checkpoint succeeds.
 // Thread-safe: install() once, from the thread that owns the writer, before its first commit; check(),
 // completed() from any thread. The destructor uninstalls the hook, stops the thread and joins it.
@@ -26,7 +29,7 @@ namespace qprio::store {
 
 struct CheckpointThresholds {
   int signal_pages = 1000;     // WAL pages after a commit that wake the checkpoint thread (SQLite's default)
-  int writer_pages = 65536;    // WAL pages at which the committing writer checkpoints itself (256 MiB at 4 KiB)
+  int writer_pages = 16384;    // WAL pages at which the committing writer checkpoints itself (64 MiB at 4 KiB)
 };
 
 class WalCheckpointer {
@@ -48,14 +51,17 @@ class WalCheckpointer {
  private:
   static int on_commit(void* self, sqlite3* db, const char* schema, int pages) noexcept;
   void serve();
-  void checkpoint(sqlite3* db);  // records the outcome; never throws
+  // SQLITE_CHECKPOINT_* mode; records the outcome and returns SQLite's primary result code; never throws.
+  int checkpoint(sqlite3* db, int mode);
 
   Connection connection_;
   CheckpointThresholds thresholds_;
   sqlite3* writer_ = nullptr;  // where the hook is installed
   mutable std::mutex mutex_;
-  std::condition_variable wake_;
+  std::condition_variable wake_;  // a commit passed signal_pages, or stopping
+  std::condition_variable idle_;  // the thread finished a checkpoint
   bool pending_ = false;
+  bool running_ = false;          // the thread is inside a checkpoint
   bool stopping_ = false;
   std::uint64_t completed_ = 0;
   std::optional<StoreError> failure_;
