@@ -14,6 +14,7 @@
 using nlohmann::json;
 using qprio::testing::Daemon;
 using qprio::testing::DaemonOptions;
+using qprio::testing::metric_value;
 
 namespace {
 
@@ -37,21 +38,6 @@ std::vector<std::string> order_of(httplib::Client& cli, const std::string& proje
   return json::parse(res->body).at("order").get<std::vector<std::string>>();
 }
 
-// The value of an unlabelled metric line "name value".
-std::uint64_t metric(httplib::Client& cli, const std::string& name) {
-  auto res = cli.Get("/metrics");
-  EXPECT_TRUE(res);
-  if (!res) return 0;
-  const std::string prefix = name + " ";
-  std::size_t at = 0;
-  while ((at = res->body.find(prefix, at)) != std::string::npos) {
-    if (at == 0 || res->body[at - 1] == '\n') return std::stoull(res->body.substr(at + prefix.size()));
-    at += prefix.size();
-  }
-  ADD_FAILURE() << "no metric " << name << " in\n" << res->body;
-  return 0;
-}
-
 }  // namespace
 
 TEST(DaemonModelCache, EvictedProjectsAreServedAgainWithTheSameOrder) {
@@ -70,13 +56,13 @@ TEST(DaemonModelCache, EvictedProjectsAreServedAgainWithTheSameOrder) {
     before[project] = order_of(cli, project);
     ASSERT_EQ(before[project].size(), 2000u);
   }
-  EXPECT_GT(metric(cli, "qpriod_model_cache_evictions_total"), 0u);
-  EXPECT_LT(metric(cli, "qpriod_projects_cached"), static_cast<std::uint64_t>(kProjects));
-  EXPECT_EQ(metric(cli, "qpriod_model_cache_max_bytes"), 1024u * 1024u);
-  const std::uint64_t misses = metric(cli, "qpriod_model_cache_misses_total");
+  EXPECT_GT(metric_value(cli, "qpriod_model_cache_evictions_total"), 0u);
+  EXPECT_LT(metric_value(cli, "qpriod_projects_cached"), static_cast<std::uint64_t>(kProjects));
+  EXPECT_EQ(metric_value(cli, "qpriod_model_cache_max_bytes"), 1024u * 1024u);
+  const std::uint64_t misses = metric_value(cli, "qpriod_model_cache_misses_total");
   // The first project was evicted long ago: it is loaded again, and its order is what it was.
   for (const auto& [project, order] : before) EXPECT_EQ(order_of(cli, project), order) << project;
-  EXPECT_GT(metric(cli, "qpriod_model_cache_misses_total"), misses);
+  EXPECT_GT(metric_value(cli, "qpriod_model_cache_misses_total"), misses);
 }
 
 TEST(DaemonModelCache, ZeroMeansUnbounded) {
@@ -87,9 +73,9 @@ TEST(DaemonModelCache, ZeroMeansUnbounded) {
     ASSERT_TRUE(res);
     ASSERT_EQ(res->status, 201);
   }
-  EXPECT_EQ(metric(cli, "qpriod_projects_cached"), 3u);
-  EXPECT_EQ(metric(cli, "qpriod_model_cache_evictions_total"), 0u);
-  EXPECT_EQ(metric(cli, "qpriod_model_cache_max_bytes"), 0u);
+  EXPECT_EQ(metric_value(cli, "qpriod_projects_cached"), 3u);
+  EXPECT_EQ(metric_value(cli, "qpriod_model_cache_evictions_total"), 0u);
+  EXPECT_EQ(metric_value(cli, "qpriod_model_cache_max_bytes"), 0u);
 }
 
 TEST(DaemonModelCache, ABadCacheBoundIsRefusedAtStart) {

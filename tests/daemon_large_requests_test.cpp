@@ -17,6 +17,7 @@
 using nlohmann::json;
 using qprio::testing::Daemon;
 using qprio::testing::DaemonOptions;
+using qprio::testing::metric_value;
 
 namespace {
 
@@ -41,21 +42,6 @@ std::string prioritize_body(int n) {
   std::vector<std::string> names;
   for (int k = 0; k < n; ++k) names.push_back(test_name(k));
   return json{{"tests", names}}.dump();
-}
-
-// The value of an unlabelled metric line "name value".
-double metric(httplib::Client& cli, const std::string& name) {
-  auto res = cli.Get("/metrics");
-  EXPECT_TRUE(res);
-  if (!res) return -1;
-  const std::string prefix = name + " ";
-  std::size_t at = 0;
-  while ((at = res->body.find(prefix, at)) != std::string::npos) {
-    if (at == 0 || res->body[at - 1] == '\n') return std::stod(res->body.substr(at + prefix.size()));
-    at += prefix.size();
-  }
-  ADD_FAILURE() << "no metric " << name << " in\n" << res->body;
-  return -1;
 }
 
 constexpr int kLargeCycleTests = 8000;
@@ -91,10 +77,10 @@ TEST(DaemonLargeRequests, LargeBodiesAreServedOnTheLaneAndSmallOnesAreNot) {
   Daemon daemon;
   auto cli = daemon.client();
   cli.set_read_timeout(std::chrono::seconds(120));
-  EXPECT_EQ(metric(cli, "qpriod_large_request_queue_seconds_count"), 0);
+  EXPECT_EQ(metric_value(cli, "qpriod_large_request_queue_seconds_count"), 0);
   const auto order = drive(cli);
   EXPECT_EQ(order.size(), static_cast<std::size_t>(kLargeCycleTests));
-  EXPECT_EQ(metric(cli, "qpriod_large_request_queue_seconds_count"), 4);  // three cycles and the prioritize
+  EXPECT_EQ(metric_value(cli, "qpriod_large_request_queue_seconds_count"), 4);  // three cycles and the prioritize
 }
 
 TEST(DaemonLargeRequests, TheAnswersDoNotDependOnTheLaneThreadsOrOnChunkedBodies) {
@@ -123,7 +109,7 @@ TEST(DaemonLargeRequests, TheAnswersDoNotDependOnTheLaneThreadsOrOnChunkedBodies
   ASSERT_TRUE(res);
   ASSERT_EQ(res->status, 200) << res->body;
   EXPECT_EQ(json::parse(res->body).at("order").get<std::vector<std::string>>(), one_thread);
-  EXPECT_EQ(metric(cli, "qpriod_large_request_queue_seconds_count"), 5);
+  EXPECT_EQ(metric_value(cli, "qpriod_large_request_queue_seconds_count"), 5);
 }
 
 TEST(DaemonLargeRequests, WithNothingRetainedEveryLargeRequestReleasesTheFreeHeap) {
@@ -132,8 +118,8 @@ TEST(DaemonLargeRequests, WithNothingRetainedEveryLargeRequestReleasesTheFreeHea
   auto cli = daemon.client();
   cli.set_read_timeout(std::chrono::seconds(120));
   drive(cli);
-  EXPECT_GE(metric(cli, "qpriod_heap_releases_total"), 4);
-  EXPECT_GE(metric(cli, "qpriod_heap_free_bytes"), 0);
+  EXPECT_GE(metric_value(cli, "qpriod_heap_releases_total"), 4);
+  EXPECT_GE(metric_value(cli, "qpriod_heap_free_bytes"), 0);
 }
 
 TEST(DaemonLargeRequests, TheDefaultBoundKeepsOneLargeRequestsMemory) {
@@ -144,6 +130,6 @@ TEST(DaemonLargeRequests, TheDefaultBoundKeepsOneLargeRequestsMemory) {
   auto res = cli.Post("/api/v1/projects/big/cycles", cycle_body("c0", kLargeCycleTests, 0), "application/json");
   ASSERT_TRUE(res);
   ASSERT_EQ(res->status, 201) << res->body;
-  EXPECT_EQ(metric(cli, "qpriod_heap_releases_total"), 0);
-  EXPECT_GT(metric(cli, "qpriod_heap_free_bytes"), 0);
+  EXPECT_EQ(metric_value(cli, "qpriod_heap_releases_total"), 0);
+  EXPECT_GT(metric_value(cli, "qpriod_heap_free_bytes"), 0);
 }

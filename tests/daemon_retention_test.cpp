@@ -20,6 +20,7 @@
 using nlohmann::json;
 using qprio::testing::Daemon;
 using qprio::testing::DaemonOptions;
+using qprio::testing::metric_value;
 
 namespace {
 
@@ -77,21 +78,10 @@ json get_ok(httplib::Client& cli, const std::string& path) {
   return json::parse(res->body);
 }
 
-// The value of an unlabelled sample in /metrics; -1 when absent.
-double metric(httplib::Client& cli, const std::string& name) {
-  auto res = cli.Get("/metrics");
-  if (!res || res->status != 200) return -1;
-  const std::string& text = res->body;
-  const std::string key = "\n" + name + " ";
-  const auto at = text.find(key);
-  if (at == std::string::npos) return -1;
-  return std::stod(text.substr(at + key.size()));
-}
-
 // Waits (bounded) until the pruner has removed `rows` rows.
 bool wait_for_pruned(httplib::Client& cli, double rows) {
   for (int i = 0; i < 400; ++i) {
-    if (metric(cli, "qpriod_results_pruned_total") >= rows) return true;
+    if (metric_value(cli, "qpriod_results_pruned_total") >= rows) return true;
     std::this_thread::sleep_for(25ms);
   }
   return false;
@@ -149,10 +139,10 @@ TEST(DaemonRetention, PrunedHistoryGivesTheSameOrdersAsAFullOne) {
   for (int c = kCycles - kRetain; c < kCycles; ++c) kept_rows += cycle_body(c)["results"].size();
   const double pruned_rows = static_cast<double>(posted_rows - kept_rows);
   ASSERT_TRUE(wait_for_pruned(bounded_cli, pruned_rows)) << bounded.log();
-  EXPECT_EQ(metric(bounded_cli, "qpriod_results_pruned_total"), pruned_rows);
-  EXPECT_EQ(metric(bounded_cli, "qpriod_cycles_pruned_total"), kCycles - kRetain);
-  EXPECT_EQ(metric(full_cli, "qpriod_results_pruned_total"), 0);
-  EXPECT_GT(metric(bounded_cli, "qpriod_database_size_bytes"), 0);
+  EXPECT_EQ(metric_value(bounded_cli, "qpriod_results_pruned_total"), pruned_rows);
+  EXPECT_EQ(metric_value(bounded_cli, "qpriod_cycles_pruned_total"), kCycles - kRetain);
+  EXPECT_EQ(metric_value(full_cli, "qpriod_results_pruned_total"), 0);
+  EXPECT_GT(metric_value(bounded_cli, "qpriod_database_size_bytes"), 0);
 
   // The file holds exactly the newest cycles' results; every cycle row, evaluation and test stays.
   EXPECT_EQ(scalar(bounded.db_path(), "SELECT count(*) FROM results"), static_cast<std::int64_t>(kept_rows));
@@ -185,7 +175,7 @@ TEST(DaemonRetention, PrunedHistoryGivesTheSameOrdersAsAFullOne) {
   EXPECT_EQ(post_ok(again, "/api/v1/projects/p/prioritize", ask, 200)["order"],
             post_ok(full_cli, "/api/v1/projects/p/prioritize", ask, 200)["order"]);
   EXPECT_EQ(get_ok(again, "/api/v1/projects/p/prioritize"), get_ok(full_cli, "/api/v1/projects/p/prioritize"));
-  EXPECT_EQ(metric(again, "qpriod_results_pruned_total"), 0);  // nothing left to prune at start
+  EXPECT_EQ(metric_value(again, "qpriod_results_pruned_total"), 0);  // nothing left to prune at start
 }
 
 TEST(DaemonRetention, PrunesAtStartUpWhatAnEarlierRunKept) {
@@ -206,7 +196,7 @@ TEST(DaemonRetention, PrunesAtStartUpWhatAnEarlierRunKept) {
   std::size_t rows = 0;
   for (int c = 0; c < 6; ++c) rows += cycle_body(c)["results"].size();
   ASSERT_TRUE(wait_for_pruned(cli, static_cast<double>(rows))) << bounded.log();
-  EXPECT_EQ(metric(cli, "qpriod_cycles_pruned_total"), 6);
+  EXPECT_EQ(metric_value(cli, "qpriod_cycles_pruned_total"), 6);
   EXPECT_NE(bounded.log().find("pruned old results"), std::string::npos) << bounded.log();
   EXPECT_EQ(get_ok(cli, "/api/v1/projects/p/cycles/c05")["results_pruned"], true);
   EXPECT_EQ(get_ok(cli, "/api/v1/projects/p/cycles/c06")["results_pruned"], false);
@@ -221,7 +211,7 @@ TEST(DaemonMetrics, UnreadableDatabaseSizeIsLoggedAndNotReportedAsZero) {
   Daemon daemon;
   auto cli = daemon.client();
   post_ok(cli, "/api/v1/projects/p/cycles", cycle_body(0), 201);
-  EXPECT_GT(metric(cli, "qpriod_database_size_bytes"), 0);
+  EXPECT_GT(metric_value(cli, "qpriod_database_size_bytes"), 0);
   std::filesystem::remove(daemon.db_path());
   auto res = cli.Get("/metrics");
   ASSERT_TRUE(res);

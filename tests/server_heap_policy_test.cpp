@@ -23,32 +23,29 @@ void allocate_and_free(std::size_t count, std::size_t bytes) {
   }
 }
 
-TEST(HeapPolicy, FreeMemoryWithinTheBoundIsKept) {
+// 64 MiB allocated and freed under a 1 GiB trim threshold: free in this thread's arena when a test starts.
+class HeapPolicyWithFreeMemory : public ::testing::Test {
+ protected:
+  void SetUp() override {
 #if !defined(__GLIBC__)
-  GTEST_SKIP() << "not glibc's allocator";
-#else
-  if (qprio::testing::kSanitizerAllocator) GTEST_SKIP() << "the sanitizer's allocator, not glibc's";
-  configure_heap(std::size_t{1} << 30);
-  allocate_and_free(64, std::size_t{1} << 20);
-  const std::size_t free_bytes = free_heap_bytes();
-  EXPECT_GE(free_bytes, std::size_t{48} << 20);  // most of the 64 MiB, kept
-  EXPECT_FALSE(release_free_heap_beyond(free_bytes + (std::size_t{1} << 30)));
-  EXPECT_GE(free_heap_bytes(), std::size_t{48} << 20);
+    GTEST_SKIP() << "not glibc's allocator";
 #endif
+    if (qprio::testing::kSanitizerAllocator) GTEST_SKIP() << "the sanitizer's allocator, not glibc's";
+    configure_heap(std::size_t{1} << 30);
+    allocate_and_free(64, std::size_t{1} << 20);
+    ASSERT_GE(free_heap_bytes(), std::size_t{48} << 20);  // most of the 64 MiB, kept
+  }
+};
+
+TEST_F(HeapPolicyWithFreeMemory, FreeMemoryWithinTheBoundIsKept) {
+  EXPECT_FALSE(release_free_heap_beyond(free_heap_bytes() + (std::size_t{1} << 30)));
+  EXPECT_GE(free_heap_bytes(), std::size_t{48} << 20);
 }
 
-TEST(HeapPolicy, FreeMemoryBeyondTheBoundGoesBackToTheKernel) {
-#if !defined(__GLIBC__)
-  GTEST_SKIP() << "not glibc's allocator";
-#else
-  if (qprio::testing::kSanitizerAllocator) GTEST_SKIP() << "the sanitizer's allocator, not glibc's";
-  configure_heap(std::size_t{1} << 30);
-  allocate_and_free(64, std::size_t{1} << 20);
-  ASSERT_GE(free_heap_bytes(), std::size_t{48} << 20);
+TEST_F(HeapPolicyWithFreeMemory, FreeMemoryBeyondTheBoundGoesBackToTheKernel) {
   EXPECT_TRUE(release_free_heap_beyond(std::size_t{8} << 20));
   // The freed blocks merged into the free top of the heap, which the release handed back.
   EXPECT_LT(free_heap_bytes(), std::size_t{48} << 20);
-#endif
 }
 
 TEST(HeapPolicy, NothingFreeBeyondTheBoundReleasesNothing) {

@@ -41,6 +41,18 @@ void commit_blobs(Connection& writer, int megabytes) {
   writer.exec("COMMIT");
 }
 
+// A writer on a fresh database (wal.db) with a checkpointer installed on it.
+struct CheckpointedWriter {
+  explicit CheckpointedWriter(ConnectionOptions checkpoint_options = {}, CheckpointThresholds thresholds = {})
+      : path(dir.file("wal.db")), writer(open_writer(path)), checkpointer(path, checkpoint_options, thresholds) {
+    checkpointer.install(writer);
+  }
+  qprio::testing::TempDir dir;
+  std::filesystem::path path;
+  Connection writer;
+  WalCheckpointer checkpointer;  // destroyed first: it uninstalls its hook from the writer
+};
+
 bool eventually(const std::function<bool()>& condition) {
   // A bound so that a broken checkpointer fails the test instead of hanging it; not a timing assertion.
   for (int i = 0; i < 3000; ++i) {
@@ -51,86 +63,66 @@ bool eventually(const std::function<bool()>& condition) {
 }
 
 TEST(WalCheckpointer, APastThresholdWalIsCopiedIntoTheDatabaseByTheThread) {
-  qprio::testing::TempDir dir;
-  const auto path = dir.file("wal.db");
-  Connection writer = open_writer(path);
-  WalCheckpointer checkpointer(path, ConnectionOptions{});
-  checkpointer.install(writer);
-  const auto before = bytes_on_disk(path);
-  commit_blobs(writer, 8);  // ~2,000 pages: past the signal threshold of 1,000
-  EXPECT_TRUE(eventually([&] { return checkpointer.completed() >= 1; }));
-  EXPECT_GE(bytes_on_disk(path), before + (std::uintmax_t{8} << 20));
-  EXPECT_NO_THROW(checkpointer.check());
+  CheckpointedWriter db;
+  const auto before = bytes_on_disk(db.path);
+  commit_blobs(db.writer, 8);  // ~2,000 pages: past the signal threshold of 1,000
+  EXPECT_TRUE(eventually([&] { return db.checkpointer.completed() >= 1; }));
+  EXPECT_GE(bytes_on_disk(db.path), before + (std::uintmax_t{8} << 20));
+  EXPECT_NO_THROW(db.checkpointer.check());
 }
 
 TEST(WalCheckpointer, ASmallCommitDoesNotWakeTheThread) {
-  qprio::testing::TempDir dir;
-  const auto path = dir.file("wal.db");
-  Connection writer = open_writer(path);
-  WalCheckpointer checkpointer(path, ConnectionOptions{});
-  checkpointer.install(writer);
-  writer.exec("INSERT INTO blobs (bytes) VALUES (zeroblob(100))");
-  EXPECT_EQ(checkpointer.completed(), 0u);
+  CheckpointedWriter db;
+  db.writer.exec("INSERT INTO blobs (bytes) VALUES (zeroblob(100))");
+  EXPECT_EQ(db.checkpointer.completed(), 0u);
 }
 
 TEST(WalCheckpointer, AWalPastTheWriterThresholdIsCheckpointedByTheCommit) {
-  qprio::testing::TempDir dir;
-  const auto path = dir.file("wal.db");
-  Connection writer = open_writer(path);
   // The thread is never woken: whatever is checkpointed, the committing writer did.
-  WalCheckpointer checkpointer(path, ConnectionOptions{}, CheckpointThresholds{1 << 30, 500});
-  checkpointer.install(writer);
-  const auto before = bytes_on_disk(path);
-  commit_blobs(writer, 4);  // ~1,000 pages: past 500
-  EXPECT_EQ(checkpointer.completed(), 1u);  // synchronously, in the commit
-  EXPECT_GE(bytes_on_disk(path), before + (std::uintmax_t{4} << 20));
+  CheckpointedWriter db(ConnectionOptions{}, CheckpointThresholds{1 << 30, 500});
+  const auto before = bytes_on_disk(db.path);
+  commit_blobs(db.writer, 4);  // ~1,000 pages: past 500
+  EXPECT_EQ(db.checkpointer.completed(), 1u);  // synchronously, in the commit
+  EXPECT_GE(bytes_on_disk(db.path), before + (std::uintmax_t{4} << 20));
 }
 
 TEST(WalCheckpointer, BackToBackCommitsKeepTheWalBounded) {
-  qprio::testing::TempDir dir;
-  const auto path = dir.file("wal.db");
-  Connection writer = open_writer(path);
   // Small thresholds: the thread is woken after 100 pages, the writer steps in at 400. Commits of 128
   // pages back to back leave the thread no pause to finish in; the WAL must still restart.
-  WalCheckpointer checkpointer(path, ConnectionOptions{}, CheckpointThresholds{100, 400});
-  checkpointer.install(writer);
+  CheckpointedWriter db(ConnectionOptions{}, CheckpointThresholds{100, 400});
   for (int c = 0; c < 60; ++c) {
-    writer.exec("BEGIN");
-    writer.exec("INSERT INTO blobs (bytes) VALUES (zeroblob(524288))");
-    writer.exec("COMMIT");
+    db.writer.exec("BEGIN");
+    db.writer.exec("INSERT INTO blobs (bytes) VALUES (zeroblob(524288))");
+    db.writer.exec("COMMIT");
   }
-  const std::filesystem::path wal(path.string() + "-wal");
+  const std::filesystem::path wal(db.path.string() + "-wal");
   // At most the writer's bound plus one commit of ~132 frames (4,096 bytes and a 24-byte header each,
   // after the 32-byte WAL header), far below the 60 x 0.5 MiB written.
   EXPECT_LE(bytes_on_disk(wal), std::uintmax_t{(400 + 140) * 4120 + 32}) << bytes_on_disk(wal);
-  EXPECT_GE(checkpointer.completed(), 1u);
+  EXPECT_GE(db.checkpointer.completed(), 1u);
 }
 
 TEST(WalCheckpointer, AFailedCheckpointIsReportedByCheck) {
-  qprio::testing::TempDir dir;
-  const auto path = dir.file("wal.db");
-  Connection writer = open_writer(path);
   // A read-only connection cannot write the database file: its checkpoints fail.
   ConnectionOptions read_only;
   read_only.read_only = true;
-  WalCheckpointer checkpointer(path, read_only);
-  checkpointer.install(writer);
-  commit_blobs(writer, 8);
+  CheckpointedWriter db(read_only);
+  commit_blobs(db.writer, 8);
   EXPECT_TRUE(eventually([&] {
     try {
-      checkpointer.check();
+      db.checkpointer.check();
       return false;
     } catch (const StoreError&) {
       return true;
     }
   }));
   try {
-    checkpointer.check();
+    db.checkpointer.check();
     ADD_FAILURE() << "check() did not throw";
   } catch (const StoreError& e) {
     EXPECT_NE(std::string(e.what()).find("WAL checkpoint"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(checkpointer.completed(), 0u);
+  EXPECT_EQ(db.checkpointer.completed(), 0u);
 }
 
 TEST(WalCheckpointer, TheStoresWalIsCheckpointedAndPingStaysHealthy) {
@@ -144,7 +136,7 @@ TEST(WalCheckpointer, TheStoresWalIsCheckpointedAndPingStaysHealthy) {
     for (int c = 0; c < 20; ++c) store.save_served_order("p", std::string("cycle-").append(std::to_string(c)), order, 0);
   }
   // 20 orders of ~380 KB: ~1,900 pages of WAL in all, each commit small; the hook counts the WAL's size,
-  // so the thread has been woken once the WAL passed 1,000 pages, and the WAL restarts after it.
+  // so the thread was woken once the WAL passed 1,000 pages and copied it into the database file.
   EXPECT_TRUE(eventually([&] { return bytes_on_disk(path) > (std::uintmax_t{4} << 20); }));
   EXPECT_NO_THROW(store.ping());
 }

@@ -257,4 +257,23 @@ ProcessResult run_qpriod(const std::vector<std::string>& args,
   return result;
 }
 
+double metric_value(httplib::Client& cli, const std::string& name) {
+  auto res = cli.Get("/metrics");
+  if (!res) {
+    ADD_FAILURE() << "GET /metrics: no answer";
+    return -1;
+  }
+  if (res->status != 200) {
+    ADD_FAILURE() << "GET /metrics: " << res->status << " " << res->body;
+    return -1;
+  }
+  const std::string& text = res->body;
+  const std::string prefix = name + " ";
+  for (std::size_t at = 0; (at = text.find(prefix, at)) != std::string::npos; at += prefix.size()) {
+    if (at == 0 || text[at - 1] == '\n') return std::stod(text.substr(at + prefix.size()));
+  }
+  ADD_FAILURE() << "no metric " << name << " in\n" << text;
+  return -1;
+}
+
 }  // namespace qprio::testing

@@ -96,6 +96,10 @@ class Daemon {
   int launches_ = 0;
 };
 
+// The value of the unlabelled sample `name` (e.g. "qpriod_projects_cached") in the daemon's /metrics;
+// a test failure, and -1, when /metrics does not answer 200 or has no such sample.
+double metric_value(httplib::Client& cli, const std::string& name);
+
 // A suite that runs each of its tests against a daemon on SQLite and on PostgreSQL.
 class DaemonBackendTest : public ::testing::TestWithParam<DaemonBackend> {
  protected:
