@@ -18,7 +18,7 @@ WalCheckpointer::~WalCheckpointer() {
     std::lock_guard lock(mutex_);
     stopping_ = true;
   }
-  wake_.notify_all();
+  changed_.notify_all();
   thread_.join();
 }
 
@@ -40,44 +40,50 @@ std::uint64_t WalCheckpointer::completed() const {
 int WalCheckpointer::on_commit(void* self, sqlite3* db, const char*, int pages) noexcept {
   auto& checkpointer = *static_cast<WalCheckpointer*>(self);
   if (pages >= checkpointer.thresholds_.writer_pages) {
-    // The thread has fallen behind: wait for it and for readers of the old frames (busy timeout), copy
-    // the rest, and make the next commit start the WAL from its beginning.
-    if (checkpointer.checkpoint(db, SQLITE_CHECKPOINT_RESTART) == SQLITE_BUSY) {
-      // The thread is checkpointing (SQLite does not wait for another checkpointer): once it is done,
-      // again. Bounded by the busy timeout's order of magnitude, like any wait of this writer.
-      {
-        std::unique_lock lock(checkpointer.mutex_);
-        checkpointer.idle_.wait_for(lock, std::chrono::seconds(5), [&] { return !checkpointer.running_; });
-      }
-      checkpointer.checkpoint(db, SQLITE_CHECKPOINT_RESTART);
+    // The thread has fallen behind. SQLite does not wait for another checkpointer, so take the turn from
+    // the thread (waiting for it to finish the checkpoint it is in: seconds at most, it copies at most
+    // this bound) and copy the rest here: with no reader on old frames the WAL is then wholly copied and
+    // the next commit starts it over. PASSIVE, not RESTART: a long reader (a backup, an export) must not
+    // stall the commit; it only delays the restart until it ends.
+    {
+      std::unique_lock lock(checkpointer.mutex_);
+      checkpointer.changed_.wait_for(lock, std::chrono::seconds(5), [&] { return !checkpointer.running_; });
+      checkpointer.running_ = true;
+      checkpointer.pending_ = false;  // this checkpoint is the one the thread would have run
     }
+    checkpointer.checkpoint(db, SQLITE_CHECKPOINT_PASSIVE);
+    checkpointer.finish_turn();
   } else if (pages >= checkpointer.thresholds_.signal_pages) {
     {
       std::lock_guard lock(checkpointer.mutex_);
       checkpointer.pending_ = true;
     }
-    checkpointer.wake_.notify_one();
+    checkpointer.changed_.notify_all();
   }
   // The commit has happened whatever the checkpoint did: an error here would make SQLite report the
   // committed statement as failed.
   return SQLITE_OK;
 }
 
+void WalCheckpointer::finish_turn() {
+  {
+    std::lock_guard lock(mutex_);
+    running_ = false;
+  }
+  changed_.notify_all();
+}
+
 void WalCheckpointer::serve() {
   for (;;) {
     {
       std::unique_lock lock(mutex_);
-      wake_.wait(lock, [this] { return stopping_ || pending_; });
+      changed_.wait(lock, [this] { return stopping_ || (pending_ && !running_); });
       if (stopping_) return;  // the last connection to close checkpoints the WAL anyway
       pending_ = false;
       running_ = true;
     }
     checkpoint(connection_.handle(), SQLITE_CHECKPOINT_PASSIVE);
-    {
-      std::lock_guard lock(mutex_);
-      running_ = false;
-    }
-    idle_.notify_all();
+    finish_turn();
   }
 }
 

@@ -4,11 +4,11 @@
 // the database file and synced it (45 of the commit's 94 ms). Here the writer's WAL hook only signals;
 // this thread runs PASSIVE checkpoints on its own connection, which wait for no reader and no writer.
 // Back-to-back commits can keep a PASSIVE checkpoint from ever finishing before the next commit begins,
-// and the WAL only starts over from its beginning after one has: so a WAL past `writer_pages` is
-// checkpointed by the committing writer itself in RESTART mode (it waits for the thread to finish and,
-// up to the busy timeout, for readers of the old frames), which bounds the WAL to about writer_pages
-// plus one commit. A checkpoint that fails (other than for being busy)
-// is kept as the store's health: check() throws it until a later checkpoint succeeds.
+// and the WAL only starts over from its beginning after one has: so a commit that finds the WAL past
+// `writer_pages` waits for the thread to finish, then checkpoints the rest itself, which bounds the WAL
+// to about writer_pages plus one commit while no reader holds old frames (a long reader delays the
+// restart until it ends, as it does SQLite's own checkpoint). A checkpoint that fails (other than for
+// being busy) is kept as the store's health: check() throws it until a later checkpoint succeeds.
 // Thread-safe: install() once, from the thread that owns the writer, before its first commit; check(),
 // completed() from any thread. The destructor uninstalls the hook, stops the thread and joins it.
 #pragma once
@@ -53,15 +53,17 @@ class WalCheckpointer {
   void serve();
   // SQLITE_CHECKPOINT_* mode; records the outcome and returns SQLite's primary result code; never throws.
   int checkpoint(sqlite3* db, int mode);
+  void finish_turn();  // running_ = false, and tell the waiters
 
   Connection connection_;
   CheckpointThresholds thresholds_;
   sqlite3* writer_ = nullptr;  // where the hook is installed
   mutable std::mutex mutex_;
-  std::condition_variable wake_;  // a commit passed signal_pages, or stopping
-  std::condition_variable idle_;  // the thread finished a checkpoint
-  bool pending_ = false;
-  bool running_ = false;          // the thread is inside a checkpoint
+  // Notified whenever one of the three flags below changes. running_: a checkpoint is under way, by the
+  // thread or by the writer (they take turns: SQLite refuses a second checkpointer instead of waiting).
+  std::condition_variable changed_;
+  bool pending_ = false;  // a commit passed signal_pages since the thread's last turn
+  bool running_ = false;
   bool stopping_ = false;
   std::uint64_t completed_ = 0;
   std::optional<StoreError> failure_;
