@@ -33,8 +33,10 @@ double LargeRequestLane::run(const std::function<void()>& task) {
     std::lock_guard lock(mutex_);
     if (stopping_) throw std::logic_error("the large-request lane is stopping");
     queue_.push_back(std::move(job));
+    // Under the lock: once the task is queued the lane may run it and be destroyed (the destructor takes
+    // this lock first), so nothing of the lane is touched after the lock is released.
+    wake_.notify_one();
   }
-  wake_.notify_one();
   done.get();  // the future's completion orders `started` before this read
   return std::chrono::duration<double>(started - queued).count();
 }
