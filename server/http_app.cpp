@@ -88,12 +88,7 @@ HttpApp::HttpApp(const Config& config, ApiRoutes& routes, Metrics& metrics)
     if (before_body(req, res) == httplib::Server::HandlerResponse::Handled) return res.status;
     return 100;
   });
-  auto plain = [this](const httplib::Request& req, httplib::Response& res) {
-    const std::optional<RouteMatch>& match = current_request().match;
-    if (req.body.size() >= kLargeBodyBytes) return dispatch_large(match, req, res, req.body);
-    dispatch(match, req, res, req.body);
-    if (res.body.size() >= kLargeBodyBytes) bound_free_heap();
-  };
+  auto plain = [this](const httplib::Request& req, httplib::Response& res) { dispatch_read(req, res, req.body); };
   auto with_reader = [this](const httplib::Request& req, httplib::Response& res,
                             const httplib::ContentReader& reader) { read_body_and_dispatch(req, res, reader); };
   server_.Get(".*", plain);
@@ -244,10 +239,14 @@ void HttpApp::read_body_and_dispatch(const httplib::Request& req, httplib::Respo
     set_error(res, 400, error_code::invalid_request, "request body could not be read completely");
     return;
   }
-  // Read here, on the worker: a slow upload holds a worker, not the lane.
+  dispatch_read(req, res, body.view());
+}
+
+void HttpApp::dispatch_read(const httplib::Request& req, httplib::Response& res, std::string_view body) {
+  // The body was read here, on the worker: a slow upload holds a worker, not the lane.
   const std::optional<RouteMatch>& match = current_request().match;
-  if (body.size() >= kLargeBodyBytes) return dispatch_large(match, req, res, body.view());
-  dispatch(match, req, res, body.view());
+  if (body.size() >= kLargeBodyBytes) return dispatch_large(match, req, res, body);
+  dispatch(match, req, res, body);
   if (res.body.size() >= kLargeBodyBytes) bound_free_heap();
 }
 

@@ -40,6 +40,9 @@ class HttpApp {
   // `match` is the worker's RequestContext::match, passed because a large request runs on a lane thread.
   void dispatch(const std::optional<RouteMatch>& match, const httplib::Request& req, httplib::Response& res,
                 std::string_view body);
+  // A request whose body has been read: on the lane when the body is large, else here (and the heap
+  // bound after a large answer).
+  void dispatch_read(const httplib::Request& req, httplib::Response& res, std::string_view body);
   // dispatch on the large-request lane, then the heap policy's bound.
   void dispatch_large(const std::optional<RouteMatch>& match, const httplib::Request& req, httplib::Response& res,
                       std::string_view body);

@@ -13,11 +13,17 @@ namespace qprio::store {
 
 namespace {
 
+// Every connection of the store: the writer and the checkpoint connection as they are, the readers
+// read-only. synchronous=FULL also syncs the database file a checkpoint has written to.
+ConnectionOptions connection_options(const StoreOptions& options) {
+  ConnectionOptions result;
+  result.busy_timeout = options.busy_timeout;
+  result.synchronous = options.synchronous;
+  return result;
+}
+
 Connection open_writer(const std::filesystem::path& path, const StoreOptions& options, int& schema_version) {
-  ConnectionOptions connection_options;
-  connection_options.busy_timeout = options.busy_timeout;
-  connection_options.synchronous = options.synchronous;
-  Connection writer(path, connection_options);
+  Connection writer(path, connection_options(options));
   // A 16 MiB page cache keeps the b-tree interior pages of many projects resident for commits; the
   // journal size limit truncates a WAL that grew under a long reader back to 64 MiB after checkpoints.
   writer.exec("PRAGMA cache_size=-16384");
@@ -27,18 +33,9 @@ Connection open_writer(const std::filesystem::path& path, const StoreOptions& op
 }
 
 ConnectionOptions reader_options(const StoreOptions& options) {
-  ConnectionOptions connection_options;
-  connection_options.read_only = true;
-  connection_options.busy_timeout = options.busy_timeout;
-  connection_options.synchronous = options.synchronous;
-  return connection_options;
-}
-
-ConnectionOptions checkpointer_options(const StoreOptions& options) {
-  ConnectionOptions connection_options;
-  connection_options.busy_timeout = options.busy_timeout;
-  connection_options.synchronous = options.synchronous;  // FULL: the database file is synced before the WAL restarts
-  return connection_options;
+  ConnectionOptions read_only = connection_options(options);
+  read_only.read_only = true;
+  return read_only;
 }
 
 // The WAL may legitimately not exist (before the first write, after a clean close): 0 then. Any other
@@ -76,7 +73,7 @@ SqliteStore::SqliteStore(const std::filesystem::path& path, StoreOptions options
       writer_(open_writer(path, options, schema_version_)),
       opened_file_(identity_at_open(path)),
       readers_(path, options.readers, reader_options(options)),
-      checkpointer_(path, checkpointer_options(options)),
+      checkpointer_(path, connection_options(options)),
       test_ids_(options.test_id_cache_bytes) {
   checkpointer_.install(writer_);
 }

@@ -51,7 +51,7 @@ int WalCheckpointer::on_commit(void* self, sqlite3* db, const char*, int pages) 
       checkpointer.running_ = true;
       checkpointer.pending_ = false;  // this checkpoint is the one the thread would have run
     }
-    checkpointer.checkpoint(db, SQLITE_CHECKPOINT_PASSIVE);
+    checkpointer.checkpoint(db);
     checkpointer.finish_turn();
   } else if (pages >= checkpointer.thresholds_.signal_pages) {
     {
@@ -82,15 +82,15 @@ void WalCheckpointer::serve() {
       pending_ = false;
       running_ = true;
     }
-    checkpoint(connection_.handle(), SQLITE_CHECKPOINT_PASSIVE);
+    checkpoint(connection_.handle());
     finish_turn();
   }
 }
 
-int WalCheckpointer::checkpoint(sqlite3* db, int mode) {
+void WalCheckpointer::checkpoint(sqlite3* db) {
   int wal_pages = 0;
   int copied_pages = 0;
-  const int rc = sqlite3_wal_checkpoint_v2(db, "main", mode, &wal_pages, &copied_pages);
+  const int rc = sqlite3_wal_checkpoint_v2(db, "main", SQLITE_CHECKPOINT_PASSIVE, &wal_pages, &copied_pages);
   std::optional<StoreError> failure;
   if (rc != SQLITE_OK && (rc & 0xff) != SQLITE_BUSY) {  // busy: another checkpoint is running; the next one catches up
     try {
@@ -102,7 +102,6 @@ int WalCheckpointer::checkpoint(sqlite3* db, int mode) {
   std::lock_guard lock(mutex_);
   if (rc == SQLITE_OK) ++completed_;
   if (failure || rc == SQLITE_OK) failure_ = std::move(failure);
-  return rc & 0xff;
 }
 
 }  // namespace qprio::store

@@ -51,8 +51,8 @@ class WalCheckpointer {
  private:
   static int on_commit(void* self, sqlite3* db, const char* schema, int pages) noexcept;
   void serve();
-  // SQLITE_CHECKPOINT_* mode; records the outcome and returns SQLite's primary result code; never throws.
-  int checkpoint(sqlite3* db, int mode);
+  // A PASSIVE checkpoint on `db` (the thread's connection or the writer); records the outcome, never throws.
+  void checkpoint(sqlite3* db);
   void finish_turn();  // running_ = false, and tell the waiters
 
   Connection connection_;
