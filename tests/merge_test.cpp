@@ -9,7 +9,7 @@ namespace qprio::tcp {
 namespace {
 
 TestResult run(std::string name, Verdict v, double duration = 0.0, FeatureList features = {}) {
-  return TestResult{std::move(name), v, duration, std::move(features)};
+  return TestResult{std::move(name), v, duration, std::move(features), false, {}};
 }
 
 TEST(Verdict, NamesRoundTrip) {

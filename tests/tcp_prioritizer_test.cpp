@@ -61,9 +61,9 @@ TEST(Prioritizer, ColdStartRanksEveryTestOnce) {
 TEST(Prioritizer, LearnFoldsTheCycleIntoHistories) {
   Prioritizer p;
   std::vector<MergedResult> cycle(3);
-  cycle[0] = {"a", Verdict::failed, false, 1, 2.0, {}};
-  cycle[1] = {"b", Verdict::passed, false, 1, 1.0, {{"loc", 5.0}}};
-  cycle[2] = {"c", Verdict::skipped, false, 0, 0.0, {}};
+  cycle[0] = {"a", Verdict::failed, false, 1, 2.0, {}, {}};
+  cycle[1] = {"b", Verdict::passed, false, 1, 1.0, {{"loc", 5.0}}, {}};
+  cycle[2] = {"c", Verdict::skipped, false, 0, 0.0, {}, {}};
   const LearnReport r = p.learn(cycle);
   EXPECT_EQ(r.ranked_tests, 2u);
   EXPECT_EQ(r.failures, 1u);

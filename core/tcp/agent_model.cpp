@@ -162,12 +162,15 @@ AgentModel AgentModel::from_bytes(std::span<const std::uint8_t> bytes) {
   if (!std::isfinite(m.rule_diff_sum) || !std::isfinite(m.rule_diff_sq) || m.rule_diff_sq < 0 ||
       m.rule_cycles > m.failing_cycles)
     r.fail(DecodeError::Kind::corrupt, "inconsistent rule evidence");
-  if (r.u64() != pair_states()) r.fail(DecodeError::Kind::corrupt, "table shape does not match encoding");
+  // A table stored before the change buckets existed holds history states only; they keep their indices.
+  const std::uint64_t stored_states = r.u64();
+  if (stored_states != pair_states() && stored_states != history_pair_states())
+    r.fail(DecodeError::Kind::corrupt, "table shape does not match encoding");
   const std::size_t used = r.count(4 + 4 + 8 + 8 + 8);
   std::uint64_t previous = 0;
   for (std::size_t k = 0; k < used; ++k) {
     const std::uint32_t s = r.u32();
-    if (s >= pair_states() || (k > 0 && s <= previous)) r.fail(DecodeError::Kind::corrupt, "state index out of order");
+    if (s >= stored_states || (k > 0 && s <= previous)) r.fail(DecodeError::Kind::corrupt, "state index out of order");
     previous = s;
     StateStats& st = m.states.write(s);
     st.cycles = r.u32();

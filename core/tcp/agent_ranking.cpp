@@ -14,7 +14,7 @@ AgentComparator::AgentComparator(const AgentModel& model, std::span<const TestVi
   keys_.reserve(views.size());
   for (const TestView& v : views)
     keys_.push_back(Key{category(v), v.log_duration, v.log_smith, prior_rank(model.config, v), v.rule.expected_duration,
-                        v.calibrated, heads.head(v.rule.name), v.rule.name});
+                        v.calibrated, v.change_level, heads.head(v.rule.name), v.rule.name});
 }
 
 AgentComparator::Decision AgentComparator::decision(std::uint32_t state) {
@@ -30,7 +30,8 @@ bool AgentComparator::operator()(std::size_t a, std::size_t b) {
   const Key& x = keys_[a];
   const Key& y = keys_[b];
   // agent_before: the learned preference where the state has evidence ...
-  const Decision d = decision(encode(x.category, y.category, x.log_duration - y.log_duration, x.log_smith - y.log_smith));
+  const Decision d = decision(encode(x.category, y.category, x.log_duration - y.log_duration, x.log_smith - y.log_smith,
+                                     change_bucket(x.change_level, y.change_level)));
   if (d != kNoEvidence) return d == kFirstFirst;
   // ... else the prior: calibrated_before or prior_before.
   if (smith_first_) {
@@ -116,6 +117,16 @@ std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const 
     return order;
   }
 
+  // The change levels by test, read only where a category pair has learned states and the ranking has
+  // a change at all, so a ranking without one reads nothing more than before changes existed.
+  std::vector<std::uint8_t> levels;
+  for (std::size_t i = 0; i < n; ++i)
+    if (views[i].change_level != 0) {
+      levels.resize(n);
+      for (std::size_t j = 0; j < n; ++j) levels[j] = views[j].change_level;
+      break;
+    }
+  const bool changes = !levels.empty();
   std::vector<MergeKey> keys(n);
   {
     std::vector<std::uint32_t> position(n);
@@ -132,7 +143,9 @@ std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const 
   comparator_sort_items(keys, [&](const MergeKey& x, const MergeKey& y) {
     const std::uint32_t cx = x.index_category & kCategoryMask, cy = y.index_category & kCategoryMask;
     if (pair_learned[cx << kCategoryBits | cy]) {
-      const std::int8_t d = decisions[encode(cx, cy, x.log_duration - y.log_duration, x.log_smith - y.log_smith)];
+      const int bucket = changes ? change_bucket(levels[x.index_category >> kCategoryBits], levels[y.index_category >> kCategoryBits]) : 0;
+      const std::int8_t d =
+          decisions[encode(cx, cy, x.log_duration - y.log_duration, x.log_smith - y.log_smith, bucket)];
       if (d != 0) return d > 0;
     }
     return x.prior < y.prior;

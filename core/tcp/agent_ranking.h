@@ -35,6 +35,7 @@ class AgentComparator {
     std::uint64_t prior_rank = 0;
     double expected_duration = 0.0;
     double calibrated = 0.0;
+    std::uint8_t change_level = 0;
     // The 8 name bytes after the prefix every name shares, big-endian and zero-padded: ordered as the
     // names are wherever two heads differ, so most name tie-breaks read no name.
     std::uint64_t name_head = 0;

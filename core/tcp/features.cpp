@@ -18,6 +18,7 @@ void TestHistory::observe(const MergedResult& result, std::uint64_t cycle) {
     else
       it->second = value;
   }
+  if (!result.file.empty() && result.file != file) file = result.file;
   last_result_cycle = cycle;
   if (result.skipped()) {
     ++skips;
@@ -133,6 +134,7 @@ std::vector<std::uint8_t> TestHistory::to_bytes() const {
     w.str(name);
     w.f64(value);
   }
+  w.str(file);
   return std::move(w).take();
 }
 
@@ -185,6 +187,7 @@ TestHistory TestHistory::from_bytes(std::span<const std::uint8_t> bytes) {
     const double value = r.f64();
     h.features.emplace_back(std::move(name), value);
   }
+  if (version >= 4) h.file = r.str();
   r.expect_end();
   if (h.failures > h.runs || h.flips > h.runs || (h.runs > 0 && h.streak == 0) || h.flaky_failures > h.failures ||
       h.flaky_failures > h.flaky_runs ||

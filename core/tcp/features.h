@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -18,7 +19,8 @@ struct TestHistory {
   // did not count them); the fault fields copied from the failure fields (they did not tell flaky
   // failures apart, so those count as faults until they age out of the recency window); and
   // last_result_cycle from last_cycle (a skip after the last run is not known until the next result).
-  static constexpr std::uint8_t kFormatVersion = 3;
+  // Version 4 adds file (older blobs: no file known).
+  static constexpr std::uint8_t kFormatVersion = 4;
   // Weight of the newest run in the exponentially averaged duration.
   static constexpr double kDurationSmoothing = 0.3;
   // Per-run decay of the discounted failure counts: a failure ~3 runs old weighs half a fresh one.
@@ -52,6 +54,9 @@ struct TestHistory {
   double ewma_duration = 0.0;
   double recent_durations[3] = {0.0, 0.0, 0.0};  // ring buffer of the last three durations
   FeatureList features;              // latest value of each user feature
+  // The test's source file (repository-relative) as its latest result that named one said; empty when no
+  // result did. What "its own file changed" is matched against first (core/tcp/test_file.h).
+  std::string file;
 
   // Folds one merged result of cycle `cycle` into the history. Skipped results only refresh features.
   void observe(const MergedResult& result, std::uint64_t cycle);

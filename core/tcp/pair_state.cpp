@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "core/tcp/change_signals.h"
+
 namespace qprio::tcp {
 
 namespace {
@@ -21,6 +23,14 @@ constexpr double kDurNear = 0.4, kDurFar = 1.4;
 constexpr int kSmithRadius = 1;
 constexpr double kSmithNear = 0.4;
 constexpr std::uint32_t kDurBuckets = 2 * kDurRadius + 1, kSmithBuckets = 2 * kSmithRadius + 1;
+constexpr std::uint32_t kHistoryStates = kCategories * kCategories * kDurBuckets * kSmithBuckets;
+// Change buckets -3..3 as indices: 0 for 0, 2k-1 for +k, 2k for -k (so bucket 0 keeps the history index).
+constexpr std::uint32_t kChangeBuckets = 2 * kChangeBucketRadius + 1;
+constexpr std::uint8_t kOwnBit = kOwnLevel, kCoBits = 0x0c;
+std::uint32_t change_index(int bucket) noexcept {
+  return bucket == 0 ? 0u : static_cast<std::uint32_t>(bucket > 0 ? 2 * bucket - 1 : -2 * bucket);
+}
+std::uint32_t mirror_history(std::uint32_t s) noexcept;
 // A test counts as flaky once it has had a chance to flip (>= 4 runs) and flipped in 30% of them, or when
 // its retries ever disagreed within one cycle.
 constexpr double kFlakyFlipRate = 0.3;
@@ -81,28 +91,44 @@ std::uint32_t category(const TestView& v) noexcept {
   return (recency_bucket(v) * kCount + count_bucket(v)) * kFlaky + (v.flaky ? 1u : 0u);
 }
 std::size_t categories() noexcept { return kCategories; }
-std::size_t pair_states() noexcept {
-  return static_cast<std::size_t>(kCategories) * kCategories * kDurBuckets * kSmithBuckets;
+std::size_t history_pair_states() noexcept { return kHistoryStates; }
+std::size_t pair_states() noexcept { return std::size_t{kHistoryStates} * kChangeBuckets; }
+
+int change_bucket(std::uint8_t level_a, std::uint8_t level_b) noexcept {
+  if (level_a == level_b) return 0;
+  const int sign = level_a > level_b ? 1 : -1;
+  if ((level_a & kOwnBit) != (level_b & kOwnBit)) return 3 * sign;
+  if ((level_a & kCoBits) != (level_b & kCoBits)) return 2 * sign;
+  return sign;
 }
 
 std::uint32_t encode(const TestView& a, const TestView& b) noexcept {
-  return encode(category(a), category(b), a.log_duration - b.log_duration, a.log_smith - b.log_smith);
+  return encode(category(a), category(b), a.log_duration - b.log_duration, a.log_smith - b.log_smith,
+                change_bucket(a.change_level, b.change_level));
 }
 
 std::uint32_t encode(std::uint32_t category_a, std::uint32_t category_b, double log_duration_diff,
-                     double log_smith_diff) noexcept {
+                     double log_smith_diff, int change) noexcept {
   const int dur = signed_bucket(log_duration_diff, kDurNear, kDurFar, kDurRadius);
   const double sr = log_smith_diff;
   const int smith = signed_bucket(std::isfinite(sr) ? sr : 0.0, kSmithNear, kSmithNear, kSmithRadius);
   std::uint32_t s = category_a * kCategories + category_b;
   s = s * kDurBuckets + static_cast<std::uint32_t>(dur + kDurRadius);
   s = s * kSmithBuckets + static_cast<std::uint32_t>(smith + kSmithRadius);
-  return s;
+  return change_index(change) * kHistoryStates + s;
 }
 
-std::uint32_t category_pair(std::uint32_t s) noexcept { return s / (kDurBuckets * kSmithBuckets); }
+std::uint32_t category_pair(std::uint32_t s) noexcept { return (s % kHistoryStates) / (kDurBuckets * kSmithBuckets); }
 
 std::uint32_t mirror(std::uint32_t s) noexcept {
+  // Change index 0 stays; 2k-1 (a stronger by k) and 2k (b stronger by k) swap.
+  const std::uint32_t change = s / kHistoryStates;
+  const std::uint32_t mirrored_change = change == 0 ? 0 : (change % 2 == 1 ? change + 1 : change - 1);
+  return mirrored_change * kHistoryStates + mirror_history(s % kHistoryStates);
+}
+
+namespace {
+std::uint32_t mirror_history(std::uint32_t s) noexcept {
   const std::uint32_t smith = s % kSmithBuckets;
   s /= kSmithBuckets;
   const std::uint32_t dur = s % kDurBuckets;
@@ -113,5 +139,6 @@ std::uint32_t mirror(std::uint32_t s) noexcept {
   m = m * kSmithBuckets + (kSmithBuckets - 1 - smith);
   return m;
 }
+}  // namespace
 
 }  // namespace qprio::tcp

@@ -36,6 +36,8 @@ struct TestView {
   // Logs precomputed once per test, so encoding a pair (once per comparison while ranking) takes none.
   double log_duration = 0.0;  // log(expected duration + eps)
   double log_smith = 0.0;     // log(smith)
+  // What this cycle's change says of the test (change_signals.h, change_level); 0 without a change.
+  std::uint8_t change_level = 0;
 
   // `expected_duration` is Prioritizer::expected_duration of the test; `eps` from smith_eps().
   // Views built by hand (tests) call finish() after setting the fields the logs derive from.
@@ -46,19 +48,26 @@ struct TestView {
 
 // Bumped whenever the state definition changes: a model trained on another encoding cannot be reused.
 inline constexpr std::uint32_t kEncodingVersion = 4;
-// Number of pair states.
+// Number of pair states: the history states (as before changes were read) times the change buckets.
+// A history state keeps its index in change bucket 0, so tables learned before changes existed still fit.
 std::size_t pair_states() noexcept;
+std::size_t history_pair_states() noexcept;
+
+// How a's change level compares with b's (change_signals.h): 0 equal; +-3 only one's own file changed;
+// +-2 else their co-failure levels differ; +-1 else their name levels differ (positive: a's is stronger).
+int change_bucket(std::uint8_t level_a, std::uint8_t level_b) noexcept;
+inline constexpr int kChangeBucketRadius = 3;
 
 // The state of the ordered pair (a, b): each test's failure-recency bucket and recent-failure-count bucket
-// (with its flakiness flag), the bucketed log ratio of expected durations and the sign of a clear Smith's-
-// rule preference. encode(b, a) == mirror(encode(a, b)) for every a, b.
+// (with its flakiness flag), the bucketed log ratio of expected durations, the sign of a clear Smith's-
+// rule preference and the change bucket of their change levels. encode(b, a) == mirror(encode(a, b)) for every a, b.
 std::uint32_t encode(const TestView& a, const TestView& b) noexcept;
 // The same encoding from its parts: category(a), category(b), a.log_duration - b.log_duration and
 // a.log_smith - b.log_smith (what a ranking that precomputes each test's parts once compares).
 std::uint32_t encode(std::uint32_t category_a, std::uint32_t category_b, double log_duration_diff,
-                     double log_smith_diff) noexcept;
+                     double log_smith_diff, int change_bucket = 0) noexcept;
 std::uint32_t mirror(std::uint32_t state) noexcept;
-// The ordered category pair of a state: category_a * categories() + category_b.
+// The ordered category pair of a state: category_a * categories() + category_b (any change bucket).
 std::uint32_t category_pair(std::uint32_t state) noexcept;
 
 // One test's category (exposed for tests and docs): recency bucket x count bucket x flaky flag.

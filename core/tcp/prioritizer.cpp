@@ -19,25 +19,61 @@ std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests) c
   return rank(tests, histories_of(tests));
 }
 
+namespace {
+const ChangeSet kNoChange;
+}  // namespace
+
 std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests,
                                            std::span<const TestHistory* const> found) const {
-  return rank_names(tests, found);
+  return rank_names(tests, found, kNoChange);
 }
 
 std::vector<std::size_t> Prioritizer::rank(std::span<const std::string_view> tests,
                                            std::span<const TestHistory* const> found) const {
-  return rank_names(tests, found);
+  return rank_names(tests, found, kNoChange);
+}
+
+std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests, std::span<const TestHistory* const> found,
+                                           const ChangeSet& changes) const {
+  return rank_names(tests, found, changes);
+}
+
+std::vector<std::size_t> Prioritizer::rank(std::span<const std::string_view> tests,
+                                           std::span<const TestHistory* const> found, const ChangeSet& changes) const {
+  return rank_names(tests, found, changes);
+}
+
+std::vector<ChangeSignal> Prioritizer::change_signals_of(std::span<const std::string_view> tests,
+                                                         std::span<const TestHistory* const> found,
+                                                         const ChangeSet& changes) const {
+  return signals_of(tests, found, changes);
 }
 
 template <class Name>
-std::vector<std::size_t> Prioritizer::rank_names(std::span<const Name> tests,
-                                                 std::span<const TestHistory* const> found) const {
+std::vector<ChangeSignal> Prioritizer::signals_of(std::span<const Name> tests, std::span<const TestHistory* const> found,
+                                                  const ChangeSet& changes) const {
+  if (changes.empty()) return std::vector<ChangeSignal>(tests.size());
+  std::vector<ChangeSubject> subjects(tests.size());
+  for (std::size_t i = 0; i < tests.size(); ++i) {
+    const std::string_view name = tests[i];
+    subjects[i] = ChangeSubject{name, found[i] ? std::string_view(found[i]->file) : std::string_view(), id_of(name)};
+  }
+  return change_signals(changes, *evidence_, subjects);
+}
+
+template <class Name>
+std::vector<std::size_t> Prioritizer::rank_names(std::span<const Name> tests, std::span<const TestHistory* const> found,
+                                                 const ChangeSet& changes) const {
   const double eps = smith_eps(median_duration_);
   std::vector<TestView> views;
   views.reserve(tests.size());
   const FailurePrior prior = model_.failure_prior();
   for (std::size_t i = 0; i < tests.size(); ++i)
     views.push_back(TestView::of(found[i], expected_duration(found[i]), eps, tests[i], prior));
+  if (!changes.empty()) {
+    const std::vector<ChangeSignal> signals = signals_of(tests, found, changes);
+    for (std::size_t i = 0; i < views.size(); ++i) views[i].change_level = change_level(signals[i]);
+  }
   return rank_views(model_, views);
 }
 
@@ -57,14 +93,21 @@ std::vector<const TestHistory*> Prioritizer::histories_of(std::span<const std::s
   return histories_of_names(tests);
 }
 
-LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) {
+LearnReport Prioritizer::learn(std::span<const MergedResult> cycle) { return learn(cycle, kNoChange); }
+
+LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, const ChangeSet& changes) {
   std::vector<TestId> ids;
   ids.reserve(cycle.size());
   for (const MergedResult& r : cycle) ids.push_back(id_of(r.test));
-  return learn(cycle, ids);
+  return learn(cycle, ids, changes);
 }
 
 LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<const TestId> ids) {
+  return learn(cycle, ids, kNoChange);
+}
+
+LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<const TestId> ids,
+                               const ChangeSet& changes) {
   const auto start = std::chrono::steady_clock::now();
   LearnReport report;
   const double eps = smith_eps(median_duration_);
@@ -87,6 +130,21 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
     report.failures += failed ? 1 : 0;
   }
   report.ranked_tests = views.size();
+  if (!changes.empty()) {
+    // The change's signals as the ranking before this cycle saw them; the result's own file counts
+    // (a test's first result may be the first to name it).
+    std::vector<ChangeSubject> subjects;
+    subjects.reserve(views.size());
+    for (std::size_t k = 0; k < cycle.size(); ++k) {
+      const MergedResult& r = cycle[k];
+      if (r.skipped()) continue;
+      const TestHistory* h = history_at(ids[k]);
+      const std::string_view file = !r.file.empty() ? std::string_view(r.file) : h ? std::string_view(h->file) : std::string_view();
+      subjects.push_back(ChangeSubject{r.test, file, ids[k]});
+    }
+    const std::vector<ChangeSignal> signals = change_signals(changes, *evidence_, subjects);
+    for (std::size_t i = 0; i < views.size(); ++i) views[i].change_level = change_level(signals[i]);
+  }
   report.pairs_trained = train_on_cycle(model_, views, outcomes, cycles_seen_);
 
   // New names get the next ids (a name twice in one cycle: the second entry finds the id the first got).
@@ -107,6 +165,13 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
       ++known_count_;
     h.observe(r, cycles_seen_);
     if (h.known()) duration_sum_ += h.median_recent_duration();
+  }
+  if (!changes.keys().empty()) {
+    std::vector<std::uint32_t> failing;
+    for (std::size_t k = 0; k < cycle.size(); ++k)
+      if (cycle[k].real_failure()) failing.push_back(learned[k]);
+    if (evidence_.use_count() > 1) evidence_ = std::make_shared<ChangeEvidence>(*evidence_);
+    evidence_->learn(changes, failing);
   }
   ++cycles_seen_;
   update_median();
@@ -129,7 +194,7 @@ std::uint64_t Prioritizer::cycles_seen() const noexcept { return cycles_seen_; }
 std::size_t Prioritizer::memory_bytes() const noexcept {
   // The table of names is counted in full by every copy that shares it, as the state table's pages are.
   std::size_t bytes = sizeof(*this) + names_->memory_bytes() + histories_.memory_bytes();
-  bytes += model_.states.memory_bytes();
+  bytes += model_.states.memory_bytes() + evidence_->memory_bytes();
   return bytes;
 }
 const AgentModel& Prioritizer::model() const noexcept { return model_; }
@@ -165,7 +230,7 @@ void Prioritizer::recount() {
 }
 
 Prioritizer Prioritizer::restore(AgentModel model, std::vector<std::pair<std::string, TestHistory>> histories,
-                                 std::uint64_t cycles_seen) {
+                                 std::uint64_t cycles_seen, ChangeEvidence evidence) {
   model.config.validate();
   if (model.encoding_version != kEncodingVersion)
     throw DecodeError(DecodeError::Kind::wrong_version, "model was trained on another state encoding");
@@ -180,6 +245,7 @@ Prioritizer Prioritizer::restore(AgentModel model, std::vector<std::pair<std::st
     p.histories_.write(id) = std::move(h);  // a name given twice: the last history counts
   }
   p.cycles_seen_ = cycles_seen;
+  p.evidence_ = std::make_shared<ChangeEvidence>(std::move(evidence));
   p.recount();
   return p;
 }

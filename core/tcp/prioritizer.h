@@ -17,6 +17,9 @@
 #include <vector>
 
 #include "core/tcp/agent_config.h"
+#include "core/tcp/change_evidence.h"
+#include "core/tcp/change_set.h"
+#include "core/tcp/change_signals.h"
 #include "core/tcp/features.h"
 #include "core/tcp/history_pages.h"
 #include "core/tcp/agent_model.h"
@@ -45,6 +48,16 @@ class Prioritizer {
   std::vector<std::size_t> rank(std::span<const std::string> tests, std::span<const TestHistory* const> found) const;
   // The same for names held elsewhere (a cycle's results).
   std::vector<std::size_t> rank(std::span<const std::string_view> tests, std::span<const TestHistory* const> found) const;
+  // The same, reading the cycle's change: what it says of each test (change_signals.h) enters the agent's
+  // pair state. An empty change gives exactly the order of the overloads above.
+  std::vector<std::size_t> rank(std::span<const std::string> tests, std::span<const TestHistory* const> found,
+                                const ChangeSet& changes) const;
+  std::vector<std::size_t> rank(std::span<const std::string_view> tests, std::span<const TestHistory* const> found,
+                                const ChangeSet& changes) const;
+  // What the change says of each test (its file from its history), as the ranking reads it: the
+  // dashboard's reasons.
+  std::vector<ChangeSignal> change_signals_of(std::span<const std::string_view> tests,
+                                              std::span<const TestHistory* const> found, const ChangeSet& changes) const;
   // history(t) for each test, in order (nullptr for a test never seen).
   std::vector<const TestHistory*> histories_of(std::span<const std::string> tests) const;
   std::vector<const TestHistory*> histories_of(std::span<const std::string_view> tests) const;
@@ -66,6 +79,10 @@ class Prioritizer {
   // The same with ids[k] == id_of(cycle[k].test), as this prioritizer or the one it was copied from
   // answered (a name learned since may still be kUnknownTest).
   LearnReport learn(std::span<const MergedResult> cycle, std::span<const TestId> ids);
+  // The same for a cycle that ran on `changes`: training reads what the change said of each test (from
+  // the evidence before this cycle), then the evidence learns which tests failed with it.
+  LearnReport learn(std::span<const MergedResult> cycle, const ChangeSet& changes);
+  LearnReport learn(std::span<const MergedResult> cycle, std::span<const TestId> ids, const ChangeSet& changes);
 
   // Expected duration (seconds) of a test from its history; the cold-start estimate when unknown.
   double expected_duration(std::string_view test) const;
@@ -92,15 +109,21 @@ class Prioritizer {
   std::size_t memory_bytes() const noexcept;
 
   const AgentModel& model() const noexcept;
+  // The project's change evidence (change_evidence.h): learned from the cycles that carried changes.
+  const ChangeEvidence& change_evidence() const noexcept { return *evidence_; }
   const AgentConfig& config() const noexcept;
 
   // Rebuilds a prioritizer from persisted parts (the daemon's store).
   static Prioritizer restore(AgentModel model, std::vector<std::pair<std::string, TestHistory>> histories,
-                             std::uint64_t cycles_seen);
+                             std::uint64_t cycles_seen, ChangeEvidence evidence = {});
 
  private:
   template <class Name>
-  std::vector<std::size_t> rank_names(std::span<const Name> tests, std::span<const TestHistory* const> found) const;
+  std::vector<std::size_t> rank_names(std::span<const Name> tests, std::span<const TestHistory* const> found,
+                                      const ChangeSet& changes) const;
+  template <class Name>
+  std::vector<ChangeSignal> signals_of(std::span<const Name> tests, std::span<const TestHistory* const> found,
+                                       const ChangeSet& changes) const;
   template <class Name>
   std::vector<const TestHistory*> histories_of_names(std::span<const Name> tests) const;
   double cold_duration() const noexcept;
@@ -112,6 +135,8 @@ class Prioritizer {
   // shared table (readers of the other copies never see it change).
   std::shared_ptr<util::InternedNames> names_ = std::make_shared<util::InternedNames>();
   HistoryPages histories_;  // by id, one per name
+  // Shared with the copies made since, cloned by a writer that learns a change (as names_ is).
+  std::shared_ptr<ChangeEvidence> evidence_ = std::make_shared<ChangeEvidence>();
   std::uint64_t cycles_seen_ = 0;
   // Running totals over known tests, kept in step with histories_ so cold-start estimates stay O(1).
   std::size_t known_count_ = 0;

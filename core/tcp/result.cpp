@@ -76,6 +76,12 @@ std::vector<MergedResult> merge_runs(std::span<Run> results) {
         seen.any_passed = true;
       }
     }
+    if (entry.file.empty() && !run.file.empty()) {
+      if constexpr (moving)
+        entry.file = std::move(run.file);
+      else
+        entry.file = run.file;
+    }
     if constexpr (moving)
       fold_features(entry.features, std::move(run.features));
     else

@@ -35,6 +35,9 @@ struct TestResult {
   // The runner itself saw this run disagree with a rerun it reported inside the same result (a
   // Surefire flakyFailure: failed, then passed), so one passing run can still be a flaky one.
   bool flaky = false;
+  // The test's source file, repository-relative, when the runner reports it (JUnit's `file`); empty when
+  // unknown. Read by the change signals (core/tcp/change_signals.h): a test whose own file changed.
+  std::string file;
 };
 
 // The result of one test in one cycle after merging every run of that name.
@@ -49,6 +52,7 @@ struct MergedResult {
   std::uint32_t runs = 0;
   double duration = 0.0;  // sum over runs
   FeatureList features;   // last value of each feature over the runs
+  std::string file;       // the first non-empty file of its runs; empty when none said
 
   bool failed() const noexcept { return is_failure(verdict); }              // failed or errored
   bool skipped() const noexcept { return verdict == Verdict::skipped; }     // recorded, not ranked or scored

@@ -1,0 +1,49 @@
+// ChangeSet: the files one cycle's change touched (repository-relative paths, deduplicated and sorted),
+// with what the change signals look up in them: every directory prefix, the normalised stems and the
+// name tokens. Built once per rank or learn call; immutable afterwards, so thread-safe to read.
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace qprio::tcp {
+
+class ChangeSet {
+ public:
+  // At most this many files are read as evidence of one change: beyond it (a merge, a vendored update) a
+  // change says little about any one test, and learning from it would flatten every project's evidence.
+  static constexpr std::size_t kMaxEvidenceFiles = 1000;
+
+  ChangeSet() = default;
+  // `files` in any order, duplicates merged. A leading "./" is dropped, so "./a.c" and "a.c" are one file.
+  explicit ChangeSet(std::vector<std::string> files);
+
+  bool empty() const noexcept { return files_.empty(); }
+  std::size_t size() const noexcept { return files_.size(); }
+  std::span<const std::string> files() const noexcept { return files_; }
+  bool contains(std::string_view file) const noexcept;
+  // Whether a changed file's normalised stem (test_file.h, file_stem) equals `stem`.
+  bool has_stem(std::string_view stem) const noexcept;
+  // The keys co-failure evidence is counted under: each changed file and each of its directories
+  // ("a/b/c.x" gives "a/b/c.x", "a/b/", "a/"), deduplicated, sorted. Empty for a change of more than
+  // kMaxEvidenceFiles files.
+  std::span<const std::string> keys() const noexcept { return keys_; }
+  // The lowercased words of the changed paths (test_file.h, name_tokens), deduplicated, sorted; empty for
+  // a change of more than kMaxEvidenceFiles files.
+  std::span<const std::string> tokens() const noexcept { return tokens_; }
+  bool has_token(std::string_view token) const noexcept;
+  // How much one file of this change weighs as evidence: 1 for a change of up to 8 files, falling as
+  // 8 / files beyond, so a change of 500 files moves a co-failure count as much as one of 8.
+  double evidence_weight() const noexcept;
+
+ private:
+  std::vector<std::string> files_;
+  std::vector<std::string> stems_;
+  std::vector<std::string> keys_;
+  std::vector<std::string> tokens_;
+};
+
+}  // namespace qprio::tcp

@@ -1,0 +1,124 @@
+#include "core/tcp/test_file.h"
+
+#include <array>
+#include <cctype>
+
+#include "core/tcp/change_set.h"
+
+namespace qprio::tcp {
+
+namespace {
+
+bool ends_with(std::string_view s, std::string_view suffix) noexcept {
+  return s.size() > suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
+}
+bool starts_with(std::string_view s, std::string_view prefix) noexcept {
+  return s.size() > prefix.size() && s.substr(0, prefix.size()) == prefix;
+}
+bool is_upper(char c) noexcept { return c >= 'A' && c <= 'Z'; }
+bool is_lower(char c) noexcept { return c >= 'a' && c <= 'z'; }
+bool is_digit(char c) noexcept { return c >= '0' && c <= '9'; }
+
+// The affixes test frameworks put around the name of what a test tests.
+constexpr std::array<std::string_view, 13> kSuffixes = {"Suite", "Tests", "Test", "Spec",  "IT",    "_test", "_tests",
+                                                        "_spec", "-test", "-spec", ".test", ".spec", "_steps"};
+constexpr std::array<std::string_view, 3> kPrefixes = {"test_", "test-", "Test"};
+
+// Drops one test affix on each side, lowercases, removes '_' and '-'.
+std::string normalize(std::string_view name) {
+  std::string_view core = name;
+  for (std::string_view s : kSuffixes)
+    if (ends_with(core, s)) {
+      core.remove_suffix(s.size());
+      break;
+    }
+  for (std::string_view p : kPrefixes)
+    // "Test" only before a capital: TestFoo, not Testament.
+    if (starts_with(core, p) && (p != "Test" || is_upper(core[p.size()]))) {
+      core.remove_prefix(p.size());
+      break;
+    }
+  std::string out;
+  out.reserve(core.size());
+  for (char c : core) {
+    if (c == '_' || c == '-') continue;
+    out.push_back(is_upper(c) ? static_cast<char>(c - 'A' + 'a') : c);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string_view file_of_id(std::string_view test) noexcept {
+  const std::size_t colons = test.find("::");
+  if (test.find('/') == std::string_view::npos && colons == std::string_view::npos) return {};
+  std::string_view file = test.substr(0, colons);
+  const std::size_t cut = file.find_first_of("# ");
+  return cut == std::string_view::npos ? file : file.substr(0, cut);
+}
+
+std::string file_stem(std::string_view path) {
+  const std::size_t slash = path.rfind('/');
+  std::string_view base = slash == std::string_view::npos ? path : path.substr(slash + 1);
+  // The extension goes; "foo.test.js" leaves "foo.test", whose affix normalize drops.
+  const std::size_t dot = base.rfind('.');
+  if (dot != std::string_view::npos && dot > 0) base = base.substr(0, dot);
+  return normalize(base);
+}
+
+std::string id_stem(std::string_view id) {
+  std::string_view name = id.substr(0, id.find_first_of("#( "));
+  std::size_t dot = name.rfind('.');
+  std::string_view last = dot == std::string_view::npos ? name : name.substr(dot + 1);
+  // Class.method: a lowercase method after a capitalised class names the class's test.
+  if (dot != std::string_view::npos && !last.empty() && is_lower(last[0])) {
+    const std::string_view before = name.substr(0, dot);
+    const std::size_t prev = before.rfind('.');
+    const std::string_view cls = prev == std::string_view::npos ? before : before.substr(prev + 1);
+    if (!cls.empty() && is_upper(cls[0])) last = cls;
+  }
+  return normalize(last);
+}
+
+std::string test_stem(std::string_view test, std::string_view file) {
+  if (!file.empty()) return file_stem(file);
+  const std::string_view from_id = file_of_id(test);
+  return from_id.empty() ? id_stem(test) : file_stem(from_id);
+}
+
+std::vector<std::string> name_tokens(std::string_view text) {
+  std::vector<std::string> tokens;
+  std::string word;
+  auto flush = [&] {
+    if (word.size() > 1) tokens.push_back(word);
+    word.clear();
+  };
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (is_upper(c)) {
+      // A capital starts a word after a lowercase letter or digit, and ends an acronym before one
+      // ("HTTPServer" -> http, server).
+      const bool after_lower = i > 0 && (is_lower(text[i - 1]) || is_digit(text[i - 1]));
+      const bool acronym_end = i > 0 && is_upper(text[i - 1]) && i + 1 < text.size() && is_lower(text[i + 1]);
+      if (after_lower || acronym_end) flush();
+      word.push_back(static_cast<char>(c - 'A' + 'a'));
+    } else if (is_lower(c) || is_digit(c) || static_cast<unsigned char>(c) >= 0x80) {
+      word.push_back(c);
+    } else {
+      flush();
+    }
+  }
+  flush();
+  return tokens;
+}
+
+bool own_file_changed(std::string_view test, std::string_view file, const ChangeSet& changes) {
+  if (changes.empty()) return false;
+  if (!file.empty() && changes.contains(file)) return true;
+  const std::string_view from_id = file_of_id(test);
+  if (!from_id.empty() && changes.contains(from_id)) return true;
+  const std::string stem = test_stem(test, file);
+  return !stem.empty() && changes.has_stem(stem);
+}
+
+}  // namespace qprio::tcp
