@@ -49,6 +49,7 @@ set(QPRIO_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Reference data 
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(ZLIB REQUIRED)
 find_package(SQLite3 REQUIRED)
 # libpq for the PostgreSQL backend (Debian: libpq-dev).
 pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)

@@ -39,6 +39,10 @@ Header read_header(std::string_view line, std::size_t line_number, char delimite
 }
 
 tcp::TestResult& CycleCollector::add(std::string_view key, std::size_t line) {
+  return cycles_[cycle_index(key, line)].results.emplace_back();
+}
+
+std::size_t CycleCollector::cycle_index(std::string_view key, std::size_t line) {
   // Rows of one cycle are almost always contiguous: check the current cycle before hashing.
   if (last_ >= cycles_.size() || cycles_[last_].id != key) {
     auto [it, inserted] = index_.try_emplace(std::string(key), cycles_.size());
@@ -50,7 +54,7 @@ tcp::TestResult& CycleCollector::add(std::string_view key, std::size_t line) {
     }
     last_ = it->second;
   }
-  return cycles_[last_].results.emplace_back();
+  return last_;
 }
 
 Dataset CycleCollector::finish(Format format, std::size_t rows) && {
@@ -113,12 +117,15 @@ Dataset parse_dataset(std::string_view text, Format format) {
       throw DatasetError(header_number,
                          "bad header: not a known format (qprio csv 'cycle,test,verdict,duration[,feature...]', "
                          "tp_rl 'test_class_name,cycle_id,...,current_failures,...,time,...' or RETECS "
-                         "'Id;Name;Duration;CalcPrio;LastRun;LastResults;Verdict;Cycle')");
+                         "'Id;Name;Duration;CalcPrio;LastRun;LastResults;Verdict;Cycle', or JSON Lines of cycles)");
     format = *detected;
   }
 
   Dataset dataset;
   switch (format) {
+    case Format::jsonl:
+      dataset = detail::read_jsonl(lines, header_line, header_number);
+      break;
     case Format::tp_rl:
       dataset = detail::read_tp_rl(lines, detail::read_header(header_line, header_number, ','));
       break;
@@ -148,6 +155,7 @@ Dataset read_dataset(const std::filesystem::path& path, Format format) {
   std::ostringstream contents;
   contents << in.rdbuf();  // also works for pipes, which cannot be sized up front
   if (in.bad()) throw DatasetError(0, "reading the file failed");
+  if (detail::is_gzip(contents.view())) return parse_dataset(detail::gunzip(contents.view()), format);
   return parse_dataset(contents.view(), format);
 }
 

@@ -18,6 +18,8 @@ struct Cycle {
   std::string id;              // the file's cycle key (commit SHA, cycle number, ...)
   std::size_t first_line = 0;  // 1-based line of the cycle's first row
   std::vector<tcp::TestResult> results;  // rows in file order, retries not merged
+  // The files the cycle's change touched, as the file gives them (jsonl only; empty elsewhere).
+  std::vector<std::string> changed_files;
 };
 
 struct Dataset {
@@ -30,7 +32,8 @@ struct Dataset {
 // a cycle sits where its first row is, and later rows with the same key join it.
 Dataset parse_dataset(std::string_view text, Format format);
 
-// Reads and parses a file; a missing or unreadable file is a DatasetError with line 0
+// Reads and parses a file, gzip-compressed or plain (told apart by gzip's magic bytes, so any format may be
+// compressed); a missing or unreadable file, or a corrupt gzip stream, is a DatasetError with line 0
 // (its message does not repeat the path: callers prefix it).
 Dataset read_dataset(const std::filesystem::path& path, Format format);
 

@@ -10,7 +10,7 @@ namespace qprio::replay {
 
 namespace {
 constexpr auto kFormatNames = util::make_enum_names<Format>(
-    {{Format::automatic, "auto"}, {Format::tp_rl, "tp_rl"}, {Format::retecs, "retecs"}, {Format::csv, "csv"}});
+    {{Format::automatic, "auto"}, {Format::tp_rl, "tp_rl"}, {Format::retecs, "retecs"}, {Format::csv, "csv"}, {Format::jsonl, "jsonl"}});
 }  // namespace
 
 std::string_view to_string(Format f) noexcept { return kFormatNames.name(f); }
@@ -31,6 +31,7 @@ std::optional<Format> detect_format(std::string_view header_line) {
   text::LineCursor cursor(header_line);  // strips a BOM and a trailing CR
   std::string_view line;
   if (!cursor.next(line)) return std::nullopt;
+  if (const std::string_view t = text::trim(line); !t.empty() && t.front() == '{') return Format::jsonl;
 
   text::FieldSplitter comma(',');
   if (!comma.split(line)) {

@@ -33,6 +33,8 @@ class CycleCollector {
  public:
   // Appends a result to the key's cycle and returns it for the caller to fill in (valid until the next add).
   tcp::TestResult& add(std::string_view key, std::size_t line);
+  // The index of the key's cycle, created (empty) when the key is new.
+  std::size_t cycle_index(std::string_view key, std::size_t line);
   Dataset finish(Format format, std::size_t rows) &&;
 
  private:
@@ -70,5 +72,13 @@ std::size_t for_each_row(text::LineCursor& lines, const Header& header, char del
 Dataset read_tp_rl(text::LineCursor& lines, const Header& header);
 Dataset read_retecs(text::LineCursor& lines, const Header& header, char delimiter);
 Dataset read_qprio_csv(text::LineCursor& lines, const Header& header);
+// JSON Lines: every non-blank line from the first one on (no header) is one cycle's object.
+Dataset read_jsonl(text::LineCursor& lines, std::string_view first_line, std::size_t first_line_number);
+
+// The bytes of a gzip stream, inflated; DatasetError(0, ...) when it is corrupt or truncated.
+std::string gunzip(std::string_view compressed);
+inline bool is_gzip(std::string_view bytes) noexcept {
+  return bytes.size() >= 2 && static_cast<unsigned char>(bytes[0]) == 0x1f && static_cast<unsigned char>(bytes[1]) == 0x8b;
+}
 
 }  // namespace qprio::replay::detail

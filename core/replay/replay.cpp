@@ -1,6 +1,7 @@
 #include "core/replay/replay.h"
 
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 #include <unordered_set>
 #include <vector>
@@ -9,6 +10,7 @@
 #include "core/util/enum_names.h"
 #include "core/util/percentile.h"
 #include "core/rl/rng.h"
+#include "core/tcp/change_rules.h"
 #include "core/tcp/history_rules.h"
 #include "core/tcp/prioritizer.h"
 
@@ -21,7 +23,8 @@ std::string_view to_string(Ranker r) noexcept {
                                                                 {Ranker::last_failure_first, "last_failure_first"},
                                                                 {Ranker::shortest_first, "shortest_first"},
                                                                 {Ranker::latest_failure, "latest_failure"},
-                                                                {Ranker::smith_rule, "smith_rule"}});
+                                                                {Ranker::smith_rule, "smith_rule"},
+                                                                {Ranker::own_file_changed, "own_file_changed"}});
   return kNames.name(r);
 }
 
@@ -55,6 +58,30 @@ tcp::CycleScores score_order(std::span<const tcp::RankedOutcome> outcomes, std::
 
 }  // namespace
 
+std::optional<RecallAt> recall_at(std::span<const tcp::RankedOutcome> outcomes, std::span<const std::size_t> order) {
+  std::size_t failing = 0;
+  for (const tcp::RankedOutcome& o : outcomes) failing += o.failed ? 1 : 0;
+  if (failing == 0) return std::nullopt;
+  std::array<std::size_t, kRecallPoints> limit{};
+  for (std::size_t k = 0; k < kRecallCounts.size(); ++k) limit[k] = kRecallCounts[k];
+  for (std::size_t k = 0; k < kRecallShares.size(); ++k)
+    limit[kRecallCounts.size() + k] =
+        static_cast<std::size_t>(std::ceil(kRecallShares[k] * static_cast<double>(outcomes.size()) - 1e-9));
+  RecallAt recall{};
+  std::array<std::size_t, kRecallPoints> found{};
+  for (std::size_t pos = 0; pos < order.size(); ++pos) {
+    if (!outcomes[order[pos]].failed) continue;
+    for (std::size_t k = 0; k < kRecallPoints; ++k) found[k] += pos < limit[k] ? 1 : 0;
+  }
+  for (std::size_t k = 0; k < kRecallPoints; ++k) recall[k] = static_cast<double>(found[k]) / static_cast<double>(failing);
+  return recall;
+}
+
+std::string recall_point_name(std::size_t point) {
+  if (point < kRecallCounts.size()) return std::to_string(kRecallCounts[point]);
+  return std::to_string(static_cast<int>(std::lround(kRecallShares[point - kRecallCounts.size()] * 100))) + "%";
+}
+
 ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const CycleObserver& observer) {
   tcp::AgentConfig config = options.agent;
   config.seed = options.seed;
@@ -72,6 +99,7 @@ ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const
   std::vector<std::string> names;
   std::vector<tcp::RankedOutcome> outcomes, scratch;
   CycleRecord record;
+  std::array<RecallAt, kRankerCount> recall_sum{};
   for (std::size_t c = 0; c < dataset.cycles.size(); ++c) {
     const Cycle& cycle = dataset.cycles[c];
     for (const tcp::TestResult& r : cycle.results) distinct.insert(r.test);
@@ -93,27 +121,35 @@ ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const
     record.failures = 0;
     for (const tcp::RankedOutcome& o : outcomes) record.failures += o.failed;
 
+    const tcp::ChangeSet changes(cycle.changed_files);
+    summary.cycles_with_changes += changes.empty() ? 0 : 1;
     const auto rank_start = Clock::now();
-    const std::vector<std::size_t> agent_order = prioritizer.rank(names);
+    const std::vector<const tcp::TestHistory*> found = prioritizer.histories_of(names);
+    const std::vector<std::size_t> agent_order = prioritizer.rank(names, found, changes);
     record.rank_ms = ms_since(rank_start);
 
     auto& s = record.scores;
-    s[static_cast<std::size_t>(Ranker::agent)] = score_order(outcomes, agent_order, scratch);
-    s[static_cast<std::size_t>(Ranker::optimal)] = score_order(outcomes, optimal_order(outcomes), scratch);
-    s[static_cast<std::size_t>(Ranker::random)] =
-        score_order(outcomes, random_order(outcomes.size(), shuffle), scratch);
+    std::array<std::vector<std::size_t>, kRankerCount> orders;
+    auto scored = [&](Ranker r, std::vector<std::size_t> order) {
+      s[static_cast<std::size_t>(r)] = score_order(outcomes, order, scratch);
+      orders[static_cast<std::size_t>(r)] = std::move(order);
+    };
+    scored(Ranker::agent, agent_order);
+    scored(Ranker::optimal, optimal_order(outcomes));
+    scored(Ranker::random, random_order(outcomes.size(), shuffle));
     // The history baselines must see the histories as they were before this cycle: score them before learn().
-    s[static_cast<std::size_t>(Ranker::last_failure_first)] =
-        score_order(outcomes, tcp::last_failure_first_order(names, prioritizer), scratch);
-    s[static_cast<std::size_t>(Ranker::shortest_first)] =
-        score_order(outcomes, tcp::shortest_first_order(names, prioritizer), scratch);
-    s[static_cast<std::size_t>(Ranker::latest_failure)] =
-        score_order(outcomes, tcp::latest_failure_order(names, prioritizer), scratch);
-    s[static_cast<std::size_t>(Ranker::smith_rule)] =
-        score_order(outcomes, tcp::smith_rule_order(names, prioritizer), scratch);
+    scored(Ranker::last_failure_first, tcp::last_failure_first_order(names, prioritizer));
+    scored(Ranker::shortest_first, tcp::shortest_first_order(names, prioritizer));
+    scored(Ranker::latest_failure, tcp::latest_failure_order(names, found, prioritizer));
+    scored(Ranker::smith_rule, tcp::smith_rule_order(names, prioritizer));
+    scored(Ranker::own_file_changed, tcp::own_file_changed_order(names, found, changes, prioritizer));
+    if (record.failures > 0)
+      for (std::size_t r = 0; r < kRankerCount; ++r)
+        if (const auto at = recall_at(outcomes, orders[r]))
+          for (std::size_t k = 0; k < kRecallPoints; ++k) recall_sum[r][k] += (*at)[k];
 
     const auto train_start = Clock::now();
-    prioritizer.learn(merged);
+    prioritizer.learn(merged, changes);
     record.train_ms = ms_since(train_start);
 
     rank_ms.push_back(record.rank_ms);
@@ -126,6 +162,10 @@ ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const
     if (observer) observer(record, dataset.cycles.size());
   }
 
+  if (summary.cycles_with_failures > 0)
+    for (std::size_t r = 0; r < kRankerCount; ++r)
+      for (std::size_t k = 0; k < kRecallPoints; ++k)
+        summary.recall[r][k] = recall_sum[r][k] / static_cast<double>(summary.cycles_with_failures);
   summary.tests = distinct.size();
   summary.seconds = std::chrono::duration<double>(Clock::now() - started).count();
   summary.train_ms_per_cycle.median = util::percentile(train_ms, 0.5);

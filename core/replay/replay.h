@@ -6,6 +6,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -22,15 +24,27 @@ enum class Ranker : std::uint8_t {
   last_failure_first,
   shortest_first,
   latest_failure,
-  smith_rule
+  smith_rule,
+  own_file_changed  // the tests whose own file changed first, then latest_failure (change_rules.h)
 };
-inline constexpr std::size_t kRankerCount = 7;
+inline constexpr std::size_t kRankerCount = 8;
 inline constexpr std::array<Ranker, kRankerCount> kRankers = {
-    Ranker::agent,          Ranker::optimal,        Ranker::random,    Ranker::last_failure_first,
-    Ranker::shortest_first, Ranker::latest_failure, Ranker::smith_rule};
+    Ranker::agent,          Ranker::optimal,        Ranker::random,     Ranker::last_failure_first,
+    Ranker::shortest_first, Ranker::latest_failure, Ranker::smith_rule, Ranker::own_file_changed};
 std::string_view to_string(Ranker r) noexcept;
 
 using RankerScores = std::array<tcp::CycleScores, kRankerCount>;  // indexed by Ranker
+
+// Recall within the first k tests: of a failing cycle's failing tests, the share an order put among its
+// first k. At 120, 240 and 480 tests, and at 10% and 25% of the cycle's tests (rounded up).
+inline constexpr std::array<std::size_t, 3> kRecallCounts = {120, 240, 480};
+inline constexpr std::array<double, 2> kRecallShares = {0.10, 0.25};
+inline constexpr std::size_t kRecallPoints = kRecallCounts.size() + kRecallShares.size();
+using RecallAt = std::array<double, kRecallPoints>;  // counts first, then shares
+// The recall of an order (indices into outcomes); empty when no test failed.
+std::optional<RecallAt> recall_at(std::span<const tcp::RankedOutcome> outcomes, std::span<const std::size_t> order);
+// Its name in the JSON: "120", "240", "480", "10%", "25%".
+std::string recall_point_name(std::size_t point);
 
 struct CycleRecord {
   std::size_t index = 0;     // 0-based position in the file's cycle order
@@ -59,6 +73,9 @@ struct ReplaySummary {
   TimingSummary train_ms_per_cycle;
   TimingSummary rank_ms_per_cycle;
   std::array<tcp::MetricMeans, kRankerCount> means;  // indexed by Ranker
+  // Mean recall_at over the cycles with failures, per ranker.
+  std::array<RecallAt, kRankerCount> recall{};
+  std::size_t cycles_with_changes = 0;  // cycles whose change listed at least one file
 
   const tcp::MetricMeans& of(Ranker r) const { return means[static_cast<std::size_t>(r)]; }
 };

@@ -23,6 +23,7 @@ nlohmann::json summary_to_json(const ReplaySummary& s) {
       {"seconds", s.seconds},
       {"train_ms_per_cycle", timing(s.train_ms_per_cycle)},
       {"rank_ms_per_cycle", timing(s.rank_ms_per_cycle)},
+      {"cycles_with_changes", s.cycles_with_changes},
   };
   for (Ranker r : kRankers) {
     const tcp::MetricMeans& m = s.of(r);
@@ -30,6 +31,11 @@ nlohmann::json summary_to_json(const ReplaySummary& s) {
                                       {"apfdc", value_or_null(m.apfdc())},
                                       {"nrpa", value_or_null(m.nrpa())},
                                       {"nrpa6", value_or_null(m.nrpa6())}};
+    nlohmann::json recall = nlohmann::json::object();
+    for (std::size_t k = 0; k < kRecallPoints; ++k)
+      recall[recall_point_name(k)] = s.cycles_with_failures > 0 ? nlohmann::json(s.recall[static_cast<std::size_t>(r)][k])
+                                                                : nlohmann::json(nullptr);
+    out[std::string(to_string(r))]["recall_at"] = std::move(recall);
   }
   return out;
 }

@@ -1,5 +1,6 @@
 #include "core/tcp/agent_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -85,6 +86,35 @@ FailurePrior AgentModel::failure_prior() const noexcept {
           (static_cast<double>(first_failures_seen) + 0.5) / (static_cast<double>(first_runs_seen) + 1.0)};
 }
 
+double AgentModel::change_probability(std::size_t cell) const noexcept {
+  // A cell's own rate, smoothed (weight 5 runs) toward what its two margins say under independence: the
+  // rate of its change part over every recency, times the rate of its recency bucket over every change
+  // part, over the project's rate. So a cell seen a handful of times says little until it has evidence,
+  // and an empty one combines what its change part and its recency say apart.
+  constexpr double kCellWeight = 5.0;
+  const std::size_t part = cell / kRecencyBuckets, bucket = cell % kRecencyBuckets;
+  double all_runs = 0.0, all_failures = 0.0, part_runs = 0.0, part_failures = 0.0, bucket_runs = 0.0,
+         bucket_failures = 0.0;
+  for (std::size_t c = 0; c < kChangeCells; ++c) {
+    const ChangeCell& x = change_cells[c];
+    all_runs += x.runs;
+    all_failures += x.failures;
+    if (c / kRecencyBuckets == part) {
+      part_runs += x.runs;
+      part_failures += x.failures;
+    }
+    if (c % kRecencyBuckets == bucket) {
+      bucket_runs += x.runs;
+      bucket_failures += x.failures;
+    }
+  }
+  const double project = (all_failures + 0.5) / (all_runs + 1.0);
+  const double by_part = (part_failures + project) / (part_runs + 1.0);
+  const double by_bucket = (bucket_failures + project) / (bucket_runs + 1.0);
+  const double margins = std::min(1.0, by_part * by_bucket / project);
+  return (change_cells[cell].failures + kCellWeight * margins) / (change_cells[cell].runs + kCellWeight);
+}
+
 std::vector<std::uint8_t> AgentModel::to_bytes() const {
   ByteWriter body;
   write_config(body, config);
@@ -102,6 +132,12 @@ std::vector<std::uint8_t> AgentModel::to_bytes() const {
   body.u64(failures_seen);
   body.u64(first_runs_seen);
   body.u64(first_failures_seen);
+  for (const ChangeCell& c : change_cells) {
+    body.f64(c.runs);
+    body.f64(c.failures);
+  }
+  body.u64(change_rule_cycles);
+  for (double d : change_rule_sum) body.f64(d);
   body.u64(states.states());
   // Sparse: only states some failing cycle reached (a few hundred of thousands), so the daemon's blob stays small.
   std::uint64_t used = 0;
@@ -129,7 +165,7 @@ AgentModel AgentModel::from_bytes(std::span<const std::uint8_t> bytes) {
     head.fail(DecodeError::Kind::bad_magic, "not a qprio model");
   for (int i = 0; i < 4; ++i) head.u8();
   const std::uint32_t version = head.u32();
-  if (version != 1 && version != kFormatVersion)
+  if (version < 1 || version > kFormatVersion)
     head.fail(DecodeError::Kind::wrong_version, "unsupported model format version");
   const std::uint64_t checksum = head.u64();
   const auto body_bytes = bytes.subspan(kHeader);
@@ -162,6 +198,19 @@ AgentModel AgentModel::from_bytes(std::span<const std::uint8_t> bytes) {
   if (!std::isfinite(m.rule_diff_sum) || !std::isfinite(m.rule_diff_sq) || m.rule_diff_sq < 0 ||
       m.rule_cycles > m.failing_cycles)
     r.fail(DecodeError::Kind::corrupt, "inconsistent rule evidence");
+  if (version >= 3) {
+    for (ChangeCell& c : m.change_cells) {
+      c.runs = r.f64();
+      c.failures = r.f64();
+      if (!std::isfinite(c.runs) || !std::isfinite(c.failures) || c.failures < 0 || c.failures > c.runs)
+        r.fail(DecodeError::Kind::corrupt, "inconsistent change evidence");
+    }
+    m.change_rule_cycles = r.u64();
+    for (double& d : m.change_rule_sum) {
+      d = r.f64();
+      if (!std::isfinite(d)) r.fail(DecodeError::Kind::corrupt, "inconsistent change evidence");
+    }
+  }
   // A table stored before the change buckets existed holds history states only; they keep their indices.
   const std::uint64_t stored_states = r.u64();
   if (stored_states != pair_states() && stored_states != history_pair_states())

@@ -3,6 +3,8 @@
 // and back for the daemon's store. Plain copyable value.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -18,7 +20,8 @@ struct AgentModel {
   // 2: the APFDc learner (one table, evidence per state, sparse blob). A version-1 blob (the seed agent's
   // two tables) decodes into a fresh, untrained model of the current kind that keeps the stored config:
   // its values were learned for another reward over another state and cannot be translated.
-  static constexpr std::uint32_t kFormatVersion = 2;
+  // 3 adds the change prior's evidence (change_cells, change_rule_*); a version-2 blob decodes with none.
+  static constexpr std::uint32_t kFormatVersion = 3;
 
   AgentConfig config;
   std::uint32_t encoding_version = 0;
@@ -40,6 +43,24 @@ struct AgentModel {
   std::uint64_t first_failures_seen = 0;
   std::uint64_t pairs_trained = 0;
   std::uint64_t failing_cycles = 0;   // cycles learned that had at least one failure
+
+  // The change prior (agent_prior.h), learned only from cycles that carried a change. Per cell (a test's
+  // change level's own/co-failure/names parts x its failure-recency bucket): runs and real failures seen,
+  // whose smoothed ratio is the change-calibrated failure probability.
+  struct ChangeCell {
+    double runs = 0.0;
+    double failures = 0.0;
+    friend bool operator==(const ChangeCell&, const ChangeCell&) = default;
+  };
+  static constexpr std::size_t kRecencyBuckets = 8, kChangeParts = 2 * 4 * 4;
+  static constexpr std::size_t kChangeCells = kChangeParts * kRecencyBuckets;
+  std::array<ChangeCell, kChangeCells> change_cells{};
+  // Which prior a cycle with a change follows, learned over the failing cycles with a change: per prior
+  // (ChangePrior), the summed APFDc of its order.
+  std::uint64_t change_rule_cycles = 0;
+  std::array<double, 4> change_rule_sum{};
+  // The smoothed failure probability of a cell (see change_cells); the project's rate before any.
+  double change_probability(std::size_t cell) const noexcept;
 
   // A fresh, untrained model sized to the current encoding. Validates the config.
   static AgentModel fresh(const AgentConfig& config);

@@ -8,13 +8,13 @@
 
 namespace qprio::tcp {
 
-AgentComparator::AgentComparator(const AgentModel& model, std::span<const TestView> views)
-    : model_(model), smith_first_(smith_first(model)), decisions_(model.states.states(), kUnseen) {
+AgentComparator::AgentComparator(const AgentModel& model, std::span<const TestView> views, bool with_change)
+    : model_(model), rule_(prior_rule(model, with_change)), decisions_(model.states.states(), kUnseen) {
   const NameHeads heads = NameHeads::of(views.size(), [&](std::size_t i) { return views[i].rule.name; });
   keys_.reserve(views.size());
   for (const TestView& v : views)
-    keys_.push_back(Key{category(v), v.log_duration, v.log_smith, prior_rank(model.config, v), v.rule.expected_duration,
-                        v.calibrated, v.change_level, heads.head(v.rule.name), v.rule.name});
+    keys_.push_back(Key{category(v), v.log_duration, v.log_smith, v.change_level,
+                        prior_key(model.config, rule_, v, heads.head(v.rule.name)), v.rule.name});
 }
 
 AgentComparator::Decision AgentComparator::decision(std::uint32_t state) {
@@ -33,23 +33,15 @@ bool AgentComparator::operator()(std::size_t a, std::size_t b) {
   const Decision d = decision(encode(x.category, y.category, x.log_duration - y.log_duration, x.log_smith - y.log_smith,
                                      change_bucket(x.change_level, y.change_level)));
   if (d != kNoEvidence) return d == kFirstFirst;
-  // ... else the prior: calibrated_before or prior_before.
-  if (smith_first_) {
-    if (x.calibrated != y.calibrated) return x.calibrated > y.calibrated;
-    return name_before(x, y);
-  }
-  if (x.prior_rank != y.prior_rank) return x.prior_rank < y.prior_rank;
-  if (x.expected_duration != y.expected_duration) return x.expected_duration < y.expected_duration;
-  return name_before(x, y);
+  // ... else the prior (agent_prior.h).
+  return compare_prior(rule_, x.prior, x.name, y.prior, y.name) < 0;
 }
 
 namespace {
 
-// The prior's order (calibrated_before or prior_before) of every view, as flat keys sorted once.
-struct PriorKey {
-  double first = 0.0;   // calibrated score (higher first) or prior rank (lower first)
-  double second = 0.0;  // expected duration under prior_before
-  std::uint64_t head = 0;
+// The prior's key of every view with its index, sorted once.
+struct IndexedPrior {
+  PriorKey key;
   std::uint32_t index = 0;
 };
 
@@ -66,33 +58,27 @@ constexpr std::size_t kMaxKeyed = std::size_t{1} << (32 - kCategoryBits);
 
 }  // namespace
 
-std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views) {
+std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views, bool with_change) {
   const std::size_t n = views.size();
   static_assert(kCategoryMask >= 1);
   if (n >= kMaxKeyed || categories() > kCategoryMask + 1) {
-    AgentComparator before(model, views);
+    AgentComparator before(model, views, with_change);
     return comparator_sort(n, before);
   }
   // 1. The prior alone is a strict weak order: sorted once, each test's position in it replaces the
   // comparator's fallback chain (score or recency, duration, name) by one integer compare. Ties end in the
   // index, so where no pair state has evidence this order is already the merge sort's answer.
-  const bool smith = smith_first(model);
+  const PriorRule rule = prior_rule(model, with_change);
   const NameHeads heads = NameHeads::of(n, [&](std::size_t i) { return views[i].rule.name; });
-  std::vector<PriorKey> prior(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const TestView& v = views[i];
-    prior[i] = smith ? PriorKey{v.calibrated, 0.0, heads.head(v.rule.name), static_cast<std::uint32_t>(i)}
-                     : PriorKey{static_cast<double>(prior_rank(model.config, v)), v.rule.expected_duration,
-                                heads.head(v.rule.name), static_cast<std::uint32_t>(i)};
-  }
-  // prior_rank is below 2^34: exact as a double. Three-way: < 0 when x runs first under the prior.
-  const auto prior_compare = [&](const PriorKey& x, const PriorKey& y) -> int {
-    if (x.first != y.first) return (smith ? x.first > y.first : x.first < y.first) ? -1 : 1;
-    if (x.second != y.second) return x.second < y.second ? -1 : 1;
-    if (x.head != y.head) return x.head < y.head ? -1 : 1;
-    return views[x.index].rule.name.compare(views[y.index].rule.name);
+  std::vector<IndexedPrior> prior(n);
+  for (std::size_t i = 0; i < n; ++i)
+    prior[i] = IndexedPrior{prior_key(model.config, rule, views[i], heads.head(views[i].rule.name)),
+                            static_cast<std::uint32_t>(i)};
+  // Three-way: < 0 when x runs first under the prior.
+  const auto prior_compare = [&](const IndexedPrior& x, const IndexedPrior& y) -> int {
+    return compare_prior(rule, x.key, views[x.index].rule.name, y.key, views[y.index].rule.name);
   };
-  std::sort(prior.begin(), prior.end(), [&](const PriorKey& x, const PriorKey& y) {
+  std::sort(prior.begin(), prior.end(), [&](const IndexedPrior& x, const IndexedPrior& y) {
     const int c = prior_compare(x, y);
     return c != 0 ? c < 0 : x.index < y.index;
   });

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/tcp/agent_model.h"
+#include "core/tcp/agent_prior.h"
 #include "core/tcp/name_heads.h"
 #include "core/tcp/pair_state.h"
 
@@ -21,36 +22,29 @@ namespace qprio::tcp {
 
 class AgentComparator {
  public:
-  AgentComparator(const AgentModel& model, std::span<const TestView> views);
+  AgentComparator(const AgentModel& model, std::span<const TestView> views, bool with_change = false);
 
   // agent_before(model, views[a], views[b]).
   bool operator()(std::size_t a, std::size_t b);
 
  private:
-  // What agent_before reads of one test, in one cache line.
+  // What agent_before reads of one test.
   struct Key {
     std::uint32_t category = 0;
     double log_duration = 0.0;
     double log_smith = 0.0;
-    std::uint64_t prior_rank = 0;
-    double expected_duration = 0.0;
-    double calibrated = 0.0;
     std::uint8_t change_level = 0;
-    // The 8 name bytes after the prefix every name shares, big-endian and zero-padded: ordered as the
-    // names are wherever two heads differ, so most name tie-breaks read no name.
-    std::uint64_t name_head = 0;
+    // The prior's key (agent_prior.h), its name head the 8 name bytes after the prefix every name shares.
+    PriorKey prior;
     std::string_view name;
   };
-  static bool name_before(const Key& x, const Key& y) noexcept {
-    return NameHeads::before(x.name_head, x.name, y.name_head, y.name);
-  }
   // A pair state's learned preference as it decides a comparison.
   enum Decision : std::int8_t { kUnseen = -2, kSecondFirst = -1, kNoEvidence = 0, kFirstFirst = 1 };
 
   Decision decision(std::uint32_t state);
 
   const AgentModel& model_;
-  bool smith_first_ = false;
+  PriorRule rule_;
   std::vector<Key> keys_;
   std::vector<Decision> decisions_;  // by pair state, filled on first use
 };
@@ -60,6 +54,6 @@ class AgentComparator {
 // its position in it (one integer compare for the fallback), and only category pairs with a learned state
 // encode the pair; with no learned state at all, the prior's order is the answer without a merge
 // (tests/tcp_agent_keyed_rank_test.cpp checks every order against comparator_sort with agent_before).
-std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views);
+std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views, bool with_change = false);
 
 }  // namespace qprio::tcp

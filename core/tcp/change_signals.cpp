@@ -1,6 +1,7 @@
 #include "core/tcp/change_signals.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <unordered_map>
 
@@ -82,9 +83,19 @@ std::vector<ChangeSignal> change_signals(const ChangeSet& changes, const ChangeE
   return out;
 }
 
+namespace {
+template <std::size_t N>
+std::uint8_t level_of(double x, const std::array<double, N>& from) noexcept {
+  std::uint8_t level = 0;
+  while (level < from.size() && x >= from[level]) ++level;
+  return level;
+}
+}  // namespace
+
 std::uint8_t change_level(const ChangeSignal& s) noexcept {
-  const std::uint8_t co = s.co_failure < 0.05 ? 0 : s.co_failure < 0.15 ? 1 : s.co_failure < 0.4 ? 2 : 3;
-  const std::uint8_t names = s.names < 0.2 ? 0 : s.names < 0.5 ? 1 : 2;
+  static constexpr std::array<double, 3> kCoFailureFrom = {0.05, 0.15, 0.4};
+  static constexpr std::array<double, 2> kNamesFrom = {0.2, 0.5};
+  const std::uint8_t co = level_of(s.co_failure, kCoFailureFrom), names = level_of(s.names, kNamesFrom);
   return static_cast<std::uint8_t>((s.own ? kOwnLevel : 0) | co << 2 | names);
 }
 

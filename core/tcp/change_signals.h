@@ -41,11 +41,14 @@ struct ChangeSubject {
 std::vector<ChangeSignal> change_signals(const ChangeSet& changes, const ChangeEvidence& evidence,
                                          std::span<const ChangeSubject> subjects);
 
-// Levels: co_failure below 0.05 is 0, then 1 below 0.15, 2 below 0.4, 3 from there; names below 0.2 is 0,
-// then 1 below 0.5, 2 from there. The change level packs own, then the co-failure level, then the names
-// level, so a higher level is stronger evidence in that lexicographic order; 0 means no signal.
+// Levels of co_failure (0 below 0.05, 1 from there, 2 from 0.15, 3 from 0.4) and of names (0 below 0.2,
+// 1 from there, 2 from 0.5): coarse, so that a pair state's change bucket says "clearly stronger". The change level packs own, then the
+// co-failure level, then the names level, so a higher level is stronger evidence in that lexicographic
+// order; 0 means no signal.
 std::uint8_t change_level(const ChangeSignal& signal) noexcept;
-inline constexpr std::uint8_t kOwnLevel = 0x20;
+inline constexpr std::uint8_t kOwnLevel = 0x10;
+inline constexpr std::uint8_t kCoFailureLevels = 0x0c;
+inline constexpr std::size_t kLevelsPerSignal = 4;
 inline std::uint8_t co_failure_level(std::uint8_t level) noexcept { return (level >> 2) & 3u; }
 inline std::uint8_t names_level(std::uint8_t level) noexcept { return level & 3u; }
 

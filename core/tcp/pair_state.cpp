@@ -26,7 +26,7 @@ constexpr std::uint32_t kDurBuckets = 2 * kDurRadius + 1, kSmithBuckets = 2 * kS
 constexpr std::uint32_t kHistoryStates = kCategories * kCategories * kDurBuckets * kSmithBuckets;
 // Change buckets -3..3 as indices: 0 for 0, 2k-1 for +k, 2k for -k (so bucket 0 keeps the history index).
 constexpr std::uint32_t kChangeBuckets = 2 * kChangeBucketRadius + 1;
-constexpr std::uint8_t kOwnBit = kOwnLevel, kCoBits = 0x0c;
+constexpr std::uint8_t kOwnBit = kOwnLevel, kCoBits = kCoFailureLevels;
 std::uint32_t change_index(int bucket) noexcept {
   return bucket == 0 ? 0u : static_cast<std::uint32_t>(bucket > 0 ? 2 * bucket - 1 : -2 * bucket);
 }

@@ -38,6 +38,10 @@ struct TestView {
   double log_smith = 0.0;     // log(smith)
   // What this cycle's change says of the test (change_signals.h, change_level); 0 without a change.
   std::uint8_t change_level = 0;
+  // Smith's score with the change-calibrated probability of the test's cell (agent_prior.h); 0 without a change.
+  double change_score = 0.0;
+  // The change's continuous evidence (change_signals.h: co_failure + names): the change prior's tie-break.
+  double change_evidence = 0.0;
 
   // `expected_duration` is Prioritizer::expected_duration of the test; `eps` from smith_eps().
   // Views built by hand (tests) call finish() after setting the fields the logs derive from.

@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include "core/rl/rng.h"
+#include "core/tcp/agent_prior.h"
 #include "core/tcp/agent_ranking.h"
 #include "core/tcp/comparator_sort.h"
 #include "core/tcp/metrics.h"
@@ -81,20 +82,29 @@ bool smith_first(const AgentModel& m) noexcept {
   return m.config.choose_rule && m.rule_cycles >= m.config.min_failing_cycles && m.rule_diff_sum > kIndifferent;
 }
 
-bool agent_before(const AgentModel& m, const TestView& a, const TestView& b) noexcept {
+bool agent_before(const AgentModel& m, const TestView& a, const TestView& b, bool with_change) noexcept {
   if (auto p = preference(m, a, b)) return *p > 0;
-  if (smith_first(m)) return calibrated_before(a, b);
-  return prior_before(m.config, a, b);
+  const PriorRule rule = prior_rule(m, with_change);
+  // Heads of 0: compare_prior then reads the names, which orders them as the heads would.
+  return compare_prior(rule, prior_key(m.config, rule, a, 0), a.rule.name, prior_key(m.config, rule, b, 0), b.rule.name) < 0;
 }
 
 namespace {
 std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                         std::uint64_t cycle_index);
+void score_change_priors(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes);
 }  // namespace
 
 std::size_t train_on_cycle(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
-                           std::uint64_t cycle_index) {
+                           std::uint64_t cycle_index, bool with_change) {
+  if (with_change) score_change_priors(m, views, outcomes);  // before train_pairs: the priors as they stood
   const std::size_t trained = train_pairs(m, views, outcomes, cycle_index);
+  if (with_change)
+    for (std::size_t i = 0; i < outcomes.size(); ++i) {
+      AgentModel::ChangeCell& cell = m.change_cells[change_cell(views[i])];
+      cell.runs += 1.0;
+      cell.failures += outcomes[i].failed ? 1.0 : 0.0;
+    }
   // Every cycle, failing or not, says how often this project's tests fail, and how often on a first run;
   // counted after the cycle's own training, so that only used earlier cycles.
   for (std::size_t i = 0; i < outcomes.size(); ++i) {
@@ -109,6 +119,38 @@ std::size_t train_on_cycle(AgentModel& m, std::span<const TestView> views, std::
 }
 
 namespace {
+// The three change priors' orders of a failing cycle with a change, each scored on its verdicts (APFDc).
+void score_change_priors(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes) {
+  const std::size_t n = outcomes.size();
+  bool failing = false;
+  for (const RankedOutcome& o : outcomes) failing = failing || o.failed;
+  if (!failing || n < 2) return;
+  double total = 0.0;
+  for (const RankedOutcome& o : outcomes) total += o.duration;
+  const NameHeads heads = NameHeads::of(n, [&](std::size_t i) { return views[i].rule.name; });
+  std::vector<std::uint32_t> order(n);
+  std::vector<PriorKey> keys(n);
+  std::vector<RankedOutcome> ranked(n);
+  const bool smith = smith_first(m);
+  for (std::size_t k = 0; k < kChangePriors; ++k) {
+    const PriorRule rule{static_cast<ChangePrior>(k), smith};
+    for (std::uint32_t i = 0; i < n; ++i) {
+      keys[i] = prior_key(m.config, rule, views[i], heads.head(views[i].rule.name));
+      order[i] = i;
+    }
+    std::sort(order.begin(), order.end(), [&](std::uint32_t x, std::uint32_t y) {
+      const int c = compare_prior(rule, keys[x], views[x].rule.name, keys[y], views[y].rule.name);
+      return c != 0 ? c < 0 : x < y;
+    });
+    for (std::size_t p = 0; p < n; ++p) {
+      ranked[p] = outcomes[order[p]];
+      if (total <= 0.0) ranked[p].duration = 1.0;  // a cycle that took no time: APFDc is APFD
+    }
+    m.change_rule_sum[k] += apfdc(ranked).value_or(0.0);
+  }
+  ++m.change_rule_cycles;
+}
+
 std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                         std::uint64_t cycle_index) {
   const std::size_t n = outcomes.size();
@@ -227,10 +269,10 @@ std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::spa
 }
 }  // namespace
 
-std::vector<std::size_t> rank_views(const AgentModel& m, std::span<const TestView> views) {
+std::vector<std::size_t> rank_views(const AgentModel& m, std::span<const TestView> views, bool with_change) {
   const std::size_t n = views.size();
   // The same comparator as agent_before, with each test's parts computed once (agent_ranking.h).
-  if (m.config.ranking == RankingRule::comparator_sort) return rank_by_agent(m, views);
+  if (m.config.ranking == RankingRule::comparator_sort) return rank_by_agent(m, views, with_change);
 
   // Summed preference against every other test (or a fixed, seeded sample of opponents in large cycles).
   std::vector<std::size_t> opponents;
@@ -250,7 +292,7 @@ std::vector<std::size_t> rank_views(const AgentModel& m, std::span<const TestVie
   return comparator_sort(n, [&](std::size_t a, std::size_t b) {
     const double d = score[a] - score[b];
     if (std::fabs(d) > kIndifferent) return d > 0;
-    return agent_before(m, views[a], views[b]);
+    return agent_before(m, views[a], views[b], with_change);
   });
 }
 

@@ -51,17 +51,20 @@ bool smith_first(const AgentModel& model) noexcept;
 
 // The greedy agent as comparator: the learned preference where it has evidence, else the prior (the
 // better-scoring of latest_failure and the calibrated Smith's rule, see smith_first).
-bool agent_before(const AgentModel& model, const TestView& a, const TestView& b) noexcept;
+// `with_change`: the ranking carries a change, so the prior is the one change_prior chose (agent_prior.h).
+bool agent_before(const AgentModel& model, const TestView& a, const TestView& b, bool with_change = false) noexcept;
 
 // Learns one finished cycle: every pair with a failure while they fit in max_pairs, else a seeded,
 // importance-weighted sample (so the summed gains stay unbiased), then scores both prior rules on it. A
 // cycle without failures carries no APFDc information and trains no pair; every cycle still counts toward
 // the project's failure rates (AgentModel::failure_prior). `cycle_index` seeds the sampling. Returns the pairs
 // trained.
+// With `with_change` (the cycle carried a change) it also counts the change cells and scores the three
+// change priors' orders (agent_prior.h).
 std::size_t train_on_cycle(AgentModel& model, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
-                           std::uint64_t cycle_index);
+                           std::uint64_t cycle_index, bool with_change = false);
 
 // The order (indices into views) in which to run the tests under the model's ranking rule.
-std::vector<std::size_t> rank_views(const AgentModel& model, std::span<const TestView> views);
+std::vector<std::size_t> rank_views(const AgentModel& model, std::span<const TestView> views, bool with_change = false);
 
 }  // namespace qprio::tcp

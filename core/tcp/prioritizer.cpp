@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "core/tcp/agent_prior.h"
 #include "core/tcp/history_rules.h"
 #include "core/tcp/pairwise_agent.h"
 
@@ -21,6 +22,14 @@ std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests) c
 
 namespace {
 const ChangeSet kNoChange;
+
+// What the change says of one test, as its view carries it: the level the pair state compares and the
+// change-calibrated score the change prior sorts by.
+void set_change(TestView& v, const ChangeSignal& signal, const AgentModel& model) noexcept {
+  v.change_level = change_level(signal);
+  v.change_evidence = signal.co_failure + signal.names;
+  v.change_score = smith_score(model.change_probability(change_cell(v)), v.rule.expected_duration, v.eps);
+}
 }  // namespace
 
 std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests,
@@ -72,9 +81,9 @@ std::vector<std::size_t> Prioritizer::rank_names(std::span<const Name> tests, st
     views.push_back(TestView::of(found[i], expected_duration(found[i]), eps, tests[i], prior));
   if (!changes.empty()) {
     const std::vector<ChangeSignal> signals = signals_of(tests, found, changes);
-    for (std::size_t i = 0; i < views.size(); ++i) views[i].change_level = change_level(signals[i]);
+    for (std::size_t i = 0; i < views.size(); ++i) set_change(views[i], signals[i], model_);
   }
-  return rank_views(model_, views);
+  return rank_views(model_, views, !changes.empty());
 }
 
 template <class Name>
@@ -143,9 +152,9 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
       subjects.push_back(ChangeSubject{r.test, file, ids[k]});
     }
     const std::vector<ChangeSignal> signals = change_signals(changes, *evidence_, subjects);
-    for (std::size_t i = 0; i < views.size(); ++i) views[i].change_level = change_level(signals[i]);
+    for (std::size_t i = 0; i < views.size(); ++i) set_change(views[i], signals[i], model_);
   }
-  report.pairs_trained = train_on_cycle(model_, views, outcomes, cycles_seen_);
+  report.pairs_trained = train_on_cycle(model_, views, outcomes, cycles_seen_, !changes.empty());
 
   // New names get the next ids (a name twice in one cycle: the second entry finds the id the first got).
   std::vector<TestId> learned(ids.begin(), ids.end());

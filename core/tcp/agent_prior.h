@@ -1,0 +1,56 @@
+// AgentPrior: the order the pairwise agent falls back on wherever its learned pair states lack evidence,
+// as one flat key per test. Without a change it is the history prior: latest_failure (prior_rank, then
+// expected duration, then name), or the calibrated Smith's rule once that scored better (smith_first).
+// A ranking that carries a change follows one of three priors (ChangePrior), whichever had the highest
+// summed APFDc over the project's earlier failing cycles with a change (AgentModel::change_rule_sum), the
+// history prior until min_failing_cycles of them were learned and on every tie:
+//   history           the history prior, the change ignored;
+//   own_file_first    the tests whose own file changed first, each group in the history prior's order;
+//   change_calibrated Smith's rule with the change-calibrated failure probability of the test's cell
+//                     (its change level x its failure recency, AgentModel::change_probability), ties in
+//                     the history prior's order.
+// So a project whose changes do not predict its failures keeps its history order, and one without
+// changes ranks exactly as before changes were read. Pure functions; thread-safe.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string_view>
+
+#include "core/tcp/agent_model.h"
+#include "core/tcp/pair_state.h"
+
+namespace qprio::tcp {
+
+enum class ChangePrior : std::uint8_t { history = 0, own_file_first = 1, change_calibrated = 2, own_then_evidence = 3 };
+inline constexpr std::size_t kChangePriors = 4;
+
+// The prior a ranking follows; `with_change`: the ranking carries a non-empty change.
+ChangePrior change_prior(const AgentModel& model, bool with_change) noexcept;
+
+// The change cell of a test (AgentModel::change_cells): its change level's parts x its recency bucket.
+std::size_t change_cell(const TestView& view) noexcept;
+
+// One test's prior key under a prior; compare_prior orders two keys (< 0: x first), the name deciding last.
+struct PriorKey {
+  std::uint8_t tier = 0;   // lower first (own_file_first: 0 for an own-file test)
+  double first = 0.0;      // higher first when higher_first, else lower first
+  double second = 0.0;     // lower first
+  double third = 0.0;      // lower first
+  std::uint64_t head = 0;  // NameHeads head of the name
+};
+struct PriorRule {
+  ChangePrior prior = ChangePrior::history;
+  bool smith = false;  // smith_first(model)
+  bool higher_first() const noexcept {
+    return smith || prior == ChangePrior::change_calibrated || prior == ChangePrior::own_then_evidence;
+  }
+};
+PriorRule prior_rule(const AgentModel& model, bool with_change) noexcept;
+PriorKey prior_key(const AgentConfig& config, const PriorRule& rule, const TestView& view, std::uint64_t head) noexcept;
+// Three-way, names compared last (equal heads: the full names).
+int compare_prior(const PriorRule& rule, const PriorKey& x, std::string_view x_name, const PriorKey& y,
+                  std::string_view y_name) noexcept;
+
+}  // namespace qprio::tcp
