@@ -35,6 +35,13 @@ ChangeSet::ChangeSet(std::vector<std::string> files) : files_(std::move(files)) 
   }
   sort_unique(keys_);
   sort_unique(tokens_);
+  for (const std::string& f : files_) name_token_hashes(f, token_hashes_);
+  std::sort(token_hashes_.begin(), token_hashes_.end());
+  token_hashes_.erase(std::unique(token_hashes_.begin(), token_hashes_.end()), token_hashes_.end());
+}
+
+bool ChangeSet::has_token_hash(std::uint64_t hash) const noexcept {
+  return std::binary_search(token_hashes_.begin(), token_hashes_.end(), hash);
 }
 
 bool ChangeSet::contains(std::string_view file) const noexcept {

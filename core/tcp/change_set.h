@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <string>
 #include <string_view>
@@ -35,6 +36,9 @@ class ChangeSet {
   // a change of more than kMaxEvidenceFiles files.
   std::span<const std::string> tokens() const noexcept { return tokens_; }
   bool has_token(std::string_view token) const noexcept;
+  // The tokens as name_token_hashes gives them, sorted.
+  bool has_token_hash(std::uint64_t hash) const noexcept;
+  bool has_tokens() const noexcept { return !token_hashes_.empty(); }
   // How much one file of this change weighs as evidence: 1 for a change of up to 8 files, falling as
   // 8 / files beyond, so a change of 500 files moves a co-failure count as much as one of 8.
   double evidence_weight() const noexcept;
@@ -44,6 +48,7 @@ class ChangeSet {
   std::vector<std::string> stems_;
   std::vector<std::string> keys_;
   std::vector<std::string> tokens_;
+  std::vector<std::uint64_t> token_hashes_;
 };
 
 }  // namespace qprio::tcp

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <unordered_map>
 
 #include "core/tcp/test_file.h"
 
@@ -11,32 +10,41 @@ namespace qprio::tcp {
 
 namespace {
 
-// The tokens of a test's id and file, each once.
-std::vector<std::string> subject_tokens(const ChangeSubject& s) {
-  std::vector<std::string> tokens = name_tokens(s.test);
-  if (!s.file.empty())
-    for (std::string& t : name_tokens(s.file)) tokens.push_back(std::move(t));
-  std::sort(tokens.begin(), tokens.end());
-  tokens.erase(std::unique(tokens.begin(), tokens.end()), tokens.end());
-  return tokens;
-}
-
 void fill_names(const ChangeSet& changes, std::span<const ChangeSubject> subjects, std::vector<ChangeSignal>& out) {
-  if (changes.tokens().empty() || subjects.size() < 2) return;
-  std::vector<std::vector<std::string>> tokens(subjects.size());
-  std::unordered_map<std::string_view, std::uint32_t> df;
+  if (!changes.has_tokens() || subjects.size() < 2) return;
+  // Each subject's distinct token hashes, one flat array: subject i owns [begin[i], begin[i + 1]).
+  std::vector<std::uint64_t> tokens;
+  std::vector<std::size_t> begin(subjects.size() + 1, 0);
+  tokens.reserve(subjects.size() * 8);
   for (std::size_t i = 0; i < subjects.size(); ++i) {
-    tokens[i] = subject_tokens(subjects[i]);
-    for (const std::string& t : tokens[i]) ++df[t];
+    const std::size_t from = tokens.size();
+    name_token_hashes(subjects[i].test, tokens);
+    if (!subjects[i].file.empty()) name_token_hashes(subjects[i].file, tokens);
+    std::sort(tokens.begin() + static_cast<std::ptrdiff_t>(from), tokens.end());
+    tokens.erase(std::unique(tokens.begin() + static_cast<std::ptrdiff_t>(from), tokens.end()), tokens.end());
+    begin[i + 1] = tokens.size();
+  }
+  // Document frequencies: the distinct hashes sorted, counted in one pass.
+  std::vector<std::uint64_t> sorted(tokens);
+  std::sort(sorted.begin(), sorted.end());
+  std::vector<std::uint64_t> distinct;
+  std::vector<std::uint32_t> df;
+  for (std::size_t k = 0; k < sorted.size(); ++k) {
+    if (k == 0 || sorted[k] != sorted[k - 1]) {
+      distinct.push_back(sorted[k]);
+      df.push_back(0);
+    }
+    ++df.back();
   }
   const double n = static_cast<double>(subjects.size());
   for (std::size_t i = 0; i < subjects.size(); ++i) {
     double total = 0.0, shared = 0.0;
-    for (const std::string& t : tokens[i]) {
+    for (std::size_t k = begin[i]; k < begin[i + 1]; ++k) {
+      const auto at = std::lower_bound(distinct.begin(), distinct.end(), tokens[k]) - distinct.begin();
       // A token every test has weighs nothing; one only this test has weighs log(n).
-      const double idf = std::log(n / df[t]);
+      const double idf = std::log(n / df[static_cast<std::size_t>(at)]);
       total += idf;
-      if (changes.has_token(t)) shared += idf;
+      if (changes.has_token_hash(tokens[k])) shared += idf;
     }
     out[i].names = total > 0.0 ? shared / total : 0.0;
   }

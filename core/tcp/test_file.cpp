@@ -4,6 +4,7 @@
 #include <cctype>
 
 #include "core/tcp/change_set.h"
+#include "core/util/fnv1a.h"
 
 namespace qprio::tcp {
 
@@ -86,11 +87,13 @@ std::string test_stem(std::string_view test, std::string_view file) {
   return from_id.empty() ? id_stem(test) : file_stem(from_id);
 }
 
-std::vector<std::string> name_tokens(std::string_view text) {
-  std::vector<std::string> tokens;
-  std::string word;
+namespace {
+// Calls emit(word) for each lowercased word of `text` (see name_tokens); `word` is the caller's buffer.
+template <class Emit>
+void for_each_word(std::string_view text, std::string& word, Emit&& emit) {
+  word.clear();
   auto flush = [&] {
-    if (word.size() > 1) tokens.push_back(word);
+    if (word.size() > 1) emit(std::string_view(word));
     word.clear();
   };
   for (std::size_t i = 0; i < text.size(); ++i) {
@@ -109,7 +112,23 @@ std::vector<std::string> name_tokens(std::string_view text) {
     }
   }
   flush();
+}
+}  // namespace
+
+std::vector<std::string> name_tokens(std::string_view text) {
+  std::vector<std::string> tokens;
+  std::string word;
+  for_each_word(text, word, [&](std::string_view w) { tokens.emplace_back(w); });
   return tokens;
+}
+
+void name_token_hashes(std::string_view text, std::vector<std::uint64_t>& out) {
+  thread_local std::string word;  // one buffer per thread: no allocation per word once it has grown
+  for_each_word(text, word, [&](std::string_view w) {
+    util::Fnv1a64 h;
+    h.add(w.data(), w.size());
+    out.push_back(h.value());
+  });
 }
 
 bool own_file_changed(std::string_view test, std::string_view file, const ChangeSet& changes) {

@@ -6,6 +6,7 @@
 // have the stem "foo", as do Foo.scala and foo.py. Pure functions; thread-safe.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -28,6 +29,9 @@ std::string test_stem(std::string_view test, std::string_view file);
 // Lowercased words of a path or id: split at '/', '.', ':', '_', '-', ' ', digits kept in words, and at
 // lower-to-upper case changes ("BlockManagerSuite" -> block, manager, suite). Words of one letter dropped.
 std::vector<std::string> name_tokens(std::string_view text);
+// The same words as 64-bit hashes (util::Fnv1a64 of the lowercased word), appended to `out`: what the
+// name signal compares, without a string per word.
+void name_token_hashes(std::string_view text, std::vector<std::uint64_t>& out);
 
 // Whether the test's own file is in `changes`: its file (else its id's file part) changed, or a changed
 // file has the test's stem.
