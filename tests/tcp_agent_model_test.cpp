@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "core/tcp/pair_state.h"
 #include "core/tcp/pairwise_agent.h"
 
@@ -42,7 +44,9 @@ void expect_error(std::span<const std::uint8_t> bytes, DecodeError::Kind kind) {
 TEST(AgentModel, FreshIsSizedToTheEncodingWithTwoActions) {
   const AgentModel m = AgentModel::fresh({});
   EXPECT_EQ(m.states.states(), pair_states());
-  EXPECT_LT(m.states.memory_bytes(), 16u * 1024u);  // the page directory alone: nothing learned, nothing allocated
+  // The page directory alone (one pointer per 64 states, seven change buckets of the history states):
+  // nothing learned, nothing allocated.
+  EXPECT_LT(m.states.memory_bytes(), 64u * 1024u);
   EXPECT_EQ(m.encoding_version, kEncodingVersion);
 }
 
@@ -127,6 +131,30 @@ TEST(AgentModel, VersionOneBlobDecodesIntoAFreshModelKeepingTheConfig) {
   want.seed = 99;
   EXPECT_EQ(m, AgentModel::fresh(want));
   EXPECT_EQ(m.pairs_trained, 0u);
+}
+
+// A version-2 blob (before the change prior): today's body without the change cells and the change
+// rules' sums, and its table sized to the history states alone. It decodes into the same model, with no
+// change evidence.
+TEST(AgentModel, VersionTwoBlobDecodesWithoutChangeEvidence) {
+  const AgentModel trained = trained_model({});
+  const std::vector<std::uint8_t> v3 = trained.to_bytes();
+  constexpr std::size_t kHeaderBytes = 16, kBeforeChange = 162;
+  constexpr std::size_t kChangeBytes = AgentModel::kChangeCells * 16 + 8 + 4 * 8;
+  std::vector<std::uint8_t> body(v3.begin() + kHeaderBytes, v3.end());
+  body.erase(body.begin() + kBeforeChange, body.begin() + kBeforeChange + kChangeBytes);
+  const std::uint64_t history_states = history_pair_states();
+  std::memcpy(body.data() + kBeforeChange, &history_states, sizeof history_states);
+  ByteWriter w;
+  const std::uint8_t magic[4] = {'Q', 'P', 'R', 'M'};
+  w.raw(magic);
+  w.u32(2);
+  w.u64(fnv1a64(body));
+  w.raw(body);
+  const AgentModel m = AgentModel::from_bytes(w.bytes());
+  EXPECT_EQ(m, trained);
+  EXPECT_EQ(m.change_rule_cycles, 0u);
+  EXPECT_EQ(m.states.states(), pair_states());
 }
 
 TEST(AgentModel, FreshRejectsAnInvalidConfig) {

@@ -159,9 +159,17 @@ TEST(TestHistory, FlakyFailuresCountFailuresWhoseRerunsDisagreed) {
 // recent durations and the feature count.
 constexpr std::ptrdiff_t kFlakyFailuresAt = 17, kFaultFieldsAt = 123, kFaultFieldsBytes = 8 + 1 + 4 + 8 + 1 + 8;
 
-std::vector<std::uint8_t> as_older_version(const TestHistory& h, std::uint8_t version) {
+// A version 3 blob: today's without the trailing file (its length word and bytes).
+std::vector<std::uint8_t> as_version_three(const TestHistory& h) {
   auto bytes = h.to_bytes();
-  EXPECT_EQ(bytes[0], 3);
+  EXPECT_EQ(bytes[0], 4);
+  bytes[0] = 3;
+  bytes.resize(bytes.size() - 4 - h.file.size());
+  return bytes;
+}
+
+std::vector<std::uint8_t> as_older_version(const TestHistory& h, std::uint8_t version) {
+  auto bytes = as_version_three(h);
   bytes[0] = version;
   bytes.erase(bytes.begin() + kFaultFieldsAt, bytes.begin() + kFaultFieldsAt + kFaultFieldsBytes);
   if (version == 1) bytes.erase(bytes.begin() + kFlakyFailuresAt, bytes.begin() + kFlakyFailuresAt + 4);
@@ -184,6 +192,24 @@ TestHistory history_with_a_flaky_failure() {
   h.observe(flaky_fail, 4);
   h.observe(run(false, 1.0), 5);
   return h;
+}
+
+TEST(TestHistory, KeepsTheLatestFileAResultNamed) {
+  TestHistory h;
+  MergedResult r = run(true, 1.0);
+  r.file = "tests/test_a.py";
+  h.observe(r, 0);
+  h.observe(run(false, 1.0), 1);  // a result that names no file keeps the known one
+  EXPECT_EQ(h.file, "tests/test_a.py");
+  EXPECT_EQ(TestHistory::from_bytes(h.to_bytes()), h);
+}
+
+TEST(TestHistory, VersionThreeBlobsReadWithoutAFile) {
+  TestHistory h = history_with_a_flaky_failure();
+  h.file = "src/x_test.go";
+  TestHistory expected = h;
+  expected.file.clear();
+  EXPECT_EQ(TestHistory::from_bytes(as_version_three(h)), expected);
 }
 
 TEST(TestHistory, AFlakyFailureIsRecordedButIsNoFault) {
