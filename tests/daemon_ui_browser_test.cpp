@@ -3,13 +3,15 @@
 // the API: every page loads with no console error and no failed request; the APFDc chart has one point per
 // evaluated cycle; the detection curve ends at (1, 1); the next-order table is GET prioritize's order; a test
 // named like an HTML tag renders as text; with a token the pages go through the login page; a narrow window
-// does not scroll sideways. Also takes the README's screenshots (iofrol.csv replayed cycle by cycle) and
-// measures the page load of a 1,000-cycle x 2,000-test project (reported, never asserted on time).
+// does not scroll sideways; each cycle's changed-file count and the orders its change moved are drawn, and
+// the next order's change reasons shown. Also takes the README's screenshots (iofrol.csv replayed cycle by
+// cycle) and measures the page load of a 1,000-cycle x 2,000-test project (reported, never asserted on time).
 // Missing chromium, node or an npm install that fails fails these tests: they never skip.
 // ctest-label: slow (a browser, the iofrol replay through the API and a 1,000-cycle project)
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -152,6 +154,8 @@ TEST_F(DashboardBrowser, IofrolReplayPagesLoadCleanChartEveryCycleAndRenderNames
   EXPECT_EQ(quality[0]["non_null"], failing);
   EXPECT_EQ(quality[1]["non_null"], failing) << "the baseline is scored on the same cycles";
   EXPECT_EQ(quality[4]["points"], series.size() - failing) << "the cycles without failures are marked";
+  EXPECT_NE(seen["project"]["change_hint"].get<std::string>().find("No cycle here carried changed files"), std::string::npos)
+      << "iofrol posts no changed files: no change series, and the page says so; " << seen["project"]["change_hint"];
 
   // The detection curve ends at (1, 1) for every order.
   const json& detection = seen["project"]["charts"]["detection-chart"];
@@ -189,6 +193,111 @@ TEST_F(DashboardBrowser, IofrolReplayPagesLoadCleanChartEveryCycleAndRenderNames
       << unknown["errors_shown"].dump();
   EXPECT_EQ(unknown["problems"]["failed_requests"], json::array());
   std::cout << "dashboard screenshots in " << shots << "\n";
+}
+
+// Changed files through the real API: six cycles, four of them with changed_files (one of them a test's own
+// file, another a directory named like an HTML tag), then a pending prioritize call with a change. The quality
+// chart has a changed-file bar per cycle that carried changes, at the count posted, and a triangle on every
+// cycle the series says the change moved the order of (at least one here: the file that broke a test twice
+// changed again); each bar's tooltip gives the count and whether the order moved; the line under the chart
+// counts them; the next order shows the daemon's change reasons as text. Answered as a daemon from before
+// changed files would (fields stripped from the JSON), the page loads clean and draws no change series.
+TEST_F(DashboardBrowser, ChangedFilesPerCycleAndTheOrdersTheyMovedAreShown) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  const std::string widget = "<i>src</i>/widget.c";
+  const std::vector<std::string> tests = {"tests/test_alpha.py::test_a", "tests/test_beta.py::test_b",
+                                          "tests/test_gamma.py::test_c", "tests/test_delta.py::test_d"};
+  struct Cycle {
+    std::vector<std::string> changed;
+    std::string failing;
+  };
+  const std::vector<Cycle> cycles = {{{}, tests[0]},
+                                     {{widget}, tests[2]},
+                                     {{"docs/readme.md"}, tests[0]},
+                                     {{widget}, tests[2]},
+                                     {{}, tests[0]},
+                                     {{widget, "tests/test_delta.py"}, tests[0]}};
+  for (std::size_t c = 0; c < cycles.size(); ++c) {
+    const std::string id = "ch" + std::to_string(c + 1);
+    json results = json::array();
+    for (const auto& t : tests) {
+      results.push_back({{"test", t}, {"verdict", t == cycles[c].failing ? "failed" : "passed"}, {"duration", 1.0}});
+    }
+    json body = {{"cycle", id}, {"results", results}};
+    if (!cycles[c].changed.empty()) body["changed_files"] = cycles[c].changed;
+    post(cli, "/api/v1/projects/changes/cycles", body, 201);
+  }
+  post(cli, "/api/v1/projects/changes/prioritize",
+       {{"tests", tests}, {"cycle", "ch7"}, {"changed_files", json::array({widget, "tests/test_delta.py"})}}, 200);
+
+  // What the daemon says: the page must show exactly this.
+  const json series = qprio::testing::get_json(daemon, "/api/v1/projects/changes/series")["cycles"];
+  ASSERT_EQ(series.size(), cycles.size());
+  json bars = json::array(), moved = json::array();
+  for (std::size_t c = 0; c < series.size(); ++c) {
+    const json& row = series[c];
+    ASSERT_TRUE(row.contains("changed_files") && row.contains("change_moved_order"))
+        << "the daemon's series has no changed_files / change_moved_order yet (server half of issue 21): " << row.dump();
+    EXPECT_EQ(row["changed_files"], cycles[c].changed.size()) << row.dump();
+    if (row["changed_files"].get<int>() > 0) bars.push_back({row["seq"], row["changed_files"]});
+    if (row["change_moved_order"] == true) moved.push_back({row["seq"], row["changed_files"]});
+  }
+  ASSERT_FALSE(moved.empty()) << "no cycle's change moved its order, so there is no marker to check: " << series.dump();
+
+  const json visits = json::array({
+      {{"name", "changes"}, {"path", "/ui/projects/changes"},
+       {"screenshot", (screenshot_dir() / "dashboard-project-changes.png").string()},
+       {"tooltips", {{"chart", "quality-chart"}, {"label", "files changed (right axis)"}}}},
+      {{"name", "old"}, {"path", "/ui/projects/changes"},
+       {"strip_fields", {{"/series", {"changed_files", "change_moved_order"}}, {"/next", {"reasons"}}}}},
+  });
+  const json seen = run_browser(daemon, visits)["visits"];
+  const json& page = seen["changes"];
+  expect_clean(page, "changes");
+  const json& quality = page["charts"]["quality-chart"];
+  ASSERT_EQ(quality.size(), 7u) << quality.dump();
+  EXPECT_EQ(quality[5]["label"], "files changed (right axis)");
+  EXPECT_EQ(quality[5]["values"], bars) << "one bar per cycle with changed files, at its count";
+  EXPECT_EQ(quality[6]["label"], "the change moved the order");
+  EXPECT_EQ(quality[6]["values"], moved) << "a marker on every cycle whose order the change moved, and only there";
+
+  // Each bar's tooltip: the cycle, its count, whether the order moved.
+  ASSERT_TRUE(page["tooltips"].is_array()) << page["tooltips"];
+  ASSERT_EQ(page["tooltips"].size(), bars.size());
+  for (std::size_t k = 0; k < bars.size(); ++k) {
+    const json& tip = page["tooltips"][k];
+    const int seq = bars[k][0], files = bars[k][1];
+    const bool was_moved = std::find(moved.begin(), moved.end(), bars[k]) != moved.end();
+    EXPECT_EQ(tip["title"], json::array({"cycle ch" + std::to_string(seq)})) << tip;
+    EXPECT_EQ(tip["lines"], json::array({"files changed: " + std::to_string(files)})) << tip;
+    EXPECT_EQ(tip["footer"], json::array({std::to_string(files) + (files == 1 ? " file" : " files") + " changed",
+                                          was_moved ? "the change moved the order" : "the change left the order as it was"}))
+        << tip;
+  }
+  const std::string hint = page["change_hint"];
+  EXPECT_NE(hint.find(std::to_string(bars.size()) + " of " + std::to_string(series.size()) + " cycles carried changed files; "
+                      "the change moved the order in " + std::to_string(moved.size()) + "."),
+            std::string::npos)
+      << hint;
+
+  // The next order: the daemon's reasons, verbatim and as text (the key "<i>src</" stays text).
+  const json next = qprio::testing::get_json(daemon, "/api/v1/projects/changes/next");
+  json reasons = json::array();
+  for (const auto& t : next["order"]) reasons.push_back(t.value("reasons", json::array()));
+  EXPECT_EQ(page["next_reasons"], reasons);
+  const std::string all_reasons = page["next_reasons"].dump();
+  EXPECT_NE(all_reasons.find("its file changed"), std::string::npos) << all_reasons;
+  EXPECT_NE(all_reasons.find("failed 2 of the 3 times <i>src</"), std::string::npos) << all_reasons;
+  EXPECT_NE(page["next_hint"].get<std::string>().find("Ranked with the 2 files the pending cycle ch7 changed."), std::string::npos)
+      << page["next_hint"];
+
+  // An older daemon: no change fields, no change series, no error.
+  const json& old = seen["old"];
+  expect_clean(old, "old");
+  EXPECT_EQ(old["charts"]["quality-chart"].size(), 5u) << old["charts"]["quality-chart"].dump();
+  EXPECT_NE(old["change_hint"].get<std::string>().find("No cycle here carried changed files"), std::string::npos) << old["change_hint"];
+  for (const auto& r : old["next_reasons"]) EXPECT_EQ(r, json::array());
 }
 
 TEST_F(DashboardBrowser, WithATokenPagesGoThroughTheLoginPageAndTheCookieOpensReadsOnly) {

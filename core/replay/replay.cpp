@@ -121,7 +121,7 @@ ReplaySummary replay(const Dataset& dataset, const ReplayOptions& options, const
     record.failures = 0;
     for (const tcp::RankedOutcome& o : outcomes) record.failures += o.failed;
 
-    const tcp::ChangeSet changes(cycle.changed_files);
+    const tcp::ChangeSet changes(options.read_changes ? cycle.changed_files : std::vector<std::string>{});
     summary.cycles_with_changes += changes.empty() ? 0 : 1;
     const auto rank_start = Clock::now();
     const std::vector<const tcp::TestHistory*> found = prioritizer.histories_of(names);

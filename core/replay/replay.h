@@ -84,6 +84,8 @@ struct ReplayOptions {
   // Seeds the agent (overrides agent.seed) and, through a derived stream, the random baseline.
   std::uint64_t seed = 1;
   tcp::AgentConfig agent{};
+  // Off: every cycle's changed files are ignored (the history-only figures of a history with changes).
+  bool read_changes = true;
 };
 
 // Called after each cycle is scored and learned; `total` is the number of cycles.

@@ -54,7 +54,65 @@
   let seriesRows = [];
   let metric = 'apfdc';
 
+  // What a cycle's change did, read leniently: a daemon from before changed files answers neither field,
+  // and a cycle without changed files has change_moved_order null.
+  const filesOf = (r) => (Number.isInteger(r.changed_files) && r.changed_files > 0 ? r.changed_files : 0);
+  const movedOf = (r) => r.change_moved_order === true;
+
+  // The changed-file bars (right axis) and a triangle on top of each bar whose change moved the order.
+  function changeDatasets() {
+    const changed = seriesRows.filter((r) => filesOf(r) > 0);
+    if (!changed.length) return [];
+    const bar = (r) => ({ x: r.seq, y: filesOf(r) });
+    return [
+      { kind: 'files', type: 'bar', label: 'files changed (right axis)', data: changed.map(bar), yAxisID: 'files', order: 1,
+        backgroundColor: Q.color('change-fill'), borderColor: Q.color('change'), borderWidth: 0, barPercentage: 1, categoryPercentage: 1,
+        maxBarThickness: 8, minBarLength: 2 },
+      { kind: 'moved', label: 'the change moved the order', data: changed.filter(movedOf).map(bar), yAxisID: 'files', showLine: false,
+        pointStyle: 'triangle', pointRadius: 5, borderColor: Q.color('change'), backgroundColor: Q.color('change') },
+    ];
+  }
+
+  // The right axis: the bars stay in the lower part of the chart, below most scores.
+  function filesAxis() {
+    const most = Math.max(1, ...seriesRows.map(filesOf));
+    return { type: 'linear', position: 'right', min: 0, max: Math.ceil(most * 2.5), grid: { drawOnChartArea: false },
+             title: { display: true, text: 'files changed' },
+             ticks: { precision: 0, callback: (v) => (v <= most ? Q.fmtInt(v) : '') } };
+  }
+
+  function changeHint() {
+    const hint = document.getElementById('change-hint');
+    const changed = seriesRows.filter((r) => filesOf(r) > 0);
+    if (!changed.length) {
+      Q.clear(hint).append('No cycle here carried changed files, so the change evidence has not been used yet (',
+                           Q.code('changed_files'), ' on POST …/cycles or …/prioritize).');
+      return;
+    }
+    const moved = changed.filter(movedOf).length;
+    hint.textContent = 'Bars: the files each cycle\'s change touched (right axis); ▲ the change evidence moved the order ' +
+      'the cycle was evaluated with. ' + changed.length + ' of ' + seriesRows.length + ' cycles carried changed files; ' +
+      'the change moved the order in ' + moved + '.';
+  }
+
+  function qualityLabel(c) {
+    const kind = c.dataset.kind;
+    if (kind === 'nofail') return 'no failures';
+    if (kind === 'files') return 'files changed: ' + Q.fmtInt(c.parsed.y);
+    if (kind === 'moved') return 'the change moved the order';
+    return c.dataset.label + ': ' + Q.fmt3(c.parsed.y);
+  }
+
+  // Every tooltip of a cycle says what its change did (nothing for a cycle without changed files).
+  function qualityFooter(items) {
+    const row = items.length ? seriesRows.find((r) => r.seq === items[0].parsed.x) : null;
+    if (!row || !filesOf(row)) return '';
+    return [Q.fmtInt(filesOf(row)) + (filesOf(row) === 1 ? ' file' : ' files') + ' changed',
+            movedOf(row) ? 'the change moved the order' : 'the change left the order as it was'];
+  }
+
   function qualityChart() {
+    changeHint();
     if (!seriesRows.length) { boxState('quality', 'quality-chart', noCycles); return; }
     ensureCanvas('quality', 'quality-chart');
     const key = metric, bkey = 'baseline_' + metric;
@@ -64,6 +122,10 @@
     const b = seriesRows.map((r) => r[bkey]);
     const pts = (ys) => xs.map((x, i) => ({ x, y: ys[i] }));
     const noFail = seriesRows.filter((r) => r.failures === 0).map((r) => ({ x: r.seq, y: -0.04 }));
+    const change = changeDatasets();
+    const scales = { x: { type: 'linear', title: { display: true, text: 'cycle' }, ticks: { precision: 0 } },
+                     y: { min: -0.06, max: 1, title: { display: true, text: label }, ticks: { callback: (v) => (v < 0 ? '' : v.toFixed(1)) } } };
+    if (change.length) scales.files = filesAxis();
     draw('quality-chart', {
       type: 'line',
       data: { datasets: [
@@ -71,14 +133,14 @@
         { label: 'baseline ' + label, data: pts(b), showLine: false, pointRadius: 2, borderColor: Q.color('baseline'), backgroundColor: Q.color('baseline') },
         { label: 'qprio, rolling mean', data: pts(Q.rolling(q, ROLL)), pointRadius: 0, borderWidth: 2, borderColor: Q.color('qprio'), spanGaps: true },
         { label: 'baseline, rolling mean', data: pts(Q.rolling(b, ROLL)), pointRadius: 0, borderWidth: 2, borderDash: [6, 4], borderColor: Q.color('baseline'), spanGaps: true },
-        { label: 'cycle without failures (not scored)', data: noFail, showLine: false, pointStyle: 'line', pointRadius: 4, borderColor: Q.color('nofail'), backgroundColor: Q.color('nofail') },
+        { kind: 'nofail', label: 'cycle without failures (not scored)', data: noFail, showLine: false, pointStyle: 'line', pointRadius: 4, borderColor: Q.color('nofail'), backgroundColor: Q.color('nofail') },
+        ...change,
       ] },
       options: {
         parsing: false, normalized: true,
         interaction: { mode: 'nearest', intersect: false },
-        scales: { x: { type: 'linear', title: { display: true, text: 'cycle' }, ticks: { precision: 0 } },
-                  y: { min: -0.06, max: 1, title: { display: true, text: label }, ticks: { callback: (v) => (v < 0 ? '' : v.toFixed(1)) } } },
-        plugins: { tooltip: { callbacks: { label: (c) => (c.datasetIndex === 4 ? 'no failures' : c.dataset.label + ': ' + Q.fmt3(c.parsed.y)),
+        scales,
+        plugins: { tooltip: { callbacks: { label: qualityLabel, footer: qualityFooter,
                                            title: (items) => items.length ? 'cycle ' + seriesRows.find((r) => r.seq === items[0].parsed.x)?.cycle : '' } } },
       },
     });
@@ -192,6 +254,8 @@
       }
       if (t.failures_last_10 > 0) out.push(el('span', { class: 'tag fail' }, t.failures_last_10 + ' of the last 10 runs failed'));
       if (t.flaky_runs > 0) out.push(el('span', { class: 'tag flaky' }, 'flaky ' + t.flaky_runs + '×'));
+      // What the pending change says of the test, in the daemon's own words (text only; none from older daemons).
+      for (const r of Array.isArray(t.reasons) ? t.reasons : []) out.push(el('span', { class: 'tag change' }, r));
       return el('span', {}, ...out);
     };
     const head = el('tr', {}, el('th', { class: 'num' }, '#'), el('th', {}, 'Test'), el('th', {}, 'Why here'),
@@ -203,7 +267,11 @@
       el('td', { class: 'num' }, t.last_failure_cycles_ago === null ? '–' : t.last_failure_cycles_ago + ' cycles ago'),
       el('td', { class: 'num' }, t.failures_last_10), el('td', { class: 'num' }, t.flaky_runs),
       el('td', { class: 'num' }, Q.fmtSeconds(t.expected_duration)))));
-    Q.clear(box).append(el('p', { class: 'hint' }, 'Model version ' + n.model_version + '; ' + Q.fmtInt(n.tests) + ' tests of the last 10 cycles ranked.'),
+    const change = n.changed_files > 0
+      ? ' Ranked with the ' + Q.fmtInt(n.changed_files) + (n.changed_files === 1 ? ' file' : ' files') + ' the pending cycle' +
+        (n.pending_cycle ? ' ' + n.pending_cycle : '') + ' changed.'
+      : '';
+    Q.clear(box).append(el('p', { class: 'hint', id: 'next-hint' }, 'Model version ' + n.model_version + '; ' + Q.fmtInt(n.tests) + ' tests of the last 10 cycles ranked.' + change),
                         el('div', { class: 'table-wrap' }, el('table', {}, el('thead', {}, head), body)));
   }
 

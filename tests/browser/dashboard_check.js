@@ -1,7 +1,10 @@
 // Drives Debian's Chromium (playwright-core, no browser download) through qpriod's dashboard and prints what it
 // observed as one JSON object on stdout; tests/daemon_ui_browser_test.cpp decides what is right.
 // Usage: node dashboard_check.js '<json: {base, chromium, modules, visits: [{name, path, width, height,
-//        screenshot, expect_error, login_token, wrong_token_first}]}>'
+//        screenshot, expect_error, login_token, wrong_token_first, sort_tests_by, api_get, api_post,
+//        tooltips: {chart, label}, strip_fields: {"<url part>": ["field", ...]}}]}>'
+// strip_fields answers the page as a daemon from before those fields would: each named field is deleted from
+// the objects of the JSON answer's `cycles` / `order` array of every API URL holding the part.
 'use strict';
 const path = require('path');
 
@@ -26,6 +29,16 @@ async function main() {
       page.on('requestfailed', (r) => seen.failed_requests.push(r.url() + ' ' + (r.failure() ? r.failure().errorText : '')));
       page.on('response', (r) => { seen.requests++; if (r.status() >= 400) seen.http_errors.push(r.status() + ' ' + r.url()); });
       page.on('dialog', (d) => { seen.console_errors.push('dialog: ' + d.message()); d.dismiss(); });
+      for (const [part, fields] of Object.entries(v.strip_fields || {})) {
+        await page.route((url) => url.pathname.startsWith('/api/') && url.href.includes(part), async (route) => {
+          const response = await route.fetch();
+          const body = await response.json();
+          for (const rows of [body.cycles, body.order]) {
+            for (const row of Array.isArray(rows) ? rows : []) for (const f of fields) delete row[f];
+          }
+          await route.fulfill({ response, json: body });
+        });
+      }
       const t0 = Date.now();
       await page.goto(cfg.base + v.path, { waitUntil: 'load' });
       if (v.login_token !== undefined) {
@@ -70,12 +83,32 @@ async function main() {
           if (!chart) continue;
           out[c.id] = chart.data.datasets.map((d) => ({ label: d.label, points: d.data.length,
             non_null: d.data.filter((p) => p && p.y !== null && p.y !== undefined).length,
-            last: d.data.length ? d.data[d.data.length - 1] : null }));
+            last: d.data.length ? d.data[d.data.length - 1] : null,
+            // Small series in full, as [x, y]: what a test with a handful of cycles checks point by point.
+            values: d.data.length <= 100 ? d.data.map((p) => [p.x, p.y]) : undefined }));
         }
         return out;
       });
       seen.next_tests = await page.$$eval('#next-body tr td.name', (els) => els.map((e) => e.textContent));
       seen.tests_rows = await page.$$eval('#tests tbody tr', (els) => els.length);
+      seen.next_reasons = await page.$$eval('#next-body tr', (rows) => rows.map((r) =>
+        Array.from(r.querySelectorAll('.tag.change'), (t) => t.textContent)));
+      seen.next_hint = await page.$eval('#next-hint', (e) => e.textContent).catch(() => null);
+      seen.change_hint = await page.$eval('#change-hint', (e) => e.textContent).catch(() => null);
+      if (v.tooltips) {
+        // The tooltip of every point of one dataset, as the chart would draw it on hover (it draws on the canvas).
+        seen.tooltips = await page.evaluate(({ chart: id, label }) => {
+          const chart = Chart.getChart(document.getElementById(id));
+          const di = chart ? chart.data.datasets.findIndex((d) => d.label === label) : -1;
+          if (di < 0) return null;
+          return chart.getDatasetMeta(di).data.map((elem, index) => {
+            chart.tooltip.setActiveElements([{ datasetIndex: di, index }], { x: elem.x, y: elem.y });
+            chart.update();
+            const t = chart.tooltip;
+            return { title: t.title, lines: t.body.flatMap((b) => b.lines), footer: t.footer };
+          });
+        }, v.tooltips);
+      }
       // What went wrong while the page loaded and was inspected, before any deliberate refusal below.
       seen.problems = { console_errors: seen.console_errors.slice(), failed_requests: seen.failed_requests.slice(),
                         http_errors: seen.http_errors.slice() };
