@@ -123,11 +123,13 @@ ApiAnswer ApiClient::post_cycle(const std::string& project, const nlohmann::json
 
 ApiAnswer ApiClient::prioritize(const std::string& project, const std::vector<std::string>& tests,
                                 const std::optional<std::string>& cycle, std::optional<double> time_budget,
-                                std::optional<std::size_t> shards) {
+                                std::optional<std::size_t> shards,
+                                const std::optional<std::vector<std::string>>& changed_files) {
   nlohmann::json body = {{"tests", tests}};
   if (cycle) body["cycle"] = *cycle;
   if (time_budget) body["time_budget"] = *time_budget;
   if (shards) body["shards"] = *shards;
+  if (changed_files) body["changed_files"] = *changed_files;
   // Invalid UTF-8 in a report becomes U+FFFD rather than an exception: the id stays stable.
   const std::string text = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   return send("POST", project_path(project, "/prioritize"), &text);

@@ -50,10 +50,12 @@ class ApiClient {
   // POST /api/v1/projects/{project}/cycles
   ApiAnswer post_cycle(const std::string& project, const nlohmann::json& body);
   // POST /api/v1/projects/{project}/prioritize
-  // `shards`: also ask for the order dealt out to that many parallel jobs.
+  // `shards`: also ask for the order dealt out to that many parallel jobs. `changed_files`: the
+  // cycle's change (repository-relative paths), sent as "changed_files" when given.
   ApiAnswer prioritize(const std::string& project, const std::vector<std::string>& tests,
                        const std::optional<std::string>& cycle, std::optional<double> time_budget,
-                       std::optional<std::size_t> shards = std::nullopt);
+                       std::optional<std::size_t> shards = std::nullopt,
+                       const std::optional<std::vector<std::string>>& changed_files = std::nullopt);
   // GET /api/v1/projects/{project}/prioritize: every test the project has seen recently.
   ApiAnswer prioritize_known(const std::string& project, const std::optional<std::string>& cycle,
                              std::optional<double> time_budget, std::optional<std::size_t> shards = std::nullopt);

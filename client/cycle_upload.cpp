@@ -23,7 +23,8 @@ IdFormat default_id_format(const JunitReport& report) noexcept {
 }
 
 CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitReport> reports,
-                               std::optional<IdFormat> requested, const FileExists& exists) {
+                               std::optional<IdFormat> requested, const FileExists& exists,
+                               const SourceFileNamer& source_file) {
   CycleUpload upload;
   nlohmann::json results = nlohmann::json::array();
   struct Seen {
@@ -48,6 +49,7 @@ CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitRe
       } else {
         s.passed = true;
       }
+      const std::size_t first_run = results.size();
       if (c.flaky) {
         s.marked_flaky = true;
         results.push_back(flaky_run(id, c.verdict, c.duration));
@@ -55,6 +57,12 @@ CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitRe
         results.push_back(run(id, c.verdict, c.duration));
       }
       for (const double d : c.rerun_failed_runs) results.push_back(run(id, c.verdict, d));
+      // Every run of the case says its file: qpriod keeps the first non-empty one of a test's runs.
+      if (!c.identity.file.empty()) {
+        const std::string file = source_file ? source_file(c.identity.file) : c.identity.file;
+        if (!file.empty())
+          for (std::size_t k = first_run; k < results.size(); ++k) results[k]["file"] = file;
+      }
     }
   }
   for (const auto& [id, s] : seen)

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -15,7 +16,7 @@
 namespace qprio::client {
 
 struct CycleUpload {
-  nlohmann::json body;         // {"cycle": ..., "results": [{"test","verdict","duration"[,"flaky"]}...]}
+  nlohmann::json body;         // {"cycle": ..., "results": [{"test","verdict","duration"[,"flaky"][,"file"]}...]}
   std::size_t results = 0;     // test cases read from the reports
   std::size_t failures = 0;    // of them failed or errored
   std::size_t skipped = 0;
@@ -30,8 +31,13 @@ struct CycleUpload {
 // retries (failed if any run failed, durations add).
 // `format` nullopt (record's default, --id-format auto): pytest node ids for a report pytest wrote,
 // canonical ids for every other report (see default_id_format).
+// A test case's `file` attribute (pytest, GoogleTest, jest-junit write one) becomes each of its runs'
+// "file", the repository-relative path `source_file` makes of it (empty: not sent); without
+// `source_file` as the report wrote it.
+using SourceFileNamer = std::function<std::string(const std::string& reported)>;
 CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitReport> reports,
-                               std::optional<IdFormat> format, const FileExists& exists);
+                               std::optional<IdFormat> format, const FileExists& exists,
+                               const SourceFileNamer& source_file = {});
 
 IdFormat default_id_format(const JunitReport& report) noexcept;
 

@@ -15,6 +15,7 @@
 
 #include "client/api_client.h"
 #include "client/budget_fill.h"
+#include "client/change_options.h"
 #include "client/command.h"
 #include "client/ctest_cost.h"
 #include "client/duration_text.h"
@@ -40,6 +41,7 @@ struct PrioritizeOptions {
   bool strict = false;
   std::size_t shards = 0;  // 0: not sharded; else with `shard` (1-based)
   std::size_t shard = 0;
+  ChangeOptions changes;
 };
 
 // The tests of shard `k` (0-based) of `n` in the server's answer, checked: exactly n shards of
@@ -153,6 +155,9 @@ int run_prioritize(const PrioritizeOptions& options) {
   const IdFormat ids_format = parse_id_format(options.id_format).value_or(IdFormat::canonical);
   std::optional<double> budget;
   if (!options.time_budget.empty()) budget = parse_duration_seconds(options.time_budget);  // validated by CLI11
+
+  if (options.tests_from == "-" && options.changes.changed_files == "-")
+    throw UsageError("--tests-from and --changed-files cannot both read standard input");
 
   std::optional<std::vector<std::string>> listed;
   if (!options.tests_from.empty()) {
@@ -280,9 +285,24 @@ int run_prioritize(const PrioritizeOptions& options) {
     // Sharded, the budget is each job's: the server selects what fits all of them and deals it out.
     const std::optional<double> asked =
         budget && shards ? std::optional<double>(*budget * static_cast<double>(*shards)) : budget;
-    answer = listed ? api->prioritize(options.project, *listed, cycle, asked, shards).body
-                    : api->prioritize_known(options.project, cycle, asked, shards).body;
-    order = checked_order(answer, listed ? &*listed : nullptr);
+    // After the checks above: git runs only when its answer can be sent.
+    const std::optional<std::vector<std::string>> changed =
+        collect_changed_files(options.changes, options.timeout, std::cerr);
+    if (listed) {
+      answer = api->prioritize(options.project, *listed, cycle, asked, shards, changed).body;
+      order = checked_order(answer, &*listed);
+    } else if (changed) {
+      // A change list needs the POST: every test the project saw recently first, then that list ranked
+      // with the change (no cycle, budget or shards on the first call, so it stores nothing).
+      const std::vector<std::string> known =
+          checked_order(api->prioritize_known(options.project, std::nullopt, std::nullopt).body, nullptr);
+      answer = known.empty() ? api->prioritize_known(options.project, cycle, asked, shards).body
+                             : api->prioritize(options.project, known, cycle, asked, shards, changed).body;
+      order = checked_order(answer, known.empty() ? nullptr : &known);
+    } else {
+      answer = api->prioritize_known(options.project, cycle, asked, shards).body;
+      order = checked_order(answer, nullptr);
+    }
     ranked = order.size();
     if (shards) {
       std::vector<std::string> mine = checked_shard(answer, order, *shards, options.shard - 1);
@@ -386,7 +406,10 @@ Command add_prioritize_command(CLI::App& parent) {
       ->check(CLI::Range(std::size_t{1}, tcp::kMaxShards));
   app->add_option("--shard", options->shard, "Which of the --shards jobs this is (1..N); prints only its tests")
       ->check(CLI::Range(std::size_t{1}, tcp::kMaxShards));
-  app->add_flag("--strict", options->strict, "Fail (exit 1) instead of printing the given order when qpriod fails");
+  add_change_options(*app, options->changes);
+  app->add_flag("--strict", options->strict,
+                "Fail (exit 1) instead of printing the given order when qpriod fails (not for --changed-files or "
+                "--changed-since problems: without changes the order is still qpriod's)");
   command.app = app;
   command.run = [options] { return run_prioritize(*options); };
   return command;

@@ -3,12 +3,16 @@
 #include <iostream>
 #include <optional>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "client/api_client.h"
+#include "client/change_options.h"
 #include "client/command.h"
 #include "client/cycle_upload.h"
+#include "client/git_changes.h"
 #include "client/junit_report.h"
+#include "client/source_file.h"
 #include "client/test_id.h"
 
 namespace qprio::client {
@@ -25,7 +29,22 @@ struct RecordOptions {
   double timeout = 5.0;
   bool strict = false;
   std::vector<std::string> reports;
+  ChangeOptions changes;
 };
+
+// The checkout's top level, asked of git only when some report wrote an absolute file (GoogleTest
+// under CMake, jest-junit): relative ones (pytest's) need no git.
+RepositoryPaths repository_paths(const std::vector<JunitReport>& reports, double timeout) {
+  std::error_code ec;
+  const std::filesystem::path cwd = std::filesystem::current_path(ec);
+  bool absolute = false;
+  for (const JunitReport& report : reports)
+    for (const JunitCase& c : report.cases)
+      if (!c.identity.file.empty() && c.identity.file.front() == '/') absolute = true;
+  std::optional<std::filesystem::path> top;
+  if (absolute) top = git_top_level(cwd, git_timeout(timeout));
+  return RepositoryPaths(top, cwd);
+}
 
 // Without --strict a problem is a warning and the job goes on (exit 0); with it, exit 1.
 int problem(const RecordOptions& options, const std::string& message) {
@@ -68,10 +87,15 @@ int run_record(const RecordOptions& options) {
   }
   if (any_report_problem && options.strict) return 1;
   // No file system: the same report gives the same ids from whatever directory record runs in.
-  CycleUpload upload = build_cycle_upload(options.cycle, reports, format, FileExists{});
+  const RepositoryPaths paths = repository_paths(reports, options.timeout);
+  CycleUpload upload = build_cycle_upload(options.cycle, reports, format, FileExists{},
+                                          [&](const std::string& file) { return paths.relative(file); });
   if (upload.results == 0) return problem(options, "no test results found in the given reports");
   // Two cycles of one revision that disagree on a test make it flaky (GET .../flaky).
   if (!options.revision.empty()) upload.body["revision"] = options.revision;
+  // A prioritize call with this cycle id already gave qpriod the change; sending it again is harmless.
+  if (const auto changed = collect_changed_files(options.changes, options.timeout, std::cerr))
+    upload.body["changed_files"] = *changed;
 
   ApiAnswer answer;
   try {
@@ -129,7 +153,10 @@ Command add_record_command(CLI::App& parent) {
   app->add_option("--timeout", options->timeout, "Seconds to wait for the server")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  app->add_flag("--strict", options->strict, "Fail (exit 1) instead of warning when anything goes wrong");
+  add_change_options(*app, options->changes);
+  app->add_flag("--strict", options->strict,
+                "Fail (exit 1) instead of warning when anything goes wrong (except --changed-files and "
+                "--changed-since problems: the change list is an optimisation)");
   app->add_option("REPORT", options->reports, "JUnit XML files, directories or globs")->required();
   command.app = app;
   command.run = [options] { return run_record(*options); };

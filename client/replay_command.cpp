@@ -27,6 +27,7 @@ struct ReplayFlags {
   std::string format = "auto";
   std::string seed = "1";
   bool json = false;
+  bool ignore_changes = false;
   std::string per_cycle;
 };
 
@@ -78,6 +79,7 @@ void print_table(const std::string& input, replay::Format format, std::uint64_t 
               static_cast<unsigned long long>(seed));
   std::printf("  %zu cycles (%zu with failures), %zu distinct tests, %zu rows, %zu after merging retries\n",
               s.cycles, s.cycles_with_failures, s.tests, s.rows, s.merged_rows);
+  if (s.cycles_with_changes > 0) std::printf("  %zu cycles carry changed files\n", s.cycles_with_changes);
   // APFDc (time to failure, what a CI user waits for) is the headline; NRPA stays for the tp_rl paper.
   std::printf("\n  %-20s %8s %8s %8s %8s\n", "ranker", "APFDc", "APFD", "NRPA", "NRPA6");
   for (replay::Ranker r : replay::kRankers) {
@@ -104,7 +106,7 @@ int run_replay(const ReplayFlags& flags) {
   const auto started = std::chrono::steady_clock::now();
   const std::uint64_t seed = parse_seed(flags.seed);
   const std::optional<replay::Format> format = replay::parse_format(flags.format);
-  if (!format) throw UsageError("--format must be auto, tp_rl, retecs or csv");
+  if (!format) throw UsageError("--format must be auto, tp_rl, retecs, csv or jsonl");
 
   replay::Dataset dataset;
   try {
@@ -122,6 +124,7 @@ int run_replay(const ReplayFlags& flags) {
 
   replay::ReplayOptions options;
   options.seed = seed;
+  options.read_changes = !flags.ignore_changes;
   ProgressBar progress(isatty(STDERR_FILENO) == 1);
   const replay::ReplaySummary summary =
       replay::replay(dataset, options, [&](const replay::CycleRecord& record, std::size_t total) {
@@ -156,15 +159,17 @@ Command add_replay_command(CLI::App& parent) {
   Command command;
   command.app = parent.add_subcommand(
       "replay", "Replay a recorded CI history prequentially and score the agent against baselines");
-  command.app->add_option("--input", flags->input, "CI history file (tp_rl, RETECS or qprio CSV)")
+  command.app->add_option("--input", flags->input, "CI history file (tp_rl, RETECS, qprio CSV or JSON Lines of cycles; gzipped or plain)")
       ->required()
       ->type_name("FILE");
-  command.app->add_option("--format", flags->format, "input format: auto, tp_rl, retecs or csv (default auto)")
+  command.app->add_option("--format", flags->format, "input format: auto, tp_rl, retecs, csv or jsonl (default auto)")
       ->check(CLI::IsMember({"auto", "tp_rl", "retecs", "csv"}))
       ->type_name("FORMAT");
   command.app->add_option("--seed", flags->seed, "seed of the agent and the random baseline, 0..2^53-1 (default 1)")
       ->type_name("K");
   command.app->add_flag("--json", flags->json, "print exactly one JSON summary object instead of the table");
+  command.app->add_flag("--ignore-changes", flags->ignore_changes,
+                        "rank every cycle as if it carried no changed files (the history-only figures)");
   command.app->add_option("--per-cycle", flags->per_cycle, "also write one JSON line per cycle to this file")
       ->type_name("OUT.jsonl");
   command.run = [flags] { return run_replay(*flags); };

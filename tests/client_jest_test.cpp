@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <algorithm>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <set>
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include "tests/support/daemon.h"
+#include "tests/support/git_checkout.h"
 #include "tests/support/paths.h"
 #include "tests/support/run_command.h"
 #include "tests/support/text.h"
@@ -65,11 +67,13 @@ struct JestRun {
   std::vector<std::string> executed;  // test files in the order they started
 };
 
-// qpriod's order for these test files right now, asked with the files in the given order.
-std::vector<std::string> daemon_order(const qprio::testing::Daemon& daemon, const std::vector<std::string>& files) {
+// qpriod's order for these test files right now, asked with the files in the given order (and the change).
+std::vector<std::string> daemon_order(const qprio::testing::Daemon& daemon, const std::vector<std::string>& files,
+                                      const std::optional<std::vector<std::string>>& changed = std::nullopt) {
   auto client = daemon.client();
-  const auto res = client.Post("/api/v1/projects/js/prioritize", nlohmann::json({{"tests", files}}).dump(),
-                               "application/json");
+  nlohmann::json body = {{"tests", files}};
+  if (changed) body["changed_files"] = *changed;
+  const auto res = client.Post("/api/v1/projects/js/prioritize", body.dump(), "application/json");
   if (!res || res->status != 200) throw std::runtime_error("prioritize failed");
   const nlohmann::json answer = nlohmann::json::parse(res->body);
   return answer["order"].get<std::vector<std::string>>();
@@ -87,7 +91,8 @@ class JestIntegration : public ::testing::Test {
     fs::create_directory_symlink(modules_, project_.path() / "node_modules");
   }
 
-  JestRun jest(int cycle, bool qprio, std::vector<std::string> env) {
+  // `reporter`: the reporter module to load instead of client/jest/qprio-reporter.js.
+  JestRun jest(int cycle, bool qprio, std::vector<std::string> env, const fs::path& reporter = {}) {
     const fs::path log = project_.path() / ("order-" + std::to_string(runs_++) + ".log");
     env.push_back("FIXTURE_LOG=" + log.string());
     env.push_back("FIXTURE_CYCLE=" + std::to_string(cycle));
@@ -97,10 +102,10 @@ class JestIntegration : public ::testing::Test {
       const fs::path dir = fs::path(QPRIO_SOURCE_DIR) / "client" / "jest";
       argv.push_back("--testSequencer=" + (dir / "qprio-sequencer.js").string());
       argv.push_back("--reporters=default");
-      argv.push_back("--reporters=" + (dir / "qprio-reporter.js").string());
+      argv.push_back("--reporters=" + (reporter.empty() ? dir / "qprio-reporter.js" : reporter).string());
     }
     JestRun r;
-    r.run = qprio::testing::run_command(argv, env, project_.path(), std::chrono::seconds(180));
+    r.run = qprio::testing::run_command(argv, env, cwd_.empty() ? project_.path() : cwd_, std::chrono::seconds(180));
     r.executed = qprio::testing::log_lines(log, "run ");
     return r;
   }
@@ -111,6 +116,7 @@ class JestIntegration : public ::testing::Test {
 
   fs::path modules_;
   TempDir project_;
+  fs::path cwd_;  // where Jest runs; empty: project_
   int runs_ = 0;
 };
 
@@ -212,6 +218,109 @@ TEST(JestSequencerBudget, FillsKnapsackStyleLikeQprio) {
             "{\"chosen\":[\"a\"],\"forced\":true}\n"
             "[[\"a\",2],[\"b\",3]] 2.5\n"
             "[0,0.5,5400,90,null,null]\n");
+}
+
+// qpriod's order for `files` with `changed`, when it does not depend on the order they are asked in
+// (ties keep that order, and Jest's order of asking is its own); empty when it does.
+std::vector<std::string> unique_order(const qprio::testing::Daemon& daemon, std::vector<std::string> files,
+                                      const std::vector<std::string>& changed) {
+  std::sort(files.begin(), files.end());
+  const std::vector<std::string> sorted = daemon_order(daemon, files, changed);
+  std::reverse(files.begin(), files.end());
+  return daemon_order(daemon, files, changed) == sorted ? sorted : std::vector<std::string>{};
+}
+
+TEST_F(JestIntegration, ChangedSinceOrdersTheFilesForGitsChangeAndAGitFailureIsOneWarning) {
+  // The fixture as a checkout whose branch changed one test file and added a source file.
+  qprio::testing::commit_all_as_main(project_.path());
+  qprio::testing::commit_file(project_.path(), "src/cart.js", "module.exports = 2;\n");
+  qprio::testing::commit_file(project_.path(), "__tests__/a.test.js",
+                              "test('a', () => expect(1).toBe(1));\n// changed on the branch\n");
+  ASSERT_FALSE(HasFatalFailure());
+  const std::vector<std::string> change = {"__tests__/a.test.js", "src/cart.js"};
+  qprio::testing::Daemon daemon;
+  for (int cycle = 1; cycle <= 3; ++cycle) jest(cycle, true, daemon_env(daemon, cycle_id("cs", cycle)));
+  const JestRun without = jest(4, false, {});
+  const std::vector<std::string> expected = unique_order(daemon, without.executed, change);
+  std::vector<std::string> env = daemon_env(daemon, "cs4");
+  env.push_back("QPRIO_CHANGED_SINCE=main");
+  const JestRun with = jest(4, true, env);
+  EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.err;
+  EXPECT_EQ(count_lines_with(with.run.err + with.run.out, "qprio: warning"), 0u) << with.run.err;
+  EXPECT_NE(with.run.err.find("qprio: recorded 6 test files"), std::string::npos) << with.run.err;
+  EXPECT_EQ(std::set<std::string>(with.executed.begin(), with.executed.end()),
+            std::set<std::string>(without.executed.begin(), without.executed.end()));
+  if (!expected.empty()) {
+    EXPECT_EQ(with.executed, expected) << "not qpriod's order for the branch's change";
+  }
+  // A base git does not know: one warning, Jest still runs every file in qpriod's order, records, and
+  // QPRIO_STRICT does not turn it into a failure (the change list is an optimisation).
+  for (const char* strict : {"0", "1"}) {
+    std::vector<std::string> bad = daemon_env(daemon, std::string("bad-") + strict);
+    bad.push_back("QPRIO_CHANGED_SINCE=origin/no-such-branch");
+    bad.push_back(std::string("QPRIO_STRICT=") + strict);
+    const JestRun run = jest(4, true, bad);
+    const std::string all = run.run.err + run.run.out;
+    EXPECT_EQ(run.run.exit_code, without.run.exit_code) << all;
+    EXPECT_EQ(count_lines_with(all, "qprio: warning"), 1u) << all;
+    EXPECT_EQ(count_lines_with(all, "git diff --name-only origin/no-such-branch...HEAD"), 1u) << all;
+    EXPECT_EQ(count_lines_with(all, "ordering without changed files"), 1u) << all;
+    EXPECT_EQ(run.executed.size(), 6u) << all;
+    EXPECT_NE(run.run.err.find("qprio: recorded 6 test files"), std::string::npos) << all;
+  }
+}
+
+TEST_F(JestIntegration, TheReporterPostsEachFilesPathFromTheCheckoutsTopLevel) {
+  // The Jest project is the checkout's subdirectory web/: ids stay rootDir-relative, files are not.
+  TempDir top;
+  const fs::path web = top.path() / "web";
+  qprio::testing::copy_tree(qprio::testing::fixtures_dir() / "jest_project", web);
+  fs::create_directory_symlink(modules_, web / "node_modules");
+  // The real reporter, subclassed to keep what it posts: this.results when the run completes.
+  std::ofstream(web / "probe-reporter.js")
+      << "const Base = require(process.env.QPRIO_REPORTER);\n"
+         "class Probe extends Base {\n"
+         "  async onRunComplete(...args) {\n"
+         "    require('fs').writeFileSync(process.env.PROBE_RESULTS, JSON.stringify(this.results));\n"
+         "    return super.onRunComplete(...args);\n"
+         "  }\n"
+         "}\n"
+         "module.exports = Probe;\n";
+  qprio::testing::commit_all_as_main(top.path());
+  ASSERT_FALSE(HasFatalFailure());
+  qprio::testing::Daemon daemon;
+  const fs::path results = top.path() / "results.json";
+  std::vector<std::string> env = daemon_env(daemon, "files-1");
+  env.push_back("PROBE_RESULTS=" + results.string());
+  env.push_back("QPRIO_REPORTER=" + (fs::path(QPRIO_SOURCE_DIR) / "client" / "jest" / "qprio-reporter.js").string());
+  cwd_ = web;
+  const JestRun run = jest(1, true, env, web / "probe-reporter.js");
+  EXPECT_NE(run.run.err.find("qprio: recorded 6 test files"), std::string::npos) << run.run.err;
+  const nlohmann::json posted = nlohmann::json::parse(qprio::testing::read_text_file(results));
+  ASSERT_TRUE(posted.is_array()) << posted.dump();
+  EXPECT_EQ(posted.size(), 6u) << posted.dump();
+  for (const auto& r : posted) EXPECT_EQ(r.value("file", ""), "web/" + r["test"].get<std::string>()) << r.dump();
+}
+
+TEST(JestChangedSince, DefaultsToThePullOrMergeRequestsBaseAndFitsQpriodsBounds) {
+  const std::string common = (fs::path(QPRIO_SOURCE_DIR) / "client" / "jest" / "qprio-common.js").string();
+  const CommandRun run = qprio::testing::run_command(
+      {"node", "-e",
+       "const c = require(process.argv[1]);\n"
+       "console.log(JSON.stringify([c.defaultChangedSince({GITHUB_BASE_REF: 'main'}),\n"
+       "  c.defaultChangedSince({GITHUB_BASE_REF: ''}), c.defaultChangedSince({CI_MERGE_REQUEST_DIFF_BASE_SHA: 'abc1'}),\n"
+       "  c.defaultChangedSince({}), c.config().changedSince]));\n"
+       "console.log(JSON.stringify(c.fitChangedFiles(['a', 'b', 'a', 'x'.repeat(4097)])));\n"
+       "console.log(c.fitChangedFiles(Array.from({length: 100001}, (_, i) => 'f' + i)).files);\n",
+       common},
+      {"GITHUB_BASE_REF=main", "QPRIO_CHANGED_SINCE=release"});
+  ASSERT_EQ(run.exit_code, 0) << "node is missing or failed: " << run.err;
+  EXPECT_EQ(run.out,
+            "[\"origin/main\",\"\",\"abc1\",\"\",\"release\"]\n"  // QPRIO_CHANGED_SINCE wins
+            // Fitted to qpriod's bounds: repeats merged, a path over 4,096 bytes left out, a list over
+            // 100,000 not sent at all (a request over the bounds would be refused whole).
+            "{\"files\":[\"a\",\"b\"],\"why\":\"1 changed paths longer than 4096 bytes left out\"}\n"
+            "null\n");
 }
 
 }  // namespace

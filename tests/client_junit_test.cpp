@@ -376,3 +376,49 @@ TEST(CycleUpload, RepeatsAcrossReportsAreFlakyWhenTheyDisagree) {
 
 }  // namespace
 }  // namespace qprio::client
+
+namespace qprio::client {
+namespace {
+
+TEST(JunitReport, ReadsTheTestsSourceFileWherePytestGoogleTestAndJestJunitWriteIt) {
+  EXPECT_EQ(find_case(parse_junit_file(fixture("pytest-xunit1.xml")), "test_parses_empty").identity.file,
+            "tests/unit/test_parser.py");
+  EXPECT_EQ(find_case(parse_junit_file(fixture("gtest.xml")), "Adds").identity.file, "t.cpp");
+  // jest-junit with addFileAttribute: the absolute path of the test file.
+  const JunitReport jest = parse_junit_text(
+      "<testsuites name=\"jest tests\"><testsuite name=\"cart\"><testcase classname=\"cart adds\" name=\"cart adds\" "
+      "time=\"0.004\" file=\"/builds/shop/src/cart.test.js\"/></testsuite></testsuites>",
+      "jest.xml");
+  EXPECT_EQ(jest.cases.at(0).identity.file, "/builds/shop/src/cart.test.js");
+  EXPECT_EQ(find_case(parse_junit_file(fixture("pytest.xml")), "test_parses_empty").identity.file, "");
+}
+
+TEST(CycleUpload, EveryRunOfACaseCarriesItsRepositoryRelativeFile) {
+  const JunitReport report = parse_junit_text(
+      "<testsuite><testcase classname=\"S\" name=\"a\" file=\"/repo/tests/a_test.cc\"><failure/>"
+      "<rerunFailure time=\"1\"/></testcase>"
+      "<testcase classname=\"S\" name=\"b\" file=\"/usr/include/elsewhere.h\"/>"
+      "<testcase classname=\"S\" name=\"c\"/></testsuite>",
+      "gtest.xml");
+  const std::vector<JunitReport> reports = {report};
+  const CycleUpload upload = build_cycle_upload("c", reports, IdFormat::canonical, {}, [](const std::string& file) {
+    return file.starts_with("/repo/") ? file.substr(6) : std::string();
+  });
+  ASSERT_EQ(upload.body["results"].size(), 4u) << upload.body.dump();
+  for (const auto& r : upload.body["results"]) {
+    if (r["test"] == "S.a")
+      EXPECT_EQ(r["file"], "tests/a_test.cc") << r.dump();  // the first run and its rerun
+    else
+      EXPECT_FALSE(r.contains("file")) << r.dump();  // outside the checkout, or none reported: not sent
+  }
+}
+
+TEST(CycleUpload, WithoutANamerTheFileIsSentAsTheReportWroteIt) {
+  const std::vector<JunitReport> reports = {parse_junit_file(fixture("pytest-xunit1.xml"))};
+  const CycleUpload upload = build_cycle_upload("c", reports, std::nullopt, {});
+  ASSERT_FALSE(upload.body["results"].empty());
+  for (const auto& r : upload.body["results"]) EXPECT_EQ(r["file"], "tests/unit/test_parser.py") << r.dump();
+}
+
+}  // namespace
+}  // namespace qprio::client

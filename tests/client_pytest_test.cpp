@@ -14,13 +14,16 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "tests/support/daemon.h"
+#include "tests/support/git_checkout.h"
 #include "tests/support/paths.h"
 #include "tests/support/run_command.h"
 #include "tests/support/text.h"
@@ -59,12 +62,14 @@ struct PytestRun {
 };
 
 // qpriod's order for `tests` right now (the same request the plugin makes; the answer depends only on
-// the model and the list), restricted to `ran`.
+// the model, the list and the change), restricted to `ran`.
 std::vector<std::string> daemon_order(const qprio::testing::Daemon& daemon, const std::vector<std::string>& tests,
-                                      const std::vector<std::string>& ran) {
+                                      const std::vector<std::string>& ran,
+                                      const std::optional<std::vector<std::string>>& changed = std::nullopt) {
   auto client = daemon.client();
-  const auto res = client.Post("/api/v1/projects/py/prioritize", nlohmann::json({{"tests", tests}}).dump(),
-                               "application/json");
+  nlohmann::json body = {{"tests", tests}};
+  if (changed) body["changed_files"] = *changed;
+  const auto res = client.Post("/api/v1/projects/py/prioritize", body.dump(), "application/json");
   if (!res || res->status != 200) throw std::runtime_error("prioritize failed");
   const std::set<std::string> keep(ran.begin(), ran.end());
   std::vector<std::string> out;
@@ -318,6 +323,148 @@ TEST(PytestPluginBudget, FillsKnapsackStyleLikeQprio) {
             "(['a'], True)\n"
             "({'a': 2.0, 'b': 3.0}, 2.5)\n"
             "[0.0, 0.5, 5400.0, 90.0, None, None]\n");
+}
+
+// The results the plugin posts, as its own state holds them when the session ends: a probe plugin
+// (loaded after qprio_pytest with -p, importable from the project directory because `python -m`
+// puts the working directory on sys.path) writes them to $PROBE_RESULTS.
+void write_results_probe(const fs::path& project) {
+  std::ofstream(project / "qprio_probe.py")
+      << "import json, os\n"
+         "import pytest\n\n\n"
+         "@pytest.hookimpl(trylast=True)\n"
+         "def pytest_sessionfinish(session):\n"
+         "    plugin = session.config.pluginmanager.get_plugin('qprio-plugin')\n"
+         "    with open(os.environ['PROBE_RESULTS'], 'w') as f:\n"
+         "        json.dump(plugin.results if plugin else None, f)\n";
+}
+
+// The fixture project as a checkout: main holds the fixture, the branch changed one test module and
+// added a source file.
+const std::vector<std::string> kPytestBranchChange = {"src/widget.py", "tests/test_params.py"};
+void make_pytest_checkout(const fs::path& project) {
+  qprio::testing::commit_all_as_main(project);
+  qprio::testing::commit_file(project, "src/widget.py", "WIDTH = 2\n");
+  std::ofstream(project / "tests" / "test_params.py", std::ios::app) << "\n# changed on the branch\n";
+  qprio::testing::git(project, {"commit", "-q", "-am", "params"});
+}
+
+TEST_F(PytestPlugin, ChangedSinceSendsGitsChangedFilesAndRunsQpriodsOrderForThem) {
+  qprio::testing::Daemon daemon;
+  make_pytest_checkout(project_.path());
+  ASSERT_FALSE(HasFatalFailure());
+  for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, cycle_id("cs", cycle)));
+  const PytestRun baseline = pytest(4, false, {});
+  const std::vector<std::string> expected =
+      daemon_order(daemon, baseline.collected, baseline.executed, kPytestBranchChange);
+  std::vector<std::string> env = daemon_env(daemon, "cs4");
+  env.push_back("QPRIO_CHANGED_SINCE=main");
+  const PytestRun with = pytest(4, true, env);
+  EXPECT_EQ(with.run.exit_code, baseline.run.exit_code) << with.run.out << with.run.err;
+  EXPECT_EQ(count_lines_with(with.run.out + with.run.err, "warning"), 0u) << with.run.out << with.run.err;
+  EXPECT_EQ(with.executed, expected) << "not qpriod's order for the branch's change";
+  // The option wins over the environment (an unknown revision in the environment would warn).
+  const std::vector<std::string> expected_next =
+      daemon_order(daemon, baseline.collected, baseline.executed, kPytestBranchChange);  // cs4 was learned
+  env.back() = "QPRIO_CHANGED_SINCE=no-such-rev";
+  env[2] = "QPRIO_CYCLE=cs5";
+  const PytestRun option = pytest(4, true, env, {"--qprio-changed-since", "main"});
+  EXPECT_EQ(count_lines_with(option.run.out + option.run.err, "warning"), 0u) << option.run.out << option.run.err;
+  EXPECT_EQ(option.executed, expected_next);
+}
+
+TEST_F(PytestPlugin, EachResultCarriesItsModulesPathFromTheCheckoutsTopLevel) {
+  // The checkout's top level is the project's parent: rootdir-relative node ids, top-level-relative files.
+  TempDir top;
+  const fs::path project = top.path() / "py";
+  qprio::testing::copy_tree(project_.path(), project);
+  write_results_probe(project);
+  qprio::testing::commit_all_as_main(top.path());
+  ASSERT_FALSE(HasFatalFailure());
+  std::ofstream(project / "tests" / "test_broken.py") << "import qprio_no_such_module\n";
+  qprio::testing::Daemon daemon;
+  const fs::path results = top.path() / "results.json";
+  std::vector<std::string> env = {"QPRIO_SERVER=" + daemon.base_url(), "QPRIO_PROJECT=py", "QPRIO_CYCLE=files-1",
+                                  "PROBE_RESULTS=" + results.string(), "PYTHONDONTWRITEBYTECODE=1",
+                                  "PYTHONPATH=" + (fs::path(QPRIO_SOURCE_DIR) / "client" / "pytest").string()};
+  const CommandRun run = qprio::testing::run_command(
+      {python_, "-m", "pytest", "-p", "no:cacheprovider", "-p", "qprio_pytest", "-p", "qprio_probe",
+       "--continue-on-collection-errors"},
+      env, project, std::chrono::seconds(120));
+  EXPECT_EQ(run.exit_code, 1) << run.out << run.err;  // the always-failing tests and the import error
+  const nlohmann::json posted = nlohmann::json::parse(qprio::testing::read_text_file(results));
+  ASSERT_TRUE(posted.is_array()) << posted.dump();
+  EXPECT_EQ(posted.size(), 17u + 1u) << posted.dump();
+  for (const auto& r : posted) {
+    const std::string test = r["test"].get<std::string>();
+    EXPECT_EQ(r.value("file", ""), "py/" + test.substr(0, test.find("::"))) << r.dump();
+  }
+  // The daemon took them.
+  EXPECT_NE(run.out.find("qprio: recorded 18 tests"), std::string::npos) << run.out << run.err;
+}
+
+TEST_F(PytestPlugin, GitFailingIsOneWarningAndPytestRunsQpriodsOrderWithoutChangesAlsoStrict) {
+  qprio::testing::Daemon daemon;  // the project copy is no checkout at all
+  pytest(1, true, daemon_env(daemon, "nogit-1"));
+  const PytestRun baseline = pytest(2, false, {});
+  for (const bool strict : {false, true}) {
+    // Asked again each time: the run before was learned.
+    const std::vector<std::string> expected = daemon_order(daemon, baseline.collected, baseline.executed);
+    std::vector<std::string> env = daemon_env(daemon, strict ? "nogit-3" : "nogit-2");
+    env.push_back("QPRIO_CHANGED_SINCE=main");
+    const PytestRun with = pytest(2, true, env, strict ? std::vector<std::string>{"--qprio-strict"} : std::vector<std::string>{});
+    const std::string all = with.run.out + with.run.err;
+    EXPECT_EQ(with.run.exit_code, baseline.run.exit_code) << all;
+    EXPECT_EQ(count_lines_with(all, "qprio: warning"), 1u) << all;
+    EXPECT_EQ(count_lines_with(all, "git diff --name-only main...HEAD"), 1u) << all;
+    EXPECT_EQ(count_lines_with(all, "ordering without changed files"), 1u) << all;
+    EXPECT_EQ(with.executed, expected);
+    EXPECT_NE(all.find("qprio: recorded 17 tests"), std::string::npos) << all;
+  }
+}
+
+TEST_F(PytestPlugin, TheChangeDefaultsToThePullOrMergeRequestsBase) {
+  // Outside a checkout every base fails, and the one warning names the base the plugin chose (the run
+  // has no cycle id, which is a warning of its own: only the change's warning is read).
+  qprio::testing::Daemon daemon;
+  const auto warning_of = [&](std::vector<std::string> extra) {
+    std::vector<std::string> env = daemon_env(daemon, "");
+    env.pop_back();  // no cycle: nothing is recorded
+    env.insert(env.end(), extra.begin(), extra.end());
+    const PytestRun run = pytest(1, true, env);
+    std::string warnings;
+    std::istringstream in(run.run.out + run.run.err);
+    for (std::string line; std::getline(in, line);)
+      if (line.find("without changed files") != std::string::npos) warnings += line + "\n";
+    return warnings;
+  };
+  EXPECT_NE(warning_of({"GITHUB_BASE_REF=main"}).find("git diff --name-only origin/main...HEAD"), std::string::npos);
+  EXPECT_EQ(warning_of({"GITHUB_BASE_REF="}), "");  // a push build: no base, no git, no warning
+  EXPECT_NE(warning_of({"CI_MERGE_REQUEST_DIFF_BASE_SHA=0123abc"}).find("0123abc...HEAD"), std::string::npos);
+  EXPECT_NE(warning_of({"GITHUB_BASE_REF=main", "QPRIO_CHANGED_SINCE=release"}).find("release...HEAD"),
+            std::string::npos);
+  EXPECT_EQ(warning_of({}), "");
+}
+
+TEST(PytestPluginChanges, TheChangeIsFittedToQpriodsBoundsAndTheBaseComesFromTheCi) {
+  // Called through Debian's python3: a request over qpriod's bounds would be refused whole, so paths
+  // that are not UTF-8 (git's bytes, kept as surrogates) or over 4,096 bytes are left out, repeats
+  // merged, and a list over 100,000 files is not sent at all.
+  const std::string python = python_with_pytest();
+  ASSERT_FALSE(python.empty()) << "no python3 with pytest: install python3-pytest (deploy/install-deps.sh)";
+  const CommandRun run = qprio::testing::run_command(
+      {python, "-c",
+       "import qprio_pytest as q\n"
+       "print(q.fit_changed_files(['a', 'b', 'a', 'x' * 4097, 'caf\\udce9']))\n"
+       "print(q.fit_changed_files(['f%d' % i for i in range(100001)])[0])\n"
+       "print([q.default_changed_since(e) for e in ({'GITHUB_BASE_REF': 'main'}, {'GITHUB_BASE_REF': ''},\n"
+       "       {'CI_MERGE_REQUEST_DIFF_BASE_SHA': 'abc1'}, {})])\n"},
+      {"PYTHONDONTWRITEBYTECODE=1", "PYTHONPATH=" + (fs::path(QPRIO_SOURCE_DIR) / "client" / "pytest").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.out,
+            "(['a', 'b'], '2 changed paths that are not UTF-8 or longer than 4096 bytes left out')\n"
+            "None\n"
+            "['origin/main', '', 'abc1', '']\n");
 }
 
 }  // namespace

@@ -1,9 +1,12 @@
 'use strict';
 // Shared by qprio-sequencer.js and qprio-reporter.js: configuration from the environment, one JSON
 // request to qpriod (Node's http/https only), test ids (the file path relative to Jest's rootDir,
-// with '/' separators) and the time budget syntax of `qprio --time-budget`.
+// with '/' separators), the time budget syntax of `qprio --time-budget`, and git (the change since a
+// base revision, the checkout's top level) run without a shell.
+const childProcess = require('child_process');
 const http = require('http');
 const https = require('https');
+const fs = require('fs');
 const path = require('path');
 
 function config() {
@@ -16,7 +19,102 @@ function config() {
     budget: env.QPRIO_TIME_BUDGET || '',
     timeout: Number(env.QPRIO_TIMEOUT || 5),
     strict: env.QPRIO_STRICT === '1' || env.QPRIO_STRICT === 'true',
+    changedSince: env.QPRIO_CHANGED_SINCE || defaultChangedSince(env),
   };
+}
+
+// The base a CI names for the change under test: a GitHub Actions pull request's base branch (as
+// actions/checkout fetches it, origin/<base>), a GitLab merge request's diff base; else ''.
+function defaultChangedSince(env) {
+  if (env.GITHUB_BASE_REF) return 'origin/' + env.GITHUB_BASE_REF;
+  return env.CI_MERGE_REQUEST_DIFF_BASE_SHA || '';
+}
+
+// A merge base in a large repository on a cold disk takes seconds: never less than 10 s.
+function gitTimeoutMs(cfg) {
+  return Math.max(10, cfg.timeout > 0 ? cfg.timeout : 5) * 1000;
+}
+
+function runGit(args, cwd, cfg) {
+  return childProcess.spawnSync('git', args, {cwd, timeout: gitTimeoutMs(cfg), maxBuffer: 64 * 1024 * 1024,
+                                              stdio: ['ignore', 'pipe', 'pipe']});
+}
+
+// {files} for `git diff --name-only REV...HEAD` in cwd (repository-relative paths), or {problem} (one
+// line) when git fails: no checkout, a shallow clone without REV, git missing.
+function gitChangedFiles(rev, cwd, cfg) {
+  const command = `git diff --name-only ${rev}...HEAD`;
+  if (!rev || rev.startsWith('-')) return {problem: `QPRIO_CHANGED_SINCE '${rev}' is not a revision`};
+  // -z: raw NUL-separated paths (no quoting of unusual names); diff.relative=false: paths from the top
+  // level whatever the user's config says.
+  const run = runGit(['-c', 'diff.relative=false', 'diff', '--name-only', '-z', '--no-color', `${rev}...HEAD`, '--'],
+                     cwd, cfg);
+  if (run.error) {
+    const why = run.error.code === 'ETIMEDOUT' ? `git did not finish within ${gitTimeoutMs(cfg) / 1000} s`
+                                               : `cannot run git: ${run.error.code || run.error.message}`;
+    return {problem: `${command}: ${why}`};
+  }
+  if (run.status !== 0) {
+    const said = String(run.stderr || '').trim().split('\n')[0];
+    let problem = `${command}: git exited with status ${run.status}${said ? ': ' + said : ''}`;
+    const shallow = runGit(['rev-parse', '--is-shallow-repository'], cwd, cfg);
+    if (shallow.status === 0 && String(shallow.stdout).startsWith('true'))
+      problem += ` (a shallow clone: fetch ${rev} and the history down to the merge base, see docs/CI.md)`;
+    return {problem};
+  }
+  return {files: run.stdout.toString('utf8').split('\0').filter(f => f !== '')};
+}
+
+const MAX_CHANGED_FILES = 100000;  // qpriod's bounds for changed_files: beyond them it refuses the whole request
+const MAX_CHANGED_FILE_BYTES = 4096;
+
+// {files, why}: repeats merged, paths longer than qpriod takes left out, and a list still over its limit
+// left out entirely (files null: a change that large says nothing about one test). Bytes git printed
+// that are not UTF-8 arrive as U+FFFD, which qpriod takes.
+function fitChangedFiles(files) {
+  const fitting = files.filter(f => Buffer.byteLength(f, 'utf8') <= MAX_CHANGED_FILE_BYTES);
+  const kept = [...new Set(fitting)];
+  const why = [];
+  const dropped = files.length - fitting.length;
+  if (dropped) why.push(`${dropped} changed paths longer than ${MAX_CHANGED_FILE_BYTES} bytes left out`);
+  if (kept.length > MAX_CHANGED_FILES) {
+    why.push(`${kept.length} changed files are more than qpriod reads (${MAX_CHANGED_FILES}), so none are sent`);
+    return {files: null, why: why.join('; ')};
+  }
+  return {files: kept, why: why.join('; ')};
+}
+
+// The checkout's top level (a real path), or null outside one.
+function gitTopLevel(cwd, cfg) {
+  const run = runGit(['rev-parse', '--show-toplevel'], cwd, cfg);
+  const top = run.status === 0 ? String(run.stdout).trim() : '';
+  try {
+    return top ? fs.realpathSync(top) : null;
+  } catch (e) {
+    return null;
+  }
+}
+
+// The real path (git names the top level by it), or the path itself when it is gone.
+function realOrSame(p) {
+  if (!p) return p;
+  try {
+    return fs.realpathSync(p);
+  } catch (e) {
+    return p;
+  }
+}
+
+// A test file's path relative to the checkout's top level (else to rootDir), '/' separators.
+function repositoryPath(top, rootDir, file) {
+  const real = realOrSame(file);
+  for (const base of [top, realOrSame(rootDir)]) {
+    if (!base) continue;
+    const rel = path.relative(base, real);
+    if (rel && rel !== '..' && !rel.startsWith('..' + path.sep) && !path.isAbsolute(rel))
+      return rel.split(path.sep).join('/');
+  }
+  return null;
 }
 
 // Seconds for 90s, 10m, 1h30m, 1.5h, 500ms or a bare number (0 allowed); null when malformed.
@@ -162,4 +260,5 @@ function say(line) {
   process.stderr.write(line + '\n');
 }
 
-module.exports = {config, parseDuration, testId, request, say, expectedDurations, fillBudget, recentDurations};
+module.exports = {config, parseDuration, testId, request, say, expectedDurations, fillBudget, recentDurations,
+                  defaultChangedSince, gitChangedFiles, fitChangedFiles, gitTopLevel, repositoryPath};

@@ -6,15 +6,26 @@
 //            "Test suite failed to run")
 //   skipped  every test in the file was skipped (test.skip) or only declared, without a body (Jest's test.todo)
 //   passed   otherwise
-// The duration is the file's run time. Configured by QPRIO_SERVER, QPRIO_PROJECT, QPRIO_CYCLE
+// The duration is the file's run time, and `file` the test file's path relative to the git checkout's
+// top level (else to rootDir), which qpriod matches against a change's files. Configured by
+// QPRIO_SERVER, QPRIO_PROJECT, QPRIO_CYCLE
 // (nothing is recorded without it), QPRIO_TOKEN. It never changes Jest's exit status: a daemon that
 // is down or answers an error costs one warning line.
-const {config, testId, request, say} = require('./qprio-common.js');
+const {config, testId, request, say, gitTopLevel, repositoryPath} = require('./qprio-common.js');
 
 class QprioReporter {
   constructor(globalConfig) {
     this.rootDir = (globalConfig && globalConfig.rootDir) || process.cwd();
     this.results = [];
+  }
+
+  // Asked of git once per run (null outside a checkout: paths are then rootDir-relative).
+  topLevel(rootDir) {
+    if (this.top === undefined) {
+      const cfg = config();
+      this.top = cfg.server && cfg.project ? gitTopLevel(rootDir, cfg) : null;  // unconfigured: nothing is posted
+    }
+    return this.top;
   }
 
   onTestFileResult(test, testResult) {
@@ -31,7 +42,11 @@ class QprioReporter {
     let duration = 0;
     if (typeof stats.runtime === 'number' && stats.runtime > 0) duration = stats.runtime / 1000;
     else if (stats.end > stats.start) duration = (stats.end - stats.start) / 1000;
-    this.results.push({test: testId(rootDir, testResult.testFilePath || test.path), verdict, duration});
+    const testFile = testResult.testFilePath || test.path;
+    const result = {test: testId(rootDir, testFile), verdict, duration};
+    const file = repositoryPath(this.topLevel(rootDir), rootDir, testFile);
+    if (file) result.file = file;
+    this.results.push(result);
   }
 
   async onRunComplete() {

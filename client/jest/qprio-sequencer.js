@@ -12,8 +12,14 @@
 // its timing cache) and as the order whenever qpriod cannot answer: then one warning line is printed
 // and every test runs (QPRIO_STRICT=1 fails the run instead). Test ids are the file paths relative
 // to the project's rootDir, the same ids qprio-reporter.js records.
+//
+// QPRIO_CHANGED_SINCE=REV (default: on a GitHub Actions pull request origin/$GITHUB_BASE_REF, on a GitLab
+// merge request $CI_MERGE_REQUEST_DIFF_BASE_SHA) sends the files of `git diff --name-only REV...HEAD`
+// as the change. When git fails (no checkout, a shallow clone without REV) one warning line is printed
+// and the files are ordered without it, also under QPRIO_STRICT: the change list is an optimisation.
 const path = require('path');
-const {config, parseDuration, testId, request, say, fillBudget, recentDurations} = require('./qprio-common.js');
+const {config, parseDuration, testId, request, say, fillBudget, recentDurations, gitChangedFiles,
+       fitChangedFiles} = require('./qprio-common.js');
 
 function loadDefaultSequencer(rootDir) {
   // @jest/test-sequencer is a dependency of jest-config, which every Jest install has; resolving it
@@ -81,6 +87,16 @@ class QprioSequencer {
       const body = {tests: ids};
       if (cfg.cycle) body.cycle = cfg.cycle;
       if (budget !== null) body.time_budget = budget;
+      if (cfg.changedSince) {
+        const change = gitChangedFiles(cfg.changedSince, this.rootDir, cfg);
+        if (change.files) {
+          const fit = fitChangedFiles(change.files);
+          if (fit.why) say(`qprio: warning: ${fit.why}`);
+          if (fit.files) body.changed_files = fit.files;
+        } else {
+          say(`qprio: warning: ${change.problem}; ordering without changed files`);
+        }
+      }
       answer = (await request(cfg, 'POST', `/api/v1/projects/${encodeURIComponent(cfg.project)}/prioritize`, body)).body;
       const order = answer && answer.order;
       if (!Array.isArray(order) || order.length !== ids.length || !order.every(id => byId.has(id)) ||

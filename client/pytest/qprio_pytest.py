@@ -16,6 +16,10 @@ Configuration (options win over the environment):
   --qprio-group module|none               module: keep each module's tests together (module fixtures are
                                           set up once), modules ordered by their best-ranked test
   --qprio-timeout S      (default 5)      seconds per request to qpriod
+  --qprio-changed-since REV  QPRIO_CHANGED_SINCE  send the files of `git diff --name-only REV...HEAD` as the
+                                          change; default on a GitHub Actions pull request
+                                          origin/$GITHUB_BASE_REF, on a GitLab merge request
+                                          $CI_MERGE_REQUEST_DIFF_BASE_SHA, else none
   --qprio-strict                          fail when qpriod cannot be used instead of warning
 
 Without a server and a project the plugin does nothing. It never changes what pytest collects nor its
@@ -28,12 +32,17 @@ strict xpass); error (setup or teardown failed, or the module failed to import: 
 id); skipped (skip marks, pytest.skip, and xfail, which is an expected failure and carries no signal);
 a non-strict xpass is passed. The duration is the call phase's. Each rerun of pytest-rerunfailures is
 posted as one more run of the same test, which qpriod merges (failed if any run failed, durations add,
-flaky when the runs disagree).
+flaky when the runs disagree). Each result carries its module's path relative to the git checkout's top
+level (else to pytest's rootdir) as "file", which qpriod matches against a change's files.
+
+The change list is an optimisation: when git fails (no checkout, a shallow clone without REV, git
+missing) one warning line is printed and the tests are ordered without it, also with --qprio-strict.
 """
 
 import json
 import os
 import re
+import subprocess
 import urllib.error
 import urllib.parse
 import urllib.request
@@ -50,8 +59,11 @@ def pytest_addoption(parser):
     group.addoption("--qprio-group", default="none", choices=("none", "module"),
                     help="module: keep each module's tests together, modules by their best-ranked test")
     group.addoption("--qprio-timeout", default=5.0, type=float, help="seconds per request to qpriod (default 5)")
+    group.addoption("--qprio-changed-since", default=None,
+                    help="send `git diff --name-only REV...HEAD` as the change (default: $QPRIO_CHANGED_SINCE, "
+                         "else the pull or merge request's base on GitHub Actions and GitLab CI)")
     group.addoption("--qprio-strict", action="store_true", default=False,
-                    help="fail the run when qpriod cannot be used instead of warning")
+                    help="fail the run when qpriod cannot be used instead of warning (not for git problems)")
 
 
 _DURATION = re.compile(r"(\d+(?:\.\d*)?|\.\d+)(ms|h|m|s)?")
@@ -109,6 +121,105 @@ def fill_budget(order, expected, unknown, budget):
     if not chosen and order:
         return [order[0]], True
     return chosen, False
+
+
+def default_changed_since(environ):
+    """The base a CI names for the change under test: a GitHub Actions pull request's base branch (as
+    actions/checkout fetches it, origin/<base>), a GitLab merge request's diff base; else ''."""
+    if environ.get("GITHUB_BASE_REF"):
+        return "origin/" + environ["GITHUB_BASE_REF"]
+    return environ.get("CI_MERGE_REQUEST_DIFF_BASE_SHA", "")
+
+
+def _git_timeout(timeout):
+    # A merge base in a large repository on a cold disk takes seconds: never less than 10.
+    return max(10.0, timeout)
+
+
+def git_changed_files(rev, cwd, timeout):
+    """(files, None) for `git diff --name-only REV...HEAD` in cwd, repository-relative; (None, why) when
+    git fails. No shell: the revision reaches git as one argument."""
+    command = "git diff --name-only %s...HEAD" % rev
+    if not rev or rev.startswith("-"):
+        return None, "--qprio-changed-since %r is not a revision" % rev
+    try:
+        # -z: raw NUL-separated paths (no quoting of unusual names); diff.relative=false: paths from the
+        # top level whatever the user's config says.
+        run = subprocess.run(["git", "-c", "diff.relative=false", "diff", "--name-only", "-z", "--no-color",
+                              rev + "...HEAD", "--"], cwd=cwd, stdin=subprocess.DEVNULL, capture_output=True,
+                             timeout=_git_timeout(timeout))
+    except FileNotFoundError:
+        return None, "%s: cannot run git: not found" % command
+    except subprocess.TimeoutExpired:
+        return None, "%s: git did not finish within %g s" % (command, _git_timeout(timeout))
+    except OSError as e:
+        return None, "%s: cannot run git: %s" % (command, e)
+    if run.returncode != 0:
+        said = run.stderr.decode("utf-8", "replace").strip().splitlines()
+        why = "%s: git exited with status %d%s" % (command, run.returncode, (": " + said[0]) if said else "")
+        if _is_shallow(cwd, timeout):
+            why += " (a shallow clone: fetch %s and the history down to the merge base, see docs/CI.md)" % rev
+        return None, why
+    return [f for f in run.stdout.decode("utf-8", "surrogateescape").split("\0") if f], None
+
+
+MAX_CHANGED_FILES = 100000  # qpriod's bounds for changed_files: beyond them it refuses the whole request
+MAX_CHANGED_FILE_BYTES = 4096
+
+
+def fit_changed_files(files):
+    """(files, why): repeats merged, paths that are not UTF-8 or longer than qpriod takes left out, and
+    a list still over its limit left out entirely (a change that large says nothing about one test)."""
+    kept, seen, dropped = [], set(), 0
+    for f in files:
+        try:
+            size = len(f.encode("utf-8"))
+        except UnicodeEncodeError:  # bytes git printed that are not UTF-8 (kept as surrogates)
+            size = None
+        if size is None or size > MAX_CHANGED_FILE_BYTES:
+            dropped += 1
+        elif f not in seen:
+            seen.add(f)
+            kept.append(f)
+    why = []
+    if dropped:
+        why.append("%d changed paths that are not UTF-8 or longer than %d bytes left out" % (dropped, MAX_CHANGED_FILE_BYTES))
+    if len(kept) > MAX_CHANGED_FILES:
+        why.append("%d changed files are more than qpriod reads (%d), so none are sent" % (len(kept), MAX_CHANGED_FILES))
+        kept = None
+    return kept, "; ".join(why)
+
+
+def _is_shallow(cwd, timeout):
+    try:
+        run = subprocess.run(["git", "rev-parse", "--is-shallow-repository"], cwd=cwd, stdin=subprocess.DEVNULL,
+                             capture_output=True, timeout=_git_timeout(timeout))
+    except (OSError, subprocess.SubprocessError):
+        return False
+    return run.returncode == 0 and run.stdout.startswith(b"true")
+
+
+def git_top_level(cwd, timeout):
+    """The checkout's top level (a real path), or None outside one."""
+    try:
+        run = subprocess.run(["git", "rev-parse", "--show-toplevel"], cwd=cwd, stdin=subprocess.DEVNULL,
+                             capture_output=True, timeout=_git_timeout(timeout))
+    except (OSError, subprocess.SubprocessError):
+        return None
+    top = run.stdout.decode("utf-8", "surrogateescape").strip()
+    return os.path.realpath(top) if run.returncode == 0 and top else None
+
+
+def repository_path(path, top, rootdir):
+    """`path` (absolute) relative to the checkout's top level, else to rootdir; '/' separators; None
+    when it lies outside both."""
+    real = os.path.realpath(path)
+    for base in (top, os.path.realpath(rootdir)):
+        if base:
+            rel = os.path.relpath(real, base)
+            if rel != "." and not rel.startswith(".." + os.sep) and rel != "..":
+                return rel.replace(os.sep, "/")
+    return None
 
 
 class QprioError(Exception):
@@ -180,6 +291,11 @@ class QprioPlugin:
                     "--qprio-time-budget must look like 90s, 10m, 1h30m, 500ms or a number of seconds, not %r"
                     % budget_text)
         self.api = _Api(self.server, self.token, timeout)
+        self.timeout = timeout
+        self.changed_since = (config.getoption("--qprio-changed-since") or os.environ.get("QPRIO_CHANGED_SINCE")
+                              or default_changed_since(os.environ))
+        self.files = {}       # node id -> its module's repository-relative path
+        self._top = False     # the checkout's top level once asked (None outside one)
         self.results = []     # finished runs: {"test", "verdict", "duration"}
         self.attempts = {}    # node id -> the run in progress
         self.final_lines = []  # printed in the terminal summary, after pytest's progress line
@@ -198,12 +314,38 @@ class QprioPlugin:
             raise pytest.UsageError("qprio: " + message + " (--qprio-strict)")
         self.say("qprio: warning: %s; %s" % (message, consequence))
 
+    # -- files -------------------------------------------------------------------------------------
+    def top_level(self):
+        if self._top is False:
+            self._top = git_top_level(str(self.config.rootpath), self.timeout)
+        return self._top
+
+    def source_file(self, path):
+        return repository_path(str(path), self.top_level(), str(self.config.rootpath))
+
+    def changed_files(self):
+        """The change as a list, or None (no base, or git failed: one warning, never a failure)."""
+        if not self.changed_since:
+            return None
+        files, why = git_changed_files(self.changed_since, str(self.config.rootpath), self.timeout)
+        if why:
+            self.say("qprio: warning: %s; ordering without changed files" % why)
+            return None
+        files, why = fit_changed_files(files)
+        if why:
+            self.say("qprio: warning: %s" % why)
+        return files
+
     # -- ordering ----------------------------------------------------------------------------------
     @pytest.hookimpl(trylast=True)
     def pytest_collection_modifyitems(self, session, config, items):
         if not items:
             return
         ids = [item.nodeid for item in items]
+        for item in items:
+            path = getattr(item, "path", None) or getattr(item, "fspath", None)
+            file = self.source_file(path) if path is not None else None
+            self.files[item.nodeid] = file or item.location[0].replace(os.sep, "/")
         if len(set(ids)) != len(ids):
             self.problem("pytest collected the same node id twice", "running in pytest's own order")
             return
@@ -212,6 +354,9 @@ class QprioPlugin:
             body["cycle"] = self.cycle
         if self.budget is not None:
             body["time_budget"] = self.budget
+        changed = self.changed_files()
+        if changed is not None:
+            body["changed_files"] = changed
         try:
             _, answer = self.api.call("POST", "/api/v1/projects/%s/prioritize" % urllib.parse.quote(self.project, safe=""),
                                       body)
@@ -287,12 +432,19 @@ class QprioPlugin:
     def _finish(self, nodeid):
         run = self.attempts.pop(nodeid, None)
         if run is not None and run["verdict"] is not None:
-            self.results.append({"test": nodeid, "verdict": run["verdict"], "duration": run["duration"]})
+            result = {"test": nodeid, "verdict": run["verdict"], "duration": run["duration"]}
+            if self.files.get(nodeid):
+                result["file"] = self.files[nodeid]
+            self.results.append(result)
 
     def pytest_collectreport(self, report):
         if report.failed and report.nodeid:
             # An import error: pytest fails the run; the file is recorded as an error so it goes first next time.
-            self.results.append({"test": report.nodeid, "verdict": "error", "duration": 0.0})
+            result = {"test": report.nodeid, "verdict": "error", "duration": 0.0}
+            file = self.source_file(os.path.join(str(self.config.rootpath), report.nodeid.split("::", 1)[0]))
+            if file:
+                result["file"] = file
+            self.results.append(result)
 
     def pytest_runtest_logreport(self, report):
         nodeid, when, outcome = report.nodeid, report.when, report.outcome

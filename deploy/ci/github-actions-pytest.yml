@@ -2,6 +2,8 @@
 # qprio pytest plugin (client/pytest/qprio_pytest.py; `cmake --install` puts it in
 # <prefix>/share/qprio/pytest). pytest's own exit status and collection are never changed: a module
 # that fails to import still fails the job; qpriod down or slow costs one warning line.
+# On a pull request the plugin sends the change since origin/$GITHUB_BASE_REF (docs/CI.md, "The change
+# under test"), which needs the history down to the merge base: fetch-depth 0.
 # Secrets/variables: QPRIO_SERVER (e.g. http://qprio.internal:8080), QPRIO_TOKEN.
 name: tests
 on: [push, pull_request]
@@ -17,6 +19,8 @@ jobs:
       QPRIO_CYCLE: ${{ github.run_id }}.${{ github.run_attempt }}
     steps:
       - uses: actions/checkout@v4
+        with:
+          fetch-depth: 0  # the merge base with the pull request's base branch, for the change list
       - uses: actions/setup-python@v5
         with:
           python-version: "3.12"

@@ -44,7 +44,7 @@ CliRun run_qprio(const std::vector<std::string>& args, const std::string& stdin_
     append_quoted(command, cwd.string());
     command.append(" &&");
   }
-  command.append(" env -u QPRIO_SERVER -u QPRIO_PROJECT -u QPRIO_TOKEN");
+  command.append(" env -u QPRIO_SERVER -u QPRIO_PROJECT -u QPRIO_TOKEN -u QPRIO_CHANGED_SINCE");
   for (const std::string& e : env) append_quoted(command, e);
   append_quoted(command, qprio_binary().string());
   for (const std::string& a : args) append_quoted(command, a);

@@ -40,7 +40,9 @@ CommandRun run_command(const std::vector<std::string>& argv, const std::vector<s
   }
   word("timeout -k 5");
   word(std::to_string(timeout.count()));
-  word("env -u QPRIO_SERVER -u QPRIO_PROJECT -u QPRIO_CYCLE -u QPRIO_TOKEN -u QPRIO_TIME_BUDGET");
+  // The CI's own pull/merge request base too: the plugins default their change list to it.
+  word("env -u QPRIO_SERVER -u QPRIO_PROJECT -u QPRIO_CYCLE -u QPRIO_TOKEN -u QPRIO_TIME_BUDGET"
+       " -u QPRIO_CHANGED_SINCE -u GITHUB_BASE_REF -u CI_MERGE_REQUEST_DIFF_BASE_SHA");
   for (const std::string& e : env) {
     if (!e.empty() && e[0] == '-') {
       word("-u");

@@ -17,7 +17,8 @@ struct CommandRun {
 };
 
 // `env` entries are "NAME=value" (added) or "-NAME" (removed). QPRIO_SERVER, QPRIO_PROJECT,
-// QPRIO_CYCLE, QPRIO_TOKEN and QPRIO_TIME_BUDGET are always removed from the inherited environment
+// QPRIO_CYCLE, QPRIO_TOKEN, QPRIO_TIME_BUDGET, QPRIO_CHANGED_SINCE and the CI's change bases
+// (GITHUB_BASE_REF, CI_MERGE_REQUEST_DIFF_BASE_SHA) are always removed from the inherited environment
 // first, so only `env` sets them.
 CommandRun run_command(const std::vector<std::string>& argv, const std::vector<std::string>& env = {},
                        const std::filesystem::path& cwd = {},
