@@ -98,7 +98,8 @@ TEST(ChangeSignals, CoFailureComesFromTheStrongestKeyAndADirectoryLendsItsEviden
     e.learn(ChangeSet({file}), std::vector<std::uint32_t>{1});
   const std::vector<ChangeSubject> subjects = {{"x.ASuite", "", 0}, {"x.BSuite", "", 1}, {"x.New", "", 0xffffffffu}};
   // A file never changed before: its directory's rate carries over.
-  const auto s = change_signals(ChangeSet({"core/storage/Never.scala"}), e, subjects);
+  const ChangeSet change({"core/storage/Never.scala"});  // co_key views into it
+  const auto s = change_signals(change, e, subjects);
   EXPECT_EQ(s[0].co_failure, 0.0);
   EXPECT_GT(s[1].co_failure, 0.5);
   EXPECT_EQ(s[1].co_key, "core/");  // the directories tie; the first key with the best rate is kept
@@ -113,7 +114,8 @@ TEST(ChangeSignals, NamesWeighRareSharedTokens) {
   const std::vector<ChangeSubject> subjects = {{"org.spark.storage.BlockManagerSuite", "", 0},
                                                {"org.spark.sql.JoinSuite", "", 1},
                                                {"org.spark.ml.TreeSuite", "", 2}};
-  const auto s = change_signals(ChangeSet({"core/src/main/scala/org/spark/storage/BlockManager.scala"}), e, subjects);
+  const ChangeSet change({"core/src/main/scala/org/spark/storage/BlockManager.scala"});
+  const auto s = change_signals(change, e, subjects);
   EXPECT_GT(s[0].names, 0.5);  // storage, block, manager: rare and mentioned
   EXPECT_EQ(s[1].names, 0.0);  // org, spark, suite are everyone's: they weigh nothing
   EXPECT_EQ(s[2].names, 0.0);
