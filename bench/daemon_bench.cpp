@@ -1,7 +1,9 @@
 // qpriod latency figures over real HTTP on loopback, with the daemon running in this process on a temp
 // SQLite database (synchronous=FULL, as shipped) or, with --db URI, on that PostgreSQL database: POST
 // of a 1,000-test cycle (parse, validate, evaluate, train, commit), prioritize of 1,000 and 10,000
-// tests (on PostgreSQL: served from the cache after the stored-version check), and the write throughput
+// tests (on PostgreSQL: served from the cache after the stored-version check), the same POST with 100
+// changed files against the same without (BM_PostCycleChangedFiles, ratio p50_vs_without) and
+// prioritize of 10,000 tests with 1,000 changed files (BM_PrioritizeChangedFiles), and the write throughput
 // of 8 writers posting one project's cycles (on PostgreSQL: alternately to two replicas on the same
 // database). Each latency benchmark reports p50/p90/p99 in ms as counters. Throughput and memory
 // under load: bench/daemon_load.sh (wrk).
@@ -160,6 +162,104 @@ void BM_Prioritize(benchmark::State& state) {
   if (!ms.empty()) state.counters["cpu_ms_per_request"] = (process_cpu_seconds() - cpu_start) * 1e3 / static_cast<double>(ms.size());
 }
 BENCHMARK(BM_Prioritize)->Arg(1000)->Arg(10000)->Iterations(100)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// ---- changed files (issue 21) ----
+
+// `count` distinct repository paths from a pool of 3,700 (37 modules x 100 files), named like the
+// tests' modules so some share a test's stem.
+json changed_files(int count, qprio::rl::Rng& rng) {
+  std::vector<int> picked;
+  while (static_cast<int>(picked.size()) < count) {
+    const int f = static_cast<int>(rng.uniform() * 3700.0) % 3700;
+    if (std::find(picked.begin(), picked.end(), f) == picked.end()) picked.push_back(f);
+  }
+  json files = json::array();
+  for (const int f : picked)
+    files.push_back(std::string("src/org/example/module").append(std::to_string(f % 37)).append("/File").append(std::to_string(f / 37)).append(".java"));
+  return files;
+}
+
+// p50 of the POST without changed files, for the ratio the run with them reports.
+double& post_without_changes_p50() {
+  static double p50 = 0.0;
+  return p50;
+}
+
+// POST of an n-test cycle carrying `changes` changed files (0: none), each cycle's files drawn afresh, on
+// a project whose earlier cycles carried as many: parse, validate, evaluate (twice ranked with changes:
+// change_moved_order), train with the change signals, learn the evidence and commit its blob.
+void BM_PostCycleChangedFiles(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const int changes = static_cast<int>(state.range(1));
+  const std::string project =
+      run_project(std::string("postchanges").append(std::to_string(n)).append("-").append(std::to_string(changes)));
+  auto cli = client();
+  qprio::rl::Rng rng(11), files_rng(23);
+  std::vector<double> ms;
+  int c = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    json body = cycle(std::string("c").append(std::to_string(c++)), n, rng);
+    if (changes > 0) body["changed_files"] = changed_files(changes, files_rng);
+    const std::string text = body.dump();
+    state.ResumeTiming();
+    const auto start = std::chrono::steady_clock::now();
+    auto res = cli.Post("/api/v1/projects/" + project + "/cycles", text, "application/json");
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    if (!res || res->status != 201) {
+      state.SkipWithError("POST cycles failed");
+      break;
+    }
+  }
+  report_percentiles(state, ms);
+  if (ms.empty()) return;
+  const double p50 = qprio::util::percentile(ms, 0.50);
+  if (changes == 0) {
+    post_without_changes_p50() = p50;
+  } else if (post_without_changes_p50() > 0.0) {
+    state.counters["p50_vs_without"] = p50 / post_without_changes_p50();  // target: within 1.25
+  }
+}
+// Without first: the run with changed files reports its p50 against it.
+BENCHMARK(BM_PostCycleChangedFiles)->Args({1000, 0})->Args({1000, 100})->Iterations(200)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Prioritize of n tests with `changes` changed files (target p50 < 20 ms for 10,000 with 1,000), on a
+// project of 10 cycles that carried 100 changed files each (so the evidence has keys and links to read).
+void BM_PrioritizeChangedFiles(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const int changes = static_cast<int>(state.range(1));
+  const std::string project = run_project(std::string("priochanges").append(std::to_string(n)));
+  {
+    auto cli = client();
+    qprio::rl::Rng rng(7), files_rng(29);
+    for (int c = 0; c < 10; ++c) {
+      json body = cycle(std::string("seed").append(std::to_string(c)), n, rng);
+      body["changed_files"] = changed_files(100, files_rng);
+      auto res = cli.Post("/api/v1/projects/" + project + "/cycles", body.dump(), "application/json");
+      if (!res || res->status != 201) {
+        state.SkipWithError("seeding failed");
+        return;
+      }
+    }
+  }
+  json tests = json::array();
+  for (int k = 0; k < n; ++k) tests.push_back(test_name(k));
+  qprio::rl::Rng files_rng(31);
+  const std::string body = json{{"tests", tests}, {"changed_files", changed_files(changes, files_rng)}}.dump();
+  auto cli = client();
+  std::vector<double> ms;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    auto res = cli.Post("/api/v1/projects/" + project + "/prioritize", body, "application/json");
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    if (!res || res->status != 200) {
+      state.SkipWithError("prioritize failed");
+      break;
+    }
+  }
+  report_percentiles(state, ms);
+}
+BENCHMARK(BM_PrioritizeChangedFiles)->Args({10000, 1000})->Iterations(100)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // 8 writers post distinct cycles of one project of n tests: on PostgreSQL alternately to two replicas
 // (every cycle trained once, the replicas taking turns through the project lock), on SQLite to the one

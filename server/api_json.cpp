@@ -85,6 +85,7 @@ json cycle_results_json(const store::CycleResults& found) {
           {"failures", c.failures},
           {"model_version", c.model_version},
           {"results_pruned", found.results_pruned},
+          {"changed_files", found.changed_files},
           {"results", std::move(results)}};
 }
 

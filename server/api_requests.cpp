@@ -87,6 +87,37 @@ std::size_t require_shards(const json& value) {
   return static_cast<std::size_t>(n);
 }
 
+// ---- changed files and a result's file ----
+
+std::string changed_file_field(std::size_t index) {
+  return std::string("changed_files[").append(std::to_string(index)).append("]");
+}
+
+[[noreturn]] void reject_file_path(const std::string& field) {
+  reject(field + " must be 1 to " + std::to_string(kMaxFilePathBytes) + " bytes of valid UTF-8");
+}
+
+// changed_files, a non-null value: an array of at most kMaxChangedFiles paths.
+std::vector<std::string> parse_changed_files(const json& value) {
+  if (!value.is_array()) reject("changed_files must be an array of repository-relative paths");
+  if (value.size() > kMaxChangedFiles) {
+    reject(changed_file_field(kMaxChangedFiles) + " is one too many: changed_files may hold at most " +
+           std::to_string(kMaxChangedFiles) + " paths, got " + std::to_string(value.size()));
+  }
+  std::vector<std::string> files;
+  files.reserve(value.size());
+  std::size_t index = 0;
+  for (const auto& item : value) {
+    if (!item.is_string()) reject(changed_file_field(index) + " must be a string");
+    const auto& path = item.get_ref<const std::string&>();
+    if (!valid_file_path(path)) reject_file_path(changed_file_field(index));
+    files.push_back(path);
+    ++index;
+  }
+  canonical_changed_files(files);
+  return files;
+}
+
 // The message name of results[index] (or of one of its members): built only for a message, since a
 // 100,000-test body would otherwise build 300,000 of them.
 std::string result_field(std::size_t index, std::string_view member = {}) {
@@ -141,6 +172,13 @@ tcp::TestResult parse_result(const json& item, std::size_t index) {
 
   if (const auto features = item.find("features"); features != item.end() && !features->is_null()) {
     parse_features(*features, index, result);
+  }
+
+  if (const auto file = item.find("file"); file != item.end() && !file->is_null()) {
+    if (!file->is_string()) reject(at(".file") + " must be a string");
+    const auto& path = file->get_ref<const std::string&>();
+    if (!valid_file_path(path)) reject_file_path(at(".file"));
+    result.file = path;
   }
   return result;
 }
@@ -225,6 +263,21 @@ std::optional<json> small_value(JsonScanner& in) {
 // length bounds are left to check.
 bool valid_scanned_test_name(std::string_view name) noexcept { return !name.empty() && name.size() <= kMaxTestNameBytes; }
 
+// A scanned path is well-formed UTF-8 already: only the length bounds are left to check.
+bool valid_scanned_path(std::string_view path) noexcept { return !path.empty() && path.size() <= kMaxFilePathBytes; }
+
+bool scan_changed_files(JsonScanner& in, std::vector<std::string>& files) {
+  if (!in.consume('[')) return false;
+  if (in.consume(']')) return true;
+  do {
+    if (files.size() == kMaxChangedFiles) return false;
+    if (!in.string(files.emplace_back()) || !valid_scanned_path(files.back())) return false;
+  } while (in.consume(','));
+  if (!in.consume(']')) return false;
+  canonical_changed_files(files);
+  return true;
+}
+
 bool scan_tests(JsonScanner& in, std::string_view rest, util::NameList& tests) {
   if (!in.consume('[')) return false;
   if (in.consume(']')) return true;
@@ -250,7 +303,7 @@ bool scan_tests(JsonScanner& in, std::string_view rest, util::NameList& tests) {
 std::optional<PrioritizeRequest> scan_prioritize_request(std::string_view body) {
   JsonScanner in(body);
   PrioritizeRequest request;
-  bool tests = false, cycle = false, budget = false, shards = false;
+  bool tests = false, cycle = false, budget = false, shards = false, changes = false;
   if (!in.consume('{')) return std::nullopt;
   if (!in.consume('}')) {
     std::string key;
@@ -259,6 +312,8 @@ std::optional<PrioritizeRequest> scan_prioritize_request(std::string_view body) 
       const auto once = [](bool& seen) { return !std::exchange(seen, true); };
       if (key == "tests") {
         if (!once(tests) || !scan_tests(in, in.rest(), request.tests)) return std::nullopt;
+      } else if (key == "changed_files") {
+        if (!once(changes) || !scan_changed_files(in, request.changed_files)) return std::nullopt;
       } else if (key == "cycle" || key == "time_budget" || key == "shards") {
         if (!once(key == "cycle" ? cycle : key == "shards" ? shards : budget)) return std::nullopt;
         const auto value = small_value(in);
@@ -279,7 +334,7 @@ std::optional<PrioritizeRequest> scan_prioritize_request(std::string_view body) 
 
 bool scan_result(JsonScanner& in, std::size_t index, std::string& key, tcp::TestResult& result) {
   if (!in.consume('{')) return false;
-  bool test = false, verdict = false, duration = false, flaky = false, features = false;
+  bool test = false, verdict = false, duration = false, flaky = false, features = false, file = false;
   if (!in.consume('}')) {
     do {
       if (!in.string(key) || !in.consume(':')) return false;
@@ -303,6 +358,8 @@ bool scan_result(JsonScanner& in, std::size_t index, std::string& key, tcp::Test
         const auto value = once(features) ? small_value(in) : std::nullopt;
         if (!value) return false;
         if (!value->is_null()) parse_features(*value, index, result);
+      } else if (key == "file") {
+        if (!once(file) || !in.string(result.file) || !valid_scanned_path(result.file)) return false;
       } else if (!in.value(3)) {
         return false;
       }
@@ -331,7 +388,7 @@ bool scan_results(JsonScanner& in, std::vector<tcp::TestResult>& results) {
 std::optional<CycleRequest> scan_cycle_request(std::string_view body) {
   JsonScanner in(body);
   CycleRequest request;
-  bool cycle = false, results = false, revision = false;
+  bool cycle = false, results = false, revision = false, changes = false;
   if (!in.consume('{')) return std::nullopt;
   if (!in.consume('}')) {
     std::string key;
@@ -340,6 +397,8 @@ std::optional<CycleRequest> scan_cycle_request(std::string_view body) {
       const auto once = [](bool& seen) { return !std::exchange(seen, true); };
       if (key == "results") {
         if (!once(results) || !scan_results(in, request.results)) return std::nullopt;
+      } else if (key == "changed_files") {
+        if (!once(changes) || !scan_changed_files(in, request.changed_files)) return std::nullopt;
       } else if (key == "cycle") {
         const auto value = once(cycle) ? small_value(in) : std::nullopt;
         if (!value) return std::nullopt;
@@ -375,8 +434,13 @@ auto scanned(Scan&& scan, std::string_view body) -> decltype(scan(body)) {
 
 }  // namespace
 
+void canonical_changed_files(std::vector<std::string>& files) {
+  std::sort(files.begin(), files.end());
+  files.erase(std::unique(files.begin(), files.end()), files.end());
+}
+
 std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results,
-                         const std::optional<std::string>& revision) {
+                         const std::optional<std::string>& revision, std::span<const std::string> changed_files) {
   // Two independent FNV streams give 128 bits: collisions between honest retries are out of reach.
   Fnv f{util::Fnv1a64::kOffsetBasis, 0x84222325cbf29ce4ULL};
   f.str(cycle);
@@ -394,11 +458,21 @@ std::string content_hash(const std::string& cycle, const std::vector<tcp::TestRe
     // their retries still answer 200. No test name is this long, so the mark cannot read as the
     // next result's length prefix.
     if (r.flaky) f.u64(kFlakyMark);
+    if (!r.file.empty()) {
+      f.u64(kFlakyMark - 2);
+      f.str(r.file);
+    }
   }
   // After the counted results nothing else is fed, so the mark cannot be read as part of one.
   if (revision) {
     f.u64(kFlakyMark - 1);
     f.str(*revision);
+  }
+  // Counted, after the revision's mark (if any), behind a mark of its own.
+  if (!changed_files.empty()) {
+    f.u64(kFlakyMark - 3);
+    f.u64(changed_files.size());
+    for (const auto& file : changed_files) f.str(file);
   }
   char out[33];
   std::snprintf(out, sizeof out, "%016llx%016llx", static_cast<unsigned long long>(f.a),
@@ -430,13 +504,18 @@ CycleRequest parse_cycle_request(const json& body) {
     }
     request.revision = text;
   }
-  request.content_hash = content_hash(request.cycle, request.results, request.revision);
+  if (const auto changes = body.find("changed_files"); changes != body.end() && !changes->is_null()) {
+    request.changed_files = parse_changed_files(*changes);
+  }
+  request.content_hash = content_hash(request.cycle, request.results, request.revision, request.changed_files);
   return request;
 }
 
 std::optional<CycleRequest> scan_cycle_body(std::string_view body) {
   auto request = scanned(scan_cycle_request, body);
-  if (request) request->content_hash = content_hash(request->cycle, request->results, request->revision);
+  if (request) {
+    request->content_hash = content_hash(request->cycle, request->results, request->revision, request->changed_files);
+  }
   return request;
 }
 
@@ -481,6 +560,9 @@ PrioritizeRequest parse_prioritize_request(const json& body) {
   }
   if (const auto shards = body.find("shards"); shards != body.end() && !shards->is_null()) {
     request.shards = require_shards(*shards);
+  }
+  if (const auto changes = body.find("changed_files"); changes != body.end() && !changes->is_null()) {
+    request.changed_files = parse_changed_files(*changes);
   }
   return request;
 }

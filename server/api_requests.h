@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -21,6 +22,9 @@ struct CycleRequest {
   std::string cycle;
   std::vector<tcp::TestResult> results;
   std::optional<std::string> revision;  // the commit the cycle tested (1..256 bytes), part of the content
+  // The files the cycle's change touched (canonical_changed_files: sorted, distinct), part of the content;
+  // empty when the POST gave none (then those of the served order for the cycle id count).
+  std::vector<std::string> changed_files;
   std::string content_hash;  // tells a retry (same content) from a conflict (different content)
 };
 
@@ -29,6 +33,9 @@ struct PrioritizeRequest {
   std::optional<std::string> cycle;
   std::optional<double> time_budget;
   std::optional<std::size_t> shards;  // 1..tcp::kMaxShards: also deal the order out to this many jobs
+  // The files the change under test touched (sorted, distinct); kept with the served order when `cycle`
+  // is given. Empty: none given.
+  std::vector<std::string> changed_files;
 };
 
 // The shape of a GET prioritize answer (the CLI's runner formats are client::OrderFormat).
@@ -69,10 +76,14 @@ std::optional<std::string> query_param(const httplib::Params& params, const char
 std::size_t parse_count_param(const std::string& text, const char* field, std::size_t min, std::size_t max);
 
 // Hex digest over a canonical encoding of the cycle id and its results (order, names, verdicts,
-// durations, features, flaky marks). Not cryptographic: it guards against accidental reuse of a cycle id.
-// The revision is fed only when given, so cycles without one hash as before it existed.
+// durations, features, flaky marks, files). Not cryptographic: it guards against accidental reuse of a
+// cycle id. The revision, a result's file and the changed files are fed only when given, so cycles
+// without them hash as before they existed.
 std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results,
-                         const std::optional<std::string>& revision = std::nullopt);
+                         const std::optional<std::string>& revision = std::nullopt,
+                         std::span<const std::string> changed_files = {});
+// A list of changed files as requests hold it: sorted by bytes, duplicates merged.
+void canonical_changed_files(std::vector<std::string>& files);
 inline constexpr std::size_t kMaxRevisionBytes = 256;
 
 }  // namespace qprio::server

@@ -64,11 +64,12 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const
   std::vector<tcp::Prioritizer::TestId> ids;
   ids.reserve(cycle.size());
   for (const auto& m : cycle) ids.push_back(model.id_of(m.test));
-  return evaluate_cycle(cycle, ids, served, model);
+  return evaluate_cycle(cycle, ids, served, model, tcp::ChangeSet{});
 }
 
 store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::span<const tcp::Prioritizer::TestId> ids,
-                                 const std::optional<store::ServedOrder>& served, const tcp::Prioritizer& model) {
+                                 const std::optional<store::ServedOrder>& served, const tcp::Prioritizer& model,
+                                 const tcp::ChangeSet& changes) {
   std::vector<std::string_view> names;
   std::vector<const tcp::MergedResult*> result_of;  // by index into names
   // One lookup per ranked test (by the caller), shared by the model's order and the baseline's.
@@ -110,10 +111,17 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::
         rest_index.push_back(i);
       }
     }
-    for (std::size_t k : model.rank(rest, rest_histories)) order.push_back(rest_index[k]);
+    for (std::size_t k : model.rank(rest, rest_histories, changes)) order.push_back(rest_index[k]);
   } else {
     evaluation.source = store::EvaluationSource::model;
-    order = model.rank(names, histories);
+    order = model.rank(names, histories, changes);
+  }
+  if (!changes.empty()) {
+    // The same model's order of the same tests without the change: a served order may come from an
+    // older model, so the question is asked of the model's own order in both cases.
+    const std::vector<std::size_t> with_changes =
+        evaluation.source == store::EvaluationSource::model ? order : model.rank(names, histories, changes);
+    evaluation.change_moved_order = with_changes != model.rank(names, histories);
   }
 
   const store::OrderScores scores = score_order(order, result_of);

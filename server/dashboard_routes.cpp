@@ -12,6 +12,18 @@ using nlohmann::json;
 
 json optional_number(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
 
+// The reasons the pending change gives for a test's place in the next order: each sentence written here
+// only (the dashboard shows them as they are).
+json change_reasons(const NextOrderEntry& e) {
+  json reasons = json::array();
+  if (e.own_file_changed) reasons.push_back("its file changed");
+  if (e.co_failure) {
+    reasons.push_back("failed " + std::to_string(e.co_failure->failures) + " of the " +
+                      std::to_string(e.co_failure->changes) + " times " + e.co_failure->key + " changed");
+  }
+  return reasons;
+}
+
 json series_json(const std::vector<store::CycleSeriesRow>& rows) {
   json cycles = json::array();
   for (const auto& r : rows) {
@@ -23,6 +35,8 @@ json series_json(const std::vector<store::CycleSeriesRow>& rows) {
                       {"created_at", r.created_at_ms},
                       {"tests", r.tests},
                       {"failures", r.failures},
+                      {"changed_files", r.changed_files},
+                      {"change_moved_order", e.change_moved_order ? json(*e.change_moved_order) : json(nullptr)},
                       {"cycle_seconds", optional_number(r.cycle_seconds)},
                       {"source", std::string(store::to_string(e.source))},
                       {"apfd", optional_number(e.apfd)},
@@ -58,9 +72,20 @@ json next_json(const std::string& project, const NextOrder& next) {
                       e.last_failure_cycles_ago ? json(*e.last_failure_cycles_ago) : json(nullptr)},
                      {"failures_last_10", e.failures_last_10},
                      {"flaky_runs", e.flaky_runs},
-                     {"expected_duration", e.expected_duration}});
+                     {"expected_duration", e.expected_duration},
+                     {"file_changed", e.own_file_changed},
+                     {"co_failure", e.co_failure ? json{{"key", e.co_failure->key},
+                                                        {"failures", e.co_failure->failures},
+                                                        {"changes", e.co_failure->changes}}
+                                                 : json(nullptr)},
+                     {"reasons", change_reasons(e)}});
   }
-  return {{"project", project}, {"model_version", next.model_version}, {"tests", next.tests}, {"order", std::move(order)}};
+  return {{"project", project},
+          {"model_version", next.model_version},
+          {"tests", next.tests},
+          {"pending_cycle", next.pending_cycle ? json(*next.pending_cycle) : json(nullptr)},
+          {"changed_files", next.changed_files},
+          {"order", std::move(order)}};
 }
 
 json model_json(const std::string& project, const ModelInfo& m) {

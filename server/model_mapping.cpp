@@ -17,15 +17,31 @@ ProjectModel project_model_from(store::ProjectState state) {
   for (auto& record : state.histories) {
     histories.emplace_back(std::move(record.test), tcp::TestHistory::from_bytes(record.history));
   }
-  return ProjectModel{tcp::Prioritizer::restore(std::move(model), std::move(histories), state.cycles_seen), version};
+  // No stored evidence (no checkpoint yet, or a model from before schema 8): none learned before the log.
+  tcp::ChangeEvidence evidence;
+  if (state.model && !state.model->change_evidence.empty())
+    evidence = tcp::ChangeEvidence::from_bytes(state.model->change_evidence);
+  // The cycles after the checkpoint, learned again as the live prioritizer learned them (learn reads only
+  // the change and the failing ids, which the restored prioritizer gives the same tests: model_id order).
+  std::uint32_t pending = 0;
+  for (const auto& entry : state.change_log) {
+    const tcp::ChangeSet changes(entry.changed_files);
+    if (changes.keys().empty()) continue;
+    evidence.learn(changes, entry.failures);
+    ++pending;
+  }
+  return ProjectModel{
+      tcp::Prioritizer::restore(std::move(model), std::move(histories), state.cycles_seen, std::move(evidence)), version,
+      pending};
 }
 
-store::ModelRecord model_record(const tcp::Prioritizer& prioritizer, std::uint64_t version) {
+store::ModelRecord model_record(const tcp::Prioritizer& prioritizer, std::uint64_t version, bool evidence) {
   store::ModelRecord record;
   record.version = version;
   record.model_blob = prioritizer.model().to_bytes();
   record.hyperparameters = hyperparameters_json(prioritizer.config()).dump();
   record.cycles_seen = prioritizer.cycles_seen();
+  if (evidence && !prioritizer.change_evidence().empty()) record.change_evidence = prioritizer.change_evidence().to_bytes();
   return record;
 }
 
@@ -36,7 +52,9 @@ std::vector<store::TestHistoryRecord> history_records(const tcp::Prioritizer& pr
   for (const auto& m : cycle) {
     store::TestHistoryRecord record;
     record.test = m.test;
-    const tcp::TestHistory* h = prioritizer.history(m.test);  // one lookup for the blob and the duration
+    const tcp::Prioritizer::TestId id = prioritizer.id_of(m.test);
+    const tcp::TestHistory* h = prioritizer.history_at(id);  // one lookup for the blob, the duration and the id
+    if (id != tcp::Prioritizer::kUnknownTest) record.model_id = id;
     if (h != nullptr) {
       record.history = h->to_bytes();
       record.runs = h->runs;

@@ -36,7 +36,8 @@ ProjectModelPtr repair_project_model(store::Store& store, std::string_view proje
         merged.push_back(m);
         last[r.test] = LastSeen{std::move(m), cycle.cycle.seq};
       }
-      prioritizer.learn(merged);
+      // With the cycle's changed files, so the change evidence is rebuilt as the cycles taught it.
+      prioritizer.learn(merged, tcp::ChangeSet(cycle.changed_files));
       ++replayed;
     });
     if (!history) return nullptr;
@@ -66,7 +67,8 @@ ProjectModelPtr repair_project_model(store::Store& store, std::string_view proje
                {"cycles_without_results", history->cycles_without_results},
                {"tests", records.size()},
                {"model_version", version}});
-    return std::make_shared<const ProjectModel>(ProjectModel{std::move(prioritizer), version});
+    // The rebuilt evidence is written whole (as of the newest cycle): nothing is pending.
+    return std::make_shared<const ProjectModel>(ProjectModel{std::move(prioritizer), version, 0});
   }
   throw store::StoreError(store::StoreErrorKind::conflict,
                           "project '" + std::string(project) + "': the model changed during three repairs in a row");

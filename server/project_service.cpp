@@ -66,12 +66,18 @@ IngestResult ProjectService::ingest_merged(const std::string& project, const Cyc
   std::vector<tcp::Prioritizer::TestId> ids;
   ids.reserve(merged.size());
   for (const auto& m : merged) ids.push_back(base->prioritizer.id_of(m.test));
-  cycle.evaluation = evaluate_cycle(merged, ids, store_.find_served_order(project, request.cycle), base->prioritizer);
+  std::optional<store::ServedOrder> served = store_.find_served_order(project, request.cycle);
+  // The POST's own changed files are the cycle's; without any, those its served order was ranked with.
+  cycle.changed_files = !request.changed_files.empty() ? request.changed_files
+                        : served                       ? std::move(served->changed_files)
+                                                       : std::vector<std::string>{};
+  const tcp::ChangeSet changes(cycle.changed_files);
+  cycle.evaluation = evaluate_cycle(merged, ids, served, base->prioritizer, changes);
   const double evaluate_ms = ms_since(t_eval);
 
   auto next = std::make_shared<ProjectModel>(*base);  // learn on a copy: readers keep the committed one
   const auto t_train = Clock::now();
-  const tcp::LearnReport learned = next->prioritizer.learn(merged, ids);
+  const tcp::LearnReport learned = next->prioritizer.learn(merged, ids, changes);
   const double train_seconds = std::chrono::duration<double>(Clock::now() - t_train).count();
   next->version = base->version + 1;
 
@@ -87,7 +93,17 @@ IngestResult ProjectService::ingest_merged(const std::string& project, const Cyc
   cycle.tests = static_cast<std::uint32_t>(merged.size());
   cycle.failures = failures;
   cycle.histories = history_records(next->prioritizer, merged);
-  cycle.model = model_record(next->prioritizer, next->version);
+  // The evidence learns only from a change with keys (ChangeEvidence::learn). Its blob is written as a
+  // checkpoint every kEvidenceCheckpointCycles such cycles; in between each cycle's row keeps what it
+  // taught (its changed files and its real failures' ids), so a commit does not rewrite megabytes.
+  const bool taught = !changes.keys().empty();
+  const bool checkpoint = taught && base->evidence_pending + 1 >= kEvidenceCheckpointCycles;
+  next->evidence_pending = checkpoint ? 0 : base->evidence_pending + (taught ? 1 : 0);
+  cycle.model = model_record(next->prioritizer, next->version, checkpoint);
+  if (!cycle.changed_files.empty()) {
+    for (const auto& m : merged)
+      if (m.real_failure()) cycle.change_failures.push_back(next->prioritizer.id_of(m.test));
+  }
   // The store refuses the commit (StoreErrorKind::conflict) if another process committed a model of
   // this project since `base` was loaded; nothing is written then and the cached model is dropped,
   // so the client's retry trains on what is committed.
@@ -149,7 +165,8 @@ ProjectModelPtr ProjectService::model_or_cold(std::string_view project) {
 RankResult ProjectService::rank_with(const ProjectModel& model, const util::NameList& tests,
                                      const std::optional<std::string>& cycle,
                                      const std::optional<double>& time_budget,
-                                     std::optional<std::size_t> limit, std::optional<std::size_t> shards) const {
+                                     std::optional<std::size_t> limit, std::optional<std::size_t> shards,
+                                     const tcp::ChangeSet& changes) const {
   RankResult result;
   result.cycle = cycle;
   result.model_version = model.version;
@@ -165,7 +182,7 @@ RankResult ProjectService::rank_with(const ProjectModel& model, const util::Name
     ranking.resize(tests.size());
     for (std::size_t i = 0; i < ranking.size(); ++i) ranking[i] = i;
   } else {
-    ranking = model.prioritizer.rank(names, found);
+    ranking = model.prioritizer.rank(names, found, changes);
   }
   const std::size_t n = limit ? std::min(*limit, ranking.size()) : ranking.size();
   result.order.reserve(n, n == tests.size() ? tests.name_bytes() : 0);
@@ -205,10 +222,12 @@ RankResult ProjectService::rank_with(const ProjectModel& model, const util::Name
 
 RankResult ProjectService::rank(const std::string& project, const PrioritizeRequest& request) {
   require_project_name(project);
+  const tcp::ChangeSet changes(request.changed_files);
   if (!request.cycle)
     return rank_with(*model_or_cold(project), request.tests, std::nullopt, request.time_budget, std::nullopt,
-                     request.shards);
-  return rank_and_serve(project, request.tests, *request.cycle, request.time_budget, std::nullopt, request.shards);
+                     request.shards, changes);
+  return rank_and_serve(project, request.tests, *request.cycle, request.time_budget, std::nullopt, request.shards,
+                        changes, request.changed_files);
 }
 
 RankResult ProjectService::rank_recent(const std::string& project, const PrioritizeQuery& query) {
@@ -216,21 +235,24 @@ RankResult ProjectService::rank_recent(const std::string& project, const Priorit
   if (!store_.project_exists(project)) throw project_not_found(project);
   const util::NameList tests = util::NameList::of(store_.recent_tests(project, kRecentCycles));
   if (!query.cycle)
-    return rank_with(*model_or_cold(project), tests, std::nullopt, query.time_budget, query.limit, query.shards);
-  return rank_and_serve(project, tests, *query.cycle, query.time_budget, query.limit, query.shards);
+    return rank_with(*model_or_cold(project), tests, std::nullopt, query.time_budget, query.limit, query.shards,
+                     tcp::ChangeSet{});
+  return rank_and_serve(project, tests, *query.cycle, query.time_budget, query.limit, query.shards, tcp::ChangeSet{},
+                        {});
 }
 
 RankResult ProjectService::rank_and_serve(const std::string& project, const util::NameList& tests,
                                           const std::string& cycle, const std::optional<double>& time_budget,
-                                          std::optional<std::size_t> limit, std::optional<std::size_t> shards) {
+                                          std::optional<std::size_t> limit, std::optional<std::size_t> shards,
+                                          const tcp::ChangeSet& changes, std::span<const std::string> changed_files) {
   // A served order is a write: under the project's write lock, so it is ranked with the committed model
   // and cannot land after a delete of the project that model belonged to (which would re-create the
   // project with an order of a deleted model). Orders without a cycle id never wait.
   auto lock = cache_.lock_for_write(project);
   const store::ProjectLock replicas = store_.lock_project(project);
   const ProjectModelPtr model = current_model(lock, project);
-  RankResult result = rank_with(*model, tests, cycle, time_budget, limit, shards);
-  store_.save_served_order(project, cycle, result.order.strings(), result.model_version);
+  RankResult result = rank_with(*model, tests, cycle, time_budget, limit, shards, changes);
+  store_.save_served_order(project, cycle, result.order.strings(), result.model_version, changed_files);
   return result;
 }
 

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -62,11 +63,22 @@ struct NextOrderEntry {
   std::uint32_t failures_last_10 = 0;                     // failures among its last 10 runs
   std::uint32_t flaky_runs = 0;                           // cycles whose retries disagreed
   double expected_duration = 0.0;                         // seconds, as the budget and the ranking use it
+  // What the pending change (NextOrder::pending_cycle) says of the test (tcp::ChangeSignal).
+  bool own_file_changed = false;
+  struct CoFailure {
+    std::string key;            // the changed file or directory the evidence was learned under
+    std::uint32_t failures = 0;  // the test failed this many of the ...
+    std::uint32_t changes = 0;   // ... times the key changed
+  };
+  std::optional<CoFailure> co_failure;  // only when the evidence has a co-failure rate above 0
 };
 
 struct NextOrder {
   std::uint64_t model_version = 0;
   std::size_t tests = 0;  // tests ranked (the project's recent tests), before the limit
+  // The newest served cycle not posted yet, whose changed files the order is ranked with; empty: none.
+  std::optional<std::string> pending_cycle;
+  std::size_t changed_files = 0;
   std::vector<NextOrderEntry> order;
 };
 
@@ -99,13 +111,15 @@ class ProjectService {
   ProjectService(store::Store& store, ModelCache& cache);
 
   // Records one cycle: scores the order it ran in (the served order for its id, else the model's),
-  // trains on it and commits cycle, results, histories, model and evaluation in one transaction.
+  // trains on it and commits cycle, results, histories, model and evaluation in one transaction. The
+  // cycle's changed files are the request's, else those the served order was ranked with.
   // Throws ApiError 409 when the id was recorded with different content.
   IngestResult ingest_cycle(const std::string& project, const CycleRequest& request);
   // The same, moving the request's names into the merged results instead of copying them.
   IngestResult ingest_cycle(const std::string& project, CycleRequest&& request);
 
-  // POST prioritize: the order for the given tests; remembers it as served when a cycle id is given.
+  // POST prioritize: the order for the given tests, ranked with the request's changed files; remembers
+  // it (with those files) as served when a cycle id is given.
   // An unknown project gets the cold-start order (and is created by a served order).
   RankResult rank(const std::string& project, const PrioritizeRequest& request);
   // GET prioritize: the order for the project's recent tests. Throws ApiError 404 for an unknown project.
@@ -120,7 +134,8 @@ class ProjectService {
   void delete_project(const std::string& project);
 
   // ---- dashboard reads (project_service_dashboard.cpp); each throws ApiError 404 for an unknown project ----
-  // The top `limit` of GET prioritize's order (same model, same tests) with each test's reasons.
+  // The top `limit` of GET prioritize's order (same model, same tests) with each test's reasons, ranked
+  // with the changed files of the newest served cycle not posted yet (Store::pending_change), if any.
   NextOrder next_order(const std::string& project, std::size_t limit);
   ModelInfo model_info(const std::string& project);
   std::vector<store::CycleSeriesRow> series(const std::string& project, std::size_t limit);
@@ -160,11 +175,13 @@ class ProjectService {
                              const std::vector<tcp::MergedResult>& merged);
   RankResult rank_and_serve(const std::string& project, const util::NameList& tests, const std::string& cycle,
                             const std::optional<double>& time_budget, std::optional<std::size_t> limit,
-                            std::optional<std::size_t> shards);
+                            std::optional<std::size_t> shards, const tcp::ChangeSet& changes,
+                            std::span<const std::string> changed_files);
   // The answer's lists are NameLists too: a 100,000-name order is two buffers, not 100,000 strings.
   RankResult rank_with(const ProjectModel& model, const util::NameList& tests,
                        const std::optional<std::string>& cycle, const std::optional<double>& time_budget,
-                       std::optional<std::size_t> limit, std::optional<std::size_t> shards) const;
+                       std::optional<std::size_t> limit, std::optional<std::size_t> shards,
+                       const tcp::ChangeSet& changes) const;
 
   store::Store& store_;
   ModelCache& cache_;

@@ -30,14 +30,27 @@ NextOrder ProjectService::next_order(const std::string& project, std::size_t lim
   if (!store_.project_exists(project)) throw no_such_project(project);
   const std::vector<std::string> tests = store_.recent_tests(project, kRecentCycles);
   const ProjectModelPtr model = model_or_cold(project);
+  // The next cycle runs on the change of the newest order served but not posted yet: the order and the
+  // reasons read its changed files, as the prioritize call that served it did.
+  std::optional<store::PendingChange> pending = store_.pending_change(project);
+  const tcp::ChangeSet changes(pending ? std::move(pending->changed_files) : std::vector<std::string>{});
   // The same ranking GET prioritize answers: one model snapshot for the order and the reasons.
-  const RankResult ranked = rank_with(*model, util::NameList::of(tests), std::nullopt, std::nullopt, limit, std::nullopt);
+  const RankResult ranked =
+      rank_with(*model, util::NameList::of(tests), std::nullopt, std::nullopt, limit, std::nullopt, changes);
   NextOrder next;
   next.model_version = ranked.model_version;
   next.tests = tests.size();
+  if (pending) next.pending_cycle = std::move(pending->cycle);
+  next.changed_files = changes.size();
   next.order.reserve(ranked.order.size());
   const std::uint64_t now = model->prioritizer.cycles_seen();
-  for (const std::string_view test : ranked.order) {
+  std::vector<tcp::ChangeSignal> signals;
+  if (!changes.empty()) {
+    const std::vector<std::string_view> shown = ranked.order.views();
+    signals = model->prioritizer.change_signals_of(shown, model->prioritizer.histories_of(shown), changes);
+  }
+  for (std::size_t k = 0; k < ranked.order.size(); ++k) {
+    const std::string_view test = ranked.order[k];
     NextOrderEntry entry;
     entry.test = std::string(test);
     entry.expected_duration = model->prioritizer.expected_duration(test);
@@ -47,6 +60,14 @@ NextOrder ProjectService::next_order(const std::string& project, std::size_t lim
       entry.last_failure_cycles_ago = h->cycles_since_failure(now);
       entry.failures_last_10 = h->failures_in_last(10);
       entry.flaky_runs = h->flaky_runs;
+    }
+    if (!signals.empty()) {
+      const tcp::ChangeSignal& signal = signals[k];
+      entry.own_file_changed = signal.own;
+      if (signal.co_failure > 0.0) {
+        entry.co_failure = NextOrderEntry::CoFailure{std::string(signal.co_key), signal.co_rate.failures,
+                                                     signal.co_rate.changes};
+      }
     }
     next.order.push_back(std::move(entry));
   }

@@ -61,6 +61,7 @@ TestSummary summarize_test(std::string_view test, const tcp::TestHistory& h) {
   if (h.last_failure_cycle) s.last_failure_seq = *h.last_failure_cycle + 1;
   if (h.last_result_cycle) s.last_seen_seq = *h.last_result_cycle + 1;
   if (auto since = h.runs_since_failure()) s.runs_since_failure = *since - 1;
+  if (!h.file.empty()) s.file = h.file;
   return s;
 }
 

@@ -57,6 +57,7 @@ struct TestSummary {
   std::optional<double> expected_duration;  // seconds, what prioritize assumes; empty before its first run
   std::optional<std::uint64_t> last_seen_seq;
   std::optional<std::string> last_seen_cycle;  // the newest cycle with a result of it (skipped included)
+  std::optional<std::string> file;  // its source file as its latest result that named one said; empty: unknown
 };
 
 struct TestList {

@@ -24,6 +24,7 @@ void write_summary_members(JsonText& w, const TestSummary& t) {
   w.key("expected_duration").value(t.expected_duration);
   w.key("failure_rate").value(t.failure_rate);
   w.key("failures").value(t.failures);
+  if (t.file) w.key("file").value(*t.file);  // only when known: answers of tests without one are unchanged
   w.key("flaky_runs").value(t.flaky_runs);
   w.key("flip_rate").value(t.flip_rate);
   w.key("last_failure_cycle").value(t.last_failure_cycle);

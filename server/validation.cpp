@@ -57,6 +57,10 @@ bool valid_test_name(std::string_view name) noexcept {
   return !name.empty() && name.size() <= kMaxTestNameBytes && valid_utf8(name);
 }
 
+bool valid_file_path(std::string_view path) noexcept {
+  return !path.empty() && path.size() <= kMaxFilePathBytes && valid_utf8(path);
+}
+
 bool valid_cycle_id(std::string_view id) noexcept {
   if (id.empty() || id.size() > kMaxCycleIdBytes || !valid_utf8(id)) return false;
   for (char c : id) {

@@ -12,6 +12,9 @@ inline constexpr std::size_t kMaxResultsPerCycle = 1'000'000;
 inline constexpr std::size_t kMaxCycleIdBytes = 256;
 inline constexpr std::size_t kMaxFeatureNameBytes = 256;
 inline constexpr std::size_t kMaxFeaturesPerResult = 256;
+// changed_files of a prioritize call or a cycle, and a result's file: repository-relative paths.
+inline constexpr std::size_t kMaxChangedFiles = 100'000;
+inline constexpr std::size_t kMaxFilePathBytes = 4096;
 // Longest accepted duration of one result (about 116 days). With at most kMaxResultsPerCycle results a
 // cycle's time sums to at most 1e13 s, so every sum, APFDc, NRPA and mean the daemon computes is finite
 // for every accepted input (1e308 s, a finite double, used to overflow the sum to infinity).
@@ -27,6 +30,9 @@ bool valid_utf8(std::string_view text) noexcept;
 
 // 1..4096 bytes of valid UTF-8.
 bool valid_test_name(std::string_view name) noexcept;
+
+// A repository-relative file path (changed_files, a result's file): 1..4096 bytes of valid UTF-8.
+bool valid_file_path(std::string_view path) noexcept;
 
 // 1..256 bytes of valid UTF-8 without control characters.
 bool valid_cycle_id(std::string_view id) noexcept;

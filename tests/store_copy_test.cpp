@@ -47,6 +47,13 @@ void fill(Store& store) {
     cycle.evaluation.detection = points;
     cycle.evaluation.first_failure_seconds = 1.0 / 3.0;
     cycle.evaluation.baseline = BaselineEvaluation{"latest_failure", OrderScores{0.5, 0.25, 0.8, 3.5}};
+    // Changed files, change evidence (every other cycle: the others keep the stored blob) and whether the
+    // changes moved the order (none on cycles without changes).
+    if (c % 3 != 0) {
+      cycle.changed_files = {"src/common.c", numbered("src/f", static_cast<std::uint64_t>(c)) + "/\xc3\xa9.c"};
+      cycle.evaluation.change_moved_order = c % 2 == 0;
+    }
+    if (c % 2 == 0) cycle.model.change_evidence = Blob(40, static_cast<std::uint8_t>(c));
     ASSERT_TRUE(store.commit_cycle(cycle).committed);
   }
   for (int c = 1; c <= 3; ++c) {
@@ -54,7 +61,8 @@ void fill(Store& store) {
                                               static_cast<std::uint64_t>(c), 0))
                     .committed);
   }
-  store.save_served_order("alpha", "a13", std::vector<std::string>{"suite.Test2", "suite.Test1", "ünïcode \"quoted\""}, 12);
+  store.save_served_order("alpha", "a13", std::vector<std::string>{"suite.Test2", "suite.Test1", "ünïcode \"quoted\""}, 12,
+                          std::vector<std::string>{"src/a.c", "docs/ü.md"});
   store.ensure_project("empty");
   store.prune_results("alpha", 5, 0, 1'000'000, 1000);
 }
@@ -84,6 +92,14 @@ TEST(StoreCopy, SqliteToPostgresToSqliteGivesBackEveryRow) {
   EXPECT_EQ(a->find_served_order("alpha", "a13")->order, b->find_served_order("alpha", "a13")->order);
   EXPECT_EQ(a->detections("alpha", 100)->size(), b->detections("alpha", 100)->size());
   EXPECT_TRUE(b->cycle_results("alpha", "a1")->results_pruned);
+  EXPECT_EQ(a->load_project_state("alpha")->model->change_evidence, b->load_project_state("alpha")->model->change_evidence);
+  EXPECT_FALSE(b->load_project_state("alpha")->model->change_evidence.empty());
+  EXPECT_EQ(b->cycle_results("alpha", "a1")->changed_files, a->cycle_results("alpha", "a1")->changed_files);
+  EXPECT_EQ(b->cycle_results("alpha", "a1")->changed_files.size(), 2u);
+  EXPECT_EQ(b->find_served_order("alpha", "a13")->changed_files, (std::vector<std::string>{"src/a.c", "docs/ü.md"}));
+  EXPECT_EQ(b->cycle_series("alpha", 100)->front().changed_files, 2u);
+  EXPECT_EQ(b->find_cycle("alpha", "a2")->evaluation->change_moved_order, true);
+  EXPECT_EQ(open_store(back)->find_cycle("alpha", "a1")->evaluation->change_moved_order, false);
   // New commits on the copy get fresh ids (the sequences moved past the copied rows).
   EXPECT_TRUE(b->commit_cycle(make_cycle("gamma", "g1", 5, 1)).committed);
   EXPECT_TRUE(b->commit_cycle(make_cycle("alpha", "a13", 5, 13)).committed);

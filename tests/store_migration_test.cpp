@@ -290,5 +290,72 @@ TEST(StoreMigration, EmbeddedMigrationsAreContiguousFromOne) {
   for (std::size_t i = 0; i < all.size(); ++i) EXPECT_EQ(all[i].version, static_cast<int>(i) + 1) << all[i].name;
 }
 
+
+TEST(StoreMigration, VersionEightAddsChangedFilesAndEvidenceToAnExistingDatabaseInPlace) {
+  TempDir dir;
+  const auto& all = schema::migrations();
+  ASSERT_GE(all.size(), 8u);
+  {
+    // A version-7 database with a committed model, a served order and an evaluated cycle.
+    Connection c(dir.file("q.db"), {});
+    migrate(c, std::span(all.data(), 7));
+    c.exec("INSERT INTO projects (id, name, created_at) VALUES (1, 'alpha', 0);"
+           "INSERT INTO tests (id, project_id, name, first_seen_seq, last_seen_seq)"
+           "  VALUES (1, 1, 'a', 1, 1), (2, 1, 'Z', 1, 1), (3, 1, 'B', 1, 1);"
+           "INSERT INTO cycles (id, project_id, client_id, seq, content_hash, tests, failures, model_version, created_at)"
+           "  VALUES (1, 1, 'c1', 1, 'h1', 1, 0, 1, 0);"
+           "INSERT INTO results (cycle_id, test_id, verdict, duration, flaky, runs) VALUES (1, 1, 'passed', 1, 0, 1);"
+           "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at)"
+           "  VALUES (1, x'01', 1, 'passed', 1, 1, 0), (2, x'02', 1, 'passed', 1, 1, 0), (3, x'03', 1, 'passed', 1, 1, 0);"
+           "INSERT INTO evaluations (cycle_id, apfd, apfdc, nrpa, source) VALUES (1, NULL, NULL, 1, 'model');"
+           "INSERT INTO models (project_id, version, model_blob, hyperparameters, cycles_seen, updated_at)"
+           "  VALUES (1, 1, x'abcd', '{}', 1, 0);"
+           "INSERT INTO served_orders (project_id, client_id, test_order, model_version, created_at)"
+           "  VALUES (1, 'c2', '[\"a\"]', 1, 5);");
+  }
+  SqliteStore store(dir.file("q.db"));
+  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  // The old rows read as "no changes, no evidence" and keep everything they held.
+  const auto state = store.load_project_state("alpha");
+  ASSERT_TRUE(state && state->model);
+  EXPECT_EQ(state->model->model_blob, (Blob{0xab, 0xcd}));
+  EXPECT_TRUE(state->model->change_evidence.empty());
+  // The ids a restart gave before (name order, byte-wise) became the histories' model ids.
+  ASSERT_EQ(state->histories.size(), 3u);
+  EXPECT_EQ(state->histories[0].test, "B");
+  EXPECT_EQ(state->histories[0].model_id, 0u);
+  EXPECT_EQ(state->histories[1].test, "Z");
+  EXPECT_EQ(state->histories[1].model_id, 1u);
+  EXPECT_EQ(state->histories[2].test, "a");
+  EXPECT_EQ(state->histories[2].model_id, 2u);
+  const auto cycle = store.cycle_results("alpha", "c1");
+  ASSERT_TRUE(cycle);
+  EXPECT_TRUE(cycle->changed_files.empty());
+  ASSERT_TRUE(cycle->cycle.evaluation);
+  EXPECT_FALSE(cycle->cycle.evaluation->change_moved_order);
+  const auto served = store.find_served_order("alpha", "c2");
+  ASSERT_TRUE(served);
+  EXPECT_EQ(served->order, (std::vector<std::string>{"a"}));
+  EXPECT_TRUE(served->changed_files.empty());
+  const auto series = store.cycle_series("alpha", 10);
+  ASSERT_TRUE(series && series->size() == 1);
+  EXPECT_EQ(series->front().changed_files, 0u);
+  const auto pending = store.pending_change("alpha");
+  ASSERT_TRUE(pending);
+  EXPECT_EQ(pending->cycle, "c2");
+  // And a commit after the migration writes the new columns.
+  auto next = qprio::testing::make_cycle("alpha", "c2", 1, 2, 0);
+  next.results[0].test = "a";
+  next.histories[0].test = "a";
+  next.changed_files = {"src/a.c", "src/b.c"};
+  next.model.change_evidence = Blob{0x01, 0x02, 0x03};
+  next.evaluation.change_moved_order = true;
+  ASSERT_TRUE(store.commit_cycle(next).committed);
+  EXPECT_EQ(store.cycle_results("alpha", "c2")->changed_files, next.changed_files);
+  EXPECT_EQ(store.load_project_state("alpha")->model->change_evidence, (Blob{0x01, 0x02, 0x03}));
+  EXPECT_EQ(store.find_cycle("alpha", "c2")->evaluation->change_moved_order, true);
+  EXPECT_FALSE(store.pending_change("alpha"));
+}
+
 }  // namespace
 }  // namespace qprio::store

@@ -113,6 +113,63 @@ TEST(PostgresStore, VersionTwoKeepsEveryTestsLastSeenCycle) {
   EXPECT_EQ(store.recent_tests("alpha", 1), (std::vector<std::string>{"b", "c"}));
 }
 
+TEST(PostgresStore, VersionThreeAddsChangedFilesAndEvidenceToAnExistingDatabaseInPlace) {
+  const std::string uri = PostgresCluster::shared().create_database();
+  const auto& all = schema::postgres_migrations();
+  ASSERT_GE(all.size(), 3u);
+  {
+    pg::PgConnection c(uri);
+    pg::migrate_postgres(c, std::span(all.data(), 2));
+  }
+  exec(uri,
+       "INSERT INTO projects (id, name, created_at) VALUES (1, 'alpha', 0);"
+       "INSERT INTO tests (id, project_id, name, first_seen_seq, last_seen_seq)"
+       "  VALUES (1, 1, 'a', 1, 1), (2, 1, 'Z', 1, 1), (3, 1, 'B', 1, 1);"
+       "INSERT INTO cycles (id, project_id, client_id, seq, content_hash, tests, failures, model_version, created_at)"
+       "  VALUES (1, 1, 'c1', 1, 'h1', 1, 0, 1, 0);"
+       "INSERT INTO results (cycle_id, test_id, verdict, duration, flaky, runs) VALUES (1, 1, 'passed', 1, 0, 1);"
+       "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at)"
+       "  VALUES (1, '\\x01', 1, 'passed', 1, 1, 0), (2, '\\x02', 1, 'passed', 1, 1, 0), (3, '\\x03', 1, 'passed', 1, 1, 0);"
+       "INSERT INTO evaluations (cycle_id, apfd, apfdc, nrpa, source) VALUES (1, NULL, NULL, 1, 'model');"
+       "INSERT INTO models (project_id, version, model_blob, hyperparameters, cycles_seen, updated_at)"
+       "  VALUES (1, 1, '\\xabcd', '{}', 1, 0);"
+       "INSERT INTO served_orders (project_id, client_id, test_order, model_version, created_at)"
+       "  VALUES (1, 'c2', '[\"a\"]', 1, 5);"
+       "SELECT setval(pg_get_serial_sequence('tests', 'id'), 3); SELECT setval(pg_get_serial_sequence('cycles', 'id'), 1);"
+       "SELECT setval(pg_get_serial_sequence('projects', 'id'), 1);");
+  PostgresStore store(uri);
+  EXPECT_EQ(store.schema_version(), pg::latest_postgres_schema_version());
+  const auto state = store.load_project_state("alpha");
+  ASSERT_TRUE(state && state->model);
+  EXPECT_EQ(state->model->model_blob, (Blob{0xab, 0xcd}));
+  EXPECT_TRUE(state->model->change_evidence.empty());
+  // The ids a restart gave before (name order, byte-wise) became the histories' model ids.
+  ASSERT_EQ(state->histories.size(), 3u);
+  EXPECT_EQ(state->histories[0].test, "B");
+  EXPECT_EQ(state->histories[1].test, "Z");
+  EXPECT_EQ(state->histories[1].model_id, 1u);
+  EXPECT_EQ(state->histories[2].test, "a");
+  EXPECT_EQ(state->histories[2].model_id, 2u);
+  const auto cycle = store.cycle_results("alpha", "c1");
+  ASSERT_TRUE(cycle && cycle->cycle.evaluation);
+  EXPECT_TRUE(cycle->changed_files.empty());
+  EXPECT_FALSE(cycle->cycle.evaluation->change_moved_order);
+  EXPECT_TRUE(store.find_served_order("alpha", "c2")->changed_files.empty());
+  EXPECT_EQ(store.cycle_series("alpha", 10)->front().changed_files, 0u);
+  EXPECT_EQ(store.pending_change("alpha")->cycle, "c2");
+  auto next = make_cycle("alpha", "c2", 1, 2, 0);
+  next.results[0].test = "a";
+  next.histories[0].test = "a";
+  next.changed_files = {"src/a.c", "src/b.c"};
+  next.model.change_evidence = Blob{0x01, 0x02, 0x03};
+  next.evaluation.change_moved_order = false;
+  ASSERT_TRUE(store.commit_cycle(next).committed);
+  EXPECT_EQ(store.cycle_results("alpha", "c2")->changed_files, next.changed_files);
+  EXPECT_EQ(store.load_project_state("alpha")->model->change_evidence, (Blob{0x01, 0x02, 0x03}));
+  EXPECT_EQ(store.find_cycle("alpha", "c2")->evaluation->change_moved_order, false);
+  EXPECT_FALSE(store.pending_change("alpha"));
+}
+
 TEST(PostgresStore, ADatabaseOfANewerQpriodIsRefusedAsWithSqlite) {
   const std::string uri = PostgresCluster::shared().create_database();
   { PostgresStore store(uri); }

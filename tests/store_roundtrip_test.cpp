@@ -176,7 +176,7 @@ TEST_P(StoreRoundTrip, RecentTestsCoverTheNewestCycles) {
   for (std::size_t k = 0; k < 5; ++k) {
     NewCycle c;
     c.project = "alpha";
-    c.cycle_id = "c" + std::to_string(k);
+    c.cycle_id = qprio::testing::numbered("c", static_cast<std::uint64_t>(k));
     c.content_hash = c.cycle_id;
     c.tests = 3;
     c.model.version = k + 1;
@@ -215,6 +215,141 @@ TEST_P(StoreRoundTrip, ServedOrderRoundTripsAndIsReplaced) {
 
   store.save_served_order("alpha", "empty", {}, 4);
   EXPECT_TRUE(store.find_served_order("alpha", "empty")->order.empty());
+}
+
+TEST_P(StoreRoundTrip, ChangedFilesEvidenceAndWhetherTheyMovedTheOrderRoundTrip) {
+  const auto opened = open();
+  Store& store = *opened;
+  auto first = make_cycle("alpha", "c1", 5, 1);
+  first.changed_files = {"src/caf\xc3\xa9 \"quoted\".c", "src/lib/b.c", "z.txt"};
+  first.model.change_evidence = Blob{7, 8, 9};
+  first.evaluation.change_moved_order = true;
+  ASSERT_TRUE(store.commit_cycle(first).committed);
+  const auto read = store.cycle_results("alpha", "c1");
+  ASSERT_TRUE(read);
+  EXPECT_EQ(read->changed_files, first.changed_files);
+  ASSERT_TRUE(read->cycle.evaluation);
+  EXPECT_EQ(read->cycle.evaluation->change_moved_order, true);
+  EXPECT_EQ(store.load_project_state("alpha")->model->change_evidence, (Blob{7, 8, 9}));
+  EXPECT_EQ(store.load_project_state("alpha")->model->change_evidence_seq, 1u);  // a checkpoint as of cycle 1
+  EXPECT_TRUE(store.load_project_state("alpha")->change_log.empty());
+
+  // A cycle whose model record carries no evidence keeps the stored blob; one without changes has none.
+  auto second = make_cycle("alpha", "c2", 5, 2);
+  ASSERT_TRUE(store.commit_cycle(second).committed);
+  EXPECT_EQ(store.load_project_state("alpha")->model->change_evidence, (Blob{7, 8, 9}));
+  EXPECT_TRUE(store.cycle_results("alpha", "c2")->changed_files.empty());
+  EXPECT_FALSE(store.find_cycle("alpha", "c2")->evaluation->change_moved_order);
+
+  auto third = make_cycle("alpha", "c3", 5, 3);
+  third.changed_files = {"a.c"};
+  third.change_failures = {0, 3};
+  third.evaluation.change_moved_order = false;
+  ASSERT_TRUE(store.commit_cycle(third).committed);
+  // Not a checkpoint: the blob of cycle 1 stays, and cycle 3's row says what it taught.
+  {
+    const auto state = store.load_project_state("alpha");
+    ASSERT_TRUE(state && state->model);
+    EXPECT_EQ(state->model->change_evidence, (Blob{7, 8, 9}));
+    EXPECT_EQ(state->model->change_evidence_seq, 1u);
+    ASSERT_EQ(state->change_log.size(), 1u);
+    EXPECT_EQ(state->change_log[0].seq, 3u);
+    EXPECT_EQ(state->change_log[0].changed_files, third.changed_files);
+    EXPECT_EQ(state->change_log[0].failures, (std::vector<std::uint32_t>{0, 3}));
+  }
+  auto fourth = make_cycle("alpha", "c4", 5, 4);
+  fourth.changed_files = {"b.c"};
+  fourth.model.change_evidence = Blob{1};
+  ASSERT_TRUE(store.commit_cycle(fourth).committed);
+  EXPECT_EQ(store.load_project_state("alpha")->model->change_evidence, (Blob{1}));
+  EXPECT_EQ(store.load_project_state("alpha")->model->change_evidence_seq, 4u);
+  EXPECT_TRUE(store.load_project_state("alpha")->change_log.empty());
+
+  const auto series = store.cycle_series("alpha", 10);
+  ASSERT_TRUE(series && series->size() == 4);
+  EXPECT_EQ((*series)[0].changed_files, 3u);
+  EXPECT_EQ((*series)[0].evaluation.change_moved_order, true);
+  EXPECT_EQ((*series)[1].changed_files, 0u);
+  EXPECT_FALSE((*series)[1].evaluation.change_moved_order);
+  EXPECT_EQ((*series)[2].changed_files, 1u);
+  EXPECT_EQ((*series)[2].evaluation.change_moved_order, false);
+  const auto evaluations = store.evaluations("alpha", 10);
+  ASSERT_TRUE(evaluations && evaluations->size() == 4);
+  EXPECT_EQ(evaluations->front().evaluation.change_moved_order, true);
+
+  // The repair path replaces the evidence as given, also by none.
+  const auto version = store.model_version("alpha");
+  ASSERT_TRUE(version);
+  ModelRecord rebuilt = make_cycle("alpha", "x", 0, *version + 1).model;
+  ASSERT_TRUE(store.replace_model_and_histories("alpha", *version, rebuilt, {}));
+  EXPECT_TRUE(store.load_project_state("alpha")->model->change_evidence.empty());
+  EXPECT_EQ(store.load_project_state("alpha")->model->change_evidence_seq, 4u);  // as of the newest cycle
+
+  // The retained history hands each cycle's changed files to a replay.
+  std::vector<std::vector<std::string>> replayed;
+  store.for_each_retained_cycle("alpha", [&](const CycleResults& c) { replayed.push_back(c.changed_files); });
+  ASSERT_EQ(replayed.size(), 4u);
+  EXPECT_EQ(replayed[0], first.changed_files);
+  EXPECT_TRUE(replayed[1].empty());
+  EXPECT_EQ(replayed[2], third.changed_files);
+  EXPECT_EQ(replayed[3], fourth.changed_files);
+}
+
+TEST_P(StoreRoundTrip, HistoriesComeBackInTheirModelIdOrder) {
+  const auto opened = open();
+  Store& store = *opened;
+  auto cycle = make_cycle("alpha", "c1", 4, 1);
+  // Learned in the order 3, 1, 0, 2 (ids 0..3): not their name order.
+  const std::vector<std::uint64_t> ids = {2, 1, 3, 0};
+  for (std::size_t i = 0; i < cycle.histories.size(); ++i) cycle.histories[i].model_id = ids[i];
+  ASSERT_TRUE(store.commit_cycle(cycle).committed);
+  const auto state = store.load_project_state("alpha");
+  ASSERT_TRUE(state);
+  std::vector<std::string> names;
+  for (const auto& h : state->histories) names.push_back(h.test);
+  EXPECT_EQ(names, (std::vector<std::string>{test_name(3), test_name(1), test_name(0), test_name(2)}));
+  EXPECT_EQ(state->histories.front().model_id, 0u);
+  EXPECT_EQ(state->histories.back().model_id, 3u);
+  // A later commit moves a test's id with its row; a repair writes the rebuilt ids.
+  auto again = make_cycle("alpha", "c2", 1, 2);
+  again.histories[0].model_id = 7;
+  ASSERT_TRUE(store.commit_cycle(again).committed);
+  EXPECT_EQ(store.load_project_state("alpha")->histories.back().test, test_name(0));
+  std::vector<TestHistoryRecord> rebuilt = state->histories;
+  for (std::size_t i = 0; i < rebuilt.size(); ++i) rebuilt[i].model_id = rebuilt.size() - 1 - i;
+  ASSERT_TRUE(store.replace_model_and_histories("alpha", 2, make_cycle("alpha", "x", 0, 3).model, rebuilt));
+  names.clear();
+  const auto repaired = store.load_project_state("alpha");
+  ASSERT_TRUE(repaired);
+  for (const auto& h : repaired->histories) names.push_back(h.test);
+  EXPECT_EQ(names, (std::vector<std::string>{test_name(2), test_name(0), test_name(1), test_name(3)}));
+}
+
+TEST_P(StoreRoundTrip, ServedOrderKeepsItsChangedFilesAndThePendingChangeIsTheNewestUnposted) {
+  const auto opened = open();
+  Store& store = *opened;
+  EXPECT_FALSE(store.pending_change("alpha"));
+  const std::vector<std::string> order = {"b", "a"};
+  const std::vector<std::string> files = {"lib/x.py", "tests/test_a.py"};
+  store.save_served_order("alpha", "c1", order, 0, files);
+  auto served = store.find_served_order("alpha", "c1");
+  ASSERT_TRUE(served);
+  EXPECT_EQ(served->order, order);
+  EXPECT_EQ(served->changed_files, files);
+  auto pending = store.pending_change("alpha");
+  ASSERT_TRUE(pending);
+  EXPECT_EQ(pending->cycle, "c1");
+  EXPECT_EQ(pending->changed_files, files);
+
+  // Served again without files: the newest call's (none) count.
+  store.save_served_order("alpha", "c1", order, 0);
+  EXPECT_TRUE(store.find_served_order("alpha", "c1")->changed_files.empty());
+  store.save_served_order("alpha", "c1", order, 0, files);
+
+  // Once its cycle is posted, an order is no longer pending.
+  ASSERT_TRUE(store.commit_cycle(make_cycle("alpha", "c1", 3, 1)).committed);
+  EXPECT_FALSE(store.pending_change("alpha"));
+  EXPECT_FALSE(store.pending_change("nobody"));
 }
 
 TEST_P(StoreRoundTrip, ListAndSummaryCountEverything) {

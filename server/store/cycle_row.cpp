@@ -29,6 +29,7 @@ Evaluation read_evaluation(const Statement& s, int first) {
     b.scores.first_failure_seconds = optional_column(s, first + 9);
     e.baseline = std::move(b);
   }
+  if (!s.is_null(first + 10)) e.change_moved_order = s.column_int(first + 10) != 0;
   return e;
 }
 

@@ -56,6 +56,9 @@ struct Evaluation {
   std::optional<double> first_failure_seconds;  // empty without failures (and on rows before schema 4)
   std::optional<BaselineEvaluation> baseline;   // empty on rows written before schema 4
   std::optional<DetectionPoints> detection;     // written when set; not read back with the scores
+  // Whether the cycle's changed files moved the evaluated order (cycle_evaluation.h); empty for a cycle
+  // without changed files (and on rows before schema 8 / PostgreSQL 3).
+  std::optional<bool> change_moved_order;
 };
 
 // One test's merged result in one cycle (retries already merged: the names are distinct).
@@ -77,6 +80,10 @@ struct TestHistoryRecord {
   std::optional<tcp::Verdict> last_verdict;
   double expected_duration = 0.0;  // seconds, >= 0
   std::uint64_t last_seen_seq = 0;  // filled by the store on reads; ignored on writes (the cycle's seq)
+  // The test's id in the prioritizer that wrote the row (tcp::Prioritizer::TestId, schema 8): the store
+  // hands histories back in this order (then by name), so a restored prioritizer gives every test the
+  // id it had, which the change evidence's links are keyed by.
+  std::uint64_t model_id = 0;
 };
 
 struct ModelRecord {
@@ -84,6 +91,22 @@ struct ModelRecord {
   Blob model_blob;                      // serialized qprio::tcp::AgentModel (both Q-tables and visits)
   std::string hyperparameters = "{}";   // JSON object, kept for inspection
   std::uint64_t cycles_seen = 0;        // qprio::tcp::Prioritizer::cycles_seen() after the cycle
+  // Serialized qprio::tcp::ChangeEvidence (table change_evidence, schema 8 / PostgreSQL 3), a checkpoint:
+  // it holds what the cycles up to change_evidence_seq taught; ProjectState::change_log has the later
+  // ones. On reads: the stored blob, empty when none was stored. On commit_cycle: a blob is the
+  // checkpoint as of this cycle (the store sets its seq); empty keeps the stored one and its seq (the
+  // cycle's change_failures keep what it taught). replace_model_and_histories writes it as given
+  // (empty: none), as of the newest cycle.
+  Blob change_evidence;
+  std::uint64_t change_evidence_seq = 0;  // filled on reads; ignored on writes
+};
+
+// What one cycle after the evidence checkpoint taught the change evidence: its changed files and the
+// prioritizer's test ids of its real failures (ChangeEvidence::learn's arguments).
+struct ChangeLogEntry {
+  std::uint64_t seq = 0;
+  std::vector<std::string> changed_files;
+  std::vector<std::uint32_t> failures;
 };
 
 // Everything one POSTed cycle changes, written by Store::commit_cycle in one transaction.
@@ -92,6 +115,12 @@ struct NewCycle {
   std::string cycle_id;      // the client's id, unique per project
   std::string content_hash;  // of the posted request: tells a retry (same) from a conflict (different)
   std::optional<std::string> revision;  // the commit the cycle tested, 1..256 bytes (schema 5)
+  // The files the cycle's change touched (repository-relative, sorted, distinct; schema 8): the POST's,
+  // else those of the prioritize call that served the cycle's order. Empty: none known.
+  std::vector<std::string> changed_files;
+  // The prioritizer's test ids (TestHistoryRecord::model_id) of the cycle's real failures, written with
+  // changed files: what the cycle taught the change evidence, replayed onto an older checkpoint.
+  std::vector<std::uint32_t> change_failures;
   std::uint32_t tests = 0;
   std::uint32_t failures = 0;
   std::vector<ResultRecord> results;
@@ -123,6 +152,7 @@ struct CycleResults {
   // Retention (--retain-cycles) removed this cycle's raw results: `results` is empty although the
   // cycle had tests; its counts and evaluation are still stored.
   bool results_pruned = false;
+  std::vector<std::string> changed_files;  // as committed (NewCycle::changed_files)
 };
 
 struct CommitOutcome {
@@ -134,6 +164,7 @@ struct CommitOutcome {
 
 struct ServedOrder {
   std::vector<std::string> order;  // first to run first
+  std::vector<std::string> changed_files;  // what the prioritize call ranked with (schema 8); empty: none
   std::uint64_t model_version = 0;
   std::int64_t created_at_ms = 0;
 };
@@ -144,6 +175,8 @@ struct ProjectState {
   std::vector<TestHistoryRecord> histories; // every test with features, ordered by name
   std::uint64_t cycles_seen = 0;        // the model's, 0 without a model
   std::uint64_t last_seq = 0;           // seq of the newest cycle, 0 without cycles
+  // The cycles with changed files after the model's change_evidence_seq, oldest first.
+  std::vector<ChangeLogEntry> change_log;
 };
 
 struct ProjectCounts {
@@ -187,6 +220,14 @@ struct CycleSeriesRow {
   std::uint32_t failures = 0;
   Evaluation evaluation;
   std::optional<double> cycle_seconds;  // empty for cycles recorded before schema 6
+  std::uint32_t changed_files = 0;      // the cycle's changed files (0 before schema 8)
+};
+
+// The changed files of the newest order served for a cycle id no cycle has been posted under yet: the
+// change the project's next cycle runs on, as the dashboard's next order reads it.
+struct PendingChange {
+  std::string cycle;                       // the served cycle id
+  std::vector<std::string> changed_files;  // empty: the prioritize call gave none
 };
 
 // The detection points of one failing cycle (DetectionPoints), newest cycles first as read.

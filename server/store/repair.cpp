@@ -5,6 +5,7 @@
 #include <string>
 
 #include "server/store/cycle_row.h"
+#include "server/store/file_list.h"
 #include "server/store/sqlite_store.h"
 #include "server/store/transaction.h"
 #include "server/store/verdict_text.h"
@@ -30,6 +31,8 @@ std::optional<RetainedHistory> SqliteStore::for_each_retained_cycle(
       "  FROM cycles c LEFT JOIN results r ON r.cycle_id = c.id LEFT JOIN tests t ON t.id = r.test_id"
       " WHERE c.project_id = ?1 ORDER BY c.seq, t.name");
   s->bind_int(1, *project_id);
+  // A cycle's changed files (schema 8) read once per cycle, not repeated on each of its result rows.
+  auto files = reader->cached("SELECT changed_files FROM cycles WHERE project_id = ?1 AND seq = ?2");
   CycleResults current;
   bool have_current = false;
   const auto flush = [&] {
@@ -54,6 +57,12 @@ std::optional<RetainedHistory> SqliteStore::for_each_retained_cycle(
       current.cycle.failures = static_cast<std::uint32_t>(s->column_int(4));
       current.cycle.model_version = static_cast<std::uint64_t>(s->column_int(5));
       current.cycle.created_at_ms = s->column_int(6);
+      files->bind_int(1, *project_id).bind_int(2, static_cast<std::int64_t>(seq));
+      if (files->step() && !files->is_null(0)) {
+        current.changed_files = file_list_from_column(files->column_text(0), "changed files of cycle '" +
+                                                                                 current.cycle.cycle_id + "'");
+      }
+      files->reset();
       have_current = true;
     }
     if (s->is_null(7)) continue;  // a cycle without results (LEFT JOIN)
@@ -103,8 +112,8 @@ bool SqliteStore::replace_model_and_histories(std::string_view project, std::uin
   {
     auto find_test = writer_.cached("SELECT id FROM tests WHERE project_id = ?1 AND name = ?2");
     auto insert = writer_.cached(
-        "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at)"
-        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
+        "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at,"
+        " model_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
     for (const auto& h : histories) {
       find_test->bind_int(1, *project_id).bind_text(2, h.test);
       if (!find_test->step()) {
@@ -119,7 +128,8 @@ bool SqliteStore::replace_model_and_histories(std::string_view project, std::uin
           .bind_int(3, static_cast<std::int64_t>(h.runs))
           .bind_int(5, static_cast<std::int64_t>(h.last_seen_seq))
           .bind_double(6, h.expected_duration)
-          .bind_int(7, now);
+          .bind_int(7, now)
+          .bind_int(8, static_cast<std::int64_t>(h.model_id));
       if (h.last_verdict) {
         insert->bind_text(4, verdict_column(*h.last_verdict));
       } else {
@@ -142,6 +152,18 @@ bool SqliteStore::replace_model_and_histories(std::string_view project, std::uin
         .bind_text(4, model.hyperparameters)
         .bind_int(5, static_cast<std::int64_t>(model.cycles_seen))
         .bind_int(6, now);
+    s->run();
+  }
+  {
+    // The evidence replaced as given, also by none (the stored blob may be the undecodable one being
+    // repaired), as of the newest cycle: the rebuilt model learned every retained cycle, so no older
+    // cycle's log (whose test ids were the old model's) is replayed onto it.
+    auto s = writer_.cached(
+        "INSERT INTO change_evidence (project_id, evidence, seq, updated_at)"
+        " VALUES (?1, ?2, (SELECT COALESCE(MAX(seq), 0) FROM cycles WHERE project_id = ?1), ?3)"
+        " ON CONFLICT (project_id) DO UPDATE SET evidence = excluded.evidence, seq = excluded.seq,"
+        "   updated_at = excluded.updated_at");
+    s->bind_int(1, *project_id).bind_blob(2, model.change_evidence).bind_int(3, now);
     s->run();
   }
   transaction.commit();

@@ -63,7 +63,8 @@ class SqliteStore final : public Store {
   // Records the order prioritize served for a cycle id (creating the project; a later call for the
   // same id replaces the earlier order, the newest one being what the CI job ran).
   void save_served_order(std::string_view project, std::string_view cycle_id, std::span<const std::string> order,
-                         std::uint64_t model_version) override;
+                         std::uint64_t model_version, std::span<const std::string> changed_files) override;
+  using Store::save_served_order;
 
   // Removes the project and everything recorded for it. False when there was no such project.
   bool delete_project(std::string_view project) override;
@@ -76,6 +77,7 @@ class SqliteStore final : public Store {
   // (tell the two apart with project_exists).
   std::optional<CycleResults> cycle_results(std::string_view project, std::string_view cycle_id) const override;
   std::optional<ServedOrder> find_served_order(std::string_view project, std::string_view cycle_id) const override;
+  std::optional<PendingChange> pending_change(std::string_view project) const override;
   // Empty for an unknown project.
   std::optional<ProjectState> load_project_state(std::string_view project) const override;
   // Distinct tests with a result in the newest `n_cycles` cycles, ordered by name.

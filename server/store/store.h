@@ -88,10 +88,16 @@ class Store {
   // Throws StoreError (constraint for invalid rows, conflict for a stale base_model_version).
   virtual CommitOutcome commit_cycle(const NewCycle& cycle) = 0;
 
-  // Records the order prioritize served for a cycle id (creating the project; a later call for the
-  // same id replaces the earlier order, the newest one being what the CI job ran).
+  // Records the order prioritize served for a cycle id with the changed files it was ranked with
+  // (creating the project; a later call for the same id replaces the earlier order and files, the
+  // newest one being what the CI job ran).
   virtual void save_served_order(std::string_view project, std::string_view cycle_id,
-                                 std::span<const std::string> order, std::uint64_t model_version) = 0;
+                                 std::span<const std::string> order, std::uint64_t model_version,
+                                 std::span<const std::string> changed_files) = 0;
+  void save_served_order(std::string_view project, std::string_view cycle_id, std::span<const std::string> order,
+                         std::uint64_t model_version) {
+    save_served_order(project, cycle_id, order, model_version, {});
+  }
 
   // Removes the project and everything recorded for it. False when there was no such project.
   virtual bool delete_project(std::string_view project) = 0;
@@ -114,6 +120,9 @@ class Store {
   // (tell the two apart with project_exists).
   virtual std::optional<CycleResults> cycle_results(std::string_view project, std::string_view cycle_id) const = 0;
   virtual std::optional<ServedOrder> find_served_order(std::string_view project, std::string_view cycle_id) const = 0;
+  // The newest served order (by time served) whose cycle id has no committed cycle yet, with the changed
+  // files it was ranked with; empty when there is none (or the project is unknown).
+  virtual std::optional<PendingChange> pending_change(std::string_view project) const = 0;
   // Empty for an unknown project.
   virtual std::optional<ProjectState> load_project_state(std::string_view project) const = 0;
   // Distinct tests with a result in the newest `n_cycles` cycles, ordered by name.

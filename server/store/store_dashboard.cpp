@@ -39,7 +39,7 @@ std::optional<std::vector<CycleSeriesRow>> SqliteStore::cycle_series(std::string
   if (!project_id) return std::nullopt;
   static const std::string sql =
       "SELECT * FROM ("
-      "  SELECT c.seq, c.client_id, c.created_at, c.tests, c.failures, d.cycle_seconds, " +
+      "  SELECT c.seq, c.client_id, c.created_at, c.tests, c.failures, d.cycle_seconds, c.changed_file_count, " +
       std::string(kEvaluationColumns) +
       "    FROM cycles c JOIN evaluations e ON e.cycle_id = c.id LEFT JOIN cycle_detections d ON d.cycle_id = c.id"
       "   WHERE c.project_id = ?1 ORDER BY c.seq DESC LIMIT ?2"
@@ -55,7 +55,8 @@ std::optional<std::vector<CycleSeriesRow>> SqliteStore::cycle_series(std::string
     row.tests = static_cast<std::uint32_t>(s->column_int(3));
     row.failures = static_cast<std::uint32_t>(s->column_int(4));
     row.cycle_seconds = optional_double(*s, 5);
-    row.evaluation = read_evaluation(*s, 6);
+    row.changed_files = static_cast<std::uint32_t>(s->column_int(6));
+    row.evaluation = read_evaluation(*s, 7);
     rows.push_back(std::move(row));
   }
   return rows;

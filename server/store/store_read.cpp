@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/store/cycle_row.h"
+#include "server/store/file_list.h"
 #include "server/store/sqlite_store.h"
 #include "server/store/transaction.h"
 #include "server/store/verdict_text.h"
@@ -97,14 +98,21 @@ std::optional<CycleResults> SqliteStore::cycle_results(std::string_view project,
   }
   // Every commit writes one result per test, so a cycle with tests but no results was pruned.
   out.results_pruned = out.results.empty() && out.cycle.tests > 0;
+  {
+    auto f = reader->cached("SELECT changed_files FROM cycles WHERE project_id = ?1 AND client_id = ?2");
+    f->bind_int(1, *project_id).bind_text(2, cycle_id);
+    if (f->step() && !f->is_null(0)) {
+      out.changed_files = file_list_from_column(f->column_text(0), "changed files of cycle '" + std::string(cycle_id) + "'");
+    }
+  }
   return out;
 }
 
 std::optional<ServedOrder> SqliteStore::find_served_order(std::string_view project, std::string_view cycle_id) const {
   auto reader = readers_.acquire();
   auto s = reader->cached(
-      "SELECT s.test_order, s.model_version, s.created_at FROM served_orders s JOIN projects p ON p.id = s.project_id"
-      " WHERE p.name = ?1 AND s.client_id = ?2");
+      "SELECT s.test_order, s.model_version, s.created_at, s.changed_files"
+      "  FROM served_orders s JOIN projects p ON p.id = s.project_id WHERE p.name = ?1 AND s.client_id = ?2");
   s->bind_text(1, project).bind_text(2, cycle_id);
   if (!s->step()) return std::nullopt;
   ServedOrder served;
@@ -118,7 +126,36 @@ std::optional<ServedOrder> SqliteStore::find_served_order(std::string_view proje
   }
   served.model_version = static_cast<std::uint64_t>(s->column_int(1));
   served.created_at_ms = s->column_int(2);
+  if (!s->is_null(3)) {
+    served.changed_files = file_list_from_column(
+        s->column_text(3), "changed files of the served order for cycle '" + std::string(cycle_id) + "'");
+  }
   return served;
+}
+
+std::optional<PendingChange> SqliteStore::pending_change(std::string_view project) const {
+  auto reader = readers_.acquire();
+  Transaction snapshot(*reader, TransactionMode::deferred);
+  const auto project_id = find_project_id(*reader, project);
+  if (!project_id) return std::nullopt;
+  PendingChange pending;
+  {
+    // The newest served id first, its files after: the sort carries no order text and no file list.
+    auto s = reader->cached(
+        "SELECT s.client_id FROM served_orders s WHERE s.project_id = ?1"
+        "   AND NOT EXISTS (SELECT 1 FROM cycles c WHERE c.project_id = s.project_id AND c.client_id = s.client_id)"
+        " ORDER BY s.created_at DESC, s.client_id DESC LIMIT 1");
+    s->bind_int(1, *project_id);
+    if (!s->step()) return std::nullopt;
+    pending.cycle = std::string(s->column_text(0));
+  }
+  auto s = reader->cached("SELECT changed_files FROM served_orders WHERE project_id = ?1 AND client_id = ?2");
+  s->bind_int(1, *project_id).bind_text(2, pending.cycle);
+  if (s->step() && !s->is_null(0)) {
+    pending.changed_files =
+        file_list_from_column(s->column_text(0), "changed files of the served order for cycle '" + pending.cycle + "'");
+  }
+  return pending;
 }
 
 std::optional<ProjectState> SqliteStore::load_project_state(std::string_view project) const {
@@ -128,7 +165,9 @@ std::optional<ProjectState> SqliteStore::load_project_state(std::string_view pro
   if (!project_id) return std::nullopt;
   ProjectState state;
   {
-    auto s = reader->cached("SELECT version, model_blob, hyperparameters, cycles_seen FROM models WHERE project_id = ?1");
+    auto s = reader->cached(
+        "SELECT m.version, m.model_blob, m.hyperparameters, m.cycles_seen, e.evidence, e.seq"
+        "  FROM models m LEFT JOIN change_evidence e ON e.project_id = m.project_id WHERE m.project_id = ?1");
     s->bind_int(1, *project_id);
     if (s->step()) {
       ModelRecord model;
@@ -136,14 +175,18 @@ std::optional<ProjectState> SqliteStore::load_project_state(std::string_view pro
       model.model_blob = blob_of(s->column_blob(1));
       model.hyperparameters = std::string(s->column_text(2));
       model.cycles_seen = static_cast<std::uint64_t>(s->column_int(3));
+      if (!s->is_null(4)) model.change_evidence = blob_of(s->column_blob(4));
+      if (!s->is_null(5)) model.change_evidence_seq = static_cast<std::uint64_t>(s->column_int(5));
       state.cycles_seen = model.cycles_seen;
       state.model = std::move(model);
     }
   }
   {
     auto s = reader->cached(
-        "SELECT t.name, f.history, f.runs, f.last_verdict, f.expected_duration, f.last_seen_seq"
-        "  FROM tests t JOIN test_histories f ON f.test_id = t.id WHERE t.project_id = ?1 ORDER BY t.name");
+        "SELECT t.name, f.history, f.runs, f.last_verdict, f.expected_duration, f.last_seen_seq, f.model_id"
+        "  FROM tests t JOIN test_histories f ON f.test_id = t.id WHERE t.project_id = ?1"
+        // In the prioritizer's id order (schema 8), which restore keeps: the change evidence is keyed by it.
+        " ORDER BY f.model_id, t.name");
     s->bind_int(1, *project_id);
     while (s->step()) {
       TestHistoryRecord f;
@@ -153,10 +196,26 @@ std::optional<ProjectState> SqliteStore::load_project_state(std::string_view pro
       if (!s->is_null(3)) f.last_verdict = verdict_from_column(s->column_text(3));
       f.expected_duration = s->column_double(4);
       f.last_seen_seq = static_cast<std::uint64_t>(s->column_int(5));
+      f.model_id = static_cast<std::uint64_t>(s->column_int(6));
       state.histories.push_back(std::move(f));
     }
   }
   state.last_seq = last_seq(*reader, *project_id);
+  {
+    // What the cycles after the evidence checkpoint taught it (schema 8), replayed onto it by the loader.
+    auto s = reader->cached(
+        "SELECT seq, changed_files, change_failures FROM cycles"
+        " WHERE project_id = ?1 AND seq > ?2 AND changed_files IS NOT NULL ORDER BY seq");
+    s->bind_int(1, *project_id).bind_int(2, static_cast<std::int64_t>(state.model ? state.model->change_evidence_seq : 0));
+    while (s->step()) {
+      ChangeLogEntry entry;
+      entry.seq = static_cast<std::uint64_t>(s->column_int(0));
+      const std::string what = "cycle " + std::to_string(entry.seq) + " of project '" + std::string(project) + "'";
+      entry.changed_files = file_list_from_column(s->column_text(1), "changed files of " + what);
+      if (!s->is_null(2)) entry.failures = id_list_from_column(s->column_text(2), "change failures of " + what);
+      state.change_log.push_back(std::move(entry));
+    }
+  }
   return state;
 }
 

@@ -8,6 +8,7 @@
 
 #include "server/store/cycle_row.h"
 #include "server/store/cycle_validation.h"
+#include "server/store/file_list.h"
 #include "server/store/history_positions.h"
 #include "server/store/sqlite_store.h"
 #include "server/store/test_id_cache.h"
@@ -97,16 +98,17 @@ constexpr int kResultColumns = 6;
 constexpr std::string_view kResultRow = "(?1, @1, @2, @3, @4, @5, @6)";
 constexpr std::string_view kInsertHistory =
     "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at,"
-    " seen_seq) VALUES ";
-// Per row: test_id, history, runs, last_verdict, ?1 (the cycle's seq), expected_duration, ?2 (now), seen_seq.
+    " seen_seq, model_id) VALUES ";
+// Per row: test_id, history, runs, last_verdict, ?1 (the cycle's seq), expected_duration, ?2 (now), seen_seq,
+// model_id.
 constexpr int kHistoryShared = 2;
-constexpr int kHistoryColumns = 6;
-constexpr std::string_view kHistoryRow = "(@1, @2, @3, @4, ?1, @5, ?2, @6)";
+constexpr int kHistoryColumns = 7;
+constexpr std::string_view kHistoryRow = "(@1, @2, @3, @4, ?1, @5, ?2, @6, @7)";
 constexpr std::string_view kUpsertHistory =
     " ON CONFLICT (test_id) DO UPDATE SET history = excluded.history, runs = excluded.runs,"
     "   last_verdict = excluded.last_verdict, last_seen_seq = excluded.last_seen_seq,"
     "   expected_duration = excluded.expected_duration, updated_at = excluded.updated_at,"
-    "   seen_seq = max(test_histories.seen_seq, excluded.seen_seq)";
+    "   seen_seq = max(test_histories.seen_seq, excluded.seen_seq), model_id = excluded.model_id";
 
 // `head` followed by `rows` copies of `row`, where ?k is shared parameter k and @c the row's column c,
 // numbered after the `shared` ones: "(?1, @1, @2)" x 2 -> "(?1, ?2, ?3), (?1, ?4, ?5)".
@@ -170,6 +172,10 @@ std::int64_t SqliteStore::ensure_project(std::string_view project) {
 
 CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
   validate_new_cycle(cycle);
+  // Built before the transaction: a list that cannot be written refuses the commit before it starts.
+  const std::optional<std::string> changed_files =
+      file_list_column(cycle.changed_files, "changed files of cycle '" + cycle.cycle_id + "'");
+  const std::optional<std::string> change_failures = id_list_column(cycle.change_failures, changed_files.has_value());
   const std::int64_t now = now_ms();
   std::lock_guard lock(writer_mutex_);
   Transaction transaction(writer_);
@@ -206,7 +212,8 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
   {
     auto s = writer_.cached(
         "INSERT INTO cycles (project_id, client_id, seq, content_hash, tests, failures, model_version, created_at,"
-        " revision) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
+        " revision, changed_files, changed_file_count, change_failures)"
+        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
     s->bind_int(1, project_id)
         .bind_text(2, cycle.cycle_id)
         .bind_int(3, seq)
@@ -219,6 +226,17 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
       s->bind_text(9, *cycle.revision);
     } else {
       s->bind_null(9);
+    }
+    if (changed_files) {
+      s->bind_text(10, *changed_files);
+    } else {
+      s->bind_null(10);
+    }
+    s->bind_int(11, static_cast<std::int64_t>(cycle.changed_files.size()));
+    if (change_failures) {
+      s->bind_text(12, *change_failures);
+    } else {
+      s->bind_null(12);
     }
     s->run();
     cycle_row = writer_.last_insert_rowid();
@@ -339,7 +357,8 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
           .bind_blob(at + 1, f.history)
           .bind_int(at + 2, static_cast<std::int64_t>(f.runs))
           .bind_double(at + 4, f.expected_duration)
-          .bind_int(at + 5, history_result[k] != kNoResult ? seq : 0);
+          .bind_int(at + 5, history_result[k] != kNoResult ? seq : 0)
+          .bind_int(at + 6, static_cast<std::int64_t>(f.model_id));
       if (f.last_verdict) {
         s.bind_text(at + 3, verdict_column(*f.last_verdict));
       } else {
@@ -364,12 +383,22 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
         .bind_int(6, now);
     s->run();
   }
+  if (!cycle.model.change_evidence.empty()) {
+    // A checkpoint of the change evidence, as of this cycle; without one the stored checkpoint stays and
+    // the cycle's change_failures carry what it taught (ModelRecord::change_evidence).
+    auto s = writer_.cached(
+        "INSERT INTO change_evidence (project_id, evidence, seq, updated_at) VALUES (?1, ?2, ?3, ?4)"
+        " ON CONFLICT (project_id) DO UPDATE SET evidence = excluded.evidence, seq = excluded.seq,"
+        "   updated_at = excluded.updated_at");
+    s->bind_int(1, project_id).bind_blob(2, cycle.model.change_evidence).bind_int(3, seq).bind_int(4, now);
+    s->run();
+  }
 
   {
     auto s = writer_.cached(
         "INSERT INTO evaluations (cycle_id, apfd, apfdc, nrpa, source, first_failure_seconds, baseline, baseline_apfd,"
-        " baseline_apfdc, baseline_nrpa, baseline_first_failure_seconds)"
-        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)");
+        " baseline_apfdc, baseline_nrpa, baseline_first_failure_seconds, change_moved_order)"
+        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
     s->bind_int(1, cycle_row);
     bind_optional(*s, 2, cycle.evaluation.apfd);
     bind_optional(*s, 3, cycle.evaluation.apfdc);
@@ -388,6 +417,11 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
     bind_optional(*s, 9, b.apfdc);
     bind_optional(*s, 10, b.nrpa);
     bind_optional(*s, 11, b.first_failure_seconds);
+    if (cycle.evaluation.change_moved_order) {
+      s->bind_int(12, *cycle.evaluation.change_moved_order ? 1 : 0);
+    } else {
+      s->bind_null(12);
+    }
     s->run();
   }
 
@@ -420,7 +454,7 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
 }
 
 void SqliteStore::save_served_order(std::string_view project, std::string_view cycle_id, std::span<const std::string> order,
-                              std::uint64_t model_version) {
+                                    std::uint64_t model_version, std::span<const std::string> changed_files) {
   if (project.empty()) invalid("project name is empty");
   if (cycle_id.empty()) invalid("cycle id is empty");
   std::string order_json;
@@ -431,21 +465,29 @@ void SqliteStore::save_served_order(std::string_view project, std::string_view c
   } catch (const nlohmann::json::exception& e) {
     invalid("served order for cycle '" + std::string(cycle_id) + "' cannot be stored: " + e.what());
   }
+  const std::optional<std::string> files_json =
+      file_list_column(changed_files, "changed files of the served order for cycle '" + std::string(cycle_id) + "'");
   const std::int64_t now = now_ms();
   std::lock_guard lock(writer_mutex_);
   Transaction transaction(writer_);
   const std::int64_t project_id = ensure_project_row(writer_, project, now);
   {
     auto s = writer_.cached(
-        "INSERT INTO served_orders (project_id, client_id, test_order, model_version, created_at)"
-        " VALUES (?1, ?2, ?3, ?4, ?5)"
+        "INSERT INTO served_orders (project_id, client_id, test_order, model_version, created_at, changed_files)"
+        " VALUES (?1, ?2, ?3, ?4, ?5, ?6)"
         " ON CONFLICT (project_id, client_id) DO UPDATE SET test_order = excluded.test_order,"
-        "   model_version = excluded.model_version, created_at = excluded.created_at");
+        "   model_version = excluded.model_version, created_at = excluded.created_at,"
+        "   changed_files = excluded.changed_files");
     s->bind_int(1, project_id)
         .bind_text(2, cycle_id)
         .bind_text(3, order_json)
         .bind_int(4, static_cast<std::int64_t>(model_version))
         .bind_int(5, now);
+    if (files_json) {
+      s->bind_text(6, *files_json);
+    } else {
+      s->bind_null(6);
+    }
     s->run();
   }
   transaction.commit();

@@ -28,7 +28,7 @@ struct TableSpec {
   std::string_view order_by;  // a total order, so two copies list their rows alike
 };
 
-// Every table of the schema (SQLite version 6, PostgreSQL version 1), parents first.
+// Every table of the schema (SQLite version 8, PostgreSQL version 3), parents first.
 const std::vector<TableSpec>& copied_tables();
 
 // NULL, or the value in its column's type.

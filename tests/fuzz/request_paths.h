@@ -29,13 +29,13 @@ inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a)
 
 inline bool same_request(const server::CycleRequest& a, const server::CycleRequest& b) {
   if (a.cycle != b.cycle || a.revision != b.revision || a.content_hash != b.content_hash ||
-      a.results.size() != b.results.size())
+      a.changed_files != b.changed_files || a.results.size() != b.results.size())
     return false;
   for (std::size_t i = 0; i < a.results.size(); ++i) {
     const tcp::TestResult& x = a.results[i];
     const tcp::TestResult& y = b.results[i];
     if (x.test != y.test || x.verdict != y.verdict || !same_bits(x.duration, y.duration) || x.flaky != y.flaky ||
-        x.features.size() != y.features.size())
+        x.file != y.file || x.features.size() != y.features.size())
       return false;
     for (std::size_t f = 0; f < x.features.size(); ++f)
       if (x.features[f].first != y.features[f].first || !same_bits(x.features[f].second, y.features[f].second))
@@ -45,7 +45,7 @@ inline bool same_request(const server::CycleRequest& a, const server::CycleReque
 }
 
 inline bool same_request(const server::PrioritizeRequest& a, const server::PrioritizeRequest& b) {
-  if (a.tests != b.tests || a.cycle != b.cycle || a.shards != b.shards ||
+  if (a.tests != b.tests || a.cycle != b.cycle || a.shards != b.shards || a.changed_files != b.changed_files ||
       a.time_budget.has_value() != b.time_budget.has_value())
     return false;
   return !a.time_budget || same_bits(*a.time_budget, *b.time_budget);

@@ -22,6 +22,7 @@ Evaluation read_evaluation(const PgResult& r, int row, int first) {
     b.scores.first_failure_seconds = r.optional_real(row, first + 9);
     e.baseline = std::move(b);
   }
+  if (!r.is_null(row, first + 10)) e.change_moved_order = r.integer(row, first + 10) != 0;
   return e;
 }
 

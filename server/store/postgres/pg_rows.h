@@ -16,7 +16,7 @@ namespace qprio::store::pg {
 // The columns of an evaluation row (table alias e), in the order read_evaluation expects them.
 inline constexpr std::string_view kEvaluationColumns =
     "e.apfd, e.apfdc, e.nrpa, e.source, e.first_failure_seconds, e.baseline, e.baseline_apfd, e.baseline_apfdc,"
-    " e.baseline_nrpa, e.baseline_first_failure_seconds";
+    " e.baseline_nrpa, e.baseline_first_failure_seconds, e.change_moved_order";
 // Reads the kEvaluationColumns of `row` starting at column `first`.
 Evaluation read_evaluation(const PgResult& r, int row, int first);
 

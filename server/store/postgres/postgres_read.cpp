@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "server/store/file_list.h"
 #include "server/store/postgres/pg_rows.h"
 #include "server/store/postgres/postgres_store.h"
 #include "server/store/verdict_text.h"
@@ -126,6 +127,11 @@ std::optional<CycleResults> PostgresStore::cycle_results(std::string_view projec
   out.results.reserve(static_cast<std::size_t>(r.rows()));
   for (int i = 0; i < r.rows(); ++i) out.results.push_back(read_result(r, i, 0));
   out.results_pruned = out.results.empty() && out.cycle.tests > 0;
+  const PgResult files = c.exec("SELECT changed_files FROM cycles WHERE project_id = $1 AND client_id = $2",
+                                PgParams().integer(*project_id).text(cycle_id), "reading the changed files");
+  if (files.rows() > 0 && !files.is_null(0, 0)) {
+    out.changed_files = file_list_from_column(files.text(0, 0), "changed files of cycle '" + std::string(cycle_id) + "'");
+  }
   snapshot.commit();
   return out;
 }
@@ -133,8 +139,8 @@ std::optional<CycleResults> PostgresStore::cycle_results(std::string_view projec
 std::optional<ServedOrder> PostgresStore::find_served_order(std::string_view project, std::string_view cycle_id) const {
   auto c = queries_.acquire();
   const PgResult r = c->exec(
-      "SELECT s.test_order, s.model_version, s.created_at FROM served_orders s JOIN projects p ON p.id = s.project_id"
-      " WHERE p.name = $1 AND s.client_id = $2",
+      "SELECT s.test_order, s.model_version, s.created_at, s.changed_files"
+      "  FROM served_orders s JOIN projects p ON p.id = s.project_id WHERE p.name = $1 AND s.client_id = $2",
       PgParams().text(project).text(cycle_id), "reading the served order");
   if (r.rows() == 0) return std::nullopt;
   ServedOrder served;
@@ -148,7 +154,33 @@ std::optional<ServedOrder> PostgresStore::find_served_order(std::string_view pro
   }
   served.model_version = static_cast<std::uint64_t>(r.integer(0, 1));
   served.created_at_ms = r.integer(0, 2);
+  if (!r.is_null(0, 3)) {
+    served.changed_files =
+        file_list_from_column(r.text(0, 3), "changed files of the served order for cycle '" + std::string(cycle_id) + "'");
+  }
   return served;
+}
+
+std::optional<PendingChange> PostgresStore::pending_change(std::string_view project) const {
+  auto c = queries_.acquire();
+  // One statement, one snapshot: the newest served id no cycle was posted under, then its files.
+  const PgResult r = c->exec(
+      "WITH newest AS (SELECT s.project_id, s.client_id FROM served_orders s"
+      "                 WHERE s.project_id = (SELECT id FROM projects WHERE name = $1)"
+      "                   AND NOT EXISTS (SELECT 1 FROM cycles c"
+      "                                    WHERE c.project_id = s.project_id AND c.client_id = s.client_id)"
+      "                 ORDER BY s.created_at DESC, s.client_id COLLATE \"C\" DESC LIMIT 1)"
+      " SELECT n.client_id, s.changed_files FROM newest n"
+      "   JOIN served_orders s ON s.project_id = n.project_id AND s.client_id = n.client_id",
+      PgParams().text(project), "reading the pending change");
+  if (r.rows() == 0) return std::nullopt;
+  PendingChange pending;
+  pending.cycle = std::string(r.text(0, 0));
+  if (!r.is_null(0, 1)) {
+    pending.changed_files =
+        file_list_from_column(r.text(0, 1), "changed files of the served order for cycle '" + pending.cycle + "'");
+  }
+  return pending;
 }
 
 std::optional<ProjectState> PostgresStore::load_project_state(std::string_view project) const {
@@ -159,7 +191,9 @@ std::optional<ProjectState> PostgresStore::load_project_state(std::string_view p
   if (!project_id) return std::nullopt;
   ProjectState state;
   {
-    const PgResult r = c.exec("SELECT version, model_blob, hyperparameters, cycles_seen FROM models WHERE project_id = $1",
+    const PgResult r = c.exec(
+        "SELECT m.version, m.model_blob, m.hyperparameters, m.cycles_seen, e.evidence, e.seq"
+        "  FROM models m LEFT JOIN change_evidence e ON e.project_id = m.project_id WHERE m.project_id = $1",
                               PgParams().integer(*project_id), "reading the model");
     if (r.rows() > 0) {
       ModelRecord model;
@@ -167,14 +201,18 @@ std::optional<ProjectState> PostgresStore::load_project_state(std::string_view p
       model.model_blob = r.bytes(0, 1);
       model.hyperparameters = std::string(r.text(0, 2));
       model.cycles_seen = static_cast<std::uint64_t>(r.integer(0, 3));
+      if (!r.is_null(0, 4)) model.change_evidence = r.bytes(0, 4);
+      if (!r.is_null(0, 5)) model.change_evidence_seq = static_cast<std::uint64_t>(r.integer(0, 5));
       state.cycles_seen = model.cycles_seen;
       state.model = std::move(model);
     }
   }
   {
     const PgResult r = c.exec(
-        "SELECT t.name, f.history, f.runs, f.last_verdict, f.expected_duration, f.last_seen_seq"
-        "  FROM tests t JOIN test_histories f ON f.test_id = t.id WHERE t.project_id = $1 ORDER BY t.name COLLATE \"C\"",
+        "SELECT t.name, f.history, f.runs, f.last_verdict, f.expected_duration, f.last_seen_seq, f.model_id"
+        "  FROM tests t JOIN test_histories f ON f.test_id = t.id WHERE t.project_id = $1"
+        // In the prioritizer's id order (schema 3), which restore keeps: the change evidence is keyed by it.
+        " ORDER BY f.model_id, t.name COLLATE \"C\"",
         PgParams().integer(*project_id), "reading the histories");
     state.histories.reserve(static_cast<std::size_t>(r.rows()));
     for (int i = 0; i < r.rows(); ++i) {
@@ -185,7 +223,25 @@ std::optional<ProjectState> PostgresStore::load_project_state(std::string_view p
       if (!r.is_null(i, 3)) f.last_verdict = verdict_from_column(r.text(i, 3));
       f.expected_duration = r.real(i, 4);
       f.last_seen_seq = static_cast<std::uint64_t>(r.integer(i, 5));
+      f.model_id = static_cast<std::uint64_t>(r.integer(i, 6));
       state.histories.push_back(std::move(f));
+    }
+  }
+  {
+    // What the cycles after the evidence checkpoint taught it (schema 3), replayed onto it by the loader.
+    const PgResult r = c.exec(
+        "SELECT seq, changed_files, change_failures FROM cycles"
+        " WHERE project_id = $1 AND seq > $2 AND changed_files IS NOT NULL ORDER BY seq",
+        PgParams().integer(*project_id).integer(static_cast<std::int64_t>(state.model ? state.model->change_evidence_seq : 0)),
+        "reading the change log");
+    state.change_log.reserve(static_cast<std::size_t>(r.rows()));
+    for (int i = 0; i < r.rows(); ++i) {
+      ChangeLogEntry entry;
+      entry.seq = static_cast<std::uint64_t>(r.integer(i, 0));
+      const std::string what = "cycle " + std::to_string(entry.seq) + " of project '" + std::string(project) + "'";
+      entry.changed_files = file_list_from_column(r.text(i, 1), "changed files of " + what);
+      if (!r.is_null(i, 2)) entry.failures = id_list_from_column(r.text(i, 2), "change failures of " + what);
+      state.change_log.push_back(std::move(entry));
     }
   }
   state.last_seq = last_seq(c, *project_id);
@@ -289,7 +345,7 @@ std::optional<std::vector<CycleSeriesRow>> PostgresStore::cycle_series(std::stri
   if (!project_id) return std::nullopt;
   static const std::string sql =
       "SELECT * FROM ("
-      "  SELECT c.seq, c.client_id, c.created_at, c.tests, c.failures, d.cycle_seconds, " +
+      "  SELECT c.seq, c.client_id, c.created_at, c.tests, c.failures, d.cycle_seconds, c.changed_file_count, " +
       std::string(pg::kEvaluationColumns) +
       "    FROM cycles c JOIN evaluations e ON e.cycle_id = c.id LEFT JOIN cycle_detections d ON d.cycle_id = c.id"
       "   WHERE c.project_id = $1 ORDER BY c.seq DESC LIMIT $2"
@@ -305,7 +361,8 @@ std::optional<std::vector<CycleSeriesRow>> PostgresStore::cycle_series(std::stri
     row.tests = static_cast<std::uint32_t>(r.integer(i, 3));
     row.failures = static_cast<std::uint32_t>(r.integer(i, 4));
     row.cycle_seconds = r.optional_real(i, 5);
-    row.evaluation = pg::read_evaluation(r, i, 6);
+    row.changed_files = static_cast<std::uint32_t>(r.integer(i, 6));
+    row.evaluation = pg::read_evaluation(r, i, 7);
     rows.push_back(std::move(row));
   }
   snapshot.commit();
@@ -536,7 +593,7 @@ std::optional<RetainedHistory> PostgresStore::for_each_retained_cycle(
   }
   // The cycles first, then each one's results: one cycle's rows in memory at a time.
   const PgResult cycles = c.exec(
-      "SELECT id, client_id, seq, content_hash, tests, failures, model_version, created_at"
+      "SELECT id, client_id, seq, content_hash, tests, failures, model_version, created_at, changed_files"
       "  FROM cycles WHERE project_id = $1 ORDER BY seq",
       PgParams().integer(*project_id), "listing the cycles");
   for (int i = 0; i < cycles.rows(); ++i) {
@@ -557,6 +614,10 @@ std::optional<RetainedHistory> PostgresStore::for_each_retained_cycle(
     current.cycle.failures = static_cast<std::uint32_t>(cycles.integer(i, 5));
     current.cycle.model_version = static_cast<std::uint64_t>(cycles.integer(i, 6));
     current.cycle.created_at_ms = cycles.integer(i, 7);
+    if (!cycles.is_null(i, 8)) {
+      current.changed_files =
+          file_list_from_column(cycles.text(i, 8), "changed files of cycle '" + current.cycle.cycle_id + "'");
+    }
     current.results.reserve(static_cast<std::size_t>(r.rows()));
     for (int k = 0; k < r.rows(); ++k) current.results.push_back(read_result(r, k, 0));
     each(current);

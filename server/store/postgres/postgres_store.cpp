@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/store/cycle_validation.h"
+#include "server/store/file_list.h"
 #include "server/store/history_positions.h"
 #include "server/store/postgres/pg_migrate.h"
 #include "server/store/postgres/pg_rows.h"
@@ -68,6 +69,11 @@ constexpr std::string_view kUpsertModel =
     " ON CONFLICT (project_id) DO UPDATE SET version = excluded.version, model_blob = excluded.model_blob,"
     "   hyperparameters = excluded.hyperparameters, cycles_seen = excluded.cycles_seen,"
     "   updated_at = excluded.updated_at";
+// A checkpoint of the change evidence as of cycle $3 (see SQLite's store_write.cpp).
+constexpr std::string_view kUpsertEvidence =
+    "INSERT INTO change_evidence (project_id, evidence, seq, updated_at) VALUES ($1, $2, $3, $4)"
+    " ON CONFLICT (project_id) DO UPDATE SET evidence = excluded.evidence, seq = excluded.seq,"
+    "   updated_at = excluded.updated_at";
 
 PgParams model_params(std::int64_t project_id, const ModelRecord& model, std::int64_t now) {
   PgParams params;
@@ -80,8 +86,15 @@ PgParams model_params(std::int64_t project_id, const ModelRecord& model, std::in
   return params;
 }
 
-void upsert_model(pg::PgConnection& c, std::int64_t project_id, const ModelRecord& model, std::int64_t now) {
+// A repair's model row and its evidence, replaced as given (also by none: the stored blob may be the
+// undecodable one being repaired), as of the newest cycle: no older cycle's log is replayed onto it.
+void replace_model(pg::PgConnection& c, std::int64_t project_id, const ModelRecord& model, std::int64_t now) {
   c.exec(kUpsertModel, model_params(project_id, model, now), "writing the model");
+  const std::int64_t newest = c.exec("SELECT COALESCE(MAX(seq), 0) FROM cycles WHERE project_id = $1",
+                                     PgParams().integer(project_id), "reading the newest cycle")
+                                  .integer(0, 0);
+  c.exec(kUpsertEvidence, PgParams().integer(project_id).bytes(model.change_evidence).integer(newest).integer(now),
+         "writing the change evidence");
 }
 
 nlohmann::json history_batch(const std::vector<TestHistoryRecord>& histories, bool with_seen_seq) {
@@ -92,6 +105,7 @@ nlohmann::json history_batch(const std::vector<TestHistoryRecord>& histories, bo
                           {"r", h.runs},
                           {"e", h.expected_duration}};
     row["v"] = h.last_verdict ? nlohmann::json(verdict_column(*h.last_verdict)) : nlohmann::json(nullptr);
+    row["m"] = h.model_id;
     if (with_seen_seq) row["s"] = h.last_seen_seq;
     batch.push_back(std::move(row));
   }
@@ -145,6 +159,9 @@ std::int64_t PostgresStore::ensure_project(std::string_view project) {
 
 CommitOutcome PostgresStore::commit_cycle(const NewCycle& cycle) {
   validate_new_cycle(cycle);
+  const std::optional<std::string> changed_files =
+      file_list_column(cycle.changed_files, "changed files of cycle '" + cycle.cycle_id + "'");
+  const std::optional<std::string> change_failures = id_list_column(cycle.change_failures, changed_files.has_value());
   const std::int64_t now = now_ms();
 
   // Which result each history belongs to, and every history's blob in one buffer: one binary bytea whose
@@ -198,7 +215,8 @@ CommitOutcome PostgresStore::commit_cycle(const NewCycle& cycle) {
   constexpr std::string_view kThisCycle = "(SELECT id FROM cycles WHERE project_id = $1 AND seq = $2)";
   std::vector<pg::PgStatement> rows;
   rows.push_back({"INSERT INTO cycles (project_id, client_id, seq, content_hash, tests, failures, model_version,"
-                  " created_at, revision) VALUES ($1, $3, $2, $4, $5, $6, $7, $8, $9)",
+                  " created_at, revision, changed_files, changed_file_count, change_failures)"
+                  " VALUES ($1, $3, $2, $4, $5, $6, $7, $8, $9, $10, $11, $12)",
                   PgParams()
                       .integer(project_id)
                       .integer(seq)
@@ -208,7 +226,10 @@ CommitOutcome PostgresStore::commit_cycle(const NewCycle& cycle) {
                       .integer(cycle.failures)
                       .integer(static_cast<std::int64_t>(cycle.model.version))
                       .integer(now)
-                      .optional_text(cycle.revision),
+                      .optional_text(cycle.revision)
+                      .optional_text(changed_files)
+                      .integer(static_cast<std::int64_t>(cycle.changed_files.size()))
+                      .optional_text(change_failures),
                   "writing the cycle"});
   // The cycle's results: those of tests whose ids are cached by id, the others by name in a statement
   // that creates the new tests and answers every id it resolved (cached once this commits). A commit
@@ -348,9 +369,9 @@ CommitOutcome PostgresStore::commit_cycle(const NewCycle& cycle) {
       " ON CONFLICT (test_id) DO UPDATE SET history = excluded.history, runs = excluded.runs,"
       "   last_verdict = excluded.last_verdict, last_seen_seq = excluded.last_seen_seq,"
       "   expected_duration = excluded.expected_duration, updated_at = excluded.updated_at,"
-      "   seen_seq = GREATEST(test_histories.seen_seq, excluded.seen_seq)";
+      "   seen_seq = GREATEST(test_histories.seen_seq, excluded.seen_seq), model_id = excluded.model_id";
   const auto histories_of = [&](bool known) {
-    pg::ArrayLiteral keys, offsets, lengths, history_runs, last_verdicts, expected, seen;
+    pg::ArrayLiteral keys, offsets, lengths, history_runs, last_verdicts, expected, seen, model_ids;
     std::size_t offset = 0;
     for (std::size_t k = 0; k < cycle.histories.size(); ++k) {
       const auto& h = cycle.histories[k];
@@ -372,6 +393,7 @@ CommitOutcome PostgresStore::commit_cycle(const NewCycle& cycle) {
       }
       expected.real(h.expected_duration);
       seen.integer(history_result[k] != kNoResult ? 1 : 0);
+      model_ids.integer(static_cast<std::int64_t>(h.model_id));
     }
     PgParams params;
     // By id the statement needs no project ($1 is the project only in the by-name form).
@@ -385,40 +407,46 @@ CommitOutcome PostgresStore::commit_cycle(const NewCycle& cycle) {
         .text(history_runs.str())
         .text(last_verdicts.str())
         .text(expected.str())
-        .text(seen.str());
+        .text(seen.str())
+        .text(model_ids.str());
     return params;
   };
   std::size_t known_histories = 0;
   for (const std::int64_t id : history_ids) known_histories += id != 0 ? 1 : 0;
   constexpr std::string_view kHistoryColumns =
       "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration,"
-      "                            updated_at, seen_seq)";
+      "                            updated_at, seen_seq, model_id)";
   if (known_histories > 0) {
     rows.push_back({std::string(kHistoryColumns) +
-                        " SELECT x.i, substring($2::bytea FROM x.o FOR x.n), x.r, x.v, $1, x.e, $3, x.s * $1"
+                        " SELECT x.i, substring($2::bytea FROM x.o FOR x.n), x.r, x.v, $1, x.e, $3, x.s * $1, x.m"
                         "   FROM unnest($4::bigint[], $5::integer[], $6::integer[], $7::bigint[], $8::text[],"
-                        "               $9::float8[], $10::bigint[]) AS x(i, o, n, r, v, e, s)" +
+                        "               $9::float8[], $10::bigint[], $11::bigint[]) AS x(i, o, n, r, v, e, s, m)" +
                         std::string(kUpsertHistories),
                     histories_of(true), "writing the histories"});
   }
   if (known_histories < cycle.histories.size()) {
     rows.push_back({std::string(kHistoryColumns) +
-                        " SELECT t.id, substring($3::bytea FROM x.o FOR x.n), x.r, x.v, $2, x.e, $4, x.s * $2"
+                        " SELECT t.id, substring($3::bytea FROM x.o FOR x.n), x.r, x.v, $2, x.e, $4, x.s * $2, x.m"
                         "   FROM unnest($5::text[], $6::integer[], $7::integer[], $8::bigint[], $9::text[],"
-                        "               $10::float8[], $11::bigint[]) AS x(t, o, n, r, v, e, s)"
+                        "               $10::float8[], $11::bigint[], $12::bigint[]) AS x(t, o, n, r, v, e, s, m)"
                         "   JOIN tests t ON t.project_id = $1 AND t.name = x.t" +
                         std::string(kUpsertHistories),
                     histories_of(false), "writing the histories"});
   }
   rows.push_back({std::string(kUpsertModel), model_params(project_id, cycle.model, now), "writing the model"});
+  if (!cycle.model.change_evidence.empty()) {
+    rows.push_back({std::string(kUpsertEvidence),
+                    PgParams().integer(project_id).bytes(cycle.model.change_evidence).integer(seq).integer(now),
+                    "writing the change evidence"});
+  }
   {
     const auto& baseline = cycle.evaluation.baseline;
     const OrderScores none;
     const OrderScores& b = baseline ? baseline->scores : none;
     rows.push_back({"INSERT INTO evaluations (cycle_id, apfd, apfdc, nrpa, source, first_failure_seconds, baseline,"
-                    " baseline_apfd, baseline_apfdc, baseline_nrpa, baseline_first_failure_seconds)"
+                    " baseline_apfd, baseline_apfdc, baseline_nrpa, baseline_first_failure_seconds, change_moved_order)"
                     " SELECT id, $3::float8, $4::float8, $5::float8, $6, $7::float8, $8, $9::float8, $10::float8,"
-                    "        $11::float8, $12::float8"
+                    "        $11::float8, $12::float8, $13::smallint"
                     "   FROM cycles WHERE project_id = $1 AND seq = $2",
                     PgParams()
                         .integer(project_id)
@@ -432,7 +460,10 @@ CommitOutcome PostgresStore::commit_cycle(const NewCycle& cycle) {
                         .optional_real(b.apfd)
                         .optional_real(b.apfdc)
                         .optional_real(b.nrpa)
-                        .optional_real(b.first_failure_seconds),
+                        .optional_real(b.first_failure_seconds)
+                        .optional_text(cycle.evaluation.change_moved_order
+                                           ? std::optional<std::string>(*cycle.evaluation.change_moved_order ? "1" : "0")
+                                           : std::nullopt),
                     "writing the evaluation"});
   }
   if (const auto& d = cycle.evaluation.detection) {
@@ -486,22 +517,32 @@ CommitOutcome PostgresStore::commit_cycle(const NewCycle& cycle) {
 }
 
 void PostgresStore::save_served_order(std::string_view project, std::string_view cycle_id,
-                                      std::span<const std::string> order, std::uint64_t model_version) {
+                                      std::span<const std::string> order, std::uint64_t model_version,
+                                      std::span<const std::string> changed_files) {
   if (project.empty()) invalid("project name is empty");
   if (cycle_id.empty()) invalid("cycle id is empty");
   nlohmann::json array = nlohmann::json::array();
   for (const auto& name : order) array.push_back(name);
   const std::string order_json = dump_batch(array, "served order for cycle '" + std::string(cycle_id) + "'");
+  const std::optional<std::string> files_json =
+      file_list_column(changed_files, "changed files of the served order for cycle '" + std::string(cycle_id) + "'");
   const std::int64_t now = now_ms();
   auto c = queries_.acquire();
   PgTransaction transaction(*c, PgTransactionMode::write);
   const std::int64_t project_id = ensure_project_row(*c, project, now);
   c->exec(
-      "INSERT INTO served_orders (project_id, client_id, test_order, model_version, created_at)"
-      " VALUES ($1, $2, $3, $4, $5)"
+      "INSERT INTO served_orders (project_id, client_id, test_order, model_version, created_at, changed_files)"
+      " VALUES ($1, $2, $3, $4, $5, $6)"
       " ON CONFLICT (project_id, client_id) DO UPDATE SET test_order = excluded.test_order,"
-      "   model_version = excluded.model_version, created_at = excluded.created_at",
-      PgParams().integer(project_id).text(cycle_id).text(order_json).integer(static_cast<std::int64_t>(model_version)).integer(now),
+      "   model_version = excluded.model_version, created_at = excluded.created_at,"
+      "   changed_files = excluded.changed_files",
+      PgParams()
+          .integer(project_id)
+          .text(cycle_id)
+          .text(order_json)
+          .integer(static_cast<std::int64_t>(model_version))
+          .integer(now)
+          .optional_text(files_json),
       "writing the served order");
   transaction.commit();
 }
@@ -612,15 +653,17 @@ bool PostgresStore::replace_model_and_histories(std::string_view project, std::u
   c.exec("DELETE FROM test_histories WHERE test_id IN (SELECT id FROM tests WHERE project_id = $1)",
          PgParams().integer(*project_id), "removing the old histories");
   const PgResult written = c.exec(
-      "WITH x AS (SELECT * FROM json_to_recordset($2::json) AS x(t text, h text, r bigint, v text, e float8, s bigint))"
-      " INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at)"
-      " SELECT t.id, decode(x.h, 'hex'), x.r, x.v, x.s, x.e, $3 FROM x JOIN tests t ON t.project_id = $1 AND t.name = x.t",
+      "WITH x AS (SELECT * FROM json_to_recordset($2::json)"
+      "             AS x(t text, h text, r bigint, v text, e float8, s bigint, m bigint))"
+      " INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at,"
+      "                             model_id)"
+      " SELECT t.id, decode(x.h, 'hex'), x.r, x.v, x.s, x.e, $3, x.m FROM x JOIN tests t ON t.project_id = $1 AND t.name = x.t",
       PgParams().integer(*project_id).text(histories_json).integer(now), "writing the rebuilt histories");
   if (written.affected() != static_cast<std::int64_t>(histories.size())) {
     throw StoreError(StoreErrorKind::invalid_argument,
                      "a rebuilt history names a test which project '" + std::string(project) + "' does not have");
   }
-  upsert_model(c, *project_id, model, now);
+  replace_model(c, *project_id, model, now);
   transaction.commit();
   return true;
 }

@@ -32,7 +32,8 @@ class PostgresStore final : public Store {
   std::int64_t ensure_project(std::string_view project) override;
   CommitOutcome commit_cycle(const NewCycle& cycle) override;
   void save_served_order(std::string_view project, std::string_view cycle_id, std::span<const std::string> order,
-                         std::uint64_t model_version) override;
+                         std::uint64_t model_version, std::span<const std::string> changed_files) override;
+  using Store::save_served_order;
   bool delete_project(std::string_view project) override;
   ProjectLock lock_project(std::string_view project) override;
 
@@ -41,6 +42,7 @@ class PostgresStore final : public Store {
   std::optional<StoredCycle> find_cycle(std::string_view project, std::string_view cycle_id) const override;
   std::optional<CycleResults> cycle_results(std::string_view project, std::string_view cycle_id) const override;
   std::optional<ServedOrder> find_served_order(std::string_view project, std::string_view cycle_id) const override;
+  std::optional<PendingChange> pending_change(std::string_view project) const override;
   std::optional<ProjectState> load_project_state(std::string_view project) const override;
   std::vector<std::string> recent_tests(std::string_view project, std::uint64_t n_cycles) const override;
   std::vector<ProjectCounts> list_projects() const override;
