@@ -86,33 +86,34 @@ FailurePrior AgentModel::failure_prior() const noexcept {
           (static_cast<double>(first_failures_seen) + 0.5) / (static_cast<double>(first_runs_seen) + 1.0)};
 }
 
-double AgentModel::change_probability(std::size_t cell) const noexcept {
+std::array<double, AgentModel::kChangeCells> AgentModel::change_probabilities() const noexcept {
   // A cell's own rate, smoothed (weight 5 runs) toward what its two margins say under independence: the
   // rate of its change part over every recency, times the rate of its recency bucket over every change
   // part, over the project's rate. So a cell seen a handful of times says little until it has evidence,
   // and an empty one combines what its change part and its recency say apart.
   constexpr double kCellWeight = 5.0;
-  const std::size_t part = cell / kRecencyBuckets, bucket = cell % kRecencyBuckets;
-  double all_runs = 0.0, all_failures = 0.0, part_runs = 0.0, part_failures = 0.0, bucket_runs = 0.0,
-         bucket_failures = 0.0;
+  std::array<double, kChangeParts> part_runs{}, part_failures{};
+  std::array<double, kRecencyBuckets> bucket_runs{}, bucket_failures{};
+  double all_runs = 0.0, all_failures = 0.0;
   for (std::size_t c = 0; c < kChangeCells; ++c) {
     const ChangeCell& x = change_cells[c];
     all_runs += x.runs;
     all_failures += x.failures;
-    if (c / kRecencyBuckets == part) {
-      part_runs += x.runs;
-      part_failures += x.failures;
-    }
-    if (c % kRecencyBuckets == bucket) {
-      bucket_runs += x.runs;
-      bucket_failures += x.failures;
-    }
+    part_runs[c / kRecencyBuckets] += x.runs;
+    part_failures[c / kRecencyBuckets] += x.failures;
+    bucket_runs[c % kRecencyBuckets] += x.runs;
+    bucket_failures[c % kRecencyBuckets] += x.failures;
   }
   const double project = (all_failures + 0.5) / (all_runs + 1.0);
-  const double by_part = (part_failures + project) / (part_runs + 1.0);
-  const double by_bucket = (bucket_failures + project) / (bucket_runs + 1.0);
-  const double margins = std::min(1.0, by_part * by_bucket / project);
-  return (change_cells[cell].failures + kCellWeight * margins) / (change_cells[cell].runs + kCellWeight);
+  std::array<double, kChangeCells> p{};
+  for (std::size_t c = 0; c < kChangeCells; ++c) {
+    const std::size_t part = c / kRecencyBuckets, bucket = c % kRecencyBuckets;
+    const double by_part = (part_failures[part] + project) / (part_runs[part] + 1.0);
+    const double by_bucket = (bucket_failures[bucket] + project) / (bucket_runs[bucket] + 1.0);
+    const double margins = std::min(1.0, by_part * by_bucket / project);
+    p[c] = (change_cells[c].failures + kCellWeight * margins) / (change_cells[c].runs + kCellWeight);
+  }
+  return p;
 }
 
 std::vector<std::uint8_t> AgentModel::to_bytes() const {

@@ -59,8 +59,9 @@ struct AgentModel {
   // (ChangePrior), the summed APFDc of its order.
   std::uint64_t change_rule_cycles = 0;
   std::array<double, 4> change_rule_sum{};
-  // The smoothed failure probability of a cell (see change_cells); the project's rate before any.
-  double change_probability(std::size_t cell) const noexcept;
+  // The smoothed failure probability of every cell (see change_cells); the project's rate before any.
+  // One pass over the cells: a ranking computes it once, not per test.
+  std::array<double, kChangeCells> change_probabilities() const noexcept;
 
   // A fresh, untrained model sized to the current encoding. Validates the config.
   static AgentModel fresh(const AgentConfig& config);

@@ -13,6 +13,8 @@ namespace {
 constexpr std::uint8_t kMagic[4] = {'Q', 'P', 'C', 'E'};
 }  // namespace
 
+const ChangeEvidence::Links ChangeEvidence::kNoLinks;
+
 double ChangeEvidence::current_failed(const KeyStats& key, const Link& link) const noexcept {
   const std::uint32_t age = key.occurrences - link.stamp;
   return age == 0 ? link.failed : link.failed * std::pow(kDecay, static_cast<double>(age));
@@ -35,7 +37,7 @@ void ChangeEvidence::learn(const ChangeSet& changes, std::span<const std::uint32
     k.changed = k.changed * kDecay + w;
     ++k.occurrences;
     if (tests.empty()) continue;
-    std::vector<Link>& list = links_[id];
+    const Links& list = links_of(id);
     // Merge the sorted failing tests into the sorted links: existing ones brought up to date, new ones added.
     std::vector<Link> merged;
     merged.reserve(list.size() + tests.size());
@@ -56,7 +58,7 @@ void ChangeEvidence::learn(const ChangeSet& changes, std::span<const std::uint32
       }
     }
     while (i < list.size()) merged.push_back(list[i++]);
-    list = std::move(merged);
+    links_[id] = std::make_shared<const Links>(std::move(merged));
   }
   ++cycles_;
   if (keys_.size() > kMaxKeys || link_count_ > kMaxLinks) prune();
@@ -77,7 +79,7 @@ void ChangeEvidence::prune() {
   // Links: the lowest decayed failure counts go once the kept keys still hold too many.
   std::vector<double> strengths;
   for (std::uint32_t id : by_use)
-    for (const Link& l : links_[id]) strengths.push_back(current_failed(stats_[id], l));
+    for (const Link& l : links_of(id)) strengths.push_back(current_failed(stats_[id], l));
   double floor = -1.0;
   std::size_t at_floor_allowed = strengths.size();
   const std::size_t link_target = kMaxLinks * 9 / 10;
@@ -92,13 +94,13 @@ void ChangeEvidence::prune() {
   }
   util::InternedNames keys;
   std::vector<KeyStats> stats;
-  std::vector<std::vector<Link>> links;
+  std::vector<std::shared_ptr<const Links>> links;
   std::size_t count = 0;
   for (std::uint32_t id : by_use) {
     keys.intern(keys_.name(id));
     stats.push_back(stats_[id]);
-    std::vector<Link> kept;
-    for (const Link& l : links_[id]) {
+    Links kept;
+    for (const Link& l : links_of(id)) {
       const double s = current_failed(stats_[id], l);
       if (s < floor) continue;
       if (s == floor) {
@@ -108,7 +110,7 @@ void ChangeEvidence::prune() {
       kept.push_back(l);
     }
     count += kept.size();
-    links.push_back(std::move(kept));
+    links.push_back(kept.empty() ? nullptr : std::make_shared<const Links>(std::move(kept)));
   }
   keys_ = std::move(keys);
   stats_ = std::move(stats);
@@ -119,16 +121,18 @@ void ChangeEvidence::prune() {
 ChangeEvidence::Rate ChangeEvidence::rate(std::string_view key, std::uint32_t test) const noexcept {
   const std::uint32_t id = keys_.find(key);
   if (id == util::InternedNames::kAbsent) return {};
-  const std::vector<Link>& list = links_[id];
+  const Links& list = links_of(id);
   auto it = std::lower_bound(list.begin(), list.end(), test, [](const Link& l, std::uint32_t t) { return l.test < t; });
   if (it == list.end() || it->test != test) return Rate{0.0, stats_[id].changed, 0, stats_[id].occurrences};
   return Rate{current_failed(stats_[id], *it), stats_[id].changed, it->failures, stats_[id].occurrences};
 }
 
 std::size_t ChangeEvidence::memory_bytes() const noexcept {
+  // Shared lists are counted in full by every copy, as the state table's pages are.
   std::size_t bytes = keys_.memory_bytes() + stats_.capacity() * sizeof(KeyStats) +
-                      links_.capacity() * sizeof(std::vector<Link>);
-  for (const auto& l : links_) bytes += l.capacity() * sizeof(Link);
+                      links_.capacity() * sizeof(std::shared_ptr<const Links>);
+  for (const auto& l : links_)
+    if (l) bytes += sizeof(Links) + l->capacity() * sizeof(Link);
   return bytes;
 }
 
@@ -140,8 +144,9 @@ std::vector<std::uint8_t> ChangeEvidence::to_bytes() const {
     body.str(keys_.name(id));
     body.f64(stats_[id].changed);
     body.u32(stats_[id].occurrences);
-    body.u64(links_[id].size());
-    for (const Link& l : links_[id]) {
+    const Links& list = links_of(id);
+    body.u64(list.size());
+    for (const Link& l : list) {
       body.u32(l.test);
       body.u32(l.stamp);
       body.u32(l.failures);
@@ -181,7 +186,7 @@ ChangeEvidence ChangeEvidence::from_bytes(std::span<const std::uint8_t> bytes) {
     k.occurrences = r.u32();
     if (!std::isfinite(k.changed) || k.changed < 0.0) r.fail(DecodeError::Kind::corrupt, "bad change count");
     const std::size_t m = r.count(20);
-    std::vector<Link> links;
+    Links links;
     links.reserve(m);
     for (std::size_t j = 0; j < m; ++j) {
       Link l;
@@ -197,7 +202,7 @@ ChangeEvidence ChangeEvidence::from_bytes(std::span<const std::uint8_t> bytes) {
     }
     e.link_count_ += links.size();
     e.stats_.push_back(k);
-    e.links_.push_back(std::move(links));
+    e.links_.push_back(links.empty() ? nullptr : std::make_shared<const Links>(std::move(links)));
   }
   r.expect_end();
   return e;
@@ -207,7 +212,10 @@ bool operator==(const ChangeEvidence& x, const ChangeEvidence& y) noexcept {
   if (x.keys_.size() != y.keys_.size() || x.cycles_ != y.cycles_) return false;
   for (std::uint32_t id = 0; id < x.keys_.size(); ++id)
     if (x.keys_.name(id) != y.keys_.name(id)) return false;
-  return x.stats_ == y.stats_ && x.links_ == y.links_;
+  if (x.stats_ != y.stats_) return false;
+  for (std::uint32_t id = 0; id < x.keys_.size(); ++id)
+    if (x.links_of(id) != y.links_of(id)) return false;
+  return true;
 }
 
 }  // namespace qprio::tcp

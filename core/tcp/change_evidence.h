@@ -6,12 +6,15 @@
 // twice a year keeps its evidence as long as one changed every day.
 // Bounded: at most kMaxKeys keys and kMaxLinks (key, test) links; beyond either, the least useful
 // entries go (keys changed least, links with the lowest decayed failure count), so memory and the blob
-// stay bounded on a project of any age. A plain value (copying copies everything); not thread-safe for
-// writers, const methods may run concurrently.
+// stay bounded on a project of any age. A copyable value whose per-key link lists are shared between
+// copies until one of them learns a change of that key (the daemon learns every cycle on a copy, which
+// then copies the flat key tables, never the links). Not thread-safe for writers; const methods may run
+// concurrently, also on copies sharing lists.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -85,9 +88,13 @@ class ChangeEvidence {
   double current_failed(const KeyStats& key, const Link& link) const noexcept;
   void prune();
 
+  using Links = std::vector<Link>;
+  static const Links kNoLinks;
+  const Links& links_of(std::uint32_t id) const noexcept { return links_[id] ? *links_[id] : kNoLinks; }
+
   util::InternedNames keys_;
-  std::vector<KeyStats> stats_;           // by key id
-  std::vector<std::vector<Link>> links_;  // by key id, sorted by test
+  std::vector<KeyStats> stats_;                       // by key id
+  std::vector<std::shared_ptr<const Links>> links_;  // by key id, sorted by test; null: none
   std::size_t link_count_ = 0;
   std::uint64_t cycles_ = 0;
 };
@@ -99,7 +106,7 @@ void ChangeEvidence::for_each_link(const ChangeSet& changes, F&& f) const {
     const std::uint32_t id = keys_.find(key);
     if (id == util::InternedNames::kAbsent) continue;
     const KeyStats& k = stats_[id];
-    for (const Link& link : links_[id])
+    for (const Link& link : links_of(id))
       f(link.test, Rate{current_failed(k, link), k.changed, link.failures, k.occurrences}, std::string_view(key));
   }
 }

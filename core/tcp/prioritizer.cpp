@@ -25,10 +25,11 @@ const ChangeSet kNoChange;
 
 // What the change says of one test, as its view carries it: the level the pair state compares and the
 // change-calibrated score the change prior sorts by.
-void set_change(TestView& v, const ChangeSignal& signal, const AgentModel& model) noexcept {
+void set_change(TestView& v, const ChangeSignal& signal,
+                const std::array<double, AgentModel::kChangeCells>& probabilities) noexcept {
   v.change_level = change_level(signal);
   v.change_evidence = signal.co_failure + signal.names;
-  v.change_score = smith_score(model.change_probability(change_cell(v)), v.rule.expected_duration, v.eps);
+  v.change_score = smith_score(probabilities[change_cell(v)], v.rule.expected_duration, v.eps);
 }
 }  // namespace
 
@@ -81,7 +82,8 @@ std::vector<std::size_t> Prioritizer::rank_names(std::span<const Name> tests, st
     views.push_back(TestView::of(found[i], expected_duration(found[i]), eps, tests[i], prior));
   if (!changes.empty()) {
     const std::vector<ChangeSignal> signals = signals_of(tests, found, changes);
-    for (std::size_t i = 0; i < views.size(); ++i) set_change(views[i], signals[i], model_);
+    const auto probabilities = model_.change_probabilities();
+    for (std::size_t i = 0; i < views.size(); ++i) set_change(views[i], signals[i], probabilities);
   }
   return rank_views(model_, views, !changes.empty());
 }
@@ -152,7 +154,8 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
       subjects.push_back(ChangeSubject{r.test, file, ids[k]});
     }
     const std::vector<ChangeSignal> signals = change_signals(changes, *evidence_, subjects);
-    for (std::size_t i = 0; i < views.size(); ++i) set_change(views[i], signals[i], model_);
+    const auto probabilities = model_.change_probabilities();
+    for (std::size_t i = 0; i < views.size(); ++i) set_change(views[i], signals[i], probabilities);
   }
   report.pairs_trained = train_on_cycle(model_, views, outcomes, cycles_seen_, !changes.empty());
 
