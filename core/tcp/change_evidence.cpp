@@ -1,6 +1,7 @@
 #include "core/tcp/change_evidence.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 
@@ -15,9 +16,26 @@ constexpr std::uint8_t kMagic[4] = {'Q', 'P', 'C', 'E'};
 
 const ChangeEvidence::Links ChangeEvidence::kNoLinks;
 
+namespace {
+// kDecay^age for the ages a link's count can have; beyond the table the weight is below 1e-45: none.
+constexpr std::size_t kDecayTable = 2048;
+const std::array<double, kDecayTable>& decay_powers() {
+  static const std::array<double, kDecayTable> table = [] {
+    std::array<double, kDecayTable> t{};
+    double w = 1.0;
+    for (double& x : t) {
+      x = w;
+      w *= ChangeEvidence::kDecay;
+    }
+    return t;
+  }();
+  return table;
+}
+}  // namespace
+
 double ChangeEvidence::current_failed(const KeyStats& key, const Link& link) const noexcept {
   const std::uint32_t age = key.occurrences - link.stamp;
-  return age == 0 ? link.failed : link.failed * std::pow(kDecay, static_cast<double>(age));
+  return age < kDecayTable ? link.failed * decay_powers()[age] : 0.0;
 }
 
 void ChangeEvidence::learn(const ChangeSet& changes, std::span<const std::uint32_t> failing) {
@@ -47,8 +65,7 @@ void ChangeEvidence::learn(const ChangeSet& changes, std::span<const std::uint32
       if (i < list.size() && list[i].test == t) {
         Link link = list[i++];
         // current_failed at the previous occurrence clock, then one more decay step for this change.
-        const std::uint32_t age = (k.occurrences - 1) - link.stamp;
-        link.failed = link.failed * std::pow(kDecay, static_cast<double>(age + 1)) + w;
+        link.failed = current_failed(k, link) + w;  // k.occurrences already counts this change
         link.stamp = k.occurrences;
         ++link.failures;
         merged.push_back(link);

@@ -173,11 +173,22 @@ std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::spa
   }
 
   // The cycle's gain per state, folded into the evidence once at the end: one cycle is one observation.
+  // Dense scratch by state, kept per thread and cleared where this cycle wrote it: no allocation and no
+  // clearing of the whole table per cycle.
   const std::size_t states = m.states.states();
-  std::vector<double> gain(states, 0.0);
-  std::vector<std::uint32_t> touched;
+  thread_local std::vector<double> gain;
+  thread_local std::vector<std::uint8_t> mark;
+  thread_local std::vector<std::uint32_t> touched;
+  if (gain.size() < states) {
+    gain.assign(states, 0.0);
+    mark.assign(states, 0);
+  }
+  for (std::uint32_t s : touched) {  // a cycle that threw half-way (out of memory) left these written
+    gain[s] = 0.0;
+    mark[s] = 0;
+  }
+  touched.clear();
   touched.reserve(std::min<std::size_t>(states, 2 * std::size_t{m.config.max_pairs}));  // no growth in the pair loop
-  std::vector<std::uint8_t> mark(states, 0);
   std::size_t trained = 0;
   auto learn_pair = [&](std::uint32_t i, std::uint32_t j, double weight) {
     const std::uint32_t s = encode(views[i], views[j]), ms = mirror(s);
@@ -227,6 +238,8 @@ std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::spa
     StateStats& st = m.states.write(s);
     if (st.cycles < 0xffffffffu) ++st.cycles;
     st.cycle_sq += gain[s] * gain[s];
+    gain[s] = 0.0;
+    mark[s] = 0;
   }
   // The two rules' orders of this cycle, scored on its verdicts: one paired observation of which is better.
   // Sorted on flat keys (not through the views) so a 100,000-test cycle stays cheap: each rule's keys, then
