@@ -157,6 +157,34 @@ TEST(AgentModel, VersionTwoBlobDecodesWithoutChangeEvidence) {
   EXPECT_EQ(m.states.states(), pair_states());
 }
 
+// The decisions a ranking reads (AgentModel::decisions) equal the evidence gate's on every state, after
+// training and after decoding; a table written by hand leaves them stale, and that is visible.
+void expect_decisions_match_the_gate(const AgentModel& m) {
+  ASSERT_TRUE(m.decisions_current());
+  std::size_t learned = 0;
+  for (std::size_t s = 0; s < m.states.states(); ++s) {
+    const auto p = state_preference(m, static_cast<std::uint32_t>(s));
+    const std::int8_t want = !p ? 0 : (*p > 0 ? 1 : -1);
+    ASSERT_EQ(m.decisions.by_state[s], want) << "state " << s;
+    learned += want != 0;
+  }
+  std::size_t counted = 0;
+  for (std::uint32_t c : m.decisions.by_category_pair) counted += c;
+  EXPECT_EQ(counted, learned);
+}
+
+TEST(AgentModel, DecisionsFollowTrainingAndDecoding) {
+  AgentConfig config;
+  config.min_failing_cycles = 1;
+  config.evidence_z = 0.0;
+  const AgentModel m = trained_model(config);
+  expect_decisions_match_the_gate(m);
+  expect_decisions_match_the_gate(AgentModel::from_bytes(m.to_bytes()));
+  AgentModel by_hand = m;
+  by_hand.states.write(0).a_first += 1.0;
+  EXPECT_FALSE(by_hand.decisions_current());
+}
+
 TEST(AgentModel, FreshRejectsAnInvalidConfig) {
   AgentConfig c;
   c.alpha = 0.0;

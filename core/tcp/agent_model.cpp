@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "core/tcp/pair_state.h"
+#include "core/tcp/pairwise_agent.h"
 
 namespace qprio::tcp {
 
@@ -78,7 +79,40 @@ AgentModel AgentModel::fresh(const AgentConfig& config) {
   m.config = config;
   m.encoding_version = kEncodingVersion;
   m.states = StateTable(pair_states());
+  m.refresh_decisions();
   return m;
+}
+
+void AgentModel::refresh_decisions() {
+  decisions.by_state.assign(states.states(), 0);
+  decisions.by_category_pair.assign(categories() * categories(), 0);
+  states.for_each_stored([&](std::size_t s, const StateStats&) {
+    const auto p = state_preference(*this, static_cast<std::uint32_t>(s));
+    if (!p) return;
+    decisions.by_state[s] = *p > 0 ? 1 : -1;
+    ++decisions.by_category_pair[category_pair(static_cast<std::uint32_t>(s))];
+  });
+  decisions.stamp = states.writes();
+}
+
+void AgentModel::update_decisions(std::span<const std::uint32_t> states_written) {
+  // Callers pass every state written since the decisions were last current: only those can have changed
+  // their decision (each decision reads its own state).
+  if (decisions.by_state.size() == states.states()) {
+    for (std::uint32_t s : states_written) {
+      const auto p = state_preference(*this, s);
+      const std::int8_t now = !p ? 0 : (*p > 0 ? 1 : -1);
+      std::int8_t& was = decisions.by_state[s];
+      if ((was != 0) != (now != 0)) {
+        std::uint32_t& count = decisions.by_category_pair[category_pair(s)];
+        count = now != 0 ? count + 1 : count - 1;
+      }
+      was = now;
+    }
+    decisions.stamp = states.writes();
+    return;
+  }
+  refresh_decisions();
 }
 
 FailurePrior AgentModel::failure_prior() const noexcept {
@@ -232,6 +266,7 @@ AgentModel AgentModel::from_bytes(std::span<const std::uint8_t> bytes) {
       r.fail(DecodeError::Kind::corrupt, "non-finite or inconsistent value");
   }
   r.expect_end();
+  m.refresh_decisions();
   return m;
 }
 

@@ -59,6 +59,24 @@ struct AgentModel {
   // (ChangePrior), the summed APFDc of its order.
   std::uint64_t change_rule_cycles = 0;
   std::array<double, 4> change_rule_sum{};
+  // Derived from `states` and `config`, not part of the value (equal whatever it holds): each state's
+  // decision under the evidence gate (+1 a first, -1 b first, 0 no evidence: pairwise_agent.h,
+  // state_preference) and, per ordered category pair (category_pair), how many of its states have one. So
+  // a ranking reads the decisions instead of testing every stored state. Kept in step by training and
+  // decoding (refresh_decisions, update_decisions); `stamp` is the table's writes() they were computed at,
+  // and a model whose table was written otherwise is ranked from the table itself.
+  struct Decisions {
+    std::vector<std::int8_t> by_state;
+    std::vector<std::uint32_t> by_category_pair;
+    std::uint64_t stamp = ~std::uint64_t{0};
+    friend bool operator==(const Decisions&, const Decisions&) noexcept { return true; }
+  };
+  Decisions decisions;
+  bool decisions_current() const noexcept { return decisions.stamp == states.writes(); }
+  void refresh_decisions();
+  // After writes to exactly `states_written` of a table whose decisions were current before them.
+  void update_decisions(std::span<const std::uint32_t> states_written);
+
   // The smoothed failure probability of every cell (see change_cells); the project's rate before any.
   // One pass over the cells: a ranking computes it once, not per test.
   std::array<double, kChangeCells> change_probabilities() const noexcept;

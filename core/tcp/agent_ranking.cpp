@@ -85,18 +85,30 @@ std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const 
 
   // 2. The learned decisions, from the states on the table's allocated pages (every other state has no
   // evidence), and which category pairs have any.
+  // The model keeps them (AgentModel::decisions) unless its table was written by hand since.
   const std::size_t cats = categories();
-  std::vector<std::int8_t> decisions(model.states.states(), 0);
+  std::vector<std::int8_t> scanned;
   std::vector<std::uint8_t> pair_learned(std::size_t{1} << (2 * kCategoryBits), 0);
   bool any_learned = false;
-  model.states.for_each_stored([&](std::size_t s, const StateStats&) {
-    const auto p = state_preference(model, static_cast<std::uint32_t>(s));
-    if (!p) return;
-    decisions[s] = *p > 0 ? 1 : -1;
-    const std::uint32_t pair = category_pair(static_cast<std::uint32_t>(s));
-    pair_learned[(pair / cats) << kCategoryBits | (pair % cats)] = 1;
-    any_learned = true;
-  });
+  if (model.decisions_current()) {
+    const auto& by_pair = model.decisions.by_category_pair;
+    for (std::size_t pair = 0; pair < by_pair.size(); ++pair)
+      if (by_pair[pair] > 0) {
+        pair_learned[(pair / cats) << kCategoryBits | (pair % cats)] = 1;
+        any_learned = true;
+      }
+  } else {
+    scanned.assign(model.states.states(), 0);
+    model.states.for_each_stored([&](std::size_t s, const StateStats&) {
+      const auto p = state_preference(model, static_cast<std::uint32_t>(s));
+      if (!p) return;
+      scanned[s] = *p > 0 ? 1 : -1;
+      const std::uint32_t pair = category_pair(static_cast<std::uint32_t>(s));
+      pair_learned[(pair / cats) << kCategoryBits | (pair % cats)] = 1;
+      any_learned = true;
+    });
+  }
+  const std::vector<std::int8_t>& decisions = model.decisions_current() ? model.decisions.by_state : scanned;
   std::vector<std::size_t> order(n);
   if (!any_learned) {
     for (std::size_t k = 0; k < n; ++k) order[k] = prior[k].index;

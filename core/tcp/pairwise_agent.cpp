@@ -188,6 +188,7 @@ std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::spa
     mark[s] = 0;
   }
   touched.clear();
+  const bool decisions_were_current = m.decisions_current();
   touched.reserve(std::min<std::size_t>(states, 2 * std::size_t{m.config.max_pairs}));  // no growth in the pair loop
   std::size_t trained = 0;
   auto learn_pair = [&](std::uint32_t i, std::uint32_t j, double weight) {
@@ -241,6 +242,10 @@ std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::spa
     gain[s] = 0.0;
     mark[s] = 0;
   }
+  if (decisions_were_current)
+    m.update_decisions(touched);
+  else
+    m.refresh_decisions();
   // The two rules' orders of this cycle, scored on its verdicts: one paired observation of which is better.
   // Sorted on flat keys (not through the views) so a 100,000-test cycle stays cheap: each rule's keys, then
   // the name's head (NameHeads), then the name itself, which is what both rules end in.

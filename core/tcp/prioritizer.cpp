@@ -206,7 +206,8 @@ std::uint64_t Prioritizer::cycles_seen() const noexcept { return cycles_seen_; }
 std::size_t Prioritizer::memory_bytes() const noexcept {
   // The table of names is counted in full by every copy that shares it, as the state table's pages are.
   std::size_t bytes = sizeof(*this) + names_->memory_bytes() + histories_.memory_bytes();
-  bytes += model_.states.memory_bytes() + evidence_->memory_bytes();
+  bytes += model_.states.memory_bytes() + evidence_->memory_bytes() + model_.decisions.by_state.capacity() +
+           model_.decisions.by_category_pair.capacity() * sizeof(std::uint32_t);
   return bytes;
 }
 const AgentModel& Prioritizer::model() const noexcept { return model_; }

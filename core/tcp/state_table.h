@@ -41,11 +41,16 @@ class StateTable {
   }
   // Writable stats of state s: allocates its page, or clones it when another table shares it.
   StateStats& write(std::size_t s) {
+    ++writes_;
     std::shared_ptr<Page>& page = pages_[s / kPageStates];
     if (!page) page = std::make_shared<Page>();
     else if (page.use_count() > 1) page = std::make_shared<Page>(*page);
     return (*page)[s % kPageStates];
   }
+
+  // Calls to write() since construction (copies carry the count on): what tells a cache derived from the
+  // table whether the table changed since (AgentModel::decisions).
+  std::uint64_t writes() const noexcept { return writes_; }
 
   // Heap bytes of the pages this table references (shared pages counted in full) and its directory.
   std::size_t memory_bytes() const noexcept;
@@ -80,6 +85,7 @@ class StateTable {
 
   std::size_t states_ = 0;
   std::vector<std::shared_ptr<Page>> pages_;
+  std::uint64_t writes_ = 0;
 };
 
 }  // namespace qprio::tcp
