@@ -52,7 +52,7 @@ struct AgentModel {
     double failures = 0.0;
     friend bool operator==(const ChangeCell&, const ChangeCell&) = default;
   };
-  static constexpr std::size_t kRecencyBuckets = 8, kChangeParts = 2 * 4 * 4;
+  static constexpr std::size_t kRecencyBuckets = tcp::kRecencyBuckets, kChangeParts = 2 * 4 * 4;
   static constexpr std::size_t kChangeCells = kChangeParts * kRecencyBuckets;
   std::array<ChangeCell, kChangeCells> change_cells{};
   // Which prior a cycle with a change follows, learned over the failing cycles with a change: per prior

@@ -1,8 +1,6 @@
 #include "core/tcp/agent_prior.h"
 
 #include "core/tcp/change_signals.h"
-
-#include "core/tcp/change_signals.h"
 #include "core/tcp/name_heads.h"
 #include "core/tcp/pairwise_agent.h"
 
@@ -10,19 +8,6 @@ namespace qprio::tcp {
 
 namespace {
 constexpr double kIndifferent = 1e-12;
-
-// The recency buckets of the pair state (pair_state.cpp), as the change cells count them.
-std::size_t recency_of(const TestView& v) noexcept {
-  if (v.is_new) return 0;
-  const std::uint32_t r = v.rule.runs_since_failure;
-  if (r == RuleKey::kNeverFailed) return 7;
-  if (r <= 1) return 1;
-  if (r == 2) return 2;
-  if (r <= 4) return 3;
-  if (r <= 9) return 4;
-  if (r <= 29) return 5;
-  return 6;
-}
 }  // namespace
 
 ChangePrior change_prior(const AgentModel& m, bool with_change) noexcept {
@@ -37,7 +22,7 @@ std::size_t change_cell(const TestView& v) noexcept {
   const std::uint8_t level = v.change_level;
   const std::size_t own = (level & kOwnLevel) ? 1 : 0;
   const std::size_t part = (own * kLevelsPerSignal + co_failure_level(level)) * kLevelsPerSignal + names_level(level);
-  return part * AgentModel::kRecencyBuckets + recency_of(v);
+  return part * AgentModel::kRecencyBuckets + recency_bucket(v);
 }
 
 PriorRule prior_rule(const AgentModel& m, bool with_change) noexcept {

@@ -11,7 +11,7 @@ namespace {
 // Recency buckets: failures come in streaks, so how many runs ago a test last failed is the strongest
 // single predictor of its next verdict; the buckets are finest where the streaks live.
 //   0 new, 1..6 runs since failure 1, 2, 3-4, 5-9, 10-29, >= 30, 7 known and never failed.
-constexpr std::uint32_t kRecency = 8;
+constexpr std::uint32_t kRecency = kRecencyBuckets;
 // Failures among the last 10 runs: 0-1, 2-4, >= 5 (a one-off against a habit).
 constexpr std::uint32_t kCount = 3;
 constexpr std::uint32_t kFlaky = 2;
@@ -35,18 +35,6 @@ std::uint32_t mirror_history(std::uint32_t s) noexcept;
 // its retries ever disagreed within one cycle.
 constexpr double kFlakyFlipRate = 0.3;
 
-std::uint32_t recency_bucket(const TestView& v) noexcept {
-  if (v.is_new) return 0;
-  const std::uint32_t r = v.rule.runs_since_failure;
-  if (r == RuleKey::kNeverFailed) return 7;
-  if (r <= 1) return 1;
-  if (r == 2) return 2;
-  if (r <= 4) return 3;
-  if (r <= 9) return 4;
-  if (r <= 29) return 5;
-  return 6;
-}
-
 std::uint32_t count_bucket(const TestView& v) noexcept {
   if (v.failures_last10 <= 1) return 0;
   if (v.failures_last10 <= 4) return 1;
@@ -60,6 +48,18 @@ int signed_bucket(double x, double near, double far, int radius) noexcept {
 }
 
 }  // namespace
+
+std::uint32_t recency_bucket(const TestView& v) noexcept {
+  if (v.is_new) return 0;
+  const std::uint32_t r = v.rule.runs_since_failure;
+  if (r == RuleKey::kNeverFailed) return 7;
+  if (r <= 1) return 1;
+  if (r == 2) return 2;
+  if (r <= 4) return 3;
+  if (r <= 9) return 4;
+  if (r <= 29) return 5;
+  return 6;
+}
 
 void TestView::finish() noexcept {
   const double e = eps > 0 ? eps : 1e-9;

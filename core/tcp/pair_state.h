@@ -74,6 +74,11 @@ std::uint32_t mirror(std::uint32_t state) noexcept;
 // The ordered category pair of a state: category_a * categories() + category_b (any change bucket).
 std::uint32_t category_pair(std::uint32_t state) noexcept;
 
+// A test's failure-recency bucket, 0..7: new; runs since its last failure 1, 2, 3-4, 5-9, 10-29, >= 30;
+// known and never failed. The change prior's cells count by it too (agent_prior.h).
+std::uint32_t recency_bucket(const TestView& v) noexcept;
+inline constexpr std::uint32_t kRecencyBuckets = 8;
+
 // One test's category (exposed for tests and docs): recency bucket x count bucket x flaky flag.
 std::uint32_t category(const TestView& v) noexcept;
 std::size_t categories() noexcept;
