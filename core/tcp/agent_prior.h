@@ -19,7 +19,9 @@
 #include <string_view>
 
 #include "core/tcp/agent_model.h"
+#include "core/tcp/change_signals.h"
 #include "core/tcp/pair_state.h"
+#include "core/tcp/pairwise_agent.h"
 
 namespace qprio::tcp {
 
@@ -48,9 +50,52 @@ struct PriorRule {
   }
 };
 PriorRule prior_rule(const AgentModel& model, bool with_change) noexcept;
-PriorKey prior_key(const AgentConfig& config, const PriorRule& rule, const TestView& view, std::uint64_t head) noexcept;
+// Both inline: the large sorts call them once per comparison (a call into another file cost a 100,000-test
+// prioritize 15%).
+inline PriorKey prior_key(const AgentConfig& config, const PriorRule& rule, const TestView& view,
+                          std::uint64_t head) noexcept;
 // Three-way, names compared last (equal heads: the full names).
-int compare_prior(const PriorRule& rule, const PriorKey& x, std::string_view x_name, const PriorKey& y,
-                  std::string_view y_name) noexcept;
+inline int compare_prior(const PriorRule& rule, const PriorKey& x, std::string_view x_name, const PriorKey& y,
+                         std::string_view y_name) noexcept;
+
+inline PriorKey prior_key(const AgentConfig& c, const PriorRule& rule, const TestView& v, std::uint64_t head) noexcept {
+  PriorKey k;
+  k.head = head;
+  // prior_rank is below 2^34: exact as a double.
+  const double rank = static_cast<double>(prior_rank(c, v));
+  if (rule.prior == ChangePrior::change_calibrated) {
+    k.first = v.change_score;
+    k.second = -v.change_evidence;
+    k.third = rule.smith ? -v.calibrated : rank;
+    return k;
+  }
+  if (rule.prior == ChangePrior::own_then_evidence) {
+    k.tier = (v.change_level & kOwnLevel) ? 0 : 1;
+    k.first = v.change_evidence;
+    k.second = rule.smith ? -v.calibrated : rank;
+    k.third = rule.smith ? 0.0 : v.rule.expected_duration;
+    return k;
+  }
+  if (rule.prior == ChangePrior::own_file_first) k.tier = (v.change_level & kOwnLevel) ? 0 : 1;
+  if (rule.smith) {
+    k.first = v.calibrated;
+  } else {
+    k.first = rank;
+    k.second = v.rule.expected_duration;
+  }
+  return k;
+}
+
+inline int compare_prior(const PriorRule& rule, const PriorKey& x, std::string_view x_name, const PriorKey& y,
+                  std::string_view y_name) noexcept {
+  if (x.tier != y.tier) return x.tier < y.tier ? -1 : 1;
+  if (x.first != y.first) return (rule.higher_first() ? x.first > y.first : x.first < y.first) ? -1 : 1;
+  if (x.second != y.second) return x.second < y.second ? -1 : 1;
+  if (x.third != y.third) return x.third < y.third ? -1 : 1;
+  if (x.head != y.head) return x.head < y.head ? -1 : 1;
+  return x_name.compare(y_name);
+}
+
+
 
 }  // namespace qprio::tcp
