@@ -244,5 +244,5 @@ TEST(CiRun, RunsTheReadmeCommandFirstThenEveryHardeningStage) {
     ASSERT_TRUE(fs::is_directory(corpus)) << corpus;
     EXPECT_FALSE(fs::is_empty(corpus)) << corpus;
   }
-  EXPECT_EQ(targets, 9u);
+  EXPECT_EQ(targets, 11u);  // one per parser of untrusted input, the JSON Lines reader and change-evidence blob included
 }
