@@ -1,0 +1,47 @@
+// Subsets: how much of a ranked order a cycle runs. One home for the three ways a team asks for a
+// subset (an absolute time budget, a share of the request's expected time, a confidence target) and
+// for the arithmetic that checks them afterwards (what a share of a past cycle would have caught).
+// A selection is filled knapsack-style in priority order: walk the order once and take every test whose
+// expected seconds still fit what is left, so one long test does not block the short ones after it.
+// Never empty when the order is not. Pure functions; thread-safe.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <span>
+#include <vector>
+
+namespace qprio::tcp {
+
+// The confidence target is read from the project's last kDefaultConfidenceCycles failing cycles, and
+// only once it has kMinConfidenceCycles of them (fewer say too little: everything is selected).
+inline constexpr std::size_t kDefaultConfidenceCycles = 50;
+inline constexpr std::size_t kMinConfidenceCycles = 10;
+
+struct Selection {
+  std::vector<std::size_t> positions;  // ascending positions in the order that run
+  double expected_seconds = 0.0;       // their summed expected seconds
+  bool forced_first = false;           // nothing fitted: the first runnable test was taken anyway
+};
+
+// `expected[k]` is the expected seconds of the order's k-th test (finite, >= 0). `runnable[k]` false
+// marks a test known not to run (recorded only as skipped): it is never what the budget is spent on,
+// and a forced first pick skips it (empty span: all runnable). A budget at or above the sum selects
+// every position. Budgets compare with a relative slack of 1e-12 so a sum that equals the budget fits.
+Selection fill_time_budget(std::span<const double> expected, double budget_seconds,
+                           std::span<const bool> runnable = {});
+
+// Every position (a full run, or no subset asked for).
+Selection select_all(std::span<const double> expected);
+
+// The smallest share s of a cycle's expected test time such that, in at least `confidence` of the past
+// cycles, the first failure fell within s: `first_failure_shares[i]` is the share of cycle i's test time
+// spent up to and including its first failing test (in (0, 1]), in the order that cycle was given.
+// Requires 0 < confidence <= 1 and a non-empty span; the answer is one of the given shares.
+double share_for_confidence(std::span<const double> first_failure_shares, double confidence);
+
+// The share of the given cycles whose first failure falls within `share` (a subset of that share of
+// the expected time would have run a failing test). 0 for an empty span.
+double caught_within(std::span<const double> first_failure_shares, double share) noexcept;
+
+}  // namespace qprio::tcp
