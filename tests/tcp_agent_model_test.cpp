@@ -157,6 +157,31 @@ TEST(AgentModel, VersionTwoBlobDecodesWithoutChangeEvidence) {
   EXPECT_EQ(m.states.states(), pair_states());
 }
 
+// A version-3 blob is today's body under a byte-wise FNV-1a checksum: it decodes into the same model.
+TEST(AgentModel, VersionThreeBlobWithTheByteChecksumDecodes) {
+  const AgentModel trained = trained_model({});
+  std::vector<std::uint8_t> bytes = trained.to_bytes();
+  constexpr std::size_t kHeaderBytes = 16;
+  const std::uint32_t three = 3;
+  std::memcpy(bytes.data() + 4, &three, sizeof three);
+  const std::uint64_t checksum = fnv1a64(std::span<const std::uint8_t>(bytes).subspan(kHeaderBytes));
+  std::memcpy(bytes.data() + 8, &checksum, sizeof checksum);
+  EXPECT_EQ(AgentModel::from_bytes(bytes), trained);
+}
+
+// The word checksum catches every single-bit flip of the body, in the table and in its tail bytes.
+TEST(AgentModel, EveryFlippedBitOfTheBodyIsCorrupt) {
+  const auto bytes = trained_model({}).to_bytes();
+  ASSERT_GT(bytes.size(), 64u);
+  for (std::size_t at : {std::size_t{16}, std::size_t{17}, bytes.size() / 2, bytes.size() - 9, bytes.size() - 1}) {
+    for (int bit = 0; bit < 8; ++bit) {
+      auto flipped = bytes;
+      flipped[at] ^= static_cast<std::uint8_t>(1u << bit);
+      expect_error(flipped, DecodeError::Kind::corrupt);
+    }
+  }
+}
+
 // The decisions a ranking reads (AgentModel::decisions) equal the evidence gate's on every state, after
 // training and after decoding; a table written by hand leaves them stale, and that is visible.
 void expect_decisions_match_the_gate(const AgentModel& m) {

@@ -41,6 +41,10 @@ class ByteWriter {
     put(s.data(), s.size());
   }
   void raw(std::span<const std::uint8_t> b) { bytes_.insert(bytes_.end(), b.begin(), b.end()); }
+  void reserve(std::size_t n) { bytes_.reserve(n); }
+  std::size_t size() const noexcept { return bytes_.size(); }
+  // Overwrites the 8 bytes at `at` (written before, e.g. a count or checksum known only later).
+  void patch_u64(std::size_t at, std::uint64_t v) noexcept { std::memcpy(bytes_.data() + at, &v, sizeof v); }
   std::vector<std::uint8_t> take() && { return std::move(bytes_); }
   const std::vector<std::uint8_t>& bytes() const noexcept { return bytes_; }
 

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -37,7 +38,7 @@ class StateTable {
   // The stats of state s (all zero when never written). s < states().
   const StateStats& at(std::size_t s) const noexcept {
     const Page* page = pages_[s / kPageStates].get();
-    return page ? (*page)[s % kPageStates] : kUnwritten;
+    return page ? page->stats[s % kPageStates] : kUnwritten;
   }
   // Writable stats of state s: allocates its page, or clones it when another table shares it.
   StateStats& write(std::size_t s) {
@@ -45,7 +46,8 @@ class StateTable {
     std::shared_ptr<Page>& page = pages_[s / kPageStates];
     if (!page) page = std::make_shared<Page>();
     else if (page.use_count() > 1) page = std::make_shared<Page>(*page);
-    return (*page)[s % kPageStates];
+    page->written |= std::uint64_t{1} << (s % kPageStates);
+    return page->stats[s % kPageStates];
   }
 
   // Calls to write() since construction (copies carry the count on): what tells a cache derived from the
@@ -54,14 +56,17 @@ class StateTable {
 
   // Heap bytes of the pages this table references (shared pages counted in full) and its directory.
   std::size_t memory_bytes() const noexcept;
-  // Calls f(state, stats) for every state with cycles > 0, in ascending state order.
+  // Calls f(state, stats) for every state with cycles > 0, in ascending state order. Reads only the
+  // states ever written (a page's mask), not whole pages: a table with change buckets holds a few
+  // thousand reached states on a megabyte or two of pages, and a commit serializes it every cycle.
   template <class F>
   void for_each_reached(F&& f) const {
     for (std::size_t p = 0; p < pages_.size(); ++p) {
       if (!pages_[p]) continue;
-      for (std::size_t k = 0; k < kPageStates; ++k) {
+      for (std::uint64_t left = pages_[p]->written; left != 0; left &= left - 1) {
+        const std::size_t k = static_cast<std::size_t>(std::countr_zero(left));
         const std::size_t s = p * kPageStates + k;
-        if (s < states_ && (*pages_[p])[k].cycles > 0) f(s, (*pages_[p])[k]);
+        if (s < states_ && pages_[p]->stats[k].cycles > 0) f(s, pages_[p]->stats[k]);
       }
     }
   }
@@ -72,7 +77,7 @@ class StateTable {
   void for_each_stored(F&& f) const {
     for (std::size_t p = 0; p < pages_.size(); ++p) {
       if (!pages_[p]) continue;
-      for (std::size_t k = 0; k < kPageStates && p * kPageStates + k < states_; ++k) f(p * kPageStates + k, (*pages_[p])[k]);
+      for (std::size_t k = 0; k < kPageStates && p * kPageStates + k < states_; ++k) f(p * kPageStates + k, pages_[p]->stats[k]);
     }
   }
 
@@ -80,7 +85,11 @@ class StateTable {
   friend bool operator==(const StateTable& x, const StateTable& y) noexcept;
 
  private:
-  using Page = std::array<StateStats, kPageStates>;
+  struct Page {
+    std::array<StateStats, kPageStates> stats{};
+    std::uint64_t written = 0;  // bit k: stats[k] was handed out by write() (a superset of the reached states)
+  };
+  static_assert(kPageStates == 64, "one mask bit per state of a page");
   static const StateStats kUnwritten;
 
   std::size_t states_ = 0;
