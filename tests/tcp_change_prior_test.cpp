@@ -82,6 +82,40 @@ TEST(ChangePrior, EvidenceSurvivesRestore) {
   EXPECT_EQ(back.rank(names, back.histories_of(names), change), p.rank(names, p.histories_of(names), change));
 }
 
+// A cycle's change read once (cycle_change_signals) ranks and trains exactly as the overloads that read
+// it themselves: the daemon's evaluation and learning share one reading.
+TEST(ChangePrior, SignalsReadOnceRankAndLearnAsReadingTheChangeTwice) {
+  const Prioritizer base = trained(30);
+  const std::vector<std::string> names = suites();
+  std::vector<MergedResult> cycle;
+  for (int i = 0; i < 40; ++i) cycle.push_back(result(names[i], i == 12 || i == 30));
+  cycle[7].verdict = Verdict::skipped;
+  const ChangeSet change({source_of(12), "src/main/org/acme/Other.scala"});
+  std::vector<Prioritizer::TestId> ids;
+  for (const auto& r : cycle) ids.push_back(base.id_of(r.test));
+  const std::vector<ChangeSignal> signals = base.cycle_change_signals(cycle, ids, change);
+  ASSERT_EQ(signals.size(), cycle.size());
+  EXPECT_TRUE(signals[12].own);
+
+  std::vector<std::string_view> ranked;
+  std::vector<ChangeSignal> ranked_signals;
+  for (std::size_t k = 0; k < cycle.size(); ++k) {
+    if (cycle[k].skipped()) continue;
+    ranked.push_back(cycle[k].test);
+    ranked_signals.push_back(signals[k]);
+  }
+  const auto found = base.histories_of(ranked);
+  EXPECT_EQ(base.rank(ranked, found, std::span<const ChangeSignal>(ranked_signals)), base.rank(ranked, found, change));
+  EXPECT_EQ(base.rank(ranked, found, std::span<const ChangeSignal>{}), base.rank(ranked, found));
+
+  Prioritizer once = base, twice = base;
+  once.learn(cycle, ids, change, signals);
+  twice.learn(cycle, ids, change);
+  EXPECT_EQ(once.model().to_bytes(), twice.model().to_bytes());
+  EXPECT_EQ(once.change_evidence(), twice.change_evidence());
+  EXPECT_TRUE(base.cycle_change_signals(cycle, ids, ChangeSet{}).empty());
+}
+
 TEST(ChangePrior, KeyedRankingEqualsTheComparatorUnderEveryPrior) {
   Prioritizer p = trained(30);
   const std::vector<std::string> names = suites();

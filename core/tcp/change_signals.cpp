@@ -36,15 +36,21 @@ void fill_names(const ChangeSet& changes, std::span<const ChangeSubject> subject
     }
     ++df.back();
   }
+  // A token every test has weighs nothing; one only this test has weighs log(n). Once per distinct
+  // token, with whether the change mentions it.
   const double n = static_cast<double>(subjects.size());
+  std::vector<double> idf(distinct.size());
+  std::vector<bool> mentioned(distinct.size());
+  for (std::size_t d = 0; d < distinct.size(); ++d) {
+    idf[d] = std::log(n / df[d]);
+    mentioned[d] = changes.has_token_hash(distinct[d]);
+  }
   for (std::size_t i = 0; i < subjects.size(); ++i) {
     double total = 0.0, shared = 0.0;
     for (std::size_t k = begin[i]; k < begin[i + 1]; ++k) {
-      const auto at = std::lower_bound(distinct.begin(), distinct.end(), tokens[k]) - distinct.begin();
-      // A token every test has weighs nothing; one only this test has weighs log(n).
-      const double idf = std::log(n / df[static_cast<std::size_t>(at)]);
-      total += idf;
-      if (changes.has_token_hash(tokens[k])) shared += idf;
+      const auto at = static_cast<std::size_t>(std::lower_bound(distinct.begin(), distinct.end(), tokens[k]) - distinct.begin());
+      total += idf[at];
+      if (mentioned[at]) shared += idf[at];
     }
     out[i].names = total > 0.0 ? shared / total : 0.0;
   }

@@ -74,18 +74,32 @@ std::vector<ChangeSignal> Prioritizer::signals_of(std::span<const Name> tests, s
 template <class Name>
 std::vector<std::size_t> Prioritizer::rank_names(std::span<const Name> tests, std::span<const TestHistory* const> found,
                                                  const ChangeSet& changes) const {
+  if (changes.empty()) return rank_with_signals(tests, found, {});
+  const std::vector<ChangeSignal> signals = signals_of(tests, found, changes);
+  return rank_with_signals(tests, found, std::span<const ChangeSignal>(signals));
+}
+
+template <class Name>
+std::vector<std::size_t> Prioritizer::rank_with_signals(std::span<const Name> tests,
+                                                        std::span<const TestHistory* const> found,
+                                                        std::span<const ChangeSignal> signals) const {
   const double eps = smith_eps(median_duration_);
   std::vector<TestView> views;
   views.reserve(tests.size());
   const FailurePrior prior = model_.failure_prior();
   for (std::size_t i = 0; i < tests.size(); ++i)
     views.push_back(TestView::of(found[i], expected_duration(found[i]), eps, tests[i], prior));
-  if (!changes.empty()) {
-    const std::vector<ChangeSignal> signals = signals_of(tests, found, changes);
+  if (!signals.empty()) {
     const auto probabilities = model_.change_probabilities();
     for (std::size_t i = 0; i < views.size(); ++i) set_change(views[i], signals[i], probabilities);
   }
-  return rank_views(model_, views, !changes.empty());
+  return rank_views(model_, views, !signals.empty());
+}
+
+std::vector<std::size_t> Prioritizer::rank(std::span<const std::string_view> tests,
+                                           std::span<const TestHistory* const> found,
+                                           std::span<const ChangeSignal> signals) const {
+  return rank_with_signals(tests, found, signals);
 }
 
 template <class Name>
@@ -117,8 +131,38 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
   return learn(cycle, ids, kNoChange);
 }
 
+std::vector<ChangeSignal> Prioritizer::cycle_change_signals(std::span<const MergedResult> cycle,
+                                                            std::span<const TestId> ids,
+                                                            const ChangeSet& changes) const {
+  if (changes.empty()) return {};
+  // The result's own file counts (a test's first result may be the first to name it).
+  std::vector<ChangeSubject> subjects;
+  std::vector<std::size_t> entry;  // subjects[i] is cycle[entry[i]]
+  subjects.reserve(cycle.size());
+  entry.reserve(cycle.size());
+  for (std::size_t k = 0; k < cycle.size(); ++k) {
+    const MergedResult& r = cycle[k];
+    if (r.skipped()) continue;
+    const TestHistory* h = history_at(ids[k]);
+    const std::string_view file = !r.file.empty() ? std::string_view(r.file) : h ? std::string_view(h->file) : std::string_view();
+    subjects.push_back(ChangeSubject{r.test, file, ids[k]});
+    entry.push_back(k);
+  }
+  const std::vector<ChangeSignal> read = change_signals(changes, *evidence_, subjects);
+  std::vector<ChangeSignal> signals(cycle.size());
+  for (std::size_t i = 0; i < read.size(); ++i) signals[entry[i]] = read[i];
+  return signals;
+}
+
 LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<const TestId> ids,
                                const ChangeSet& changes) {
+  if (changes.empty()) return learn(cycle, ids, changes, {});
+  const std::vector<ChangeSignal> signals = cycle_change_signals(cycle, ids, changes);
+  return learn(cycle, ids, changes, signals);
+}
+
+LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<const TestId> ids,
+                               const ChangeSet& changes, std::span<const ChangeSignal> signals) {
   const auto start = std::chrono::steady_clock::now();
   LearnReport report;
   const double eps = smith_eps(median_duration_);
@@ -128,6 +172,9 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
   views.reserve(cycle.size());
   outcomes.reserve(cycle.size());
   std::size_t unknown = 0;
+  const bool with_change = !changes.empty() && !signals.empty();
+  using Probabilities = decltype(model_.change_probabilities());
+  const Probabilities probabilities = with_change ? model_.change_probabilities() : Probabilities{};
   for (std::size_t k = 0; k < cycle.size(); ++k) {
     const MergedResult& r = cycle[k];
     unknown += ids[k] == kUnknownTest ? 1 : 0;
@@ -137,27 +184,12 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
     const bool failed = r.real_failure();
     const TestHistory* h = history_at(ids[k]);
     views.push_back(TestView::of(h, expected_duration(h), eps, r.test, prior));
+    if (with_change) set_change(views.back(), signals[k], probabilities);
     outcomes.push_back({failed, r.duration});
     report.failures += failed ? 1 : 0;
   }
   report.ranked_tests = views.size();
-  if (!changes.empty()) {
-    // The change's signals as the ranking before this cycle saw them; the result's own file counts
-    // (a test's first result may be the first to name it).
-    std::vector<ChangeSubject> subjects;
-    subjects.reserve(views.size());
-    for (std::size_t k = 0; k < cycle.size(); ++k) {
-      const MergedResult& r = cycle[k];
-      if (r.skipped()) continue;
-      const TestHistory* h = history_at(ids[k]);
-      const std::string_view file = !r.file.empty() ? std::string_view(r.file) : h ? std::string_view(h->file) : std::string_view();
-      subjects.push_back(ChangeSubject{r.test, file, ids[k]});
-    }
-    const std::vector<ChangeSignal> signals = change_signals(changes, *evidence_, subjects);
-    const auto probabilities = model_.change_probabilities();
-    for (std::size_t i = 0; i < views.size(); ++i) set_change(views[i], signals[i], probabilities);
-  }
-  report.pairs_trained = train_on_cycle(model_, views, outcomes, cycles_seen_, !changes.empty());
+  report.pairs_trained = train_on_cycle(model_, views, outcomes, cycles_seen_, with_change);
 
   // New names get the next ids (a name twice in one cycle: the second entry finds the id the first got).
   std::vector<TestId> learned(ids.begin(), ids.end());

@@ -54,6 +54,11 @@ class Prioritizer {
                                 const ChangeSet& changes) const;
   std::vector<std::size_t> rank(std::span<const std::string_view> tests, std::span<const TestHistory* const> found,
                                 const ChangeSet& changes) const;
+  // The same with what the change says of each test already read (signals[i] for tests[i], from
+  // cycle_change_signals or change_signals_of): a caller that ranks and then learns the same cycle reads
+  // the change once. Empty `signals`: the order without a change.
+  std::vector<std::size_t> rank(std::span<const std::string_view> tests, std::span<const TestHistory* const> found,
+                                std::span<const ChangeSignal> signals) const;
   // What the change says of each test (its file from its history), as the ranking reads it: the
   // dashboard's reasons.
   std::vector<ChangeSignal> change_signals_of(std::span<const std::string_view> tests,
@@ -83,6 +88,16 @@ class Prioritizer {
   // the evidence before this cycle), then the evidence learns which tests failed with it.
   LearnReport learn(std::span<const MergedResult> cycle, const ChangeSet& changes);
   LearnReport learn(std::span<const MergedResult> cycle, std::span<const TestId> ids, const ChangeSet& changes);
+  // The same with the cycle's signals already read: signals[k] for cycle[k] as cycle_change_signals
+  // gives them (empty when `changes` is).
+  LearnReport learn(std::span<const MergedResult> cycle, std::span<const TestId> ids, const ChangeSet& changes,
+                    std::span<const ChangeSignal> signals);
+  // What the change says of each of the cycle's tests as learn() reads it, before learning: its
+  // result's file, else its history's, against the evidence of earlier cycles, the name weights taken
+  // over the cycle's ranked (non-skipped) tests. One per entry of `cycle`; a skipped entry's is zero.
+  // Empty when `changes` is.
+  std::vector<ChangeSignal> cycle_change_signals(std::span<const MergedResult> cycle, std::span<const TestId> ids,
+                                                 const ChangeSet& changes) const;
 
   // Expected duration (seconds) of a test from its history; the cold-start estimate when unknown.
   double expected_duration(std::string_view test) const;
@@ -121,6 +136,9 @@ class Prioritizer {
   template <class Name>
   std::vector<std::size_t> rank_names(std::span<const Name> tests, std::span<const TestHistory* const> found,
                                       const ChangeSet& changes) const;
+  template <class Name>
+  std::vector<std::size_t> rank_with_signals(std::span<const Name> tests, std::span<const TestHistory* const> found,
+                                             std::span<const ChangeSignal> signals) const;
   template <class Name>
   std::vector<ChangeSignal> signals_of(std::span<const Name> tests, std::span<const TestHistory* const> found,
                                        const ChangeSet& changes) const;
