@@ -6,6 +6,7 @@
 
 #include "core/tcp/pair_state.h"
 #include "core/tcp/pairwise_agent.h"
+#include "core/util/word_checksum.h"
 
 namespace qprio::tcp {
 namespace {
@@ -133,40 +134,59 @@ TEST(AgentModel, VersionOneBlobDecodesIntoAFreshModelKeepingTheConfig) {
   EXPECT_EQ(m.pairs_trained, 0u);
 }
 
-// A version-2 blob (before the change prior): today's body without the change cells and the change
-// rules' sums, and its table sized to the history states alone. It decodes into the same model, with no
-// change evidence.
-TEST(AgentModel, VersionTwoBlobDecodesWithoutChangeEvidence) {
-  const AgentModel trained = trained_model({});
-  const std::vector<std::uint8_t> v3 = trained.to_bytes();
-  constexpr std::size_t kHeaderBytes = 16, kBeforeChange = 162;
-  constexpr std::size_t kChangeBytes = AgentModel::kChangeCells * 16 + 8 + 4 * 8;
-  std::vector<std::uint8_t> body(v3.begin() + kHeaderBytes, v3.end());
-  body.erase(body.begin() + kBeforeChange, body.begin() + kBeforeChange + kChangeBytes);
-  const std::uint64_t history_states = history_pair_states();
-  std::memcpy(body.data() + kBeforeChange, &history_states, sizeof history_states);
+// The body a version-3 blob held: today's fields, then every reached state (both of each mirrored pair).
+constexpr std::size_t kHeaderBytes = 16, kBeforeChange = 162;
+constexpr std::size_t kChangeBytes = AgentModel::kChangeCells * 16 + 8 + 4 * 8;
+std::vector<std::uint8_t> body_with_every_state(const AgentModel& m) {
+  const std::vector<std::uint8_t> v4 = m.to_bytes();
+  constexpr std::size_t kBeforeTable = kBeforeChange + kChangeBytes + 8;  // then the count of stored states
+  ByteWriter body;
+  body.raw(std::span<const std::uint8_t>(v4).subspan(kHeaderBytes, kBeforeTable));
+  std::uint64_t reached = 0;
+  m.states.for_each_reached([&](std::size_t, const StateStats&) { ++reached; });
+  body.u64(reached);
+  m.states.for_each_reached([&](std::size_t s, const StateStats& st) {
+    body.u32(static_cast<std::uint32_t>(s));
+    body.u32(st.cycles);
+    body.f64(st.b_first);
+    body.f64(st.a_first);
+    body.f64(st.cycle_sq);
+  });
+  return body.bytes();
+}
+
+std::vector<std::uint8_t> blob_of(std::uint32_t version, const std::vector<std::uint8_t>& body) {
   ByteWriter w;
   const std::uint8_t magic[4] = {'Q', 'P', 'R', 'M'};
   w.raw(magic);
-  w.u32(2);
+  w.u32(version);
   w.u64(fnv1a64(body));
   w.raw(body);
-  const AgentModel m = AgentModel::from_bytes(w.bytes());
-  EXPECT_EQ(m, trained);
-  EXPECT_EQ(m.change_rule_cycles, 0u);
-  EXPECT_EQ(m.states.states(), pair_states());
+  return w.bytes();
 }
 
-// A version-3 blob is today's body under a byte-wise FNV-1a checksum: it decodes into the same model.
-TEST(AgentModel, VersionThreeBlobWithTheByteChecksumDecodes) {
+// A version-3 blob held every reached state under a byte-wise FNV-1a checksum: it decodes into the same model.
+TEST(AgentModel, VersionThreeBlobWithEveryStateAndTheByteChecksumDecodes) {
   const AgentModel trained = trained_model({});
-  std::vector<std::uint8_t> bytes = trained.to_bytes();
-  constexpr std::size_t kHeaderBytes = 16;
-  const std::uint32_t three = 3;
-  std::memcpy(bytes.data() + 4, &three, sizeof three);
-  const std::uint64_t checksum = fnv1a64(std::span<const std::uint8_t>(bytes).subspan(kHeaderBytes));
-  std::memcpy(bytes.data() + 8, &checksum, sizeof checksum);
-  EXPECT_EQ(AgentModel::from_bytes(bytes), trained);
+  const std::vector<std::uint8_t> v3 = blob_of(3, body_with_every_state(trained));
+  EXPECT_EQ(AgentModel::from_bytes(v3), trained);
+  EXPECT_LT(trained.to_bytes().size(), v3.size());  // version 4 stores one state of each mirrored pair
+}
+
+// Training keeps the table antisymmetric, which lets a blob store half of it: every reached state's
+// mirror holds its stats with the two actions swapped.
+TEST(AgentModel, TrainingKeepsEveryMirroredStateSwapped) {
+  const AgentModel trained = trained_model({});
+  std::size_t checked = 0;
+  trained.states.for_each_reached([&](std::size_t s, const StateStats& st) {
+    const StateStats& m = trained.states.at(mirror(static_cast<std::uint32_t>(s)));
+    ASSERT_EQ(m.cycles, st.cycles) << "state " << s;
+    ASSERT_EQ(m.a_first, st.b_first) << "state " << s;
+    ASSERT_EQ(m.b_first, st.a_first) << "state " << s;
+    ASSERT_EQ(m.cycle_sq, st.cycle_sq) << "state " << s;
+    ++checked;
+  });
+  EXPECT_GT(checked, 4u);
 }
 
 // The word checksum catches every single-bit flip of the body, in the table and in its tail bytes.
@@ -180,6 +200,34 @@ TEST(AgentModel, EveryFlippedBitOfTheBodyIsCorrupt) {
       expect_error(flipped, DecodeError::Kind::corrupt);
     }
   }
+}
+
+// A version-4 blob that stores the upper state of a mirrored pair is corrupt: it would hide its lower one.
+TEST(AgentModel, AStateStoredInPlaceOfItsLowerMirrorIsCorrupt) {
+  const AgentModel trained = trained_model({});
+  std::vector<std::uint8_t> body = body_with_every_state(trained);  // both of each pair: not canonical
+  ByteWriter w;
+  const std::uint8_t magic[4] = {'Q', 'P', 'R', 'M'};
+  w.raw(magic);
+  w.u32(AgentModel::kFormatVersion);
+  w.u64(util::word_checksum64(body));
+  w.raw(body);
+  expect_error(w.bytes(), DecodeError::Kind::corrupt);
+}
+
+// A version-2 blob (before the change prior): today's body without the change cells and the change
+// rules' sums, and its table sized to the history states alone. It decodes into the same model, with no
+// change evidence.
+TEST(AgentModel, VersionTwoBlobDecodesWithoutChangeEvidence) {
+  const AgentModel trained = trained_model({});
+  std::vector<std::uint8_t> body = body_with_every_state(trained);
+  body.erase(body.begin() + kBeforeChange, body.begin() + kBeforeChange + kChangeBytes);
+  const std::uint64_t history_states = history_pair_states();
+  std::memcpy(body.data() + kBeforeChange, &history_states, sizeof history_states);
+  const AgentModel m = AgentModel::from_bytes(blob_of(2, body));
+  EXPECT_EQ(m, trained);
+  EXPECT_EQ(m.change_rule_cycles, 0u);
+  EXPECT_EQ(m.states.states(), pair_states());
 }
 
 // The decisions a ranking reads (AgentModel::decisions) equal the evidence gate's on every state, after

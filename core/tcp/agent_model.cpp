@@ -191,11 +191,14 @@ std::vector<std::uint8_t> AgentModel::to_bytes() const {
   w.u64(change_rule_cycles);
   for (double d : change_rule_sum) w.f64(d);
   w.u64(states.states());
-  // Sparse: only states some failing cycle reached (a few thousand of 240,000), so the blob stays small.
+  // Sparse: only states some failing cycle reached (a few thousand of 240,000), so the blob stays small;
+  // and of each pair of mirrored states only the lower, since training keeps the table antisymmetric
+  // (the mirror's stats are this state's with a_first and b_first swapped: pairwise_agent.cpp).
   const std::size_t used_at = w.size();
   w.u64(0);
   std::uint64_t used = 0;
   states.for_each_reached([&](std::size_t s, const StateStats& st) {
+    if (mirror(static_cast<std::uint32_t>(s)) < s) return;
     w.u32(static_cast<std::uint32_t>(s));
     w.u32(st.cycles);
     w.f64(st.b_first);
@@ -272,6 +275,9 @@ AgentModel AgentModel::from_bytes(std::span<const std::uint8_t> bytes) {
     const std::uint32_t s = r.u32();
     if (s >= stored_states || (k > 0 && s <= previous)) r.fail(DecodeError::Kind::corrupt, "state index out of order");
     previous = s;
+    // From version 4 the lower of each mirrored pair stands for both (see to_bytes).
+    const std::uint32_t mirrored = version >= 4 ? mirror(s) : s;
+    if (mirrored < s) r.fail(DecodeError::Kind::corrupt, "a state stored in place of its lower mirror");
     StateStats& st = m.states.write(s);
     st.cycles = r.u32();
     st.b_first = r.f64();
@@ -280,6 +286,14 @@ AgentModel AgentModel::from_bytes(std::span<const std::uint8_t> bytes) {
     if (st.cycles == 0 || !std::isfinite(st.b_first) || !std::isfinite(st.a_first) || !std::isfinite(st.cycle_sq) ||
         st.cycle_sq < 0)
       r.fail(DecodeError::Kind::corrupt, "non-finite or inconsistent value");
+    if (mirrored != s) {
+      const StateStats lower = st;
+      StateStats& upper = m.states.write(mirrored);
+      upper.cycles = lower.cycles;
+      upper.a_first = lower.b_first;
+      upper.b_first = lower.a_first;
+      upper.cycle_sq = lower.cycle_sq;
+    }
   }
   r.expect_end();
   m.refresh_decisions();

@@ -21,7 +21,8 @@ struct AgentModel {
   // two tables) decodes into a fresh, untrained model of the current kind that keeps the stored config:
   // its values were learned for another reward over another state and cannot be translated.
   // 3 adds the change prior's evidence (change_cells, change_rule_*); a version-2 blob decodes with none.
-  // 4 checksums the body by words (util::word_checksum64) instead of FNV-1a bytes; same body as 3.
+  // 4 checksums the body by words (util::word_checksum64) instead of FNV-1a bytes, and stores only the
+  // lower state of each mirrored pair (the table is antisymmetric): half the bytes a commit writes.
   static constexpr std::uint32_t kFormatVersion = 4;
 
   AgentConfig config;
