@@ -1,19 +1,44 @@
 #include "server/model_repair.h"
 
+#include <string>
 #include <unordered_map>
 #include <utility>
 #include <vector>
 
 #include "server/logging.h"
 #include "core/tcp/byte_codec.h"
+#include "core/tcp/features.h"
 #include "server/model_mapping.h"
 #include "server/store/store.h"
 
 namespace qprio::server {
 
+namespace {
+
+std::unordered_map<std::string, std::string> stored_files(store::Store& store, std::string_view project) {
+  std::unordered_map<std::string, std::string> files;
+  auto state = store.load_project_state(project);
+  if (!state) return files;
+  for (const auto& record : state->histories) {
+    try {
+      tcp::TestHistory h = tcp::TestHistory::from_bytes(record.history);
+      if (!h.file.empty()) files.emplace(record.test, std::move(h.file));
+    } catch (const tcp::DecodeError&) {
+      // This test's row is damaged as well: it is replayed without its file.
+    }
+  }
+  return files;
+}
+
+}  // namespace
+
 ProjectModelPtr repair_project_model(store::Store& store, std::string_view project, const std::string& reason) {
   // A bounded number of attempts: another repair (or a writer after one) may commit in between.
   for (int attempt = 0; attempt < 3; ++attempt) {
+    // Stored results do not keep a test's `file` (its history does): read it from the stored histories
+    // that still decode, so the replay reads each test's own file as the cycles did and the rebuilt
+    // histories keep it. A test whose history row is unreadable too is replayed without one.
+    const std::unordered_map<std::string, std::string> files = stored_files(store, project);
     tcp::Prioritizer prioritizer;
     // The last merged result and seq of every test replayed, for its history row.
     struct LastSeen {
@@ -33,6 +58,7 @@ ProjectModelPtr repair_project_model(store::Store& store, std::string_view proje
         m.flaky = r.flaky;
         m.runs = r.runs;
         m.duration = r.duration;
+        if (const auto file = files.find(r.test); file != files.end()) m.file = file->second;
         merged.push_back(m);
         last[r.test] = LastSeen{std::move(m), cycle.cycle.seq};
       }

@@ -285,6 +285,40 @@ TEST(ChangedFilesDaemonRepair, AnUndecodableChangeEvidenceBlobIsRebuiltFromTheSt
   EXPECT_NE(daemon.log().find("project model rebuilt from stored results"), std::string::npos) << daemon.log();
 }
 
+// Stored results do not keep a test's reported `file`; a repair reads it from the stored histories, so the
+// rebuilt model still knows which test a changed file owns and the test views still show it.
+TEST(ChangedFilesDaemonRepair, ARepairKeepsEachTestsReportedFile) {
+  Daemon daemon;
+  const std::vector<std::string> tests = {"Suite.alpha", "Suite.beta", "Suite.gamma", "Suite.delta"};
+  const std::vector<std::string> files = {"pkg/one.py", "pkg/two.py", "pkg/three.py", "pkg/four.py"};
+  {
+    auto cli = daemon.client();
+    for (int k = 0; k < 12; ++k) {
+      const std::size_t failing = static_cast<std::size_t>(k % 2);
+      json results = json::array();
+      for (std::size_t i = 0; i < tests.size(); ++i)
+        results.push_back({{"test", tests[i]}, {"verdict", i == failing ? "failed" : "passed"}, {"duration", 1.0}, {"file", files[i]}});
+      ok_body(post(cli, project_path("p", "/cycles"),
+                   {{"cycle", cat("c", std::to_string(k))}, {"results", results}, {"changed_files", json::array({files[failing]})}}),
+              201);
+    }
+    ASSERT_EQ(get_body(cli, project_path("p", "/tests/Suite.beta")).at("file"), "pkg/two.py");
+  }
+  ASSERT_EQ(daemon.stop(), 0);
+  {
+    qprio::store::Connection c(daemon.db_path(), qprio::store::ConnectionOptions{});
+    c.exec("UPDATE models SET model_blob = x'00112233445566778899'");
+    ASSERT_EQ(c.changes(), 1);
+  }
+  daemon.restart();
+  auto cli = daemon.client();
+  const json answer = ok_body(post(cli, project_path("p", "/prioritize"), {{"tests", tests}, {"changed_files", {"pkg/two.py"}}}), 200);
+  EXPECT_NE(daemon.log().find("project model rebuilt from stored results"), std::string::npos) << daemon.log();
+  EXPECT_EQ(answer.at("order").at(0), "Suite.beta") << answer.dump();
+  for (std::size_t i = 0; i < tests.size(); ++i)
+    EXPECT_EQ(get_body(cli, project_path("p", cat("/tests/", tests[i]))).at("file"), files[i]);
+}
+
 TEST(ChangedFilesDaemonViews, ATestsReportedFileIsShownInTheTestViews) {
   Daemon daemon;
   auto cli = daemon.client();
