@@ -57,7 +57,52 @@ json counts_json(const store::ProjectCounts& c) {
           {"last_cycle", c.last_cycle ? json(*c.last_cycle) : json(nullptr)}};
 }
 
+// The prioritize answer's "subset" object.
+json subset_json(const SubsetInfo& s) {
+  json out = {{"share", s.share},
+              {"expected_seconds", s.expected_seconds},
+              {"total_expected_seconds", s.total_expected_seconds}};
+  if (s.time_budget) out["time_budget"] = *s.time_budget;
+  if (s.time_share) out["time_share"] = *s.time_share;
+  if (s.confidence) out["confidence"] = *s.confidence;
+  if (s.cycles) out["cycles"] = *s.cycles;
+  if (s.requested_cycles) out["requested_cycles"] = *s.requested_cycles;
+  if (s.forced_first) out["forced_first"] = true;
+  if (s.reason) out["reason"] = *s.reason;
+  return out;
+}
+
+json figures_json(const SubsetFigures& f) {
+  return {{"share", optional_number(f.share)},
+          {"failing_cycles_caught", optional_number(f.failing_cycles_caught)},
+          {"failures_caught", optional_number(f.failures_caught)},
+          {"median_first_failure_seconds", optional_number(f.median_first_failure_seconds)},
+          {"time_saved", optional_number(f.time_saved)},
+          {"seconds_saved", optional_number(f.seconds_saved)}};
+}
+
 }  // namespace
+
+json settings_json(const store::ProjectSettings& settings) {
+  return {{"full_every", settings.full_every.value_or(0)}};
+}
+
+json subsets_json(const std::string& project, const SubsetsReport& report) {
+  json shares = json::array();
+  for (const auto& f : report.shares) shares.push_back(figures_json(f));
+  json confidence = json::array();
+  for (const auto& [target, f] : report.confidence) {
+    json item = figures_json(f);
+    item["confidence"] = target;
+    if (report.confidence_reason) item["reason"] = *report.confidence_reason;
+    confidence.push_back(std::move(item));
+  }
+  return {{"project", project},
+          {"cycles", report.cycles},
+          {"requested_cycles", report.requested_cycles},
+          {"shares", std::move(shares)},
+          {"confidence", std::move(confidence)}};
+}
 
 json cycle_json(const store::StoredCycle& c) {
   json answer = {{"project", c.project},
@@ -86,6 +131,7 @@ json cycle_results_json(const store::CycleResults& found) {
           {"model_version", c.model_version},
           {"results_pruned", found.results_pruned},
           {"changed_files", found.changed_files},
+          {"executed_order", found.executed_order},
           {"results", std::move(results)}};
 }
 
@@ -107,6 +153,11 @@ std::string rank_json(const std::string& project, const RankResult& r) {
   } else {
     out += "null";
   }
+  if (r.full_every > 0) out.append(",\"full_every\":").append(std::to_string(r.full_every));
+  if (r.full_run_reason) {
+    out += ",\"full_run\":true,\"full_run_reason\":";
+    append_json_string(out, *r.full_run_reason);
+  }
   out.append(",\"model_version\":").append(std::to_string(r.model_version));
   out += ",\"new_tests\":";
   append_json_strings(out, r.new_tests);
@@ -127,6 +178,7 @@ std::string rank_json(const std::string& project, const RankResult& r) {
     }
     out += ']';
   }
+  if (r.subset) out.append(",\"subset\":").append(subset_json(*r.subset).dump(-1, ' ', false, json::error_handler_t::replace));
   out.append(",\"unknown_tests\":").append(std::to_string(r.unknown_tests)).append("}");
   return out;
 }

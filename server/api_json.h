@@ -20,6 +20,10 @@ std::string rank_json(const std::string& project, const RankResult& result);
 nlohmann::json projects_json(const std::vector<store::ProjectCounts>& projects);
 nlohmann::json summary_json(const store::ProjectSummary& summary);
 nlohmann::json evaluations_json(const std::vector<store::CycleEvaluation>& rows);
+// GET/PUT settings: {"full_every": N}.
+nlohmann::json settings_json(const store::ProjectSettings& settings);
+// GET subsets (docs/API.md).
+nlohmann::json subsets_json(const std::string& project, const SubsetsReport& report);
 // The text form of a ranking: one test per line, the selected prefix when a budget was given.
 std::string rank_text(const RankResult& result);
 

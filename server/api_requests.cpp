@@ -243,6 +243,54 @@ struct Fnv {
   }
 };
 
+// ---- a cycle's executed order ----
+
+std::string executed_field(std::size_t index) {
+  return std::string("executed_order[").append(std::to_string(index)).append("]");
+}
+
+// The refusal of the first entry of `order` that is not the id of one of `results` or repeats an earlier
+// entry; empty when every entry is sound. Each name is looked up in sets of views: no copies.
+std::optional<std::string> executed_order_error(std::span<const std::string> order,
+                                                const std::vector<tcp::TestResult>& results) {
+  // An order longer than the results' distinct tests has an unknown or repeated entry: the loop names it.
+  std::unordered_set<std::string_view> tests, seen;
+  tests.reserve(results.size());
+  seen.reserve(order.size());
+  for (const auto& r : results) tests.insert(r.test);
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    if (!tests.contains(order[k])) return executed_field(k) + " is not the test of any of the results";
+    if (!seen.insert(order[k]).second) return executed_field(k) + " repeats a test listed earlier";
+  }
+  return std::nullopt;
+}
+
+// executed_order, a non-null value of the tree path, checked against the parsed results.
+std::vector<std::string> parse_executed_order(const json& value, const std::vector<tcp::TestResult>& results) {
+  if (!value.is_array()) reject("executed_order must be an array of test ids, in the order the tests ran");
+  std::vector<std::string> order;
+  order.reserve(std::min<std::size_t>(value.size(), results.size() + 1));
+  std::size_t index = 0;
+  for (const auto& item : value) {
+    if (!item.is_string()) reject(executed_field(index) + " must be a string");
+    order.push_back(item.get<std::string>());
+    if (order.size() > results.size()) break;  // holds an unknown or repeated entry: named below
+    ++index;
+  }
+  if (const auto error = executed_order_error(order, results)) reject(*error);
+  return order;
+}
+
+bool scan_executed_order(JsonScanner& in, std::vector<std::string>& order) {
+  if (!in.consume('[')) return false;
+  if (in.consume(']')) return true;
+  do {
+    if (order.size() == kMaxResultsPerCycle) return false;
+    if (!in.string(order.emplace_back())) return false;
+  } while (in.consume(','));
+  return in.consume(']');
+}
+
 // ---- the fast path of the two large bodies ----
 // A POST of a 100,000-test cycle is 8 MB of JSON; its json tree (a std::map per result) cost more than
 // everything else but the store. The bodies are read straight into the typed request by JsonScanner
@@ -304,6 +352,7 @@ std::optional<PrioritizeRequest> scan_prioritize_request(std::string_view body) 
   JsonScanner in(body);
   PrioritizeRequest request;
   bool tests = false, cycle = false, budget = false, shards = false, changes = false;
+  std::vector<std::string> subset_seen;
   if (!in.consume('{')) return std::nullopt;
   if (!in.consume('}')) {
     std::string key;
@@ -322,6 +371,13 @@ std::optional<PrioritizeRequest> scan_prioritize_request(std::string_view body) 
         if (key == "cycle") request.cycle = require_cycle_id(*value, "cycle");
         if (key == "time_budget") request.time_budget = require_seconds(*value, "time_budget", kMaxTimeBudgetSeconds);
         if (key == "shards") request.shards = require_shards(*value);
+      } else if (is_subset_member(key)) {
+        // A repeated member is the tree path's refusal to name.
+        if (std::find(subset_seen.begin(), subset_seen.end(), key) != subset_seen.end()) return std::nullopt;
+        subset_seen.push_back(key);
+        const auto value = small_value(in);
+        if (!value) return std::nullopt;
+        if (!value->is_null()) parse_subset_member(key, *value, request.subset);
       } else if (!in.value(1)) {
         return std::nullopt;
       }
@@ -329,6 +385,7 @@ std::optional<PrioritizeRequest> scan_prioritize_request(std::string_view body) 
     if (!in.consume('}')) return std::nullopt;
   }
   if (!in.at_end() || !tests) return std::nullopt;
+  check_single_subset(request.time_budget, request.subset);
   return request;
 }
 
@@ -388,7 +445,7 @@ bool scan_results(JsonScanner& in, std::vector<tcp::TestResult>& results) {
 std::optional<CycleRequest> scan_cycle_request(std::string_view body) {
   JsonScanner in(body);
   CycleRequest request;
-  bool cycle = false, results = false, revision = false, changes = false;
+  bool cycle = false, results = false, revision = false, changes = false, executed = false;
   if (!in.consume('{')) return std::nullopt;
   if (!in.consume('}')) {
     std::string key;
@@ -399,6 +456,8 @@ std::optional<CycleRequest> scan_cycle_request(std::string_view body) {
         if (!once(results) || !scan_results(in, request.results)) return std::nullopt;
       } else if (key == "changed_files") {
         if (!once(changes) || !scan_changed_files(in, request.changed_files)) return std::nullopt;
+      } else if (key == "executed_order") {
+        if (!once(executed) || !scan_executed_order(in, request.executed_order)) return std::nullopt;
       } else if (key == "cycle") {
         const auto value = once(cycle) ? small_value(in) : std::nullopt;
         if (!value) return std::nullopt;
@@ -417,6 +476,8 @@ std::optional<CycleRequest> scan_cycle_request(std::string_view body) {
     if (!in.consume('}')) return std::nullopt;
   }
   if (!in.at_end() || !cycle || !results) return std::nullopt;
+  // Checked once the results are known (the member may come first); a refusal goes to the tree path.
+  if (executed_order_error(request.executed_order, request.results)) return std::nullopt;
   return request;
 }
 
@@ -440,7 +501,8 @@ void canonical_changed_files(std::vector<std::string>& files) {
 }
 
 std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results,
-                         const std::optional<std::string>& revision, std::span<const std::string> changed_files) {
+                         const std::optional<std::string>& revision, std::span<const std::string> changed_files,
+                         std::span<const std::string> executed_order) {
   // Two independent FNV streams give 128 bits: collisions between honest retries are out of reach.
   Fnv f{util::Fnv1a64::kOffsetBasis, 0x84222325cbf29ce4ULL};
   f.str(cycle);
@@ -473,6 +535,12 @@ std::string content_hash(const std::string& cycle, const std::vector<tcp::TestRe
     f.u64(kFlakyMark - 3);
     f.u64(changed_files.size());
     for (const auto& file : changed_files) f.str(file);
+  }
+  // The same for the executed order (its order matters: it is the order the tests ran).
+  if (!executed_order.empty()) {
+    f.u64(kFlakyMark - 4);
+    f.u64(executed_order.size());
+    for (const auto& test : executed_order) f.str(test);
   }
   char out[33];
   std::snprintf(out, sizeof out, "%016llx%016llx", static_cast<unsigned long long>(f.a),
@@ -507,14 +575,19 @@ CycleRequest parse_cycle_request(const json& body) {
   if (const auto changes = body.find("changed_files"); changes != body.end() && !changes->is_null()) {
     request.changed_files = parse_changed_files(*changes);
   }
-  request.content_hash = content_hash(request.cycle, request.results, request.revision, request.changed_files);
+  if (const auto executed = body.find("executed_order"); executed != body.end() && !executed->is_null()) {
+    request.executed_order = parse_executed_order(*executed, request.results);
+  }
+  request.content_hash =
+      content_hash(request.cycle, request.results, request.revision, request.changed_files, request.executed_order);
   return request;
 }
 
 std::optional<CycleRequest> scan_cycle_body(std::string_view body) {
   auto request = scanned(scan_cycle_request, body);
   if (request) {
-    request->content_hash = content_hash(request->cycle, request->results, request->revision, request->changed_files);
+    request->content_hash =
+        content_hash(request->cycle, request->results, request->revision, request->changed_files, request->executed_order);
   }
   return request;
 }
@@ -564,6 +637,8 @@ PrioritizeRequest parse_prioritize_request(const json& body) {
   if (const auto changes = body.find("changed_files"); changes != body.end() && !changes->is_null()) {
     request.changed_files = parse_changed_files(*changes);
   }
+  parse_subset_members(body, request.subset);
+  check_single_subset(request.time_budget, request.subset);
   return request;
 }
 
@@ -582,6 +657,8 @@ PrioritizeQuery parse_prioritize_query(const httplib::Params& params) {
       reject("format must be json or text, got '" + *format + "'");
     }
   }
+  parse_subset_query(params, query.subset);
+  check_single_subset(query.time_budget, query.subset);
   return query;
 }
 

@@ -15,6 +15,7 @@
 
 #include "core/tcp/result.h"
 #include "core/util/name_list.h"
+#include "server/subset_request.h"
 
 namespace qprio::server {
 
@@ -25,6 +26,9 @@ struct CycleRequest {
   // The files the cycle's change touched (canonical_changed_files: sorted, distinct), part of the content;
   // empty when the POST gave none (then those of the served order for the cycle id count).
   std::vector<std::string> changed_files;
+  // The order the tests actually ran (distinct ids, each the test of a result), part of the content when
+  // given. Empty: not given (an empty array says nothing either), the served or model order is scored.
+  std::vector<std::string> executed_order;
   std::string content_hash;  // tells a retry (same content) from a conflict (different content)
 };
 
@@ -36,6 +40,7 @@ struct PrioritizeRequest {
   // The files the change under test touched (sorted, distinct); kept with the served order when `cycle`
   // is given. Empty: none given.
   std::vector<std::string> changed_files;
+  SubsetFields subset;  // time_share, confidence, full runs (at most one of time_budget, time_share, confidence)
 };
 
 // The shape of a GET prioritize answer (the CLI's runner formats are client::OrderFormat).
@@ -47,6 +52,7 @@ struct PrioritizeQuery {
   std::optional<std::size_t> limit;
   std::optional<std::size_t> shards;
   PrioritizeResponseFormat format = PrioritizeResponseFormat::json;
+  SubsetFields subset;
 };
 
 inline constexpr std::size_t kDefaultEvaluationLimit = 100;
@@ -77,11 +83,12 @@ std::size_t parse_count_param(const std::string& text, const char* field, std::s
 
 // Hex digest over a canonical encoding of the cycle id and its results (order, names, verdicts,
 // durations, features, flaky marks, files). Not cryptographic: it guards against accidental reuse of a
-// cycle id. The revision, a result's file and the changed files are fed only when given, so cycles
-// without them hash as before they existed.
+// cycle id. The revision, a result's file, the changed files and the executed order are fed only when
+// given, so cycles without them hash as before they existed.
 std::string content_hash(const std::string& cycle, const std::vector<tcp::TestResult>& results,
                          const std::optional<std::string>& revision = std::nullopt,
-                         std::span<const std::string> changed_files = {});
+                         std::span<const std::string> changed_files = {},
+                         std::span<const std::string> executed_order = {});
 // A list of changed files as requests hold it: sorted by bytes, duplicates merged.
 void canonical_changed_files(std::vector<std::string>& files);
 inline constexpr std::size_t kMaxRevisionBytes = 256;

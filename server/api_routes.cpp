@@ -127,6 +127,13 @@ ApiResponse ApiRoutes::dispatch(const RouteMatch& route, std::string_view method
       const std::size_t window = parse_flaky_window(params);
       return {200, flaky_json(project, window, service_.flaky(project, window)), "application/json"};
     }
+    case RouteId::settings:
+      if (method == "PUT") {
+        return json_response(200, settings_json(service_.save_settings(project, parse_settings_body(body))));
+      }
+      return json_response(200, settings_json(service_.settings(project)));
+    case RouteId::subsets:
+      return json_response(200, subsets_json(project, service_.subsets(project, parse_subsets_query(params))));
     case RouteId::taxi:
       return json_response(200, taxi::to_json(run_taxi(method, params, body)));
     case RouteId::overview:

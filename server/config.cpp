@@ -124,6 +124,11 @@ ConfigOutcome parse_config(int argc, char** argv) {
       ->envname("QPRIO_RETAIN_CYCLES")
       ->check(CLI::Range(static_cast<std::uint64_t>(0), static_cast<std::uint64_t>(1) << 40))
       ->capture_default_str();
+  app.add_option("--full-every", config.full_every,
+                 "every Nth cycle of a project selects every test (a full run), unless the project's settings or the"
+                 " request say otherwise (0: never)")
+      ->check(CLI::Range(static_cast<std::uint64_t>(0), static_cast<std::uint64_t>(100000)))
+      ->capture_default_str();
   app.add_option("--large-request-threads", config.large_request_threads,
                  "threads serving requests with bodies of 256 KiB or more (about 3,000 tests), one at a time each;"
                  " each keeps the memory such a request needs warm (more: large requests in parallel, more memory)")

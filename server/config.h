@@ -31,6 +31,9 @@ struct Config {
   int large_request_threads = 1;
   // Free heap kept for the next large request, in MiB; more is handed back to the kernel (server/heap_policy.h).
   std::size_t heap_retain_mib = 256;
+  // Every Nth cycle of a project selects every test, for projects without a full_every setting
+  // (PUT .../settings) and requests without "full_every"; 0: never.
+  std::uint64_t full_every = 0;
 };
 
 // What parse_config decided: run with the config, or exit now with a status (help, version, bad input).

@@ -4,6 +4,7 @@
 #include <string>
 #include <string_view>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "core/tcp/history_rules.h"
@@ -57,6 +58,19 @@ store::DetectionPoints detection_points(const std::vector<std::size_t>& evaluate
   return points;
 }
 
+// Whether the cycle ran everything it was asked about: no served order (posted without prioritize), or
+// every test of the served order (every requested test, the selected ones first) is among its results,
+// skipped ones included. A subset that left tests out does not show where the first failure falls.
+bool ran_everything(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served) {
+  if (!served) return true;
+  if (served->order.size() > cycle.size()) return false;  // merged results have distinct names
+  std::unordered_set<std::string_view> present;
+  present.reserve(cycle.size());
+  for (const auto& m : cycle) present.insert(m.test);
+  return std::all_of(served->order.begin(), served->order.end(),
+                     [&](const std::string& test) { return present.contains(test); });
+}
+
 }  // namespace
 
 store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served,
@@ -69,7 +83,8 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const
 
 store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::span<const tcp::Prioritizer::TestId> ids,
                                  const std::optional<store::ServedOrder>& served, const tcp::Prioritizer& model,
-                                 const tcp::ChangeSet& changes) {
+                                 const tcp::ChangeSet& changes, std::span<const std::string> executed,
+                                 std::span<const tcp::ChangeSignal> signals) {
   std::vector<std::string_view> names;
   std::vector<const tcp::MergedResult*> result_of;  // by index into names
   // One lookup per ranked test (by the caller), shared by the model's order and the baseline's.
@@ -77,30 +92,42 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::
   names.reserve(cycle.size());
   result_of.reserve(cycle.size());
   histories.reserve(cycle.size());
+  std::vector<tcp::ChangeSignal> ranked_signals;  // by index into names, when the caller read the change
+  if (!changes.empty() && !signals.empty()) ranked_signals.reserve(cycle.size());
   for (std::size_t k = 0; k < cycle.size(); ++k) {
     const auto& m = cycle[k];
     if (m.verdict == tcp::Verdict::skipped) continue;
     names.push_back(m.test);
     result_of.push_back(&m);
     histories.push_back(model.history_at(ids[k]));
+    if (ranked_signals.capacity() > 0) ranked_signals.push_back(signals[k]);
   }
+  // The model's order of every ranked test with the change, read once when the caller already did.
+  const auto rank_with_change = [&] {
+    return ranked_signals.empty() ? model.rank(names, histories, changes)
+                                  : model.rank(names, histories, std::span<const tcp::ChangeSignal>(ranked_signals));
+  };
 
   store::Evaluation evaluation;
   std::vector<std::size_t> order;
   order.reserve(names.size());
-  if (served) {
-    evaluation.source = store::EvaluationSource::served;
+  if (served || !executed.empty()) {
+    evaluation.source = !executed.empty() ? store::EvaluationSource::executed : store::EvaluationSource::served;
     std::unordered_map<std::string_view, std::size_t> index_of;
     index_of.reserve(names.size());
     for (std::size_t i = 0; i < names.size(); ++i) index_of.emplace(names[i], i);
     std::vector<bool> placed(names.size(), false);
-    for (const auto& name : served->order) {
-      const auto it = index_of.find(name);
-      if (it != index_of.end() && !placed[it->second]) {
-        placed[it->second] = true;
-        order.push_back(it->second);
+    const auto place = [&](std::span<const std::string> leading) {
+      for (const auto& name : leading) {
+        const auto it = index_of.find(name);  // a skipped test is not ranked: not found
+        if (it != index_of.end() && !placed[it->second]) {
+          placed[it->second] = true;
+          order.push_back(it->second);
+        }
       }
-    }
+    };
+    place(executed);
+    if (served) place(served->order);
     std::vector<std::string_view> rest;
     std::vector<const tcp::TestHistory*> rest_histories;
     std::vector<std::size_t> rest_index;
@@ -114,13 +141,13 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::
     for (std::size_t k : model.rank(rest, rest_histories, changes)) order.push_back(rest_index[k]);
   } else {
     evaluation.source = store::EvaluationSource::model;
-    order = model.rank(names, histories, changes);
+    order = rank_with_change();
   }
   if (!changes.empty()) {
     // The same model's order of the same tests without the change: a served order may come from an
     // older model, so the question is asked of the model's own order in both cases.
     const std::vector<std::size_t> with_changes =
-        evaluation.source == store::EvaluationSource::model ? order : model.rank(names, histories, changes);
+        evaluation.source == store::EvaluationSource::model ? order : rank_with_change();
     evaluation.change_moved_order = with_changes != model.rank(names, histories);
   }
 
@@ -133,6 +160,7 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::
       tcp::latest_failure_order(std::span<const std::string_view>(names), histories, model);
   evaluation.baseline = store::BaselineEvaluation{std::string(kShadowBaseline), score_order(baseline_order, result_of)};
   evaluation.detection = detection_points(order, baseline_order, result_of);
+  evaluation.detection->ran_everything = ran_everything(cycle, served);
   return evaluation;
 }
 

@@ -1,5 +1,6 @@
 // Cycle evaluation: how early the order a cycle ran in found its failures, scored before the model
-// learns the cycle — the order prioritize served for the cycle id, else the order the model gives —
+// learns the cycle — the order the runner reported it ran, else the order prioritize served for the
+// cycle id, else the order the model gives —
 // beside the shadow baseline: the `latest_failure` rule's order from the same history, so every
 // project shows whether qprio beats the simple rule. A cycle with changed files is ranked with them (the
 // model's order, and the tests a served order left out), and its evaluation says whether they moved the
@@ -8,6 +9,7 @@
 
 #include <optional>
 #include <span>
+#include <string>
 #include <string_view>
 
 #include "core/tcp/change_set.h"
@@ -21,14 +23,20 @@ namespace qprio::server {
 inline constexpr std::string_view kShadowBaseline = "latest_failure";
 
 // Skipped tests are neither ranked nor scored. Tests the job ran although prioritize was not asked
-// about them are placed after the served ones, in the model's order.
+// about them are placed after the served ones, in the model's order. With an executed order (the order
+// the runner reported, distinct names of the cycle's results) that order is scored instead: its tests
+// first, then the results it does not list in the served order, then in the model's ("executed").
 store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served,
                                  const tcp::Prioritizer& model);
 // The same with ids[k] == model.id_of(cycle[k].test) (the caller looked each name up once), for a cycle
-// that ran on `changes`. With changes, Evaluation::change_moved_order says whether the model's order of
+// that ran on `changes`. Evaluation::detection->ran_everything says whether the cycle had no served order
+// or its results hold every test of the served order (skipped ones count). With changes, Evaluation::change_moved_order says whether the model's order of
 // the cycle's ranked tests with them differs from its order without them; without, it is empty.
+// `signals`, when given, is model.cycle_change_signals(cycle, ids, changes): the change as the learning
+// reads it, read once for both (empty: read here).
 store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::span<const tcp::Prioritizer::TestId> ids,
                                  const std::optional<store::ServedOrder>& served, const tcp::Prioritizer& model,
-                                 const tcp::ChangeSet& changes = {});
+                                 const tcp::ChangeSet& changes = {}, std::span<const std::string> executed = {},
+                                 std::span<const tcp::ChangeSignal> signals = {});
 
 }  // namespace qprio::server

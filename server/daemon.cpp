@@ -9,6 +9,7 @@ Daemon::Daemon(const Config& config)
       service_(*store_, cache_),
       routes_(service_, metrics_),
       app_(config, routes_, metrics_) {
+  service_.set_default_full_every(config.full_every);
   if (config.retain_cycles > 0) {
     RetentionOptions options;
     options.retain_cycles = config.retain_cycles;

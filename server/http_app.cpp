@@ -95,6 +95,7 @@ HttpApp::HttpApp(const Config& config, ApiRoutes& routes, Metrics& metrics)
   server_.Post(".*", with_reader);
   server_.Post(".*", plain);
   server_.Delete(".*", plain);
+  server_.Put(".*", plain);  // PUT .../settings: a small JSON body
   server_.set_exception_handler([](const httplib::Request& req, httplib::Response& res, std::exception_ptr ep) {
     std::string what = "unknown exception";
     try {

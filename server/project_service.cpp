@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <chrono>
 
+#include "core/tcp/collection_errors.h"
 #include "core/tcp/shards.h"
 #include "server/api_error.h"
+#include "server/cycle_conflict.h"
 #include "server/cycle_evaluation.h"
 #include "server/logging.h"
 #include "server/model_mapping.h"
@@ -23,9 +25,28 @@ ApiError project_not_found(const std::string& project) {
   return ApiError(404, std::string(error_code::project_not_found), "no project named '" + project + "'");
 }
 
-ApiError cycle_conflict(const std::string& cycle_id) {
+ApiError cycle_conflict(const std::string& cycle_id, const std::string& difference) {
   return ApiError(409, std::string(error_code::cycle_conflict),
-                  "cycle '" + cycle_id + "' was already recorded with different results");
+                  "cycle '" + cycle_id + "' was already recorded with different results: " + difference);
+}
+
+// The cycle to learn and store: `merged`, plus the known tests that take over a collection error's
+// failure (core/tcp/collection_errors.h) as errored results, with their ids appended to `ids`; recorded
+// in the cycle so the store (and a repair's replay of it) holds what the model learned. Nothing is
+// copied for a cycle without such a test.
+std::span<const tcp::MergedResult> with_collection_errors(std::span<const tcp::MergedResult> merged,
+                                                          const tcp::Prioritizer& model,
+                                                          std::vector<tcp::Prioritizer::TestId>& ids,
+                                                          std::vector<tcp::MergedResult>& storage) {
+  auto taken = tcp::collection_error_results(merged, model);
+  if (taken.empty()) return merged;
+  storage.reserve(merged.size() + taken.size());
+  storage.assign(merged.begin(), merged.end());
+  for (auto& r : taken) {
+    ids.push_back(model.id_of(r.test));
+    storage.push_back(std::move(r));
+  }
+  return storage;
 }
 
 }  // namespace
@@ -72,27 +93,36 @@ IngestResult ProjectService::ingest_merged(const std::string& project, const Cyc
                         : served                       ? std::move(served->changed_files)
                                                        : std::vector<std::string>{};
   const tcp::ChangeSet changes(cycle.changed_files);
-  cycle.evaluation = evaluate_cycle(merged, ids, served, base->prioritizer, changes);
+  // The change as training reads it, read once for the evaluation and the learning.
+  const std::vector<tcp::ChangeSignal> signals = base->prioritizer.cycle_change_signals(merged, ids, changes);
+  cycle.evaluation = evaluate_cycle(merged, ids, served, base->prioritizer, changes, request.executed_order, signals);
+  cycle.executed_order = request.executed_order;
   const double evaluate_ms = ms_since(t_eval);
+  // Scored above without the tests that took over a collection error's failure: they did not run.
+  std::vector<tcp::MergedResult> with_taken_over;
+  const std::span<const tcp::MergedResult> learned_cycle =
+      with_collection_errors(merged, base->prioritizer, ids, with_taken_over);
 
   auto next = std::make_shared<ProjectModel>(*base);  // learn on a copy: readers keep the committed one
   const auto t_train = Clock::now();
-  const tcp::LearnReport learned = next->prioritizer.learn(merged, ids, changes);
+  // Tests that took over a collection error join the cycle: its change is read again over them.
+  const tcp::LearnReport learned = with_taken_over.empty() ? next->prioritizer.learn(learned_cycle, ids, changes, signals)
+                                                           : next->prioritizer.learn(learned_cycle, ids, changes);
   const double train_seconds = std::chrono::duration<double>(Clock::now() - t_train).count();
   next->version = base->version + 1;
 
-  cycle.results.reserve(merged.size());
+  cycle.results.reserve(learned_cycle.size());
   std::uint32_t failures = 0;
-  for (std::size_t k = 0; k < merged.size(); ++k) {
-    const auto& m = merged[k];
+  for (std::size_t k = 0; k < learned_cycle.size(); ++k) {
+    const auto& m = learned_cycle[k];
     if (tcp::is_failure(m.verdict)) ++failures;
     cycle.results.push_back({m.test, m.verdict, m.duration, m.flaky, std::max<std::uint32_t>(m.runs, 1)});
     const tcp::TestHistory* before = base->prioritizer.history_at(ids[k]);
     cycle.results.back().runs_before = before != nullptr ? before->runs : 0;
   }
-  cycle.tests = static_cast<std::uint32_t>(merged.size());
+  cycle.tests = static_cast<std::uint32_t>(learned_cycle.size());
   cycle.failures = failures;
-  cycle.histories = history_records(next->prioritizer, merged);
+  cycle.histories = history_records(next->prioritizer, learned_cycle);
   // The evidence learns only from a change with keys (ChangeEvidence::learn). Its blob is written as a
   // checkpoint every kEvidenceCheckpointCycles such cycles; in between each cycle's row keeps what it
   // taught (its changed files and its real failures' ids), so a commit does not rewrite megabytes.
@@ -101,7 +131,7 @@ IngestResult ProjectService::ingest_merged(const std::string& project, const Cyc
   next->evidence_pending = checkpoint ? 0 : base->evidence_pending + (taught ? 1 : 0);
   cycle.model = model_record(next->prioritizer, next->version, checkpoint);
   if (!cycle.changed_files.empty()) {
-    for (const auto& m : merged)
+    for (const auto& m : learned_cycle)
       if (m.real_failure()) cycle.change_failures.push_back(next->prioritizer.id_of(m.test));
   }
   // The store refuses the commit (StoreErrorKind::conflict) if another process committed a model of
@@ -119,7 +149,11 @@ IngestResult ProjectService::ingest_merged(const std::string& project, const Cyc
   }
   const double commit_ms = ms_since(t_commit);
   if (!outcome.committed) {
-    if (outcome.cycle.content_hash != request.content_hash) throw cycle_conflict(request.cycle);
+    if (outcome.cycle.content_hash != request.content_hash) {
+      // The conflict path alone reads the stored cycle back, to say what differs.
+      throw cycle_conflict(request.cycle,
+                           describe_cycle_difference(request, merged, store_.cycle_results(project, request.cycle)));
+    }
     return IngestResult{false, std::move(outcome.cycle), {}, 0.0};
   }
   lock.publish(std::move(next));
@@ -162,18 +196,17 @@ ProjectModelPtr ProjectService::model_or_cold(std::string_view project) {
   return cold;
 }
 
-RankResult ProjectService::rank_with(const ProjectModel& model, const util::NameList& tests,
-                                     const std::optional<std::string>& cycle,
-                                     const std::optional<double>& time_budget,
-                                     std::optional<std::size_t> limit, std::optional<std::size_t> shards,
+RankResult ProjectService::rank_with(const std::string& project, const ProjectModel& model,
+                                     const util::NameList& tests, const RankAsk& ask,
                                      const tcp::ChangeSet& changes) const {
   RankResult result;
-  result.cycle = cycle;
+  result.cycle = ask.cycle;
   result.model_version = model.version;
   // Each name is looked up once; the ranking, the budget and the shards read the same histories.
   const std::vector<std::string_view> names = tests.views();
   const std::vector<const tcp::TestHistory*> found = model.prioritizer.histories_of(names);
-  const auto unknown = [&](std::size_t i) { return found[i] == nullptr || !found[i]->known(); };
+  // New: never recorded. A test recorded only as skipped is known (it ranks last, Prioritizer::rank).
+  const auto unknown = [&](std::size_t i) { return found[i] == nullptr; };
   for (std::size_t i = 0; i < tests.size(); ++i) result.unknown_tests += unknown(i) ? 1 : 0;
   // With no history for any of the tests there is no evidence to order by: the caller's own order
   // (the runner's collection order, which keeps its fixtures warm) is kept rather than a name order.
@@ -184,23 +217,18 @@ RankResult ProjectService::rank_with(const ProjectModel& model, const util::Name
   } else {
     ranking = model.prioritizer.rank(names, found, changes);
   }
-  const std::size_t n = limit ? std::min(*limit, ranking.size()) : ranking.size();
+  // The selection is made over the whole request (a share is of all its tests), then put first, so the
+  // limit keeps the selected tests.
+  const SubsetPlan plan = plan_subset(project, model, ask);
+  select(model, plan, found, ranking, result);
+  const std::size_t n = ask.limit ? std::min(*ask.limit, ranking.size()) : ranking.size();
+  if (result.selected) result.selected = std::min(*result.selected, n);
   result.order.reserve(n, n == tests.size() ? tests.name_bytes() : 0);
   for (std::size_t k = 0; k < n; ++k) {
     if (unknown(ranking[k])) result.new_tests.push_back(names[ranking[k]]);
     result.order.push_back(names[ranking[k]]);
   }
-  if (time_budget) {
-    double used = 0.0;
-    std::size_t selected = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      used += model.prioritizer.expected_duration(found[ranking[k]]);
-      if (used > *time_budget) break;
-      ++selected;
-    }
-    result.selected = selected;
-  }
-  if (shards) {
+  if (ask.shards) {
     const std::size_t dealt = result.selected.value_or(result.order.size());
     std::vector<std::optional<double>> durations(dealt);
     for (std::size_t k = 0; k < dealt; ++k) {
@@ -208,8 +236,8 @@ RankResult ProjectService::rank_with(const ProjectModel& model, const util::Name
       if (h != nullptr && h->known()) durations[k] = h->median_recent_duration();  // = expected_duration
     }
     auto& out = result.shards.emplace();
-    out.reserve(*shards);
-    for (const tcp::Shard& s : tcp::deal_shards(durations, *shards)) {
+    out.reserve(*ask.shards);
+    for (const tcp::Shard& s : tcp::deal_shards(durations, *ask.shards)) {
       RankShard shard;
       shard.expected_seconds = s.expected_seconds;
       shard.tests.reserve(s.tests.size());
@@ -223,27 +251,21 @@ RankResult ProjectService::rank_with(const ProjectModel& model, const util::Name
 RankResult ProjectService::rank(const std::string& project, const PrioritizeRequest& request) {
   require_project_name(project);
   const tcp::ChangeSet changes(request.changed_files);
-  if (!request.cycle)
-    return rank_with(*model_or_cold(project), request.tests, std::nullopt, request.time_budget, std::nullopt,
-                     request.shards, changes);
-  return rank_and_serve(project, request.tests, *request.cycle, request.time_budget, std::nullopt, request.shards,
-                        changes, request.changed_files);
+  const RankAsk ask{request.cycle, request.time_budget, request.subset, std::nullopt, request.shards};
+  if (!request.cycle) return rank_with(project, *model_or_cold(project), request.tests, ask, changes);
+  return rank_and_serve(project, request.tests, ask, changes, request.changed_files);
 }
 
 RankResult ProjectService::rank_recent(const std::string& project, const PrioritizeQuery& query) {
   require_project_name(project);
   if (!store_.project_exists(project)) throw project_not_found(project);
   const util::NameList tests = util::NameList::of(store_.recent_tests(project, kRecentCycles));
-  if (!query.cycle)
-    return rank_with(*model_or_cold(project), tests, std::nullopt, query.time_budget, query.limit, query.shards,
-                     tcp::ChangeSet{});
-  return rank_and_serve(project, tests, *query.cycle, query.time_budget, query.limit, query.shards, tcp::ChangeSet{},
-                        {});
+  const RankAsk ask{query.cycle, query.time_budget, query.subset, query.limit, query.shards};
+  if (!query.cycle) return rank_with(project, *model_or_cold(project), tests, ask, tcp::ChangeSet{});
+  return rank_and_serve(project, tests, ask, tcp::ChangeSet{}, {});
 }
 
-RankResult ProjectService::rank_and_serve(const std::string& project, const util::NameList& tests,
-                                          const std::string& cycle, const std::optional<double>& time_budget,
-                                          std::optional<std::size_t> limit, std::optional<std::size_t> shards,
+RankResult ProjectService::rank_and_serve(const std::string& project, const util::NameList& tests, const RankAsk& ask,
                                           const tcp::ChangeSet& changes, std::span<const std::string> changed_files) {
   // A served order is a write: under the project's write lock, so it is ranked with the committed model
   // and cannot land after a delete of the project that model belonged to (which would re-create the
@@ -251,8 +273,9 @@ RankResult ProjectService::rank_and_serve(const std::string& project, const util
   auto lock = cache_.lock_for_write(project);
   const store::ProjectLock replicas = store_.lock_project(project);
   const ProjectModelPtr model = current_model(lock, project);
-  RankResult result = rank_with(*model, tests, cycle, time_budget, limit, shards, changes);
-  store_.save_served_order(project, cycle, result.order.strings(), result.model_version, changed_files);
+  RankResult result = rank_with(project, *model, tests, ask, changes);
+  // The order as answered (selected tests first): what the cycle's evaluation scores.
+  store_.save_served_order(project, *ask.cycle, result.order.strings(), result.model_version, changed_files);
   return result;
 }
 

@@ -22,6 +22,7 @@
 #include "server/api_requests.h"
 #include "server/model_cache.h"
 #include "server/store/records.h"
+#include "server/subset_report.h"
 #include "server/test_views.h"
 
 namespace qprio::store {
@@ -43,6 +44,18 @@ struct RankShard {
   double expected_seconds = 0.0;
 };
 
+// What a subset answer rests on (the answer's "subset" object): the one way it was asked, then the figures.
+struct SubsetInfo {
+  std::optional<double> time_budget, time_share, confidence;
+  std::optional<std::size_t> cycles;            // with confidence: the failing cycles it rests on
+  std::optional<std::size_t> requested_cycles;  // with confidence: N asked for
+  double share = 0.0;                  // selected expected seconds / total_expected_seconds
+  double expected_seconds = 0.0;       // of the selected tests
+  double total_expected_seconds = 0.0; // of the request's tests (tests recorded only as skipped count 0)
+  bool forced_first = false;           // nothing fitted: the first runnable test was taken
+  std::optional<std::string> reason;   // set when everything was selected on purpose
+};
+
 // The order for a list of tests, as a client receives it.
 struct RankResult {
   std::optional<std::string> cycle;
@@ -53,6 +66,18 @@ struct RankResult {
   util::NameList new_tests;             // those of them that are in `order`, in their place in it
   // When shards were asked for: `order` (its `selected` prefix with a budget) dealt out to them.
   std::optional<std::vector<RankShard>> shards;
+  std::optional<SubsetInfo> subset;  // with time_budget, time_share or confidence
+  std::uint64_t full_every = 0;      // the full-run cadence in force (0: none)
+  std::optional<std::string> full_run_reason;  // set: a full run, `selected` is the whole order
+};
+
+// GET .../subsets: over the project's newest failing evaluated cycles, what a subset of each share of
+// the expected time would have caught (SubsetFigures, server/subset_report.h).
+struct SubsetsReport {
+  std::size_t cycles = 0, requested_cycles = 0;
+  std::vector<SubsetFigures> shares;
+  std::vector<std::pair<double, SubsetFigures>> confidence;  // the target, its figures
+  std::optional<std::string> confidence_reason;               // why the targets have no share
 };
 
 // One test of the next order with what put it there (from its history before the next cycle).
@@ -60,6 +85,9 @@ struct NextOrderEntry {
   std::string test;
   bool new_test = false;                                  // no run recorded yet
   std::optional<std::uint64_t> last_failure_cycles_ago;   // 1: failed in the newest cycle; empty: never failed
+  // Its own runs after its last failure (0: its last run failed; empty: never failed), as the tests list
+  // counts them (summarize_test): the dashboard words both the same way.
+  std::optional<std::uint32_t> runs_since_failure;
   std::uint32_t failures_last_10 = 0;                     // failures among its last 10 runs
   std::uint32_t flaky_runs = 0;                           // cycles whose retries disagreed
   double expected_duration = 0.0;                         // seconds, as the budget and the ranking use it
@@ -124,6 +152,21 @@ class ProjectService {
   RankResult rank(const std::string& project, const PrioritizeRequest& request);
   // GET prioritize: the order for the project's recent tests. Throws ApiError 404 for an unknown project.
   RankResult rank_recent(const std::string& project, const PrioritizeQuery& query);
+  // A subset (time_budget, time_share, confidence) is filled knapsack-style in priority order
+  // (tcp::fill_time_budget; never empty; tests recorded only as skipped never bought) and put first in
+  // the order. A confidence target reads the project's newest failing evaluated cycles; with fewer than
+  // tcp::kMinConfidenceCycles everything is selected. Every full_every-th cycle (the request's, else the
+  // project's setting, else set_default_full_every's) and a request with `full` select everything.
+
+  // ---- settings and subsets (project_service_subsets.cpp) ----
+  // GET settings: the stored settings (full_every 0 when never set); throws ApiError 404 for an unknown project.
+  store::ProjectSettings settings(const std::string& project);
+  // PUT settings: stores them (creating the project) and answers them as settings() would.
+  store::ProjectSettings save_settings(const std::string& project, const SettingsRequest& request);
+  // GET subsets. Throws ApiError 404 for an unknown project.
+  SubsetsReport subsets(const std::string& project, const SubsetsQuery& query);
+  // The full_every of projects without a setting (qpriod --full-every); set once before serving.
+  void set_default_full_every(std::uint64_t n) noexcept { default_full_every_ = n; }
 
   // Throws ApiError 404 (project_not_found or cycle_not_found).
   store::CycleResults cycle(const std::string& project, const std::string& cycle_id);
@@ -173,19 +216,37 @@ class ProjectService {
   // ingest_cycle once the results are merged (`request`'s results are not read).
   IngestResult ingest_merged(const std::string& project, const CycleRequest& request,
                              const std::vector<tcp::MergedResult>& merged);
-  RankResult rank_and_serve(const std::string& project, const util::NameList& tests, const std::string& cycle,
-                            const std::optional<double>& time_budget, std::optional<std::size_t> limit,
-                            std::optional<std::size_t> shards, const tcp::ChangeSet& changes,
-                            std::span<const std::string> changed_files);
+  // What a prioritize call asked for beyond its tests.
+  struct RankAsk {
+    std::optional<std::string> cycle;
+    std::optional<double> time_budget;
+    SubsetFields subset;
+    std::optional<std::size_t> limit;
+    std::optional<std::size_t> shards;
+  };
+  // How the answer selects, decided from the ask, the project's settings and its failing cycles.
+  struct SubsetPlan {
+    std::uint64_t full_every = 0;
+    std::optional<std::string> full_run_reason;
+    std::optional<SubsetInfo> info;        // empty: no subset asked
+    std::optional<double> budget_seconds;  // else a share of the total (info->share holds it)
+    bool everything = false;               // selected on purpose (info->reason says why)
+  };
+  SubsetPlan plan_subset(const std::string& project, const ProjectModel& model, const RankAsk& ask) const;
+  RankResult rank_and_serve(const std::string& project, const util::NameList& tests, const RankAsk& ask,
+                            const tcp::ChangeSet& changes, std::span<const std::string> changed_files);
   // The answer's lists are NameLists too: a 100,000-name order is two buffers, not 100,000 strings.
-  RankResult rank_with(const ProjectModel& model, const util::NameList& tests,
-                       const std::optional<std::string>& cycle, const std::optional<double>& time_budget,
-                       std::optional<std::size_t> limit, std::optional<std::size_t> shards,
-                       const tcp::ChangeSet& changes) const;
+  RankResult rank_with(const std::string& project, const ProjectModel& model, const util::NameList& tests,
+                       const RankAsk& ask, const tcp::ChangeSet& changes) const;
+  // Puts the plan's selection first in `ranking` (positions into the request's tests) and fills
+  // result.selected / subset / full_run_reason.
+  void select(const ProjectModel& model, const SubsetPlan& plan, const std::vector<const tcp::TestHistory*>& found,
+              std::vector<std::size_t>& ranking, RankResult& result) const;
 
   store::Store& store_;
   ModelCache& cache_;
   std::function<void(const std::string&)> commit_listener_;
+  std::uint64_t default_full_every_ = 0;
 };
 
 }  // namespace qprio::server

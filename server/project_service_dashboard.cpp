@@ -5,6 +5,7 @@
 #include "server/api_error.h"
 #include "server/project_service.h"
 #include "server/store/store.h"
+#include "server/test_views.h"
 #include "server/validation.h"
 
 namespace qprio::server {
@@ -36,7 +37,8 @@ NextOrder ProjectService::next_order(const std::string& project, std::size_t lim
   const tcp::ChangeSet changes(pending ? std::move(pending->changed_files) : std::vector<std::string>{});
   // The same ranking GET prioritize answers: one model snapshot for the order and the reasons.
   const RankResult ranked =
-      rank_with(*model, util::NameList::of(tests), std::nullopt, std::nullopt, limit, std::nullopt, changes);
+      rank_with(project, *model, util::NameList::of(tests), RankAsk{std::nullopt, std::nullopt, {}, limit, std::nullopt},
+                changes);
   NextOrder next;
   next.model_version = ranked.model_version;
   next.tests = tests.size();
@@ -55,9 +57,10 @@ NextOrder ProjectService::next_order(const std::string& project, std::size_t lim
     entry.test = std::string(test);
     entry.expected_duration = model->prioritizer.expected_duration(test);
     const tcp::TestHistory* h = model->prioritizer.history(test);
-    entry.new_test = h == nullptr || !h->known();
+    entry.new_test = h == nullptr;  // as new_tests: a test recorded only as skipped is known, not new
     if (h != nullptr) {
       entry.last_failure_cycles_ago = h->cycles_since_failure(now);
+      entry.runs_since_failure = summarize_test(test, *h).runs_since_failure;
       entry.failures_last_10 = h->failures_in_last(10);
       entry.flaky_runs = h->flaky_runs;
     }

@@ -9,6 +9,7 @@ bool RouteMatch::allows(std::string_view method) const noexcept {
   if (method == "GET" || method == "HEAD") return get;
   if (method == "POST") return post;
   if (method == "DELETE") return del;
+  if (method == "PUT") return put;
   return false;
 }
 
@@ -23,6 +24,7 @@ std::string RouteMatch::allow_header() const {
     add("HEAD");
   }
   if (post) add("POST");
+  if (put) add("PUT");
   if (del) add("DELETE");
   return out;
 }
@@ -134,6 +136,13 @@ std::optional<RouteMatch> match_route(std::string_view path) {
     return make(RouteId::tests, "/api/v1/projects/{project}/tests", true, false, false, std::move(project));
   if (parts[4] == "flaky")
     return make(RouteId::flaky, "/api/v1/projects/{project}/flaky", true, false, false, std::move(project));
+  if (parts[4] == "settings") {
+    auto m = make(RouteId::settings, "/api/v1/projects/{project}/settings", true, false, false, std::move(project));
+    m.put = true;
+    return m;
+  }
+  if (parts[4] == "subsets")
+    return make(RouteId::subsets, "/api/v1/projects/{project}/subsets", true, false, false, std::move(project));
   return std::nullopt;
 }
 

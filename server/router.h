@@ -36,6 +36,8 @@ enum class RouteId {
   tests,
   test,
   flaky,
+  settings,  // GET/PUT .../settings
+  subsets,   // GET .../subsets
 };
 
 // Whether the route's path holds a {project}.
@@ -43,7 +45,7 @@ constexpr bool route_names_project(RouteId id) noexcept {
   return id == RouteId::project || id == RouteId::cycles || id == RouteId::cycle || id == RouteId::prioritize ||
          id == RouteId::evaluation || id == RouteId::next_order || id == RouteId::model || id == RouteId::series ||
          id == RouteId::detection || id == RouteId::tests || id == RouteId::test ||
-         id == RouteId::flaky;
+         id == RouteId::flaky || id == RouteId::settings || id == RouteId::subsets;
 }
 
 // Whether the route is a dashboard page or asset (HTML and friends, not JSON; see server/ui_routes.h).
@@ -59,6 +61,7 @@ struct RouteMatch {
   std::string cycle;       // empty unless the route has {cycle}; for ui_asset, the asset's name
   std::string test = {};   // empty unless the route has {test}
   bool get = false, post = false, del = false;  // methods the route answers (GET implies HEAD)
+  bool put = false;
 
   bool allows(std::string_view method) const noexcept;
   std::string allow_header() const;

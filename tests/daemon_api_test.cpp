@@ -332,8 +332,10 @@ TEST_P(DaemonApi, TimeBudgetSelectsThePrefixThatFits) {
   // Shorter tests first when nothing fails; 1 + 2 fits in 3.5, adding 4 does not.
   EXPECT_EQ(answer["order"], json({"a", "b", "c"}));
   EXPECT_EQ(answer["selected"], 2);
+  // Nothing fits a zero budget: the selection is never empty, the first test is taken.
   const json zero = body_of(post(cli, "/api/v1/projects/p/prioritize", {{"tests", {"a", "b"}}, {"time_budget", 0}}));
-  EXPECT_EQ(zero["selected"], 0);
+  EXPECT_EQ(zero["selected"], 1);
+  EXPECT_EQ(zero["subset"]["forced_first"], true);
 }
 
 TEST_P(DaemonApi, GetPrioritizeRanksRecentTestsWithFormatsAndLimits) {

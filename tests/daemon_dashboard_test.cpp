@@ -184,7 +184,7 @@ TEST(DashboardApi, NextOrderIsGetPrioritizesOrderWithItsReasons) {
       EXPECT_TRUE(t["last_failure_cycles_ago"].is_null());
     }
     if (t["test"] == "skip") {
-      EXPECT_EQ(t["new_test"], true) << "never ran";
+      EXPECT_EQ(t["new_test"], false) << "recorded only as skipped: known, not new (as prioritize's new_tests)";
     }
   }
   EXPECT_EQ(get_ok(cli, "/api/v1/projects/web/next?limit=1")["order"].size(), 1u);

@@ -248,7 +248,7 @@ TEST_F(ApiRoutesTest, GetPrioritizeAsTextIsPlainTextOneTestPerLine) {
   EXPECT_EQ(limited.body, order[0].get<std::string>() + "\n");
   const auto budget = call("GET", "/api/v1/projects/alpha/prioritize", {}, {{"format", "text"}, {"time_budget", "0"}});
   EXPECT_EQ(budget.status, 200);
-  EXPECT_EQ(budget.body, "");  // nothing fits in a zero budget
+  EXPECT_EQ(budget.body, order[0].get<std::string>() + "\n");  // nothing fits in a zero budget: never empty, the first runs
 }
 
 TEST_F(ApiRoutesTest, GetPrioritizeWithBadParametersIs400) {

@@ -294,6 +294,15 @@ TEST_F(ConfigTest, RetainCyclesDefaultsTo2000AndZeroKeepsEverything) {
   refused({"--retain-cycles", "many"}, "--retain-cycles");
 }
 
+TEST_F(ConfigTest, FullEveryDefaultsToOffAndOutOfRangeIsRefused) {
+  EXPECT_EQ(ok({}).full_every, 0u);
+  EXPECT_EQ(ok({"--full-every", "5"}).full_every, 5u);
+  EXPECT_EQ(ok({"--full-every", "100000"}).full_every, 100000u);
+  refused({"--full-every", "100001"}, "--full-every");
+  refused({"--full-every", "-1"}, "--full-every");
+  refused({"--full-every", "often"}, "--full-every");
+}
+
 TEST_F(ConfigTest, LargeRequestThreadsDefaultToOneAndComeFromFlagOrEnvironment) {
   EXPECT_EQ(ok({}).large_request_threads, 1);
   EXPECT_EQ(ok({"--large-request-threads", "4"}).large_request_threads, 4);

@@ -193,7 +193,7 @@ TEST_F(ProjectServiceTest, RankWithACycleIdCreatesAnUnknownProject) {
   EXPECT_EQ(r.cycle.model_version, 1u);
 }
 
-TEST_F(ProjectServiceTest, RankWithATimeBudgetSelectsThePrefixThatFits) {
+TEST_F(ProjectServiceTest, RankWithATimeBudgetSelectsWhatFitsAndNeverNothing) {
   service.ingest_cycle("alpha", uniform_cycle("c1", 5, {}));
   service.ingest_cycle("alpha", uniform_cycle("c2", 5, {}));
   PrioritizeRequest request;
@@ -205,7 +205,9 @@ TEST_F(ProjectServiceTest, RankWithATimeBudgetSelectsThePrefixThatFits) {
   request.time_budget = 0.0;
   const auto none = service.rank("alpha", request);
   ASSERT_TRUE(none.selected.has_value());
-  EXPECT_EQ(*none.selected, 0u);
+  EXPECT_EQ(*none.selected, 1u);  // nothing fits: the first test is taken (never an empty selection)
+  ASSERT_TRUE(none.subset.has_value());
+  EXPECT_TRUE(none.subset->forced_first);
   EXPECT_EQ(none.order.size(), 5u);  // the budget selects; it never truncates the order
   // Each test took 1 s: a budget of 2.5 s holds at most 2 of them and never more than with a bigger budget.
   request.time_budget = 2.5;

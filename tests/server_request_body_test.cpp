@@ -78,6 +78,7 @@ void expect_same(const Outcome<PrioritizeRequest>& got, const Outcome<Prioritize
     ASSERT_TRUE(same_bits(*g.time_budget, *w.time_budget)) << body;
   }
   ASSERT_EQ(g.shards, w.shards) << body;
+  ASSERT_EQ(g.subset, w.subset) << body;
 }
 
 // Concatenation by append (GCC 12's -Wrestrict misfires on chains of operator+ with literals).
@@ -169,6 +170,15 @@ class BodyMaker {
     if (below(3) == 0) m.push_back(member("cycle", pick<std::string>({"\"c9\"", "null", "\"\"", "3"})));
     if (below(3) == 0) m.push_back(member("time_budget", number()));
     if (below(3) == 0) m.push_back(member("shards", pick<std::string>({"1", "4", "2.0", "2.5", "0", "-1", "\"2\"", "null", "100000", "1e2"})));
+    // The subset members: each one now and then, so most bodies still give at most one of the three subsets.
+    if (below(8) == 0) m.push_back(member("time_share", pick<std::string>({"0.2", "1", "0", "1.5", "null", "\"0.2\"", "1e-3", "-0"})));
+    if (below(8) == 0) m.push_back(member("confidence", pick<std::string>({"0.9", "1.0", "0", "2", "null", "true", "9e-1"})));
+    if (below(6) == 0)
+      m.push_back(member("confidence_cycles", pick<std::string>({"10", "50", "1000", "9", "1001", "20.0", "20.5", "null", "\"50\""})));
+    if (below(6) == 0) m.push_back(member("full_every", pick<std::string>({"0", "5", "100000", "100001", "-1", "2.0", "null", "\"5\""})));
+    if (below(6) == 0) m.push_back(member("full", pick<std::string>({"true", "false", "null", "1", "\"true\""})));
+    if (below(6) == 0) m.push_back(member("full_reason", pick<std::string>({"\"QPRIO_FULL=1\"", "\"\"", "null", "5", "\"caf\xc3\xa9\"",
+                                                                              "\"bad\xff\"", "\"\\u0041\""})));
     return finish(object(m));
   }
   // Sometimes a whole-body oddity: trailing text, a BOM, deep nesting, a top-level non-object, one byte changed.
@@ -238,6 +248,8 @@ TEST(RequestBody, OrdinaryBodiesTakeTheFastPath) {
   EXPECT_TRUE(scan_cycle_body(R"({"cycle":"c1","results":[{"test":"a.B","verdict":"failed","duration":1.25},)"
                               R"({"test":"a.C","verdict":"passed","duration":0,"flaky":true}]})"));
   EXPECT_TRUE(scan_prioritize_body(R"({"tests":["a.B","a.C","a.B"],"cycle":"c2","time_budget":60,"shards":2})"));
+  EXPECT_TRUE(scan_prioritize_body(R"({"tests":["a.B"],"confidence":0.9,"confidence_cycles":20,"full_every":5,"full":true,)"
+                                   R"("full_reason":"QPRIO_FULL=1"})"));
   EXPECT_EQ(scan_prioritize_body(R"({"tests":["a.B","a.C","a.B"]})")->tests, (std::vector<std::string>{"a.B", "a.C"}));
 }
 

@@ -1,5 +1,6 @@
 // Copying a whole database across backends: SQLite -> PostgreSQL -> SQLite gives back every row of
-// every table (projects, cycles, results, histories, model blobs, evaluations, detection points,
+// every table (projects, cycles, results, histories, model blobs, evaluations, detection points with
+// whether the cycle ran everything,
 // served orders, revision disagreements) with its ids, the copy answers the Store reads as the
 // source does, and a copy never merges into a database that already holds projects.
 #include <gtest/gtest.h>
@@ -44,6 +45,7 @@ void fill(Store& store) {
     points.qprio = {0.125, 0.5};
     points.baseline = {0.25, 0.75};
     points.optimal = {0.0625, 0.1};
+    points.ran_everything = c % 5 != 0;  // a5 and a10 ran a subset (schema 11 / PostgreSQL 6)
     cycle.evaluation.detection = points;
     cycle.evaluation.first_failure_seconds = 1.0 / 3.0;
     cycle.evaluation.baseline = BaselineEvaluation{"latest_failure", OrderScores{0.5, 0.25, 0.8, 3.5}};
@@ -54,6 +56,11 @@ void fill(Store& store) {
       cycle.evaluation.change_moved_order = c % 2 == 0;
     }
     if (c % 2 == 0) cycle.model.change_evidence = Blob(40, static_cast<std::uint8_t>(c));
+    // The order some cycles ran in (schema 10 / PostgreSQL 5), scored as "executed".
+    if (c % 4 == 1) {
+      cycle.executed_order = {cycle.results.back().test, cycle.results.front().test};
+      cycle.evaluation.source = EvaluationSource::executed;
+    }
     ASSERT_TRUE(store.commit_cycle(cycle).committed);
   }
   for (int c = 1; c <= 3; ++c) {
@@ -100,6 +107,17 @@ TEST(StoreCopy, SqliteToPostgresToSqliteGivesBackEveryRow) {
   EXPECT_EQ(b->cycle_series("alpha", 100)->front().changed_files, 2u);
   EXPECT_EQ(b->find_cycle("alpha", "a2")->evaluation->change_moved_order, true);
   EXPECT_EQ(open_store(back)->find_cycle("alpha", "a1")->evaluation->change_moved_order, false);
+  EXPECT_EQ(b->cycle_results("alpha", "a5")->executed_order, a->cycle_results("alpha", "a5")->executed_order);
+  EXPECT_EQ(open_store(back)->cycle_results("alpha", "a5")->executed_order.size(), 2u);
+  EXPECT_EQ(open_store(back)->find_cycle("alpha", "a5")->evaluation->source, EvaluationSource::executed);
+  EXPECT_TRUE(b->cycle_results("alpha", "a6")->executed_order.empty());
+  // ran_everything is carried (the rows compare equal above, 0/1 on both sides): the subset read skips the
+  // cycles that ran a subset on every copy alike.
+  const auto complete = a->subset_cycles("alpha", 100);
+  ASSERT_TRUE(complete);
+  EXPECT_EQ(complete->size(), b->subset_cycles("alpha", 100)->size());
+  EXPECT_EQ(complete->size(), open_store(back)->subset_cycles("alpha", 100)->size());
+  EXPECT_EQ(complete->size(), 10u);  // the twelve failing cycles but a5 and a10
   // New commits on the copy get fresh ids (the sequences moved past the copied rows).
   EXPECT_TRUE(b->commit_cycle(make_cycle("gamma", "g1", 5, 1)).committed);
   EXPECT_TRUE(b->commit_cycle(make_cycle("alpha", "a13", 5, 13)).committed);

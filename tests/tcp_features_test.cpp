@@ -159,10 +159,18 @@ TEST(TestHistory, FlakyFailuresCountFailuresWhoseRerunsDisagreed) {
 // recent durations and the feature count.
 constexpr std::ptrdiff_t kFlakyFailuresAt = 17, kFaultFieldsAt = 123, kFaultFieldsBytes = 8 + 1 + 4 + 8 + 1 + 8;
 
-// A version 3 blob: today's without the trailing file (its length word and bytes).
-std::vector<std::uint8_t> as_version_three(const TestHistory& h) {
+// A version 4 blob: today's without the trailing errors word.
+std::vector<std::uint8_t> as_version_four(const TestHistory& h) {
   auto bytes = h.to_bytes();
-  EXPECT_EQ(bytes[0], 4);
+  EXPECT_EQ(bytes[0], 5);
+  bytes[0] = 4;
+  bytes.resize(bytes.size() - 4);
+  return bytes;
+}
+
+// A version 3 blob: version 4's without the trailing file (its length word and bytes).
+std::vector<std::uint8_t> as_version_three(const TestHistory& h) {
+  auto bytes = as_version_four(h);
   bytes[0] = 3;
   bytes.resize(bytes.size() - 4 - h.file.size());
   return bytes;
@@ -202,6 +210,38 @@ TEST(TestHistory, KeepsTheLatestFileAResultNamed) {
   h.observe(run(false, 1.0), 1);  // a result that names no file keeps the known one
   EXPECT_EQ(h.file, "tests/test_a.py");
   EXPECT_EQ(TestHistory::from_bytes(h.to_bytes()), h);
+}
+
+TEST(TestHistory, CountsErrorsApartFromFailures) {
+  TestHistory h;
+  MergedResult error = run(true, 1.0);
+  error.verdict = Verdict::error;
+  h.observe(error, 0);
+  EXPECT_TRUE(h.only_errored());
+  h.observe(run(true, 1.0), 1);  // a real failure: no longer only errored
+  EXPECT_EQ(h.errors, 1u);
+  EXPECT_EQ(h.failures, 2u);
+  EXPECT_FALSE(h.only_errored());
+  EXPECT_EQ(TestHistory::from_bytes(h.to_bytes()), h);
+}
+
+TEST(TestHistory, VersionFourBlobsReadWithoutErrors) {
+  TestHistory h;
+  MergedResult error = run(true, 1.0);
+  error.verdict = Verdict::error;
+  h.observe(error, 0);
+  h.file = "tests/test_broken.py";
+  TestHistory expected = h;
+  expected.errors = 0;  // unknown: counts as a test that failed, not as a collection error
+  EXPECT_EQ(TestHistory::from_bytes(as_version_four(h)), expected);
+  EXPECT_FALSE(expected.only_errored());
+}
+
+TEST(TestHistory, MoreErrorsThanFailuresIsCorrupt) {
+  TestHistory h;
+  h.observe(run(false, 1.0), 0);
+  h.errors = 1;
+  EXPECT_THROW(TestHistory::from_bytes(h.to_bytes()), DecodeError);
 }
 
 TEST(TestHistory, VersionThreeBlobsReadWithoutAFile) {

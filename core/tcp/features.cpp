@@ -44,6 +44,7 @@ void TestHistory::observe(const MergedResult& result, std::uint64_t cycle) {
   verdict_bits = (verdict_bits << 1) | (failed ? 1u : 0u);
   decayed_failures = kFailureDecay * decayed_failures + (failed ? 1.0 : 0.0);
   decayed_runs = kFailureDecay * decayed_runs + 1.0;
+  errors += result.verdict == Verdict::error ? 1u : 0u;
   if (failed) {
     ++failures;
     last_failure_cycle = cycle;
@@ -135,6 +136,7 @@ std::vector<std::uint8_t> TestHistory::to_bytes() const {
     w.f64(value);
   }
   w.str(file);
+  w.u32(errors);
   return std::move(w).take();
 }
 
@@ -188,8 +190,9 @@ TestHistory TestHistory::from_bytes(std::span<const std::uint8_t> bytes) {
     h.features.emplace_back(std::move(name), value);
   }
   if (version >= 4) h.file = r.str();
+  if (version >= 5) h.errors = r.u32();
   r.expect_end();
-  if (h.failures > h.runs || h.flips > h.runs || (h.runs > 0 && h.streak == 0) || h.flaky_failures > h.failures ||
+  if (h.failures > h.runs || h.errors > h.failures || h.flips > h.runs || (h.runs > 0 && h.streak == 0) || h.flaky_failures > h.failures ||
       h.flaky_failures > h.flaky_runs ||
       (has_lfr && (lfr == 0 || lfr > h.runs)) || (has_lfau && (lfau == 0 || lfau > h.runs || !has_lfr)) ||
       (h.fault_bits & ~h.verdict_bits) != 0 ||

@@ -19,8 +19,9 @@ struct TestHistory {
   // did not count them); the fault fields copied from the failure fields (they did not tell flaky
   // failures apart, so those count as faults until they age out of the recency window); and
   // last_result_cycle from last_cycle (a skip after the last run is not known until the next result).
-  // Version 4 adds file (older blobs: no file known).
-  static constexpr std::uint8_t kFormatVersion = 4;
+  // Version 4 adds file (older blobs: no file known). Version 5 adds errors (older blobs: 0, so no
+  // test of theirs counts as only ever errored).
+  static constexpr std::uint8_t kFormatVersion = 5;
   // Weight of the newest run in the exponentially averaged duration.
   static constexpr double kDurationSmoothing = 0.3;
   // Per-run decay of the discounted failure counts: a failure ~3 runs old weighs half a fresh one.
@@ -35,6 +36,9 @@ struct TestHistory {
   std::uint32_t flaky_failures = 0;
   std::uint32_t streak = 0;          // length of the current run of equal verdicts (>= 1 once it ran)
   std::uint32_t skips = 0;
+  // Cycles in which its verdict was error (<= failures): an id that only ever errored is a collection
+  // error (a module that failed to import) rather than a test.
+  std::uint32_t errors = 0;
   std::uint64_t verdict_bits = 0;    // bit k set: failed k runs ago (bit 0 = the last run)
   std::uint64_t first_cycle = 0;     // cycle index of the first run
   std::uint64_t last_cycle = 0;      // cycle index of the last run
@@ -62,6 +66,11 @@ struct TestHistory {
   void observe(const MergedResult& result, std::uint64_t cycle);
 
   bool known() const noexcept { return runs > 0; }
+  // Recorded only as skipped: known to the project, never run.
+  bool skipped_only() const noexcept { return runs == 0 && skips > 0; }
+  // Every run errored (never passed or failed as a real test): a collection error's id, once its version 5
+  // history knows it.
+  bool only_errored() const noexcept { return runs > 0 && errors == runs; }
   bool last_failed() const noexcept { return runs > 0 && (verdict_bits & 1u) != 0; }
   // Failures among the last k runs, k <= 64.
   std::uint32_t failures_in_last(unsigned k) const noexcept;

@@ -93,7 +93,22 @@ std::vector<std::size_t> Prioritizer::rank_with_signals(std::span<const Name> te
     const auto probabilities = model_.change_probabilities();
     for (std::size_t i = 0; i < views.size(); ++i) set_change(views[i], signals[i], probabilities);
   }
-  return rank_views(model_, views, !signals.empty());
+  std::vector<std::size_t> order = rank_views(model_, views, !signals.empty());
+  // Tests that will not run last, in the agent's order among themselves: a scan, and a partition only
+  // when one is present (an order of tests that all ran is the agent's, untouched).
+  const auto trails = [&](std::size_t i) { return trails_others(found[i]); };
+  if (std::any_of(order.begin(), order.end(), trails))
+    std::stable_partition(order.begin(), order.end(), [&](std::size_t i) { return !trails(i); });
+  return order;
+}
+
+bool Prioritizer::trails_others(const TestHistory* h) const noexcept {
+  if (h == nullptr) return false;  // new: it may well run, and fail
+  // Recorded only as skipped: known, but it will not run (skip-marked), so it is not worth a first slot.
+  if (h->skipped_only()) return true;
+  // An id that only ever errored (a module that failed to import, recorded under the file's id) and was
+  // absent from the newest cycle: the runner no longer collects it, the file's own tests run instead.
+  return h->only_errored() && h->last_result_cycle && *h->last_result_cycle + 1 < cycles_seen_;
 }
 
 std::vector<std::size_t> Prioritizer::rank(std::span<const std::string_view> tests,

@@ -41,6 +41,7 @@ class Prioritizer {
 
   // The order in which to run `tests`: a permutation of 0..tests.size()-1 (indices into `tests`).
   // Uses only what earlier cycles taught; tests never seen get the cold-start policy.
+  // Tests that will not run (trails_others) come after all the others, in the agent's order among them.
   // Deterministic for a given state; duplicates in `tests` are ranked like any other entry.
   std::vector<std::size_t> rank(std::span<const std::string> tests) const;
   // The same order from the tests' histories as histories_of(tests) returned them (callers that read the
@@ -63,6 +64,9 @@ class Prioritizer {
   // dashboard's reasons.
   std::vector<ChangeSignal> change_signals_of(std::span<const std::string_view> tests,
                                               std::span<const TestHistory* const> found, const ChangeSet& changes) const;
+  // Whether a test with this history ranks after every other test: one recorded only as skipped (it will
+  // not run), or an id that only ever errored (a collection error) and is absent from the newest cycle.
+  bool trails_others(const TestHistory* h) const noexcept;
   // history(t) for each test, in order (nullptr for a test never seen).
   std::vector<const TestHistory*> histories_of(std::span<const std::string> tests) const;
   std::vector<const TestHistory*> histories_of(std::span<const std::string_view> tests) const;

@@ -19,9 +19,12 @@ using Blob = std::vector<std::uint8_t>;
 enum class EvaluationSource {
   served,  // the order prioritize served for this cycle id
   model,   // the order the model would have given before training on the cycle
+  // The order the runner actually ran (the POST's executed_order, then the served or model order of the
+  // results it did not list; schema 10 / PostgreSQL 5).
+  executed,
 };
-inline constexpr auto kEvaluationSourceNames =
-    util::make_enum_names<EvaluationSource>({{EvaluationSource::served, "served"}, {EvaluationSource::model, "model"}});
+inline constexpr auto kEvaluationSourceNames = util::make_enum_names<EvaluationSource>(
+    {{EvaluationSource::served, "served"}, {EvaluationSource::model, "model"}, {EvaluationSource::executed, "executed"}});
 std::string_view to_string(EvaluationSource source) noexcept;
 
 // One order's scores on one cycle.
@@ -43,9 +46,13 @@ struct BaselineEvaluation {
 // the cycle's test time spent up to and including each failing test, ascending (skipped tests excluded).
 struct DetectionPoints {
   double cycle_seconds = 0.0;  // total test time of the cycle's ranked (non-skipped) tests
-  std::vector<double> qprio;     // the evaluated order (served, else the model's)
+  std::vector<double> qprio;     // the evaluated order (executed, else served, else the model's)
   std::vector<double> baseline;  // the shadow baseline's order
   std::vector<double> optimal;   // failing tests first, shortest first
+  // Whether the cycle ran everything it was asked about: no served order, or every test of the served
+  // order among its results (skipped ones count). Only such cycles show where the first failure falls in
+  // the whole order, so a confidence target reads only them (schema 11 / PostgreSQL 6; older rows: true).
+  bool ran_everything = true;
 };
 
 struct Evaluation {
@@ -121,6 +128,9 @@ struct NewCycle {
   // The prioritizer's test ids (TestHistoryRecord::model_id) of the cycle's real failures, written with
   // changed files: what the cycle taught the change evidence, replayed onto an older checkpoint.
   std::vector<std::uint32_t> change_failures;
+  // The order the tests ran as the POST gave it (distinct names of its results; schema 10 / PostgreSQL 5).
+  // Empty: not given (a NULL column).
+  std::vector<std::string> executed_order;
   std::uint32_t tests = 0;
   std::uint32_t failures = 0;
   std::vector<ResultRecord> results;
@@ -153,6 +163,8 @@ struct CycleResults {
   // cycle had tests; its counts and evaluation are still stored.
   bool results_pruned = false;
   std::vector<std::string> changed_files;  // as committed (NewCycle::changed_files)
+  std::vector<std::string> executed_order;  // as committed (NewCycle::executed_order); empty: none
+  std::optional<std::string> revision;      // as committed (NewCycle::revision)
 };
 
 struct CommitOutcome {
@@ -235,6 +247,19 @@ struct CycleDetection {
   std::string cycle;
   std::uint32_t failures = 0;
   DetectionPoints points;
+};
+
+// A project's settings (PUT .../settings). An empty field was never set: the daemon's default holds.
+struct ProjectSettings {
+  std::optional<std::uint64_t> full_every;  // every Nth cycle selects every test; 0 = never
+};
+
+// One failing evaluated cycle as subsets read it: its test time and when its evaluated order (the order
+// the cycle was scored with: served, executed or the model's) found each failure (DetectionPoints::qprio:
+// ascending shares of cycle_seconds, non-empty).
+struct SubsetCycle {
+  double cycle_seconds = 0.0;
+  std::vector<double> detections;
 };
 
 // A project's line on the dashboard's project list.

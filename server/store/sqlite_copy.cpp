@@ -99,7 +99,8 @@ void SqliteStore::export_rows(RowSink& sink) const {
           continue;
         }
         switch (table.columns[i].type) {
-          case ColumnType::integer: row.emplace_back(s.column_int(column)); break;
+          case ColumnType::integer:
+          case ColumnType::boolean: row.emplace_back(s.column_int(column)); break;
           case ColumnType::real: row.emplace_back(s.column_double(column)); break;
           case ColumnType::text: row.emplace_back(std::string(s.column_text(column))); break;
           case ColumnType::blob: {

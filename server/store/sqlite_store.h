@@ -99,6 +99,10 @@ class SqliteStore final : public Store {
   // Every project with its counts, when its newest cycle arrived and qprio's and the baseline's APFDc
   // over its newest `failing_window` failing cycles; ordered by name.
   std::vector<ProjectOverview> overview(std::size_t failing_window) const override;
+  // ---- subsets and settings (store_settings.cpp) ----
+  std::optional<std::vector<SubsetCycle>> subset_cycles(std::string_view project, std::size_t limit) const override;
+  std::optional<ProjectSettings> project_settings(std::string_view project) const override;
+  void save_project_settings(std::string_view project, const ProjectSettings& settings) override;
   // ---- per-test views (store_tests.cpp) ----
 
   // Every test of the project with its stored history, ordered by name; empty optional for an unknown

@@ -148,6 +148,21 @@ class Store {
   // over its newest `failing_window` failing cycles; ordered by name.
   virtual std::vector<ProjectOverview> overview(std::size_t failing_window) const = 0;
 
+  // The detection points of the project's newest `limit` failing evaluated cycles that ran everything
+  // (those with at least one failure found by their evaluated order and DetectionPoints::ran_everything:
+  // a subset cycle's shares are censored at its subset), newest first; what a confidence target and
+  // GET .../subsets rest on. Reads only failing cycles (an index of them), skipping the incomplete ones.
+  // Empty optional for an unknown project.
+  virtual std::optional<std::vector<SubsetCycle>> subset_cycles(std::string_view project,
+                                                                std::size_t limit) const = 0;
+
+  // ---- project settings ----
+
+  // The project's settings (fields never set are empty); empty optional for an unknown project.
+  virtual std::optional<ProjectSettings> project_settings(std::string_view project) const = 0;
+  // Stores the set fields of `settings` (creating the project); fields left empty keep their stored value.
+  virtual void save_project_settings(std::string_view project, const ProjectSettings& settings) = 0;
+
   // ---- per-test views ----
 
   // The client ids of the project's cycles with these sequence numbers (same length and order as

@@ -99,10 +99,17 @@ std::optional<CycleResults> SqliteStore::cycle_results(std::string_view project,
   // Every commit writes one result per test, so a cycle with tests but no results was pruned.
   out.results_pruned = out.results.empty() && out.cycle.tests > 0;
   {
-    auto f = reader->cached("SELECT changed_files FROM cycles WHERE project_id = ?1 AND client_id = ?2");
+    auto f = reader->cached(
+        "SELECT changed_files, executed_order, revision FROM cycles WHERE project_id = ?1 AND client_id = ?2");
     f->bind_int(1, *project_id).bind_text(2, cycle_id);
-    if (f->step() && !f->is_null(0)) {
-      out.changed_files = file_list_from_column(f->column_text(0), "changed files of cycle '" + std::string(cycle_id) + "'");
+    if (f->step()) {
+      if (!f->is_null(0)) {
+        out.changed_files = file_list_from_column(f->column_text(0), "changed files of cycle '" + std::string(cycle_id) + "'");
+      }
+      if (!f->is_null(1)) {
+        out.executed_order = file_list_from_column(f->column_text(1), "executed order of cycle '" + std::string(cycle_id) + "'");
+      }
+      if (!f->is_null(2)) out.revision = std::string(f->column_text(2));
     }
   }
   return out;

@@ -176,6 +176,8 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
   const std::optional<std::string> changed_files =
       file_list_column(cycle.changed_files, "changed files of cycle '" + cycle.cycle_id + "'");
   const std::optional<std::string> change_failures = id_list_column(cycle.change_failures, changed_files.has_value());
+  const std::optional<std::string> executed_order =
+      file_list_column(cycle.executed_order, "executed order of cycle '" + cycle.cycle_id + "'");
   const std::int64_t now = now_ms();
   std::lock_guard lock(writer_mutex_);
   Transaction transaction(writer_);
@@ -212,8 +214,8 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
   {
     auto s = writer_.cached(
         "INSERT INTO cycles (project_id, client_id, seq, content_hash, tests, failures, model_version, created_at,"
-        " revision, changed_files, changed_file_count, change_failures)"
-        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
+        " revision, changed_files, changed_file_count, change_failures, executed_order)"
+        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
     s->bind_int(1, project_id)
         .bind_text(2, cycle.cycle_id)
         .bind_int(3, seq)
@@ -237,6 +239,11 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
       s->bind_text(12, *change_failures);
     } else {
       s->bind_null(12);
+    }
+    if (executed_order) {
+      s->bind_text(13, *executed_order);
+    } else {
+      s->bind_null(13);
     }
     s->run();
     cycle_row = writer_.last_insert_rowid();
@@ -427,11 +434,13 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
 
   if (const auto& d = cycle.evaluation.detection) {
     auto s = writer_.cached(
-        "INSERT INTO cycle_detections (cycle_id, cycle_seconds, qprio, baseline, optimal) VALUES (?1, ?2, ?3, ?4, ?5)");
+        "INSERT INTO cycle_detections (cycle_id, cycle_seconds, qprio, baseline, optimal, ran_everything)"
+        " VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
     // bind_text keeps a view: the texts must live until run().
     const std::string qprio = nlohmann::json(d->qprio).dump(), baseline = nlohmann::json(d->baseline).dump(),
                       optimal = nlohmann::json(d->optimal).dump();
     s->bind_int(1, cycle_row).bind_double(2, d->cycle_seconds).bind_text(3, qprio).bind_text(4, baseline).bind_text(5, optimal);
+    s->bind_int(6, d->ran_everything ? 1 : 0);
     s->run();
   }
 

@@ -22,7 +22,8 @@ const std::vector<TableSpec>& copied_tables() {
         {"revision", text},
         {"changed_files", text},
         {"changed_file_count", integer},
-        {"change_failures", text}},
+        {"change_failures", text},
+        {"executed_order", text}},
        "id"},
       {"results",
        {{"cycle_id", integer},
@@ -78,8 +79,14 @@ const std::vector<TableSpec>& copied_tables() {
       {"revision_disagreements", {{"cycle_id", integer}, {"test_id", integer}, {"other_cycle_id", integer}},
        "cycle_id, test_id"},
       {"cycle_detections",
-       {{"cycle_id", integer}, {"cycle_seconds", real}, {"qprio", text}, {"baseline", text}, {"optimal", text}},
+       {{"cycle_id", integer},
+        {"cycle_seconds", real},
+        {"qprio", text},
+        {"baseline", text},
+        {"optimal", text},
+        {"ran_everything", boolean}},
        "cycle_id"},
+      {"project_settings", {{"project_id", integer}, {"full_every", integer}, {"updated_at", integer}}, "project_id"},
   };
   return tables;
 }

@@ -15,7 +15,8 @@
 
 namespace qprio::store {
 
-enum class ColumnType { integer, real, text, blob };
+// boolean: an INTEGER 0/1 in SQLite, a BOOLEAN in PostgreSQL; held as the integer 0 or 1.
+enum class ColumnType { integer, real, text, blob, boolean };
 
 struct ColumnSpec {
   std::string_view name;
@@ -28,7 +29,7 @@ struct TableSpec {
   std::string_view order_by;  // a total order, so two copies list their rows alike
 };
 
-// Every table of the schema (SQLite version 8, PostgreSQL version 3), parents first.
+// Every table of the schema (SQLite version 11, PostgreSQL version 6), parents first.
 const std::vector<TableSpec>& copied_tables();
 
 // NULL, or the value in its column's type.

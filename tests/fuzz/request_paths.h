@@ -29,7 +29,7 @@ inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a)
 
 inline bool same_request(const server::CycleRequest& a, const server::CycleRequest& b) {
   if (a.cycle != b.cycle || a.revision != b.revision || a.content_hash != b.content_hash ||
-      a.changed_files != b.changed_files || a.results.size() != b.results.size())
+      a.changed_files != b.changed_files || a.executed_order != b.executed_order || a.results.size() != b.results.size())
     return false;
   for (std::size_t i = 0; i < a.results.size(); ++i) {
     const tcp::TestResult& x = a.results[i];
@@ -47,6 +47,14 @@ inline bool same_request(const server::CycleRequest& a, const server::CycleReque
 inline bool same_request(const server::PrioritizeRequest& a, const server::PrioritizeRequest& b) {
   if (a.tests != b.tests || a.cycle != b.cycle || a.shards != b.shards || a.changed_files != b.changed_files ||
       a.time_budget.has_value() != b.time_budget.has_value())
+    return false;
+  // The subset members (time_share, confidence, full runs) read the same by every path, shares bit for bit.
+  const auto same_share = [](const std::optional<double>& x, const std::optional<double>& y) {
+    return x.has_value() == y.has_value() && (!x || same_bits(*x, *y));
+  };
+  if (!same_share(a.subset.time_share, b.subset.time_share) || !same_share(a.subset.confidence, b.subset.confidence) ||
+      a.subset.confidence_cycles != b.subset.confidence_cycles || a.subset.full_every != b.subset.full_every ||
+      a.subset.full != b.subset.full || a.subset.full_reason != b.subset.full_reason)
     return false;
   return !a.time_budget || same_bits(*a.time_budget, *b.time_budget);
 }

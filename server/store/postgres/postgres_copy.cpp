@@ -124,6 +124,7 @@ void PostgresStore::export_rows(RowSink& sink) const {
           switch (table.columns[k].type) {
             case ColumnType::integer: row.emplace_back(r.integer(i, column)); break;
             case ColumnType::real: row.emplace_back(r.real(i, column)); break;
+            case ColumnType::boolean: row.emplace_back(std::int64_t{r.text(i, column) == "t" ? 1 : 0}); break;
             case ColumnType::text: row.emplace_back(std::string(r.text(i, column))); break;
             case ColumnType::blob: row.emplace_back(r.bytes(i, column)); break;
           }

@@ -127,10 +127,17 @@ std::optional<CycleResults> PostgresStore::cycle_results(std::string_view projec
   out.results.reserve(static_cast<std::size_t>(r.rows()));
   for (int i = 0; i < r.rows(); ++i) out.results.push_back(read_result(r, i, 0));
   out.results_pruned = out.results.empty() && out.cycle.tests > 0;
-  const PgResult files = c.exec("SELECT changed_files FROM cycles WHERE project_id = $1 AND client_id = $2",
-                                PgParams().integer(*project_id).text(cycle_id), "reading the changed files");
-  if (files.rows() > 0 && !files.is_null(0, 0)) {
-    out.changed_files = file_list_from_column(files.text(0, 0), "changed files of cycle '" + std::string(cycle_id) + "'");
+  const PgResult files =
+      c.exec("SELECT changed_files, executed_order, revision FROM cycles WHERE project_id = $1 AND client_id = $2",
+             PgParams().integer(*project_id).text(cycle_id), "reading the changed files");
+  if (files.rows() > 0) {
+    if (!files.is_null(0, 0)) {
+      out.changed_files = file_list_from_column(files.text(0, 0), "changed files of cycle '" + std::string(cycle_id) + "'");
+    }
+    if (!files.is_null(0, 1)) {
+      out.executed_order = file_list_from_column(files.text(0, 1), "executed order of cycle '" + std::string(cycle_id) + "'");
+    }
+    if (!files.is_null(0, 2)) out.revision = std::string(files.text(0, 2));
   }
   snapshot.commit();
   return out;

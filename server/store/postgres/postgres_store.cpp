@@ -162,6 +162,8 @@ CommitOutcome PostgresStore::commit_cycle(const NewCycle& cycle) {
   const std::optional<std::string> changed_files =
       file_list_column(cycle.changed_files, "changed files of cycle '" + cycle.cycle_id + "'");
   const std::optional<std::string> change_failures = id_list_column(cycle.change_failures, changed_files.has_value());
+  const std::optional<std::string> executed_order =
+      file_list_column(cycle.executed_order, "executed order of cycle '" + cycle.cycle_id + "'");
   const std::int64_t now = now_ms();
 
   // Which result each history belongs to, and every history's blob in one buffer: one binary bytea whose
@@ -215,8 +217,8 @@ CommitOutcome PostgresStore::commit_cycle(const NewCycle& cycle) {
   constexpr std::string_view kThisCycle = "(SELECT id FROM cycles WHERE project_id = $1 AND seq = $2)";
   std::vector<pg::PgStatement> rows;
   rows.push_back({"INSERT INTO cycles (project_id, client_id, seq, content_hash, tests, failures, model_version,"
-                  " created_at, revision, changed_files, changed_file_count, change_failures)"
-                  " VALUES ($1, $3, $2, $4, $5, $6, $7, $8, $9, $10, $11, $12)",
+                  " created_at, revision, changed_files, changed_file_count, change_failures, executed_order)"
+                  " VALUES ($1, $3, $2, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13)",
                   PgParams()
                       .integer(project_id)
                       .integer(seq)
@@ -229,7 +231,8 @@ CommitOutcome PostgresStore::commit_cycle(const NewCycle& cycle) {
                       .optional_text(cycle.revision)
                       .optional_text(changed_files)
                       .integer(static_cast<std::int64_t>(cycle.changed_files.size()))
-                      .optional_text(change_failures),
+                      .optional_text(change_failures)
+                      .optional_text(executed_order),
                   "writing the cycle"});
   // The cycle's results: those of tests whose ids are cached by id, the others by name in a statement
   // that creates the new tests and answers every id it resolved (cached once this commits). A commit
@@ -467,15 +470,16 @@ CommitOutcome PostgresStore::commit_cycle(const NewCycle& cycle) {
                     "writing the evaluation"});
   }
   if (const auto& d = cycle.evaluation.detection) {
-    rows.push_back({"INSERT INTO cycle_detections (cycle_id, cycle_seconds, qprio, baseline, optimal)"
-                    " SELECT id, $3::float8, $4, $5, $6 FROM cycles WHERE project_id = $1 AND seq = $2",
+    rows.push_back({"INSERT INTO cycle_detections (cycle_id, cycle_seconds, qprio, baseline, optimal, ran_everything)"
+                    " SELECT id, $3::float8, $4, $5, $6, $7::boolean FROM cycles WHERE project_id = $1 AND seq = $2",
                     PgParams()
                         .integer(project_id)
                         .integer(seq)
                         .real(d->cycle_seconds)
                         .text(nlohmann::json(d->qprio).dump())
                         .text(nlohmann::json(d->baseline).dump())
-                        .text(nlohmann::json(d->optimal).dump()),
+                        .text(nlohmann::json(d->optimal).dump())
+                        .text(d->ran_everything ? "true" : "false"),
                     "writing the detection points"});
   }
   rows.push_back({"COMMIT", PgParams(), "committing the cycle"});

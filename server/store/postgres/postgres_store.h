@@ -53,6 +53,11 @@ class PostgresStore final : public Store {
   std::optional<std::vector<CycleDetection>> detections(std::string_view project, std::size_t limit) const override;
   std::vector<ProjectOverview> overview(std::size_t failing_window) const override;
 
+  // ---- subsets and settings (postgres_settings.cpp) ----
+  std::optional<std::vector<SubsetCycle>> subset_cycles(std::string_view project, std::size_t limit) const override;
+  std::optional<ProjectSettings> project_settings(std::string_view project) const override;
+  void save_project_settings(std::string_view project, const ProjectSettings& settings) override;
+
   std::vector<std::optional<std::string>> cycle_ids(std::string_view project,
                                                     std::span<const std::uint64_t> seqs) const override;
   std::optional<TestResults> test_results(std::string_view project, std::string_view test,
