@@ -14,6 +14,8 @@
 #include "core/replay/dataset.h"
 #include "core/replay/replay.h"
 #include "core/replay/replay_json.h"
+#include "core/replay/subset_json.h"
+#include "core/replay/subset_replay.h"
 
 namespace qprio::client {
 
@@ -29,6 +31,9 @@ struct ReplayFlags {
   bool json = false;
   bool ignore_changes = false;
   std::string per_cycle;
+  std::string subset;      // --subset: a share of each cycle's expected test time ("20%" or "0.2")
+  std::string confidence;  // --confidence: the share of failing cycles to catch ("90%" or "0.9")
+  std::string full_every;  // --full-every: every Nth cycle runs everything (0 = never)
 };
 
 // Redraws one stderr line at most ~100 times per run so a long replay is not slowed by the terminal.
@@ -93,6 +98,78 @@ void print_table(const std::string& input, replay::Format format, std::uint64_t 
               s.rank_ms_per_cycle.p99);
 }
 
+std::string share_cell(const std::optional<double>& v) {
+  if (!v) return "-";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4f", *v);
+  return buf;
+}
+
+void print_subset_table(const replay::SubsetSummary& s) {
+  const replay::SubsetOptions& o = s.options;
+  const bool confidence = o.mode == replay::SubsetMode::confidence;
+  std::printf("\n  subset: %s %.4g%% %s", confidence ? "confidence" : "share", o.value * 100,
+              confidence ? "of the failing cycles caught (share chosen before each cycle)" : "of expected test time");
+  if (o.full_every > 0) std::printf(", every %zu. cycle runs everything", o.full_every);
+  std::printf("\n  %-20s %8s %8s %8s %8s %8s %8s %7s", "ranker", "caught", "missed", "found", "never", "to-find",
+              "saved", "full");
+  if (confidence) std::printf(" %8s %8s", "share", "min-win");
+  std::printf("\n");
+  for (replay::Ranker r : replay::kSubsetRankers) {
+    const replay::SubsetRankerSummary& k = s.of(r);
+    std::printf("  %-20s %8s %8zu %8zu %8zu %8s %8s %7zu", std::string(to_string(r)).c_str(),
+                share_cell(k.caught()).c_str(), k.missed_failures, k.found_later, k.never_found,
+                share_cell(k.cycles_to_find()).c_str(), share_cell(k.time_saved()).c_str(), k.full_runs);
+    if (confidence)
+      std::printf(" %8s %8s", share_cell(k.confidence_share()).c_str(), share_cell(k.min_full_window()).c_str());
+    std::printf("\n");
+  }
+  std::printf("  caught: failing cycles with a selected failing test; missed: failing tests not selected, found:\n"
+              "  of them selected and failing later (to-find: mean cycles until then), never: not found; saved: share\n"
+              "  of actual test time not run");
+  if (confidence)
+    std::printf(";\n  share: mean share chosen; min-win: lowest caught share over %zu failing cycles",
+                replay::kSubsetWindowCycles);
+  std::printf("\n");
+}
+
+// "20%" (0 < x <= 100) or a fraction "0.2" (0 < x <= 1).
+double parse_share(const char* flag, const std::string& text) {
+  const bool percent = !text.empty() && text.back() == '%';
+  const std::string number = percent ? text.substr(0, text.size() - 1) : text;
+  double value = 0.0;
+  const char* end = number.data() + number.size();
+  const auto [ptr, ec] = std::from_chars(number.data(), end, value);
+  const double limit = percent ? 100.0 : 1.0;
+  if (number.empty() || ec != std::errc{} || ptr != end || !(value > 0.0 && value <= limit)) {
+    std::string message = flag;
+    message += " must be a share in (0%, 100%], as 20% or 0.2, got '";
+    message += text;
+    message += "'";
+    throw UsageError(message);
+  }
+  return percent ? value / 100.0 : value;
+}
+
+std::optional<replay::SubsetOptions> parse_subset(const ReplayFlags& flags) {
+  if (!flags.subset.empty() && !flags.confidence.empty())
+    throw UsageError("--subset and --confidence exclude each other: give one");
+  if (flags.subset.empty() && flags.confidence.empty()) {
+    if (!flags.full_every.empty()) throw UsageError("--full-every needs --subset or --confidence");
+    return std::nullopt;
+  }
+  replay::SubsetOptions o;
+  o.mode = flags.subset.empty() ? replay::SubsetMode::confidence : replay::SubsetMode::share;
+  o.value = flags.subset.empty() ? parse_share("--confidence", flags.confidence) : parse_share("--subset", flags.subset);
+  if (!flags.full_every.empty()) {
+    const char* end = flags.full_every.data() + flags.full_every.size();
+    const auto [ptr, ec] = std::from_chars(flags.full_every.data(), end, o.full_every);
+    if (ec != std::errc{} || ptr != end || o.full_every > 100000)
+      throw UsageError("--full-every must be an integer in 0..100000 (0 = never), got '" + flags.full_every + "'");
+  }
+  return o;
+}
+
 std::uint64_t parse_seed(const std::string& text) {
   std::uint64_t value = 0;
   const char* end = text.data() + text.size();
@@ -107,6 +184,7 @@ int run_replay(const ReplayFlags& flags) {
   const std::uint64_t seed = parse_seed(flags.seed);
   const std::optional<replay::Format> format = replay::parse_format(flags.format);
   if (!format) throw UsageError("--format must be auto, tp_rl, retecs, csv or jsonl");
+  const std::optional<replay::SubsetOptions> subset = parse_subset(flags);
 
   replay::Dataset dataset;
   try {
@@ -132,6 +210,11 @@ int run_replay(const ReplayFlags& flags) {
         progress.update(record.index + 1, total);
       });
   progress.clear();
+  std::optional<replay::SubsetSummary> subsets;
+  if (subset) {
+    // Its own pass: each ranker learns only what its subsets ran, so the full replay's models are no use.
+    subsets = replay::replay_subsets(dataset, options, *subset);
+  }
   if (per_cycle.is_open()) {
     per_cycle.close();
     if (!per_cycle) throw std::runtime_error("--per-cycle: writing " + flags.per_cycle + " failed");
@@ -144,9 +227,11 @@ int run_replay(const ReplayFlags& flags) {
     out["seconds"] = seconds;
     out["format"] = std::string(to_string(dataset.format));
     out["seed"] = seed;
+    if (subsets) replay::add_subset_json(out, *subsets, replay::kSubsetRankers);
     std::cout << out.dump() << "\n";
   } else {
     print_table(flags.input, dataset.format, seed, summary, seconds);
+    if (subsets) print_subset_table(*subsets);
   }
   std::cout.flush();
   return 0;
@@ -163,7 +248,7 @@ Command add_replay_command(CLI::App& parent) {
       ->required()
       ->type_name("FILE");
   command.app->add_option("--format", flags->format, "input format: auto, tp_rl, retecs, csv or jsonl (default auto)")
-      ->check(CLI::IsMember({"auto", "tp_rl", "retecs", "csv"}))
+      ->check(CLI::IsMember({"auto", "tp_rl", "retecs", "csv", "jsonl"}))
       ->type_name("FORMAT");
   command.app->add_option("--seed", flags->seed, "seed of the agent and the random baseline, 0..2^53-1 (default 1)")
       ->type_name("K");
@@ -172,6 +257,17 @@ Command add_replay_command(CLI::App& parent) {
                         "rank every cycle as if it carried no changed files (the history-only figures)");
   command.app->add_option("--per-cycle", flags->per_cycle, "also write one JSON line per cycle to this file")
       ->type_name("OUT.jsonl");
+  command.app->add_option("--subset", flags->subset,
+                          "also simulate running only this share of each cycle's expected test time (20% or 0.2): "
+                          "each ranker learns only what its subsets ran")
+      ->type_name("SHARE");
+  command.app->add_option("--confidence", flags->confidence,
+                          "also simulate subsets sized before each cycle to catch this share of failing cycles "
+                          "(90% or 0.9), from the last 50 failing cycles seen (everything runs until 10)")
+      ->type_name("SHARE");
+  command.app->add_option("--full-every", flags->full_every,
+                          "with --subset or --confidence: every Nth cycle runs everything (0 = never, the default)")
+      ->type_name("N");
   command.run = [flags] { return run_replay(*flags); };
   return command;
 }

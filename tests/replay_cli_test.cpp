@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "tests/support/paths.h"
 
@@ -159,6 +161,82 @@ TEST_F(ReplayCli, MissingFileAndBadFlagsExitTwo) {
   EXPECT_EQ(qprio("replay --input " + quoted(fixture("qprio_small.csv")) + " --seed -3").status, 2);
   EXPECT_EQ(qprio("replay --input " + quoted(fixture("qprio_small.csv")) + " --seed 9007199254740992").status, 2);
   EXPECT_EQ(qprio("replay --input " + quoted(fixture("qprio_small.csv")) + " --seed 9007199254740991 --json").status, 0);
+}
+
+TEST_F(ReplayCli, SubsetAddsItsKeysToEveryRankerForEveryFormat) {
+  const fs::path jsonl = dir_ / "small.jsonl";
+  std::ofstream(jsonl) << R"({"cycle": "j1", "changed_files": ["src/a.c"], "results": [{"test": "a", "verdict": "passed", "duration": 1.0}, {"test": "b", "verdict": "failed", "duration": 2.0}]})"
+                       << "\n"
+                       << R"({"cycle": "j2", "changed_files": [], "results": [{"test": "a", "verdict": "failed", "duration": 1.0}, {"test": "b", "verdict": "passed", "duration": 2.0}]})"
+                       << "\n";
+  for (const fs::path& input : {fixture("qprio_small.csv"), fixture("retecs_small.csv"), fixture("tp_rl_small.csv"), jsonl}) {
+    const CliRun r = qprio("replay --input " + quoted(input) + " --json --subset 20% --full-every 2");
+    ASSERT_EQ(r.status, 0) << input << ": " << r.err;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j.at("subset").at("mode"), "share") << input;
+    EXPECT_DOUBLE_EQ(j.at("subset").at("share").get<double>(), 0.2) << input;
+    EXPECT_EQ(j.at("subset").at("full_every"), 2) << input;
+    for (const char* ranker : {"agent", "latest_failure", "optimal", "random", "smith_rule"})
+      for (const char* key : {"subset_caught", "subset_missed_failures", "subset_cycles_to_find", "subset_time_saved"})
+        EXPECT_TRUE(j.at(ranker).contains(key)) << input << " " << ranker << " " << key;
+    EXPECT_TRUE(j.at("agent").contains("apfdc")) << input;  // the full replay's figures stay
+  }
+}
+
+TEST_F(ReplayCli, WithoutSubsetNoSubsetKeys) {
+  const CliRun r = qprio("replay --input " + quoted(fixture("qprio_small.csv")) + " --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j.contains("subset"));
+  EXPECT_FALSE(j.at("agent").contains("subset_caught"));
+}
+
+TEST_F(ReplayCli, ConfidenceTableShowsTheChosenShare) {
+  const CliRun r = qprio("replay --input " + quoted(fixture("retecs_additional.csv")) + " --confidence 90%");
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* word : {"subset: confidence 90%", "caught", "to-find", "min-win", "latest_failure"})
+    EXPECT_NE(r.out.find(word), std::string::npos) << word << "\n" << r.out;
+  const CliRun j = qprio("replay --input " + quoted(fixture("retecs_additional.csv")) + " --confidence 0.9 --json");
+  ASSERT_EQ(j.status, 0) << j.err;
+  const nlohmann::json out = nlohmann::json::parse(j.out);
+  EXPECT_EQ(out.at("subset").at("mode"), "confidence");
+  EXPECT_EQ(out.at("subset").at("confidence_cycles"), 50);
+}
+
+TEST_F(ReplayCli, SubsetOverOneHundredPercentExitsTwoNamingTheFlag) {
+  const CliRun r = qprio("replay --input " + quoted(fixture("qprio_small.csv")) + " --subset 120%");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  EXPECT_NE(r.err.find("--subset must be a share in (0%, 100%]"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("'120%'"), std::string::npos) << r.err;
+}
+
+TEST_F(ReplayCli, SubsetWithConfidenceExitsTwoNamingBoth) {
+  const CliRun r = qprio("replay --input " + quoted(fixture("qprio_small.csv")) + " --subset 20% --confidence 90%");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  EXPECT_NE(r.err.find("--subset and --confidence exclude each other"), std::string::npos) << r.err;
+}
+
+TEST_F(ReplayCli, MalformedSubsetFlagsExitTwoNamingTheFlag) {
+  const std::string input = "replay --input " + quoted(fixture("qprio_small.csv"));
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {" --subset 0%", "--subset must be"},       {" --subset 1.5", "--subset must be"},
+      {" --subset twenty", "--subset must be"},   {" --subset 20%%", "--subset must be"},
+      {" --confidence 0", "--confidence must be"}, {" --confidence 101%", "--confidence must be"},
+      {" --confidence nan", "--confidence must be"},
+      {" --full-every 10", "--full-every needs --subset or --confidence"},
+      {" --subset 20% --full-every -1", "--full-every must be an integer"},
+      {" --subset 20% --full-every 100001", "--full-every must be an integer"},
+      {" --subset 20% --full-every x", "--full-every must be an integer"}};
+  for (const auto& [flags, message] : cases) {
+    const CliRun r = qprio(input + flags);
+    EXPECT_EQ(r.status, 2) << flags;
+    EXPECT_TRUE(r.out.empty()) << flags << ": " << r.out;
+    EXPECT_NE(r.err.find(message), std::string::npos) << flags << ": " << r.err;
+  }
+  EXPECT_EQ(qprio(input + " --subset 100% --full-every 0 --json").status, 0);
+  EXPECT_EQ(qprio(input + " --subset 1 --json").status, 0);
 }
 
 }  // namespace

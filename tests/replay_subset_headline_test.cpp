@@ -1,0 +1,97 @@
+// ctest-label: slow
+// The subset goals of docs/agent.md ("Replaying subsets"), on the shipped histories with defaults and seed
+// 1: under `--subset 20% --full-every 10` the agent's share of failing cycles caught in the same cycle
+// level with latest_failure's under the same rule; under `--confidence 90%` (a target read only from cycles
+// that ran everything) the prequential share caught.
+// Goals that do not hold stay visible as disabled tests with the measured figures. Figures only.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <filesystem>
+#include <string>
+
+#include "core/replay/dataset.h"
+#include "core/replay/subset_replay.h"
+#include "tests/support/paths.h"
+
+namespace qprio::replay {
+namespace {
+
+constexpr std::array<Ranker, 2> kCompared = {Ranker::agent, Ranker::latest_failure};
+
+SubsetSummary replay_file(const std::string& relative, SubsetMode mode, double value, std::size_t full_every) {
+  const Dataset d = read_dataset(testing::shared_file(relative), Format::automatic);
+  SubsetOptions o;
+  o.mode = mode;
+  o.value = value;
+  o.full_every = full_every;
+  return replay_subsets(d, ReplayOptions{}, o, kCompared);
+}
+
+SubsetSummary twenty_percent(const std::string& relative) {
+  return replay_file(relative, SubsetMode::share, 0.2, 10);
+}
+
+TEST(ReplaySubsetHeadline, SparkAgentCatchesAtLeastAsManyAsLatestFailure) {
+  const SubsetSummary s = twenty_percent("data/changes/spark.jsonl.gz");
+  EXPECT_GE(*s.of(Ranker::agent).caught(), *s.of(Ranker::latest_failure).caught());
+  EXPECT_GE(*s.of(Ranker::agent).caught(), 0.70);  // measured 0.7345 (latest_failure 0.4068)
+}
+
+TEST(ReplaySubsetHeadline, MiddlemanAgentCatchesAtLeastAsManyAsLatestFailure) {
+  const SubsetSummary s = twenty_percent("data/changes/middleman.jsonl.gz");
+  EXPECT_GE(*s.of(Ranker::agent).caught(), *s.of(Ranker::latest_failure).caught());
+  EXPECT_GE(*s.of(Ranker::agent).caught(), 0.90);  // measured 0.9333 (latest_failure 0.8632)
+}
+
+// Not met: on iofrol the agent catches 247 of 271 failing cycles, latest_failure 248 (0.9114 vs 0.9151),
+// while running more of the actual test time (saved 0.657 vs 0.729). docs/agent.md, "Replaying subsets".
+TEST(ReplaySubsetHeadline, DISABLED_IofrolAgentCatchesAtLeastAsManyAsLatestFailure) {
+  const SubsetSummary s = twenty_percent("data/tp_rl/iofrol.csv");
+  EXPECT_GE(*s.of(Ranker::agent).caught(), *s.of(Ranker::latest_failure).caught());
+}
+
+// A confidence target reads only failing cycles that ran everything (warm-up and full runs), so with a full
+// run every 10 cycles its window is an unbiased sample of where first failures fall: measured 0.8598 on
+// iofrol (latest_failure 0.8524), 0.9887 on spark (0.8418), 0.9350 on middleman (0.9094).
+TEST(ReplaySubsetHeadline, ConfidenceNinetyWithFullRunsCatchesAtLeast085) {
+  for (const char* file : {"data/tp_rl/iofrol.csv", "data/changes/spark.jsonl.gz", "data/changes/middleman.jsonl.gz"}) {
+    const SubsetSummary s = replay_file(file, SubsetMode::confidence, 0.9, 10);
+    EXPECT_GE(*s.of(Ranker::agent).caught(), 0.85) << file;
+  }
+}
+
+// Not met: with full runs every window of 50 failing cycles is not yet at 0.85: the lowest measured 0.84 on
+// iofrol (windows 0.88 0.86 0.94 0.86 0.84) and 0.76 on middleman (1.00 0.92 0.76 0.78 0.90 0.88 1.00 ...):
+// a full run every 10th cycle refreshes the window slowly (about one failing cycle in ten enters it) while
+// the history's failures move.
+TEST(ReplaySubsetHeadline, DISABLED_ConfidenceNinetyWithFullRunsEveryWindowAtLeast085) {
+  for (const char* file : {"data/tp_rl/iofrol.csv", "data/changes/spark.jsonl.gz", "data/changes/middleman.jsonl.gz"}) {
+    const SubsetSummary s = replay_file(file, SubsetMode::confidence, 0.9, 10);
+    EXPECT_GE(s.of(Ranker::agent).min_full_window().value_or(1.0), 0.85) << file;
+  }
+}
+
+// Without full runs the window no longer drifts down (a subset cycle's share is never read), it holds the
+// warm-up's first failing cycles: on spark and middleman those say enough (measured 0.9831 and 0.9282; the
+// drifting window caught 0.80 and 0.28).
+TEST(ReplaySubsetHeadline, ConfidenceNinetyWithoutFullRunsHoldsOnSparkAndMiddleman) {
+  for (const char* file : {"data/changes/spark.jsonl.gz", "data/changes/middleman.jsonl.gz"}) {
+    const SubsetSummary s = replay_file(file, SubsetMode::confidence, 0.9, 0);
+    EXPECT_GE(*s.of(Ranker::agent).caught(), 0.90) << file;
+  }
+}
+
+// Not met: without full runs nothing after the warm-up runs everything, so the window stays the first ten
+// failing cycles and never learns where later failures fall: measured 0.7601 on iofrol (mean share 0.029,
+// windows 0.86 0.80 0.82 0.70 0.70) and windows down to 0.70 on middleman. Confidence needs full runs.
+TEST(ReplaySubsetHeadline, DISABLED_ConfidenceNinetyCatchesAtLeast085) {
+  for (const char* file : {"data/tp_rl/iofrol.csv", "data/changes/spark.jsonl.gz", "data/changes/middleman.jsonl.gz"}) {
+    const SubsetSummary s = replay_file(file, SubsetMode::confidence, 0.9, 0);
+    EXPECT_GE(*s.of(Ranker::agent).caught(), 0.85) << file;
+    EXPECT_GE(s.of(Ranker::agent).min_full_window().value_or(1.0), 0.85) << file;
+  }
+}
+
+}  // namespace
+}  // namespace qprio::replay
