@@ -10,7 +10,8 @@ target_link_libraries(qprio PRIVATE qprio_client)
 # The runner integrations, installed beside the CLI: PYTHONPATH=<prefix>/share/qprio/pytest pytest -p qprio_pytest,
 # jest --testSequencer=<prefix>/share/qprio/jest/qprio-sequencer.js --reporters=<prefix>/share/qprio/jest/qprio-reporter.js
 include(GNUInstallDirs)
-install(TARGETS qprio RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Both binaries (qpriod is defined in server/, added before this directory): the one install rule set.
+install(TARGETS qprio qpriod RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/pytest/qprio_pytest.py DESTINATION ${CMAKE_INSTALL_DATADIR}/qprio/pytest)
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/jest/qprio-sequencer.js ${CMAKE_CURRENT_SOURCE_DIR}/jest/qprio-reporter.js
               ${CMAKE_CURRENT_SOURCE_DIR}/jest/qprio-common.js

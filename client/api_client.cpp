@@ -122,12 +122,12 @@ ApiAnswer ApiClient::post_cycle(const std::string& project, const nlohmann::json
 }
 
 ApiAnswer ApiClient::prioritize(const std::string& project, const std::vector<std::string>& tests,
-                                const std::optional<std::string>& cycle, std::optional<double> time_budget,
+                                const std::optional<std::string>& cycle, const nlohmann::json& fields,
                                 std::optional<std::size_t> shards,
                                 const std::optional<std::vector<std::string>>& changed_files) {
   nlohmann::json body = {{"tests", tests}};
   if (cycle) body["cycle"] = *cycle;
-  if (time_budget) body["time_budget"] = *time_budget;
+  if (fields.is_object()) body.update(fields);
   if (shards) body["shards"] = *shards;
   if (changed_files) body["changed_files"] = *changed_files;
   // Invalid UTF-8 in a report becomes U+FFFD rather than an exception: the id stays stable.
@@ -136,10 +136,17 @@ ApiAnswer ApiClient::prioritize(const std::string& project, const std::vector<st
 }
 
 ApiAnswer ApiClient::prioritize_known(const std::string& project, const std::optional<std::string>& cycle,
-                                      std::optional<double> time_budget, std::optional<std::size_t> shards) {
+                                      const nlohmann::json& fields, std::optional<std::size_t> shards) {
   std::string path = project_path(project, "/prioritize") + "?format=json";
   if (cycle) path += "&cycle=" + url_encode(*cycle);
-  if (time_budget) path += "&time_budget=" + format_seconds_text(*time_budget);
+  if (fields.is_object())
+    for (const auto& [key, value] : fields.items()) {
+      path += '&';
+      path += url_encode(key);
+      path += '=';
+      // Numbers and booleans as JSON writes them (shortest round-trip digits).
+      path += url_encode(value.is_string() ? value.get<std::string>() : value.dump());
+    }
   if (shards) path += "&shards=" + std::to_string(*shards);
   return send("GET", path, nullptr);
 }

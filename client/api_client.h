@@ -50,15 +50,17 @@ class ApiClient {
   // POST /api/v1/projects/{project}/cycles
   ApiAnswer post_cycle(const std::string& project, const nlohmann::json& body);
   // POST /api/v1/projects/{project}/prioritize
-  // `shards`: also ask for the order dealt out to that many parallel jobs. `changed_files`: the
-  // cycle's change (repository-relative paths), sent as "changed_files" when given.
+  // `fields`: further request fields (an object: the subset's "time_budget", "time_share", "confidence",
+  // "full_every", "full", "full_reason"). `shards`: also ask for the order dealt out to that many
+  // parallel jobs. `changed_files`: the cycle's change (repository-relative paths), when given.
   ApiAnswer prioritize(const std::string& project, const std::vector<std::string>& tests,
-                       const std::optional<std::string>& cycle, std::optional<double> time_budget,
+                       const std::optional<std::string>& cycle, const nlohmann::json& fields,
                        std::optional<std::size_t> shards = std::nullopt,
                        const std::optional<std::vector<std::string>>& changed_files = std::nullopt);
-  // GET /api/v1/projects/{project}/prioritize: every test the project has seen recently.
+  // GET /api/v1/projects/{project}/prioritize: every test the project has seen recently; `fields` as
+  // above, sent as query parameters of the same names.
   ApiAnswer prioritize_known(const std::string& project, const std::optional<std::string>& cycle,
-                             std::optional<double> time_budget, std::optional<std::size_t> shards = std::nullopt);
+                             const nlohmann::json& fields, std::optional<std::size_t> shards = std::nullopt);
   // Any GET below the server's prefix, e.g. "/api/v1/projects/p/evaluation".
   ApiAnswer get(const std::string& path);
 

@@ -26,5 +26,6 @@ Command add_replay_command(CLI::App& parent);
 Command add_record_command(CLI::App& parent);
 Command add_prioritize_command(CLI::App& parent);
 Command add_flaky_command(CLI::App& parent);
+Command add_subsets_command(CLI::App& parent);
 
 }  // namespace qprio::client

@@ -40,7 +40,9 @@ CycleUpload build_cycle_upload(const std::string& cycle, std::span<const JunitRe
       std::string id = make_test_id(format, c.identity, exists);
       if (format == IdFormat::ctest) id = normalize(id);
       ++upload.results;
-      Seen& s = seen[id];
+      const auto [at, first] = seen.try_emplace(id);
+      if (first) upload.executed_order.push_back(id);
+      Seen& s = at->second;
       if (tcp::is_failure(c.verdict)) {
         ++upload.failures;
         s.failed = true;

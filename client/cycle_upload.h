@@ -9,6 +9,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "client/junit_report.h"
 #include "client/test_id.h"
@@ -22,6 +23,10 @@ struct CycleUpload {
   std::size_t skipped = 0;
   std::size_t flaky = 0;       // distinct tests marked flaky (Surefire) or whose repeated runs disagreed
   std::size_t runs_sent = 0;   // entries in body["results"]
+  // Each test once, in the order its first test case appears in the reports (given order, then each
+  // report's order): the order the tests ran for pytest, GoogleTest, ctest and jest-junit, sent as
+  // "executed_order" so qpriod scores what ran, not what it served.
+  std::vector<std::string> executed_order;
 };
 
 // A Surefire flaky test (flakyFailure/flakyError: failed, then passed on rerun) is sent as one run,

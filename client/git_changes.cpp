@@ -76,6 +76,14 @@ GitChanges git_changed_since(const std::string& rev, const std::filesystem::path
   return changes;
 }
 
+std::optional<std::string> git_commit_message(const std::filesystem::path& dir, std::chrono::milliseconds timeout) {
+  SubprocessLimits limits = within(timeout);
+  limits.max_stdout_bytes = 1u << 20;  // a commit message; a longer one is not read at all
+  const SubprocessResult run = run_subprocess({"git", "log", "-1", "--format=%B"}, dir, limits);
+  if (!run.succeeded()) return std::nullopt;
+  return run.out;
+}
+
 std::optional<std::filesystem::path> git_top_level(const std::filesystem::path& dir, std::chrono::milliseconds timeout) {
   const SubprocessResult run = run_subprocess({"git", "rev-parse", "--show-toplevel"}, dir, within(timeout));
   if (!run.succeeded()) return std::nullopt;

@@ -1,8 +1,9 @@
 // GitChanges: what a git checkout says about the change a CI cycle tests, for --changed-since:
-// the files changed between the merge base of REV and HEAD (`git diff --name-only REV...HEAD`), and
-// the checkout's top level (to make a runner's absolute file paths repository-relative). git runs
-// without a shell (client/subprocess.h). A change list is an optimisation, so nothing here throws
-// for git's sake: a problem comes back as one line for the caller's one warning.
+// the files changed between the merge base of REV and HEAD (`git diff --name-only REV...HEAD`), the
+// commit message of HEAD (for "[qprio full]"), and the checkout's top level (to make a runner's
+// absolute file paths repository-relative). git runs without a shell (client/subprocess.h). A change
+// list is an optimisation, so nothing here throws for git's sake: a problem comes back as one line for
+// the caller's one warning.
 // Blocking; safe from any thread.
 #pragma once
 
@@ -29,6 +30,10 @@ struct GitChanges {
 // take as an option (starting with '-') is refused without running git.
 GitChanges git_changed_since(const std::string& rev, const std::filesystem::path& dir,
                              std::chrono::milliseconds timeout);
+
+// `git log -1 --format=%B` in `dir`: the commit message of HEAD, for the "[qprio full]" escape hatch;
+// nullopt when git fails (not a checkout, git missing, past the deadline): then there is no full run.
+std::optional<std::string> git_commit_message(const std::filesystem::path& dir, std::chrono::milliseconds timeout);
 
 // `git rev-parse --show-toplevel` in `dir`; nullopt when `dir` is not in a work tree (or git fails).
 std::optional<std::filesystem::path> git_top_level(const std::filesystem::path& dir, std::chrono::milliseconds timeout);

@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1, 1);
   std::vector<Command> commands = {add_taxi_command(app), add_replay_command(app),
                                    add_record_command(app), add_prioritize_command(app),
-                                   add_flaky_command(app)};
+                                   add_flaky_command(app), add_subsets_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

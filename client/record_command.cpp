@@ -28,6 +28,7 @@ struct RecordOptions {
   std::string id_format = "auto";
   double timeout = 5.0;
   bool strict = false;
+  bool no_executed_order = false;
   std::vector<std::string> reports;
   ChangeOptions changes;
 };
@@ -93,6 +94,8 @@ int run_record(const RecordOptions& options) {
   if (upload.results == 0) return problem(options, "no test results found in the given reports");
   // Two cycles of one revision that disagree on a test make it flaky (GET .../flaky).
   if (!options.revision.empty()) upload.body["revision"] = options.revision;
+  // qpriod scores the order the tests ran in (the reports' testcase order), not the one it served.
+  if (!options.no_executed_order) upload.body["executed_order"] = upload.executed_order;
   // A prioritize call with this cycle id already gave qpriod the change; sending it again is harmless.
   if (const auto changed = collect_changed_files(options.changes, options.timeout, std::cerr))
     upload.body["changed_files"] = *changed;
@@ -157,6 +160,9 @@ Command add_record_command(CLI::App& parent) {
   app->add_flag("--strict", options->strict,
                 "Fail (exit 1) instead of warning when anything goes wrong (except --changed-files and "
                 "--changed-since problems: the change list is an optimisation)");
+  app->add_flag("--no-executed-order", options->no_executed_order,
+                "Do not send the reports' testcase order as the order the tests ran (for reports written in "
+                "another order than the run's)");
   app->add_option("REPORT", options->reports, "JUnit XML files, directories or globs")->required();
   command.app = app;
   command.run = [options] { return run_record(*options); };

@@ -128,7 +128,7 @@ TEST_F(CtestIntegration, NoOutputOfQprioRunsZeroTests) {
   const CliRun zero = qprio({"prioritize", "--id-format", "ctest", "--tests-from", tests, "--time-budget", "0",
                              "--format", "ctest-regex"}, env);
   ASSERT_EQ(zero.exit_code, 0) << zero.err;
-  EXPECT_NE(zero.err.find("selecting the first one"), std::string::npos) << zero.err;
+  EXPECT_NE(zero.err.find("nothing fitted: the first one is taken"), std::string::npos) << zero.err;
   EXPECT_EQ(ctest({"-R", trim(zero.out)}), 1) << zero.out;
 
   // Every name (blanks, regex characters, byte dumps) selected by its regex: ctest runs all of them.

@@ -214,6 +214,37 @@ TEST(CiExamples, PrioritizeBeforeAndRecordAlwaysAfter) {
   }
 }
 
+// cmake --install puts both binaries and the runner integrations under the prefix.
+TEST(CmakeInstall, InstallsQpriodBesideQprioAndThePlugins) {
+  const fs::path build = qprio::testing::qpriod_binary().parent_path().parent_path();
+  const fs::path prefix = fs::temp_directory_path() / ("qprio-install-" + std::to_string(::getpid()));
+  fs::remove_all(prefix);
+  const Shell install = sh("cmake --install " + shell_quote(build.string()) + " --prefix " + shell_quote(prefix.string()));
+  EXPECT_EQ(install.exit_code, 0) << install.output;
+  for (const char* file : {"bin/qpriod", "bin/qprio", "share/qprio/pytest/qprio_pytest.py",
+                           "share/qprio/jest/qprio-sequencer.js", "share/qprio/jest/qprio-reporter.js",
+                           "share/qprio/jest/qprio-common.js"})
+    EXPECT_TRUE(fs::exists(prefix / file)) << file << "\n" << install.output;
+  EXPECT_EQ(::access((prefix / "bin/qpriod").c_str(), X_OK), 0);
+  fs::remove_all(prefix);
+}
+
+// A retried job must post under a new cycle id (the same id with other durations is a 409): every
+// example's id includes the attempt where the CI has one (GitHub's run_attempt; GitLab's CI_JOB_ID is
+// new for each retry of a job).
+TEST(CiExamples, CycleIdsArePerAttempt) {
+  for (const char* file : {"github-actions-pytest.yml", "github-actions-ctest.yml"}) {
+    const std::string text = read_text_file(kSource / "deploy/ci" / file);
+    EXPECT_NE(text.find("QPRIO_CYCLE: ${{ github.run_id }}.${{ github.run_attempt }}"), std::string::npos) << file;
+  }
+  for (const char* file : {"gitlab-ci-pytest.yml", "gitlab-ci-ctest.yml"}) {
+    const std::string text = read_text_file(kSource / "deploy/ci" / file);
+    EXPECT_NE(text.find("QPRIO_CYCLE: $CI_JOB_ID"), std::string::npos) << file;
+  }
+  const std::string readme = read_text_file(kSource / "README.md");
+  EXPECT_EQ(readme.find("--cycle \"$GITHUB_RUN_ID\" "), std::string::npos) << "a GitHub run id alone repeats on re-runs";
+}
+
 }  // namespace
 
 // .ci/run: the README's test command comes first and unchanged, then every hardening stage, each a

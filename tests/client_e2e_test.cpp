@@ -20,6 +20,7 @@
 #include "client/cycle_upload.h"
 #include "client/junit_report.h"
 #include "client/test_id.h"
+#include "core/tcp/metrics.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/daemon.h"
 #include "tests/support/cli_run.h"
@@ -311,7 +312,7 @@ TEST_F(LearnedOrder, JsonIsTheServersAnswer) {
   EXPECT_TRUE(answer.contains("model_version"));
 }
 
-TEST_F(LearnedOrder, TimeBudgetFillsKnapsackStyleInPriorityOrder) {
+TEST_F(LearnedOrder, TimeBudgetPrintsTheServersSelectionWhichFillsKnapsackStyle) {
   const CliRun json = prioritize({"--format", "json", "--time-budget", "45s"});
   ASSERT_EQ(json.exit_code, 0) << json.err;
   const auto answer = nlohmann::json::parse(json.out);
@@ -320,34 +321,32 @@ TEST_F(LearnedOrder, TimeBudgetFillsKnapsackStyleInPriorityOrder) {
   const CliRun run = prioritize({"--time-budget", "45s"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const auto order = lines_of(run.out);
-  // At least qpriod's prefix (which fits), then every later test that still fits, in qpriod's order.
-  ASSERT_GE(order.size(), selected);
+  // qpriod decides: exactly order[:selected] is printed, in its order (one request, no budget fill here).
+  ASSERT_EQ(order.size(), selected);
   EXPECT_LT(order.size(), tests_.size());
   double total = 0;
-  std::size_t at = 0;
   for (std::size_t i = 0; i < order.size(); ++i) {
-    if (i < selected) {
-      EXPECT_EQ(order[i], answer["order"][i].get<std::string>());
-    }
-    while (at < answer["order"].size() && answer["order"][at].get<std::string>() != order[i]) ++at;
-    EXPECT_LT(at, answer["order"].size()) << order[i] << " out of qpriod's order";
+    EXPECT_EQ(order[i], answer["order"][i].get<std::string>());
     total += seconds_.at(order[i]);
   }
   EXPECT_LE(total, 45.0);
-  // Nothing left out would still have fitted.
+  // The server's fill is knapsack-style: nothing left out would still have fitted.
   std::set<std::string> chosen(order.begin(), order.end());
   for (const auto& t : tests_)
     if (!chosen.count(t)) {
       EXPECT_GT(total + seconds_.at(t), 45.0) << t << " would have fitted";
     }
+  EXPECT_NE(run.err.find("qprio: time budget 45 s -> "), std::string::npos) << run.err;
   // 1h is more than the whole suite takes: every test is printed.
   EXPECT_EQ(lines_of(prioritize({"--time-budget", "1h"}).out).size(), tests_.size());
 }
 
 TEST_F(LearnedOrder, ServedOrderIsScoredWhenTheCycleArrives) {
+  // --no-executed-order: the report's order is not the run's, so qpriod scores the order it served.
   ASSERT_EQ(prioritize({"--cycle", "7"}).exit_code, 0);
   const fs::path report = write_cycle(dir_.path(), 7, tests_, failing_, seconds_);
-  ASSERT_EQ(qprio({"record", "--server", daemon_.base_url(), "--project", "learn", "--cycle", "7", report.string()})
+  ASSERT_EQ(qprio({"record", "--server", daemon_.base_url(), "--project", "learn", "--cycle", "7",
+                   "--no-executed-order", report.string()})
                 .exit_code,
             0);
   const auto evaluation = get_json(daemon_, "/api/v1/projects/learn/evaluation");
@@ -356,6 +355,25 @@ TEST_F(LearnedOrder, ServedOrderIsScoredWhenTheCycleArrives) {
   EXPECT_EQ(last["cycle"], "7");
   EXPECT_EQ(last["source"], "served");
   EXPECT_GT(last["apfd"].get<double>(), 0.7);  // the failing three were served first
+}
+
+TEST_F(LearnedOrder, RecordSendsTheReportsOrderAndTheEvaluationScoresIt) {
+  // By default the reports' testcase order is the order that ran (here: the suite's declared order,
+  // not the served one), and the evaluation scores that order.
+  ASSERT_EQ(prioritize({"--cycle", "8"}).exit_code, 0);
+  const fs::path report = write_cycle(dir_.path(), 8, tests_, failing_, seconds_);
+  ASSERT_EQ(qprio({"record", "--server", daemon_.base_url(), "--project", "learn", "--cycle", "8", report.string()})
+                .exit_code,
+            0);
+  const auto evaluation = get_json(daemon_, "/api/v1/projects/learn/evaluation");
+  ASSERT_FALSE(evaluation["cycles"].empty());
+  const auto& last = evaluation["cycles"].back();
+  EXPECT_EQ(last["cycle"], "8");
+  EXPECT_EQ(last["source"], "executed");
+  std::vector<qprio::tcp::RankedOutcome> ran;
+  const std::set<std::string> failing(failing_.begin(), failing_.end());
+  for (const auto& t : tests_) ran.push_back({failing.count(t) > 0, seconds_.at(t)});
+  EXPECT_NEAR(last["apfd"].get<double>(), *qprio::tcp::apfd(ran), 1e-9);
 }
 
 TEST(ServerErrors, RejectedRequestFallsBackUnlessStrict) {

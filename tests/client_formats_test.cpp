@@ -12,7 +12,6 @@
 #include <vector>
 
 #include "client/duration_text.h"
-#include "client/budget_fill.h"
 #include "client/ctest_cost.h"
 #include "client/order_format.h"
 #include "client/test_id.h"
@@ -225,32 +224,6 @@ TEST(DurationText, Units) {
 TEST(DurationText, RejectsMalformed) {
   for (const char* bad : {"", "-5s", "10x", "m", "1h30", "30m1h", "1m1m", "nan", "inf", "1e3s", "5ms1s", "5msx", "1s1ms1", "ms"})
     EXPECT_FALSE(parse_duration_seconds(bad).has_value()) << bad;
-}
-
-TEST(BudgetFill, KnapsackStyleInPriorityOrderAndNeverEmpty) {
-  // One 1.1 s test no longer blocks the nine 0 s tests after it.
-  std::vector<std::string> order = {"slow"};
-  std::unordered_map<std::string, double> expected = {{"slow", 1.1}};
-  for (int i = 0; i < 9; ++i) {
-    order.push_back("fast" + std::to_string(i));
-    expected["fast" + std::to_string(i)] = 0.0;
-  }
-  BudgetFill fill = fill_budget(order, expected, 0.0, 1.0);
-  EXPECT_EQ(fill.selected.size(), 9u);
-  EXPECT_EQ(fill.selected.front(), "fast0");
-  EXPECT_FALSE(fill.forced_first);
-  // Priority order is kept, and a test that fits after a skipped one is taken.
-  fill = fill_budget(std::vector<std::string>{"a", "b", "c"}, {{"a", 2.0}, {"b", 5.0}, {"c", 1.0}}, 0.0, 3.5);
-  EXPECT_EQ(fill.selected, (std::vector<std::string>{"a", "c"}));
-  // Below every test: the first one anyway.
-  fill = fill_budget(std::vector<std::string>{"a", "b"}, {{"a", 2.0}, {"b", 5.0}}, 0.0, 0.0);
-  EXPECT_EQ(fill.selected, (std::vector<std::string>{"a"}));
-  EXPECT_TRUE(fill.forced_first);
-  // Unknown tests cost the mean of the known ones.
-  const RecentDurations d = expected_durations({{{"a", 1.0}, {"b", 3.0}}, {{"a", 5.0}}, {{"a", 2.0}}, {{"a", 100.0}}});
-  EXPECT_DOUBLE_EQ(d.expected.at("a"), 2.0);  // median of the newest three: 1, 5, 2
-  EXPECT_DOUBLE_EQ(d.expected.at("b"), 3.0);
-  EXPECT_DOUBLE_EQ(d.unknown_seconds, 2.5);
 }
 
 TEST(CtestCost, MergeKeepsCtestsFailedSectionAndRuns) {

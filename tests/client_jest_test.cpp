@@ -196,28 +196,61 @@ TEST_F(JestIntegration, ABudgetRunsTheSelectedFilesButNeverNone) {
   EXPECT_EQ(zero.run.exit_code, 1) << zero.run.err;
 }
 
-TEST(JestSequencerBudget, FillsKnapsackStyleLikeQprio) {
-  // The sequencer's own fill, called through node: the same answers as qprio's and the pytest plugin's.
+TEST(JestSequencerSubset, ParsesSharesBudgetsAndFullRunsLikeQprio) {
+  // The sequencer's own parsers and line, called through node: the same answers as qprio's and the
+  // pytest plugin's; a bad value throws an error naming its variable.
   const std::string common = (fs::path(QPRIO_SOURCE_DIR) / "client" / "jest" / "qprio-common.js").string();
   const CommandRun run = qprio::testing::run_command(
       {"node", "-e",
        "const c = require(process.argv[1]);\n"
-       "const order = ['slow', ...Array.from({length: 9}, (_, i) => 'f' + i)];\n"
-       "const expected = new Map([['slow', 1.1], ...Array.from({length: 9}, (_, i) => ['f' + i, 0])]);\n"
-       "console.log(JSON.stringify(c.fillBudget(order, expected, 0, 1)));\n"
-       "console.log(JSON.stringify(c.fillBudget(['a', 'b', 'c'], new Map([['a', 2], ['b', 5], ['c', 1]]), 0, 3.5)));\n"
-       "console.log(JSON.stringify(c.fillBudget(['a', 'b'], new Map([['a', 2], ['b', 5]]), 0, 0)));\n"
-       "const d = c.expectedDurations([new Map([['a', 1], ['b', 3]]), new Map([['a', 5]]), new Map([['a', 2]]), new Map([['a', 100]])]);\n"
-       "console.log(JSON.stringify([...d.expected]), d.unknown);\n"
+       "console.log(JSON.stringify(['90%', '0.9', '100%', '0%', '101%', '90', '1.5', 'x', ''].map(t => c.parseShare(t))));\n"
+       "console.log(JSON.stringify(['20%', '10m', '0', '120%', 'soon'].map(c.parseTimeBudget)));\n"
+       "console.log(JSON.stringify(['0', '5', '100000', '100001', '-1', 'x'].map(c.parseFullEvery)));\n"
+       "console.log(JSON.stringify([c.fullRunReason('1', null), c.fullRunReason('', 'x\\n[qprio full]\\n'), c.fullRunReason('0', 'x')]));\n"
+       "console.log(c.describeSelection({confidence: 0.9}, {subset: {confidence: 0.9, cycles: 50, share: 0.23}}, 41, 400));\n"
+       "console.log(c.describeSelection({}, {full_run: true, full_run_reason: 'every 5th cycle runs everything'}, 6, 6, 'test files'));\n"
+       "console.log(JSON.stringify(c.subsetFields({budget: '20%', confidence: '', fullEvery: '5'})));\n"
+       "for (const cfg of [{budget: '120%'}, {confidence: '90'}, {fullEvery: '-1'}, {budget: '1m', confidence: '90%'}])\n"
+       "  try { c.subsetFields(cfg); console.log('accepted'); } catch (e) { console.log(e.message.split(' ')[1]); }\n"
        "console.log(JSON.stringify(['0', '500ms', '1h30m', '90', 'soon', '1h30'].map(c.parseDuration)));\n",
        common});
   ASSERT_EQ(run.exit_code, 0) << "node is missing or failed: " << run.err;
   EXPECT_EQ(run.out,
-            "{\"chosen\":[\"f0\",\"f1\",\"f2\",\"f3\",\"f4\",\"f5\",\"f6\",\"f7\",\"f8\"],\"forced\":false}\n"
-            "{\"chosen\":[\"a\",\"c\"],\"forced\":false}\n"
-            "{\"chosen\":[\"a\"],\"forced\":true}\n"
-            "[[\"a\",2],[\"b\",3]] 2.5\n"
+            "[0.9,0.9,1,null,null,null,null,null,null]\n"
+            "[{\"time_share\":0.2},{\"time_budget\":600},{\"time_budget\":0},null,null]\n"
+            "[0,5,100000,null,null,null]\n"
+            "[\"QPRIO_FULL=1\",\"the commit message says [qprio full]\",null]\n"
+            "confidence 90% over 50 failing cycles -> 23% of the expected time, 41 of 400 tests\n"
+            "full run: every 5th cycle runs everything (6 test files)\n"
+            "{\"time_share\":0.2,\"full_every\":5}\n"
+            "QPRIO_TIME_BUDGET\nQPRIO_CONFIDENCE\nQPRIO_FULL_EVERY\nQPRIO_TIME_BUDGET\n"
             "[0,0.5,5400,90,null,null]\n");
+}
+
+TEST_F(JestIntegration, ABadConfidenceFailsTheRunNamingTheVariable) {
+  std::vector<std::string> env = {"QPRIO_SERVER=http://127.0.0.1:1", "QPRIO_PROJECT=js", "QPRIO_CONFIDENCE=high"};
+  const JestRun run = jest(1, true, env);
+  EXPECT_NE(run.run.exit_code, 0);
+  EXPECT_NE((run.run.err + run.run.out).find("QPRIO_CONFIDENCE"), std::string::npos) << run.run.err;
+  EXPECT_TRUE(run.executed.empty());
+}
+
+TEST_F(JestIntegration, QprioFullRunsEveryFileAndASkippedFileIsNeverWhatABudgetOfZeroRuns) {
+  qprio::testing::Daemon daemon;
+  jest(1, true, daemon_env(daemon, "z1"));
+  for (int cycle = 2; cycle <= 3; ++cycle) {
+    std::vector<std::string> env = daemon_env(daemon, cycle_id("z", cycle));
+    env.push_back("QPRIO_TIME_BUDGET=0");
+    const JestRun zero = jest(cycle, true, env);
+    ASSERT_EQ(zero.executed.size(), 1u) << zero.run.err;
+    EXPECT_NE(zero.executed.front(), "__tests__/skipped.test.js") << "a skipped file would run nothing";
+  }
+  std::vector<std::string> env = daemon_env(daemon, "z4");
+  env.push_back("QPRIO_TIME_BUDGET=0");
+  env.push_back("QPRIO_FULL=1");
+  const JestRun full = jest(4, true, env);
+  EXPECT_EQ(full.executed.size(), 6u) << full.run.err;
+  EXPECT_NE(full.run.err.find("qprio: full run: "), std::string::npos) << full.run.err;
 }
 
 // qpriod's order for `files` with `changed`, when it does not depend on the order they are asked in
@@ -282,6 +315,7 @@ TEST_F(JestIntegration, TheReporterPostsEachFilesPathFromTheCheckoutsTopLevel) {
          "class Probe extends Base {\n"
          "  async onRunComplete(...args) {\n"
          "    require('fs').writeFileSync(process.env.PROBE_RESULTS, JSON.stringify(this.results));\n"
+         "    require('fs').writeFileSync(process.env.PROBE_RESULTS + '.order', JSON.stringify(this.executedOrder()));\n"
          "    return super.onRunComplete(...args);\n"
          "  }\n"
          "}\n"
@@ -300,6 +334,9 @@ TEST_F(JestIntegration, TheReporterPostsEachFilesPathFromTheCheckoutsTopLevel) {
   ASSERT_TRUE(posted.is_array()) << posted.dump();
   EXPECT_EQ(posted.size(), 6u) << posted.dump();
   for (const auto& r : posted) EXPECT_EQ(r.value("file", ""), "web/" + r["test"].get<std::string>()) << r.dump();
+  // The start order is posted as the executed order (--runInBand: exactly the order the files ran).
+  const nlohmann::json order = nlohmann::json::parse(qprio::testing::read_text_file(results.string() + ".order"));
+  EXPECT_EQ(order.get<std::vector<std::string>>(), run.executed) << order.dump();
 }
 
 TEST(JestChangedSince, DefaultsToThePullOrMergeRequestsBaseAndFitsQpriodsBounds) {

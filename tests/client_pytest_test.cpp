@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "core/tcp/metrics.h"
 #include "tests/support/daemon.h"
 #include "tests/support/git_checkout.h"
 #include "tests/support/paths.h"
@@ -300,29 +301,150 @@ TEST_F(PytestPlugin, RerunsArePostedAsRunsOfOneTestAndMergedByTheDaemon) {
   EXPECT_TRUE(seen_once && seen_always) << stored.dump();
 }
 
-TEST(PytestPluginBudget, FillsKnapsackStyleLikeQprio) {
-  // The plugin's own fill, called through Debian's python3: one 1.1 s test no longer blocks the nine
-  // 0 s tests behind it, priority order is kept, and a budget below every test still selects one.
+TEST(PytestPluginSubset, ParsesSharesBudgetsAndFullRunsLikeQprio) {
+  // The plugin's own parsers and its line, called through Debian's python3: the same answers as
+  // qprio's (tests/client_subset_test.cpp) and the Jest sequencer's.
   const std::string python = python_with_pytest();
   ASSERT_FALSE(python.empty()) << "no python3 with pytest: install python3-pytest (deploy/install-deps.sh)";
   const CommandRun run = qprio::testing::run_command(
       {python, "-c",
        "import qprio_pytest as q\n"
-       "order = ['slow'] + ['f%d' % i for i in range(9)]\n"
-       "expected = dict([('slow', 1.1)] + [('f%d' % i, 0.0) for i in range(9)])\n"
-       "print(q.fill_budget(order, expected, 0.0, 1.0))\n"
-       "print(q.fill_budget(['a', 'b', 'c'], {'a': 2.0, 'b': 5.0, 'c': 1.0}, 0.0, 3.5))\n"
-       "print(q.fill_budget(['a', 'b'], {'a': 2.0, 'b': 5.0}, 0.0, 0.0))\n"
-       "print(q.expected_durations([{'a': 1.0, 'b': 3.0}, {'a': 5.0}, {'a': 2.0}, {'a': 100.0}]))\n"
+       "print([q.parse_share(t) for t in ['90%', '0.9', '100%', '0%', '101%', '90', '1.5', 'x', '']])\n"
+       "print([q.parse_time_budget(t) for t in ['20%', '10m', '0', '120%', 'soon']])\n"
+       "print([q.parse_full_every(t) for t in ['0', '5', '100000', '100001', '-1', 'x']])\n"
+       "print([q.full_run_reason('1', None), q.full_run_reason('', 'x\\n[qprio full]\\n'), q.full_run_reason('0', 'x')])\n"
+       "print(q.describe_selection({'confidence': 0.9}, {'subset': {'confidence': 0.9, 'cycles': 50, 'share': 0.23}}, 41, 400))\n"
+       "print(q.describe_selection({}, {'full_run': True, 'full_run_reason': 'every 5th cycle runs everything'}, 17, 17))\n"
+       "print(q.describe_selection({'time_budget': 0}, {'selected': 1}, 1, 17))\n"
        "print([q.parse_duration(t) for t in ['0', '500ms', '1h30m', '90', 'soon', '1h30']])\n"},
       {"PYTHONDONTWRITEBYTECODE=1", "PYTHONPATH=" + (fs::path(QPRIO_SOURCE_DIR) / "client" / "pytest").string()});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_EQ(run.out,
-            "(['f0', 'f1', 'f2', 'f3', 'f4', 'f5', 'f6', 'f7', 'f8'], False)\n"
-            "(['a', 'c'], False)\n"
-            "(['a'], True)\n"
-            "({'a': 2.0, 'b': 3.0}, 2.5)\n"
+            "[0.9, 0.9, 1.0, None, None, None, None, None, None]\n"
+            "[{'time_share': 0.2}, {'time_budget': 600.0}, {'time_budget': 0.0}, None, None]\n"
+            "[0, 5, 100000, None, None, None]\n"
+            "['QPRIO_FULL=1', 'the commit message says [qprio full]', None]\n"
+            "confidence 90% over 50 failing cycles -> 23% of the expected time, 41 of 400 tests\n"
+            "full run: every 5th cycle runs everything (17 tests)\n"
+            "time budget 0 s -> 1 of 17 tests\n"
             "[0.0, 0.5, 5400.0, 90.0, None, None]\n");
+}
+
+TEST_F(PytestPlugin, BadSubsetValuesAreUsageErrorsNamingTheOption) {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--qprio-time-budget", "120%"}, "--qprio-time-budget"},
+      {{"--qprio-confidence", "90"}, "--qprio-confidence"},
+      {{"--qprio-confidence", "1.5"}, "--qprio-confidence"},
+      {{"--qprio-full-every", "-1"}, "--qprio-full-every"},
+      {{"--qprio-time-budget", "10m", "--qprio-confidence", "90%"}, "cannot both be given"}};
+  for (const auto& [args, named] : cases) {
+    const PytestRun run = pytest(1, true, {"QPRIO_SERVER=http://127.0.0.1:1", "QPRIO_PROJECT=py"}, args);
+    EXPECT_EQ(run.run.exit_code, 4) << args[0] << "\n" << run.run.out << run.run.err;  // pytest's usage error
+    EXPECT_NE((run.run.out + run.run.err).find(named), std::string::npos) << run.run.out << run.run.err;
+    EXPECT_TRUE(run.executed.empty());
+  }
+  const PytestRun env = pytest(1, true, {"QPRIO_SERVER=http://127.0.0.1:1", "QPRIO_PROJECT=py", "QPRIO_CONFIDENCE=high"});
+  EXPECT_EQ(env.run.exit_code, 4);
+  EXPECT_NE((env.run.out + env.run.err).find("QPRIO_CONFIDENCE"), std::string::npos) << env.run.out << env.run.err;
+}
+
+TEST_F(PytestPlugin, UnderVerboseTheLineStartsOnItsOwnLine) {
+  qprio::testing::Daemon daemon;
+  const PytestRun run = pytest(1, true, daemon_env(daemon, "v1"), {"-v"});
+  EXPECT_EQ(run.run.exit_code, 1) << run.run.out << run.run.err;
+  std::istringstream in(run.run.out);
+  bool seen = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.find("qprio: 17 tests ordered") == std::string::npos) continue;
+    seen = true;
+    EXPECT_EQ(line.rfind("qprio: ", 0), 0u) << "glued to another line: " << line;
+  }
+  EXPECT_TRUE(seen) << run.run.out;
+  EXPECT_EQ(run.run.out.find("collecting ... qprio"), std::string::npos) << run.run.out;
+}
+
+TEST_F(PytestPlugin, TheOrderThatRanIsPostedAndTheEvaluationScoresIt) {
+  // --qprio-group module runs another order than qpriod served: the stored evaluation is the APFD of
+  // the order pytest ran (its non-skipped tests, as the daemon scores them), with source "executed".
+  qprio::testing::Daemon daemon;
+  for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, cycle_id("x", cycle)));
+  const PytestRun grouped = pytest(4, true, daemon_env(daemon, "x4"), {"--qprio-group", "module"});
+  ASSERT_NE(grouped.run.out.find("qprio: recorded 17 tests"), std::string::npos) << grouped.run.out << grouped.run.err;
+  const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/py/cycles/x4");
+  std::map<std::string, nlohmann::json> result;
+  for (const auto& r : stored["results"]) result[r["test"].get<std::string>()] = r;
+  std::vector<qprio::tcp::RankedOutcome> ran;
+  for (const std::string& id : grouped.executed) {
+    const nlohmann::json& r = result.at(id);
+    if (r["verdict"] == "skipped") continue;
+    ran.push_back({r["verdict"] == "failed" || r["verdict"] == "error", r["duration"].get<double>()});
+  }
+  const auto expected = qprio::tcp::apfd(ran);
+  ASSERT_TRUE(expected.has_value());
+  const auto evaluation = qprio::testing::get_json(daemon, "/api/v1/projects/py/evaluation");
+  const nlohmann::json* x4 = nullptr;
+  for (const auto& c : evaluation["cycles"])
+    if (c["cycle"] == "x4") x4 = &c;
+  ASSERT_NE(x4, nullptr) << evaluation.dump();
+  EXPECT_EQ((*x4)["source"], "executed") << x4->dump();
+  EXPECT_NEAR((*x4)["apfd"].get<double>(), *expected, 1e-9) << x4->dump();
+}
+
+TEST_F(PytestPlugin, ASkippedTestIsNotNewAfterItsFirstCycleNorWhatABudgetOfZeroRuns) {
+  qprio::testing::Daemon daemon;
+  pytest(1, true, daemon_env(daemon, "s1"));
+  const PytestRun baseline = pytest(2, false, {});
+  auto client = daemon.client();
+  const auto res = client.Post("/api/v1/projects/py/prioritize", nlohmann::json({{"tests", baseline.collected}}).dump(),
+                               "application/json");
+  ASSERT_TRUE(res && res->status == 200);
+  const nlohmann::json answer = nlohmann::json::parse(res->body);
+  for (const auto& t : answer["new_tests"]) EXPECT_NE(t, "tests/test_marks.py::test_skipped") << answer.dump();
+  for (int cycle = 2; cycle <= 4; ++cycle) {
+    const PytestRun zero = pytest(cycle, true, daemon_env(daemon, cycle_id("s", cycle)), {"--qprio-time-budget", "0"});
+    // A skipped test has no body to run: selecting it would execute nothing.
+    ASSERT_EQ(zero.executed.size(), 1u) << "cycle " << cycle << "\n" << zero.run.out;
+    EXPECT_NE(zero.executed.front(), "tests/test_marks.py::test_skipped");
+  }
+}
+
+TEST_F(PytestPlugin, AConfidenceTargetSelectsASmallSubsetOnceTenFailingCyclesAreEvaluated) {
+  // The failures always sit in the two always-failing tests (and the flaky one, once).
+  qprio::testing::Daemon daemon;
+  for (int cycle = 1; cycle <= 11; ++cycle) pytest(cycle, true, daemon_env(daemon, cycle_id("k", cycle)));
+  const PytestRun target = pytest(12, true, daemon_env(daemon, "k12"), {"--qprio-confidence", "90%"});
+  const std::string all = target.run.out + target.run.err;
+  EXPECT_EQ(target.run.exit_code, 1) << all;  // a failing test ran
+  EXPECT_GE(target.executed.size(), 1u) << all;
+  EXPECT_LE(target.executed.size(), 5u) << all;  // a small subset of the 16 that run
+  EXPECT_TRUE(kAlwaysFailing.count(target.executed.front())) << target.executed.front();
+  EXPECT_NE(all.find("qprio: confidence 90% over "), std::string::npos) << all;
+  EXPECT_NE(all.find("deselected"), std::string::npos) << all;
+  // QPRIO_FULL=1 runs everything, and says so.
+  std::vector<std::string> env = daemon_env(daemon, "k13");
+  env.push_back("QPRIO_FULL=1");
+  const PytestRun full = pytest(13, true, env, {"--qprio-confidence", "90%"});
+  EXPECT_EQ(full.executed.size(), 16u) << full.run.out;
+  EXPECT_NE(full.run.out.find("qprio: full run: "), std::string::npos) << full.run.out;
+}
+
+TEST_F(PytestPlugin, WithFullEveryFiveEveryFifthCycleRunsEverything) {
+  qprio::testing::Daemon daemon;
+  // A first cycle gives every test a duration (before it, every test costs 0 s and fits any budget).
+  pytest(1, true, daemon_env(daemon, "f1"));
+  std::vector<int> full_cycles;
+  for (int cycle = 2; cycle <= 11; ++cycle) {
+    const PytestRun run =
+        pytest(cycle, true, daemon_env(daemon, cycle_id("f", cycle)), {"--qprio-time-budget", "0", "--qprio-full-every", "5"});
+    if (run.executed.size() == 16u) {
+      full_cycles.push_back(cycle);
+      EXPECT_NE(run.run.out.find("qprio: full run: "), std::string::npos) << run.run.out;
+    } else {
+      EXPECT_EQ(run.executed.size(), 1u) << "cycle " << cycle << "\n" << run.run.out;
+    }
+  }
+  ASSERT_EQ(full_cycles.size(), 2u) << "two of ten cycles are full runs";
+  EXPECT_EQ(full_cycles[1] - full_cycles[0], 5);
 }
 
 // The results the plugin posts, as its own state holds them when the session ends: a probe plugin

@@ -1,8 +1,9 @@
 'use strict';
 // Shared by qprio-sequencer.js and qprio-reporter.js: configuration from the environment, one JSON
 // request to qpriod (Node's http/https only), test ids (the file path relative to Jest's rootDir,
-// with '/' separators), the time budget syntax of `qprio --time-budget`, and git (the change since a
-// base revision, the checkout's top level) run without a shell.
+// with '/' separators), the subset syntax of `qprio prioritize` (--time-budget as a duration or a
+// share, --confidence, --full-every, QPRIO_FULL) and the line that says what qpriod selected, and git
+// (the change since a base revision, the commit message, the checkout's top level) run without a shell.
 const childProcess = require('child_process');
 const http = require('http');
 const https = require('https');
@@ -17,6 +18,9 @@ function config() {
     cycle: env.QPRIO_CYCLE || '',
     token: env.QPRIO_TOKEN || '',
     budget: env.QPRIO_TIME_BUDGET || '',
+    confidence: env.QPRIO_CONFIDENCE || '',
+    fullEvery: env.QPRIO_FULL_EVERY || '',
+    full: env.QPRIO_FULL || '',
     timeout: Number(env.QPRIO_TIMEOUT || 5),
     strict: env.QPRIO_STRICT === '1' || env.QPRIO_STRICT === 'true',
     changedSince: env.QPRIO_CHANGED_SINCE || defaultChangedSince(env),
@@ -137,67 +141,95 @@ function parseDuration(text) {
   return total;
 }
 
-// Each test's expected seconds from recent cycles, newest first (an array of Map test -> seconds): the
-// median of its last three durations, qpriod's own estimate; unknown tests cost the mean of the others.
-function expectedDurations(cyclesNewestFirst) {
-  const seen = new Map();
-  for (const cycle of cyclesNewestFirst) {
-    for (const [test, d] of cycle) {
-      if (!seen.has(test)) seen.set(test, []);
-      const runs = seen.get(test);
-      if (runs.length < 3) runs.push(d);
-    }
-  }
-  const expected = new Map();
-  let sum = 0;
-  for (const [test, runs] of seen) {
-    runs.sort((a, b) => a - b);
-    const median = runs.length === 2 ? (runs[0] + runs[1]) / 2 : runs[Math.floor(runs.length / 2)];
-    expected.set(test, median);
-    sum += median;
-  }
-  return {expected, unknown: expected.size ? sum / expected.size : 0};
+// A share in (0, 1] for '20%' (or, allowFraction, '0.2'); null when malformed or out of range.
+function parseShare(text, allowFraction = true) {
+  const s = String(text).trim();
+  const number = /^(\d+(\.\d*)?|\.\d+)$/;
+  let value = null;
+  if (s.endsWith('%')) value = number.test(s.slice(0, -1)) ? Number(s.slice(0, -1)) / 100 : null;
+  else if (allowFraction) value = number.test(s) ? Number(s) : null;
+  return value !== null && value > 0 && value <= 1 ? value : null;
 }
 
-// Knapsack-style fill in priority order: every test whose expected duration still fits what is left
-// of the budget (a sum of expected durations). Never empty.
-function fillBudget(order, expected, unknown, budget) {
-  const limit = budget * (1 + 1e-12) + 1e-12;
-  let used = 0;
-  const chosen = [];
-  for (const test of order) {
-    const d = expected.has(test) ? expected.get(test) : unknown;
-    if (used + d <= limit) {
-      chosen.push(test);
-      used += d;
-    }
+// {time_budget: seconds} for a duration, {time_share: share} for '20%'; null when malformed.
+function parseTimeBudget(text) {
+  if (String(text).trim().endsWith('%')) {
+    const share = parseShare(text, false);
+    return share === null ? null : {time_share: share};
   }
-  if (chosen.length === 0 && order.length > 0) return {chosen: [order[0]], forced: true};
-  return {chosen, forced: false};
+  const seconds = parseDuration(text);
+  return seconds === null ? null : {time_budget: seconds};
 }
 
-// The project's recent durations through the API (GET .../evaluation, GET .../cycles/{id}).
-async function recentDurations(cfg) {
-  const base = `/api/v1/projects/${encodeURIComponent(cfg.project)}`;
-  let evaluation;
-  try {
-    evaluation = (await request(cfg, 'GET', `${base}/evaluation?limit=5`)).body;
-  } catch (e) {
-    if (e.status === 404) return {expected: new Map(), unknown: 0};  // no history yet
-    throw e;
+// An integer 0..100000 (qpriod's bound), else null.
+function parseFullEvery(text) {
+  const s = String(text).trim();
+  return /^\d{1,6}$/.test(s) && Number(s) <= 100000 ? Number(s) : null;
+}
+
+// The request's subset fields from the environment; throws an Error naming the variable for a bad value.
+function subsetFields(cfg) {
+  const fields = {};
+  if (cfg.budget && cfg.confidence)
+    throw new Error('qprio: QPRIO_TIME_BUDGET and QPRIO_CONFIDENCE cannot both be set: a subset is one or the other');
+  if (cfg.budget) {
+    const parsed = parseTimeBudget(cfg.budget);
+    if (parsed === null)
+      throw new Error(`qprio: QPRIO_TIME_BUDGET must be a duration (90s, 10m, 1h30m, 500ms, a number of seconds, 0) or a share (20%), not '${cfg.budget}'`);
+    Object.assign(fields, parsed);
   }
-  const cycles = [];
-  const list = Array.isArray(evaluation && evaluation.cycles) ? evaluation.cycles : [];
-  for (const entry of [...list].reverse()) {
-    if (!entry || typeof entry.cycle !== 'string') continue;
-    const stored = (await request(cfg, 'GET', `${base}/cycles/${encodeURIComponent(entry.cycle)}`)).body;
-    const durations = new Map();
-    for (const r of Array.isArray(stored && stored.results) ? stored.results : []) {
-      if (r && r.verdict !== 'skipped' && typeof r.duration === 'number') durations.set(r.test, r.duration);
-    }
-    cycles.push(durations);
+  if (cfg.confidence) {
+    const share = parseShare(cfg.confidence);
+    if (share === null) throw new Error(`qprio: QPRIO_CONFIDENCE must be a share in (0, 100%]: 90% or 0.9, not '${cfg.confidence}'`);
+    fields.confidence = share;
   }
-  return expectedDurations(cycles);
+  if (cfg.fullEvery) {
+    const n = parseFullEvery(cfg.fullEvery);
+    if (n === null) throw new Error(`qprio: QPRIO_FULL_EVERY must be an integer 0..100000, not '${cfg.fullEvery}'`);
+    fields.full_every = n;
+  }
+  return fields;
+}
+
+// Why this run must run everything (QPRIO_FULL=1, or '[qprio full]' in the commit message), or null.
+function fullRunReason(qprioFull, commitMessage) {
+  if (['1', 'true', 'yes'].includes(qprioFull)) return `QPRIO_FULL=${qprioFull}`;
+  if (commitMessage && commitMessage.includes('[qprio full]')) return 'the commit message says [qprio full]';
+  return null;
+}
+
+// `git log -1 --format=%B` in cwd, or null when git fails (then there is no full run, no warning).
+function gitCommitMessage(cwd, cfg) {
+  const run = runGit(['log', '-1', '--format=%B'], cwd, cfg);
+  return !run.error && run.status === 0 ? String(run.stdout) : null;
+}
+
+const percent = share => `${Number((share * 100).toPrecision(3))}%`;
+
+// One line (without 'qprio: ') saying what the answer's subset / full run rests on; '' when there is
+// nothing to say. The same text as `qprio prioritize` prints.
+function describeSelection(asked, answer, selected, total, unit = 'tests') {
+  const count = `${selected} of ${total} ${unit}`;
+  if (answer.full_run === true) {
+    const why = typeof answer.full_run_reason === 'string' ? answer.full_run_reason : 'everything selected';
+    return `full run: ${why} (${total} ${unit})`;
+  }
+  if (!['time_budget', 'time_share', 'confidence'].some(k => k in asked)) return '';
+  const subset = answer.subset && typeof answer.subset === 'object' ? answer.subset : {};
+  const number = key => (typeof subset[key] === 'number' ? subset[key] : asked[key]);
+  let line;
+  if (number('confidence') !== undefined) {
+    line = `confidence ${percent(number('confidence'))}`;
+    if (Number.isInteger(subset.cycles)) line += ` over ${subset.cycles} failing cycles`;
+  } else if (number('time_share') !== undefined) {
+    line = `time share ${percent(number('time_share'))}`;
+  } else {
+    line = `time budget ${Number(number('time_budget').toPrecision(6))} s`;
+  }
+  if (typeof subset.reason === 'string') return `${line}: everything selected: ${subset.reason} (${count})`;
+  line += typeof subset.share === 'number' ? ` -> ${percent(subset.share)} of the expected time, ${count}` : ` -> ${count}`;
+  if (subset.forced_first === true) line += ' (nothing fitted: the first one is taken so the run is not empty)';
+  return line;
 }
 
 function testId(rootDir, file) {
@@ -260,5 +292,6 @@ function say(line) {
   process.stderr.write(line + '\n');
 }
 
-module.exports = {config, parseDuration, testId, request, say, expectedDurations, fillBudget, recentDurations,
-                  defaultChangedSince, gitChangedFiles, fitChangedFiles, gitTopLevel, repositoryPath};
+module.exports = {config, parseDuration, parseShare, parseTimeBudget, parseFullEvery, subsetFields, fullRunReason,
+                  gitCommitMessage, describeSelection, testId, request, say, defaultChangedSince, gitChangedFiles,
+                  fitChangedFiles, gitTopLevel, repositoryPath};

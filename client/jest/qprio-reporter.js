@@ -9,7 +9,8 @@
 // The duration is the file's run time, and `file` the test file's path relative to the git checkout's
 // top level (else to rootDir), which qpriod matches against a change's files. Configured by
 // QPRIO_SERVER, QPRIO_PROJECT, QPRIO_CYCLE
-// (nothing is recorded without it), QPRIO_TOKEN. It never changes Jest's exit status: a daemon that
+// (nothing is recorded without it), QPRIO_TOKEN. The files' start order is posted as "executed_order",
+// so qpriod scores the order Jest ran (its start order with workers), not the one it served. It never changes Jest's exit status: a daemon that
 // is down or answers an error costs one warning line.
 const {config, testId, request, say, gitTopLevel, repositoryPath} = require('./qprio-common.js');
 
@@ -17,6 +18,29 @@ class QprioReporter {
   constructor(globalConfig) {
     this.rootDir = (globalConfig && globalConfig.rootDir) || process.cwd();
     this.results = [];
+    this.started = [];  // test ids in the order the files started
+  }
+
+  // Jest 27+ calls onTestFileStart; older ones onTestStart. Either records the start order once.
+  onTestFileStart(test) {
+    this.noteStart(test);
+  }
+
+  onTestStart(test) {
+    this.noteStart(test);
+  }
+
+  noteStart(test) {
+    if (!test || !test.path) return;
+    const id = testId((test.context && test.context.config.rootDir) || this.rootDir, test.path);
+    if (!this.started.includes(id)) this.started.push(id);
+  }
+
+  // The recorded files in the order they started, each once; a file whose start was not seen is left
+  // to qpriod, which places it after them.
+  executedOrder() {
+    const recorded = new Set(this.results.map(r => r.test));
+    return this.started.filter(id => recorded.has(id));
   }
 
   // Asked of git once per run (null outside a checkout: paths are then rootDir-relative).
@@ -59,7 +83,8 @@ class QprioReporter {
     }
     try {
       const {status, body} = await request(cfg, 'POST', `/api/v1/projects/${encodeURIComponent(cfg.project)}/cycles`,
-                                           {cycle: cfg.cycle, results: this.results});
+                                           {cycle: cfg.cycle, results: this.results,
+                                            executed_order: this.executedOrder()});
       say(`qprio: recorded ${body.tests} test files (${body.failures} failures) for cycle ${cfg.cycle} of project ` +
           `${cfg.project}, model version ${body.model_version}` + (status === 200 ? ' (already recorded, unchanged)' : ''));
     } catch (e) {

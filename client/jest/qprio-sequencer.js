@@ -1,7 +1,9 @@
 'use strict';
-// qprio's Jest test sequencer: runs the test files in the order qpriod answers and, with
-// QPRIO_TIME_BUDGET (the sum of the files' expected durations), only the files that fit, filled
-// knapsack-style in that order (at least one).
+// qprio's Jest test sequencer: runs the test files in the order qpriod answers and, with a subset,
+// only the files qpriod selected (it answers them first: order[:selected] runs, at least one):
+// QPRIO_TIME_BUDGET (the sum of the files' expected durations, 10m; or a share of the suite's, 20%),
+// QPRIO_CONFIDENCE (90% or 0.9), QPRIO_FULL_EVERY=N (every Nth cycle runs everything), QPRIO_FULL=1 or
+// "[qprio full]" in the commit message (run everything now). One line says what the subset rests on.
 //
 //   QPRIO_SERVER=... QPRIO_PROJECT=... QPRIO_CYCLE=... npx jest \
 //     --testSequencer=/usr/local/share/qprio/jest/qprio-sequencer.js \
@@ -18,8 +20,8 @@
 // as the change. When git fails (no checkout, a shallow clone without REV) one warning line is printed
 // and the files are ordered without it, also under QPRIO_STRICT: the change list is an optimisation.
 const path = require('path');
-const {config, parseDuration, testId, request, say, fillBudget, recentDurations, gitChangedFiles,
-       fitChangedFiles} = require('./qprio-common.js');
+const {config, subsetFields, fullRunReason, gitCommitMessage, describeSelection, testId, request, say,
+       gitChangedFiles, fitChangedFiles} = require('./qprio-common.js');
 
 function loadDefaultSequencer(rootDir) {
   // @jest/test-sequencer is a dependency of jest-config, which every Jest install has; resolving it
@@ -72,12 +74,8 @@ class QprioSequencer {
         throw new Error('qprio: QPRIO_SERVER and QPRIO_PROJECT must be set (QPRIO_STRICT)');
       return this.defaultOrder(tests);
     }
-    let budget = null;
-    if (cfg.budget) {
-      budget = parseDuration(cfg.budget);
-      if (budget === null)
-        throw new Error(`qprio: QPRIO_TIME_BUDGET must look like 90s, 10m, 1h30m, 500ms or a number of seconds, not '${cfg.budget}'`);
-    }
+    const asked = subsetFields(cfg);  // throws for a bad value: a usage error fails the run
+    const subset = ['time_budget', 'time_share', 'confidence'].some(k => k in asked);
     const byId = new Map();
     for (const t of tests) byId.set(testId((t.context && t.context.config.rootDir) || this.rootDir, t.path), t);
     const ids = [...byId.keys()];
@@ -86,7 +84,9 @@ class QprioSequencer {
       if (byId.size !== tests.length) throw new Error('two test files have the same id');
       const body = {tests: ids};
       if (cfg.cycle) body.cycle = cfg.cycle;
-      if (budget !== null) body.time_budget = budget;
+      Object.assign(body, asked);
+      const full = fullRunReason(cfg.full, null) || fullRunReason('', gitCommitMessage(this.rootDir, cfg));
+      if (full) Object.assign(body, {full: true, full_reason: full});
       if (cfg.changedSince) {
         const change = gitChangedFiles(cfg.changedSince, this.rootDir, cfg);
         if (change.files) {
@@ -102,11 +102,9 @@ class QprioSequencer {
       if (!Array.isArray(order) || order.length !== ids.length || !order.every(id => byId.has(id)) ||
           new Set(order).size !== ids.length)
         throw new Error("qpriod's answer is not an order of the test files");
-      if (budget !== null && !(Number.isInteger(answer.selected) && answer.selected >= 0))
-        throw new Error('qpriod did not apply the time budget');
     } catch (e) {
       if (cfg.strict) throw new Error(`qprio: ${e.message} (QPRIO_STRICT)`);
-      let consequence = "running Jest's own order" + (budget !== null ? ', without the time budget' : '');
+      let consequence = "running Jest's own order" + (subset ? ', without the subset' : '');
       if (e.unreachable) {
         // The reporter (same process) then does not try again: one warning line in all.
         globalThis.__qprioUnreachable = true;
@@ -115,28 +113,20 @@ class QprioSequencer {
       say(`qprio: warning: ${e.message}; ${consequence}`);
       return this.defaultOrder(tests);
     }
-    let order = answer.order;
+    const order = answer.order;
     let line = `qprio: ${ids.length} test files ordered by project ${cfg.project} (model version ${answer.model_version}, ` +
         `${ids.length - (answer.unknown_tests || 0)} known)`;
-    if (budget !== null) {
-      let fill;
-      try {
-        const {expected, unknown} = await recentDurations(cfg);
-        fill = fillBudget(order, expected, unknown, budget);
-      } catch (e) {
-        // No durations: qpriod's own selection, the prefix of its order that fits.
-        say(`qprio: warning: ${e.message}; using qpriod's prefix selection for the time budget`);
-        fill = {chosen: order.slice(0, Math.max(answer.selected, 1)), forced: answer.selected === 0};
-      }
-      if (fill.forced) say("qprio: the time budget is below every file's expected time; running the first file only");
-      if (fill.chosen.length < order.length)
-        line += `; ${fill.chosen.length} selected for the time budget, ${order.length - fill.chosen.length} not run`;
-      order = fill.chosen;
-    }
+    // qpriod selects: order[:selected] runs (never none of a non-empty order).
+    let selected = order.length;
+    if (Number.isInteger(answer.selected) && answer.selected >= 0) selected = Math.max(1, Math.min(answer.selected, order.length));
+    else if (subset) say('qprio: warning: qpriod\'s answer has no "selected" (a qpriod older than this subset?); running every file');
+    if (selected < order.length) line += `; ${selected} selected, ${order.length - selected} not run`;
     say(line);
+    const said = describeSelection(asked, answer, selected, order.length, 'test files');
+    if (said) say(`qprio: ${said}`);
     if ((answer.unknown_tests || 0) === ids.length && (answer.model_version || 0) > 0)
       say(`qprio: warning: none of the ${ids.length} test files is known to project ${cfg.project} although it has history; were earlier cycles recorded with other ids?`);
-    return order.map(id => byId.get(id));
+    return order.slice(0, selected).map(id => byId.get(id));
   }
 }
 

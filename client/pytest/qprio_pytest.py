@@ -11,8 +11,13 @@ Configuration (options win over the environment):
   --qprio-cycle ID       QPRIO_CYCLE      this CI run's id; without it nothing is recorded
   (token)                QPRIO_TOKEN      sent as "Authorization: Bearer"
   --qprio-time-budget D  QPRIO_TIME_BUDGET  90s, 10m, 1h30m, 500ms or bare seconds (0 allowed): the sum of
-                                          the selected tests' expected durations, filled knapsack-style in
-                                          qpriod's order (at least one test); the rest is deselected
+                                          the selected tests' expected durations; or a share of the whole
+                                          suite's expected time (20%). qpriod selects (at least one test);
+                                          the rest is deselected
+  --qprio-confidence C   QPRIO_CONFIDENCE  90% or 0.9: run the smallest share of the expected time that ran
+                                          a failing test in that share of the project's last failing cycles
+  --qprio-full-every N   QPRIO_FULL_EVERY  every Nth cycle of the project runs everything (0: never)
+  (full run)             QPRIO_FULL=1     run everything now; so does "[qprio full]" in the commit message
   --qprio-group module|none               module: keep each module's tests together (module fixtures are
                                           set up once), modules ordered by their best-ranked test
   --qprio-timeout S      (default 5)      seconds per request to qpriod
@@ -21,6 +26,11 @@ Configuration (options win over the environment):
                                           origin/$GITHUB_BASE_REF, on a GitLab merge request
                                           $CI_MERGE_REQUEST_DIFF_BASE_SHA, else none
   --qprio-strict                          fail when qpriod cannot be used instead of warning
+
+qpriod decides the selection and answers the selected tests first: order[:selected] runs. One line
+after pytest's "collected N items" says what the subset rests on, e.g. "qprio: confidence 90% over 50
+failing cycles -> 23% of the expected time, 41 of 400 tests". The tests' run order is posted with the
+results ("executed_order"), so qpriod scores the order that ran (with --qprio-group module too).
 
 Without a server and a project the plugin does nothing. It never changes what pytest collects nor its
 exit status: when qpriod is down, slow or answers an error, the tests run in pytest's own order and
@@ -55,7 +65,13 @@ def pytest_addoption(parser):
     group.addoption("--qprio-project", default=None, help="qprio project (default: $QPRIO_PROJECT)")
     group.addoption("--qprio-cycle", default=None, help="this CI run's id (default: $QPRIO_CYCLE)")
     group.addoption("--qprio-time-budget", default=None,
-                    help="run only what qpriod selects for this much expected test time: 90s, 10m, 500ms, 45")
+                    help="run only what qpriod selects for this much expected test time (90s, 10m, 500ms, 45) or "
+                         "this share of the suite's expected time (20%%)")
+    group.addoption("--qprio-confidence", default=None,
+                    help="run the smallest share of the expected time that caught a failure in this share of the "
+                         "project's recent failing cycles: 90%% or 0.9 (default: $QPRIO_CONFIDENCE)")
+    group.addoption("--qprio-full-every", default=None,
+                    help="every Nth cycle of the project runs everything, 0: never (default: $QPRIO_FULL_EVERY)")
     group.addoption("--qprio-group", default="none", choices=("none", "module"),
                     help="module: keep each module's tests together, modules by their best-ranked test")
     group.addoption("--qprio-timeout", default=5.0, type=float, help="seconds per request to qpriod (default 5)")
@@ -91,36 +107,85 @@ def parse_duration(text):
     return total
 
 
-def expected_durations(cycles_newest_first):
-    """Each test's expected seconds: the median of its last three recorded durations (qpriod's own
-    estimate); tests without any cost the mean of the others. Returns (dict, unknown_seconds)."""
-    seen = {}
-    for cycle in cycles_newest_first:
-        for test, duration in cycle.items():
-            runs = seen.setdefault(test, [])
-            if len(runs) < 3:
-                runs.append(duration)
-    expected = {}
-    for test, runs in seen.items():
-        runs.sort()
-        expected[test] = (runs[0] + runs[1]) / 2.0 if len(runs) == 2 else runs[len(runs) // 2]
-    unknown = sum(expected.values()) / len(expected) if expected else 0.0
-    return expected, unknown
+def parse_share(text, allow_fraction=True):
+    """A share in (0, 1] for "20%" (or, allow_fraction, "0.2"); None when malformed or out of range."""
+    text = text.strip()
+    try:
+        if text.endswith("%"):
+            value = float(text[:-1]) / 100.0 if re.fullmatch(r"\d+(\.\d*)?|\.\d+", text[:-1]) else None
+        else:
+            value = float(text) if allow_fraction and re.fullmatch(r"\d+(\.\d*)?|\.\d+", text) else None
+    except ValueError:
+        return None
+    return value if value is not None and 0.0 < value <= 1.0 else None
 
 
-def fill_budget(order, expected, unknown, budget):
-    """Knapsack-style fill in priority order: every test whose expected duration still fits what is
-    left of the budget (the sum of expected durations). Never empty: (chosen, forced_first)."""
-    limit = budget * (1.0 + 1e-12) + 1e-12
-    used, chosen = 0.0, []
-    for test in order:
-        d = expected.get(test, unknown)
-        if used + d <= limit:
-            chosen.append(test)
-            used += d
-    if not chosen and order:
-        return [order[0]], True
-    return chosen, False
+def parse_time_budget(text):
+    """{"time_budget": seconds} for a duration, {"time_share": share} for "20%"; None when malformed."""
+    if text.strip().endswith("%"):
+        share = parse_share(text, allow_fraction=False)
+        return None if share is None else {"time_share": share}
+    seconds = parse_duration(text)
+    return None if seconds is None else {"time_budget": seconds}
+
+
+def parse_full_every(text):
+    """An integer 0..100000 (qpriod's bound), else None."""
+    text = text.strip()
+    return int(text) if re.fullmatch(r"\d{1,6}", text) and int(text) <= 100000 else None
+
+
+def full_run_reason(qprio_full, commit_message):
+    """Why this run must run everything (QPRIO_FULL=1, or "[qprio full]" in the commit message), or None."""
+    if qprio_full in ("1", "true", "yes"):
+        return "QPRIO_FULL=" + qprio_full
+    if commit_message and "[qprio full]" in commit_message:
+        return "the commit message says [qprio full]"
+    return None
+
+
+def git_commit_message(cwd, timeout):
+    """`git log -1 --format=%B` in cwd, or None when git fails (then there is no full run, no warning)."""
+    try:
+        run = subprocess.run(["git", "log", "-1", "--format=%B"], cwd=cwd, stdin=subprocess.DEVNULL,
+                             capture_output=True, timeout=_git_timeout(timeout))
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return run.stdout.decode("utf-8", "replace") if run.returncode == 0 else None
+
+
+def _percent(share):
+    return "%.3g%%" % (share * 100.0)
+
+
+def describe_selection(asked, answer, selected, total, unit="tests"):
+    """One line (without "qprio: ") saying what the answer's subset / full run rests on; "" when there is
+    nothing to say (no subset asked for, no full run). The same text as `qprio prioritize` prints."""
+    count = "%d of %d %s" % (selected, total, unit)
+    if answer.get("full_run") is True:
+        why = answer.get("full_run_reason")
+        return "full run: %s (%d %s)" % (why if isinstance(why, str) else "everything selected", total, unit)
+    if not any(k in asked for k in ("time_budget", "time_share", "confidence")):
+        return ""
+    subset = answer.get("subset") if isinstance(answer.get("subset"), dict) else {}
+    number = lambda key: subset.get(key) if isinstance(subset.get(key), (int, float)) else asked.get(key)
+    if number("confidence") is not None:
+        line = "confidence " + _percent(number("confidence"))
+        if isinstance(subset.get("cycles"), int):
+            line += " over %d failing cycles" % subset["cycles"]
+    elif number("time_share") is not None:
+        line = "time share " + _percent(number("time_share"))
+    else:
+        line = "time budget %g s" % number("time_budget")
+    if isinstance(subset.get("reason"), str):
+        return "%s: everything selected: %s (%s)" % (line, subset["reason"], count)
+    if isinstance(subset.get("share"), (int, float)):
+        line += " -> %s of the expected time, %s" % (_percent(subset["share"]), count)
+    else:
+        line += " -> " + count
+    if subset.get("forced_first") is True:
+        line += " (nothing fitted: the first one is taken so the run is not empty)"
+    return line
 
 
 def default_changed_since(environ):
@@ -270,6 +335,36 @@ def _option(config, name, env):
     return value
 
 
+def _subset_fields(config):
+    """The request's subset fields from the options (else the environment); a bad value is a usage error
+    naming the option."""
+    fields = {}
+    budget = _option(config, "--qprio-time-budget", "QPRIO_TIME_BUDGET")
+    confidence = _option(config, "--qprio-confidence", "QPRIO_CONFIDENCE")
+    every = _option(config, "--qprio-full-every", "QPRIO_FULL_EVERY")
+    if budget and confidence:
+        raise pytest.UsageError("--qprio-time-budget (QPRIO_TIME_BUDGET) and --qprio-confidence (QPRIO_CONFIDENCE) "
+                                "cannot both be given: a subset is one or the other")
+    if budget:
+        parsed = parse_time_budget(budget)
+        if parsed is None:
+            raise pytest.UsageError("--qprio-time-budget (QPRIO_TIME_BUDGET) must be a duration (90s, 10m, 1h30m, "
+                                    "500ms, a number of seconds, 0) or a share (20%%), not %r" % budget)
+        fields.update(parsed)
+    if confidence:
+        share = parse_share(confidence)
+        if share is None:
+            raise pytest.UsageError("--qprio-confidence (QPRIO_CONFIDENCE) must be a share in (0, 100%%]: 90%% or "
+                                    "0.9, not %r" % confidence)
+        fields["confidence"] = share
+    if every:
+        n = parse_full_every(every)
+        if n is None:
+            raise pytest.UsageError("--qprio-full-every (QPRIO_FULL_EVERY) must be an integer 0..100000, not %r" % every)
+        fields["full_every"] = n
+    return fields
+
+
 class QprioPlugin:
     def __init__(self, config):
         self.config = config
@@ -282,14 +377,7 @@ class QprioPlugin:
         timeout = config.getoption("--qprio-timeout")
         if not timeout > 0:
             raise pytest.UsageError("--qprio-timeout must be a positive number of seconds")
-        budget_text = _option(config, "--qprio-time-budget", "QPRIO_TIME_BUDGET")
-        self.budget = None
-        if budget_text:
-            self.budget = parse_duration(budget_text)
-            if self.budget is None:
-                raise pytest.UsageError(
-                    "--qprio-time-budget must look like 90s, 10m, 1h30m, 500ms or a number of seconds, not %r"
-                    % budget_text)
+        self.asked = _subset_fields(config)  # the request's subset fields (time_budget, confidence, ...)
         self.api = _Api(self.server, self.token, timeout)
         self.timeout = timeout
         self.changed_since = (config.getoption("--qprio-changed-since") or os.environ.get("QPRIO_CHANGED_SINCE")
@@ -299,15 +387,27 @@ class QprioPlugin:
         self.results = []     # finished runs: {"test", "verdict", "duration"}
         self.attempts = {}    # node id -> the run in progress
         self.final_lines = []  # printed in the terminal summary, after pytest's progress line
+        self.collect_lines = []  # printed after pytest's "collected N items", on lines of their own
+        self.collecting = True
+        self.executed = []    # node ids in the order they started (pytest_runtest_logstart)
         self.unreachable = False  # qpriod did not answer the prioritize request: one warning is enough
 
     # -- output ------------------------------------------------------------------------------------
     def say(self, line):
         reporter = self.config.pluginmanager.get_plugin("terminalreporter")
-        if reporter is not None:
-            reporter.write_line(line)
-        else:  # -p no:terminal
+        if reporter is None:  # -p no:terminal
             os.write(2, (line + "\n").encode("utf-8", "replace"))
+        elif self.collecting:
+            # pytest's "collecting ..." has no newline yet (under -v too): these lines follow its
+            # "collected N items" instead (pytest_report_collectionfinish).
+            self.collect_lines.append(line)
+        else:
+            reporter.write_line(line)
+
+    def pytest_report_collectionfinish(self, config, items):
+        self.collecting = False
+        lines, self.collect_lines = self.collect_lines, []
+        return lines
 
     def problem(self, message, consequence):
         if self.strict:
@@ -352,46 +452,41 @@ class QprioPlugin:
         body = {"tests": ids}
         if self.cycle:
             body["cycle"] = self.cycle
-        if self.budget is not None:
-            body["time_budget"] = self.budget
+        body.update(self.asked)
+        if "full" not in body:
+            reason = (full_run_reason(os.environ.get("QPRIO_FULL", ""), None) or
+                      full_run_reason("", git_commit_message(str(self.config.rootpath), self.timeout)))
+            if reason:
+                body["full"], body["full_reason"] = True, reason
         changed = self.changed_files()
         if changed is not None:
             body["changed_files"] = changed
+        subset = any(k in self.asked for k in ("time_budget", "time_share", "confidence"))
         try:
             _, answer = self.api.call("POST", "/api/v1/projects/%s/prioritize" % urllib.parse.quote(self.project, safe=""),
                                       body)
             order = answer.get("order") if isinstance(answer, dict) else None
             if not isinstance(order, list) or sorted(order) != sorted(ids):
                 raise QprioError("qpriod's answer is not an order of the collected tests")
-            selected = len(order)
-            if self.budget is not None:
-                selected = answer.get("selected")
-                if not isinstance(selected, int) or selected < 0:
-                    raise QprioError("qpriod did not apply the time budget")
         except QprioError as e:
-            consequence = "running in pytest's own order" + (", without the time budget" if self.budget is not None else "")
+            consequence = "running in pytest's own order" + (", without the subset" if subset else "")
             if e.unreachable:
                 self.unreachable = True
                 if self.cycle:
                     consequence += "; results will not be recorded"
             self.problem(str(e), consequence)
             return
+        # qpriod selects: order[:selected] runs (never none of a non-empty order).
+        selected = answer.get("selected")
+        if isinstance(selected, int) and not isinstance(selected, bool) and selected >= 0:
+            selected = max(1, min(selected, len(order)))
+        else:
+            if subset:
+                self.say("qprio: warning: qpriod's answer has no \"selected\" (a qpriod older than this subset?); "
+                         "running every test")
+            selected = len(order)
         by_id = {item.nodeid: item for item in items}
-        chosen = order
-        if self.budget is not None:
-            forced = False
-            try:
-                expected, unknown = self.recent_durations()
-                chosen, forced = fill_budget(order, expected, unknown, self.budget)
-            except QprioError as e:
-                # No durations: qpriod's own selection, the prefix of its order that fits.
-                self.say("qprio: warning: %s; using qpriod's prefix selection for the time budget" % e)
-                chosen = order[:max(selected, 1)]
-                forced = selected == 0
-            if forced:
-                self.say("qprio: the time budget is below every test's expected time; running the first test only")
-        taken = set(chosen)
-        dropped = [i for i in order if i not in taken]
+        chosen, dropped = order[:selected], order[selected:]
         if self.group == "module":
             chosen = _group_by_module(chosen)
         items[:] = [by_id[i] for i in chosen]
@@ -401,32 +496,14 @@ class QprioPlugin:
         line = "qprio: %d tests ordered by project %s (model version %s, %d known)" % (
             len(ids), self.project, answer.get("model_version"), known)
         if dropped:
-            line += "; %d selected for the time budget, %d deselected" % (len(chosen), len(dropped))
+            line += "; %d selected, %d deselected" % (len(chosen), len(dropped))
         self.say(line)
+        said = describe_selection(body, answer, selected, len(order))
+        if said:
+            self.say("qprio: " + said)
         if known == 0 and (answer.get("model_version") or 0) > 0:
             self.say("qprio: warning: none of the %d tests is known to project %s although it has history; "
                      "were earlier cycles recorded with other test ids?" % (len(ids), self.project))
-
-    def recent_durations(self):
-        base = "/api/v1/projects/%s" % urllib.parse.quote(self.project, safe="")
-        try:
-            _, evaluation = self.api.call("GET", base + "/evaluation?limit=5")
-        except QprioError as e:
-            if e.status == 404:
-                return {}, 0.0  # a project without history: every test costs 0 so far
-            raise
-        cycles = []
-        for entry in reversed(evaluation.get("cycles", []) if isinstance(evaluation, dict) else []):
-            cycle_id = entry.get("cycle") if isinstance(entry, dict) else None
-            if not isinstance(cycle_id, str):
-                continue
-            _, stored = self.api.call("GET", base + "/cycles/" + urllib.parse.quote(cycle_id, safe=""))
-            durations = {}
-            for r in stored.get("results", []) if isinstance(stored, dict) else []:
-                if isinstance(r, dict) and r.get("verdict") != "skipped" and isinstance(r.get("duration"), (int, float)):
-                    durations[r.get("test")] = float(r["duration"])
-            cycles.append(durations)
-        return expected_durations(cycles)
 
     # -- results -----------------------------------------------------------------------------------
     def _finish(self, nodeid):
@@ -436,6 +513,9 @@ class QprioPlugin:
             if self.files.get(nodeid):
                 result["file"] = self.files[nodeid]
             self.results.append(result)
+
+    def pytest_runtest_logstart(self, nodeid, location):
+        self.executed.append(nodeid)  # the order the tests ran in (reruns start again: kept once)
 
     def pytest_collectreport(self, report):
         if report.failed and report.nodeid:
@@ -487,7 +567,7 @@ class QprioPlugin:
         try:
             status, answer = self.api.call(
                 "POST", "/api/v1/projects/%s/cycles" % urllib.parse.quote(self.project, safe=""),
-                {"cycle": self.cycle, "results": self.results})
+                {"cycle": self.cycle, "results": self.results, "executed_order": self.executed_order()})
         except QprioError as e:
             if self.strict:
                 self.say_at_end("qprio: error: %s; results not recorded (--qprio-strict)" % e)
@@ -499,6 +579,17 @@ class QprioPlugin:
         self.say_at_end("qprio: recorded %s tests (%s failures) for cycle %s of project %s, model version %s%s" % (
             answer.get("tests"), answer.get("failures"), self.cycle, self.project, answer.get("model_version"),
             " (already recorded, unchanged)" if status == 200 else ""))
+
+    def executed_order(self):
+        """The recorded tests in the order they started, each once (collection errors are not run: qpriod
+        places them after)."""
+        recorded = {r["test"] for r in self.results}
+        order, seen = [], set()
+        for nodeid in self.executed:
+            if nodeid in recorded and nodeid not in seen:
+                seen.add(nodeid)
+                order.append(nodeid)
+        return order
 
     def say_at_end(self, line):
         if self.config.pluginmanager.get_plugin("terminalreporter") is None:

@@ -44,7 +44,8 @@ CliRun run_qprio(const std::vector<std::string>& args, const std::string& stdin_
     append_quoted(command, cwd.string());
     command.append(" &&");
   }
-  command.append(" env -u QPRIO_SERVER -u QPRIO_PROJECT -u QPRIO_TOKEN -u QPRIO_CHANGED_SINCE");
+  command.append(" env -u QPRIO_SERVER -u QPRIO_PROJECT -u QPRIO_TOKEN -u QPRIO_CHANGED_SINCE -u QPRIO_TIME_BUDGET"
+                 " -u QPRIO_CONFIDENCE -u QPRIO_FULL_EVERY -u QPRIO_FULL");
   for (const std::string& e : env) append_quoted(command, e);
   append_quoted(command, qprio_binary().string());
   for (const std::string& a : args) append_quoted(command, a);

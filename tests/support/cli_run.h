@@ -14,7 +14,8 @@ struct CliRun {
   std::string err;
 };
 
-// QPRIO_SERVER, QPRIO_PROJECT, QPRIO_TOKEN and QPRIO_CHANGED_SINCE are removed from the inherited
+// QPRIO_SERVER, QPRIO_PROJECT, QPRIO_TOKEN, QPRIO_CHANGED_SINCE and the subset variables (QPRIO_TIME_BUDGET,
+// QPRIO_CONFIDENCE, QPRIO_FULL_EVERY, QPRIO_FULL) are removed from the inherited
 // environment, so only `env` ("NAME=value" entries) sets them.
 CliRun run_qprio(const std::vector<std::string>& args, const std::string& stdin_text = {},
                  const std::vector<std::string>& env = {}, const std::filesystem::path& cwd = {});
