@@ -70,6 +70,7 @@ json next_json(const std::string& project, const NextOrder& next) {
                      {"new_test", e.new_test},
                      {"last_failure_cycles_ago",
                       e.last_failure_cycles_ago ? json(*e.last_failure_cycles_ago) : json(nullptr)},
+                     {"runs_since_failure", e.runs_since_failure ? json(*e.runs_since_failure) : json(nullptr)},
                      {"failures_last_10", e.failures_last_10},
                      {"flaky_runs", e.flaky_runs},
                      {"expected_duration", e.expected_duration},

@@ -4,7 +4,10 @@
 // evaluated cycle; the detection curve ends at (1, 1); the next-order table is GET prioritize's order; a test
 // named like an HTML tag renders as text; with a token the pages go through the login page; a narrow window
 // does not scroll sideways; each cycle's changed-file count and the orders its change moved are drawn, and
-// the next order's change reasons shown. Also takes the README's screenshots (iofrol.csv replayed cycle by
+// the next order's change reasons shown; the per-cycle charts are labelled with cycle ids, the first-failure
+// axis with round durations; the observation report (GET .../subsets) is drawn and tabled as the daemon
+// answers it, with its empty states; a test's last failure reads the same, in runs, in both tables; counts
+// are singular at 1; "Log out" shows only when the daemon has a login; sub-second durations print in ms. Also takes the README's screenshots (iofrol.csv replayed cycle by
 // cycle) and measures the page load of a 1,000-cycle x 2,000-test project (reported, never asserted on time).
 // Missing chromium, node or an npm install that fails fails these tests: they never skip.
 // ctest-label: slow (a browser, the iofrol replay through the API and a 1,000-cycle project)
@@ -12,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -98,6 +102,88 @@ json run_browser(const Daemon& daemon, const json& visits) {
   return json::parse(run.out);
 }
 
+// The page's axis label for a cycle id (common.js shortId: 12 characters at most, an ellipsis past that).
+std::string short_id(const std::string& id) { return id.size() > 12 ? id.substr(0, 11) + "\u2026" : id; }
+
+// What fmtPct prints (JavaScript's toFixed(1) of a percentage, ties away from zero as the doubles here are).
+std::string pct1(const json& x) {
+  if (x.is_null()) return "\u2013";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f%%", std::floor(x.get<double>() * 1000.0 + 0.5) / 10.0);
+  return buf;
+}
+
+// The round durations the first-failure axis may label, as common.js prints them.
+bool is_round_duration_label(const std::string& label) {
+  static const std::vector<std::string> round = {
+      "1 ms", "2 ms", "5 ms", "10 ms", "20 ms", "50 ms", "100 ms", "200 ms", "500 ms", "1 s", "2 s", "5 s",
+      "10 s", "30 s", "1 min", "2 min", "5 min", "10 min", "30 min", "1 h", "2 h", "6 h", "12 h", "1 d",
+      "2 d", "7 d", "30 d", "100 d", "365 d", "3650 d", "36500 d", "365000 d"};
+  return std::find(round.begin(), round.end(), label) != round.end();
+}
+
+// Every labelled tick of the x axis of `chart` is a cycle id of `series`; returns how many are labelled.
+std::size_t expect_cycle_id_ticks(const json& axes, const std::string& chart, const json& series) {
+  std::vector<std::string> ids;
+  for (const auto& row : series) ids.push_back(short_id(row["cycle"].get<std::string>()));
+  std::size_t labelled = 0;
+  for (const auto& tick : axes[chart]["x"]) {
+    const std::string label = tick["label"];
+    if (label.empty()) continue;
+    ++labelled;
+    EXPECT_NE(std::find(ids.begin(), ids.end(), label), ids.end()) << chart << ": tick " << tick.dump() << " is no cycle id";
+  }
+  EXPECT_GE(labelled, 2u) << chart << ": " << axes[chart]["x"].dump();
+  return labelled;
+}
+
+// The report's table and chart are the daemon's answer for the page's shares.
+void expect_subsets_shown(const json& page, const json& answer) {
+  const std::vector<double> table_shares = {0.1, 0.2, 0.3, 0.5};
+  const json& rows = page["subsets_rows"];
+  ASSERT_EQ(rows.size(), table_shares.size() + 3) << rows.dump();
+  std::size_t k = 0;
+  for (const auto& s : answer["shares"]) {
+    const double share = s["share"];
+    if (std::find_if(table_shares.begin(), table_shares.end(), [&](double t) { return std::abs(t - share) < 1e-9; }) ==
+        table_shares.end()) {
+      continue;
+    }
+    EXPECT_EQ(rows[k][0], std::to_string(static_cast<int>(std::lround(share * 100))) + "% of the time") << rows[k];
+    EXPECT_EQ(rows[k][1], pct1(s["failing_cycles_caught"])) << rows[k];
+    EXPECT_EQ(rows[k][2], pct1(s["failures_caught"])) << rows[k];
+    ++k;
+  }
+  ASSERT_EQ(k, table_shares.size());
+  json targets = json::array();
+  for (const auto& c : answer["confidence"]) {
+    const json& row = rows[k++];
+    const std::string target = std::to_string(static_cast<int>(std::lround(c["confidence"].get<double>() * 100))) + "% target";
+    if (c["share"].is_null()) {
+      ASSERT_EQ(row.size(), 2u) << row;
+      EXPECT_EQ(row[0], target);
+      EXPECT_EQ(row[1], c.contains("reason") ? c["reason"] : answer["reason"]) << "the answer's reason, as it is";
+    } else {
+      EXPECT_EQ(row[0], target + ": " + pct1(c["share"]) + " of the time") << row;
+      EXPECT_EQ(row[1], pct1(c["failing_cycles_caught"])) << row;
+      targets.push_back({c["share"], c["failing_cycles_caught"]});
+    }
+  }
+  const json& chart = page["charts"]["subsets-chart"];
+  ASSERT_EQ(chart.size(), 3u) << chart.dump();
+  json caught = json::array(), failures = json::array();
+  for (const auto& s : answer["shares"]) {
+    caught.push_back({s["share"], s["failing_cycles_caught"]});
+    failures.push_back({s["share"], s["failures_caught"]});
+  }
+  EXPECT_EQ(chart[0]["values"], caught);
+  EXPECT_EQ(chart[1]["values"], failures);
+  EXPECT_EQ(chart[2]["label"], "confidence targets");
+  EXPECT_EQ(chart[2]["values"], targets) << "each target marked at its share";
+}
+
+const std::string kSubsetsQuery = "/subsets?shares=0.05,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9,1&cycles=50";
+
 void expect_clean(const json& visit, const std::string& name) {
   EXPECT_FALSE(visit.contains("timeout")) << name << ": " << visit.value("timeout", "") << "\n" << visit["body_text"];
   EXPECT_EQ(visit["problems"]["console_errors"], json::array()) << name;
@@ -130,11 +216,13 @@ TEST_F(DashboardBrowser, IofrolReplayPagesLoadCleanChartEveryCycleAndRenderNames
   const json visits = json::array({
       {{"name", "projects"}, {"path", "/"}, {"screenshot", (shots / "dashboard-projects.png").string()}},
       {{"name", "project"}, {"path", "/ui/projects/iofrol"}, {"screenshot", (shots / "dashboard-project.png").string()},
-       {"sort_tests_by", "test"}},
+       {"sort_tests_by", "test"}, {"tooltips", {{"chart", "first-failure-chart"}, {"label", "qprio"}, {"limit", 5}}}},
       {{"name", "narrow"}, {"path", "/ui/projects/iofrol"}, {"width", 900}, {"height", 800}, {"dark", true},
        {"screenshot", (shots / "dashboard-project-dark-900.png").string()}},
       {{"name", "xss"}, {"path", "/ui/projects/xss"}},
-      {{"name", "taxi"}, {"path", "/ui/taxi"}, {"screenshot", (shots / "dashboard-taxi.png").string()}},
+      {{"name", "taxi"}, {"path", "/ui/taxi"}, {"screenshot", (shots / "dashboard-taxi.png").string()},
+       {"formats", {{"fmtSeconds", {0.003, 0.0004, 0.25, 2.5, 0}}, {"fmtDuration", {0.005, 1, 30, 120, 3600, 86400}},
+                    {"runsAgo", {0, 1, 2, nullptr}}}}},
       {{"name", "unknown"}, {"path", "/ui/projects/nope"}, {"expect_error", true}},
   });
   const json seen = run_browser(daemon, visits)["visits"];
@@ -175,6 +263,31 @@ TEST_F(DashboardBrowser, IofrolReplayPagesLoadCleanChartEveryCycleAndRenderNames
 
   EXPECT_LE(seen["narrow"]["scroll_width"].get<int>(), 900) << "no sideways scrolling at 900 px";
 
+  // The per-cycle charts: x ticks and tooltips name cycles by their ids; the first-failure axis ticks sit on
+  // round durations printed compactly.
+  const json& axes = seen["project"]["axes"];
+  expect_cycle_id_ticks(axes, "quality-chart", series);
+  expect_cycle_id_ticks(axes, "first-failure-chart", series);
+  const json& first_ticks = axes["first-failure-chart"]["y"];
+  EXPECT_GE(first_ticks.size(), 3u) << first_ticks.dump();
+  for (const auto& tick : first_ticks) EXPECT_TRUE(is_round_duration_label(tick["label"])) << tick.dump();
+  json failing_ids = json::array();
+  for (const auto& row : series) {
+    if (row["failures"].get<int>() > 0 && failing_ids.size() < 5) failing_ids.push_back("cycle " + row["cycle"].get<std::string>());
+  }
+  ASSERT_EQ(seen["project"]["tooltips"].size(), failing_ids.size()) << seen["project"]["tooltips"];
+  for (std::size_t k = 0; k < failing_ids.size(); ++k) {
+    EXPECT_EQ(seen["project"]["tooltips"][k]["title"], json::array({failing_ids[k]})) << seen["project"]["tooltips"][k];
+  }
+
+  // The observation report, as the daemon answers it for the page's shares.
+  expect_subsets_shown(seen["project"], qprio::testing::get_json(daemon, "/api/v1/projects/iofrol" + kSubsetsQuery));
+
+  // No token: nothing to log out of, so no link.
+  EXPECT_EQ(seen["project"]["auth"], "none");
+  EXPECT_FALSE(seen["project"]["logout_visible"]);
+  EXPECT_FALSE(seen["taxi"]["logout_visible"]);
+
   // The test named like an HTML tag is text: shown verbatim, no <img> created, no alert.
   const std::string xss_text = seen["xss"]["body_text"];
   EXPECT_NE(xss_text.find(kXss), std::string::npos) << xss_text;
@@ -185,6 +298,17 @@ TEST_F(DashboardBrowser, IofrolReplayPagesLoadCleanChartEveryCycleAndRenderNames
   ASSERT_EQ(curve.size(), 3u);
   EXPECT_GT(curve[0]["points"].get<int>(), 10);
   EXPECT_NE(curve[1]["label"].get<std::string>().find("13.07"), std::string::npos) << curve[1]["label"];
+  // Sub-second training time in ms, never "0 s"; the formatters in the browser print what the pages show.
+  std::string training;
+  for (const auto& card : seen["taxi"]["cards"]) {
+    if (card[0] == "Training") training = card[1];
+  }
+  EXPECT_NE(training, "0 s");
+  EXPECT_TRUE(training.ends_with(" ms") || training.ends_with(" s")) << training;
+  const json& formats = seen["taxi"]["formats"];
+  EXPECT_EQ(formats["fmtSeconds"], json::array({"3 ms", "0.4 ms", "250 ms", "2.5 s", "0 s"})) << formats;
+  EXPECT_EQ(formats["fmtDuration"], json::array({"5 ms", "1 s", "30 s", "2 min", "1 h", "1 d"})) << formats;
+  EXPECT_EQ(formats["runsAgo"], json::array({"on its last run", "1 run ago", "2 runs ago", "never"})) << formats;
 
   // An unknown project says so in the page instead of drawing empty charts.
   const json& unknown = seen["unknown"];
@@ -300,6 +424,81 @@ TEST_F(DashboardBrowser, ChangedFilesPerCycleAndTheOrdersTheyMovedAreShown) {
   for (const auto& r : old["next_reasons"]) EXPECT_EQ(r, json::array());
 }
 
+// A test that sat out two cycles after it failed: 4 cycles ago but 1 run ago. Both tables say "1 run ago"
+// (the daemon's /next and /tests count the same runs), the detection hint and tags are singular at 1, and
+// a project with a failing cycle too few for a confidence target shows the answer's reason; one without
+// failing cycles shows the report's empty state.
+TEST_F(DashboardBrowser, ALastFailureReadsTheSameInBothTablesAndCountsAreSingularAtOne) {
+  Daemon daemon;
+  auto cli = daemon.client();
+  auto result = [](const char* test, const char* verdict) {
+    return json{{"test", test}, {"verdict", verdict}, {"duration", 1.0}};
+  };
+  post(cli, "/api/v1/projects/units/cycles", {{"cycle", "u-1"}, {"results", {result("a", "failed"), result("b", "passed")}}}, 201);
+  post(cli, "/api/v1/projects/units/cycles", {{"cycle", "u-2"}, {"results", {result("b", "passed")}}}, 201);
+  post(cli, "/api/v1/projects/units/cycles", {{"cycle", "u-3"}, {"results", {result("b", "passed")}}}, 201);
+  post(cli, "/api/v1/projects/units/cycles", {{"cycle", "u-4"}, {"results", {result("a", "passed"), result("b", "passed")}}}, 201);
+  for (const char* id : {"g-1", "g-2"}) {
+    post(cli, "/api/v1/projects/green/cycles", {{"cycle", id}, {"results", {result("a", "passed")}}}, 201);
+  }
+  // The daemon: one count of runs behind both tables, whatever the cycles in between.
+  const json next = qprio::testing::get_json(daemon, "/api/v1/projects/units/next");
+  const json tests = qprio::testing::get_json(daemon, "/api/v1/projects/units/tests");
+  for (const auto& n : next["order"]) {
+    for (const auto& t : tests["tests"]) {
+      if (t["test"] == n["test"]) {
+        EXPECT_EQ(n["runs_since_failure"], t["runs_since_failure"]) << n["test"];
+      }
+    }
+    if (n["test"] == "a") {
+      EXPECT_EQ(n["last_failure_cycles_ago"], 4) << "failed in the 4th newest cycle";
+      EXPECT_EQ(n["runs_since_failure"], 1) << "one run after it";
+    }
+  }
+
+  const json visits = json::array({{{"name", "units"}, {"path", "/ui/projects/units"}},
+                                    {{"name", "green"}, {"path", "/ui/projects/green"}}});
+  const json seen = run_browser(daemon, visits)["visits"];
+  const json& page = seen["units"];
+  expect_clean(page, "units");
+  std::string next_a, tests_a;
+  for (const auto& row : page["next_rows"]) {
+    if (row[1] == "a") {
+      next_a = row[3];
+      EXPECT_NE(row[2].get<std::string>().find("failed 1 run ago"), std::string::npos) << row;
+      EXPECT_NE(row[2].get<std::string>().find("1 failure in its last 10 runs"), std::string::npos) << row;
+    }
+    if (row[1] == "b") {
+      EXPECT_EQ(row[3], "never") << row;
+    }
+  }
+  for (const auto& row : page["tests_table"]) {
+    if (row[0] == "a") tests_a = row[5];
+  }
+  EXPECT_EQ(next_a, "1 run ago");
+  EXPECT_EQ(tests_a, "1 run ago (u-1)") << "the same words and unit as the next order, with the cycle id";
+  EXPECT_EQ(page["detection_hint"], "(1 cycle, 1 failure)");
+  const std::string text = page["body_text"];
+  for (const char* wrong : {"1 runs", "1 failures", "1 cycles", "1 tests", "cycles ago"}) {
+    EXPECT_EQ(text.find(wrong), std::string::npos) << "'" << wrong << "' in " << text;
+  }
+  expect_cycle_id_ticks(page["axes"], "quality-chart", qprio::testing::get_json(daemon, "/api/v1/projects/units/series")["cycles"]);
+
+  // One failing cycle: the shares are replayed, the targets say why they have no share.
+  const json answer = qprio::testing::get_json(daemon, "/api/v1/projects/units" + kSubsetsQuery);
+  ASSERT_EQ(answer["cycles"], 1) << answer.dump();
+  for (const auto& c : answer["confidence"]) EXPECT_TRUE(c["share"].is_null()) << c;
+  expect_subsets_shown(page, answer);
+  EXPECT_NE(page["subsets_note"].get<std::string>().find("Failing cycles replayed: 1 (all there are so far"), std::string::npos)
+      << page["subsets_note"];
+
+  expect_clean(seen["green"], "green");
+  ASSERT_TRUE(seen["green"]["subsets_state"].is_string()) << seen["green"]["body_text"];
+  EXPECT_NE(seen["green"]["subsets_state"].get<std::string>().find("No failing cycles evaluated yet"), std::string::npos)
+      << seen["green"]["subsets_state"];
+  EXPECT_EQ(seen["green"]["subsets_rows"], json::array());
+}
+
 TEST_F(DashboardBrowser, WithATokenPagesGoThroughTheLoginPageAndTheCookieOpensReadsOnly) {
   const std::string token = "browser-token-7";
   Daemon daemon(DaemonOptions::with_env({{"QPRIO_TOKEN", token}}));
@@ -323,6 +522,8 @@ TEST_F(DashboardBrowser, WithATokenPagesGoThroughTheLoginPageAndTheCookieOpensRe
   expect_clean(seen, "login");
   EXPECT_EQ(seen["api_get"], 200) << "the session cookie opens API reads";
   EXPECT_EQ(seen["api_post"], 401) << "but not writes";
+  EXPECT_EQ(seen["auth"], "token");
+  EXPECT_TRUE(seen["logout_visible"]) << "a session to end: the header offers Log out";
 }
 
 // The cost figure: a project page with 1,000 cycles and 2,000 tests, every request done, measured in the

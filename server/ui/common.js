@@ -49,15 +49,61 @@ const Q = (() => {
   function fmtInt(x) { return x === null || x === undefined ? '–' : Number(x).toLocaleString('en-US'); }
   function fmtPct(x) { return x === null || x === undefined ? '–' : (100 * x).toFixed(1) + '%'; }
 
-  // Seconds as people read them: 0.42 s, 12.3 s, 1m 12s, 2h 05m.
+  // "1 run", "5 runs": every count a sentence shows goes through here.
+  function plural(n, one, many) { return fmtCount(n) + ' ' + (n === 1 ? one : (many || one + 's')); }
+  function fmtCount(n) { return Number.isInteger(n) ? Number(n).toLocaleString('en-US') : String(n); }
+
+  // Seconds as people read them: 3 ms, 0.42 s, 12.3 s, 1m 12s, 2h 05m, 3 d 04h.
   function fmtSeconds(s) {
     if (s === null || s === undefined || Number.isNaN(s)) return '–';
+    if (s === 0) return '0 s';
+    if (s < 1) {
+      const ms = s * 1000;
+      return (ms < 10 ? ms.toFixed(ms < 1 ? 2 : 1).replace(/\.?0+$/, '') : String(Math.round(ms))) + ' ms';
+    }
     if (s < 10) return s.toFixed(2).replace(/\.?0+$/, '') + ' s';
     if (s < 60) return s.toFixed(1) + ' s';
     const total = Math.round(s);
-    const h = Math.floor(total / 3600), m = Math.floor((total % 3600) / 60), sec = total % 60;
+    const d = Math.floor(total / 86400), h = Math.floor(total / 3600), m = Math.floor((total % 3600) / 60), sec = total % 60;
+    if (d >= 2) return d + ' d ' + String(h % 24).padStart(2, '0') + 'h';
     if (h > 0) return h + 'h ' + String(m).padStart(2, '0') + 'm';
     return m + 'm ' + sec + 's';
+  }
+
+  // The round durations a time axis may put ticks on, in seconds, and their compact labels ("30 s", "2 h").
+  const UNITS = [[86400, 'd'], [3600, 'h'], [60, 'min'], [1, 's'], [0.001, 'ms']];
+  const ROUND_SECONDS = [0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 30, 60, 120, 300, 600,
+                         1800, 3600, 7200, 21600, 43200, 86400, 172800, 604800, 2592000, 8640000, 31536000];
+  function fmtDuration(s) {
+    if (!(s > 0)) return '0 s';
+    const [size, unit] = UNITS.find(([u]) => s >= u * 0.9995) || UNITS[UNITS.length - 1];
+    const v = s / size;
+    return String(Math.abs(v - Math.round(v)) < 0.005 ? Math.round(v) : Number(v.toFixed(1))) + ' ' + unit;
+  }
+  // Ticks for a logarithmic time axis from min to max (> 0): round durations, about evenly spaced in log,
+  // at most `most` of them; past a year, powers of ten of years.
+  function durationTicks(min, max, most) {
+    const lo = Math.max(min, 1e-3), hi = Math.max(max, lo);
+    const cands = ROUND_SECONDS.slice();
+    for (let y = 10; cands[cands.length - 1] < hi; y *= 10) cands.push(31536000 * y);
+    const inside = cands.filter((c) => c >= lo * 0.9999 && c <= hi * 1.0001);
+    const gap = (Math.log10(hi) - Math.log10(lo)) / Math.max(1, (most || 8) - 1) * 0.8;
+    const out = [];
+    for (const c of inside) if (!out.length || Math.log10(c) - Math.log10(out[out.length - 1]) >= gap) out.push(c);
+    return out;
+  }
+
+  // When a test last failed, counted in its own runs (0: its last run): one wording for every table.
+  function runsAgo(v) {
+    if (v === null || v === undefined) return 'never';
+    return v === 0 ? 'on its last run' : plural(v, 'run') + ' ago';
+  }
+
+  // A cycle id as an axis label: long ids (commit hashes, "build-…") shortened with an ellipsis.
+  function shortId(id, most) {
+    const s = String(id);
+    const n = most || 12;
+    return s.length > n ? s.slice(0, n - 1) + '…' : s;
   }
 
   function fmtAgo(ms) {
@@ -102,6 +148,25 @@ const Q = (() => {
     Chart.defaults.maintainAspectRatio = false;
     Chart.defaults.responsive = true;
   }
+
+  // The header's "Log out" is hidden until the daemon is known to have a login: without a token /ui/login
+  // sends the browser straight on (redirected to a page), with one it answers the login page itself. A page
+  // shown with a token configured has a session, so the link is right exactly then. body[data-auth] says
+  // when this is settled.
+  async function logoutLink() {
+    const form = document.querySelector('header.top form[action="/ui/logout"]');
+    let auth = 'none';
+    try {
+      const res = await fetch('/ui/login', { credentials: 'same-origin', cache: 'no-store' });
+      await res.text();  // read to the end: an unread body keeps the request open
+      if (res.ok && !res.redirected) auth = 'token';
+    } catch (e) {
+      auth = 'unknown';  // qpriod does not answer: the page's own requests say so
+    }
+    if (form) form.hidden = auth !== 'token';
+    document.body.setAttribute('data-auth', auth);
+  }
+  if (document.querySelector('header.top')) logoutLink();
 
   function projectFromPath() {
     const parts = location.pathname.split('/');
@@ -153,6 +218,6 @@ const Q = (() => {
     clear(container).append(el('div', { class: 'table-wrap' }, table));
   }
 
-  return { api, el, clear, fmt3, fmtInt, fmtPct, fmtSeconds, fmtAgo, loading, empty, error, code, color, rolling,
-           chartDefaults, projectFromPath, sortableTable, ApiError };
+  return { api, el, clear, fmt3, fmtInt, fmtPct, fmtSeconds, fmtDuration, durationTicks, plural, runsAgo, shortId, fmtAgo,
+           loading, empty, error, code, color, rolling, chartDefaults, projectFromPath, sortableTable, ApiError };
 })();

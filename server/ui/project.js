@@ -52,7 +52,15 @@
   }
 
   let seriesRows = [];
+  let cycleOf = new Map();  // seq -> the cycle id users know it by
   let metric = 'apfdc';
+
+  // The per-cycle charts are drawn by sequence number (even spacing, one point per cycle) but labelled with
+  // the cycle ids: the ticks, and every tooltip's title.
+  const cycleLabel = (seq) => (cycleOf.has(seq) ? Q.shortId(cycleOf.get(seq)) : '');
+  const cycleAxis = () => ({ type: 'linear', title: { display: true, text: 'cycle' },
+                             ticks: { precision: 0, maxRotation: 0, autoSkipPadding: 12, callback: cycleLabel } });
+  const cycleTitle = (items) => (items.length && cycleOf.has(items[0].parsed.x) ? 'cycle ' + cycleOf.get(items[0].parsed.x) : '');
 
   // What a cycle's change did, read leniently: a daemon from before changed files answers neither field,
   // and a cycle without changed files has change_moved_order null.
@@ -123,7 +131,7 @@
     const pts = (ys) => xs.map((x, i) => ({ x, y: ys[i] }));
     const noFail = seriesRows.filter((r) => r.failures === 0).map((r) => ({ x: r.seq, y: -0.04 }));
     const change = changeDatasets();
-    const scales = { x: { type: 'linear', title: { display: true, text: 'cycle' }, ticks: { precision: 0 } },
+    const scales = { x: cycleAxis(),
                      y: { min: -0.06, max: 1, title: { display: true, text: label }, ticks: { callback: (v) => (v < 0 ? '' : v.toFixed(1)) } } };
     if (change.length) scales.files = filesAxis();
     draw('quality-chart', {
@@ -140,8 +148,7 @@
         parsing: false, normalized: true,
         interaction: { mode: 'nearest', intersect: false },
         scales,
-        plugins: { tooltip: { callbacks: { label: qualityLabel, footer: qualityFooter,
-                                           title: (items) => items.length ? 'cycle ' + seriesRows.find((r) => r.seq === items[0].parsed.x)?.cycle : '' } } },
+        plugins: { tooltip: { callbacks: { label: qualityLabel, footer: qualityFooter, title: cycleTitle } } },
       },
     });
   }
@@ -161,11 +168,13 @@
       ] },
       options: {
         parsing: false, normalized: true, interaction: { mode: 'nearest', intersect: false },
-        scales: { x: { type: 'linear', title: { display: true, text: 'cycle' }, ticks: { precision: 0 } },
-                  // Logarithmic: a first failure after seconds and a cycle of hours share one chart.
+        scales: { x: cycleAxis(),
+                  // Logarithmic: a first failure after seconds and a cycle of hours share one chart; its ticks
+                  // sit on round durations (1 s, 10 s, 2 min, 30 min, 6 h, ...) rather than on powers of ten.
                   y: { type: 'logarithmic', title: { display: true, text: 'test time (log scale)' },
-                       ticks: { autoSkip: true, maxTicksLimit: 8, callback: (v) => Q.fmtSeconds(v) } } },
-        plugins: { tooltip: { callbacks: { label: (c) => c.dataset.label + ': ' + Q.fmtSeconds(c.parsed.y) } } },
+                       afterBuildTicks: (axis) => { axis.ticks = Q.durationTicks(axis.min, axis.max, 8).map((value) => ({ value })); },
+                       ticks: { autoSkip: false, callback: (v) => Q.fmtDuration(v) } } },
+        plugins: { tooltip: { callbacks: { title: cycleTitle, label: (c) => c.dataset.label + ': ' + Q.fmtSeconds(c.parsed.y) } } },
       },
     });
   }
@@ -175,6 +184,7 @@
     Q.loading(document.getElementById('first-failure'), 'cycles');
     try {
       seriesRows = (await Q.api(base + '/series?limit=1000')).cycles;
+      cycleOf = new Map(seriesRows.map((r) => [r.seq, r.cycle]));
     } catch (e) {
       boxState('quality', 'quality-chart', (box) => Q.error(box, e));
       boxState('first-failure', 'first-failure-chart', (box) => Q.error(box, e));
@@ -182,7 +192,7 @@
     }
     const evaluated = seriesRows.length, failing = seriesRows.filter((r) => r.failures > 0).length;
     document.getElementById('quality-hint').textContent =
-      evaluated + ' evaluated cycles, ' + failing + ' with failures (only those are scored; the others are marked at the bottom). ' +
+      Q.plural(evaluated, 'evaluated cycle') + ', ' + Q.fmtInt(failing) + ' with failures (only those are scored; the others are marked at the bottom). ' +
       'Rolling means over ' + ROLL + ' scored cycles; the baseline is the latest_failure rule on the same history.';
     qualityChart();
     firstFailureChart();
@@ -212,7 +222,7 @@
       boxState('detection', 'detection-chart', (box) => Q.empty(box, 'No failing cycle recorded yet: the curve needs failures to find.'));
       return;
     }
-    hint.textContent = '(' + d.cycles + ' cycles, ' + Q.fmtInt(d.failures) + ' failures)';
+    hint.textContent = '(' + Q.plural(d.cycles, 'cycle') + ', ' + Q.plural(d.failures, 'failure') + ')';
     ensureCanvas('detection', 'detection-chart');
     const pts = (a) => a.map(([x, y]) => ({ x, y }));
     draw('detection-chart', {
@@ -244,16 +254,19 @@
       return;
     }
     if (!n.order.length) { noCycles(box); return; }
+    // Runs since its last failure, counted and worded as the tests table does (not last_failure_cycles_ago:
+    // a test that did not run in a cycle would read differently in the two tables).
+    const lastFailure = (t) => (t.runs_since_failure === undefined ? null : t.runs_since_failure);
     const tags = (t) => {
       const out = [];
       if (t.new_test) out.push(el('span', { class: 'tag new' }, 'new test'));
-      if (t.last_failure_cycles_ago !== null) {
-        out.push(el('span', { class: 'tag fail' }, t.last_failure_cycles_ago === 1 ? 'failed in the last cycle' : 'last failed ' + t.last_failure_cycles_ago + ' cycles ago'));
+      if (lastFailure(t) !== null) {
+        out.push(el('span', { class: 'tag fail' }, 'failed ' + Q.runsAgo(lastFailure(t))));
       } else if (!t.new_test) {
         out.push(el('span', { class: 'tag' }, 'never failed'));
       }
-      if (t.failures_last_10 > 0) out.push(el('span', { class: 'tag fail' }, t.failures_last_10 + ' of the last 10 runs failed'));
-      if (t.flaky_runs > 0) out.push(el('span', { class: 'tag flaky' }, 'flaky ' + t.flaky_runs + '×'));
+      if (t.failures_last_10 > 0) out.push(el('span', { class: 'tag fail' }, Q.plural(t.failures_last_10, 'failure') + ' in its last 10 runs'));
+      if (t.flaky_runs > 0) out.push(el('span', { class: 'tag flaky' }, 'flaky in ' + Q.plural(t.flaky_runs, 'run')));
       // What the pending change says of the test, in the daemon's own words (text only; none from older daemons).
       for (const r of Array.isArray(t.reasons) ? t.reasons : []) out.push(el('span', { class: 'tag change' }, r));
       return el('span', {}, ...out);
@@ -264,14 +277,14 @@
     const body = el('tbody', { id: 'next-body' });
     n.order.forEach((t, i) => body.append(el('tr', {},
       el('td', { class: 'num' }, i + 1), el('td', { class: 'name' }, t.test), el('td', {}, tags(t)),
-      el('td', { class: 'num' }, t.last_failure_cycles_ago === null ? '–' : t.last_failure_cycles_ago + ' cycles ago'),
+      el('td', { class: 'num last-failure' }, Q.runsAgo(lastFailure(t))),
       el('td', { class: 'num' }, t.failures_last_10), el('td', { class: 'num' }, t.flaky_runs),
       el('td', { class: 'num' }, Q.fmtSeconds(t.expected_duration)))));
     const change = n.changed_files > 0
       ? ' Ranked with the ' + Q.fmtInt(n.changed_files) + (n.changed_files === 1 ? ' file' : ' files') + ' the pending cycle' +
         (n.pending_cycle ? ' ' + n.pending_cycle : '') + ' changed.'
       : '';
-    Q.clear(box).append(el('p', { class: 'hint', id: 'next-hint' }, 'Model version ' + n.model_version + '; ' + Q.fmtInt(n.tests) + ' tests of the last 10 cycles ranked.' + change),
+    Q.clear(box).append(el('p', { class: 'hint', id: 'next-hint' }, 'Model version ' + n.model_version + '; ' + Q.plural(n.tests, 'test') + ' of the last 10 cycles ranked.' + change),
                         el('div', { class: 'table-wrap' }, el('table', {}, el('thead', {}, head), body)));
   }
 
@@ -293,7 +306,7 @@
       { key: 'failure_rate', label: 'Failure rate', num: true, fmt: Q.fmt3 },
       { key: 'flaky_runs', label: 'Flaky runs', num: true, fmt: Q.fmtInt },
       { key: 'runs_since_failure', label: 'Last failure', num: true,
-        fmt: (v, r) => (v === null ? 'never' : (v === 0 ? 'last run' : v + ' runs ago') + ' (' + r.last_failure_cycle + ')') },
+        fmt: (v, r) => Q.runsAgo(v) + (v === null || r.last_failure_cycle === null ? '' : ' (' + r.last_failure_cycle + ')') },
       { key: 'expected_duration', label: 'Expected duration', num: true, fmt: Q.fmtSeconds },
     ], t.tests, { key: 'failure_rate', desc: true });
     if (t.total > t.tests.length) {
@@ -322,12 +335,12 @@
     if (!(await summary())) {
       // Unknown project or no access: say it once, in every section, instead of drawing empty charts.
       const msg = document.querySelector('#summary .state');
-      for (const id of ['quality', 'first-failure', 'detection', 'next', 'tests', 'model']) {
+      for (const id of ['quality', 'first-failure', 'detection', 'subsets', 'next', 'tests', 'model']) {
         boxState(id, id + '-chart', (box) => Q.clear(box).append(msg.cloneNode(true)));
       }
       return;
     }
-    await Promise.all([series(), detection(), nextOrder(), tests(), model()]);
+    await Promise.all([series(), detection(), QSubsets.show(base), nextOrder(), tests(), model()]);
     document.body.setAttribute('data-loaded', 'true');
   })();
 })();

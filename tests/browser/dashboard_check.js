@@ -2,7 +2,8 @@
 // observed as one JSON object on stdout; tests/daemon_ui_browser_test.cpp decides what is right.
 // Usage: node dashboard_check.js '<json: {base, chromium, modules, visits: [{name, path, width, height,
 //        screenshot, expect_error, login_token, wrong_token_first, sort_tests_by, api_get, api_post,
-//        tooltips: {chart, label}, strip_fields: {"<url part>": ["field", ...]}}]}>'
+//        tooltips: {chart, label, limit}, strip_fields: {"<url part>": ["field", ...]}, formats: {"fn": [args...]}}]}>'
+// formats calls the page's own formatters (Q[fn](arg) for each arg) and reports what they print.
 // strip_fields answers the page as a daemon from before those fields would: each named field is deleted from
 // the objects of the JSON answer's `cycles` / `order` array of every API URL holding the part.
 'use strict';
@@ -75,6 +76,36 @@ async function main() {
       seen.errors_shown = await page.$$eval('.state.error', (els) => els.map((e) => e.textContent));
       seen.img_elements = await page.$$eval('img', (els) => els.length);
       seen.body_text = await page.evaluate(() => document.body.innerText);
+      // The header's Log out link, once the page has found out whether the daemon has a login.
+      await page.waitForSelector('body[data-auth]', { timeout: 10000 }).catch(() => {});
+      seen.auth = await page.$eval('body', (b) => b.getAttribute('data-auth'));
+      seen.logout_visible = await page.isVisible('header.top form[action="/ui/logout"]');
+      seen.axes = await page.evaluate(() => {
+        const out = {};
+        if (!window.Chart) return out;
+        for (const c of document.querySelectorAll('canvas[id]')) {
+          const chart = Chart.getChart(c);
+          if (!chart) continue;
+          out[c.id] = {};
+          for (const [id, scale] of Object.entries(chart.scales)) {
+            out[c.id][id] = scale.ticks.map((t) => ({ value: t.value, label: Array.isArray(t.label) ? t.label.join(' ') : t.label }));
+          }
+        }
+        return out;
+      });
+      if (v.formats) {
+        seen.formats = await page.evaluate((f) => Object.fromEntries(Object.entries(f).map(([fn, args]) =>
+          [fn, args.map((a) => Q[fn](a))])), v.formats);  // Q: common.js's global (a const, not on window)
+      }
+      seen.cards = await page.$$eval('.card', (els) => els.map((e) => [e.querySelector('.label').textContent,
+                                                                        e.querySelector('.value').textContent]));
+      const cells = (sel) => page.$$eval(sel, (rows) => rows.map((r) => Array.from(r.querySelectorAll('td'), (td) => td.textContent)));
+      seen.next_rows = await cells('#next-body tr');
+      seen.tests_table = await cells('#tests tbody tr');
+      seen.subsets_rows = await cells('#subsets-body tr');
+      seen.subsets_state = await page.$eval('#subsets .state', (e) => e.textContent).catch(() => null);
+      seen.subsets_note = await page.$eval('#subsets-note', (e) => e.textContent).catch(() => null);
+      seen.detection_hint = await page.$eval('#detection-hint', (e) => e.textContent).catch(() => null);
       seen.charts = await page.evaluate(() => {
         const out = {};
         if (!window.Chart) return out;
@@ -97,16 +128,19 @@ async function main() {
       seen.change_hint = await page.$eval('#change-hint', (e) => e.textContent).catch(() => null);
       if (v.tooltips) {
         // The tooltip of every point of one dataset, as the chart would draw it on hover (it draws on the canvas).
-        seen.tooltips = await page.evaluate(({ chart: id, label }) => {
+        seen.tooltips = await page.evaluate(({ chart: id, label, limit }) => {
           const chart = Chart.getChart(document.getElementById(id));
           const di = chart ? chart.data.datasets.findIndex((d) => d.label === label) : -1;
           if (di < 0) return null;
-          return chart.getDatasetMeta(di).data.map((elem, index) => {
+          const tips = chart.getDatasetMeta(di).data.slice(0, limit || undefined).map((elem, index) => {
             chart.tooltip.setActiveElements([{ datasetIndex: di, index }], { x: elem.x, y: elem.y });
             chart.update();
             const t = chart.tooltip;
             return { title: t.title, lines: t.body.flatMap((b) => b.lines), footer: t.footer };
           });
+          chart.tooltip.setActiveElements([], { x: 0, y: 0 });  // none left open for the screenshot
+          chart.update();
+          return tips;
         }, v.tooltips);
       }
       // What went wrong while the page loaded and was inspected, before any deliberate refusal below.
