@@ -9,7 +9,8 @@
 # - in a unit source that links the PostgreSQL harness (store_fixture.h, postgres_cluster.h), the tests
 #   that run on a real PostgreSQL server (a `/postgres` parameter, the PostgresStore and StoreCopy
 #   suites) are labelled `integration`: each starts a throwaway cluster, about a second.
-# A source line `// ctest-label: slow` makes the label `integration-slow` (suites that take tens of seconds).
+# A source line `// ctest-label: slow` makes the label `integration-slow`, or `slow` for an in-process suite
+# (suites that take tens of seconds).
 # `ctest -L unit` runs the in-process tests in seconds; `ctest -LE slow` skips the long ones.
 include(GoogleTest)
 file(GLOB QPRIO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
@@ -77,8 +78,14 @@ foreach(src IN LISTS QPRIO_TEST_SOURCES)
   # One label per test: gtest_discover_tests (CMake 3.25) splits a list of labels into separate
   # properties. ctest -L/-LE take regular expressions, so "integration-slow" is selected by
   # -L integration and by -L slow, and skipped by -LE slow.
+  # An in-process suite marked slow (the replay headlines) is labelled `slow` alone, so `-L unit` stays
+  # the suite of seconds it is meant to be ("unit-slow" would match the regex `unit`).
   if(text MATCHES "// ctest-label: slow")
-    set(labels "${labels}-slow")
+    if(labels STREQUAL "unit")
+      set(labels "slow")
+    else()
+      set(labels "${labels}-slow")
+    endif()
   endif()
   if(uses_postgres AND labels STREQUAL "unit")
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${QPRIO_POSTGRES_TESTS}"
