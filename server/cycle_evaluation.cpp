@@ -93,18 +93,19 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::
   result_of.reserve(cycle.size());
   histories.reserve(cycle.size());
   std::vector<tcp::ChangeSignal> ranked_signals;  // by index into names, when the caller read the change
-  if (!changes.empty() && !signals.empty()) ranked_signals.reserve(cycle.size());
+  const bool read_by_caller = !changes.empty() && !signals.empty();
+  if (read_by_caller) ranked_signals.reserve(cycle.size());
   for (std::size_t k = 0; k < cycle.size(); ++k) {
     const auto& m = cycle[k];
     if (m.verdict == tcp::Verdict::skipped) continue;
     names.push_back(m.test);
     result_of.push_back(&m);
     histories.push_back(model.history_at(ids[k]));
-    if (ranked_signals.capacity() > 0) ranked_signals.push_back(signals[k]);
+    if (read_by_caller) ranked_signals.push_back(signals[k]);
   }
   // The model's order of every ranked test with the change, read once when the caller already did.
   const auto rank_with_change = [&] {
-    return ranked_signals.empty() ? model.rank(names, histories, changes)
+    return !read_by_caller ? model.rank(names, histories, changes)
                                   : model.rank(names, histories, std::span<const tcp::ChangeSignal>(ranked_signals));
   };
 
