@@ -28,10 +28,10 @@
 #include "core/rl/rng.h"
 #include "bench/in_process_daemon.h"
 #include "core/util/percentile.h"
-#include "server/config.h"
-#include "server/daemon.h"
-#include "server/logging.h"
-#include "server/metrics.h"
+#include "server/runtime/config.h"
+#include "server/runtime/daemon.h"
+#include "server/runtime/logging.h"
+#include "server/runtime/metrics.h"
 #include "server/store/store.h"
 
 namespace {

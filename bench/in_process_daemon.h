@@ -15,9 +15,9 @@
 #include <string>
 #include <thread>
 
-#include "server/config.h"
-#include "server/daemon.h"
-#include "server/logging.h"
+#include "server/runtime/config.h"
+#include "server/runtime/daemon.h"
+#include "server/runtime/logging.h"
 
 namespace qprio::bench {
 

@@ -13,12 +13,12 @@
 #include <vector>
 #include <string>
 
-#include "server/store/backup.h"
-#include "server/store/connection.h"
-#include "server/store/row_by_row_writer.h"
-#include "server/store/sqlite_store.h"
+#include "server/store/sqlite/backup.h"
+#include "server/store/sqlite/connection.h"
+#include "server/store/sqlite/row_by_row_writer.h"
+#include "server/store/sqlite/sqlite_store.h"
 #include "server/store/store.h"
-#include "tests/store_fixture.h"
+#include "tests/support/store_fixture.h"
 
 namespace {
 

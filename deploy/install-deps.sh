@@ -38,7 +38,7 @@ missing=()
 for p in "${packages[@]}" "${optional[@]}"; do
   [[ -n ${installed[$p]:-} ]] || missing+=("$p")
 done
-# Jest for the client tests (tests/client_jest_test.cpp installs jest from npm itself). Checked by
+# Jest for the client tests (tests/integration/client_jest_test.cpp installs jest from npm itself). Checked by
 # command, not package: a Node.js from another source (e.g. NodeSource, which bundles npm) counts.
 if ! command -v node >/dev/null 2>&1; then missing+=(nodejs); fi
 if ! command -v npm >/dev/null 2>&1; then missing+=(npm); fi

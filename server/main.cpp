@@ -9,15 +9,15 @@
 #include <memory>
 #include <string_view>
 
-#include "server/backup_command.h"
-#include "server/build_info.h"
-#include "server/copy_command.h"
-#include "server/config.h"
-#include "server/daemon.h"
-#include "server/heap_policy.h"
-#include "server/logging.h"
-#include "server/metrics.h"
-#include "server/signals.h"
+#include "server/commands/backup_command.h"
+#include "server/runtime/build_info.h"
+#include "server/commands/copy_command.h"
+#include "server/runtime/config.h"
+#include "server/runtime/daemon.h"
+#include "server/runtime/heap_policy.h"
+#include "server/runtime/logging.h"
+#include "server/runtime/metrics.h"
+#include "server/runtime/signals.h"
 #include "server/store/store.h"
 
 namespace {

@@ -1,19 +1,27 @@
-# One GoogleTest executable per *_test.cpp, registered with ctest, linked only against the layer it tests.
-#
-# The layer and the labels come from what the test source includes, so they cannot drift from it:
-# - includes tests/support/daemon.h or cli_run.h, or calls qprio_binary()/qpriod_binary() (it starts
-#   a real qpriod or qprio process): label
-#   `integration`, linked against everything, built after both binaries;
-# - otherwise label `unit`, linked against the one library it tests: qprio_client when it includes
-#   client/, qpriod_lib when it includes server/ (or schema/), else qprio_core alone.
-# - in a unit source that links the PostgreSQL harness (store_fixture.h, postgres_cluster.h), the tests
-#   that run on a real PostgreSQL server (a `/postgres` parameter, the PostgresStore and StoreCopy
-#   suites) are labelled `integration`: each starts a throwaway cluster, about a second.
+# One GoogleTest executable per *_test.cpp, registered with ctest. The folder is the layer, and the layer
+# gives both the label and what the test links, so neither is guessed from the source:
+# - tests/core/: label `unit`, linked against qprio_core alone;
+# - tests/server/: label `unit`, linked against qpriod_lib (the store's contract suites also get the
+#   PostgreSQL harness, tests/support/store_fixture.h: their tests that run on a real PostgreSQL server, a
+#   `/postgres` parameter and the PostgresStore and StoreCopy suites, are labelled `integration`: each
+#   starts a throwaway cluster, about a second);
+# - tests/client/: label `unit`, linked against qprio_client;
+# - tests/integration/: label `integration`, tests that start a real qpriod or qprio process, linked
+#   against everything and built after both binaries.
 # A source line `// ctest-label: slow` makes the label `integration-slow`, or `slow` for an in-process suite
 # (suites that take tens of seconds).
 # `ctest -L unit` runs the in-process tests in seconds; `ctest -LE slow` skips the long ones.
 include(GoogleTest)
-file(GLOB QPRIO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+set(QPRIO_TEST_LAYERS core server client integration)
+set(QPRIO_TEST_SOURCES)
+foreach(layer IN LISTS QPRIO_TEST_LAYERS)
+  file(GLOB layer_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_test.cpp)
+  list(APPEND QPRIO_TEST_SOURCES ${layer_sources})
+endforeach()
+file(GLOB QPRIO_TEST_STRAYS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(QPRIO_TEST_STRAYS)
+  message(FATAL_ERROR "tests belong in a layer folder (${QPRIO_TEST_LAYERS}): ${QPRIO_TEST_STRAYS}")
+endif()
 
 set(QPRIO_TEST_DEFINITIONS
   QPRIO_SHARED_DIR="${QPRIO_SHARED_DIR}"
@@ -51,23 +59,25 @@ target_link_libraries(qprio_test_main PUBLIC GTest::gtest)
 set(QPRIO_POSTGRES_TESTS "*/postgres:PostgresStore.*:StoreCopy.*")
 foreach(src IN LISTS QPRIO_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
+  get_filename_component(layer_dir ${src} DIRECTORY)
+  get_filename_component(layer ${layer_dir} NAME)
   set(uses_postgres FALSE)
   file(READ ${src} text)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${src})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE qprio_test_paths qprio_test_main)
-  if(text MATCHES "#include \"tests/support/(daemon|cli_run)\\.h\"" OR text MATCHES "qpriod?_binary\\(\\)")
+  if(layer STREQUAL "integration")
     set(labels integration)
     target_link_libraries(${name} PRIVATE qprio_test_processes qpriod_lib qprio_client)
     add_dependencies(${name} qpriod qprio)
   else()
     set(labels unit)
-    if(text MATCHES "#include \"client/")
+    if(layer STREQUAL "client")
       target_link_libraries(${name} PRIVATE qprio_client)
-    elseif(text MATCHES "#include \"(server|schema)/")
+    elseif(layer STREQUAL "server")
       target_link_libraries(${name} PRIVATE qpriod_lib)
-      # The store's contract suites run against both backends (store_fixture.h).
-      if(text MATCHES "#include \"(store_fixture|tests/support/postgres_cluster)\\.h\"")
+      # The store's contract suites run against both backends (tests/support/store_fixture.h).
+      if(text MATCHES "#include \"tests/support/(store_fixture|postgres_cluster)\\.h\"")
         target_link_libraries(${name} PRIVATE qprio_test_postgres)
         set(uses_postgres TRUE)
       endif()

@@ -1,5 +1,5 @@
 // A seeded synthetic CI history with flaky tests, for measuring whether a ranker lets flaky failures
-// outrank real ones (tests/tcp_flaky_ranking_test.cpp). Real faults come as regressions: a few
+// outrank real ones (tests/core/tcp_flaky_ranking_test.cpp). Real faults come as regressions: a few
 // non-flaky tests break together and stay broken for a few cycles until fixed. Flaky tests fail at
 // random, independently of any change, and their runner reruns the failure, so the result comes
 // marked flaky (failed, then passed): the mark is exactly what tells the two kinds apart.

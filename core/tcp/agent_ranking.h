@@ -2,7 +2,7 @@
 // comparison reads of each test (its category, logs, prior position, calibrated score, name) is taken
 // from the views once, and each pair state's learned preference is looked up at most once per ranking
 // instead of once per comparison. Every answer equals agent_before's, so the merge sort's order is the
-// same (tests/tcp_agent_ranking_test.cpp compares both on seeded random views with ties).
+// same (tests/core/tcp_agent_ranking_test.cpp compares both on seeded random views with ties).
 // Thread-safety: one comparator per ranking (it fills its table of decisions as it goes); the model and
 // the views it was built from must outlive it and must not change meanwhile.
 #pragma once
@@ -53,7 +53,7 @@ class AgentComparator {
 // same merge, over 24-byte keys moved through it: the prior's order is sorted once and each test carries
 // its position in it (one integer compare for the fallback), and only category pairs with a learned state
 // encode the pair; with no learned state at all, the prior's order is the answer without a merge
-// (tests/tcp_agent_keyed_rank_test.cpp checks every order against comparator_sort with agent_before).
+// (tests/core/tcp_agent_keyed_rank_test.cpp checks every order against comparator_sort with agent_before).
 std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views, bool with_change = false);
 
 }  // namespace qprio::tcp

@@ -1,6 +1,6 @@
 -- qprio schema version 1: projects, their tests, cycles with results, rolling per-test features,
 -- the learned model, orders served by prioritize, and per-cycle evaluation.
--- Applied by server/store/migrate.cpp inside one transaction that also sets PRAGMA user_version.
+-- Applied by server/store/sqlite/sqlite_migrate.cpp inside one transaction that also sets PRAGMA user_version.
 -- Every child row cascades from its project so DELETE FROM projects removes a project entirely.
 -- Times are Unix milliseconds (UTC) written by the store.
 -- Enumerations are checked with OR chains, not IN (...): SQLite builds an ephemeral table for an IN

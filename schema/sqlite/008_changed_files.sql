@@ -16,7 +16,7 @@ ALTER TABLE evaluations ADD COLUMN change_moved_order INTEGER
 -- directory) as a checkpoint: what the cycles up to `seq` taught it. Its own table, not a column of the
 -- models row: the blob grows to megabytes, and SQLite rewrites a whole row (overflow pages included) on
 -- every update of any of its columns, so a column beside the model would be rewritten by every commit.
--- Written in a cycle's transaction every few cycles that taught it something (server/project_model.h);
+-- Written in a cycle's transaction every few cycles that taught it something (server/service/project_model.h);
 -- each later cycle with changed files keeps what it taught on its own row, cycles.change_failures (the
 -- prioritizer's test ids of its real failures, a JSON array; NULL for a cycle without changed files),
 -- which a load replays onto the checkpoint. Independent of the raw results, which retention may remove.

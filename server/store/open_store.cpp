@@ -3,7 +3,7 @@
 #include <string>
 
 #include "server/store/postgres/postgres_store.h"
-#include "server/store/sqlite_store.h"
+#include "server/store/sqlite/sqlite_store.h"
 #include "server/store/store.h"
 
 namespace qprio::store {

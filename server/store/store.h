@@ -19,7 +19,7 @@
 #include <string_view>
 #include <vector>
 
-#include "server/store/connection.h"
+#include "server/store/sqlite/connection.h"
 #include "server/store/maintenance.h"
 #include "server/store/records.h"
 #include "server/store/store_error.h"

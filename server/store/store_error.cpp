@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "server/store/sqlite_error.h"
+#include "server/store/sqlite/sqlite_error.h"
 
 #include "core/util/enum_names.h"
 

@@ -1,6 +1,6 @@
 # Writes OUT: a C++ file defining qprio::ui::assets() with the bytes of FILES ('|'-separated paths), each
 # served under its file name with a content type from its extension.
-set(body "// Generated from server/ui/* by embed_assets.cmake. Do not edit.\n#include \"server/ui_assets.h\"\n\nnamespace qprio::ui {\n\nnamespace {\n")
+set(body "// Generated from server/ui/* by embed_assets.cmake. Do not edit.\n#include \"server/ui/ui_assets.h\"\n\nnamespace qprio::ui {\n\nnamespace {\n")
 string(REPLACE "|" ";" FILES "${FILES}")
 set(entries "")
 set(index 0)

@@ -1,5 +1,5 @@
 // Drives Debian's Chromium (playwright-core, no browser download) through qpriod's dashboard and prints what it
-// observed as one JSON object on stdout; tests/daemon_ui_browser_test.cpp decides what is right.
+// observed as one JSON object on stdout; tests/integration/daemon_ui_browser_test.cpp decides what is right.
 // Usage: node dashboard_check.js '<json: {base, chromium, modules, visits: [{name, path, width, height,
 //        screenshot, expect_error, login_token, wrong_token_first, sort_tests_by, api_get, api_post,
 //        tooltips: {chart, label, limit}, strip_fields: {"<url part>": ["field", ...]}, formats: {"fn": [args...]}}]}>'

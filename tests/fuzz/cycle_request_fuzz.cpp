@@ -11,10 +11,10 @@
 
 #include "core/tcp/metrics.h"
 #include "core/tcp/result.h"
-#include "server/api_error.h"
-#include "server/api_requests.h"
-#include "server/json_input.h"
-#include "server/validation.h"
+#include "server/http/api_error.h"
+#include "server/http/api_requests.h"
+#include "server/http/json_input.h"
+#include "server/service/validation.h"
 #include "tests/fuzz/fuzz_check.h"
 #include "tests/fuzz/request_paths.h"
 

@@ -1,4 +1,4 @@
-// The fuzz targets' oracle for the two ways a request body is read (server/api_requests.h): the fast
+// The fuzz targets' oracle for the two ways a request body is read (server/http/api_requests.h): the fast
 // scan straight into the typed request, and the json tree path that holds every refusal's message. For
 // any bytes, parse_*_body (what the daemon runs) must give the tree path's request or its refusal (same
 // status, code and message), and the scan alone may answer only what the tree path accepts, with the
@@ -10,9 +10,9 @@
 #include <string>
 #include <string_view>
 
-#include "server/api_error.h"
-#include "server/api_requests.h"
-#include "server/json_input.h"
+#include "server/http/api_error.h"
+#include "server/http/api_requests.h"
+#include "server/http/json_input.h"
 #include "tests/fuzz/fuzz_check.h"
 
 namespace qprio::fuzz {

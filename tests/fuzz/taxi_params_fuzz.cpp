@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "core/taxi/taxi_benchmark.h"
-#include "server/api_error.h"
-#include "server/json_input.h"
+#include "server/http/api_error.h"
+#include "server/http/json_input.h"
 #include "tests/fuzz/fuzz_check.h"
 
 using namespace qprio;

@@ -10,12 +10,12 @@
 
 #include <gtest/gtest.h>
 
-#include "server/api_error.h"
-#include "server/api_requests.h"
-#include "server/model_cache.h"
-#include "server/model_repository.h"
-#include "server/project_service.h"
-#include "server/store/sqlite_store.h"
+#include "server/http/api_error.h"
+#include "server/http/api_requests.h"
+#include "server/cache/model_cache.h"
+#include "server/cache/model_repository.h"
+#include "server/service/project_service.h"
+#include "server/store/sqlite/sqlite_store.h"
 #include "tests/support/temp_dir.h"
 
 namespace qprio::testing {

@@ -1,0 +1,39 @@
+// BodyBuffer: the bytes of one request body as they are read. A body that declares a large
+// Content-Length lives in an anonymous mapping of its own, unmapped whole when the request ends: from the
+// worker thread's heap it would stay in that worker's arena (server/runtime/heap_policy.h keeps freed memory for
+// reuse), one 9 MB body per worker that ever read one. Smaller or undeclared bodies use a string.
+// Not thread-safe: one request's reader, then its handler, own it in turn.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <string_view>
+
+namespace qprio::server {
+
+class BodyBuffer {
+ public:
+  // Bodies declared at least this large are read into a mapping.
+  static constexpr std::size_t kMappedFromBytes = 1u << 20;
+
+  BodyBuffer() = default;
+  // Space for `declared` bytes, from the declared Content-Length (already checked against the limit).
+  void reserve(std::size_t declared);
+  void append(const char* data, std::size_t n);
+  std::size_t size() const noexcept { return mapping_ ? mapped_size_ : text_.size(); }
+  std::string_view view() const noexcept;
+  // Whether the bytes are in a mapping (for tests).
+  bool mapped() const noexcept { return static_cast<bool>(mapping_); }
+
+ private:
+  struct Unmap {
+    std::size_t bytes;
+    void operator()(char* base) const noexcept;
+  };
+  std::unique_ptr<char, Unmap> mapping_{nullptr, Unmap{0}};
+  std::size_t mapped_size_ = 0;
+  std::string text_;  // the bytes when there is no mapping
+};
+
+}  // namespace qprio::server

@@ -1,0 +1,168 @@
+#include "server/service/cycle_evaluation.h"
+
+#include <algorithm>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "core/tcp/history_rules.h"
+#include "core/tcp/metrics.h"
+
+namespace qprio::server {
+
+namespace {
+
+store::OrderScores score_order(const std::vector<std::size_t>& order,
+                               const std::vector<const tcp::MergedResult*>& result_of) {
+  std::vector<tcp::RankedOutcome> ranked;
+  ranked.reserve(order.size());
+  for (std::size_t i : order) ranked.push_back({tcp::is_failure(result_of[i]->verdict), result_of[i]->duration});
+  const auto scores = tcp::score(ranked);
+  return {scores.apfd, scores.apfdc, scores.nrpa, tcp::first_failure_seconds(ranked)};
+}
+
+// The share of the cycle's test time spent up to and including each failing test of `order`, in the
+// order they are found. A cycle whose tests all took 0 s counts positions instead of seconds.
+std::vector<double> detection_shares(const std::vector<std::size_t>& order,
+                                     const std::vector<const tcp::MergedResult*>& result_of, double total) {
+  std::vector<double> shares;
+  double spent = 0.0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const tcp::MergedResult& r = *result_of[order[k]];
+    spent += r.duration;
+    if (!tcp::is_failure(r.verdict)) continue;
+    const double share = total > 0.0 ? spent / total : static_cast<double>(k + 1) / static_cast<double>(order.size());
+    shares.push_back(std::min(1.0, share));  // rounding of the running sum must not pass the end
+  }
+  return shares;
+}
+
+store::DetectionPoints detection_points(const std::vector<std::size_t>& evaluated, const std::vector<std::size_t>& baseline,
+                                        const std::vector<const tcp::MergedResult*>& result_of) {
+  store::DetectionPoints points;
+  for (const auto* r : result_of) points.cycle_seconds += r->duration;
+  points.qprio = detection_shares(evaluated, result_of, points.cycle_seconds);
+  points.baseline = detection_shares(baseline, result_of, points.cycle_seconds);
+  // The optimal order for this curve: every failing test first, shortest first (equal durations in index
+  // order), then the rest in index order. Only the few failing tests need sorting.
+  std::vector<std::size_t> optimal, rest;
+  optimal.reserve(result_of.size());
+  for (std::size_t i = 0; i < result_of.size(); ++i)
+    (tcp::is_failure(result_of[i]->verdict) ? optimal : rest).push_back(i);
+  std::stable_sort(optimal.begin(), optimal.end(),
+                   [&](std::size_t a, std::size_t b) { return result_of[a]->duration < result_of[b]->duration; });
+  optimal.insert(optimal.end(), rest.begin(), rest.end());
+  points.optimal = detection_shares(optimal, result_of, points.cycle_seconds);
+  return points;
+}
+
+// Whether the cycle ran everything it was asked about: no served order (posted without prioritize), or
+// every test of the served order (every requested test, the selected ones first) is among its results,
+// skipped ones included. A subset that left tests out does not show where the first failure falls.
+bool ran_everything(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served) {
+  if (!served) return true;
+  if (served->order.size() > cycle.size()) return false;  // merged results have distinct names
+  std::unordered_set<std::string_view> present;
+  present.reserve(cycle.size());
+  for (const auto& m : cycle) present.insert(m.test);
+  return std::all_of(served->order.begin(), served->order.end(),
+                     [&](const std::string& test) { return present.contains(test); });
+}
+
+}  // namespace
+
+store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served,
+                                 const tcp::Prioritizer& model) {
+  std::vector<tcp::Prioritizer::TestId> ids;
+  ids.reserve(cycle.size());
+  for (const auto& m : cycle) ids.push_back(model.id_of(m.test));
+  return evaluate_cycle(cycle, ids, served, model, tcp::ChangeSet{});
+}
+
+store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::span<const tcp::Prioritizer::TestId> ids,
+                                 const std::optional<store::ServedOrder>& served, const tcp::Prioritizer& model,
+                                 const tcp::ChangeSet& changes, std::span<const std::string> executed,
+                                 std::span<const tcp::ChangeSignal> signals) {
+  std::vector<std::string_view> names;
+  std::vector<const tcp::MergedResult*> result_of;  // by index into names
+  // One lookup per ranked test (by the caller), shared by the model's order and the baseline's.
+  std::vector<const tcp::TestHistory*> histories;
+  names.reserve(cycle.size());
+  result_of.reserve(cycle.size());
+  histories.reserve(cycle.size());
+  std::vector<tcp::ChangeSignal> ranked_signals;  // by index into names, when the caller read the change
+  const bool read_by_caller = !changes.empty() && !signals.empty();
+  if (read_by_caller) ranked_signals.reserve(cycle.size());
+  for (std::size_t k = 0; k < cycle.size(); ++k) {
+    const auto& m = cycle[k];
+    if (m.verdict == tcp::Verdict::skipped) continue;
+    names.push_back(m.test);
+    result_of.push_back(&m);
+    histories.push_back(model.history_at(ids[k]));
+    if (read_by_caller) ranked_signals.push_back(signals[k]);
+  }
+  // The model's order of every ranked test with the change, read once when the caller already did.
+  const auto rank_with_change = [&] {
+    return !read_by_caller ? model.rank(names, histories, changes)
+                                  : model.rank(names, histories, std::span<const tcp::ChangeSignal>(ranked_signals));
+  };
+
+  store::Evaluation evaluation;
+  std::vector<std::size_t> order;
+  order.reserve(names.size());
+  if (served || !executed.empty()) {
+    evaluation.source = !executed.empty() ? store::EvaluationSource::executed : store::EvaluationSource::served;
+    std::unordered_map<std::string_view, std::size_t> index_of;
+    index_of.reserve(names.size());
+    for (std::size_t i = 0; i < names.size(); ++i) index_of.emplace(names[i], i);
+    std::vector<bool> placed(names.size(), false);
+    const auto place = [&](std::span<const std::string> leading) {
+      for (const auto& name : leading) {
+        const auto it = index_of.find(name);  // a skipped test is not ranked: not found
+        if (it != index_of.end() && !placed[it->second]) {
+          placed[it->second] = true;
+          order.push_back(it->second);
+        }
+      }
+    };
+    place(executed);
+    if (served) place(served->order);
+    std::vector<std::string_view> rest;
+    std::vector<const tcp::TestHistory*> rest_histories;
+    std::vector<std::size_t> rest_index;
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (!placed[i]) {
+        rest.push_back(names[i]);
+        rest_histories.push_back(histories[i]);
+        rest_index.push_back(i);
+      }
+    }
+    for (std::size_t k : model.rank(rest, rest_histories, changes)) order.push_back(rest_index[k]);
+  } else {
+    evaluation.source = store::EvaluationSource::model;
+    order = rank_with_change();
+  }
+  if (!changes.empty()) {
+    // The same model's order of the same tests without the change: a served order may come from an
+    // older model, so the question is asked of the model's own order in both cases.
+    const std::vector<std::size_t> with_changes =
+        evaluation.source == store::EvaluationSource::model ? order : rank_with_change();
+    evaluation.change_moved_order = with_changes != model.rank(names, histories);
+  }
+
+  const store::OrderScores scores = score_order(order, result_of);
+  evaluation.apfd = scores.apfd;
+  evaluation.apfdc = scores.apfdc;
+  evaluation.nrpa = scores.nrpa;
+  evaluation.first_failure_seconds = scores.first_failure_seconds;
+  const std::vector<std::size_t> baseline_order =
+      tcp::latest_failure_order(std::span<const std::string_view>(names), histories, model);
+  evaluation.baseline = store::BaselineEvaluation{std::string(kShadowBaseline), score_order(baseline_order, result_of)};
+  evaluation.detection = detection_points(order, baseline_order, result_of);
+  evaluation.detection->ran_everything = ran_everything(cycle, served);
+  return evaluation;
+}
+
+}  // namespace qprio::server

@@ -1,0 +1,94 @@
+#include "server/service/model_mapping.h"
+
+#include <string>
+#include <utility>
+
+namespace qprio::server {
+
+ProjectModel project_model_from(store::ProjectState state) {
+  std::uint64_t version = 0;
+  tcp::AgentModel model = tcp::AgentModel::fresh(tcp::AgentConfig{});
+  if (state.model) {
+    version = state.model->version;
+    model = tcp::AgentModel::from_bytes(state.model->model_blob);
+  }
+  std::vector<std::pair<std::string, tcp::TestHistory>> histories;
+  histories.reserve(state.histories.size());
+  for (auto& record : state.histories) {
+    histories.emplace_back(std::move(record.test), tcp::TestHistory::from_bytes(record.history));
+  }
+  // No stored evidence (no checkpoint yet, or a model from before schema 8): none learned before the log.
+  tcp::ChangeEvidence evidence;
+  if (state.model && !state.model->change_evidence.empty())
+    evidence = tcp::ChangeEvidence::from_bytes(state.model->change_evidence);
+  // The cycles after the checkpoint, learned again as the live prioritizer learned them (learn reads only
+  // the change and the failing ids, which the restored prioritizer gives the same tests: model_id order).
+  std::uint32_t pending = 0;
+  for (const auto& entry : state.change_log) {
+    const tcp::ChangeSet changes(entry.changed_files);
+    if (changes.keys().empty()) continue;
+    evidence.learn(changes, entry.failures);
+    ++pending;
+  }
+  return ProjectModel{
+      tcp::Prioritizer::restore(std::move(model), std::move(histories), state.cycles_seen, std::move(evidence)), version,
+      pending};
+}
+
+store::ModelRecord model_record(const tcp::Prioritizer& prioritizer, std::uint64_t version, bool evidence) {
+  store::ModelRecord record;
+  record.version = version;
+  record.model_blob = prioritizer.model().to_bytes();
+  record.hyperparameters = hyperparameters_json(prioritizer.config()).dump();
+  record.cycles_seen = prioritizer.cycles_seen();
+  if (evidence && !prioritizer.change_evidence().empty()) record.change_evidence = prioritizer.change_evidence().to_bytes();
+  return record;
+}
+
+std::vector<store::TestHistoryRecord> history_records(const tcp::Prioritizer& prioritizer,
+                                                      std::span<const tcp::MergedResult> cycle) {
+  std::vector<store::TestHistoryRecord> records;
+  records.reserve(cycle.size());
+  for (const auto& m : cycle) {
+    store::TestHistoryRecord record;
+    record.test = m.test;
+    const tcp::Prioritizer::TestId id = prioritizer.id_of(m.test);
+    const tcp::TestHistory* h = prioritizer.history_at(id);  // one lookup for the blob, the duration and the id
+    if (id != tcp::Prioritizer::kUnknownTest) record.model_id = id;
+    if (h != nullptr) {
+      record.history = h->to_bytes();
+      record.runs = h->runs;
+      if (h->known()) record.last_verdict = h->last_failed() ? tcp::Verdict::failed : tcp::Verdict::passed;
+    } else {
+      record.history = tcp::TestHistory{}.to_bytes();
+    }
+    if (!record.last_verdict && m.verdict == tcp::Verdict::skipped) record.last_verdict = tcp::Verdict::skipped;
+    record.expected_duration = prioritizer.expected_duration(h);
+    records.push_back(std::move(record));
+  }
+  return records;
+}
+
+nlohmann::json hyperparameters_json(const tcp::AgentConfig& c) {
+  return {{"min_failing_cycles", c.min_failing_cycles},
+          {"evidence_z", c.evidence_z},
+          {"new_tests", static_cast<int>(c.new_tests)},
+          {"recency_horizon", c.recency_horizon},
+          {"choose_rule", c.choose_rule},
+          {"alpha", c.alpha},
+          {"gamma", c.gamma},
+          {"epsilon", c.epsilon},
+          {"tie_reward", c.tie_reward},
+          {"step_rule", static_cast<int>(c.step_rule)},
+          {"alpha_floor", c.alpha_floor},
+          {"update_both_actions", c.update_both_actions},
+          {"split_tables", c.split_tables},
+          {"ranking", static_cast<int>(c.ranking)},
+          {"episodes", c.episodes},
+          {"max_pairs", c.max_pairs},
+          {"partners_per_failure", c.partners_per_failure},
+          {"preference_sum_cap", c.preference_sum_cap},
+          {"seed", c.seed}};
+}
+
+}  // namespace qprio::server

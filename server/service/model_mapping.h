@@ -1,0 +1,38 @@
+// AgentModel mapping: the one place where core types meet the store's rows — a committed ProjectModel
+// rebuilt from its blobs, and the model and per-test history records a trained prioritizer commits.
+// Pure functions; thread-safe for distinct arguments.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/tcp/agent_config.h"
+#include "core/tcp/prioritizer.h"
+#include "core/tcp/result.h"
+#include "server/service/project_model.h"
+#include "server/store/records.h"
+
+namespace qprio::server {
+
+// Rebuilds the prioritizer from a project's stored state (an untrained one before its first cycle), its
+// change evidence included. Throws tcp::DecodeError when a blob (model, history or change evidence)
+// cannot be decoded: the caller repairs the project (model_repair.h).
+ProjectModel project_model_from(store::ProjectState state);
+
+// The model row of a prioritizer committed as `version`. With `evidence` false the change evidence is
+// left out (ModelRecord::change_evidence empty: the stored one stays), for a cycle that taught it
+// nothing: its blob is only serialised and written when it changed.
+store::ModelRecord model_record(const tcp::Prioritizer& prioritizer, std::uint64_t version, bool evidence = true);
+
+// The history rows of the tests of one cycle, after the prioritizer has learned it, each with the test's
+// id in it (TestHistoryRecord::model_id: restoring in that order keeps the change evidence's test ids).
+std::vector<store::TestHistoryRecord> history_records(const tcp::Prioritizer& prioritizer,
+                                                      std::span<const tcp::MergedResult> cycle);
+
+// The agent's hyperparameters as JSON, for inspection (stored beside the model blob).
+nlohmann::json hyperparameters_json(const tcp::AgentConfig& config);
+
+}  // namespace qprio::server

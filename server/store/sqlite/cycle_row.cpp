@@ -1,0 +1,66 @@
+#include "server/store/sqlite/cycle_row.h"
+
+#include <string>
+
+#include "server/store/verdict_text.h"
+
+namespace qprio::store {
+
+namespace {
+std::optional<double> optional_column(const Statement& s, int column) {
+  if (s.is_null(column)) return std::nullopt;
+  return s.column_double(column);
+}
+}  // namespace
+
+Evaluation read_evaluation(const Statement& s, int first) {
+  Evaluation e;
+  e.apfd = optional_column(s, first);
+  e.apfdc = optional_column(s, first + 1);
+  e.nrpa = optional_column(s, first + 2);
+  e.source = source_from_column(s.column_text(first + 3));
+  e.first_failure_seconds = optional_column(s, first + 4);
+  if (!s.is_null(first + 5)) {
+    BaselineEvaluation b;
+    b.name = std::string(s.column_text(first + 5));
+    b.scores.apfd = optional_column(s, first + 6);
+    b.scores.apfdc = optional_column(s, first + 7);
+    b.scores.nrpa = optional_column(s, first + 8);
+    b.scores.first_failure_seconds = optional_column(s, first + 9);
+    e.baseline = std::move(b);
+  }
+  if (!s.is_null(first + 10)) e.change_moved_order = s.column_int(first + 10) != 0;
+  return e;
+}
+
+std::optional<std::int64_t> find_project_id(Connection& connection, std::string_view project) {
+  auto s = connection.cached("SELECT id FROM projects WHERE name = ?1");
+  s->bind_text(1, project);
+  if (!s->step()) return std::nullopt;
+  return s->column_int(0);
+}
+
+std::optional<StoredCycle> find_cycle_row(Connection& connection, std::int64_t project_id, std::string_view project,
+                                          std::string_view cycle_id) {
+  static const std::string sql =
+      "SELECT c.seq, c.content_hash, c.tests, c.failures, c.model_version, c.created_at,"
+      "       e.cycle_id IS NOT NULL, " + std::string(kEvaluationColumns) +
+      "  FROM cycles c LEFT JOIN evaluations e ON e.cycle_id = c.id"
+      " WHERE c.project_id = ?1 AND c.client_id = ?2";
+  auto s = connection.cached(sql);
+  s->bind_int(1, project_id).bind_text(2, cycle_id);
+  if (!s->step()) return std::nullopt;
+  StoredCycle cycle;
+  cycle.project = std::string(project);
+  cycle.cycle_id = std::string(cycle_id);
+  cycle.seq = static_cast<std::uint64_t>(s->column_int(0));
+  cycle.content_hash = std::string(s->column_text(1));
+  cycle.tests = static_cast<std::uint32_t>(s->column_int(2));
+  cycle.failures = static_cast<std::uint32_t>(s->column_int(3));
+  cycle.model_version = static_cast<std::uint64_t>(s->column_int(4));
+  cycle.created_at_ms = s->column_int(5);
+  if (s->column_int(6) != 0) cycle.evaluation = read_evaluation(*s, 7);
+  return cycle;
+}
+
+}  // namespace qprio::store

@@ -1,0 +1,173 @@
+// Store's side of repairing a project whose model or history blob cannot be decoded: the raw
+// results it still holds, read in one snapshot, and the rebuilt model and histories written back in
+// one transaction.
+#include <chrono>
+#include <string>
+
+#include "server/store/sqlite/cycle_row.h"
+#include "server/store/file_list.h"
+#include "server/store/sqlite/sqlite_store.h"
+#include "server/store/sqlite/transaction.h"
+#include "server/store/verdict_text.h"
+
+namespace qprio::store {
+
+std::optional<RetainedHistory> SqliteStore::for_each_retained_cycle(
+    std::string_view project, const std::function<void(const CycleResults&)>& each) const {
+  auto reader = readers_.acquire();
+  Transaction snapshot(*reader, TransactionMode::deferred);
+  const auto project_id = find_project_id(*reader, project);
+  if (!project_id) return std::nullopt;
+  RetainedHistory history;
+  {
+    auto s = reader->cached("SELECT version FROM models WHERE project_id = ?1");
+    s->bind_int(1, *project_id);
+    if (s->step()) history.model_version = static_cast<std::uint64_t>(s->column_int(0));
+  }
+  // One pass over the project's cycles and their results, in seq order, one cycle held at a time.
+  auto s = reader->cached(
+      "SELECT c.client_id, c.seq, c.content_hash, c.tests, c.failures, c.model_version, c.created_at,"
+      "       t.name, r.verdict, r.duration, r.flaky, r.runs"
+      "  FROM cycles c LEFT JOIN results r ON r.cycle_id = c.id LEFT JOIN tests t ON t.id = r.test_id"
+      " WHERE c.project_id = ?1 ORDER BY c.seq, t.name");
+  s->bind_int(1, *project_id);
+  // A cycle's changed files (schema 8) read once per cycle, not repeated on each of its result rows.
+  auto files = reader->cached("SELECT changed_files FROM cycles WHERE project_id = ?1 AND seq = ?2");
+  CycleResults current;
+  bool have_current = false;
+  const auto flush = [&] {
+    if (!have_current) return;
+    if (current.results.empty()) {
+      ++history.cycles_without_results;
+    } else {
+      each(current);
+    }
+    have_current = false;
+  };
+  while (s->step()) {
+    const auto seq = static_cast<std::uint64_t>(s->column_int(1));
+    if (!have_current || current.cycle.seq != seq) {
+      flush();
+      current = CycleResults{};
+      current.cycle.project = std::string(project);
+      current.cycle.cycle_id = std::string(s->column_text(0));
+      current.cycle.seq = seq;
+      current.cycle.content_hash = std::string(s->column_text(2));
+      current.cycle.tests = static_cast<std::uint32_t>(s->column_int(3));
+      current.cycle.failures = static_cast<std::uint32_t>(s->column_int(4));
+      current.cycle.model_version = static_cast<std::uint64_t>(s->column_int(5));
+      current.cycle.created_at_ms = s->column_int(6);
+      files->bind_int(1, *project_id).bind_int(2, static_cast<std::int64_t>(seq));
+      if (files->step() && !files->is_null(0)) {
+        current.changed_files = file_list_from_column(files->column_text(0), "changed files of cycle '" +
+                                                                                 current.cycle.cycle_id + "'");
+      }
+      files->reset();
+      have_current = true;
+    }
+    if (s->is_null(7)) continue;  // a cycle without results (LEFT JOIN)
+    ResultRecord r;
+    r.test = std::string(s->column_text(7));
+    r.verdict = verdict_from_column(s->column_text(8));
+    r.duration = s->column_double(9);
+    r.flaky = s->column_int(10) != 0;
+    r.runs = static_cast<std::uint32_t>(s->column_int(11));
+    current.results.push_back(std::move(r));
+  }
+  flush();
+  return history;
+}
+
+bool SqliteStore::replace_model_and_histories(std::string_view project, std::uint64_t expected_version,
+                                        const ModelRecord& model, const std::vector<TestHistoryRecord>& histories) {
+  const auto now = std::chrono::duration_cast<std::chrono::milliseconds>(
+                       std::chrono::system_clock::now().time_since_epoch())
+                       .count();
+  std::lock_guard lock(writer_mutex_);
+  Transaction transaction(writer_);
+  const auto project_id = find_project_id(writer_, project);
+  if (!project_id) return false;
+  {
+    std::uint64_t stored = 0;
+    auto s = writer_.cached("SELECT version FROM models WHERE project_id = ?1");
+    s->bind_int(1, *project_id);
+    if (s->step()) stored = static_cast<std::uint64_t>(s->column_int(0));
+    if (stored != expected_version) return false;
+  }
+  {
+    // Each history row's seen_seq (schema 7) goes back to its tests row first: the rows are replaced
+    // below, and the tests row then keeps the last-seen cycle.
+    auto s = writer_.cached(
+        "UPDATE tests SET last_seen_seq = (SELECT f.seen_seq FROM test_histories f WHERE f.test_id = tests.id)"
+        " WHERE project_id = ?1 AND last_seen_seq < (SELECT f.seen_seq FROM test_histories f WHERE f.test_id = tests.id)");
+    s->bind_int(1, *project_id);
+    s->run();
+  }
+  {
+    auto s = writer_.cached(
+        "DELETE FROM test_histories WHERE test_id IN (SELECT id FROM tests WHERE project_id = ?1)");
+    s->bind_int(1, *project_id);
+    s->run();
+  }
+  {
+    auto find_test = writer_.cached("SELECT id FROM tests WHERE project_id = ?1 AND name = ?2");
+    auto insert = writer_.cached(
+        "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at,"
+        " model_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+    for (const auto& h : histories) {
+      find_test->bind_int(1, *project_id).bind_text(2, h.test);
+      if (!find_test->step()) {
+        throw StoreError(StoreErrorKind::invalid_argument,
+                         "rebuilt history names test '" + h.test + "', which project '" + std::string(project) +
+                             "' does not have");
+      }
+      const std::int64_t test_id = find_test->column_int(0);
+      find_test->reset();
+      insert->bind_int(1, test_id)
+          .bind_blob(2, h.history)
+          .bind_int(3, static_cast<std::int64_t>(h.runs))
+          .bind_int(5, static_cast<std::int64_t>(h.last_seen_seq))
+          .bind_double(6, h.expected_duration)
+          .bind_int(7, now)
+          .bind_int(8, static_cast<std::int64_t>(h.model_id));
+      if (h.last_verdict) {
+        insert->bind_text(4, verdict_column(*h.last_verdict));
+      } else {
+        insert->bind_null(4);
+      }
+      insert->run();
+      insert->reset();
+    }
+  }
+  {
+    auto s = writer_.cached(
+        "INSERT INTO models (project_id, version, model_blob, hyperparameters, cycles_seen, updated_at)"
+        " VALUES (?1, ?2, ?3, ?4, ?5, ?6)"
+        " ON CONFLICT (project_id) DO UPDATE SET version = excluded.version, model_blob = excluded.model_blob,"
+        "   hyperparameters = excluded.hyperparameters, cycles_seen = excluded.cycles_seen,"
+        "   updated_at = excluded.updated_at");
+    s->bind_int(1, *project_id)
+        .bind_int(2, static_cast<std::int64_t>(model.version))
+        .bind_blob(3, model.model_blob)
+        .bind_text(4, model.hyperparameters)
+        .bind_int(5, static_cast<std::int64_t>(model.cycles_seen))
+        .bind_int(6, now);
+    s->run();
+  }
+  {
+    // The evidence replaced as given, also by none (the stored blob may be the undecodable one being
+    // repaired), as of the newest cycle: the rebuilt model learned every retained cycle, so no older
+    // cycle's log (whose test ids were the old model's) is replayed onto it.
+    auto s = writer_.cached(
+        "INSERT INTO change_evidence (project_id, evidence, seq, updated_at)"
+        " VALUES (?1, ?2, (SELECT COALESCE(MAX(seq), 0) FROM cycles WHERE project_id = ?1), ?3)"
+        " ON CONFLICT (project_id) DO UPDATE SET evidence = excluded.evidence, seq = excluded.seq,"
+        "   updated_at = excluded.updated_at");
+    s->bind_int(1, *project_id).bind_blob(2, model.change_evidence).bind_int(3, now);
+    s->run();
+  }
+  transaction.commit();
+  return true;
+}
+
+}  // namespace qprio::store
