@@ -12,7 +12,9 @@ target_link_libraries(qprio PRIVATE qprio_client)
 include(GNUInstallDirs)
 # Both binaries (qpriod is defined in server/, added before this directory): the one install rule set.
 install(TARGETS qprio qpriod RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/pytest/qprio_pytest.py DESTINATION ${CMAKE_INSTALL_DATADIR}/qprio/pytest)
+# The pytest plugin is a package: its modules only (no bytecode a run from the source tree left).
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/pytest/qprio_pytest DESTINATION ${CMAKE_INSTALL_DATADIR}/qprio/pytest
+        FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/jest/qprio-sequencer.js ${CMAKE_CURRENT_SOURCE_DIR}/jest/qprio-reporter.js
               ${CMAKE_CURRENT_SOURCE_DIR}/jest/qprio-common.js
         DESTINATION ${CMAKE_INSTALL_DATADIR}/qprio/jest)

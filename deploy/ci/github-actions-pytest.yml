@@ -1,5 +1,5 @@
 # GitHub Actions: run a pytest suite in the order qpriod suggests and record the results, with the
-# qprio pytest plugin (client/pytest/qprio_pytest.py; `cmake --install` puts it in
+# qprio pytest plugin (the package client/pytest/qprio_pytest/; `cmake --install` puts it in
 # <prefix>/share/qprio/pytest). pytest's own exit status and collection are never changed: a module
 # that fails to import still fails the job; qpriod down or slow costs one warning line.
 # On a pull request the plugin sends the change since origin/$GITHUB_BASE_REF (docs/CI.md, "The change
@@ -25,13 +25,14 @@ jobs:
         with:
           python-version: "3.12"
       - run: pip install -r requirements.txt pytest
-      - name: Get the qprio plugin (one file, Python standard library only)
+      - name: Get the qprio plugin (one package, Python standard library only)
         run: |
           mkdir -p "$RUNNER_TEMP/qprio"
-          curl -fsSL -o "$RUNNER_TEMP/qprio/qprio_pytest.py" "$QPRIO_PLUGIN_URL"
+          curl -fsSL "$QPRIO_PLUGIN_URL" | tar -xz -C "$RUNNER_TEMP/qprio"
           echo "PYTHONPATH=$RUNNER_TEMP/qprio" >> "$GITHUB_ENV"
         env:
-          # Wherever your qprio install serves share/qprio/pytest/qprio_pytest.py from.
+          # Wherever your qprio install serves the plugin package from, as a tarball made with
+          #   tar -czf qprio-pytest.tgz -C <prefix>/share/qprio/pytest qprio_pytest
           QPRIO_PLUGIN_URL: ${{ vars.QPRIO_PLUGIN_URL }}
       - name: Run the tests in qpriod's order and record them (also when they fail)
         # --qprio-group module keeps each module's tests together (module fixtures set up once).

@@ -221,11 +221,19 @@ TEST(CmakeInstall, InstallsQpriodBesideQprioAndThePlugins) {
   fs::remove_all(prefix);
   const Shell install = sh("cmake --install " + shell_quote(build.string()) + " --prefix " + shell_quote(prefix.string()));
   EXPECT_EQ(install.exit_code, 0) << install.output;
-  for (const char* file : {"bin/qpriod", "bin/qprio", "share/qprio/pytest/qprio_pytest.py",
+  for (const char* file : {"bin/qpriod", "bin/qprio", "share/qprio/pytest/qprio_pytest/__init__.py",
                            "share/qprio/jest/qprio-sequencer.js", "share/qprio/jest/qprio-reporter.js",
                            "share/qprio/jest/qprio-common.js"})
     EXPECT_TRUE(fs::exists(prefix / file)) << file << "\n" << install.output;
   EXPECT_EQ(::access((prefix / "bin/qpriod").c_str(), X_OK), 0);
+  // The plugin is a package: pytest loads it from the prefix the documented way only when every one of
+  // its modules was installed.
+  const std::string plugin_dir = (prefix / "share/qprio/pytest").string();
+  const Shell plugin = sh("PYTHONDONTWRITEBYTECODE=1 PYTHONPATH=" + shell_quote(plugin_dir) +
+                          " /usr/bin/python3 -m pytest -p qprio_pytest --help");
+  EXPECT_EQ(plugin.exit_code, 0) << plugin.output;
+  EXPECT_NE(plugin.output.find("--qprio-server"), std::string::npos) << plugin.output;
+  EXPECT_FALSE(fs::exists(prefix / "share/qprio/pytest/qprio_pytest/__pycache__"));
   fs::remove_all(prefix);
 }
 

@@ -1,4 +1,4 @@
-// The pytest plugin (client/pytest/qprio_pytest.py) with Debian's real pytest against a real qpriod:
+// The pytest plugin (the package client/pytest/qprio_pytest/) with Debian's real pytest against a real qpriod:
 // four cycles of tests/fixtures/pytest_project (parametrized ids with spaces, brackets, slashes and a
 // glob character, a nested class in a subdirectory, a module named Widget_test.py, always-failing
 // tests, a flaky one, skip and xfail). The execution order is observed by the fixture's own hook
