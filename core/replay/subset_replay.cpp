@@ -119,7 +119,7 @@ std::vector<std::size_t> order_of(Lane& lane, const CycleView& v, std::span<cons
     case Ranker::agent: return p.rank(v.names, found, changes);
     case Ranker::optimal: return optimal_order(v.outcomes);
     case Ranker::random: return random_order(v.names.size(), lane.rng);
-    case Ranker::last_failure_first: return tcp::last_failure_first_order(v.names, p);
+    case Ranker::last_failure_first: return tcp::last_failed_then_recent_failures_order(v.names, p);
     case Ranker::shortest_first: return tcp::shortest_first_order(v.names, p);
     case Ranker::latest_failure: return tcp::latest_failure_order(v.names, found, p);
     case Ranker::smith_rule: return tcp::smith_rule_order(v.names, p);

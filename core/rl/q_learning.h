@@ -1,5 +1,6 @@
-// Tabular Q-learning over any discrete environment: epsilon-greedy episodes and the seed's update rule.
-// Stateless free functions; a call touches only its arguments (one QTable/Rng per thread).
+// Tabular Q-learning over any discrete environment: epsilon-greedy episodes, each step learned by q_update
+// (q_update.h) with a constant alpha. Stateless free functions; a call touches only its arguments (one
+// QTable/Rng per thread).
 #pragma once
 
 #include <concepts>
@@ -7,16 +8,10 @@
 #include <cstdint>
 
 #include "core/rl/q_table.h"
+#include "core/rl/q_update.h"
 #include "core/rl/rng.h"
 
 namespace qprio::rl {
-
-// What one environment step returns.
-struct StepResult {
-  std::size_t next_state = 0;
-  double reward = 0.0;
-  bool terminated = false;  // a true terminal transition: its target is the reward alone
-};
 
 // A discrete environment. reset() draws the first state of an episode; step() is then called in
 // episode order, so an environment may keep its own episode cursor (step need not be a pure
@@ -84,20 +79,12 @@ constexpr std::size_t static_actions() {
 
 }  // namespace detail
 
-// The seed's update, exactly: Q(s,a) <- (1-alpha)·Q(s,a) + alpha·(r + gamma·max_a' Q(s',a')),
-// where the bracket is r alone after a terminal transition (no bootstrap past the end).
+// One step learned into a flat table: Q(s,a) <- (1-alpha)·Q(s,a) + alpha·(r + gamma·max_a' Q(s',a')), where
+// the bracket is r alone after a terminal transition (no bootstrap past the end).
 inline void q_update(QTable& q, std::size_t s, std::size_t a, const StepResult& step, double alpha,
                      double gamma) noexcept {
-  const double target = step.terminated ? step.reward : step.reward + gamma * q.max_value(step.next_state);
-  double& value = q.at(s, a);
-  value = (1.0 - alpha) * value + alpha * target;
-}
-
-// With probability epsilon a uniformly random action, otherwise the greedy one (lowest index on ties).
-// Always draws one uniform, plus one integer when exploring, so the stream is reproducible.
-inline std::size_t epsilon_greedy(const QTable& q, std::size_t s, double epsilon, Rng& rng) noexcept {
-  if (rng.uniform() < epsilon) return static_cast<std::size_t>(rng.below(q.actions()));
-  return q.greedy(s);
+  const double next_max = step.terminated ? 0.0 : q.max_value(step.next_state);
+  q_update(q.at(s, a), step, gamma, next_max, ConstantStep{alpha});
 }
 
 struct EpisodeOutcome {
@@ -113,8 +100,7 @@ EpisodeOutcome run_episode(Env& env, QTable& q, const QLearningParams& p, double
   constexpr std::size_t kFixed = detail::static_actions<Env>();
   const std::size_t actions = kFixed != 0 ? kFixed : q.actions();
   double* const table = q.values().data();
-  const double alpha = p.alpha;
-  const double keep = 1.0 - p.alpha;
+  const ConstantStep step_size{p.alpha};
   const double gamma = p.gamma;
 
   EpisodeOutcome out;
@@ -132,15 +118,15 @@ EpisodeOutcome run_episode(Env& env, QTable& q, const QLearningParams& p, double
     const StepResult step = env.step(s, a);
     ++out.steps;
     out.total_return += step.reward;
-    double target = step.reward;
+    double next_max = 0.0;  // not read after a terminal step
     if (!step.terminated) {
       const double* next_row = table + step.next_state * actions;
       if constexpr (kFixed != 0)
-        target += gamma * detail::max_fixed<kFixed>(next_row);
+        next_max = detail::max_fixed<kFixed>(next_row);
       else
-        target += gamma * detail::max_dynamic(next_row, actions);
+        next_max = detail::max_dynamic(next_row, actions);
     }
-    row[a] = keep * row[a] + alpha * target;
+    q_update(row[a], step, gamma, next_max, step_size);
     if (step.terminated) {
       out.terminated = true;
       break;

@@ -1,6 +1,6 @@
-// AgentModel: the pairwise agent's learned state as plain data (the Q-table over pair states, the per-state
-// evidence counted in failing cycles, hyperparameters, the state-encoding version), serialisable to bytes
-// and back for the daemon's store. Plain copyable value.
+// AgentModel: the pairwise agent's learned state as plain data (its rl::PagedQTable over pair states with
+// the per-state evidence counted in failing cycles, its settings, the state-encoding version), serialisable
+// to bytes and back for the daemon's store. Plain copyable value.
 #pragma once
 
 #include <array>
@@ -9,29 +9,33 @@
 #include <span>
 #include <vector>
 
+#include "core/rl/paged_q_table.h"
 #include "core/tcp/agent_config.h"
 #include "core/tcp/byte_codec.h"
 #include "core/tcp/pair_state.h"
-#include "core/tcp/state_table.h"
 
 namespace qprio::tcp {
 
 struct AgentModel {
   // 2: the APFDc learner (one table, evidence per state, sparse blob). A version-1 blob (the seed agent's
-  // two tables) decodes into a fresh, untrained model of the current kind that keeps the stored config:
+  // two tables) decodes into a fresh, untrained model of the current kind that keeps the stored settings:
   // its values were learned for another reward over another state and cannot be translated.
   // 3 adds the change prior's evidence (change_cells, change_rule_*); a version-2 blob decodes with none.
   // 4 checksums the body by words (util::word_checksum64) instead of FNV-1a bytes, and stores only the
   // lower state of each mirrored pair (the table is antisymmetric): half the bytes a commit writes.
-  static constexpr std::uint32_t kFormatVersion = 4;
+  // 5 stores only the settings the agent reads and each state's visit count. An older blob's settings the
+  // agent no longer has are read and dropped; its states get one visit per failing cycle that reached them
+  // (it counted none): their sums, which every decision reads, are exact.
+  static constexpr std::uint32_t kFormatVersion = 5;
 
   AgentConfig config;
   std::uint32_t encoding_version = 0;
-  // Per pair state s = (a, b): a_first, the summed APFDc reward of putting a first (Q(s, 1)); b_first, of
-  // putting it second (Q(s, 0)); their difference is the summed APFDc gain of "a before b" over every pair
-  // ever seen in s. cycles: distinct failing cycles that reached s; cycle_sq: the sum over those cycles of
-  // (that cycle's gain in s)^2.
-  StateTable states;
+  // The Q-learner over pair states s = (a, b), actions 1 (a first) and 0 (b first), each visit a pair of a
+  // failing cycle rewarded by its APFDc effect: per state the summed reward of each action (n·Q(s, a)), its
+  // visits n, the distinct failing cycles that reached it (batches) and the sum over those cycles of (that
+  // cycle's gain of a first in s)^2. sum[1] − sum[0] is the summed APFDc gain of "a before b" over every pair
+  // ever seen in s.
+  rl::PagedQTable states;
   // Which rule the prior follows, learned over whole cycles: per failing cycle, the APFDc of the calibrated
   // Smith order (pair_state.h) minus that of the latest_failure prior's order, summed (and squared-summed,
   // for diagnosis).

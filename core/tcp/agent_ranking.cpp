@@ -58,6 +58,99 @@ constexpr std::size_t kMaxKeyed = std::size_t{1} << (32 - kCategoryBits);
 
 }  // namespace
 
+namespace {
+
+// 1. The prior alone is a strict weak order: sorted once, each test's position in it replaces the
+// comparator's fallback chain (score or recency, duration, name) by one integer compare. Ties end in the
+// index, so where no pair state has evidence this order is already the merge sort's answer.
+class SortedPrior {
+ public:
+  SortedPrior(const AgentModel& model, std::span<const TestView> views, const PriorRule& rule)
+      : views_(views), rule_(rule), prior_(views.size()) {
+    const NameHeads heads = NameHeads::of(views.size(), [&](std::size_t i) { return views[i].rule.name; });
+    for (std::size_t i = 0; i < views.size(); ++i)
+      prior_[i] = IndexedPrior{prior_key(model.config, rule, views[i], heads.head(views[i].rule.name)),
+                               static_cast<std::uint32_t>(i)};
+    std::sort(prior_.begin(), prior_.end(), [&](const IndexedPrior& x, const IndexedPrior& y) {
+      const int c = compare(x, y);
+      return c != 0 ? c < 0 : x.index < y.index;
+    });
+  }
+  // The tests in the prior's order.
+  std::vector<std::size_t> order() const {
+    std::vector<std::size_t> order(prior_.size());
+    for (std::size_t k = 0; k < prior_.size(); ++k) order[k] = prior_[k].index;
+    return order;
+  }
+  // Each test's position in the prior's order, equal tests sharing one.
+  std::vector<std::uint32_t> positions() const {
+    std::vector<std::uint32_t> position(prior_.size());
+    std::uint32_t at = 0;
+    for (std::size_t k = 0; k < prior_.size(); ++k) {
+      if (k > 0 && compare(prior_[k - 1], prior_[k]) != 0) ++at;
+      position[prior_[k].index] = at;
+    }
+    return position;
+  }
+
+ private:
+  // Three-way: < 0 when x runs first under the prior.
+  int compare(const IndexedPrior& x, const IndexedPrior& y) const {
+    return compare_prior(rule_, x.key, views_[x.index].rule.name, y.key, views_[y.index].rule.name);
+  }
+  std::span<const TestView> views_;
+  PriorRule rule_;
+  std::vector<IndexedPrior> prior_;
+};
+
+// 2. The learned decisions, from the states on the table's allocated pages (every other state has no
+// evidence), and which category pairs have any. The model keeps them (AgentModel::decisions) unless its
+// table was written by hand since.
+struct LearnedDecisions {
+  std::vector<std::int8_t> scanned;  // when the model's own are stale
+  std::span<const std::int8_t> by_state;
+  std::vector<std::uint8_t> pair_learned = std::vector<std::uint8_t>(std::size_t{1} << (2 * kCategoryBits), 0);
+  bool any = false;
+
+  explicit LearnedDecisions(const AgentModel& model) {
+    const std::size_t cats = categories();
+    const auto mark = [&](std::size_t pair) {
+      pair_learned[(pair / cats) << kCategoryBits | (pair % cats)] = 1;
+      any = true;
+    };
+    if (model.decisions_current()) {
+      const auto& by_pair = model.decisions.by_category_pair;
+      for (std::size_t pair = 0; pair < by_pair.size(); ++pair)
+        if (by_pair[pair] > 0) mark(pair);
+      by_state = model.decisions.by_state;
+      return;
+    }
+    scanned.assign(model.states.states(), 0);
+    model.states.for_each_stored([&](std::size_t s, const rl::StateValues&) {
+      const auto p = state_preference(model, static_cast<std::uint32_t>(s));
+      if (!p) return;
+      scanned[s] = *p > 0 ? 1 : -1;
+      mark(category_pair(static_cast<std::uint32_t>(s)));
+    });
+    by_state = scanned;
+  }
+  LearnedDecisions(const LearnedDecisions&) = delete;
+  LearnedDecisions& operator=(const LearnedDecisions&) = delete;
+};
+
+// The change levels by test, read only where a category pair has learned states and the ranking has a
+// change at all (empty otherwise), so a ranking without one reads nothing more than before changes existed.
+std::vector<std::uint8_t> change_levels(std::span<const TestView> views) {
+  std::vector<std::uint8_t> levels;
+  const bool any = std::any_of(views.begin(), views.end(), [](const TestView& v) { return v.change_level != 0; });
+  if (!any) return levels;
+  levels.resize(views.size());
+  for (std::size_t j = 0; j < views.size(); ++j) levels[j] = views[j].change_level;
+  return levels;
+}
+
+}  // namespace
+
 std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views, bool with_change) {
   const std::size_t n = views.size();
   static_assert(kCategoryMask >= 1);
@@ -65,82 +158,24 @@ std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const 
     AgentComparator before(model, views, with_change);
     return comparator_sort(n, before);
   }
-  // 1. The prior alone is a strict weak order: sorted once, each test's position in it replaces the
-  // comparator's fallback chain (score or recency, duration, name) by one integer compare. Ties end in the
-  // index, so where no pair state has evidence this order is already the merge sort's answer.
-  const PriorRule rule = prior_rule(model, with_change);
-  const NameHeads heads = NameHeads::of(n, [&](std::size_t i) { return views[i].rule.name; });
-  std::vector<IndexedPrior> prior(n);
-  for (std::size_t i = 0; i < n; ++i)
-    prior[i] = IndexedPrior{prior_key(model.config, rule, views[i], heads.head(views[i].rule.name)),
-                            static_cast<std::uint32_t>(i)};
-  // Three-way: < 0 when x runs first under the prior.
-  const auto prior_compare = [&](const IndexedPrior& x, const IndexedPrior& y) -> int {
-    return compare_prior(rule, x.key, views[x.index].rule.name, y.key, views[y.index].rule.name);
-  };
-  std::sort(prior.begin(), prior.end(), [&](const IndexedPrior& x, const IndexedPrior& y) {
-    const int c = prior_compare(x, y);
-    return c != 0 ? c < 0 : x.index < y.index;
-  });
+  const SortedPrior prior(model, views, prior_rule(model, with_change));
+  const LearnedDecisions learned(model);
+  if (!learned.any) return prior.order();
 
-  // 2. The learned decisions, from the states on the table's allocated pages (every other state has no
-  // evidence), and which category pairs have any.
-  // The model keeps them (AgentModel::decisions) unless its table was written by hand since.
-  const std::size_t cats = categories();
-  std::vector<std::int8_t> scanned;
-  std::vector<std::uint8_t> pair_learned(std::size_t{1} << (2 * kCategoryBits), 0);
-  bool any_learned = false;
-  if (model.decisions_current()) {
-    const auto& by_pair = model.decisions.by_category_pair;
-    for (std::size_t pair = 0; pair < by_pair.size(); ++pair)
-      if (by_pair[pair] > 0) {
-        pair_learned[(pair / cats) << kCategoryBits | (pair % cats)] = 1;
-        any_learned = true;
-      }
-  } else {
-    scanned.assign(model.states.states(), 0);
-    model.states.for_each_stored([&](std::size_t s, const StateStats&) {
-      const auto p = state_preference(model, static_cast<std::uint32_t>(s));
-      if (!p) return;
-      scanned[s] = *p > 0 ? 1 : -1;
-      const std::uint32_t pair = category_pair(static_cast<std::uint32_t>(s));
-      pair_learned[(pair / cats) << kCategoryBits | (pair % cats)] = 1;
-      any_learned = true;
-    });
-  }
-  const std::vector<std::int8_t>& decisions = model.decisions_current() ? model.decisions.by_state : scanned;
-  std::vector<std::size_t> order(n);
-  if (!any_learned) {
-    for (std::size_t k = 0; k < n; ++k) order[k] = prior[k].index;
-    return order;
-  }
-
-  // The change levels by test, read only where a category pair has learned states and the ranking has
-  // a change at all, so a ranking without one reads nothing more than before changes existed.
-  std::vector<std::uint8_t> levels;
-  for (std::size_t i = 0; i < n; ++i)
-    if (views[i].change_level != 0) {
-      levels.resize(n);
-      for (std::size_t j = 0; j < n; ++j) levels[j] = views[j].change_level;
-      break;
-    }
+  const std::vector<std::uint8_t> levels = change_levels(views);
   const bool changes = !levels.empty();
   std::vector<MergeKey> keys(n);
   {
-    std::vector<std::uint32_t> position(n);
-    std::uint32_t at = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      if (k > 0 && prior_compare(prior[k - 1], prior[k]) != 0) ++at;
-      position[prior[k].index] = at;
-    }
+    const std::vector<std::uint32_t> position = prior.positions();
     for (std::size_t i = 0; i < n; ++i)
       keys[i] = MergeKey{views[i].log_duration, views[i].log_smith, position[i],
                          static_cast<std::uint32_t>(i) << kCategoryBits | category(views[i])};
   }
   // 3. agent_before on the keys: the learned preference where the state has evidence, else the prior.
+  const std::span<const std::int8_t> decisions = learned.by_state;
   comparator_sort_items(keys, [&](const MergeKey& x, const MergeKey& y) {
     const std::uint32_t cx = x.index_category & kCategoryMask, cy = y.index_category & kCategoryMask;
-    if (pair_learned[cx << kCategoryBits | cy]) {
+    if (learned.pair_learned[cx << kCategoryBits | cy]) {
       const int bucket = changes ? change_bucket(levels[x.index_category >> kCategoryBits], levels[y.index_category >> kCategoryBits]) : 0;
       const std::int8_t d =
           decisions[encode(cx, cy, x.log_duration - y.log_duration, x.log_smith - y.log_smith, bucket)];
@@ -148,6 +183,7 @@ std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const 
     }
     return x.prior < y.prior;
   });
+  std::vector<std::size_t> order(n);
   for (std::size_t k = 0; k < n; ++k) order[k] = keys[k].index_category >> kCategoryBits;
   return order;
 }

@@ -49,8 +49,8 @@ class AgentComparator {
   std::vector<Decision> decisions_;  // by pair state, filled on first use
 };
 
-// comparator_sort with agent_before: the order rank_views gives under RankingRule::comparator_sort. The
-// same merge, over 24-byte keys moved through it: the prior's order is sorted once and each test carries
+// The agent's order of the tests (indices into views): comparator_sort with agent_before, the same merge
+// over 24-byte keys moved through it: the prior's order is sorted once and each test carries
 // its position in it (one integer compare for the fallback), and only category pairs with a learned state
 // encode the pair; with no learned state at all, the prior's order is the answer without a merge
 // (tests/core/tcp_agent_keyed_rank_test.cpp checks every order against comparator_sort with agent_before).

@@ -55,30 +55,70 @@ void ChangeEvidence::learn(const ChangeSet& changes, std::span<const std::uint32
     k.changed = k.changed * kDecay + w;
     ++k.occurrences;
     if (tests.empty()) continue;
-    const Links& list = links_of(id);
-    // Merge the sorted failing tests into the sorted links: existing ones brought up to date, new ones added.
-    std::vector<Link> merged;
-    merged.reserve(list.size() + tests.size());
-    std::size_t i = 0;
-    for (std::uint32_t t : tests) {
-      while (i < list.size() && list[i].test < t) merged.push_back(list[i++]);
-      if (i < list.size() && list[i].test == t) {
-        Link link = list[i++];
-        // current_failed at the previous occurrence clock, then one more decay step for this change.
-        link.failed = current_failed(k, link) + w;  // k.occurrences already counts this change
-        link.stamp = k.occurrences;
-        ++link.failures;
-        merged.push_back(link);
-      } else {
-        merged.push_back(Link{t, k.occurrences, 1, w});
-        ++link_count_;
-      }
-    }
-    while (i < list.size()) merged.push_back(list[i++]);
-    links_[id] = std::make_shared<const Links>(std::move(merged));
+    links_[id] = std::make_shared<const Links>(links_with_failures(id, tests, w));
   }
   ++cycles_;
   if (keys_.size() > kMaxKeys || link_count_ > kMaxLinks) prune();
+}
+
+ChangeEvidence::Links ChangeEvidence::links_with_failures(std::uint32_t id, std::span<const std::uint32_t> tests,
+                                                          double weight) {
+  const KeyStats& k = stats_[id];  // its occurrences already count this change
+  const Links& list = links_of(id);
+  Links merged;
+  merged.reserve(list.size() + tests.size());
+  std::size_t i = 0;
+  for (std::uint32_t t : tests) {
+    while (i < list.size() && list[i].test < t) merged.push_back(list[i++]);
+    if (i < list.size() && list[i].test == t) {
+      Link link = list[i++];
+      // current_failed at the previous occurrence clock, then one more decay step for this change.
+      link.failed = current_failed(k, link) + weight;
+      link.stamp = k.occurrences;
+      ++link.failures;
+      merged.push_back(link);
+    } else {
+      merged.push_back(Link{t, k.occurrences, 1, weight});
+      ++link_count_;
+    }
+  }
+  while (i < list.size()) merged.push_back(list[i++]);
+  return merged;
+}
+
+namespace {
+// The strength below which prune drops links so that at most `target` stay, and how many links exactly at
+// it may stay (ties at the floor are dropped only as far as needed). No floor (-1) when all fit.
+struct LinkFloor {
+  double floor = -1.0;
+  std::size_t at_floor_allowed = 0;
+};
+LinkFloor link_floor(std::vector<double> strengths, std::size_t target) {
+  LinkFloor f;
+  f.at_floor_allowed = strengths.size();
+  if (strengths.size() <= target) return f;
+  const std::size_t drop = strengths.size() - target;
+  std::nth_element(strengths.begin(), strengths.begin() + static_cast<std::ptrdiff_t>(drop - 1), strengths.end());
+  f.floor = strengths[drop - 1];
+  const auto at_floor = std::count_if(strengths.begin(), strengths.end(), [&](double s) { return s == f.floor; });
+  const auto below = std::count_if(strengths.begin(), strengths.end(), [&](double s) { return s < f.floor; });
+  f.at_floor_allowed = static_cast<std::size_t>(at_floor) - (drop - static_cast<std::size_t>(below));
+  return f;
+}
+}  // namespace
+
+ChangeEvidence::Links ChangeEvidence::links_kept(std::uint32_t id, double floor, std::size_t& at_floor_allowed) const {
+  Links kept;
+  for (const Link& l : links_of(id)) {
+    const double s = current_failed(stats_[id], l);
+    if (s < floor) continue;
+    if (s == floor) {
+      if (at_floor_allowed == 0) continue;
+      --at_floor_allowed;
+    }
+    kept.push_back(l);
+  }
+  return kept;
 }
 
 void ChangeEvidence::prune() {
@@ -97,18 +137,7 @@ void ChangeEvidence::prune() {
   std::vector<double> strengths;
   for (std::uint32_t id : by_use)
     for (const Link& l : links_of(id)) strengths.push_back(current_failed(stats_[id], l));
-  double floor = -1.0;
-  std::size_t at_floor_allowed = strengths.size();
-  const std::size_t link_target = kMaxLinks * 9 / 10;
-  if (strengths.size() > link_target) {
-    const std::size_t drop = strengths.size() - link_target;
-    std::nth_element(strengths.begin(), strengths.begin() + static_cast<std::ptrdiff_t>(drop - 1), strengths.end());
-    floor = strengths[drop - 1];
-    // Links equal to the floor: drop only as many as needed, in key and test order.
-    at_floor_allowed = static_cast<std::size_t>(std::count_if(strengths.begin(), strengths.end(), [&](double s) { return s == floor; }));
-    const std::size_t below = static_cast<std::size_t>(std::count_if(strengths.begin(), strengths.end(), [&](double s) { return s < floor; }));
-    at_floor_allowed -= drop - below;  // how many at the floor may stay
-  }
+  LinkFloor floor = link_floor(std::move(strengths), kMaxLinks * 9 / 10);
   util::InternedNames keys;
   std::vector<KeyStats> stats;
   std::vector<std::shared_ptr<const Links>> links;
@@ -116,16 +145,7 @@ void ChangeEvidence::prune() {
   for (std::uint32_t id : by_use) {
     keys.intern(keys_.name(id));
     stats.push_back(stats_[id]);
-    Links kept;
-    for (const Link& l : links_of(id)) {
-      const double s = current_failed(stats_[id], l);
-      if (s < floor) continue;
-      if (s == floor) {
-        if (at_floor_allowed == 0) continue;
-        --at_floor_allowed;
-      }
-      kept.push_back(l);
-    }
+    Links kept = links_kept(id, floor.floor, floor.at_floor_allowed);
     count += kept.size();
     links.push_back(kept.empty() ? nullptr : std::make_shared<const Links>(std::move(kept)));
   }

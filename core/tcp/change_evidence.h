@@ -87,8 +87,14 @@ class ChangeEvidence {
   };
   double current_failed(const KeyStats& key, const Link& link) const noexcept;
   void prune();
-
   using Links = std::vector<Link>;
+  // Key `id`'s links with this change's failing tests (sorted, distinct) merged in: existing links brought
+  // up to date and counted once more, new ones added (counted in link_count_).
+  Links links_with_failures(std::uint32_t id, std::span<const std::uint32_t> tests, double weight);
+  // The links kept under the key `id` by prune: those above `floor`, and of those at it the first
+  // `at_floor_allowed` (consumed), in test order.
+  Links links_kept(std::uint32_t id, double floor, std::size_t& at_floor_allowed) const;
+
   static const Links kNoLinks;
   const Links& links_of(std::uint32_t id) const noexcept { return links_[id] ? *links_[id] : kNoLinks; }
 

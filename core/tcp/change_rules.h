@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "core/tcp/change_set.h"
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 
 namespace qprio::tcp {
 

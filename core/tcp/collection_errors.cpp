@@ -31,7 +31,7 @@ std::vector<MergedResult> collection_error_results(std::span<const MergedResult>
     r.test = std::string(name);
     r.verdict = Verdict::error;
     r.duration = model.expected_duration(&h);
-    r.runs = 1;
+    r.attempts = 1;
     r.file = h.file;
     out.push_back(std::move(r));
   });

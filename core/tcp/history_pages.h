@@ -1,8 +1,9 @@
 // HistoryPages: a prioritizer's per-test histories by test id, in fixed pages of histories shared
-// copy-on-write between copies (the StateTable pattern). The daemon learns each cycle on a copy of the
-// published prioritizer: the copy shares every page and clones only the pages the cycle writes, and no
-// single allocation is as large as all histories together (glibc raises its mmap threshold to the size of
-// the largest block freed, after which it keeps the large transient buffers of later requests).
+// copy-on-write between copies (as rl::PagedQTable shares its pages). The daemon learns each cycle on a
+// copy of the published prioritizer: the copy shares every page and clones only the pages the cycle
+// writes, and no single allocation is as large as all histories together (glibc raises its mmap threshold
+// to the size of the largest block freed, after which it keeps the large transient buffers of later
+// requests).
 // Thread-safety: const methods may run concurrently on one table and on tables sharing pages; a non-const
 // method needs exclusive access to its own table only (a shared page is cloned before it is written).
 #pragma once
@@ -12,7 +13,7 @@
 #include <memory>
 #include <vector>
 
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 
 namespace qprio::tcp {
 

@@ -130,7 +130,8 @@ std::vector<std::size_t> smith_rule_order(std::span<const std::string> tests, co
   return order;
 }
 
-std::vector<std::size_t> last_failure_first_order(std::span<const std::string> tests, const Prioritizer& p) {
+std::vector<std::size_t> last_failed_then_recent_failures_order(std::span<const std::string> tests,
+                                                               const Prioritizer& p) {
   const std::vector<HistoryKey> keys = keys_of(tests, p);
   std::vector<std::size_t> order = identity(tests.size());
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {

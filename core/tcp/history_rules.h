@@ -1,6 +1,7 @@
 // History rules: the one-line orders that read only a test's history and expected duration (the
-// `latest_failure` order, Smith's rule, last_failure_first, shortest_first). One definition shared by the
-// agent's prior, the replay baselines and the daemon's shadow baseline, so they can never drift apart.
+// `latest_failure` order, Smith's rule, last verdict failed then recent failures, shortest_first). One
+// definition shared by the agent's prior, the replay baselines and the daemon's shadow baseline, so they
+// can never drift apart.
 // Pure functions; thread-safe.
 #pragma once
 
@@ -11,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 
 namespace qprio::tcp {
 
@@ -67,8 +68,11 @@ std::vector<std::size_t> smith_rule_order(std::span<const std::string> tests, co
 // (new tests are run early, the usual CI habit, and no duration is invented for them). Remaining ties
 // break by test name (byte order), so the score never depends on the file's row order.
 
-// Last verdict failed first, then more failures in the last 10 runs, then shorter expected duration.
-std::vector<std::size_t> last_failure_first_order(std::span<const std::string> tests, const Prioritizer& p);
+// The replay's `last_failure_first` baseline: the tests whose last verdict failed first, then more failures
+// in the last 10 runs, then shorter expected duration. Unlike latest_failure it does not rank by how many
+// runs ago a test last failed: past the last run, only the count of recent failures orders tests.
+std::vector<std::size_t> last_failed_then_recent_failures_order(std::span<const std::string> tests,
+                                                               const Prioritizer& p);
 
 // Shorter expected duration first.
 std::vector<std::size_t> shortest_first_order(std::span<const std::string> tests, const Prioritizer& p);

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 #include "core/tcp/history_rules.h"
 
 namespace qprio::tcp {

@@ -1,14 +1,13 @@
-// The pairwise Q-agent over a AgentModel: training on one finished cycle's pairs (one-step episodes, both actions
-// rewarded by their APFDc effect) and the greedy comparator and ranking it yields, with latest_failure as
-// the prior wherever a state lacks evidence. Training mutates the model (one writer); preference and
-// ranking only read it and may run concurrently.
+// The pairwise Q-agent over an AgentModel: training on one finished cycle's pairs (one-step episodes of the
+// model's rl::PagedQTable, both actions rewarded by their APFDc effect) and the greedy comparator it yields,
+// with latest_failure as the prior wherever a state lacks evidence. Training mutates the model (one
+// writer); preference and comparison only read it and may run concurrently.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <span>
-#include <vector>
 
 #include "core/tcp/metrics.h"
 #include "core/tcp/agent_model.h"
@@ -23,23 +22,22 @@ namespace qprio::tcp {
 // whole cycle took no time APFDc is APFD, and every duration counts as 1 (total time = test count).
 double apfdc_gain(const RankedOutcome& a, const RankedOutcome& b, double total_time, std::size_t failures) noexcept;
 
-// Learned preference for a before b (Q(s, a first) − Q(s, b first)) when the state has evidence: at least
-// min_failing_cycles distinct failing cycles and a summed gain at least evidence_z cycle-level standard
-// errors from 0 (the pairs of one cycle share its failures, so a cycle, not a pair, is one observation).
-// Empty otherwise. Antisymmetric: preference(b, a) == −preference(a, b).
+// Learned preference for a before b when the state has evidence: n·(Q(s, a first) − Q(s, b first)), the
+// summed gain over the state's n visits (its sign is that of the Q difference), once at least
+// min_failing_cycles distinct failing cycles reached the state and the summed gain is at least evidence_z
+// cycle-level standard errors from 0 (the pairs of one cycle share its failures, so a cycle, not a pair, is
+// one observation). Empty otherwise. Antisymmetric: preference(b, a) == −preference(a, b).
 std::optional<double> preference(const AgentModel& model, const TestView& a, const TestView& b) noexcept;
 // The same for an already encoded pair state (preference(m, a, b) == state_preference(m, encode(a, b))).
 std::optional<double> state_preference(const AgentModel& model, std::uint32_t state) noexcept;
 
-// The latest_failure prior (history_rules.h), with new tests placed by config.new_tests and failures older
-// than config.recency_horizon runs counted as no failure. Strict weak order.
+// The latest_failure prior (history_rules.h), with new tests right after the tests whose last run failed
+// (docs/agent.md, "New tests") and failures older than config.recency_horizon runs counted as no failure.
+// Strict weak order.
 bool prior_before(const AgentConfig& config, const TestView& a, const TestView& b) noexcept;
 // The prior's sort position of a test before its duration and name tie-breaks (prior_before compares
 // this, then the expected duration, then the name).
 std::uint64_t prior_rank(const AgentConfig& config, const TestView& v) noexcept;
-
-// Smith's rule as a strict weak order: higher p / (d + eps) first, ties by name.
-bool smith_before(const TestView& a, const TestView& b) noexcept;
 
 // The calibrated Smith's rule (TestView::calibrated) as a strict weak order, ties by name.
 bool calibrated_before(const TestView& a, const TestView& b) noexcept;
@@ -58,13 +56,11 @@ bool agent_before(const AgentModel& model, const TestView& a, const TestView& b,
 // importance-weighted sample (so the summed gains stay unbiased), then scores both prior rules on it. A
 // cycle without failures carries no APFDc information and trains no pair; every cycle still counts toward
 // the project's failure rates (AgentModel::failure_prior). `cycle_index` seeds the sampling. Returns the pairs
-// trained.
+// trained. Each pair (i, j) is one visit of its state and one of the mirrored state (j, i), and the cycle is
+// one batch of the table's evidence (rl::EvidenceBatch).
 // With `with_change` (the cycle carried a change) it also counts the change cells and scores the three
 // change priors' orders (agent_prior.h).
 std::size_t train_on_cycle(AgentModel& model, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                            std::uint64_t cycle_index, bool with_change = false);
-
-// The order (indices into views) in which to run the tests under the model's ranking rule.
-std::vector<std::size_t> rank_views(const AgentModel& model, std::span<const TestView> views, bool with_change = false);
 
 }  // namespace qprio::tcp

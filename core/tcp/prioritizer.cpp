@@ -1,9 +1,9 @@
 #include "core/tcp/prioritizer.h"
 
 #include <algorithm>
-#include <chrono>
 
 #include "core/tcp/agent_prior.h"
+#include "core/tcp/agent_ranking.h"
 #include "core/tcp/history_rules.h"
 #include "core/tcp/pairwise_agent.h"
 
@@ -93,7 +93,7 @@ std::vector<std::size_t> Prioritizer::rank_with_signals(std::span<const Name> te
     const auto probabilities = model_.change_probabilities();
     for (std::size_t i = 0; i < views.size(); ++i) set_change(views[i], signals[i], probabilities);
   }
-  std::vector<std::size_t> order = rank_views(model_, views, !signals.empty());
+  std::vector<std::size_t> order = rank_by_agent(model_, views, !signals.empty());
   // Tests that will not run last, in the agent's order among themselves: a scan, and a partition only
   // when one is present (an order of tests that all ran is the agent's, untouched).
   const auto trails = [&](std::size_t i) { return trails_others(found[i]); };
@@ -178,7 +178,6 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
 
 LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<const TestId> ids,
                                const ChangeSet& changes, std::span<const ChangeSignal> signals) {
-  const auto start = std::chrono::steady_clock::now();
   LearnReport report;
   const double eps = smith_eps(median_duration_);
   const FailurePrior prior = model_.failure_prior();
@@ -234,7 +233,6 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
   }
   ++cycles_seen_;
   update_median();
-  report.train_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return report;
 }
 

@@ -20,7 +20,7 @@
 #include "core/tcp/change_evidence.h"
 #include "core/tcp/change_set.h"
 #include "core/tcp/change_signals.h"
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 #include "core/tcp/history_pages.h"
 #include "core/tcp/agent_model.h"
 #include "core/tcp/result.h"
@@ -32,7 +32,6 @@ struct LearnReport {
   std::size_t ranked_tests = 0;   // non-skipped tests of the cycle
   std::size_t failures = 0;       // real failures (a flaky failure trains as a pass)
   std::size_t pairs_trained = 0;
-  double train_ms = 0.0;
 };
 
 class Prioritizer {

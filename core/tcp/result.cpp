@@ -64,7 +64,7 @@ std::vector<MergedResult> merge_runs(std::span<Run> results) {
     }
     MergedResult& entry = merged[at];
     RunOutcomes& seen = outcomes[at];
-    ++entry.runs;
+    ++entry.attempts;
     entry.duration += run.duration;
     seen.any_marked_flaky = seen.any_marked_flaky || run.flaky;
     if (run.verdict != Verdict::skipped) {

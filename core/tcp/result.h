@@ -48,11 +48,11 @@ struct MergedResult {
   // skipped when every run was; failed when any run failed; error when the only failing runs errored;
   // passed otherwise.
   Verdict verdict = Verdict::passed;
-  bool flaky = false;    // the runs disagreed (some failed, some passed), or a run came marked flaky
-  std::uint32_t runs = 0;
-  double duration = 0.0;  // sum over runs
-  FeatureList features;   // last value of each feature over the runs
-  std::string file;       // the first non-empty file of its runs; empty when none said
+  bool flaky = false;    // the attempts disagreed (some failed, some passed), or one came marked flaky
+  std::uint32_t attempts = 0;  // results of this name in the cycle: the first run and its retries
+  double duration = 0.0;  // sum over attempts
+  FeatureList features;   // last value of each feature over the attempts
+  std::string file;       // the first non-empty file of its attempts; empty when none said
 
   bool failed() const noexcept { return is_failure(verdict); }              // failed or errored
   bool skipped() const noexcept { return verdict == Verdict::skipped; }     // recorded, not ranked or scored

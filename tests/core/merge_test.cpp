@@ -40,7 +40,7 @@ TEST(MergeRetries, SingleRunsPassThroughInOrder) {
   EXPECT_EQ(out[0].test, "b");
   EXPECT_FALSE(out[0].failed());
   EXPECT_FALSE(out[0].skipped());
-  EXPECT_EQ(out[0].runs, 1u);
+  EXPECT_EQ(out[0].attempts, 1u);
   EXPECT_DOUBLE_EQ(out[0].duration, 1.5);
   EXPECT_EQ(out[1].test, "a");
   EXPECT_TRUE(out[1].failed());
@@ -58,9 +58,9 @@ TEST(MergeRetries, OneEntryPerNameInOrderOfFirstAppearance) {
   EXPECT_EQ(out[0].test, "b");
   EXPECT_EQ(out[1].test, "a");
   EXPECT_EQ(out[2].test, "c");
-  EXPECT_EQ(out[0].runs, 2u);
-  EXPECT_EQ(out[1].runs, 2u);
-  EXPECT_EQ(out[2].runs, 1u);
+  EXPECT_EQ(out[0].attempts, 2u);
+  EXPECT_EQ(out[1].attempts, 2u);
+  EXPECT_EQ(out[2].attempts, 1u);
 }
 
 TEST(MergeRetries, FailedIfAnyRunFailedAndDurationsAdd) {
@@ -69,7 +69,7 @@ TEST(MergeRetries, FailedIfAnyRunFailedAndDurationsAdd) {
   ASSERT_EQ(out.size(), 1u);
   EXPECT_TRUE(out[0].failed());
   EXPECT_TRUE(out[0].flaky);
-  EXPECT_EQ(out[0].runs, 3u);
+  EXPECT_EQ(out[0].attempts, 3u);
   EXPECT_DOUBLE_EQ(out[0].duration, 4.0);
 }
 
@@ -96,7 +96,7 @@ TEST(MergeRetries, SinglePassedRunMarkedFlakyStaysPassedAndFlaky) {
   EXPECT_FALSE(out[0].failed());
   EXPECT_FALSE(out[0].skipped());
   EXPECT_TRUE(out[0].flaky);
-  EXPECT_EQ(out[0].runs, 1u);
+  EXPECT_EQ(out[0].attempts, 1u);
   EXPECT_DOUBLE_EQ(out[0].duration, 1.25);
   EXPECT_FALSE(out[1].flaky);
 }
@@ -108,7 +108,7 @@ TEST(MergeRetries, FlakyMarkOnAnyRunMarksTheMergedTest) {
   ASSERT_EQ(out.size(), 1u);
   EXPECT_FALSE(out[0].failed());
   EXPECT_TRUE(out[0].flaky);
-  EXPECT_EQ(out[0].runs, 2u);
+  EXPECT_EQ(out[0].attempts, 2u);
 }
 
 TEST(MergeRetries, SkippedOnlyWhenEveryRunSkipped) {

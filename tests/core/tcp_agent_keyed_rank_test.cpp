@@ -2,7 +2,7 @@
 // agent_before through indices, and skips the merge when no pair state has evidence. Its orders must equal
 // the merge sort with agent_before on every input: checked on seeded random views (many ties, repeated
 // names, names sharing long prefixes) against models without evidence, with random evidence, and trained
-// by a Prioritizer on seeded cycles, under both priors and every new-test placement.
+// by a Prioritizer on seeded cycles, under both priors and several recency horizons.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -59,11 +59,12 @@ std::vector<std::string> name_pool(rl::Rng& rng, std::size_t n) {
 AgentModel random_evidence(rl::Rng& rng, AgentConfig config, std::size_t writes) {
   AgentModel m = AgentModel::fresh(config);
   for (std::size_t k = 0; k < writes; ++k) {
-    StateStats& st = m.states.write(rng.below(m.states.states()));
-    st.cycles = static_cast<std::uint32_t>(rng.below(7));
-    st.a_first = rng.uniform() - 0.5;
-    st.b_first = rng.uniform() - 0.5;
-    st.cycle_sq = rng.below(3) == 0 ? 1.0 : 1e-4;
+    rl::StateValues& v = m.states.write(rng.below(m.states.states()));
+    v.batches = static_cast<std::uint32_t>(rng.below(7));
+    v.visits = 2 * v.batches;
+    v.sum[1] = rng.uniform() - 0.5;
+    v.sum[0] = rng.uniform() - 0.5;
+    v.batch_gain_sq = rng.below(3) == 0 ? 1.0 : 1e-4;
   }
   return m;
 }
@@ -72,9 +73,6 @@ TEST(AgentKeyedRank, EqualsTheMergeSortWithAgentBefore) {
   rl::Rng rng(20261219);
   for (int round = 0; round < 120; ++round) {
     AgentConfig config;
-    const NewTestPlacement placements[] = {NewTestPlacement::with_never_failed, NewTestPlacement::first,
-                                           NewTestPlacement::after_last_failed, NewTestPlacement::last};
-    config.new_tests = placements[rng.below(4)];
     config.recency_horizon = rng.below(2) == 0 ? config.recency_horizon : static_cast<std::uint32_t>(1 + rng.below(20));
     const std::size_t writes = round % 3 == 0 ? 0 : rng.below(3) == 0 ? 20 : 4000;
     AgentModel m = random_evidence(rng, config, writes);
@@ -107,7 +105,7 @@ TEST(AgentKeyedRank, EqualsTheMergeSortOnATrainedModel) {
         const bool fragile = k % 23 == 1;
         r.verdict = (fragile ? rng.uniform() < 0.4 : rng.uniform() < 0.01) ? Verdict::failed : Verdict::passed;
         r.duration = static_cast<double>(k % 7) * 0.5;
-        r.runs = 1;
+        r.attempts = 1;
         results.push_back(std::move(r));
       }
       std::vector<const TestHistory*> found;

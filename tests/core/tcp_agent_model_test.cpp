@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include "core/tcp/pair_state.h"
@@ -42,6 +44,22 @@ void expect_error(std::span<const std::uint8_t> bytes, DecodeError::Kind kind) {
   }
 }
 
+// The decisions a ranking reads (AgentModel::decisions) equal the evidence gate's on every state, after
+// training and after decoding; a table written by hand leaves them stale, and that is visible.
+void expect_decisions_match_the_gate(const AgentModel& m) {
+  ASSERT_TRUE(m.decisions_current());
+  std::size_t learned = 0;
+  for (std::size_t s = 0; s < m.states.states(); ++s) {
+    const auto p = state_preference(m, static_cast<std::uint32_t>(s));
+    const std::int8_t want = !p ? 0 : (*p > 0 ? 1 : -1);
+    ASSERT_EQ(m.decisions.by_state[s], want) << "state " << s;
+    learned += want != 0;
+  }
+  std::size_t counted = 0;
+  for (std::uint32_t c : m.decisions.by_category_pair) counted += c;
+  EXPECT_EQ(counted, learned);
+}
+
 TEST(AgentModel, FreshIsSizedToTheEncodingWithTwoActions) {
   const AgentModel m = AgentModel::fresh({});
   EXPECT_EQ(m.states.states(), pair_states());
@@ -57,10 +75,10 @@ TEST(AgentModel, TrainingIsAntisymmetricAndCountsFailingCycles) {
   EXPECT_EQ(m.rule_cycles, 4u);
   for (std::uint32_t s = 0; s < pair_states(); ++s) {
     const std::uint32_t ms = mirror(s);
-    const StateStats &a = m.states.at(s), &b = m.states.at(ms);
-    ASSERT_NEAR(a.a_first - a.b_first, -(b.a_first - b.b_first), 1e-12);
-    ASSERT_EQ(a.cycles, b.cycles);
-    ASSERT_LE(a.cycles, 4u);
+    const rl::StateValues &a = m.states.at(s), &b = m.states.at(ms);
+    ASSERT_NEAR(a.gain_sum(), -b.gain_sum(), 1e-12);
+    ASSERT_EQ(a.batches, b.batches);
+    ASSERT_LE(a.batches, 4u);
   }
 }
 
@@ -90,11 +108,33 @@ TEST(AgentModel, ApfdcGainIsTheExchangeArgument) {
   EXPECT_DOUBLE_EQ(apfdc_gain({false, 1.0}, {false, 4.0}, 5.0, 2), 0.0);
 }
 
-// A version-1 blob (the seed agent's two tables) decodes into a fresh model of the current kind that keeps
-// the stored hyperparameters; min_visits, which sat where min_failing_cycles is now, gets the new default.
-TEST(AgentModel, VersionOneBlobDecodesIntoAFreshModelKeepingTheConfig) {
-  ByteWriter body;
-  body.f64(0.25);  // alpha
+// Each pair of a failing cycle is one visit of its state and one of the mirrored state (twice one state when
+// the pair is its own mirror), every visit updating both actions: the visits sum to twice the pairs, and
+// each Q is the mean reward of its action over the state's visits.
+TEST(AgentModel, EveryPairVisitsItsStateAndItsMirror) {
+  const AgentModel m = trained_model({});
+  std::uint64_t visits = 0;
+  m.states.for_each_reached([&](std::size_t, const rl::StateValues& v) {
+    visits += v.visits;
+    ASSERT_GE(v.visits, v.batches);
+    ASSERT_DOUBLE_EQ(v.q(1) - v.q(0), v.gain_sum() / v.visits);
+  });
+  EXPECT_EQ(visits, 2 * m.pairs_trained);
+}
+
+// The layouts before version 5, written here as those versions wrote them, for the decoding of old blobs:
+// the seed agent's settings first (values the agent no longer reads), then (from 2) the settings added
+// since, the counters, (from 3) the change prior's evidence and the table, whose states carried no visit
+// count; version 4 stored only the lower state of each mirrored pair and checksummed by words.
+struct LegacySettings {
+  double alpha = 0.25;
+  std::uint8_t ranking = 1;    // preference_sum
+  std::uint8_t new_tests = 3;  // last
+  std::uint32_t episodes = 7;
+};
+
+void write_legacy_config(ByteWriter& body, std::uint32_t version, const AgentConfig& c, const LegacySettings& old) {
+  body.f64(old.alpha);
   body.f64(0.0);   // gamma
   body.f64(0.1);   // epsilon
   body.f64(0.05);  // tie_reward
@@ -102,13 +142,80 @@ TEST(AgentModel, VersionOneBlobDecodesIntoAFreshModelKeepingTheConfig) {
   body.f64(0.0);   // alpha_floor
   body.u8(1);      // update_both_actions
   body.u8(1);      // split_tables
-  body.u8(0);      // ranking
-  body.u32(1);     // min_visits
-  body.u32(1);     // episodes
-  body.u32(5000);  // max_pairs
+  body.u8(old.ranking);
+  body.u32(version == 1 ? 1 : c.min_failing_cycles);  // version 1: the seed agent's min_visits
+  body.u32(old.episodes);
+  body.u32(c.max_pairs);
   body.u32(32);    // partners_per_failure
   body.u32(1500);  // preference_sum_cap
-  body.u64(99);    // seed
+  body.u64(c.seed);
+  if (version == 1) return;
+  body.f64(c.evidence_z);
+  body.u8(old.new_tests);
+  body.u32(c.recency_horizon);
+  body.u8(c.choose_rule);
+}
+
+std::vector<std::uint8_t> legacy_body(std::uint32_t version, const AgentModel& m, const LegacySettings& old = {}) {
+  ByteWriter body;
+  write_legacy_config(body, version, m.config, old);
+  body.u32(m.encoding_version);
+  for (std::uint64_t v : {m.pairs_trained, m.failing_cycles, m.rule_cycles}) body.u64(v);
+  body.f64(m.rule_diff_sum);
+  body.f64(m.rule_diff_sq);
+  for (std::uint64_t v : {m.runs_seen, m.failures_seen, m.first_runs_seen, m.first_failures_seen}) body.u64(v);
+  if (version >= 3) {
+    for (const AgentModel::ChangeCell& c : m.change_cells) {
+      body.f64(c.runs);
+      body.f64(c.failures);
+    }
+    body.u64(m.change_rule_cycles);
+    for (double d : m.change_rule_sum) body.f64(d);
+  }
+  body.u64(version >= 3 ? pair_states() : history_pair_states());
+  const auto stored = [&](std::size_t s) { return version < 4 || mirror(static_cast<std::uint32_t>(s)) >= s; };
+  std::uint64_t count = 0;
+  m.states.for_each_reached([&](std::size_t s, const rl::StateValues&) { count += stored(s) ? 1 : 0; });
+  body.u64(count);
+  m.states.for_each_reached([&](std::size_t s, const rl::StateValues& v) {
+    if (!stored(s)) return;
+    body.u32(static_cast<std::uint32_t>(s));
+    body.u32(v.batches);
+    body.f64(v.sum[0]);  // b_first
+    body.f64(v.sum[1]);  // a_first
+    body.f64(v.batch_gain_sq);
+  });
+  return body.bytes();
+}
+
+std::vector<std::uint8_t> blob_of(std::uint32_t version, const std::vector<std::uint8_t>& body) {
+  ByteWriter w;
+  const std::uint8_t magic[4] = {'Q', 'P', 'R', 'M'};
+  w.raw(magic);
+  w.u32(version);
+  w.u64(version >= 4 ? util::word_checksum64(body) : fnv1a64(body));
+  w.raw(body);
+  return w.bytes();
+}
+
+// What an old blob of `m` decodes into: the same model, each state with one visit per failing cycle that
+// reached it (the old layouts counted none).
+AgentModel with_visits_of_old_blobs(AgentModel m) {
+  std::vector<std::size_t> reached;
+  m.states.for_each_reached([&](std::size_t s, const rl::StateValues&) { reached.push_back(s); });
+  for (std::size_t s : reached) m.states.write(s).visits = m.states.at(s).batches;
+  return m;
+}
+
+// A version-1 blob (the seed agent's two tables) decodes into a fresh model of the current kind that keeps
+// the settings it shares with today's (max_pairs, seed) and drops the rest; min_visits, which sat where
+// min_failing_cycles is now, gets the current default.
+TEST(AgentModel, VersionOneBlobDecodesIntoAFreshModelKeepingTheSettingsItShares) {
+  AgentConfig stored;
+  stored.max_pairs = 5000;
+  stored.seed = 99;
+  ByteWriter body;
+  write_legacy_config(body, 1, stored, LegacySettings{});
   body.u32(3);     // encoding version 3
   body.u64(1234);  // pairs trained
   for (int t = 0; t < 2; ++t) {  // two tables of one state, as the old layout wrote them
@@ -119,71 +226,65 @@ TEST(AgentModel, VersionOneBlobDecodesIntoAFreshModelKeepingTheConfig) {
     body.u32(3);
     body.u32(3);
   }
-  ByteWriter w;
-  const std::uint8_t magic[4] = {'Q', 'P', 'R', 'M'};
-  w.raw(magic);
-  w.u32(1);
-  w.u64(fnv1a64(body.bytes()));
-  w.raw(body.bytes());
-  const AgentModel m = AgentModel::from_bytes(w.bytes());
-  AgentConfig want;
-  want.alpha = 0.25;
-  want.max_pairs = 5000;
-  want.seed = 99;
-  EXPECT_EQ(m, AgentModel::fresh(want));
+  const AgentModel m = AgentModel::from_bytes(blob_of(1, body.bytes()));
+  EXPECT_EQ(m, AgentModel::fresh(stored));
   EXPECT_EQ(m.pairs_trained, 0u);
 }
 
-// The body a version-3 blob held: today's fields, then every reached state (both of each mirrored pair).
-constexpr std::size_t kHeaderBytes = 16, kBeforeChange = 162;
-constexpr std::size_t kChangeBytes = AgentModel::kChangeCells * 16 + 8 + 4 * 8;
-std::vector<std::uint8_t> body_with_every_state(const AgentModel& m) {
-  const std::vector<std::uint8_t> v4 = m.to_bytes();
-  constexpr std::size_t kBeforeTable = kBeforeChange + kChangeBytes + 8;  // then the count of stored states
-  ByteWriter body;
-  body.raw(std::span<const std::uint8_t>(v4).subspan(kHeaderBytes, kBeforeTable));
-  std::uint64_t reached = 0;
-  m.states.for_each_reached([&](std::size_t, const StateStats&) { ++reached; });
-  body.u64(reached);
-  m.states.for_each_reached([&](std::size_t s, const StateStats& st) {
-    body.u32(static_cast<std::uint32_t>(s));
-    body.u32(st.cycles);
-    body.f64(st.b_first);
-    body.f64(st.a_first);
-    body.f64(st.cycle_sq);
-  });
-  return body.bytes();
+// Versions 2 to 4 decode into the model they stored, whatever the settings that are gone said (a
+// preference-sum ranking, new tests last, other legacy values): those are read past and dropped.
+TEST(AgentModel, OlderBlobsDecodeIntoTheSameModelDroppingTheSettingsThatAreGone) {
+  AgentConfig config;
+  config.min_failing_cycles = 2;
+  config.evidence_z = 1.5;
+  config.recency_horizon = 7;
+  config.choose_rule = false;
+  config.seed = 41;
+  // The 6-test cycles have 9 pairs with a failure: all of them learned, and a weighted sample of 4.
+  for (const std::uint32_t max_pairs : {9u, 4u}) {
+    config.max_pairs = max_pairs;
+    const AgentModel trained = trained_model(config);
+    for (std::uint32_t version = 3; version <= 4; ++version) {
+      const AgentModel m = AgentModel::from_bytes(blob_of(version, legacy_body(version, trained)));
+      EXPECT_EQ(m, with_visits_of_old_blobs(trained)) << "version " << version;
+      EXPECT_EQ(m.config, config);
+      expect_decisions_match_the_gate(m);
+      // Every decision reads the sums, which the old blob held exactly: the same ranking decisions.
+      for (std::uint32_t s = 0; s < pair_states(); ++s)
+        ASSERT_EQ(state_preference(m, s), state_preference(trained, s)) << "version " << version << " state " << s;
+    }
+  }
 }
 
-std::vector<std::uint8_t> blob_of(std::uint32_t version, const std::vector<std::uint8_t>& body) {
-  ByteWriter w;
-  const std::uint8_t magic[4] = {'Q', 'P', 'R', 'M'};
-  w.raw(magic);
-  w.u32(version);
-  w.u64(fnv1a64(body));
-  w.raw(body);
-  return w.bytes();
-}
-
-// A version-3 blob held every reached state under a byte-wise FNV-1a checksum: it decodes into the same model.
-TEST(AgentModel, VersionThreeBlobWithEveryStateAndTheByteChecksumDecodes) {
+// A version-2 blob (before the change prior): no change cells nor change rules' sums, and its table sized
+// to the history states alone. It decodes into the same model, with no change evidence.
+TEST(AgentModel, VersionTwoBlobDecodesWithoutChangeEvidence) {
   const AgentModel trained = trained_model({});
-  const std::vector<std::uint8_t> v3 = blob_of(3, body_with_every_state(trained));
-  EXPECT_EQ(AgentModel::from_bytes(v3), trained);
-  EXPECT_LT(trained.to_bytes().size(), v3.size());  // version 4 stores one state of each mirrored pair
+  const AgentModel m = AgentModel::from_bytes(blob_of(2, legacy_body(2, trained)));
+  EXPECT_EQ(m, with_visits_of_old_blobs(trained));
+  EXPECT_EQ(m.change_rule_cycles, 0u);
+  EXPECT_EQ(m.states.states(), pair_states());
+}
+
+// Version 3 held every reached state under a byte-wise FNV-1a checksum; from version 4 the lower state of
+// each mirrored pair stands for both, which keeps today's blob the smaller despite its visit counts.
+TEST(AgentModel, TodaysBlobStoresOneStateOfEachMirroredPair) {
+  const AgentModel trained = trained_model({});
+  EXPECT_LT(trained.to_bytes().size(), blob_of(3, legacy_body(3, trained)).size());
 }
 
 // Training keeps the table antisymmetric, which lets a blob store half of it: every reached state's
-// mirror holds its stats with the two actions swapped.
+// mirror holds its values with the two actions swapped.
 TEST(AgentModel, TrainingKeepsEveryMirroredStateSwapped) {
   const AgentModel trained = trained_model({});
   std::size_t checked = 0;
-  trained.states.for_each_reached([&](std::size_t s, const StateStats& st) {
-    const StateStats& m = trained.states.at(mirror(static_cast<std::uint32_t>(s)));
-    ASSERT_EQ(m.cycles, st.cycles) << "state " << s;
-    ASSERT_EQ(m.a_first, st.b_first) << "state " << s;
-    ASSERT_EQ(m.b_first, st.a_first) << "state " << s;
-    ASSERT_EQ(m.cycle_sq, st.cycle_sq) << "state " << s;
+  trained.states.for_each_reached([&](std::size_t s, const rl::StateValues& v) {
+    const rl::StateValues& m = trained.states.at(mirror(static_cast<std::uint32_t>(s)));
+    ASSERT_EQ(m.batches, v.batches) << "state " << s;
+    ASSERT_EQ(m.visits, v.visits) << "state " << s;
+    ASSERT_EQ(m.sum[1], v.sum[0]) << "state " << s;
+    ASSERT_EQ(m.sum[0], v.sum[1]) << "state " << s;
+    ASSERT_EQ(m.batch_gain_sq, v.batch_gain_sq) << "state " << s;
     ++checked;
   });
   EXPECT_GT(checked, 4u);
@@ -202,48 +303,22 @@ TEST(AgentModel, EveryFlippedBitOfTheBodyIsCorrupt) {
   }
 }
 
-// A version-4 blob that stores the upper state of a mirrored pair is corrupt: it would hide its lower one.
+// A blob of version 4 or later that stores the upper state of a mirrored pair is corrupt: it would hide its
+// lower one.
 TEST(AgentModel, AStateStoredInPlaceOfItsLowerMirrorIsCorrupt) {
   const AgentModel trained = trained_model({});
-  std::vector<std::uint8_t> body = body_with_every_state(trained);  // both of each pair: not canonical
-  ByteWriter w;
-  const std::uint8_t magic[4] = {'Q', 'P', 'R', 'M'};
-  w.raw(magic);
-  w.u32(AgentModel::kFormatVersion);
-  w.u64(util::word_checksum64(body));
-  w.raw(body);
-  expect_error(w.bytes(), DecodeError::Kind::corrupt);
+  std::vector<std::uint8_t> every_state = legacy_body(3, trained);  // both of each pair: not canonical
+  expect_error(blob_of(4, every_state), DecodeError::Kind::corrupt);
 }
 
-// A version-2 blob (before the change prior): today's body without the change cells and the change
-// rules' sums, and its table sized to the history states alone. It decodes into the same model, with no
-// change evidence.
-TEST(AgentModel, VersionTwoBlobDecodesWithoutChangeEvidence) {
-  const AgentModel trained = trained_model({});
-  std::vector<std::uint8_t> body = body_with_every_state(trained);
-  body.erase(body.begin() + kBeforeChange, body.begin() + kBeforeChange + kChangeBytes);
-  const std::uint64_t history_states = history_pair_states();
-  std::memcpy(body.data() + kBeforeChange, &history_states, sizeof history_states);
-  const AgentModel m = AgentModel::from_bytes(blob_of(2, body));
-  EXPECT_EQ(m, trained);
-  EXPECT_EQ(m.change_rule_cycles, 0u);
-  EXPECT_EQ(m.states.states(), pair_states());
-}
-
-// The decisions a ranking reads (AgentModel::decisions) equal the evidence gate's on every state, after
-// training and after decoding; a table written by hand leaves them stale, and that is visible.
-void expect_decisions_match_the_gate(const AgentModel& m) {
-  ASSERT_TRUE(m.decisions_current());
-  std::size_t learned = 0;
-  for (std::size_t s = 0; s < m.states.states(); ++s) {
-    const auto p = state_preference(m, static_cast<std::uint32_t>(s));
-    const std::int8_t want = !p ? 0 : (*p > 0 ? 1 : -1);
-    ASSERT_EQ(m.decisions.by_state[s], want) << "state " << s;
-    learned += want != 0;
-  }
-  std::size_t counted = 0;
-  for (std::uint32_t c : m.decisions.by_category_pair) counted += c;
-  EXPECT_EQ(counted, learned);
+// A state with fewer visits than the failing cycles that reached it is corrupt.
+TEST(AgentModel, FewerVisitsThanCyclesIsCorrupt) {
+  AgentModel m = trained_model({});
+  std::size_t lowest = m.states.states();
+  m.states.for_each_reached([&](std::size_t s, const rl::StateValues&) { lowest = std::min(lowest, s); });
+  ASSERT_LT(lowest, m.states.states());  // stored: its mirror, reached too, is not lower
+  m.states.write(lowest).visits = m.states.at(lowest).batches - 1;
+  expect_error(m.to_bytes(), DecodeError::Kind::corrupt);
 }
 
 TEST(AgentModel, DecisionsFollowTrainingAndDecoding) {
@@ -254,19 +329,19 @@ TEST(AgentModel, DecisionsFollowTrainingAndDecoding) {
   expect_decisions_match_the_gate(m);
   expect_decisions_match_the_gate(AgentModel::from_bytes(m.to_bytes()));
   AgentModel by_hand = m;
-  by_hand.states.write(0).a_first += 1.0;
+  by_hand.states.write(0).sum[1] += 1.0;
   EXPECT_FALSE(by_hand.decisions_current());
 }
 
 TEST(AgentModel, FreshRejectsAnInvalidConfig) {
   AgentConfig c;
-  c.alpha = 0.0;
+  c.min_failing_cycles = 0;
   EXPECT_THROW(AgentModel::fresh(c), ConfigError);
   c = {};
-  c.gamma = 1.0;
+  c.evidence_z = std::nan("");
   EXPECT_THROW(AgentModel::fresh(c), ConfigError);
   c = {};
-  c.episodes = 0;
+  c.max_pairs = 0;
   EXPECT_THROW(AgentModel::fresh(c), ConfigError);
 }
 
@@ -275,10 +350,9 @@ TEST(AgentModel, BytesRoundTripWithEveryConfigField) {
   c.seed = 77;
   c.min_failing_cycles = 5;
   c.evidence_z = 1.5;
-  c.new_tests = NewTestPlacement::last;
   c.recency_horizon = 7;
   c.choose_rule = false;
-  c.ranking = RankingRule::preference_sum;
+  c.max_pairs = 4;
   const AgentModel m = trained_model(c);
   EXPECT_GT(m.pairs_trained, 0u);
   EXPECT_EQ(AgentModel::from_bytes(m.to_bytes()), m);

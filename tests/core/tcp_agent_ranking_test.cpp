@@ -41,16 +41,15 @@ std::vector<TestView> tied_views(rl::Rng& rng, std::size_t n, const std::vector<
 
 // A model whose states have evidence of every kind: enough cycles and a clear gain either way, too few
 // cycles, a gain inside the standard error.
-AgentModel model_with_evidence(rl::Rng& rng, bool smith_prior, NewTestPlacement placement) {
-  AgentConfig config;
-  config.new_tests = placement;
-  AgentModel m = AgentModel::fresh(config);
+AgentModel model_with_evidence(rl::Rng& rng, bool smith_prior) {
+  AgentModel m = AgentModel::fresh({});
   for (int k = 0; k < 6000; ++k) {
-    StateStats& st = m.states.write(rng.below(m.states.states()));
-    st.cycles = static_cast<std::uint32_t>(rng.below(6));
-    st.a_first = rng.uniform() - 0.5;
-    st.b_first = rng.uniform() - 0.5;
-    st.cycle_sq = rng.below(3) == 0 ? 1.0 : 1e-4;
+    rl::StateValues& v = m.states.write(rng.below(m.states.states()));
+    v.batches = static_cast<std::uint32_t>(rng.below(6));
+    v.visits = 2 * v.batches;
+    v.sum[1] = rng.uniform() - 0.5;
+    v.sum[0] = rng.uniform() - 0.5;
+    v.batch_gain_sq = rng.below(3) == 0 ? 1.0 : 1e-4;
   }
   if (smith_prior) {
     m.rule_cycles = 10;
@@ -69,9 +68,8 @@ TEST(AgentComparator, AnswersAsAgentBeforeOnEveryPair) {
        "p.abcdefg", "p.\xff", "p.\x7f", "p."}};
   for (const auto& names : name_sets) {
     for (const bool smith_prior : {false, true}) {
-      for (const NewTestPlacement placement : {NewTestPlacement::with_never_failed, NewTestPlacement::first,
-                                               NewTestPlacement::after_last_failed, NewTestPlacement::last}) {
-        const AgentModel m = model_with_evidence(rng, smith_prior, placement);
+      for (int round = 0; round < 4; ++round) {
+        const AgentModel m = model_with_evidence(rng, smith_prior);
         ASSERT_EQ(smith_first(m), smith_prior);
         const std::vector<TestView> views = tied_views(rng, 120, names);
         AgentComparator before(m, views);
@@ -94,12 +92,11 @@ TEST(AgentComparator, RanksAsTheMergeSortWithAgentBefore) {
   for (int k = 0; k < 300; ++k) names.push_back("org.example.module" + std::to_string(k % 7) + ".Test" + std::to_string(k));
   for (const bool smith_prior : {false, true}) {
     for (const std::size_t n : {0u, 1u, 2u, 17u, 1000u, 4097u}) {
-      const AgentModel m = model_with_evidence(rng, smith_prior, NewTestPlacement::after_last_failed);
+      const AgentModel m = model_with_evidence(rng, smith_prior);
       const std::vector<TestView> views = tied_views(rng, n, names);
       const auto reference =
           comparator_sort(n, [&](std::size_t a, std::size_t b) { return agent_before(m, views[a], views[b]); });
       EXPECT_EQ(rank_by_agent(m, views), reference) << n;
-      EXPECT_EQ(rank_views(m, views), reference) << n;
     }
   }
 }

@@ -18,7 +18,7 @@ MergedResult result(std::string test, bool failed) {
   MergedResult r;
   r.test = std::move(test);
   r.verdict = failed ? Verdict::failed : Verdict::passed;
-  r.runs = 1;
+  r.attempts = 1;
   r.duration = 1.0;
   return r;
 }

@@ -16,7 +16,7 @@ MergedResult result(std::string test, bool failed, double duration) {
   MergedResult r;
   r.test = std::move(test);
   r.verdict = failed ? Verdict::failed : Verdict::passed;
-  r.runs = 1;
+  r.attempts = 1;
   r.duration = duration;
   return r;
 }

@@ -1,11 +1,13 @@
 // The rule orders sorted on flat keys with name heads (latest_failure_order, the two rule orders
 // train_on_cycle scores) must equal the sorts through the rules' own comparators they replaced, and NRPA
-// over an unstable sort of the optimal order must equal NRPA over the stable sort of indices: checked on
-// seeded random cycles with many ties, repeated names and names that share long prefixes.
+// (an unstable sort of the optimal order, tied tests sharing their ranks) must equal NRPA by its
+// definition: checked on seeded random cycles with many ties, repeated names and names that share long
+// prefixes.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,7 +41,7 @@ TestHistory random_history(rl::Rng& rng) {
     MergedResult m;
     m.verdict = rng.below(4) == 0 ? Verdict::failed : rng.below(8) == 0 ? Verdict::skipped : Verdict::passed;
     m.flaky = rng.below(6) == 0;
-    m.runs = 1;
+    m.attempts = 1;
     m.duration = durations[rng.below(4)];
     h.observe(m, r);
   }
@@ -110,9 +112,7 @@ TEST(KeyedSorts, RuleScoresOfTrainingEqualTheComparatorSorts) {
     if (std::none_of(outcomes.begin(), outcomes.end(), [](const RankedOutcome& o) { return o.failed; }))
       outcomes[0].failed = true;
     AgentConfig config;
-    const NewTestPlacement placements[] = {NewTestPlacement::with_never_failed, NewTestPlacement::first,
-                                           NewTestPlacement::after_last_failed, NewTestPlacement::last};
-    config.new_tests = placements[rng.below(4)];
+    config.recency_horizon = rng.below(2) == 0 ? config.recency_horizon : static_cast<std::uint32_t>(1 + rng.below(5));
     AgentModel m = AgentModel::fresh(config);
     const double want = reference_rule_diff(m, views, outcomes);
     train_on_cycle(m, views, outcomes, static_cast<std::uint64_t>(round));
@@ -121,38 +121,38 @@ TEST(KeyedSorts, RuleScoresOfTrainingEqualTheComparatorSorts) {
   }
 }
 
-// NRPA as it was computed before: the optimal order as a stable sort of indices.
+// NRPA by its definition (docs/replay.md, "Metrics"), with no sort: a test's optimal rank is n minus its
+// 0-based position in the optimal order (failing first, then shorter first), and tests with the same verdict
+// and duration, which the optimal order may hold in any order, share the mean of their positions' ranks.
+// RPA = sum over the scored order of rank*(s_k)·(n−k), and the normaliser is the optimal order's RPA: each
+// tie group's shared rank times the ranks of its positions, which sum to the shared rank times the group's
+// size, so it is the sum of every rank* squared.
 std::optional<double> reference_nrpa(const std::vector<RankedOutcome>& ranked) {
   const std::size_t n = ranked.size();
   if (n == 0) return std::nullopt;
-  const auto before = [](const RankedOutcome& a, const RankedOutcome& b) {
+  const auto optimal_first = [](const RankedOutcome& a, const RankedOutcome& b) {
     if (a.failed != b.failed) return a.failed;
     return a.duration < b.duration;
   };
-  std::vector<std::size_t> optimal(n);
-  std::iota(optimal.begin(), optimal.end(), std::size_t{0});
-  std::stable_sort(optimal.begin(), optimal.end(), [&](std::size_t a, std::size_t b) { return before(ranked[a], ranked[b]); });
-  std::vector<double> rank_star(n);
   const auto nd = static_cast<double>(n);
-  double normaliser = 0.0;
-  for (std::size_t begin = 0; begin < n;) {
-    std::size_t end = begin + 1;
-    while (end < n && ranked[optimal[begin]].failed == ranked[optimal[end]].failed &&
-           ranked[optimal[begin]].duration == ranked[optimal[end]].duration)
-      ++end;
-    const double shared = nd - static_cast<double>(begin + end - 1) / 2.0;
-    for (std::size_t p = begin; p < end; ++p) {
-      rank_star[optimal[p]] = shared;
-      normaliser += shared * (nd - static_cast<double>(p));
+  double rpa = 0.0, normaliser = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    std::size_t ahead = 0, tied = 0;  // tests the optimal order puts before it, and its tie group's size
+    for (const RankedOutcome& other : ranked) {
+      if (optimal_first(other, ranked[k]))
+        ++ahead;
+      else if (!optimal_first(ranked[k], other))
+        ++tied;
     }
-    begin = end;
+    // Positions ahead .. ahead + tied - 1 hold the group: the mean of their ranks n − p.
+    const double rank_star = nd - static_cast<double>(ahead) - static_cast<double>(tied - 1) / 2.0;
+    rpa += rank_star * (nd - static_cast<double>(k));
+    normaliser += rank_star * rank_star;
   }
-  double rpa = 0.0;
-  for (std::size_t k = 0; k < n; ++k) rpa += rank_star[k] * (nd - static_cast<double>(k));
   return rpa / normaliser;
 }
 
-TEST(KeyedSorts, NrpaEqualsTheStableSortOfIndices) {
+TEST(KeyedSorts, NrpaEqualsItsDefinition) {
   rl::Rng rng(47);
   for (int round = 0; round < 500; ++round) {
     std::vector<RankedOutcome> ranked(rng.below(300));

@@ -30,7 +30,7 @@ TEST(MergeRetriesConsuming, EqualsMergeRetries) {
       ASSERT_EQ(got[i].test, want[i].test);
       ASSERT_EQ(got[i].verdict, want[i].verdict);
       ASSERT_EQ(got[i].flaky, want[i].flaky);
-      ASSERT_EQ(got[i].runs, want[i].runs);
+      ASSERT_EQ(got[i].attempts, want[i].attempts);
       ASSERT_EQ(got[i].duration, want[i].duration);
       ASSERT_EQ(got[i].features, want[i].features);
     }

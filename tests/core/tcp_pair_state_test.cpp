@@ -83,7 +83,7 @@ TEST(PairState, ViewOfKnownTestReadsItsHistory) {
   TestHistory h;
   MergedResult r;
   r.test = "x";
-  r.runs = 1;
+  r.attempts = 1;
   r.verdict = Verdict::failed;
   r.duration = 4.0;
   h.observe(r, 0);

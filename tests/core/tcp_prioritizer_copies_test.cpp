@@ -19,7 +19,7 @@ std::vector<MergedResult> cycle_of(rl::Rng& rng, int first, int count) {
     r.test = "org.example.T" + std::to_string(k);
     r.verdict = rng.below(7) == 0 ? Verdict::failed : rng.below(9) == 0 ? Verdict::skipped : Verdict::passed;
     r.duration = 0.1 * static_cast<double>(k % 5);
-    r.runs = 1;
+    r.attempts = 1;
     cycle.push_back(std::move(r));
   }
   return cycle;

@@ -25,7 +25,7 @@ std::vector<MergedResult> cycle_of(const std::vector<std::string>& tests, rl::Rn
   for (std::size_t i = 0; i < tests.size(); ++i) {
     MergedResult r;
     r.test = tests[i];
-    r.runs = 1;
+    r.attempts = 1;
     const double p = i % 10 == 0 ? 0.6 : 0.03;
     r.verdict = (rng.uniform() < p) ? Verdict::failed : Verdict::passed;
     r.duration = 0.1 * static_cast<double>(1 + (i * 37) % 100) * (0.9 + 0.2 * rng.uniform());
@@ -168,7 +168,7 @@ TEST(Prioritizer, TenThousandTestCycleTrainsAndRanks) {
   for (int c = 0; c < 3; ++c) {
     const LearnReport r = p.learn(cycle_of(t, rng));
     EXPECT_EQ(r.ranked_tests, 10000u);
-    EXPECT_LE(r.pairs_trained, p.config().max_pairs * p.config().episodes);
+    EXPECT_LE(r.pairs_trained, p.config().max_pairs);
     EXPECT_GT(r.pairs_trained, 0u);
   }
   const auto order = p.rank(t);
@@ -177,23 +177,9 @@ TEST(Prioritizer, TenThousandTestCycleTrainsAndRanks) {
   EXPECT_GE(frequent_first_share(p, t, order), 0.9);
 }
 
-TEST(Prioritizer, PreferenceSumRankingGivesAPermutationAlsoWhenSampled) {
-  AgentConfig c;
-  c.ranking = RankingRule::preference_sum;
-  c.preference_sum_cap = 16;  // 60 tests: opponents are a seeded sample
-  const Prioritizer p = trained(c, 60, 15, 6);
-  const auto t = names(60);
-  const auto order = p.rank(t);
-  EXPECT_TRUE(is_permutation_of_n(order, 60));
-  EXPECT_EQ(order, p.rank(t));
-  std::size_t in_top = 0;
-  for (std::size_t k = 0; k < 8; ++k) in_top += order[k] % 10 == 0;
-  EXPECT_GE(in_top, 4u);
-}
-
 TEST(Prioritizer, InvalidConfigIsRejected) {
   AgentConfig c;
-  c.tie_reward = -0.1;
+  c.evidence_z = -0.1;
   EXPECT_THROW(Prioritizer{c}, ConfigError);
   c = {};
   c.min_failing_cycles = 0;
@@ -201,22 +187,9 @@ TEST(Prioritizer, InvalidConfigIsRejected) {
   c = {};
   c.recency_horizon = 0;
   EXPECT_THROW(Prioritizer{c}, ConfigError);
-}
-
-TEST(Prioritizer, SeedHyperparametersStillTrainAndRank) {
-  // The seed's hyperparameters (alpha 0.5, gamma 0.9, one joint table, one action updated) are legacy fields
-  // now: still accepted, so stored configs keep working, and the agent still trains and ranks under them.
-  AgentConfig c;
-  c.alpha = 0.5;
-  c.gamma = 0.9;
-  c.epsilon = 0.1;
-  c.tie_reward = 0.5;
-  c.step_rule = StepRule::constant;
-  c.update_both_actions = false;
-  c.split_tables = false;
-  const Prioritizer p = trained(c, 30, 10, 3);
-  EXPECT_TRUE(is_permutation_of_n(p.rank(names(30)), 30));
-  EXPECT_GT(p.model().pairs_trained, 0u);
+  c = {};
+  c.max_pairs = 0;
+  EXPECT_THROW(Prioritizer{c}, ConfigError);
 }
 
 TEST(Prioritizer, DuplicateNamesAreRankedAsEntries) {

@@ -66,7 +66,7 @@ std::vector<std::vector<MergedResult>> synthetic_history(std::uint64_t seed) {
       p = std::max(p, t.flaky);
       MergedResult r;
       r.test = t.name;
-      r.runs = 1;
+      r.attempts = 1;
       r.verdict = (rng.uniform() < p) ? Verdict::failed : Verdict::passed;
       r.duration = t.duration * std::exp(0.3 * (rng.uniform() - 0.5));
       cycle.push_back(std::move(r));

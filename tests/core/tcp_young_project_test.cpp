@@ -21,29 +21,23 @@ TEST(YoungProject, TestsThatFailedThreeOutOfThreeLeadTheOrder) {
     for (int i = 0; i < 20; ++i) {
       MergedResult r;
       r.test = names[static_cast<std::size_t>(i)];
-      r.runs = 1;
+      r.attempts = 1;
       r.verdict = i < 8 ? Verdict::failed : Verdict::passed;
       r.duration = i < 8 ? 5.0 * i / 7.0 : 0.001 * (i - 7);
       out.push_back(std::move(r));
     }
     return out;
   };
-  for (const AgentConfig& config : {AgentConfig{}, [] {
-                                      AgentConfig c;
-                                      c.ranking = RankingRule::preference_sum;
-                                      return c;
-                                    }()}) {
-    Prioritizer p(config);
-    for (int c = 0; c < 3; ++c) p.learn(cycle());
-    const auto order = p.rank(names);
-    ASSERT_EQ(order.size(), 20u);
-    const std::set<std::size_t> head(order.begin(), order.begin() + 8);
-    EXPECT_EQ(head, (std::set<std::size_t>{0, 1, 2, 3, 4, 5, 6, 7}));
-    // The shuffled input order does not matter either.
-    std::vector<std::string> reversed(names.rbegin(), names.rend());
-    const auto r = p.rank(reversed);
-    for (std::size_t k = 0; k < 8; ++k) EXPECT_GE(r[k], 12u) << "position " << k;
-  }
+  Prioritizer p;
+  for (int c = 0; c < 3; ++c) p.learn(cycle());
+  const auto order = p.rank(names);
+  ASSERT_EQ(order.size(), 20u);
+  const std::set<std::size_t> head(order.begin(), order.begin() + 8);
+  EXPECT_EQ(head, (std::set<std::size_t>{0, 1, 2, 3, 4, 5, 6, 7}));
+  // The shuffled input order does not matter either.
+  std::vector<std::string> reversed(names.rbegin(), names.rend());
+  const auto r = p.rank(reversed);
+  for (std::size_t k = 0; k < 8; ++k) EXPECT_GE(r[k], 12u) << "position " << k;
 }
 
 }  // namespace

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "core/tcp/agent_model.h"
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 #include "core/tcp/result.h"
 
 using namespace qprio;
@@ -38,11 +38,12 @@ int main(int argc, char** argv) {
   write(dir / "agent_model_blob/fresh.bin", model.to_bytes());
   // A few dozen trained states: a realistic sparse blob, small enough for the fuzzer to mutate quickly.
   for (std::size_t s = 0; s < model.states.states(); s += model.states.states() / 24 + 1) {
-    tcp::StateStats& st = model.states.write(s);
-    st.b_first = -0.25 * static_cast<double>(s % 5);
-    st.a_first = 0.5 * static_cast<double>(s % 3);
-    st.cycles = static_cast<std::uint32_t>(s % 4);
-    st.cycle_sq = 0.01 * static_cast<double>(s % 9);
+    rl::StateValues& v = model.states.write(s);
+    v.sum[0] = -0.25 * static_cast<double>(s % 5);
+    v.sum[1] = 0.5 * static_cast<double>(s % 3);
+    v.batches = static_cast<std::uint32_t>(s % 4);
+    v.visits = 3 * v.batches;
+    v.batch_gain_sq = 0.01 * static_cast<double>(s % 9);
   }
   model.rule_cycles = 12;
   model.rule_diff_sum = 0.75;
@@ -64,7 +65,7 @@ int main(int argc, char** argv) {
     tcp::MergedResult r;
     r.test = "t";
     r.verdict = v;
-    r.runs = 1;
+    r.attempts = 1;
     r.duration = 0.5 + static_cast<double>(cycle);
     r.flaky = cycle == 5;
     r.features = {{"churn", static_cast<double>(cycle)}, {"loc", 120.0}};

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/tcp/byte_codec.h"
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 #include "tests/fuzz/fuzz_check.h"
 
 using namespace qprio;

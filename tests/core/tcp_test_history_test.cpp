@@ -1,4 +1,4 @@
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 
 #include <gtest/gtest.h>
 
@@ -15,7 +15,7 @@ MergedResult run(bool failed, double duration, FeatureList features = {}) {
   MergedResult r;
   r.test = std::string(1, 't');
   r.verdict = failed ? Verdict::failed : Verdict::passed;
-  r.runs = 1;
+  r.attempts = 1;
   r.duration = duration;
   r.features = std::move(features);
   return r;

@@ -1,4 +1,4 @@
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 
 #include <algorithm>
 #include <bit>
