@@ -1,7 +1,7 @@
 // The orders the prioritizer gives on replayed real histories are pinned by a fingerprint, so a change
-// made for speed or memory (the state table's pages, history lookups, parsing) provably changes no order.
+// made for speed or memory (the Q-table's pages, history lookups, parsing) provably changes no order.
 // A change meant to change the ranking updates the constants here, with its evidence in docs/agent.md.
-// The constants were computed on the dense-table agent before the paged StateTable replaced it.
+// The constants were computed on the dense-table agent, before the paged table and the shared rl::q_update.
 #include <gtest/gtest.h>
 
 #include <cstdint>
