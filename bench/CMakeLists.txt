@@ -8,3 +8,5 @@ endforeach()
 # scale_bench drives the real qpriod binary as a separate process (its RSS and CPU are read from /proc).
 target_compile_definitions(scale_bench PRIVATE QPRIOD_BINARY="$<TARGET_FILE:qpriod>")
 add_dependencies(scale_bench qpriod)
+# store_bench's baseline: the naive row-by-row commit it measures Store::commit_cycle against.
+target_sources(store_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/row_by_row_writer.cpp)

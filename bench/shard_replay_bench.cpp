@@ -47,39 +47,14 @@ struct Mean {
   json value() const { return n ? json(sum / static_cast<double>(n)) : json(nullptr); }
 };
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  // Run from the checkout: the reference data lives beside it.
-  const std::string path = argc > 1 ? argv[1] : std::string("../shared/data/tp_rl/iofrol.csv");
-  const std::size_t shards = argc > 2 ? std::stoul(argv[2]) : 4;
-  const qprio::replay::Dataset dataset = qprio::replay::read_dataset(path, qprio::replay::Format::automatic);
-  qprio::bench::InProcessDaemon daemon;
-  auto cli = daemon.client();
-
+// One cycle's prioritize answer, measured against the cycle's own durations and verdicts.
+struct ShardTotals {
+  std::size_t shards = 0;
   double expected_makespan = 0, expected_sum = 0, actual_makespan = 0, actual_sum = 0;
   Mean ratio_expected, ratio_actual, ratio_bound, unsharded_ff, parallel_ff, slowest_ff, slowest_ff_unsharded;
   std::size_t cycles = 0, failing_cycles = 0, slowest_with_failure = 0;
-  for (const auto& c : dataset.cycles) {
-    const auto merged = qprio::tcp::merge_retries(c.results);
-    std::map<std::string, qprio::tcp::MergedResult> by_name;
-    std::vector<std::string> tests;
-    json results = json::array();
-    for (const auto& m : merged) {
-      results.push_back({{"test", m.test}, {"verdict", std::string(qprio::tcp::to_string(m.verdict))}, {"duration", m.duration}});
-      if (m.skipped()) continue;
-      tests.push_back(m.test);
-      by_name.emplace(m.test, m);
-    }
-    if (tests.empty()) continue;
-    const std::string project = "/api/v1/projects/shards";
-    auto ranked = cli.Post(project + "/prioritize", json({{"tests", tests}, {"cycle", c.id}, {"shards", shards}}).dump(),
-                           "application/json");
-    if (!ranked || ranked->status != 200) {
-      std::cerr << "prioritize failed on cycle " << c.id << "\n";
-      return 1;
-    }
-    const json answer = json::parse(ranked->body);
+
+  void add_cycle(const json& answer, const std::map<std::string, qprio::tcp::MergedResult>& by_name) {
     const std::vector<std::string> order = answer["order"];
     double e_max = 0, e_sum = 0, a_max = 0, a_sum = 0, slowest_expected = -1, longest = 0;
     std::vector<std::string> slowest;
@@ -102,16 +77,17 @@ int main(int argc, char** argv) {
       }
       if (auto ff = first_failure_seconds(share, by_name)) earliest = earliest ? std::min(*earliest, *ff) : *ff;
     }
+    const double n = static_cast<double>(shards);
     ++cycles;
     expected_makespan += e_max;
     expected_sum += e_sum;
     actual_makespan += a_max;
     actual_sum += a_sum;
-    if (e_sum > 0) ratio_expected.add(e_max / (e_sum / static_cast<double>(shards)));
+    if (e_sum > 0) ratio_expected.add(e_max / (e_sum / n));
     if (a_sum > 0) {
-      ratio_actual.add(a_max / (a_sum / static_cast<double>(shards)));
+      ratio_actual.add(a_max / (a_sum / n));
       // No split beats the longest test: the makespan against the best any split could do.
-      ratio_bound.add(a_max / std::max(a_sum / static_cast<double>(shards), longest));
+      ratio_bound.add(a_max / std::max(a_sum / n, longest));
     }
     if (auto ff = first_failure_seconds(order, by_name)) {
       ++failing_cycles;
@@ -123,34 +99,70 @@ int main(int argc, char** argv) {
         slowest_ff_unsharded.add(*ff);
       }
     }
+  }
+
+  json report(const std::string& path) const {
+    const double n = static_cast<double>(shards);
+    return {{"dataset", path},
+            {"shards", shards},
+            {"cycles", cycles},
+            {"expected",
+             {{"makespan_sum", expected_makespan},
+              {"perfect_balance_sum", expected_sum / n},
+              {"makespan_over_perfect", expected_makespan / (expected_sum / n)},
+              {"mean_cycle_makespan_over_perfect", ratio_expected.value()}}},
+            {"actual",
+             {{"makespan_sum", actual_makespan},
+              {"perfect_balance_sum", actual_sum / n},
+              {"makespan_over_perfect", actual_makespan / (actual_sum / n)},
+              {"mean_cycle_makespan_over_perfect", ratio_actual.value()},
+              {"mean_cycle_makespan_over_max_of_perfect_and_longest_test", ratio_bound.value()}}},
+            {"first_failure",
+             {{"cycles_with_failures", failing_cycles},
+              {"mean_unsharded_seconds", unsharded_ff.value()},
+              {"mean_earliest_shard_seconds", parallel_ff.value()},
+              {"cycles_whose_slowest_shard_fails", slowest_with_failure},
+              {"mean_slowest_shard_seconds", slowest_ff.value()},
+              {"mean_unsharded_seconds_same_cycles", slowest_ff_unsharded.value()}}}};
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Run from the checkout: the reference data lives beside it.
+  const std::string path = argc > 1 ? argv[1] : std::string("../shared/data/tp_rl/iofrol.csv");
+  const std::size_t shards = argc > 2 ? std::stoul(argv[2]) : 4;
+  const qprio::replay::Dataset dataset = qprio::replay::read_dataset(path, qprio::replay::Format::automatic);
+  qprio::bench::InProcessDaemon daemon;
+  auto cli = daemon.client();
+  const std::string project = "/api/v1/projects/shards";
+  ShardTotals totals;
+  totals.shards = shards;
+  for (const auto& c : dataset.cycles) {
+    std::map<std::string, qprio::tcp::MergedResult> by_name;
+    std::vector<std::string> tests;
+    json results = json::array();
+    for (const auto& m : qprio::tcp::merge_retries(c.results)) {
+      results.push_back({{"test", m.test}, {"verdict", std::string(qprio::tcp::to_string(m.verdict))}, {"duration", m.duration}});
+      if (m.skipped()) continue;
+      tests.push_back(m.test);
+      by_name.emplace(m.test, m);
+    }
+    if (tests.empty()) continue;
+    auto ranked = cli.Post(project + "/prioritize", json({{"tests", tests}, {"cycle", c.id}, {"shards", shards}}).dump(),
+                           "application/json");
+    if (!ranked || ranked->status != 200) {
+      std::cerr << "prioritize failed on cycle " << c.id << "\n";
+      return 1;
+    }
+    totals.add_cycle(json::parse(ranked->body), by_name);
     auto posted = cli.Post(project + "/cycles", json({{"cycle", c.id}, {"results", results}}).dump(), "application/json");
     if (!posted || (posted->status != 201 && posted->status != 200)) {
       std::cerr << "cycle " << c.id << " was not recorded\n";
       return 1;
     }
   }
-  const json report = {
-      {"dataset", path},
-      {"shards", shards},
-      {"cycles", cycles},
-      {"expected",
-       {{"makespan_sum", expected_makespan},
-        {"perfect_balance_sum", expected_sum / static_cast<double>(shards)},
-        {"makespan_over_perfect", expected_makespan / (expected_sum / static_cast<double>(shards))},
-        {"mean_cycle_makespan_over_perfect", ratio_expected.value()}}},
-      {"actual",
-       {{"makespan_sum", actual_makespan},
-        {"perfect_balance_sum", actual_sum / static_cast<double>(shards)},
-        {"makespan_over_perfect", actual_makespan / (actual_sum / static_cast<double>(shards))},
-        {"mean_cycle_makespan_over_perfect", ratio_actual.value()},
-        {"mean_cycle_makespan_over_max_of_perfect_and_longest_test", ratio_bound.value()}}},
-      {"first_failure",
-       {{"cycles_with_failures", failing_cycles},
-        {"mean_unsharded_seconds", unsharded_ff.value()},
-        {"mean_earliest_shard_seconds", parallel_ff.value()},
-        {"cycles_whose_slowest_shard_fails", slowest_with_failure},
-        {"mean_slowest_shard_seconds", slowest_ff.value()},
-        {"mean_unsharded_seconds_same_cycles", slowest_ff_unsharded.value()}}}};
-  std::cout << report.dump(2) << "\n";
+  std::cout << totals.report(path).dump(2) << "\n";
   return 0;
 }

@@ -1,6 +1,7 @@
 // Storage benchmarks: committing a cycle in one transaction with reused prepared statements versus
-// the naive row-by-row path (one transaction and one prepare per row), the daemon's reads, one
-// retention step and a backup.
+// the naive row-by-row path (one transaction and one prepare per row, bench/row_by_row_writer.h), a
+// rerun of a revision (the flaky-by-revision rule in the commit), the daemon's reads (the flaky view
+// among them), one retention step and a backup.
 // Run: build/bin/store_bench [--db postgresql://...] [--benchmark_filter=...]. Without --db every
 // benchmark uses a SQLite file in a temporary directory under TMPDIR; with a PostgreSQL URI the commit,
 // read, served-order and retention benchmarks run on that database (projects named per run) and the
@@ -13,9 +14,9 @@
 #include <vector>
 #include <string>
 
+#include "bench/row_by_row_writer.h"
 #include "server/store/sqlite/backup.h"
 #include "server/store/sqlite/connection.h"
-#include "server/store/sqlite/row_by_row_writer.h"
 #include "server/store/sqlite/sqlite_store.h"
 #include "server/store/store.h"
 #include "tests/support/store_fixture.h"
@@ -132,11 +133,11 @@ void BM_LoadProjectState(benchmark::State& state) {
 }
 BENCHMARK(BM_LoadProjectState)->Unit(benchmark::kMillisecond);
 
-void BM_FindCycle(benchmark::State& state) {
+void BM_CycleResults(benchmark::State& state) {
   ReadFixture fixture(50);
-  for (auto _ : state) benchmark::DoNotOptimize(fixture.store.find_cycle(fixture.project, "c25"));
+  for (auto _ : state) benchmark::DoNotOptimize(fixture.store.cycle_results(fixture.project, "c25"));
 }
-BENCHMARK(BM_FindCycle)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_CycleResults)->Unit(benchmark::kMicrosecond);
 
 void BM_RecentTests(benchmark::State& state) {
   ReadFixture fixture(50);
@@ -158,10 +159,66 @@ void BM_SaveServedOrder(benchmark::State& state) {
   std::vector<std::string> order;
   for (std::size_t i = 0; i < n; ++i) order.push_back(qprio::testing::test_name(i));
   std::uint64_t k = 0;
-  for (auto _ : state) opened->save_served_order(project, numbered("c", ++k), order, 1);
+  for (auto _ : state) opened->save_served_order(project, numbered("c", ++k), order, 1, {});
   state.SetLabel(sync_label(1));
 }
 BENCHMARK(BM_SaveServedOrder)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// A cycle of `n` tests of revision `revision`. `churn` false: the same one test in a hundred fails in every
+// cycle, and one in a thousand more, which moves with `k` (a rerun disagrees on a few tests); true: every
+// third test from k on fails, so each cycle of one revision disagrees with the one before it on two tests
+// in three (the most the rule has to write).
+qprio::store::NewCycle rerun(const std::string& project, std::uint64_t k, std::size_t n, const std::string& revision,
+                             bool churn) {
+  auto cycle = make_cycle(project, numbered("c", k), n, k, 0);
+  cycle.revision = revision;
+  cycle.failures = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool failed = churn ? (i + k) % 3 == 0 : i % 100 == 0 || i % 1000 == k % 1000;
+    cycle.results[i].verdict = failed ? qprio::tcp::Verdict::failed : qprio::tcp::Verdict::passed;
+    cycle.histories[i].last_verdict = cycle.results[i].verdict;
+    if (failed) ++cycle.failures;
+  }
+  return cycle;
+}
+
+// A commit of a rerun of a revision with `earlier` committed cycles of it (at most the 20 compared): the
+// revision-disagreement rule runs inside the commit over the earlier cycles' results.
+void BM_CommitRevisionRerun(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const auto earlier = static_cast<std::uint64_t>(state.range(1));
+  const bool churn = state.range(2) != 0;
+  TempDir dir;
+  const auto opened = bench_store(dir);
+  Store& store = *opened;
+  const std::string project = fresh_project();
+  std::uint64_t k = 0;
+  for (; k < earlier; ++k) store.commit_cycle(rerun(project, k + 1, n, "steady", churn));
+  for (auto _ : state) {
+    state.PauseTiming();
+    ++k;
+    auto cycle = rerun(project, k, n, earlier > 0 ? "steady" : numbered("r", k), churn);
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(store.commit_cycle(cycle));
+  }
+  state.SetLabel(std::string(sync_label(1)) + (churn ? ", two in three disagree" : ", a few disagree"));
+}
+BENCHMARK(BM_CommitRevisionRerun)
+    ->ArgsProduct({{1000, 10000}, {0, 1, 20}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// GET .../flaky over the newest 100 of 200 cycles of 1,000 tests, each revision run twice (every result
+// of the second run disagreeing or not as rerun() makes them) and every seventh test marked flaky.
+void BM_FlakyTests(benchmark::State& state) {
+  TempDir dir;
+  const auto opened = bench_store(dir, with_sync(Synchronous::normal));
+  Store& store = *opened;
+  const std::string project = fresh_project();
+  for (std::uint64_t k = 1; k <= 200; ++k) store.commit_cycle(rerun(project, k, 1000, numbered("r", (k + 1) / 2), true));
+  for (auto _ : state) benchmark::DoNotOptimize(store.flaky_tests(project, 100));
+}
+BENCHMARK(BM_FlakyTests)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
@@ -239,7 +296,7 @@ int run_probe(std::size_t n, int commits) {
   opened->commit_cycle(cycle);
   const double warm = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   const auto ms = probe_steady_commits(*opened, cycle, commits);
-  std::printf("%s, %zu tests: first commit %.1f ms; steady commits", opened->backend().data(), n, warm);
+  std::printf("%s, %zu tests: first commit %.1f ms; steady commits", on_postgres() ? "postgres" : "sqlite", n, warm);
   for (const double m : ms) std::printf(" %.1f", m);
   std::printf(" ms\n");
   return 0;

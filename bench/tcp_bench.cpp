@@ -25,7 +25,7 @@ std::vector<MergedResult> cycle(const std::vector<std::string>& names, qprio::rl
   for (std::size_t i = 0; i < names.size(); ++i) {
     MergedResult r;
     r.test = names[i];
-    r.runs = 1;
+    r.attempts = 1;
     r.verdict = (rng.uniform() < (i % 20 == 0 ? 0.5 : 0.02)) ? qprio::tcp::Verdict::failed : qprio::tcp::Verdict::passed;
     r.duration = 0.01 * static_cast<double>(1 + (i * 7919) % 1000);
     out.push_back(std::move(r));

@@ -25,4 +25,16 @@ std::vector<std::size_t> history_result_positions(const NewCycle& cycle) {
   return history_result;
 }
 
+std::vector<std::size_t> results_without_history(const NewCycle& cycle, std::span<const std::size_t> history_results) {
+  std::vector<char> with_history(cycle.results.size(), 0);
+  for (const std::size_t r : history_results) {
+    if (r != kNoResult) with_history[r] = 1;
+  }
+  std::vector<std::size_t> without;
+  for (std::size_t k = 0; k < cycle.results.size(); ++k) {
+    if (!with_history[k]) without.push_back(k);
+  }
+  return without;
+}
+
 }  // namespace qprio::store

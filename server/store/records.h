@@ -137,7 +137,7 @@ struct NewCycle {
   std::vector<TestHistoryRecord> histories;  // upserts, normally one per test of the cycle
   ModelRecord model;                    // the model after training on this cycle
   Evaluation evaluation;
-  // When set, the commit fails with StoreErrorKind::conflict unless the stored model version
+  // When set, the commit fails with StoreErrorKind::stale_version unless the stored model version
   // (0 when the project has none) equals it: the model was trained from what is committed.
   std::optional<std::uint64_t> base_model_version;
 };
@@ -168,8 +168,8 @@ struct CycleResults {
 };
 
 struct CommitOutcome {
-  // False when the cycle id already existed (a retry that raced past find_cycle): nothing was
-  // written and `cycle` is the stored one, whose content_hash tells retry from conflict.
+  // False when the cycle id already existed (a retry, or another content under the same id): nothing
+  // was written and `cycle` is the stored one, whose content_hash tells retry from conflict.
   bool committed = false;
   StoredCycle cycle;
 };

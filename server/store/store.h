@@ -2,10 +2,11 @@
 // SqliteStore (a file, one process) and PostgresStore (a server, any number of qpriod replicas)
 // implement it with the same semantics, and open_store picks one by the --db string.
 // Thread-safe: every method may be called from any thread. The store does not serialise a caller's
-// read-then-write sequence: the daemon serialises find_cycle -> learn -> commit_cycle per project (in
-// its process with the model cache's write lock, across replicas with lock_project); commit_cycle
-// re-checks the cycle id and (optionally) the model version inside its transaction, so a race can
-// never write a cycle twice or commit a model trained from a stale one.
+// read-then-write sequence: the daemon serialises learn -> commit_cycle per project (in its process
+// with the model cache's write lock, across replicas with lock_project). commit_cycle alone decides,
+// inside its transaction, whether the cycle id is new, and (when the cycle names it) checks the model
+// version it was trained from, so a race can never write a cycle twice or commit a model trained from a
+// stale one.
 #pragma once
 
 #include <chrono>
@@ -69,23 +70,17 @@ class Store {
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
 
-  // "sqlite" or "postgres".
-  virtual std::string_view backend() const noexcept = 0;
-  // The schema version the database was migrated to (each backend numbers its own migrations).
-  virtual int schema_version() const noexcept = 0;
   // True when other processes may commit to the same database (PostgreSQL): a cached model must then
   // be checked against model_version before it is served, and writers take lock_project.
   virtual bool shared() const noexcept = 0;
 
   // ---- writes ----
 
-  // The project's id, creating the project if needed.
-  virtual std::int64_t ensure_project(std::string_view project) = 0;
-
   // One cycle in one transaction: the project (created on first use), the cycle, its results, the
   // feature upserts, the new model and the evaluation. All or nothing; durable when it returns.
-  // If the cycle id already exists nothing is written and the stored cycle is returned.
-  // Throws StoreError (constraint for invalid rows, conflict for a stale base_model_version).
+  // If the cycle id already exists nothing is written and the stored cycle is returned (committed false).
+  // Throws StoreError: invalid_argument for a cycle that cannot be written (nothing started),
+  // constraint for invalid rows, stale_version for a base_model_version that is no longer committed.
   virtual CommitOutcome commit_cycle(const NewCycle& cycle) = 0;
 
   // Records the order prioritize served for a cycle id with the changed files it was ranked with
@@ -94,10 +89,6 @@ class Store {
   virtual void save_served_order(std::string_view project, std::string_view cycle_id,
                                  std::span<const std::string> order, std::uint64_t model_version,
                                  std::span<const std::string> changed_files) = 0;
-  void save_served_order(std::string_view project, std::string_view cycle_id, std::span<const std::string> order,
-                         std::uint64_t model_version) {
-    save_served_order(project, cycle_id, order, model_version, {});
-  }
 
   // Removes the project and everything recorded for it. False when there was no such project.
   virtual bool delete_project(std::string_view project) = 0;
@@ -115,7 +106,6 @@ class Store {
   // The version of the project's committed model (0 before the first cycle); empty for an unknown
   // project. One indexed lookup: what a replica checks its cached model against.
   virtual std::optional<std::uint64_t> model_version(std::string_view project) const = 0;
-  virtual std::optional<StoredCycle> find_cycle(std::string_view project, std::string_view cycle_id) const = 0;
   // The cycle and its results in one snapshot; empty when the project or the cycle is unknown
   // (tell the two apart with project_exists).
   virtual std::optional<CycleResults> cycle_results(std::string_view project, std::string_view cycle_id) const = 0;

@@ -13,7 +13,7 @@ namespace qprio::store {
 std::string_view to_string(StoreErrorKind kind) noexcept {
   static constexpr auto kNames = util::make_enum_names<StoreErrorKind>({{StoreErrorKind::busy, "busy"},
                                                                         {StoreErrorKind::constraint, "constraint"},
-                                                                        {StoreErrorKind::conflict, "conflict"},
+                                                                        {StoreErrorKind::stale_version, "stale_version"},
                                                                         {StoreErrorKind::corrupt, "corrupt"},
                                                                         {StoreErrorKind::not_a_database, "not_a_database"},
                                                                         {StoreErrorKind::schema_too_new, "schema_too_new"},

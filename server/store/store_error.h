@@ -11,7 +11,8 @@ namespace qprio::store {
 enum class StoreErrorKind {
   busy,              // another connection held a lock beyond the busy timeout; retrying may succeed
   constraint,        // a row broke a UNIQUE/CHECK/FOREIGN KEY rule; the whole transaction was undone
-  conflict,          // the stored state moved on (e.g. the model version changed under the caller)
+  stale_version,     // the write was based on a model version that is no longer the committed one; nothing
+                     // was written, and a retry against the committed version may succeed
   corrupt,           // the database file is damaged
   not_a_database,    // the file is not a SQLite database, or the database belongs to another application
   schema_too_new,    // the database was written by a newer qpriod (its schema version is too high)

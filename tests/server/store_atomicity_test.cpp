@@ -15,6 +15,7 @@ namespace {
 
 using qprio::testing::make_cycle;
 using qprio::testing::StoreContract;
+using qprio::testing::stored_cycle;
 
 const std::vector<std::string> kTables = {"projects", "tests", "cycles", "results", "test_histories", "models",
                                           "served_orders", "evaluations"};
@@ -38,7 +39,7 @@ class StoreAtomicity : public qprio::testing::StoreContract {
     EXPECT_EQ(state->last_seq, 1u);
     ASSERT_EQ(state->histories.size(), 20u);
     for (const auto& h : state->histories) EXPECT_EQ(h.last_seen_seq, 1u) << h.test;
-    EXPECT_FALSE(store_->find_cycle("alpha", "c2").has_value());
+    EXPECT_FALSE(stored_cycle(*store_, "alpha", "c2").has_value());
   }
 
   std::unique_ptr<Store> store_;
@@ -125,7 +126,7 @@ TEST_P(StoreAtomicity, SameIdWithDifferentContentIsReportedNotWritten) {
   EXPECT_NE(outcome.cycle.content_hash, other.content_hash);
   EXPECT_EQ(outcome.cycle.tests, 20u);
   expect_unchanged();
-  const auto found = store_->find_cycle("alpha", "c1");
+  const auto found = stored_cycle(*store_, "alpha", "c1");
   ASSERT_TRUE(found.has_value());
   EXPECT_EQ(found->content_hash, first_.content_hash);
 }
@@ -137,7 +138,7 @@ TEST_P(StoreAtomicity, StaleBaseModelVersionIsAConflict) {
     store_->commit_cycle(second);
     FAIL() << "a model trained from a stale version was committed";
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::conflict);
+    EXPECT_EQ(e.kind(), StoreErrorKind::stale_version);
   }
   expect_unchanged();
   second.base_model_version = 1;
@@ -185,19 +186,19 @@ TEST_P(StoreCascade, DeletingAProjectRemovesEverythingOfItOnly) {
   Store& store = *opened;
   const auto empty = row_counts(kTables);
   store.commit_cycle(make_cycle("keep", "k1", 10, 1));
-  store.save_served_order("keep", "k2", std::vector<std::string>{"a", "b"}, 1);
+  store.save_served_order("keep", "k2", std::vector<std::string>{"a", "b"}, 1, {});
   const auto only_keep = row_counts(kTables);
 
   for (int k = 1; k <= 3; ++k) store.commit_cycle(make_cycle("drop", "d" + std::to_string(k), 15, static_cast<std::uint64_t>(k)));
-  store.save_served_order("drop", "d4", std::vector<std::string>{"x"}, 3);
+  store.save_served_order("drop", "d4", std::vector<std::string>{"x"}, 3, {});
   EXPECT_NE(row_counts(kTables), only_keep);
 
   EXPECT_TRUE(store.delete_project("drop"));
   EXPECT_EQ(row_counts(kTables), only_keep);
   EXPECT_FALSE(store.project_exists("drop"));
-  EXPECT_FALSE(store.find_cycle("drop", "d1").has_value());
+  EXPECT_FALSE(stored_cycle(store, "drop", "d1").has_value());
   EXPECT_FALSE(store.find_served_order("drop", "d4").has_value());
-  EXPECT_TRUE(store.find_cycle("keep", "k1").has_value());
+  EXPECT_TRUE(stored_cycle(store, "keep", "k1").has_value());
   EXPECT_TRUE(store.find_served_order("keep", "k2").has_value());
   EXPECT_EQ(store.load_project_state("keep")->histories.size(), 10u);
 

@@ -19,6 +19,7 @@ namespace {
 
 using qprio::testing::make_cycle;
 using qprio::testing::StoreContract;
+using qprio::testing::stored_cycle;
 using qprio::testing::TempDir;
 
 // A zero busy timeout turns any wait for a lock into an immediate StoreError(busy), so "does not
@@ -35,7 +36,7 @@ TEST(StoreConcurrency, ReadsDoNotWaitForAnOpenWriteTransaction) {
   TempDir dir;
   SqliteStore store(dir.file("q.db"), no_waiting());
   store.commit_cycle(make_cycle("alpha", "c1", 50, 1));
-  store.save_served_order("alpha", "c2", std::vector<std::string>{"x"}, 1);
+  store.save_served_order("alpha", "c2", std::vector<std::string>{"x"}, 1, {});
 
   // Another connection holds the write lock with uncommitted changes.
   Connection other(dir.file("q.db"), {});
@@ -52,7 +53,7 @@ TEST(StoreConcurrency, ReadsDoNotWaitForAnOpenWriteTransaction) {
   ASSERT_TRUE(state && state->model);
   EXPECT_EQ(state->model->version, 1u);
   EXPECT_EQ(state->histories.size(), 50u);
-  EXPECT_TRUE(store.find_cycle("alpha", "c1").has_value());
+  EXPECT_TRUE(stored_cycle(store, "alpha", "c1").has_value());
   EXPECT_TRUE(store.find_served_order("alpha", "c2").has_value());
   EXPECT_EQ(store.recent_tests("alpha", 10).size(), 50u);
   EXPECT_TRUE(store.project_summary("alpha").has_value());

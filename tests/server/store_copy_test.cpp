@@ -15,9 +15,11 @@
 namespace qprio::store {
 namespace {
 
+using qprio::testing::create_project;
 using qprio::testing::make_cycle;
 using qprio::testing::numbered;
 using qprio::testing::PostgresCluster;
+using qprio::testing::stored_cycle;
 using qprio::testing::TempDir;
 
 class CollectingSink final : public RowSink {
@@ -70,7 +72,7 @@ void fill(Store& store) {
   }
   store.save_served_order("alpha", "a13", std::vector<std::string>{"suite.Test2", "suite.Test1", "ünïcode \"quoted\""}, 12,
                           std::vector<std::string>{"src/a.c", "docs/ü.md"});
-  store.ensure_project("empty");
+  create_project(store, "empty");
   store.prune_results("alpha", 5, 0, 1'000'000, 1000);
 }
 
@@ -105,11 +107,11 @@ TEST(StoreCopy, SqliteToPostgresToSqliteGivesBackEveryRow) {
   EXPECT_EQ(b->cycle_results("alpha", "a1")->changed_files.size(), 2u);
   EXPECT_EQ(b->find_served_order("alpha", "a13")->changed_files, (std::vector<std::string>{"src/a.c", "docs/ü.md"}));
   EXPECT_EQ(b->cycle_series("alpha", 100)->front().changed_files, 2u);
-  EXPECT_EQ(b->find_cycle("alpha", "a2")->evaluation->change_moved_order, true);
-  EXPECT_EQ(open_store(back)->find_cycle("alpha", "a1")->evaluation->change_moved_order, false);
+  EXPECT_EQ(stored_cycle(*b, "alpha", "a2")->evaluation->change_moved_order, true);
+  EXPECT_EQ(stored_cycle(*open_store(back), "alpha", "a1")->evaluation->change_moved_order, false);
   EXPECT_EQ(b->cycle_results("alpha", "a5")->executed_order, a->cycle_results("alpha", "a5")->executed_order);
   EXPECT_EQ(open_store(back)->cycle_results("alpha", "a5")->executed_order.size(), 2u);
-  EXPECT_EQ(open_store(back)->find_cycle("alpha", "a5")->evaluation->source, EvaluationSource::executed);
+  EXPECT_EQ(stored_cycle(*open_store(back), "alpha", "a5")->evaluation->source, EvaluationSource::executed);
   EXPECT_TRUE(b->cycle_results("alpha", "a6")->executed_order.empty());
   // ran_everything is carried (the rows compare equal above, 0/1 on both sides): the subset read skips the
   // cycles that ran a subset on every copy alike.

@@ -20,6 +20,7 @@ namespace qprio::store {
 namespace {
 
 using qprio::testing::make_cycle;
+using qprio::testing::stored_cycle;
 using qprio::testing::TempDir;
 
 constexpr std::size_t kTests = 150;
@@ -86,7 +87,7 @@ void expect_whole_cycles(const std::filesystem::path& db, std::uint64_t acknowle
   EXPECT_EQ(state->model->version, state->last_seq);
   EXPECT_EQ(state->model->model_blob, make_cycle("crash", "x", 0, state->last_seq).model.model_blob);
   for (std::uint64_t k = 1; k <= acknowledged; ++k) {
-    const auto cycle = store.find_cycle("crash", qprio::testing::numbered("c", k));
+    const auto cycle = stored_cycle(store, "crash", qprio::testing::numbered("c", k));
     ASSERT_TRUE(cycle.has_value()) << "acknowledged cycle " << k << " is missing";
     EXPECT_TRUE(cycle->evaluation.has_value()) << k;
   }

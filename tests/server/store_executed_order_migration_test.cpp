@@ -11,18 +11,16 @@
 #include "server/store/sqlite/sqlite_migrate.h"
 #include "server/store/sqlite/sqlite_store.h"
 #include "server/store/store_error.h"
+#include "tests/support/sqlite_file.h"
 #include "tests/support/store_fixture.h"
 
 namespace qprio::store {
 namespace {
 
+using qprio::testing::count_rows;
+using qprio::testing::stored_cycle;
+using qprio::testing::stored_schema_version;
 using qprio::testing::TempDir;
-
-std::int64_t count_rows(Connection& c, const std::string& sql) {
-  auto s = c.prepare(sql);
-  EXPECT_TRUE(s.step());
-  return s.column_int(0);
-}
 
 TEST(StoreMigration, VersionTenKeepsEveryEvaluationAndAcceptsTheExecutedSource) {
   TempDir dir;
@@ -41,7 +39,7 @@ TEST(StoreMigration, VersionTenKeepsEveryEvaluationAndAcceptsTheExecutedSource) 
            "         (2, NULL, NULL, 1.0, 'model', NULL, NULL, NULL, NULL, NULL, NULL, NULL);");
   }
   SqliteStore store(dir.file("q.db"));
-  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  EXPECT_EQ(stored_schema_version(dir.file("q.db").string()), latest_schema_version());
   Connection c(dir.file("q.db"), {});
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM evaluations"), 2);
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM evaluations WHERE cycle_id = 1 AND apfd = 0.75 AND apfdc = 0.5"
@@ -56,7 +54,7 @@ TEST(StoreMigration, VersionTenKeepsEveryEvaluationAndAcceptsTheExecutedSource) 
   // The rebuilt table still cascades from its cycle.
   c.exec("DELETE FROM cycles WHERE id = 2");
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM evaluations"), 1);
-  EXPECT_EQ(store.find_cycle("alpha", "c1")->evaluation->source, EvaluationSource::served);
+  EXPECT_EQ(stored_cycle(store, "alpha", "c1")->evaluation->source, EvaluationSource::served);
 }
 
 }  // namespace

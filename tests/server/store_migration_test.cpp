@@ -8,23 +8,22 @@
 #include "server/store/sqlite/connection.h"
 #include "server/store/sqlite/sqlite_migrate.h"
 #include "server/store/sqlite/sqlite_store.h"
+#include "tests/support/sqlite_file.h"
 #include "tests/support/store_fixture.h"
 
 namespace qprio::store {
 namespace {
 
+using qprio::testing::count_rows;
+using qprio::testing::create_project;
+using qprio::testing::stored_cycle;
+using qprio::testing::stored_schema_version;
 using qprio::testing::TempDir;
-
-std::int64_t count_rows(Connection& c, const std::string& sql) {
-  auto s = c.prepare(sql);
-  EXPECT_TRUE(s.step());
-  return s.column_int(0);
-}
 
 TEST(StoreMigration, FreshDatabaseReachesLatestVersion) {
   TempDir dir;
   SqliteStore store(dir.file("q.db"));
-  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  EXPECT_EQ(stored_schema_version(dir.file("q.db").string()), latest_schema_version());
   EXPECT_GE(latest_schema_version(), 1);
 
   Connection c(dir.file("q.db"), {});
@@ -52,7 +51,7 @@ TEST(StoreMigration, ReopeningIsANoOp) {
   TempDir dir;
   {
     SqliteStore store(dir.file("q.db"));
-    store.ensure_project("alpha");
+    create_project(store, "alpha");
   }
   Connection c(dir.file("q.db"), {});
   const auto report = migrate(c);
@@ -163,7 +162,7 @@ TEST(StoreMigration, VersionTwoKeepsResultsAndDeletesStillCascade) {
            "  VALUES (1, 1, 'passed', 0.5, 0, 1), (1, 2, 'failed', 1.5, 1, 2);");
   }
   SqliteStore store(dir.file("q.db"));
-  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  EXPECT_EQ(stored_schema_version(dir.file("q.db").string()), latest_schema_version());
   Connection c(dir.file("q.db"), {});
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM results"), 2);
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM results WHERE test_id = 2 AND verdict = 'failed' AND flaky = 1 AND runs = 2"), 1);
@@ -192,7 +191,7 @@ TEST(StoreMigration, VersionThreeRenamesKeepTheModelBlobAndTheHistories) {
            "  VALUES (1, 1, x'deadbeef', '{}', 1, 0);");
   }
   SqliteStore store(dir.file("q.db"));
-  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  EXPECT_EQ(stored_schema_version(dir.file("q.db").string()), latest_schema_version());
   const auto state = store.load_project_state("alpha");
   ASSERT_TRUE(state);
   ASSERT_TRUE(state->model);
@@ -220,7 +219,7 @@ TEST(StoreMigration, VersionFourAddsShadowBaselineColumnsAndKeepsOldEvaluations)
            "INSERT INTO evaluations (cycle_id, apfd, apfdc, nrpa, source) VALUES (1, 0.75, 0.5, 0.9, 'model');");
   }
   SqliteStore store(dir.file("q.db"));
-  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  EXPECT_EQ(stored_schema_version(dir.file("q.db").string()), latest_schema_version());
   const auto rows = store.evaluations("alpha", 10);
   ASSERT_TRUE(rows);
   ASSERT_EQ(rows->size(), 1u);
@@ -256,7 +255,7 @@ TEST(StoreMigration, VersionSevenKeepsEveryTestsLastSeenCycle) {
            "  VALUES (1, 2, x'00', '{}', 2, 0);");
   }
   SqliteStore store(dir.file("q.db"));
-  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  EXPECT_EQ(stored_schema_version(dir.file("q.db").string()), latest_schema_version());
   const auto seen = [&](const char* test) {
     const auto row = store.test_results("alpha", test, 10);
     return row ? row->test.last_seen_seq : 999;
@@ -314,7 +313,7 @@ TEST(StoreMigration, VersionEightAddsChangedFilesAndEvidenceToAnExistingDatabase
            "  VALUES (1, 'c2', '[\"a\"]', 1, 5);");
   }
   SqliteStore store(dir.file("q.db"));
-  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  EXPECT_EQ(stored_schema_version(dir.file("q.db").string()), latest_schema_version());
   // The old rows read as "no changes, no evidence" and keep everything they held.
   const auto state = store.load_project_state("alpha");
   ASSERT_TRUE(state && state->model);
@@ -353,7 +352,7 @@ TEST(StoreMigration, VersionEightAddsChangedFilesAndEvidenceToAnExistingDatabase
   ASSERT_TRUE(store.commit_cycle(next).committed);
   EXPECT_EQ(store.cycle_results("alpha", "c2")->changed_files, next.changed_files);
   EXPECT_EQ(store.load_project_state("alpha")->model->change_evidence, (Blob{0x01, 0x02, 0x03}));
-  EXPECT_EQ(store.find_cycle("alpha", "c2")->evaluation->change_moved_order, true);
+  EXPECT_EQ(stored_cycle(store, "alpha", "c2")->evaluation->change_moved_order, true);
   EXPECT_FALSE(store.pending_change("alpha"));
 }
 

@@ -24,6 +24,8 @@ namespace {
 using qprio::testing::make_cycle;
 using qprio::testing::numbered;
 using qprio::testing::PostgresCluster;
+using qprio::testing::stored_cycle;
+using qprio::testing::stored_schema_version;
 
 void exec(const std::string& uri, const std::string& sql) {
   PGconn* conn = PQconnectdb(uri.c_str());
@@ -48,15 +50,14 @@ TEST(PostgresStore, FreshDatabaseReachesTheLatestVersionAndReopeningIsANoOp) {
   const std::string uri = PostgresCluster::shared().create_database();
   {
     PostgresStore store(uri);
-    EXPECT_EQ(store.schema_version(), pg::latest_postgres_schema_version());
-    EXPECT_EQ(store.backend(), "postgres");
+    EXPECT_EQ(stored_schema_version(uri), pg::latest_postgres_schema_version());
     EXPECT_TRUE(store.shared());
     store.commit_cycle(make_cycle("alpha", "c1", 5, 1));
   }
   EXPECT_EQ(scalar(uri, "SELECT version FROM qprio_schema"), std::to_string(pg::latest_postgres_schema_version()));
   PostgresStore again(uri);
-  EXPECT_EQ(again.schema_version(), pg::latest_postgres_schema_version());
-  EXPECT_TRUE(again.find_cycle("alpha", "c1").has_value());
+  EXPECT_EQ(stored_schema_version(uri), pg::latest_postgres_schema_version());
+  EXPECT_TRUE(stored_cycle(again, "alpha", "c1").has_value());
   EXPECT_EQ(scalar(uri, "SELECT count(*) FROM qprio_schema"), "1");
 }
 
@@ -84,7 +85,7 @@ TEST(PostgresStore, VersionTwoKeepsEveryTestsLastSeenCycle) {
        "SELECT setval(pg_get_serial_sequence('tests', 'id'), 3); SELECT setval(pg_get_serial_sequence('cycles', 'id'), 2);"
        "SELECT setval(pg_get_serial_sequence('projects', 'id'), 1);");
   PostgresStore store(uri);
-  EXPECT_EQ(store.schema_version(), pg::latest_postgres_schema_version());
+  EXPECT_EQ(stored_schema_version(uri), pg::latest_postgres_schema_version());
   const auto seen = [&](const char* test) {
     const auto row = store.test_results("alpha", test, 10);
     return row ? row->test.last_seen_seq : 999;
@@ -138,7 +139,7 @@ TEST(PostgresStore, VersionThreeAddsChangedFilesAndEvidenceToAnExistingDatabaseI
        "SELECT setval(pg_get_serial_sequence('tests', 'id'), 3); SELECT setval(pg_get_serial_sequence('cycles', 'id'), 1);"
        "SELECT setval(pg_get_serial_sequence('projects', 'id'), 1);");
   PostgresStore store(uri);
-  EXPECT_EQ(store.schema_version(), pg::latest_postgres_schema_version());
+  EXPECT_EQ(stored_schema_version(uri), pg::latest_postgres_schema_version());
   const auto state = store.load_project_state("alpha");
   ASSERT_TRUE(state && state->model);
   EXPECT_EQ(state->model->model_blob, (Blob{0xab, 0xcd}));
@@ -166,7 +167,7 @@ TEST(PostgresStore, VersionThreeAddsChangedFilesAndEvidenceToAnExistingDatabaseI
   ASSERT_TRUE(store.commit_cycle(next).committed);
   EXPECT_EQ(store.cycle_results("alpha", "c2")->changed_files, next.changed_files);
   EXPECT_EQ(store.load_project_state("alpha")->model->change_evidence, (Blob{0x01, 0x02, 0x03}));
-  EXPECT_EQ(store.find_cycle("alpha", "c2")->evaluation->change_moved_order, false);
+  EXPECT_EQ(stored_cycle(store, "alpha", "c2")->evaluation->change_moved_order, false);
   EXPECT_FALSE(store.pending_change("alpha"));
 }
 
@@ -202,8 +203,8 @@ TEST(PostgresStore, ReplicasStartingTogetherMigrateOnce) {
   for (int i = 0; i < 4; ++i) {
     replicas.emplace_back([&] {
       try {
-        PostgresStore store(uri);
-        if (store.schema_version() == pg::latest_postgres_schema_version()) ++opened;
+        const PostgresStore store(uri);  // migrated (or found migrated) once it is constructed
+        ++opened;
       } catch (const StoreError&) {
         ++failed;
       }
@@ -249,7 +250,7 @@ TEST(PostgresStore, ThePasswordMayComeFromTheUriOrFromPgpassword) {
   ::setenv("PGPASSWORD", "s3cret", 1);
   {
     PostgresStore from_environment(without);
-    EXPECT_TRUE(from_environment.find_cycle("alpha", "c1").has_value());
+    EXPECT_TRUE(stored_cycle(from_environment, "alpha", "c1").has_value());
   }
   ::setenv("PGPASSWORD", "wrong", 1);
   try {
@@ -266,7 +267,7 @@ TEST(PostgresStore, OpenStorePicksTheBackendByTheUriScheme) {
   EXPECT_TRUE(is_postgres_uri("postgres://u@h/db"));
   EXPECT_FALSE(is_postgres_uri("./qprio.db"));
   EXPECT_FALSE(is_postgres_uri("/var/lib/postgresql.db"));
-  EXPECT_EQ(open_store(PostgresCluster::shared().create_database())->backend(), "postgres");
+  EXPECT_NE(dynamic_cast<PostgresStore*>(open_store(PostgresCluster::shared().create_database()).get()), nullptr);
   EXPECT_EQ(redacted_db("postgresql://qprio:s3cret@db:5432/qprio?sslmode=require"),
             "postgresql://qprio:***@db:5432/qprio?sslmode=require");
   EXPECT_EQ(redacted_db("postgres://qprio@db/qprio"), "postgres://qprio@db/qprio");
@@ -293,7 +294,7 @@ TEST(PostgresStore, TwoStoresOnOneDatabaseCommitEveryCycleOnceInOrder) {
         try {
           if (store.commit_cycle(cycle).committed) ++committed;
         } catch (const StoreError& e) {
-          if (e.kind() == StoreErrorKind::conflict) ++conflicts;
+          if (e.kind() == StoreErrorKind::stale_version) ++conflicts;
         }
       }
     });
@@ -321,7 +322,7 @@ TEST(PostgresStore, WithoutTheLockAStaleModelIsAConflictNotALostUpdate) {
     second.commit_cycle(b);
     FAIL() << "a stale model was committed";
   } catch (const StoreError& e) {
-    EXPECT_EQ(e.kind(), StoreErrorKind::conflict);
+    EXPECT_EQ(e.kind(), StoreErrorKind::stale_version);
   }
   EXPECT_EQ(second.model_version("alpha"), 1u);
 }

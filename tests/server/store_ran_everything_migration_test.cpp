@@ -11,18 +11,15 @@
 #include "server/store/sqlite/sqlite_migrate.h"
 #include "server/store/sqlite/sqlite_store.h"
 #include "server/store/store_error.h"
+#include "tests/support/sqlite_file.h"
 #include "tests/support/store_fixture.h"
 
 namespace qprio::store {
 namespace {
 
+using qprio::testing::count_rows;
+using qprio::testing::stored_schema_version;
 using qprio::testing::TempDir;
-
-std::int64_t count_rows(Connection& c, const std::string& sql) {
-  auto s = c.prepare(sql);
-  EXPECT_TRUE(s.step());
-  return s.column_int(0);
-}
 
 TEST(StoreMigration, VersionElevenKeepsEveryDetectionRowAsRanEverything) {
   TempDir dir;
@@ -39,7 +36,7 @@ TEST(StoreMigration, VersionElevenKeepsEveryDetectionRowAsRanEverything) {
            "  VALUES (1, 3.5, '[0.25]', '[0.5]', '[0.125]'), (2, 4.0, '[0.75]', '[0.5]', '[0.25]');");
   }
   SqliteStore store(dir.file("q.db"));
-  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  EXPECT_EQ(stored_schema_version(dir.file("q.db").string()), latest_schema_version());
   Connection c(dir.file("q.db"), {});
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM cycle_detections WHERE ran_everything = 1"), 2);
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM cycle_detections WHERE cycle_id = 1 AND cycle_seconds = 3.5"

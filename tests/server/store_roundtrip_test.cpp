@@ -14,18 +14,26 @@ namespace {
 class StoreRoundTrip : public qprio::testing::StoreContract {};
 INSTANTIATE_STORE_CONTRACT(StoreRoundTrip);
 
+using qprio::testing::create_project;
 using qprio::testing::make_cycle;
 using qprio::testing::StoreContract;
+using qprio::testing::stored_cycle;
 using qprio::testing::test_name;
 
-TEST_P(StoreRoundTrip, EnsureProjectIsIdempotent) {
+TEST_P(StoreRoundTrip, SavingEmptySettingsCreatesTheProjectOnce) {
   const auto opened = open();
   Store& store = *opened;
   EXPECT_FALSE(store.project_exists("alpha"));
-  const auto id = store.ensure_project("alpha");
-  EXPECT_EQ(store.ensure_project("alpha"), id);
-  EXPECT_NE(store.ensure_project("beta"), id);
+  create_project(store, "alpha");
+  create_project(store, "alpha");
+  create_project(store, "beta");
   EXPECT_TRUE(store.project_exists("alpha"));
+  const auto projects = store.list_projects();
+  ASSERT_EQ(projects.size(), 2u);
+  EXPECT_EQ(projects[0].project, "alpha");
+  EXPECT_EQ(projects[0].cycles, 0u);
+  EXPECT_EQ(projects[1].project, "beta");
+  EXPECT_FALSE(store.project_settings("alpha")->full_every.has_value());
 }
 
 TEST_P(StoreRoundTrip, ShadowBaselineAndFirstFailureTimesRoundTrip) {
@@ -38,7 +46,7 @@ TEST_P(StoreRoundTrip, ShadowBaselineAndFirstFailureTimesRoundTrip) {
   baseline.scores = OrderScores{0.5, 0.25, 0.8, 3.5};
   cycle.evaluation.baseline = std::move(baseline);
   ASSERT_TRUE(store.commit_cycle(cycle).committed);
-  const auto found = store.find_cycle("alpha", "build-1");
+  const auto found = stored_cycle(store, "alpha", "build-1");
   ASSERT_TRUE(found && found->evaluation && found->evaluation->baseline);
   EXPECT_EQ(found->evaluation->first_failure_seconds, 1.25);
   EXPECT_EQ(found->evaluation->baseline->name, "latest_failure");
@@ -64,7 +72,7 @@ TEST_P(StoreRoundTrip, CommittedCycleIsFoundWithItsAnswer) {
   ASSERT_TRUE(outcome.committed);
   EXPECT_EQ(outcome.cycle.seq, 1u);
 
-  const auto found = store.find_cycle("alpha", "build-1");
+  const auto found = stored_cycle(store, "alpha", "build-1");
   ASSERT_TRUE(found.has_value());
   EXPECT_EQ(found->project, "alpha");
   EXPECT_EQ(found->cycle_id, "build-1");
@@ -80,8 +88,8 @@ TEST_P(StoreRoundTrip, CommittedCycleIsFoundWithItsAnswer) {
   EXPECT_DOUBLE_EQ(*found->evaluation->nrpa, 0.9);
   EXPECT_EQ(found->evaluation->source, EvaluationSource::model);
 
-  EXPECT_FALSE(store.find_cycle("alpha", "build-2").has_value());
-  EXPECT_FALSE(store.find_cycle("nobody", "build-1").has_value());
+  EXPECT_FALSE(stored_cycle(store, "alpha", "build-2").has_value());
+  EXPECT_FALSE(stored_cycle(store, "nobody", "build-1").has_value());
 }
 
 TEST_P(StoreRoundTrip, CycleResultsReadBackOneCycleByTestName) {
@@ -121,7 +129,7 @@ TEST_P(StoreRoundTrip, NullMetricsStayNull) {
   ASSERT_EQ(cycle.failures, 0u);
   cycle.evaluation.source = EvaluationSource::served;
   store.commit_cycle(cycle);
-  const auto found = store.find_cycle("alpha", "green");
+  const auto found = stored_cycle(store, "alpha", "green");
   ASSERT_TRUE(found && found->evaluation);
   EXPECT_FALSE(found->evaluation->apfd.has_value());
   EXPECT_FALSE(found->evaluation->apfdc.has_value());
@@ -133,7 +141,7 @@ TEST_P(StoreRoundTrip, ProjectStateRestoresModelAndHistories) {
   const auto opened = open();
   Store& store = *opened;
   EXPECT_FALSE(store.load_project_state("alpha").has_value());
-  store.ensure_project("alpha");
+  create_project(store, "alpha");
   const auto empty = store.load_project_state("alpha");
   ASSERT_TRUE(empty.has_value());
   EXPECT_FALSE(empty->model.has_value());
@@ -198,7 +206,7 @@ TEST_P(StoreRoundTrip, ServedOrderRoundTripsAndIsReplaced) {
   Store& store = *opened;
   EXPECT_FALSE(store.find_served_order("alpha", "c1").has_value());
   const std::vector<std::string> first = {"b", "a", "caf\xc3\xa9 \"quoted\"\nline", "c"};
-  store.save_served_order("alpha", "c1", first, 3);
+  store.save_served_order("alpha", "c1", first, 3, {});
   EXPECT_TRUE(store.project_exists("alpha"));
   auto served = store.find_served_order("alpha", "c1");
   ASSERT_TRUE(served.has_value());
@@ -206,14 +214,14 @@ TEST_P(StoreRoundTrip, ServedOrderRoundTripsAndIsReplaced) {
   EXPECT_EQ(served->model_version, 3u);
 
   const std::vector<std::string> second = {"c", "b"};
-  store.save_served_order("alpha", "c1", second, 4);
+  store.save_served_order("alpha", "c1", second, 4, {});
   served = store.find_served_order("alpha", "c1");
   ASSERT_TRUE(served.has_value());
   EXPECT_EQ(served->order, second);
   EXPECT_EQ(served->model_version, 4u);
   EXPECT_FALSE(store.find_served_order("alpha", "c2").has_value());
 
-  store.save_served_order("alpha", "empty", {}, 4);
+  store.save_served_order("alpha", "empty", {}, 4, {});
   EXPECT_TRUE(store.find_served_order("alpha", "empty")->order.empty());
 }
 
@@ -239,7 +247,7 @@ TEST_P(StoreRoundTrip, ChangedFilesEvidenceAndWhetherTheyMovedTheOrderRoundTrip)
   ASSERT_TRUE(store.commit_cycle(second).committed);
   EXPECT_EQ(store.load_project_state("alpha")->model->change_evidence, (Blob{7, 8, 9}));
   EXPECT_TRUE(store.cycle_results("alpha", "c2")->changed_files.empty());
-  EXPECT_FALSE(store.find_cycle("alpha", "c2")->evaluation->change_moved_order);
+  EXPECT_FALSE(stored_cycle(store, "alpha", "c2")->evaluation->change_moved_order);
 
   auto third = make_cycle("alpha", "c3", 5, 3);
   third.changed_files = {"a.c"};
@@ -342,7 +350,7 @@ TEST_P(StoreRoundTrip, ServedOrderKeepsItsChangedFilesAndThePendingChangeIsTheNe
   EXPECT_EQ(pending->changed_files, files);
 
   // Served again without files: the newest call's (none) count.
-  store.save_served_order("alpha", "c1", order, 0);
+  store.save_served_order("alpha", "c1", order, 0, {});
   EXPECT_TRUE(store.find_served_order("alpha", "c1")->changed_files.empty());
   store.save_served_order("alpha", "c1", order, 0, files);
 
@@ -366,7 +374,7 @@ TEST_P(StoreRoundTrip, ListAndSummaryCountEverything) {
   a2.evaluation.nrpa = 0.5;
   store.commit_cycle(a2);
   store.commit_cycle(make_cycle("alpha", "a3", 2, 3, 0));  // no failures: apfd null
-  store.ensure_project("gamma");
+  create_project(store, "gamma");
 
   const auto projects = store.list_projects();
   ASSERT_EQ(projects.size(), 3u);
@@ -448,7 +456,7 @@ TEST_P(StoreRoundTrip, DataSurvivesReopen) {
   EXPECT_EQ(state->model->version, 7u);
   EXPECT_EQ(state->model->model_blob, cycle.model.model_blob);
   EXPECT_EQ(state->histories.size(), 50u);
-  EXPECT_TRUE(store.find_cycle("alpha", "c1").has_value());
+  EXPECT_TRUE(stored_cycle(store, "alpha", "c1").has_value());
 }
 
 }  // namespace

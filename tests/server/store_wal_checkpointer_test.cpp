@@ -133,7 +133,7 @@ TEST(WalCheckpointer, TheStoresWalIsCheckpointedAndPingStaysHealthy) {
     // Through the store's own writer (whose hook is the store's checkpointer): orders of 10,000 names.
     std::vector<std::string> order;
     for (int k = 0; k < 10000; ++k) order.push_back(std::string("pkg.SomeReasonablyLongTestName").append(std::to_string(k)));
-    for (int c = 0; c < 40; ++c) store.save_served_order("p", std::string("cycle-").append(std::to_string(c)), order, 0);
+    for (int c = 0; c < 40; ++c) store.save_served_order("p", std::string("cycle-").append(std::to_string(c)), order, 0, {});
   }
   // 40 orders of ~380 KB, ~95 new pages each: the WAL passed 1,000 pages at least three times, and each
   // time the thread was woken and copied what it held (about ten orders, 3.8 MB) into the database file,

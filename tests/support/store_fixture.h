@@ -15,6 +15,7 @@
 #include <string>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -73,6 +74,35 @@ inline store::NewCycle make_cycle(const std::string& project, const std::string&
   c.evaluation.nrpa = 0.9;
   c.evaluation.source = store::EvaluationSource::model;
   return c;
+}
+
+// The stored cycle without its results (Store::cycle_results' cycle); empty when the project or the cycle
+// is unknown.
+inline std::optional<store::StoredCycle> stored_cycle(const store::Store& store, std::string_view project,
+                                                      std::string_view cycle_id) {
+  auto found = store.cycle_results(project, cycle_id);
+  if (!found) return std::nullopt;
+  return std::move(found->cycle);
+}
+
+// A project without cycles, as an empty PUT .../settings leaves one.
+inline void create_project(store::Store& store, std::string_view project) { store.save_project_settings(project, {}); }
+
+// The schema version the database at `db` was migrated to, read with SQL of the test's own: SQLite's
+// PRAGMA user_version, PostgreSQL's qprio_schema row; -1 when it cannot be read.
+inline int stored_schema_version(const std::string& db) {
+  if (!store::is_postgres_uri(db)) {
+    store::ConnectionOptions options;
+    options.read_only = true;
+    store::Connection c(db, options);
+    return static_cast<int>(c.pragma_int("user_version"));
+  }
+  PGconn* conn = PQconnectdb(db.c_str());
+  PGresult* r = PQexec(conn, "SELECT version FROM qprio_schema");
+  const int version = PQresultStatus(r) == PGRES_TUPLES_OK && PQntuples(r) == 1 ? std::stoi(PQgetvalue(r, 0, 0)) : -1;
+  PQclear(r);
+  PQfinish(conn);
+  return version;
 }
 
 enum class Backend { sqlite, postgres };

@@ -1,3 +1,5 @@
+// PgConnection, PgResult, PgParams, PgTransaction (pg_connection.h): RAII over libpq. Not thread-safe: a
+// connection is used by one thread at a time.
 #include "server/store/postgres/pg_connection.h"
 
 #include <libpq-fe.h>
@@ -17,6 +19,24 @@ std::string trimmed(const char* text) {
   while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
   return s;
 }
+
+// Errors and notices are ours to report; libpq would print notices to stderr.
+void ignore_notice(void*, const char*) {}
+
+// Leaves pipeline mode when the pipeline's reading ends, also on an error, where possible: a connection
+// that cannot leave it is not idle, so the pool discards it.
+class PipelineExit {
+ public:
+  explicit PipelineExit(pg_conn* conn) noexcept : conn_(conn) {}
+  ~PipelineExit() {
+    if (PQpipelineStatus(conn_) != PQ_PIPELINE_OFF) PQexitPipelineMode(conn_);
+  }
+  PipelineExit(const PipelineExit&) = delete;
+  PipelineExit& operator=(const PipelineExit&) = delete;
+
+ private:
+  pg_conn* conn_;
+};
 
 int hex_value(char c) noexcept {
   if (c >= '0' && c <= '9') return c - '0';
@@ -165,8 +185,7 @@ PgConnection::PgConnection(const std::string& conninfo) {
     throw StoreError(refused_by_server ? StoreErrorKind::cannot_open : StoreErrorKind::unavailable,
                      "cannot connect to PostgreSQL: " + message);
   }
-  // Errors and notices are ours to report; libpq would print notices to stderr.
-  PQsetNoticeProcessor(conn_, [](void*, const char*) {}, nullptr);
+  PQsetNoticeProcessor(conn_, ignore_notice, nullptr);
 }
 
 PgConnection::~PgConnection() {
@@ -222,14 +241,7 @@ void PgConnection::fail(pg_result* raw, std::string_view context) {
 
 std::vector<PgResult> PgConnection::exec_pipeline(std::span<const PgStatement> statements) {
   if (PQenterPipelineMode(conn_) != 1) fail(nullptr, "entering pipeline mode");
-  // On an error below, pipeline mode is left where possible; a connection that cannot leave it is not
-  // idle, so the pool discards it.
-  struct Exit {
-    pg_conn* conn;
-    ~Exit() {
-      if (PQpipelineStatus(conn) != PQ_PIPELINE_OFF) PQexitPipelineMode(conn);
-    }
-  } exit{conn_};
+  const PipelineExit exit(conn_);
   std::vector<std::string> sql;
   sql.reserve(statements.size());
   for (const PgStatement& statement : statements) {

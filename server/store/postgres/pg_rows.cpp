@@ -2,6 +2,8 @@
 
 #include <charconv>
 
+#include "server/store/evaluation_columns.h"
+#include "server/store/shared_statements.h"
 #include "server/store/verdict_text.h"
 
 namespace qprio::store::pg {
@@ -26,10 +28,55 @@ Evaluation read_evaluation(const PgResult& r, int row, int first) {
   return e;
 }
 
+ResultRecord read_result(const PgResult& r, int row, int first) {
+  ResultRecord out;
+  out.test = std::string(r.text(row, first));
+  out.verdict = verdict_from_column(r.text(row, first + 1));
+  out.duration = r.real(row, first + 2);
+  out.flaky = r.integer(row, first + 3) != 0;
+  out.runs = static_cast<std::uint32_t>(r.integer(row, first + 4));
+  return out;
+}
+
+ProjectCounts read_counts(const PgResult& r, int row) {
+  ProjectCounts counts;
+  counts.project = std::string(r.text(row, 0));
+  counts.cycles = static_cast<std::uint64_t>(r.integer(row, 1));
+  counts.tests = static_cast<std::uint64_t>(r.integer(row, 2));
+  counts.failures = static_cast<std::uint64_t>(r.integer(row, 3));
+  counts.model_version = static_cast<std::uint64_t>(r.integer(row, 4));
+  if (!r.is_null(row, 5)) counts.last_cycle = std::string(r.text(row, 5));
+  return counts;
+}
+
 std::optional<std::int64_t> find_project_id(PgConnection& connection, std::string_view project) {
   const PgResult r = connection.exec("SELECT id FROM projects WHERE name = $1", PgParams().text(project), "finding the project");
   if (r.rows() == 0) return std::nullopt;
   return r.integer(0, 0);
+}
+
+std::int64_t ensure_project_row(PgConnection& connection, std::string_view project, std::int64_t now) {
+  static const std::string sql = insert_project_sql(SqlDialect::postgres);
+  connection.exec(sql, PgParams().text(project).integer(now), "creating the project");
+  return *find_project_id(connection, project);
+}
+
+std::uint64_t newest_seq(PgConnection& connection, std::int64_t project_id) {
+  return static_cast<std::uint64_t>(connection
+                                        .exec("SELECT COALESCE(MAX(seq), 0) FROM cycles WHERE project_id = $1",
+                                              PgParams().integer(project_id), "reading the newest cycle")
+                                        .integer(0, 0));
+}
+
+PgParams model_params(std::int64_t project_id, const ModelRecord& model, std::int64_t now) {
+  PgParams params;
+  params.integer(project_id)
+      .integer(static_cast<std::int64_t>(model.version))
+      .bytes(model.model_blob)
+      .text(model.hyperparameters)
+      .integer(static_cast<std::int64_t>(model.cycles_seen))
+      .integer(now);
+  return params;
 }
 
 namespace {
@@ -103,14 +150,6 @@ ArrayLiteral& ArrayLiteral::real(double value) {
   const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
   (void)ec;
   text_.append(buffer, static_cast<std::size_t>(end - buffer));
-  return *this;
-}
-
-ArrayLiteral& ArrayLiteral::bytes(std::span<const std::uint8_t> value) {
-  separate();
-  text_ += "\"\\\\x";  // the element \x... inside quotes, its backslash escaped
-  text_ += hex_of(value);
-  text_ += '"';
   return *this;
 }
 

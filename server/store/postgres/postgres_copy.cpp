@@ -3,6 +3,7 @@
 // of one transaction, then moves the id sequences past the copied ids.
 #include <string>
 
+#include "server/store/postgres/pg_snapshot.h"
 #include "server/store/postgres/postgres_store.h"
 
 namespace qprio::store {
@@ -96,46 +97,51 @@ class PostgresRowImport final : public RowImport {
   std::vector<Row> pending_;
 };
 
+
+// Row `i` of a FETCH of `table`'s columns.
+Row read_row(const PgResult& r, int i, const TableSpec& table) {
+  Row row;
+  row.reserve(table.columns.size());
+  for (std::size_t k = 0; k < table.columns.size(); ++k) {
+    const int column = static_cast<int>(k);
+    if (r.is_null(i, column)) {
+      row.emplace_back(std::monostate{});
+      continue;
+    }
+    switch (table.columns[k].type) {
+      case ColumnType::integer: row.emplace_back(r.integer(i, column)); break;
+      case ColumnType::real: row.emplace_back(r.real(i, column)); break;
+      case ColumnType::boolean: row.emplace_back(std::int64_t{r.text(i, column) == "t" ? 1 : 0}); break;
+      case ColumnType::text: row.emplace_back(std::string(r.text(i, column))); break;
+      case ColumnType::blob: row.emplace_back(r.bytes(i, column)); break;
+    }
+  }
+  return row;
+}
+
+// Every row of `table` to `sink`, kFetchRows at a time through a cursor of the caller's snapshot.
+void export_table(pg::PgConnection& c, const TableSpec& table, RowSink& sink) {
+  std::string declare = "DECLARE copy_rows NO SCROLL CURSOR FOR SELECT ";
+  declare += column_list(table);
+  declare += " FROM ";
+  declare += table.name;
+  declare += " ORDER BY ";
+  declare += table.order_by;
+  c.run(declare);
+  for (;;) {
+    const PgResult r = c.exec("FETCH " + std::to_string(kFetchRows) + " FROM copy_rows", {}, "reading " + std::string(table.name));
+    for (int i = 0; i < r.rows(); ++i) sink.row(table, read_row(r, i, table));
+    if (r.rows() < kFetchRows) break;
+  }
+  c.run("CLOSE copy_rows");
+}
+
 }  // namespace
 
 void PostgresStore::export_rows(RowSink& sink) const {
-  auto lease = queries_.acquire();
-  pg::PgConnection& c = *lease;
-  PgTransaction snapshot(c, PgTransactionMode::snapshot);
-  for (const TableSpec& table : copied_tables()) {
-    std::string declare = "DECLARE copy_rows NO SCROLL CURSOR FOR SELECT ";
-    declare += column_list(table);
-    declare += " FROM ";
-    declare += table.name;
-    declare += " ORDER BY ";
-    declare += table.order_by;
-    c.run(declare);
-    for (;;) {
-      const PgResult r = c.exec("FETCH " + std::to_string(kFetchRows) + " FROM copy_rows", {}, "reading " + std::string(table.name));
-      for (int i = 0; i < r.rows(); ++i) {
-        Row row;
-        row.reserve(table.columns.size());
-        for (std::size_t k = 0; k < table.columns.size(); ++k) {
-          const int column = static_cast<int>(k);
-          if (r.is_null(i, column)) {
-            row.emplace_back(std::monostate{});
-            continue;
-          }
-          switch (table.columns[k].type) {
-            case ColumnType::integer: row.emplace_back(r.integer(i, column)); break;
-            case ColumnType::real: row.emplace_back(r.real(i, column)); break;
-            case ColumnType::boolean: row.emplace_back(std::int64_t{r.text(i, column) == "t" ? 1 : 0}); break;
-            case ColumnType::text: row.emplace_back(std::string(r.text(i, column))); break;
-            case ColumnType::blob: row.emplace_back(r.bytes(i, column)); break;
-          }
-        }
-        sink.row(table, std::move(row));
-      }
-      if (r.rows() < kFetchRows) break;
-    }
-    c.run("CLOSE copy_rows");
-  }
-  snapshot.commit();
+  pg::in_snapshot(queries_, [&](pg::PgConnection& c) {
+    for (const TableSpec& table : copied_tables()) export_table(c, table, sink);
+  });
 }
 
 std::unique_ptr<RowImport> PostgresStore::import_rows() {

@@ -3,10 +3,10 @@
 // one transaction (PgPool reconnects after the server was lost: calls fail with
 // StoreErrorKind::unavailable while it is down and work again when it is back). Writes of one project
 // are serialised in the database, not in the process: commit_cycle locks the project's row
-// (SELECT ... FOR UPDATE) before its duplicate and version checks, so concurrent commits through
+// (SELECT ... FOR NO KEY UPDATE) before its duplicate and version checks, so concurrent commits through
 // different replicas apply one after the other and a model trained from a stale version is refused
-// (conflict). lock_project takes a session advisory lock on a connection of its own pool, so replicas
-// take turns at learn-then-commit instead of refusing each other.
+// (stale_version). lock_project takes a session advisory lock on a connection of its own pool, so
+// replicas take turns at learn-then-commit instead of refusing each other.
 #pragma once
 
 #include <functional>
@@ -25,21 +25,18 @@ class PostgresStore final : public Store {
   // migration lock. Throws StoreError: unavailable, cannot_open, not_a_database, schema_too_new ...
   explicit PostgresStore(const std::string& uri, StoreOptions options = {});
 
-  std::string_view backend() const noexcept override { return "postgres"; }
-  int schema_version() const noexcept override { return schema_version_; }
   bool shared() const noexcept override { return true; }
 
-  std::int64_t ensure_project(std::string_view project) override;
+  // ---- writes (postgres_commit.cpp, postgres_store.cpp) ----
   CommitOutcome commit_cycle(const NewCycle& cycle) override;
   void save_served_order(std::string_view project, std::string_view cycle_id, std::span<const std::string> order,
                          std::uint64_t model_version, std::span<const std::string> changed_files) override;
-  using Store::save_served_order;
   bool delete_project(std::string_view project) override;
   ProjectLock lock_project(std::string_view project) override;
 
+  // ---- reads (postgres_read.cpp) ----
   bool project_exists(std::string_view project) const override;
   std::optional<std::uint64_t> model_version(std::string_view project) const override;
-  std::optional<StoredCycle> find_cycle(std::string_view project, std::string_view cycle_id) const override;
   std::optional<CycleResults> cycle_results(std::string_view project, std::string_view cycle_id) const override;
   std::optional<ServedOrder> find_served_order(std::string_view project, std::string_view cycle_id) const override;
   std::optional<PendingChange> pending_change(std::string_view project) const override;
@@ -49,6 +46,7 @@ class PostgresStore final : public Store {
   std::optional<ProjectSummary> project_summary(std::string_view project) const override;
   std::optional<std::vector<CycleEvaluation>> evaluations(std::string_view project, std::size_t limit) const override;
 
+  // ---- dashboard reads (postgres_dashboard.cpp) ----
   std::optional<std::vector<CycleSeriesRow>> cycle_series(std::string_view project, std::size_t limit) const override;
   std::optional<std::vector<CycleDetection>> detections(std::string_view project, std::size_t limit) const override;
   std::vector<ProjectOverview> overview(std::size_t failing_window) const override;
@@ -58,6 +56,7 @@ class PostgresStore final : public Store {
   std::optional<ProjectSettings> project_settings(std::string_view project) const override;
   void save_project_settings(std::string_view project, const ProjectSettings& settings) override;
 
+  // ---- per-test views (postgres_test_views.cpp) ----
   std::vector<std::optional<std::string>> cycle_ids(std::string_view project,
                                                     std::span<const std::uint64_t> seqs) const override;
   std::optional<TestResults> test_results(std::string_view project, std::string_view test,
@@ -68,6 +67,7 @@ class PostgresStore final : public Store {
   // pg_database_size of the database (main_bytes; the server's WAL is shared by all its databases).
   DatabaseSize database_size() const override;
 
+  // ---- maintenance (postgres_maintenance.cpp) ----
   std::vector<std::string> project_names() const override;
   PruneStep prune_results(std::string_view project, std::uint64_t retain_cycles, std::uint64_t after_seq,
                           std::size_t max_rows, std::size_t max_cycles) override;
@@ -76,13 +76,12 @@ class PostgresStore final : public Store {
   bool replace_model_and_histories(std::string_view project, std::uint64_t expected_version, const ModelRecord& model,
                                    const std::vector<TestHistoryRecord>& histories) override;
 
-  // PostgreSQL: the rows travel in multi-row INSERTs of one transaction; the id sequences are moved
-  // past the copied ids at commit.
+  // ---- copying (postgres_copy.cpp): the rows travel in multi-row INSERTs of one transaction; the id
+  // sequences are moved past the copied ids at commit ----
   void export_rows(RowSink& sink) const override;
   std::unique_ptr<RowImport> import_rows() override;
 
  private:
-  int schema_version_ = 0;
   mutable pg::PgPool queries_;
   mutable pg::PgPool locks_;
   // Ids of tests this process saw committed (TestIdCache: safe across replicas, since a project's test

@@ -1,3 +1,5 @@
+// Connection (connection.h): one SQLite handle, opened and configured for qprio, with its statement cache.
+// Not thread-safe: one thread at a time.
 #include "server/store/sqlite/connection.h"
 
 #include <sqlite3.h>
@@ -47,29 +49,7 @@ Connection::Connection(const std::filesystem::path& path, const ConnectionOption
     }
   }
   try {
-    sqlite3_extended_result_codes(db_, 1);
-    sqlite3_busy_timeout(db_, static_cast<int>(options.busy_timeout.count()));
-    // The first statement that reads the file header: a file that is not a database fails here.
-    // Only the writer switches the journal mode; the mode is stored in the file, readers inherit it.
-    if (!options.read_only) {
-      Statement wal(db_, "PRAGMA journal_mode=WAL");
-      const bool have_row = wal.step();
-      const std::string mode = have_row ? std::string(wal.column_text(0)) : std::string();
-      if (mode != "wal") {
-        throw StoreError(StoreErrorKind::io,
-                         "database " + quoted(path) + ": cannot switch to WAL journal mode (got '" + mode + "')");
-      }
-    } else {
-      pragma_int("schema_version");
-    }
-    if (!options.read_only) {
-      // Each multi-row INSERT of a commit may abort on a CHECK, so SQLite keeps a statement journal of
-      // the pages it changes; in a temporary file that was a third of a 100,000-test commit's wall time
-      // (330-350 -> 226-253 ms). In memory it lives only as long as one statement.
-      exec("PRAGMA temp_store=MEMORY");
-    }
-    exec("PRAGMA foreign_keys=ON");
-    exec(std::string("PRAGMA synchronous=") + std::string(synchronous_name(options.synchronous)));
+    configure(options);
   } catch (const StoreError& e) {
     close();
     if (e.kind() == StoreErrorKind::not_a_database) {
@@ -79,6 +59,30 @@ Connection::Connection(const std::filesystem::path& path, const ConnectionOption
     }
     throw;
   }
+}
+
+void Connection::configure(const ConnectionOptions& options) {
+  sqlite3_extended_result_codes(db_, 1);
+  sqlite3_busy_timeout(db_, static_cast<int>(options.busy_timeout.count()));
+  // The first statement that reads the file header: a file that is not a database fails here.
+  // Only the writer switches the journal mode; the mode is stored in the file, readers inherit it.
+  if (!options.read_only) {
+    Statement wal(db_, "PRAGMA journal_mode=WAL");
+    const bool have_row = wal.step();
+    const std::string mode = have_row ? std::string(wal.column_text(0)) : std::string();
+    if (mode != "wal") {
+      throw StoreError(StoreErrorKind::io,
+                       "database " + quoted(path_) + ": cannot switch to WAL journal mode (got '" + mode + "')");
+    }
+    // Each multi-row INSERT of a commit may abort on a CHECK, so SQLite keeps a statement journal of
+    // the pages it changes; in a temporary file that was a third of a 100,000-test commit's wall time
+    // (330-350 -> 226-253 ms). In memory it lives only as long as one statement.
+    exec("PRAGMA temp_store=MEMORY");
+  } else {
+    pragma_int("schema_version");
+  }
+  exec("PRAGMA foreign_keys=ON");
+  exec(std::string("PRAGMA synchronous=") + std::string(synchronous_name(options.synchronous)));
 }
 
 Connection::~Connection() { close(); }

@@ -58,6 +58,9 @@ class Connection {
   const std::filesystem::path& path() const noexcept { return path_; }
 
  private:
+  // Extended result codes, busy timeout, WAL (writer) or a first read of the header (reader),
+  // statement journals in memory (writer), foreign keys, synchronous. Throws StoreError.
+  void configure(const ConnectionOptions& options);
   void close() noexcept;
 
   // Transparent, so a lookup by string_view does not allocate.

@@ -2,35 +2,41 @@
 
 #include <string>
 
+#include "server/store/evaluation_columns.h"
+#include "server/store/shared_statements.h"
 #include "server/store/verdict_text.h"
 
 namespace qprio::store {
 
-namespace {
-std::optional<double> optional_column(const Statement& s, int column) {
-  if (s.is_null(column)) return std::nullopt;
-  return s.column_double(column);
-}
-}  // namespace
-
 Evaluation read_evaluation(const Statement& s, int first) {
   Evaluation e;
-  e.apfd = optional_column(s, first);
-  e.apfdc = optional_column(s, first + 1);
-  e.nrpa = optional_column(s, first + 2);
+  e.apfd = s.column_optional_double(first);
+  e.apfdc = s.column_optional_double(first + 1);
+  e.nrpa = s.column_optional_double(first + 2);
   e.source = source_from_column(s.column_text(first + 3));
-  e.first_failure_seconds = optional_column(s, first + 4);
+  e.first_failure_seconds = s.column_optional_double(first + 4);
   if (!s.is_null(first + 5)) {
     BaselineEvaluation b;
     b.name = std::string(s.column_text(first + 5));
-    b.scores.apfd = optional_column(s, first + 6);
-    b.scores.apfdc = optional_column(s, first + 7);
-    b.scores.nrpa = optional_column(s, first + 8);
-    b.scores.first_failure_seconds = optional_column(s, first + 9);
+    b.scores.apfd = s.column_optional_double(first + 6);
+    b.scores.apfdc = s.column_optional_double(first + 7);
+    b.scores.nrpa = s.column_optional_double(first + 8);
+    b.scores.first_failure_seconds = s.column_optional_double(first + 9);
     e.baseline = std::move(b);
   }
   if (!s.is_null(first + 10)) e.change_moved_order = s.column_int(first + 10) != 0;
   return e;
+}
+
+ProjectCounts read_counts(const Statement& s) {
+  ProjectCounts counts;
+  counts.project = std::string(s.column_text(0));
+  counts.cycles = static_cast<std::uint64_t>(s.column_int(1));
+  counts.tests = static_cast<std::uint64_t>(s.column_int(2));
+  counts.failures = static_cast<std::uint64_t>(s.column_int(3));
+  counts.model_version = static_cast<std::uint64_t>(s.column_int(4));
+  if (!s.is_null(5)) counts.last_cycle = std::string(s.column_text(5));
+  return counts;
 }
 
 std::optional<std::int64_t> find_project_id(Connection& connection, std::string_view project) {
@@ -38,6 +44,23 @@ std::optional<std::int64_t> find_project_id(Connection& connection, std::string_
   s->bind_text(1, project);
   if (!s->step()) return std::nullopt;
   return s->column_int(0);
+}
+
+std::int64_t ensure_project_row(Connection& connection, std::string_view project, std::int64_t now) {
+  {
+    static const std::string sql = insert_project_sql(SqlDialect::sqlite);
+    auto insert = connection.cached(sql);
+    insert->bind_text(1, project).bind_int(2, now);
+    insert->run();
+  }
+  return *find_project_id(connection, project);
+}
+
+std::uint64_t newest_seq(Connection& connection, std::int64_t project_id) {
+  auto s = connection.cached("SELECT COALESCE(MAX(seq), 0) FROM cycles WHERE project_id = ?1");
+  s->bind_int(1, project_id);
+  s->step();
+  return static_cast<std::uint64_t>(s->column_int(0));
 }
 
 std::optional<StoredCycle> find_cycle_row(Connection& connection, std::int64_t project_id, std::string_view project,

@@ -1,36 +1,15 @@
-// Store's reads for the dashboard: per-cycle series, detection points, the project overview. Each on a
+// SqliteStore's reads for the dashboard: per-cycle series, detection points, the project overview. Each on a
 // pooled reader connection inside one read transaction (a single committed snapshot).
 #include <string>
 
-#include <nlohmann/json.hpp>
-
+#include "server/store/evaluation_columns.h"
+#include "server/store/project_overview.h"
+#include "server/store/share_list.h"
 #include "server/store/sqlite/cycle_row.h"
 #include "server/store/sqlite/sqlite_store.h"
 #include "server/store/sqlite/transaction.h"
 
 namespace qprio::store {
-
-namespace {
-
-std::optional<double> optional_double(const Statement& s, int column) {
-  if (s.is_null(column)) return std::nullopt;
-  return s.column_double(column);
-}
-
-std::vector<double> shares_column(const Statement& s, int column, std::string_view cycle) {
-  try {
-    const auto array = nlohmann::json::parse(s.column_text(column));
-    std::vector<double> shares;
-    shares.reserve(array.size());
-    for (const auto& x : array) shares.push_back(x.get<double>());
-    return shares;
-  } catch (const nlohmann::json::exception& e) {
-    throw StoreError(StoreErrorKind::corrupt,
-                     "detection points of cycle '" + std::string(cycle) + "' are not a JSON array of numbers: " + e.what());
-  }
-}
-
-}  // namespace
 
 std::optional<std::vector<CycleSeriesRow>> SqliteStore::cycle_series(std::string_view project, std::size_t limit) const {
   auto reader = readers_.acquire();
@@ -54,7 +33,7 @@ std::optional<std::vector<CycleSeriesRow>> SqliteStore::cycle_series(std::string
     row.created_at_ms = s->column_int(2);
     row.tests = static_cast<std::uint32_t>(s->column_int(3));
     row.failures = static_cast<std::uint32_t>(s->column_int(4));
-    row.cycle_seconds = optional_double(*s, 5);
+    row.cycle_seconds = s->column_optional_double(5);
     row.changed_files = static_cast<std::uint32_t>(s->column_int(6));
     row.evaluation = read_evaluation(*s, 7);
     rows.push_back(std::move(row));
@@ -78,9 +57,9 @@ std::optional<std::vector<CycleDetection>> SqliteStore::detections(std::string_v
     row.cycle = std::string(s->column_text(0));
     row.failures = static_cast<std::uint32_t>(s->column_int(1));
     row.points.cycle_seconds = s->column_double(2);
-    row.points.qprio = shares_column(*s, 3, row.cycle);
-    row.points.baseline = shares_column(*s, 4, row.cycle);
-    row.points.optimal = shares_column(*s, 5, row.cycle);
+    row.points.qprio = parse_share_list(s->column_text(3), row.cycle);
+    row.points.baseline = parse_share_list(s->column_text(4), row.cycle);
+    row.points.optimal = parse_share_list(s->column_text(5), row.cycle);
     rows.push_back(std::move(row));
   }
   return rows;
@@ -92,50 +71,25 @@ std::vector<ProjectOverview> SqliteStore::overview(std::size_t failing_window) c
   std::vector<ProjectOverview> out;
   std::vector<std::int64_t> ids;
   {
-    auto s = reader->cached(
-        "SELECT p.name,"
-        " (SELECT count(*) FROM cycles c WHERE c.project_id = p.id),"
-        " (SELECT count(*) FROM tests t WHERE t.project_id = p.id),"
-        " (SELECT COALESCE(sum(c.failures), 0) FROM cycles c WHERE c.project_id = p.id),"
-        " COALESCE((SELECT m.version FROM models m WHERE m.project_id = p.id), 0),"
-        " (SELECT c.client_id FROM cycles c WHERE c.project_id = p.id ORDER BY c.seq DESC LIMIT 1),"
-        " (SELECT c.created_at FROM cycles c WHERE c.project_id = p.id ORDER BY c.seq DESC LIMIT 1),"
-        " p.id"
-        " FROM projects p ORDER BY p.name");
+    static const std::string sql = overview_projects_sql(SqlDialect::sqlite);
+    auto s = reader->cached(sql);
     while (s->step()) {
       ProjectOverview o;
-      o.counts.project = std::string(s->column_text(0));
-      o.counts.cycles = static_cast<std::uint64_t>(s->column_int(1));
-      o.counts.tests = static_cast<std::uint64_t>(s->column_int(2));
-      o.counts.failures = static_cast<std::uint64_t>(s->column_int(3));
-      o.counts.model_version = static_cast<std::uint64_t>(s->column_int(4));
-      if (!s->is_null(5)) o.counts.last_cycle = std::string(s->column_text(5));
-      if (!s->is_null(6)) o.last_cycle_at_ms = s->column_int(6);
-      ids.push_back(s->column_int(7));
+      o.counts = read_counts(*s);
+      if (!s->is_null(kCountsColumnCount)) o.last_cycle_at_ms = s->column_int(kCountsColumnCount);
+      ids.push_back(s->column_int(kCountsColumnCount + 1));
       out.push_back(std::move(o));
     }
   }
-  auto s = reader->cached(
-      "SELECT e.apfdc, e.baseline_apfdc FROM cycles c JOIN evaluations e ON e.cycle_id = c.id"
-      " WHERE c.project_id = ?1 AND c.failures > 0 ORDER BY c.seq DESC LIMIT ?2");
+  static const std::string window_sql = failing_window_sql(SqlDialect::sqlite);
+  auto s = reader->cached(window_sql);
+  std::vector<FailingCycleScores> window;
   for (std::size_t i = 0; i < out.size(); ++i) {
     s->reset();
     s->bind_int(1, ids[i]).bind_int(2, static_cast<std::int64_t>(failing_window));
-    double sum = 0.0, baseline_sum = 0.0;
-    std::size_t n = 0, baseline_n = 0;
-    std::vector<std::optional<double>> trend;
-    while (s->step()) {
-      const auto apfdc = optional_double(*s, 0);
-      const auto baseline = optional_double(*s, 1);
-      if (apfdc) sum += *apfdc, ++n;
-      if (baseline) baseline_sum += *baseline, ++baseline_n;
-      trend.push_back(apfdc);
-    }
-    ProjectOverview& o = out[i];
-    o.failing_cycles = trend.size();
-    if (n) o.mean_apfdc = sum / static_cast<double>(n);
-    if (baseline_n) o.mean_baseline_apfdc = baseline_sum / static_cast<double>(baseline_n);
-    o.apfdc_trend.assign(trend.rbegin(), trend.rend());
+    window.clear();
+    while (s->step()) window.push_back({s->column_optional_double(0), s->column_optional_double(1)});
+    summarise_failing_window(out[i], window);
   }
   return out;
 }

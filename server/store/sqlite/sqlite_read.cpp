@@ -1,11 +1,11 @@
-// Store's reads: each on a pooled reader connection, multi-statement reads inside one read
-// transaction so they see a single committed snapshot.
+// SqliteStore's reads of projects, cycles, served orders and model state: each on a pooled reader
+// connection, multi-statement reads inside one read transaction so they see a single committed snapshot.
 #include <string>
 
-#include <nlohmann/json.hpp>
-
-#include "server/store/sqlite/cycle_row.h"
+#include "server/store/evaluation_columns.h"
 #include "server/store/file_list.h"
+#include "server/store/project_overview.h"
+#include "server/store/sqlite/cycle_row.h"
 #include "server/store/sqlite/sqlite_store.h"
 #include "server/store/sqlite/transaction.h"
 #include "server/store/verdict_text.h"
@@ -14,39 +14,7 @@ namespace qprio::store {
 
 namespace {
 
-std::optional<double> optional_double(const Statement& s, int column) {
-  if (s.is_null(column)) return std::nullopt;
-  return s.column_double(column);
-}
-
 Blob blob_of(std::span<const std::uint8_t> bytes) { return Blob(bytes.begin(), bytes.end()); }
-
-// Counts shared by list_projects and project_summary; ?1 is the project id in the correlated form.
-constexpr std::string_view kCountsColumns =
-    "p.name,"
-    " (SELECT count(*) FROM cycles c WHERE c.project_id = p.id),"
-    " (SELECT count(*) FROM tests t WHERE t.project_id = p.id),"
-    " (SELECT COALESCE(sum(c.failures), 0) FROM cycles c WHERE c.project_id = p.id),"
-    " COALESCE((SELECT m.version FROM models m WHERE m.project_id = p.id), 0),"
-    " (SELECT c.client_id FROM cycles c WHERE c.project_id = p.id ORDER BY c.seq DESC LIMIT 1)";
-
-ProjectCounts read_counts(const Statement& s) {
-  ProjectCounts counts;
-  counts.project = std::string(s.column_text(0));
-  counts.cycles = static_cast<std::uint64_t>(s.column_int(1));
-  counts.tests = static_cast<std::uint64_t>(s.column_int(2));
-  counts.failures = static_cast<std::uint64_t>(s.column_int(3));
-  counts.model_version = static_cast<std::uint64_t>(s.column_int(4));
-  if (!s.is_null(5)) counts.last_cycle = std::string(s.column_text(5));
-  return counts;
-}
-
-std::uint64_t last_seq(Connection& reader, std::int64_t project_id) {
-  auto s = reader.cached("SELECT COALESCE(MAX(seq), 0) FROM cycles WHERE project_id = ?1");
-  s->bind_int(1, project_id);
-  s->step();
-  return static_cast<std::uint64_t>(s->column_int(0));
-}
 
 }  // namespace
 
@@ -62,14 +30,6 @@ std::optional<std::uint64_t> SqliteStore::model_version(std::string_view project
   s->bind_text(1, project);
   if (!s->step()) return std::nullopt;
   return static_cast<std::uint64_t>(s->column_int(0));
-}
-
-std::optional<StoredCycle> SqliteStore::find_cycle(std::string_view project, std::string_view cycle_id) const {
-  auto reader = readers_.acquire();
-  Transaction snapshot(*reader, TransactionMode::deferred);
-  const auto project_id = find_project_id(*reader, project);
-  if (!project_id) return std::nullopt;
-  return find_cycle_row(*reader, *project_id, project, cycle_id);
 }
 
 std::optional<CycleResults> SqliteStore::cycle_results(std::string_view project, std::string_view cycle_id) const {
@@ -123,14 +83,7 @@ std::optional<ServedOrder> SqliteStore::find_served_order(std::string_view proje
   s->bind_text(1, project).bind_text(2, cycle_id);
   if (!s->step()) return std::nullopt;
   ServedOrder served;
-  try {
-    const auto array = nlohmann::json::parse(s->column_text(0));
-    served.order.reserve(array.size());
-    for (const auto& name : array) served.order.push_back(name.get<std::string>());
-  } catch (const nlohmann::json::exception& e) {
-    throw StoreError(StoreErrorKind::corrupt, "served order of cycle '" + std::string(cycle_id) + "' of project '" +
-                                                  std::string(project) + "' is not a JSON array of names: " + e.what());
-  }
+  served.order = served_order_from_column(s->column_text(0), project, cycle_id);
   served.model_version = static_cast<std::uint64_t>(s->column_int(1));
   served.created_at_ms = s->column_int(2);
   if (!s->is_null(3)) {
@@ -207,7 +160,7 @@ std::optional<ProjectState> SqliteStore::load_project_state(std::string_view pro
       state.histories.push_back(std::move(f));
     }
   }
-  state.last_seq = last_seq(*reader, *project_id);
+  state.last_seq = newest_seq(*reader, *project_id);
   {
     // What the cycles after the evidence checkpoint taught it (schema 8), replayed onto it by the loader.
     auto s = reader->cached(
@@ -232,7 +185,7 @@ std::vector<std::string> SqliteStore::recent_tests(std::string_view project, std
   std::vector<std::string> names;
   const auto project_id = find_project_id(*reader, project);
   if (!project_id || n_cycles == 0) return names;
-  const std::uint64_t newest = last_seq(*reader, *project_id);
+  const std::uint64_t newest = newest_seq(*reader, *project_id);
   const std::uint64_t after = newest > n_cycles ? newest - n_cycles : 0;
   // Last seen: the larger of the tests row's and the history row's (schema 7).
   auto s = reader->cached(
@@ -245,7 +198,8 @@ std::vector<std::string> SqliteStore::recent_tests(std::string_view project, std
 
 std::vector<ProjectCounts> SqliteStore::list_projects() const {
   auto reader = readers_.acquire();
-  auto s = reader->cached("SELECT " + std::string(kCountsColumns) + " FROM projects p ORDER BY p.name");
+  static const std::string sql = list_projects_sql(SqlDialect::sqlite);
+  auto s = reader->cached(sql);
   std::vector<ProjectCounts> projects;
   while (s->step()) projects.push_back(read_counts(*s));
   return projects;
@@ -257,26 +211,25 @@ std::optional<ProjectSummary> SqliteStore::project_summary(std::string_view proj
   ProjectSummary summary;
   std::int64_t project_id = 0;
   {
-    auto s = reader->cached("SELECT " + std::string(kCountsColumns) + ", p.id FROM projects p WHERE p.name = ?1");
+    static const std::string sql = project_counts_sql(SqlDialect::sqlite);
+    auto s = reader->cached(sql);
     s->bind_text(1, project);
     if (!s->step()) return std::nullopt;
     summary.counts = read_counts(*s);
-    project_id = s->column_int(6);
+    project_id = s->column_int(kCountsColumnCount);
   }
   {
-    auto s = reader->cached(
-        "SELECT count(*), avg(e.apfd), avg(e.apfdc), avg(e.nrpa),"
-        "       avg(e.baseline_apfd), avg(e.baseline_apfdc), avg(e.baseline_nrpa)"
-        "  FROM evaluations e JOIN cycles c ON c.id = e.cycle_id WHERE c.project_id = ?1");
+    static const std::string sql = evaluation_means_sql(SqlDialect::sqlite);
+    auto s = reader->cached(sql);
     s->bind_int(1, project_id);
     s->step();
     summary.evaluation.cycles = static_cast<std::uint64_t>(s->column_int(0));
-    summary.evaluation.mean_apfd = optional_double(*s, 1);
-    summary.evaluation.mean_apfdc = optional_double(*s, 2);
-    summary.evaluation.mean_nrpa = optional_double(*s, 3);
-    summary.evaluation.mean_baseline_apfd = optional_double(*s, 4);
-    summary.evaluation.mean_baseline_apfdc = optional_double(*s, 5);
-    summary.evaluation.mean_baseline_nrpa = optional_double(*s, 6);
+    summary.evaluation.mean_apfd = s->column_optional_double(1);
+    summary.evaluation.mean_apfdc = s->column_optional_double(2);
+    summary.evaluation.mean_nrpa = s->column_optional_double(3);
+    summary.evaluation.mean_baseline_apfd = s->column_optional_double(4);
+    summary.evaluation.mean_baseline_apfdc = s->column_optional_double(5);
+    summary.evaluation.mean_baseline_nrpa = s->column_optional_double(6);
   }
   return summary;
 }

@@ -1,13 +1,14 @@
 // Store's side of repairing a project whose model or history blob cannot be decoded: the raw
 // results it still holds, read in one snapshot, and the rebuilt model and histories written back in
 // one transaction.
-#include <chrono>
 #include <string>
 
-#include "server/store/sqlite/cycle_row.h"
 #include "server/store/file_list.h"
+#include "server/store/sqlite/cycle_row.h"
+#include "server/store/sqlite/model_rows.h"
 #include "server/store/sqlite/sqlite_store.h"
 #include "server/store/sqlite/transaction.h"
+#include "server/store/unix_time.h"
 #include "server/store/verdict_text.h"
 
 namespace qprio::store {
@@ -78,94 +79,71 @@ std::optional<RetainedHistory> SqliteStore::for_each_retained_cycle(
   return history;
 }
 
+namespace {
+
+// Each history row's seen_seq (schema 7) goes back to its tests row first: the rows are replaced next,
+// and the tests row then keeps the last-seen cycle.
+void keep_last_seen_in_tests(Connection& writer, std::int64_t project_id) {
+  auto s = writer.cached(
+      "UPDATE tests SET last_seen_seq = (SELECT f.seen_seq FROM test_histories f WHERE f.test_id = tests.id)"
+      " WHERE project_id = ?1 AND last_seen_seq < (SELECT f.seen_seq FROM test_histories f WHERE f.test_id = tests.id)");
+  s->bind_int(1, project_id);
+  s->run();
+}
+
+void delete_histories(Connection& writer, std::int64_t project_id) {
+  auto s = writer.cached("DELETE FROM test_histories WHERE test_id IN (SELECT id FROM tests WHERE project_id = ?1)");
+  s->bind_int(1, project_id);
+  s->run();
+}
+
+void insert_rebuilt_histories(Connection& writer, std::int64_t project_id, std::string_view project,
+                              const std::vector<TestHistoryRecord>& histories, std::int64_t now) {
+  auto find_test = writer.cached("SELECT id FROM tests WHERE project_id = ?1 AND name = ?2");
+  auto insert = writer.cached(
+      "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at,"
+      " model_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+  for (const auto& h : histories) {
+    find_test->bind_int(1, project_id).bind_text(2, h.test);
+    if (!find_test->step()) {
+      throw StoreError(StoreErrorKind::invalid_argument, "rebuilt history names test '" + h.test + "', which project '" +
+                                                             std::string(project) + "' does not have");
+    }
+    const std::int64_t test_id = find_test->column_int(0);
+    find_test->reset();
+    insert->bind_int(1, test_id)
+        .bind_blob(2, h.history)
+        .bind_int(3, static_cast<std::int64_t>(h.runs))
+        .bind_optional_text(4, h.last_verdict ? std::optional<std::string_view>(verdict_column(*h.last_verdict))
+                                              : std::nullopt)
+        .bind_int(5, static_cast<std::int64_t>(h.last_seen_seq))
+        .bind_double(6, h.expected_duration)
+        .bind_int(7, now)
+        .bind_int(8, static_cast<std::int64_t>(h.model_id));
+    insert->run();
+    insert->reset();
+  }
+}
+
+}  // namespace
+
 bool SqliteStore::replace_model_and_histories(std::string_view project, std::uint64_t expected_version,
-                                        const ModelRecord& model, const std::vector<TestHistoryRecord>& histories) {
-  const auto now = std::chrono::duration_cast<std::chrono::milliseconds>(
-                       std::chrono::system_clock::now().time_since_epoch())
-                       .count();
+                                              const ModelRecord& model, const std::vector<TestHistoryRecord>& histories) {
+  const std::int64_t now = unix_time_ms();
   std::lock_guard lock(writer_mutex_);
   Transaction transaction(writer_);
   const auto project_id = find_project_id(writer_, project);
   if (!project_id) return false;
-  {
-    std::uint64_t stored = 0;
-    auto s = writer_.cached("SELECT version FROM models WHERE project_id = ?1");
-    s->bind_int(1, *project_id);
-    if (s->step()) stored = static_cast<std::uint64_t>(s->column_int(0));
-    if (stored != expected_version) return false;
-  }
-  {
-    // Each history row's seen_seq (schema 7) goes back to its tests row first: the rows are replaced
-    // below, and the tests row then keeps the last-seen cycle.
-    auto s = writer_.cached(
-        "UPDATE tests SET last_seen_seq = (SELECT f.seen_seq FROM test_histories f WHERE f.test_id = tests.id)"
-        " WHERE project_id = ?1 AND last_seen_seq < (SELECT f.seen_seq FROM test_histories f WHERE f.test_id = tests.id)");
-    s->bind_int(1, *project_id);
-    s->run();
-  }
-  {
-    auto s = writer_.cached(
-        "DELETE FROM test_histories WHERE test_id IN (SELECT id FROM tests WHERE project_id = ?1)");
-    s->bind_int(1, *project_id);
-    s->run();
-  }
-  {
-    auto find_test = writer_.cached("SELECT id FROM tests WHERE project_id = ?1 AND name = ?2");
-    auto insert = writer_.cached(
-        "INSERT INTO test_histories (test_id, history, runs, last_verdict, last_seen_seq, expected_duration, updated_at,"
-        " model_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
-    for (const auto& h : histories) {
-      find_test->bind_int(1, *project_id).bind_text(2, h.test);
-      if (!find_test->step()) {
-        throw StoreError(StoreErrorKind::invalid_argument,
-                         "rebuilt history names test '" + h.test + "', which project '" + std::string(project) +
-                             "' does not have");
-      }
-      const std::int64_t test_id = find_test->column_int(0);
-      find_test->reset();
-      insert->bind_int(1, test_id)
-          .bind_blob(2, h.history)
-          .bind_int(3, static_cast<std::int64_t>(h.runs))
-          .bind_int(5, static_cast<std::int64_t>(h.last_seen_seq))
-          .bind_double(6, h.expected_duration)
-          .bind_int(7, now)
-          .bind_int(8, static_cast<std::int64_t>(h.model_id));
-      if (h.last_verdict) {
-        insert->bind_text(4, verdict_column(*h.last_verdict));
-      } else {
-        insert->bind_null(4);
-      }
-      insert->run();
-      insert->reset();
-    }
-  }
-  {
-    auto s = writer_.cached(
-        "INSERT INTO models (project_id, version, model_blob, hyperparameters, cycles_seen, updated_at)"
-        " VALUES (?1, ?2, ?3, ?4, ?5, ?6)"
-        " ON CONFLICT (project_id) DO UPDATE SET version = excluded.version, model_blob = excluded.model_blob,"
-        "   hyperparameters = excluded.hyperparameters, cycles_seen = excluded.cycles_seen,"
-        "   updated_at = excluded.updated_at");
-    s->bind_int(1, *project_id)
-        .bind_int(2, static_cast<std::int64_t>(model.version))
-        .bind_blob(3, model.model_blob)
-        .bind_text(4, model.hyperparameters)
-        .bind_int(5, static_cast<std::int64_t>(model.cycles_seen))
-        .bind_int(6, now);
-    s->run();
-  }
-  {
-    // The evidence replaced as given, also by none (the stored blob may be the undecodable one being
-    // repaired), as of the newest cycle: the rebuilt model learned every retained cycle, so no older
-    // cycle's log (whose test ids were the old model's) is replayed onto it.
-    auto s = writer_.cached(
-        "INSERT INTO change_evidence (project_id, evidence, seq, updated_at)"
-        " VALUES (?1, ?2, (SELECT COALESCE(MAX(seq), 0) FROM cycles WHERE project_id = ?1), ?3)"
-        " ON CONFLICT (project_id) DO UPDATE SET evidence = excluded.evidence, seq = excluded.seq,"
-        "   updated_at = excluded.updated_at");
-    s->bind_int(1, *project_id).bind_blob(2, model.change_evidence).bind_int(3, now);
-    s->run();
-  }
+  if (stored_model_version(writer_, *project_id) != expected_version) return false;
+  keep_last_seen_in_tests(writer_, *project_id);
+  delete_histories(writer_, *project_id);
+  insert_rebuilt_histories(writer_, *project_id, project, histories, now);
+  upsert_model_row(writer_, *project_id, model, now);
+  // The evidence replaced as given, also by none (the stored blob may be the undecodable one being
+  // repaired), as of the newest cycle: the rebuilt model learned every retained cycle, so no older
+  // cycle's log (whose test ids were the old model's) is replayed onto it.
+  const auto newest = static_cast<std::int64_t>(newest_seq(writer_, *project_id));
+  upsert_change_evidence(writer_, *project_id, model.change_evidence, newest, now);
   transaction.commit();
   return true;
 }

@@ -1,4 +1,4 @@
-// Store's retention: raw results of old cycles removed in small transactions on the writer
+// SqliteStore's retention: raw results of old cycles removed in small transactions on the writer
 // connection, so a request's commit never waits behind a long delete.
 #include <string>
 
@@ -26,13 +26,7 @@ PruneStep SqliteStore::prune_results(std::string_view project, std::uint64_t ret
   const auto project_id = find_project_id(writer_, project);
   if (!project_id) return step;
   step.project_id = *project_id;
-  std::uint64_t newest = 0;
-  {
-    auto s = writer_.cached("SELECT COALESCE(MAX(seq), 0) FROM cycles WHERE project_id = ?1");
-    s->bind_int(1, *project_id);
-    s->step();
-    newest = static_cast<std::uint64_t>(s->column_int(0));
-  }
+  const std::uint64_t newest = newest_seq(writer_, *project_id);
   if (newest <= retain_cycles) return step;
   const std::uint64_t last_to_prune = newest - retain_cycles;
   if (last_to_prune <= after_seq) {

@@ -2,25 +2,17 @@
 // detection points of the newest failing evaluated cycles that ran everything (schema 11), walked back by
 // the partial index cycles_failing (schema 9) so passing cycles in between cost nothing; failing cycles
 // that ran a subset are skipped by their detection row, read by primary key.
-#include <chrono>
 #include <mutex>
 #include <string>
 
-#include "server/store/sqlite/cycle_row.h"
 #include "server/store/share_list.h"
+#include "server/store/shared_statements.h"
+#include "server/store/sqlite/cycle_row.h"
 #include "server/store/sqlite/sqlite_store.h"
 #include "server/store/sqlite/transaction.h"
+#include "server/store/unix_time.h"
 
 namespace qprio::store {
-
-namespace {
-
-std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-}  // namespace
 
 std::optional<std::vector<SubsetCycle>> SqliteStore::subset_cycles(std::string_view project, std::size_t limit) const {
   auto reader = readers_.acquire();
@@ -61,17 +53,11 @@ void SqliteStore::save_project_settings(std::string_view project, const ProjectS
   if (project.empty()) throw StoreError(StoreErrorKind::invalid_argument, "project name is empty");
   std::lock_guard lock(writer_mutex_);
   Transaction transaction(writer_);
-  const std::int64_t now = now_ms();
-  {
-    auto insert = writer_.cached("INSERT INTO projects (name, created_at) VALUES (?1, ?2) ON CONFLICT (name) DO NOTHING");
-    insert->bind_text(1, project).bind_int(2, now);
-    insert->run();
-  }
-  const std::int64_t project_id = *find_project_id(writer_, project);
+  const std::int64_t now = unix_time_ms();
+  const std::int64_t project_id = ensure_project_row(writer_, project, now);
   if (settings.full_every) {
-    auto s = writer_.cached(
-        "INSERT INTO project_settings (project_id, full_every, updated_at) VALUES (?1, ?2, ?3)"
-        " ON CONFLICT (project_id) DO UPDATE SET full_every = excluded.full_every, updated_at = excluded.updated_at");
+    static const std::string sql = upsert_project_settings_sql(SqlDialect::sqlite);
+    auto s = writer_.cached(sql);
     s->bind_int(1, project_id).bind_int(2, static_cast<std::int64_t>(*settings.full_every)).bind_int(3, now);
     s->run();
   }

@@ -1,3 +1,6 @@
+// SqliteStore's construction (the writer migrates, then the readers and the checkpointer open), the
+// test-id cache's check against other writers, and the health reads (ping, database_size). Thread-safe
+// as SqliteStore.
 #include "server/store/sqlite/sqlite_store.h"
 
 #include <sys/stat.h>
@@ -22,13 +25,13 @@ ConnectionOptions connection_options(const StoreOptions& options) {
   return result;
 }
 
-Connection open_writer(const std::filesystem::path& path, const StoreOptions& options, int& schema_version) {
+Connection open_writer(const std::filesystem::path& path, const StoreOptions& options) {
   Connection writer(path, connection_options(options));
   // A 16 MiB page cache keeps the b-tree interior pages of many projects resident for commits; the
   // journal size limit truncates a WAL that grew under a long reader back to 64 MiB after checkpoints.
   writer.exec("PRAGMA cache_size=-16384");
   writer.exec("PRAGMA journal_size_limit=67108864");
-  schema_version = migrate(writer).to_version;
+  migrate(writer);
   return writer;
 }
 
@@ -69,8 +72,7 @@ FileIdentity identity_at_open(const std::filesystem::path& path) {
 // Readers open after the writer has migrated: they then see WAL mode and the finished schema.
 SqliteStore::SqliteStore(const std::filesystem::path& path, StoreOptions options)
     : path_(path),
-      options_(options),
-      writer_(open_writer(path, options, schema_version_)),
+      writer_(open_writer(path, options)),
       opened_file_(identity_at_open(path)),
       readers_(path, options.readers, reader_options(options)),
       checkpointer_(path, connection_options(options)),

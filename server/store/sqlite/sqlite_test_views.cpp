@@ -1,9 +1,9 @@
-// Store's reads behind the per-test views: each on a pooled reader connection, inside one read
+// SqliteStore's reads behind the per-test views: each on a pooled reader connection, inside one read
 // transaction so a view never mixes two commits.
-#include <algorithm>
 #include <map>
 #include <string>
 
+#include "server/store/flaky_evidence.h"
 #include "server/store/sqlite/cycle_row.h"
 #include "server/store/sqlite/sqlite_store.h"
 #include "server/store/sqlite/transaction.h"
@@ -32,6 +32,69 @@ TestHistoryRow read_test_row(const Statement& s) {
   row.last_seen_seq = static_cast<std::uint64_t>(s.column_int(3));
   if (!s.is_null(4)) row.last_seen_cycle = std::string(s.column_text(4));
   return row;
+}
+
+// Reruns that disagreed: the partial index results_flaky holds only these rows. Named, because without
+// statistics the planner would walk every result of the window by primary key instead.
+void add_rerun_evidence(Connection& reader, std::int64_t project_id, std::int64_t after,
+                        std::map<std::int64_t, FlakyTestRow>& by_test) {
+  auto s = reader.cached(
+      "SELECT r.test_id, c.client_id, c.seq FROM cycles c JOIN results r INDEXED BY results_flaky ON r.cycle_id = c.id"
+      " WHERE c.project_id = ?1 AND c.seq > ?2 AND r.flaky = 1");
+  s->bind_int(1, project_id).bind_int(2, after);
+  while (s->step()) {
+    FlakyEvidence e;
+    e.cycle = std::string(s->column_text(1));
+    e.seq = static_cast<std::uint64_t>(s->column_int(2));
+    by_test[s->column_int(0)].evidence.push_back(std::move(e));
+  }
+}
+
+void add_revision_evidence(Connection& reader, std::int64_t project_id, std::int64_t after,
+                           std::map<std::int64_t, FlakyTestRow>& by_test) {
+  static const std::string sql = revision_evidence_sql(SqlDialect::sqlite);
+  auto s = reader.cached(sql);
+  s->bind_int(1, project_id).bind_int(2, after);
+  while (s->step()) {
+    FlakyEvidence e;
+    e.cycle = std::string(s->column_text(1));
+    e.seq = static_cast<std::uint64_t>(s->column_int(2));
+    if (!s->is_null(3)) e.revision = std::string(s->column_text(3));
+    e.other_cycle = std::string(s->column_text(4));
+    by_test[s->column_int(0)].evidence.push_back(std::move(e));
+  }
+}
+
+// Each flaky test's runs in the window: its current count (test_histories.runs) minus the count before
+// its first result in the window (results.runs_before, schema 5): one walk of the window's cycles that
+// stops at that first result, usually the first cycle. Rows from before schema 5 carry no count; then its
+// results in the window are counted one cycle at a time.
+void count_runs_and_name(Connection& reader, std::int64_t project_id, std::int64_t after,
+                         std::map<std::int64_t, FlakyTestRow>& by_test) {
+  static const std::string first_sql = first_runs_in_window_sql(SqlDialect::sqlite);
+  static const std::string count_sql = ran_in_window_sql(SqlDialect::sqlite);
+  auto first_in_window = reader.cached(first_sql);
+  auto count_in_window = reader.cached(count_sql);
+  auto name = reader.cached("SELECT name FROM tests WHERE id = ?1");
+  for (auto& [test_id, row] : by_test) {
+    first_in_window->bind_int(1, project_id).bind_int(2, test_id).bind_int(3, after);
+    bool counted = false;
+    if (first_in_window->step() && !first_in_window->is_null(0)) {
+      const auto before = first_in_window->column_int(0), now = first_in_window->column_int(1);
+      row.runs = now > before ? static_cast<std::uint64_t>(now - before) : 0;
+      counted = true;
+    }
+    first_in_window->reset();
+    if (!counted) {
+      count_in_window->bind_int(1, project_id).bind_int(2, test_id).bind_int(3, after);
+      count_in_window->step();
+      row.runs = static_cast<std::uint64_t>(count_in_window->column_int(0));
+      count_in_window->reset();
+    }
+    name->bind_int(1, test_id);
+    if (name->step()) row.test = std::string(name->column_text(0));
+    name->reset();
+  }
 }
 
 }  // namespace
@@ -99,85 +162,14 @@ std::optional<std::vector<FlakyTestRow>> SqliteStore::flaky_tests(std::string_vi
   Transaction snapshot(*reader, TransactionMode::deferred);
   const auto project_id = find_project_id(*reader, project);
   if (!project_id) return std::nullopt;
-  std::uint64_t newest = 0;
-  {
-    auto s = reader->cached("SELECT COALESCE(MAX(seq), 0) FROM cycles WHERE project_id = ?1");
-    s->bind_int(1, *project_id);
-    s->step();
-    newest = static_cast<std::uint64_t>(s->column_int(0));
-  }
+  const std::uint64_t newest = newest_seq(*reader, *project_id);
   const auto after = static_cast<std::int64_t>(newest > window ? newest - window : 0);
   std::map<std::int64_t, FlakyTestRow> by_test;  // test id -> row
-  {
-    // Reruns that disagreed: the partial index results_flaky holds only these rows. Named, because
-    // without statistics the planner would walk every result of the window by primary key instead.
-    auto s = reader->cached(
-        "SELECT r.test_id, c.client_id, c.seq FROM cycles c JOIN results r INDEXED BY results_flaky ON r.cycle_id = c.id"
-        " WHERE c.project_id = ?1 AND c.seq > ?2 AND r.flaky = 1");
-    s->bind_int(1, *project_id).bind_int(2, after);
-    while (s->step()) {
-      FlakyEvidence e;
-      e.cycle = std::string(s->column_text(1));
-      e.seq = static_cast<std::uint64_t>(s->column_int(2));
-      by_test[s->column_int(0)].evidence.push_back(std::move(e));
-    }
-  }
-  {
-    auto s = reader->cached(
-        "SELECT d.test_id, c.client_id, c.seq, c.revision, o.client_id"
-        "  FROM cycles c JOIN revision_disagreements d ON d.cycle_id = c.id JOIN cycles o ON o.id = d.other_cycle_id"
-        " WHERE c.project_id = ?1 AND c.seq > ?2");
-    s->bind_int(1, *project_id).bind_int(2, after);
-    while (s->step()) {
-      FlakyEvidence e;
-      e.cycle = std::string(s->column_text(1));
-      e.seq = static_cast<std::uint64_t>(s->column_int(2));
-      if (!s->is_null(3)) e.revision = std::string(s->column_text(3));
-      e.other_cycle = std::string(s->column_text(4));
-      by_test[s->column_int(0)].evidence.push_back(std::move(e));
-    }
-  }
-  std::vector<FlakyTestRow> rows;
-  if (by_test.empty()) return rows;
-  // Each flaky test's runs in the window: its current count (test_histories.runs) minus the count
-  // before its first result in the window (results.runs_before, schema 5): one walk of the window's
-  // cycles that stops at that first result, usually the first cycle. Rows from before schema 5 carry
-  // no count; then its results in the window are counted one cycle at a time.
-  auto first_in_window = reader->cached(
-      "SELECT r.runs_before, f.runs FROM cycles c JOIN results r ON r.cycle_id = c.id AND r.test_id = ?2"
-      "  JOIN test_histories f ON f.test_id = ?2"
-      " WHERE c.project_id = ?1 AND c.seq > ?3 ORDER BY c.seq LIMIT 1");
-  auto count_in_window = reader->cached(
-      "SELECT count(*) FROM cycles c JOIN results r ON r.cycle_id = c.id AND r.test_id = ?2"
-      " WHERE c.project_id = ?1 AND c.seq > ?3 AND r.verdict != 'skipped'");
-  auto name = reader->cached("SELECT name FROM tests WHERE id = ?1");
-  for (auto& [test_id, row] : by_test) {
-    first_in_window->bind_int(1, *project_id).bind_int(2, test_id).bind_int(3, after);
-    bool counted = false;
-    if (first_in_window->step() && !first_in_window->is_null(0)) {
-      const auto before = first_in_window->column_int(0), now = first_in_window->column_int(1);
-      row.runs = now > before ? static_cast<std::uint64_t>(now - before) : 0;
-      counted = true;
-    }
-    first_in_window->reset();
-    if (!counted) {
-      count_in_window->bind_int(1, *project_id).bind_int(2, test_id).bind_int(3, after);
-      count_in_window->step();
-      row.runs = static_cast<std::uint64_t>(count_in_window->column_int(0));
-      count_in_window->reset();
-    }
-    name->bind_int(1, test_id);
-    if (name->step()) row.test = std::string(name->column_text(0));
-    name->reset();
-  }
-  rows.reserve(by_test.size());
-  for (auto& [test_id, row] : by_test) {
-    std::stable_sort(row.evidence.begin(), row.evidence.end(),
-                     [](const FlakyEvidence& a, const FlakyEvidence& b) { return a.seq < b.seq; });
-    rows.push_back(std::move(row));
-  }
-  std::sort(rows.begin(), rows.end(), [](const FlakyTestRow& a, const FlakyTestRow& b) { return a.test < b.test; });
-  return rows;
+  add_rerun_evidence(*reader, *project_id, after, by_test);
+  add_revision_evidence(*reader, *project_id, after, by_test);
+  if (by_test.empty()) return std::vector<FlakyTestRow>{};
+  count_runs_and_name(*reader, *project_id, after, by_test);
+  return flaky_rows_by_name(std::move(by_test));
 }
 
 }  // namespace qprio::store

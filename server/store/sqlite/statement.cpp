@@ -92,6 +92,18 @@ Statement& Statement::bind_null(int index) {
   return *this;
 }
 
+Statement& Statement::bind_optional_int(int index, const std::optional<std::int64_t>& value) {
+  return value ? bind_int(index, *value) : bind_null(index);
+}
+
+Statement& Statement::bind_optional_double(int index, const std::optional<double>& value) {
+  return value ? bind_double(index, *value) : bind_null(index);
+}
+
+Statement& Statement::bind_optional_text(int index, const std::optional<std::string_view>& value) {
+  return value ? bind_text(index, *value) : bind_null(index);
+}
+
 bool Statement::step() {
   const int rc = sqlite3_step(stmt_);
   if (rc == SQLITE_ROW) return true;
@@ -116,6 +128,11 @@ bool Statement::is_null(int column) const { return sqlite3_column_type(stmt_, co
 std::int64_t Statement::column_int(int column) const { return sqlite3_column_int64(stmt_, column); }
 
 double Statement::column_double(int column) const { return sqlite3_column_double(stmt_, column); }
+
+std::optional<double> Statement::column_optional_double(int column) const {
+  if (is_null(column)) return std::nullopt;
+  return column_double(column);
+}
 
 std::string_view Statement::column_text(int column) const {
   const auto* text = reinterpret_cast<const char*>(sqlite3_column_text(stmt_, column));

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string_view>
 
@@ -28,6 +29,10 @@ class Statement {
   Statement& bind_text(int index, std::string_view value);
   Statement& bind_blob(int index, std::span<const std::uint8_t> value);
   Statement& bind_null(int index);
+  // The value, or NULL for an empty optional.
+  Statement& bind_optional_int(int index, const std::optional<std::int64_t>& value);
+  Statement& bind_optional_double(int index, const std::optional<double>& value);
+  Statement& bind_optional_text(int index, const std::optional<std::string_view>& value);
 
   // True when a row is available, false when the statement has finished. Throws StoreError.
   bool step();
@@ -44,6 +49,7 @@ class Statement {
   bool is_null(int column) const;
   std::int64_t column_int(int column) const;
   double column_double(int column) const;
+  std::optional<double> column_optional_double(int column) const;  // empty for NULL
   std::string_view column_text(int column) const;
   std::span<const std::uint8_t> column_blob(int column) const;
 
