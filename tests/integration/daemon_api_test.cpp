@@ -8,11 +8,13 @@
 #include <vector>
 
 #include "core/rl/rng.h"
+#include "tests/support/api_calls.h"
 #include "tests/support/daemon.h"
 
 using nlohmann::json;
 using qprio::testing::Daemon;
 using qprio::testing::DaemonOptions;
+using qprio::testing::post;
 
 namespace {
 
@@ -24,10 +26,6 @@ json result(const std::string& test, const std::string& verdict, double duration
 std::string cycle_id(int c) { return std::string("c").append(std::to_string(c)); }
 
 json cycle_body(const std::string& id, json results) { return {{"cycle", id}, {"results", std::move(results)}}; }
-
-httplib::Result post(httplib::Client& cli, const std::string& path, const json& body) {
-  return cli.Post(path, body.dump(), "application/json");
-}
 
 json body_of(const httplib::Result& res) {
   EXPECT_TRUE(res);

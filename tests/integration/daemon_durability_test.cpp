@@ -15,10 +15,12 @@
 #include <vector>
 
 #include "core/rl/rng.h"
+#include "tests/support/api_calls.h"
 #include "tests/support/daemon.h"
 
 using nlohmann::json;
 using qprio::testing::Daemon;
+using qprio::testing::post;
 
 namespace {
 
@@ -34,10 +36,6 @@ json cycle_body(const std::string& id, int c, int n) {
     results.push_back({{"test", numbered("t", k)}, {"verdict", failed ? "failed" : "passed"}, {"duration", 0.5 + k % 5}});
   }
   return {{"cycle", id}, {"results", std::move(results)}};
-}
-
-httplib::Result post(httplib::Client& cli, const std::string& path, const json& body) {
-  return cli.Post(path, body.dump(), "application/json");
 }
 
 // CPU time (user + system, in clock ticks) the process has used so far; 0 when /proc cannot tell.

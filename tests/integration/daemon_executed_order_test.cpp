@@ -11,27 +11,19 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/api_calls.h"
 #include "tests/support/daemon.h"
 
 using nlohmann::json;
 using qprio::testing::Daemon;
 using qprio::testing::DaemonBackendTest;
+using qprio::testing::ok_body;
+using qprio::testing::post;
 
 namespace {
 
 // Names built by appending: "literal" + std::string trips GCC 12's false -Wrestrict.
 std::string cat(std::string a, const std::string& b) { return a.append(b); }
-
-httplib::Result post(httplib::Client& cli, const std::string& path, const json& body) {
-  return cli.Post(path, body.dump(), "application/json");
-}
-
-json ok_body(const httplib::Result& res, int status) {
-  EXPECT_TRUE(res);
-  if (!res) return json();
-  EXPECT_EQ(res->status, status) << res->body;
-  return json::parse(res->body);
-}
 
 // The error message of a refusal with `status`.
 std::string refusal(const httplib::Result& res, int status) {

@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "tests/support/api_calls.h"
 #include "tests/support/daemon.h"
 #include "tests/support/postgres_cluster.h"
 
@@ -21,6 +22,7 @@ using nlohmann::json;
 using qprio::testing::Daemon;
 using qprio::testing::DaemonBackend;
 using qprio::testing::DaemonOptions;
+using qprio::testing::post;
 using qprio::testing::PostgresCluster;
 
 namespace {
@@ -42,10 +44,6 @@ json cycle_body(int c) {
     results.push_back({{"test", numbered("t", k)}, {"verdict", failed ? "failed" : "passed"}, {"duration", 0.5 + k % 3}});
   }
   return {{"cycle", numbered("c", c)}, {"results", std::move(results)}};
-}
-
-httplib::Result post(httplib::Client& cli, const std::string& path, const json& body) {
-  return cli.Post(path, body.dump(), "application/json");
 }
 
 json get_json(httplib::Client& cli, const std::string& path) {

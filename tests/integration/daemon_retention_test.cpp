@@ -14,6 +14,7 @@
 
 #include "core/rl/rng.h"
 #include "server/store/sqlite/connection.h"
+#include "tests/support/api_calls.h"
 #include "tests/support/daemon.h"
 #include "tests/support/temp_dir.h"
 
@@ -21,6 +22,7 @@ using nlohmann::json;
 using qprio::testing::Daemon;
 using qprio::testing::DaemonOptions;
 using qprio::testing::metric_value;
+using qprio::testing::post;
 
 namespace {
 
@@ -63,7 +65,7 @@ json all_test_names() {
 }
 
 json post_ok(httplib::Client& cli, const std::string& path, const json& body, int status) {
-  auto res = cli.Post(path, body.dump(), "application/json");
+  auto res = post(cli, path, body);
   EXPECT_TRUE(res) << path;
   if (!res) return json();
   EXPECT_EQ(res->status, status) << path << " " << res->body;

@@ -9,26 +9,18 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/api_calls.h"
 #include "tests/support/daemon.h"
 
 using nlohmann::json;
 using qprio::testing::Daemon;
+using qprio::testing::ok_body;
+using qprio::testing::post;
 
 namespace {
 
 json result(const std::string& test, const std::string& verdict, double duration) {
   return {{"test", test}, {"verdict", verdict}, {"duration", duration}};
-}
-
-httplib::Result post(httplib::Client& cli, const std::string& path, const json& body) {
-  return cli.Post(path, body.dump(), "application/json");
-}
-
-json ok_body(const httplib::Result& res, int status) {
-  EXPECT_TRUE(res);
-  if (!res) return json();
-  EXPECT_EQ(res->status, status) << res->body;
-  return json::parse(res->body);
 }
 
 }  // namespace

@@ -13,10 +13,13 @@
 #include <vector>
 
 #include "core/rl/rng.h"
+#include "tests/support/api_calls.h"
 #include "tests/support/daemon.h"
 
 using nlohmann::json;
 using qprio::testing::Daemon;
+using qprio::testing::ok_body;
+using qprio::testing::post;
 
 namespace {
 
@@ -24,16 +27,7 @@ json result(const std::string& test, const std::string& verdict, double duration
   return {{"test", test}, {"verdict", verdict}, {"duration", duration}};
 }
 
-httplib::Result post(httplib::Client& cli, const std::string& path, const json& body) {
-  return cli.Post(path, body.dump(), "application/json");
-}
-
-json ok_json(const httplib::Result& res) {
-  EXPECT_TRUE(res);
-  if (!res) return json();
-  EXPECT_EQ(res->status, 200) << res->body;
-  return json::parse(res->body);
-}
+json ok_json(const httplib::Result& res) { return ok_body(res, 200); }
 
 void expect_error(const httplib::Result& res, int status, const std::string& code, const std::string& mention) {
   ASSERT_TRUE(res);

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/api_calls.h"
 #include "tests/support/daemon.h"
 #include "tests/support/postgres_cluster.h"
 #include "tests/support/temp_dir.h"
@@ -26,6 +27,7 @@ using nlohmann::json;
 using qprio::testing::Daemon;
 using qprio::testing::DaemonOptions;
 using qprio::testing::PostgresCluster;
+using qprio::testing::post;
 using qprio::testing::run_qpriod;
 
 namespace {
@@ -37,7 +39,7 @@ json result(const std::string& test, const std::string& verdict, double duration
 }
 
 json post_json(httplib::Client& cli, const std::string& path, const json& body, int status = 200) {
-  const auto res = cli.Post(path, body.dump(), "application/json");
+  const auto res = post(cli, path, body);
   EXPECT_TRUE(res);
   if (!res) return json();
   EXPECT_EQ(res->status, status) << path << " " << body.dump() << " -> " << res->body;

@@ -1,6 +1,8 @@
-// LargeRequestLane: a task runs on a lane thread while its caller waits, one thread serves every task
-// (so one arena holds a large request's memory), what the task throws reaches the caller, two threads run
-// two tasks at once, tasks queued when the lane is destroyed still run, and a lane without threads is refused.
+// LargeRequestLane: a task runs on a lane thread while its caller waits, and the wait it reports is the
+// time from the call to the task's start (behind a busy lane, at least until the lane is free; never the
+// task's own time); one thread serves every task (so one arena holds a large request's memory), what the
+// task throws reaches the caller, two threads run two tasks at once, tasks queued when the lane is
+// destroyed still run, and a lane without threads is refused.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -19,17 +21,51 @@
 namespace qprio::server {
 namespace {
 
+using Clock = std::chrono::steady_clock;
+
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
 TEST(LargeRequestLane, RunsTheTaskOnALaneThreadAndReturnsAfterIt) {
   LargeRequestLane lane(1);
   std::thread::id ran_on;
   int value = 0;
+  const auto called = Clock::now();
+  Clock::time_point began;
   const double waited = lane.run([&] {
+    began = Clock::now();
     ran_on = std::this_thread::get_id();
     value = 42;
+    // The task's own time, which the wait must not count.
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
   });
   EXPECT_EQ(value, 42);
   EXPECT_NE(ran_on, std::this_thread::get_id());
-  EXPECT_GE(waited, 0.0);
+  // The wait ends when the task begins: at most the time from the call to the task's first statement.
+  EXPECT_LE(waited, seconds(began - called));
+}
+
+TEST(LargeRequestLane, ATaskQueuedBehindABusyLaneWaitsUntilTheLaneIsFree) {
+  LargeRequestLane lane(1);
+  std::promise<void> release;
+  std::shared_future<void> released = release.get_future().share();
+  std::promise<void> first_started;
+  std::thread blocker([&] {
+    lane.run([&] {
+      first_started.set_value();
+      released.wait();
+    });
+  });
+  first_started.get_future().wait();
+  double waited = -1.0;
+  std::thread caller([&] { waited = lane.run([] {}); });
+  while (lane.queued() < 1) std::this_thread::yield();
+  const auto queued_by = Clock::now();  // the second task was queued before this
+  std::this_thread::sleep_for(std::chrono::milliseconds(2));  // so the lane stays busy for a while after it
+  const auto freed = Clock::now();  // and it cannot start before this
+  release.set_value();
+  caller.join();
+  blocker.join();
+  EXPECT_GE(waited, seconds(freed - queued_by));
 }
 
 TEST(LargeRequestLane, OneThreadServesEveryCaller) {

@@ -10,11 +10,12 @@
 
 #include <gtest/gtest.h>
 
-#include "server/http/api_error.h"
-#include "server/http/api_requests.h"
 #include "server/cache/model_cache.h"
 #include "server/cache/model_repository.h"
+#include "server/http/api_error.h"
 #include "server/service/project_service.h"
+#include "server/service/requests.h"
+#include "server/service/service_error.h"
 #include "server/store/sqlite/sqlite_store.h"
 #include "tests/support/temp_dir.h"
 
@@ -46,12 +47,11 @@ inline tcp::TestResult result(std::string test, tcp::Verdict verdict, double dur
   return r;
 }
 
-// A cycle request with its content hash filled in, as parse_cycle_request would build it.
+// A cycle request of these results (the service hashes its content when it ingests it).
 inline server::CycleRequest cycle_request(std::string cycle, std::vector<tcp::TestResult> results) {
   server::CycleRequest request;
   request.cycle = std::move(cycle);
   request.results = std::move(results);
-  request.content_hash = server::content_hash(request.cycle, request.results);
   return request;
 }
 
@@ -85,6 +85,19 @@ server::ApiError api_error_of(Fn&& fn) {
     return e;
   }
   ADD_FAILURE() << "expected an ApiError";
+  return server::ApiError(0, "", "");
+}
+
+// The same for the service's refusals: runs `fn`, expects a ServiceError and returns it as the HTTP
+// layer answers it (status, code, message).
+template <typename Fn>
+server::ApiError service_error_of(Fn&& fn) {
+  try {
+    fn();
+  } catch (const server::ServiceError& e) {
+    return server::api_error_of(e);
+  }
+  ADD_FAILURE() << "expected a ServiceError";
   return server::ApiError(0, "", "");
 }
 
