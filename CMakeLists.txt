@@ -57,6 +57,8 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(pugixml REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# simdjson On-Demand reads the API's request bodies (Debian: libsimdjson-dev).
+find_package(simdjson REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(schema)

@@ -8,7 +8,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config
-  libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev sqlite3
+  libcpp-httplib-dev nlohmann-json3-dev libsimdjson-dev libsqlite3-dev sqlite3
   # The PostgreSQL backend builds against libpq; its tests start a throwaway PostgreSQL 15 server.
   libpq-dev postgresql
   libspdlog-dev libfmt-dev libcli11-dev libpugixml-dev

@@ -27,7 +27,7 @@ find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 add_library(qpriod_lib STATIC ${QPRIOD_SOURCES} ${QPRIO_UI_CPP})
 target_include_directories(qpriod_lib PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(qpriod_lib PUBLIC qprio_core qprio_schema SQLite::SQLite3 PkgConfig::LIBPQ spdlog::spdlog
-                      PkgConfig::HTTPLIB CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads
-                      OpenSSL::Crypto)
+                      PkgConfig::HTTPLIB CLI11::CLI11 nlohmann_json::nlohmann_json simdjson::simdjson
+                      Threads::Threads OpenSSL::Crypto)
 add_executable(qpriod main.cpp)
 target_link_libraries(qpriod PRIVATE qpriod_lib)

@@ -1,10 +1,13 @@
 // ApiError: a request the daemon refuses, carrying the HTTP status and the stable error code of the
-// JSON error body {"error":{"code","message"}}. Plain value type; thread-safe to throw and copy.
+// JSON error body {"error":{"code","message"}}; the service's refusals (ServiceError) map to one.
+// Plain value type; thread-safe to throw and copy.
 #pragma once
 
 #include <stdexcept>
 #include <string>
 #include <string_view>
+
+#include "server/service/service_error.h"
 
 namespace qprio::server {
 
@@ -33,7 +36,6 @@ inline constexpr std::string_view test_not_found = "test_not_found";
 inline constexpr std::string_view method_not_allowed = "method_not_allowed";
 inline constexpr std::string_view cycle_conflict = "cycle_conflict";
 inline constexpr std::string_view payload_too_large = "payload_too_large";
-inline constexpr std::string_view unsupported_media_type = "unsupported_media_type";
 inline constexpr std::string_view internal_error = "internal_error";
 inline constexpr std::string_view not_ready = "not_ready";
 }  // namespace error_code
@@ -41,6 +43,9 @@ inline constexpr std::string_view not_ready = "not_ready";
 inline ApiError bad_request(const std::string& message) {
   return ApiError(400, std::string(error_code::invalid_request), message);
 }
+
+// The status and code a service refusal means to a client, with its message.
+ApiError api_error_of(const ServiceError& error);
 
 // {"error":{"code":...,"message":...}} serialised; invalid UTF-8 in the message is replaced, never thrown.
 std::string error_body(std::string_view code, std::string_view message);

@@ -83,6 +83,14 @@ json figures_json(const SubsetFigures& f) {
 
 }  // namespace
 
+std::string status_json(std::string_view status) {
+  std::string out = "{\"status\":";
+  append_json_string(out, status);
+  return out.append("}");
+}
+
+json deleted_json(const std::string& project) { return {{"project", project}, {"deleted", true}}; }
+
 json settings_json(const store::ProjectSettings& settings) {
   return {{"full_every", settings.full_every.value_or(0)}};
 }

@@ -9,12 +9,13 @@
 #include "server/http/api_json.h"
 #include "server/http/api_requests.h"
 #include "server/http/dashboard_routes.h"
-#include "server/runtime/heap_policy.h"
 #include "server/http/json_input.h"
-#include "server/runtime/logging.h"
-#include "server/store/store_error.h"
 #include "server/http/test_views_http.h"
+#include "server/runtime/heap_policy.h"
+#include "server/runtime/logging.h"
+#include "server/service/service_error.h"
 #include "server/service/validation.h"
+#include "server/store/store_error.h"
 
 namespace qprio::server {
 
@@ -46,18 +47,21 @@ taxi::TaxiReport run_taxi(std::string_view method, const httplib::Params& params
 }  // namespace
 
 ApiResponse ApiRoutes::handle(const RouteMatch& route, std::string_view method, const httplib::Params& params,
-                              std::string_view body) {
+                              std::string_view body, std::size_t body_padding) {
   try {
-    return dispatch(route, method, params, body);
+    return dispatch(route, method, params, body, body_padding);
   } catch (const ApiError& e) {
     return error_response(e.status(), e.code(), e.what());
+  } catch (const ServiceError& e) {
+    const ApiError refusal = api_error_of(e);
+    return error_response(refusal.status(), refusal.code(), refusal.what());
   } catch (const store::StoreError& e) {
     log_event(spdlog::level::err, "store error",
               {{"route", route.label},
                {"project", route.project},
                {"kind", std::string(store::to_string(e.kind()))},
                {"error", e.what()}});
-    if (e.kind() == store::StoreErrorKind::busy || e.kind() == store::StoreErrorKind::conflict) {
+    if (e.kind() == store::StoreErrorKind::busy || e.kind() == store::StoreErrorKind::stale_version) {
       // Both are transient: the next attempt sees a free database / the model now committed.
       return error_response(503, error_code::not_ready, "the database is busy; retry");
     }
@@ -78,21 +82,21 @@ ApiResponse ApiRoutes::handle(const RouteMatch& route, std::string_view method, 
 }
 
 ApiResponse ApiRoutes::dispatch(const RouteMatch& route, std::string_view method, const httplib::Params& params,
-                                std::string_view body) {
+                                std::string_view body, std::size_t body_padding) {
   // The project name is the first thing checked, before the body or the query is looked at.
   if (route_names_project(route.id)) require_project_name(route.project);
   const std::string& project = route.project;
   switch (route.id) {
     case RouteId::healthz:
-      return {200, R"({"status":"ok"})", "application/json"};
+      return {200, status_json("ok"), "application/json"};
     case RouteId::readyz:
-      if (service_.ready()) return {200, R"({"status":"ready"})", "application/json"};
+      if (service_.ready()) return {200, status_json("ready"), "application/json"};
       return error_response(503, error_code::not_ready, "the database does not answer");
     case RouteId::metrics:
       return {200, metrics_.render(service_.database_bytes(), service_.cache_stats(), free_heap_bytes()),
               "text/plain; version=0.0.4; charset=utf-8"};
     case RouteId::cycles: {
-      const IngestResult result = service_.ingest_cycle(project, parse_cycle_body(body));
+      const IngestResult result = service_.ingest_cycle(project, parse_cycle_body(body, body_padding));
       if (result.created) metrics_.record_cycle(result.train_seconds);
       return json_response(result.created ? 201 : 200, cycle_json(result.cycle));
     }
@@ -100,11 +104,11 @@ ApiResponse ApiRoutes::dispatch(const RouteMatch& route, std::string_view method
       return json_response(200, cycle_results_json(service_.cycle(project, route.cycle)));
     case RouteId::prioritize: {
       if (method == "POST") {
-        return {200, rank_json(project, service_.rank(project, parse_prioritize_body(body))), "application/json"};
+        return {200, rank_json(project, service_.rank(project, parse_prioritize_body(body, body_padding))), "application/json"};
       }
-      const PrioritizeQuery query = parse_prioritize_query(params);
-      const RankResult result = service_.rank_recent(project, query);
-      if (query.format == PrioritizeResponseFormat::text) return {200, rank_text(result), "text/plain; charset=utf-8"};
+      const PrioritizeGet get = parse_prioritize_query(params);
+      const RankResult result = service_.rank_recent(project, get.query);
+      if (get.format == PrioritizeResponseFormat::text) return {200, rank_text(result), "text/plain; charset=utf-8"};
       return {200, rank_json(project, result), "application/json"};
     }
     case RouteId::projects:
@@ -112,7 +116,7 @@ ApiResponse ApiRoutes::dispatch(const RouteMatch& route, std::string_view method
     case RouteId::project:
       if (method == "DELETE") {
         service_.delete_project(project);
-        return json_response(200, {{"project", project}, {"deleted", true}});
+        return json_response(200, deleted_json(project));
       }
       return json_response(200, summary_json(service_.summary(project)));
     case RouteId::evaluation:

@@ -27,13 +27,14 @@ class ApiRoutes {
   ApiRoutes(ProjectService& service, Metrics& metrics) : service_(service), metrics_(metrics) {}
 
   // Answers a matched route whose method the route allows. Never throws: refusals are 4xx error bodies,
-  // a busy database 503, anything unexpected a logged 500.
+  // a busy database 503, anything unexpected a logged 500. `body_padding`: zero bytes readable after the
+  // body's end (BodyBuffer::kPadding lets the JSON reader read it in place).
   ApiResponse handle(const RouteMatch& route, std::string_view method, const httplib::Params& params,
-                     std::string_view body);
+                     std::string_view body, std::size_t body_padding = 0);
 
  private:
   ApiResponse dispatch(const RouteMatch& route, std::string_view method, const httplib::Params& params,
-                       std::string_view body);
+                       std::string_view body, std::size_t body_padding);
 
   ProjectService& service_;
   Metrics& metrics_;

@@ -88,7 +88,7 @@ HttpApp::HttpApp(const Config& config, ApiRoutes& routes, Metrics& metrics)
     if (before_body(req, res) == httplib::Server::HandlerResponse::Handled) return res.status;
     return 100;
   });
-  auto plain = [this](const httplib::Request& req, httplib::Response& res) { dispatch_read(req, res, req.body); };
+  auto plain = [this](const httplib::Request& req, httplib::Response& res) { dispatch_read(req, res, req.body, 0); };
   auto with_reader = [this](const httplib::Request& req, httplib::Response& res,
                             const httplib::ContentReader& reader) { read_body_and_dispatch(req, res, reader); };
   server_.Get(".*", plain);
@@ -240,24 +240,25 @@ void HttpApp::read_body_and_dispatch(const httplib::Request& req, httplib::Respo
     set_error(res, 400, error_code::invalid_request, "request body could not be read completely");
     return;
   }
-  dispatch_read(req, res, body.view());
+  dispatch_read(req, res, body.view(), BodyBuffer::kPadding);
 }
 
-void HttpApp::dispatch_read(const httplib::Request& req, httplib::Response& res, std::string_view body) {
+void HttpApp::dispatch_read(const httplib::Request& req, httplib::Response& res, std::string_view body,
+                            std::size_t padding) {
   // The body was read here, on the worker: a slow upload holds a worker, not the lane.
   const std::optional<RouteMatch>& match = current_request().match;
-  if (body.size() >= kLargeBodyBytes) return dispatch_large(match, req, res, body);
-  dispatch(match, req, res, body);
+  if (body.size() >= kLargeBodyBytes) return dispatch_large(match, req, res, body, padding);
+  dispatch(match, req, res, body, padding);
   if (res.body.size() >= kLargeBodyBytes) bound_free_heap();
 }
 
 void HttpApp::dispatch_large(const std::optional<RouteMatch>& match, const httplib::Request& req,
-                             httplib::Response& res, std::string_view body) {
+                             httplib::Response& res, std::string_view body, std::size_t padding) {
   struct BoundHeapAfter {  // also when dispatch throws (httplib then answers 500)
     HttpApp& app;
     ~BoundHeapAfter() { app.bound_free_heap(); }
   } bound{*this};
-  const double waited = lane_.run([&] { dispatch(match, req, res, body); });
+  const double waited = lane_.run([&] { dispatch(match, req, res, body, padding); });
   metrics_.record_large_request(waited);
 }
 
@@ -266,7 +267,7 @@ void HttpApp::bound_free_heap() {
 }
 
 void HttpApp::dispatch(const std::optional<RouteMatch>& match, const httplib::Request& req, httplib::Response& res,
-                       std::string_view body) {
+                       std::string_view body, std::size_t padding) {
   if (!match) {
     // before_body answers every refused request; reaching here means a handler was registered too broadly.
     set_error(res, 404, error_code::not_found, "no route for " + req.path);
@@ -279,7 +280,7 @@ void HttpApp::dispatch(const std::optional<RouteMatch>& match, const httplib::Re
     res.set_content(std::move(page.body), page.content_type);
     return;
   }
-  ApiResponse answer = routes_.handle(*match, req.method, req.params, body);
+  ApiResponse answer = routes_.handle(*match, req.method, req.params, body, padding);
   res.status = answer.status;
   res.set_content(std::move(answer.body), answer.content_type);
 }

@@ -38,14 +38,15 @@ class HttpApp {
  private:
   httplib::Server::HandlerResponse before_body(const httplib::Request& req, httplib::Response& res);
   // `match` is the worker's RequestContext::match, passed because a large request runs on a lane thread.
+  // `padding`: zero bytes readable after the body (BodyBuffer::kPadding for a body read here, else 0).
   void dispatch(const std::optional<RouteMatch>& match, const httplib::Request& req, httplib::Response& res,
-                std::string_view body);
+                std::string_view body, std::size_t padding);
   // A request whose body has been read: on the lane when the body is large, else here (and the heap
   // bound after a large answer).
-  void dispatch_read(const httplib::Request& req, httplib::Response& res, std::string_view body);
+  void dispatch_read(const httplib::Request& req, httplib::Response& res, std::string_view body, std::size_t padding);
   // dispatch on the large-request lane, then the heap policy's bound.
   void dispatch_large(const std::optional<RouteMatch>& match, const httplib::Request& req, httplib::Response& res,
-                      std::string_view body);
+                      std::string_view body, std::size_t padding);
   // After a request that built or read a large body: free heap beyond --heap-retain-mib goes back to the kernel.
   void bound_free_heap();
   void read_body_and_dispatch(const httplib::Request& req, httplib::Response& res,

@@ -16,10 +16,9 @@
 
 namespace qprio::server {
 
-// Whether none of the 8 bytes packed in `word` is one a JSON string reads or writes specially: a control
-// byte (< 0x20), '"', '\\' or a byte >= 0x80. Lets the string loops (the scan of request bodies, the
-// answers' escaper) step over plain names 8 bytes at a time. With no high bit set, "some byte is below n"
-// is exactly ((x - n * ones) & ~x & highs) != 0.
+// Whether none of the 8 bytes packed in `word` is one a JSON string writes specially: a control byte
+// (< 0x20), '"', '\\' or a byte >= 0x80. Lets the answers' escaper step over plain names 8 bytes at a
+// time. With no high bit set, "some byte is below n" is exactly ((x - n * ones) & ~x & highs) != 0.
 constexpr bool plain_json_word(std::uint64_t word) noexcept {
   constexpr std::uint64_t ones = 0x0101010101010101ULL, highs = 0x8080808080808080ULL;
   if (word & highs) return false;

@@ -1,13 +1,10 @@
-// The HTTP side of the per-test views: GET .../tests query parameters to a TestsQuery, and the typed
-// views to their JSON answers (field names documented in docs/API.md). The answers are written as text
-// (JsonText), not built as a json tree: a 10,000-test list or a 1,000-cycle flaky window would be tens
-// of thousands of tree nodes. Pure functions; thread-safe.
+// The HTTP side of the per-test views: GET .../tests and .../flaky query parameters to the service's
+// TestsQuery and window (their answers are api_json.h's). Pure functions; thread-safe.
 #pragma once
 
 #include <httplib.h>
+
 #include <cstddef>
-#include <string>
-#include <vector>
 
 #include "server/service/test_views.h"
 
@@ -17,11 +14,7 @@ namespace qprio::server {
 // the parameter.
 TestsQuery parse_tests_query(const httplib::Params& params);
 
-std::string tests_json(const std::string& project, const TestsQuery& query, const TestList& list);
-std::string test_detail_json(const std::string& project, const TestDetail& detail);
-
 // window=1..kMaxFlakyWindow (default kDefaultFlakyWindow); throws ApiError 400 naming it.
 std::size_t parse_flaky_window(const httplib::Params& params);
-std::string flaky_json(const std::string& project, std::size_t window, const std::vector<FlakyTest>& tests);
 
 }  // namespace qprio::server

@@ -76,17 +76,21 @@ std::optional<std::string> read_token_file(const std::string& path, std::string&
 
 }  // namespace
 
-ConfigOutcome parse_config(int argc, char** argv) {
-  Config config;
-  CLI::App app{"qpriod: the qprio daemon (CI test prioritization over HTTP)"};
-  app.set_version_flag("--version", std::string("qpriod ") + std::string(version()));
-  // A repeated flag takes its last value, so wrappers can append overrides to a base command line.
-  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-  std::string listen = config.host + ":" + std::to_string(config.port);
+namespace {
+
+// The flags' values that are not Config fields as they are (a port and host in one flag, a file to read).
+struct RawFlags {
+  std::string listen;
   std::string token_file;
-  std::string token_env;
-  std::size_t max_body = config.max_body_bytes;
-  app.add_option("--listen", listen, "HOST:PORT to listen on (port 0: any free port)")
+  std::size_t max_body = 0;
+};
+
+// Every flag: name, target, help, environment variable, bounds. A repeated flag takes its last value, so
+// wrappers can append overrides to a base command line.
+void add_flags(CLI::App& app, Config& config, RawFlags& raw) {
+  app.set_version_flag("--version", std::string("qpriod ") + std::string(version()));
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  app.add_option("--listen", raw.listen, "HOST:PORT to listen on (port 0: any free port)")
       ->envname("QPRIO_LISTEN")
       ->capture_default_str();
   app.add_option("--db", config.db_path,
@@ -95,7 +99,7 @@ ConfigOutcome parse_config(int argc, char** argv) {
   app.add_option("--threads", config.threads, "HTTP worker threads")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
-  app.add_option("--max-body-bytes", max_body, "largest accepted request body (413 above)")
+  app.add_option("--max-body-bytes", raw.max_body, "largest accepted request body (413 above)")
       ->check(CLI::Range(static_cast<std::size_t>(1), static_cast<std::size_t>(1) << 32))
       ->capture_default_str();
   app.add_option("--log-level", config.log_level, "trace|debug|info|warn|error|critical|off")
@@ -104,7 +108,7 @@ ConfigOutcome parse_config(int argc, char** argv) {
   app.add_option("--log-format", config.log_format, "text|json")
       ->check(CLI::IsMember({"text", "json"}))
       ->capture_default_str();
-  app.add_option("--token-file", token_file, "file holding the API token (else QPRIO_TOKEN)");
+  app.add_option("--token-file", raw.token_file, "file holding the API token (else QPRIO_TOKEN)");
   app.add_flag("--allow-unauthenticated", config.allow_unauthenticated,
                "allow a non-loopback listen address without a token");
   app.add_option("--port-file", config.port_file, "write the bound port to this file once listening");
@@ -144,7 +148,48 @@ ConfigOutcome parse_config(int argc, char** argv) {
              "  qpriod backup --check FILE          check a backup before restoring it\n"
              "  qpriod copy --from SRC --to DST     copy a database into an empty one (SQLite <-> PostgreSQL)\n"
              "  (qpriod backup --help, qpriod copy --help for details)");
+}
 
+ConfigOutcome refuse(std::string message) {
+  ConfigOutcome outcome;
+  outcome.exit_code = 2;
+  outcome.message = "qpriod: " + std::move(message) + "\n";
+  return outcome;
+}
+
+// The parsed flags checked and turned into the config: the listen address, the token, the rule that a
+// non-loopback address needs one.
+ConfigOutcome finish_config(Config config, const RawFlags& raw) {
+  config.max_body_bytes = raw.max_body;
+  const auto address = split_listen_address(raw.listen);
+  if (!address) return refuse("--listen must be HOST:PORT with a port in 0..65535, got '" + raw.listen + "'");
+  config.host = address->first;
+  config.port = address->second;
+  if (!raw.token_file.empty()) {
+    std::string error;
+    config.token = read_token_file(raw.token_file, error);
+    if (!config.token) return refuse(error);
+  } else if (const char* env = std::getenv("QPRIO_TOKEN"); env != nullptr && *env != '\0') {
+    config.token = std::string(env);
+  }
+  if (!config.token && !config.allow_unauthenticated && !is_loopback_host(config.host)) {
+    return refuse("refusing to listen on " + config.host +
+                  " without an API token: anyone who can reach that address could write to and "
+                  "delete every project. Set QPRIO_TOKEN or --token-file, listen on 127.0.0.1, or "
+                  "pass --allow-unauthenticated if a proxy in front authenticates.");
+  }
+  ConfigOutcome outcome;
+  outcome.config = std::move(config);
+  return outcome;
+}
+
+}  // namespace
+
+ConfigOutcome parse_config(int argc, char** argv) {
+  Config config;
+  CLI::App app{"qpriod: the qprio daemon (CI test prioritization over HTTP)"};
+  RawFlags raw{config.host + ":" + std::to_string(config.port), {}, config.max_body_bytes};
+  add_flags(app, config, raw);
   ConfigOutcome outcome;
   try {
     app.parse(argc, argv);
@@ -155,43 +200,9 @@ ConfigOutcome parse_config(int argc, char** argv) {
     outcome.message = std::string("qpriod ") + std::string(version()) + "\n";
     return outcome;
   } catch (const CLI::ParseError& e) {
-    outcome.exit_code = 2;
-    outcome.message = std::string("qpriod: ") + e.what() + "\n";
-    return outcome;
+    return refuse(e.what());
   }
-  config.max_body_bytes = max_body;
-
-  const auto address = split_listen_address(listen);
-  if (!address) {
-    outcome.exit_code = 2;
-    outcome.message = "qpriod: --listen must be HOST:PORT with a port in 0..65535, got '" + listen + "'\n";
-    return outcome;
-  }
-  config.host = address->first;
-  config.port = address->second;
-
-  if (!token_file.empty()) {
-    std::string error;
-    config.token = read_token_file(token_file, error);
-    if (!config.token) {
-      outcome.exit_code = 2;
-      outcome.message = "qpriod: " + error + "\n";
-      return outcome;
-    }
-  } else if (const char* env = std::getenv("QPRIO_TOKEN"); env != nullptr && *env != '\0') {
-    config.token = std::string(env);
-  }
-
-  if (!config.token && !config.allow_unauthenticated && !is_loopback_host(config.host)) {
-    outcome.exit_code = 2;
-    outcome.message = "qpriod: refusing to listen on " + config.host +
-                      " without an API token: anyone who can reach that address could write to and "
-                      "delete every project. Set QPRIO_TOKEN or --token-file, listen on 127.0.0.1, or "
-                      "pass --allow-unauthenticated if a proxy in front authenticates.\n";
-    return outcome;
-  }
-  outcome.config = std::move(config);
-  return outcome;
+  return finish_config(std::move(config), raw);
 }
 
 }  // namespace qprio::server

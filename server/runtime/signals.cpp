@@ -32,12 +32,13 @@ StopSignals::~StopSignals() {
 
 void StopSignals::watch() {
   const sigset_t set = stop_set();
+  int received = 0;  // the first stop signal
   bool stopped = false;
   while (!done_) {
     timespec timeout{0, 100'000'000};
     const int sig = sigtimedwait(&set, nullptr, &timeout);
-    if (sig > 0 && received_ == 0) received_ = sig;
-    if (received_ != 0 && !stopped) stopped = on_signal_(received_);
+    if (sig > 0 && received == 0) received = sig;
+    if (received != 0 && !stopped) stopped = on_signal_(received);
   }
 }
 

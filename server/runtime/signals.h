@@ -18,14 +18,11 @@ class StopSignals {
   StopSignals(const StopSignals&) = delete;
   StopSignals& operator=(const StopSignals&) = delete;
 
-  int received() const noexcept { return received_.load(); }
-
  private:
   void watch();
 
   std::function<bool(int)> on_signal_;
   std::atomic<bool> done_{false};
-  std::atomic<int> received_{0};
   std::thread watcher_;
 };
 

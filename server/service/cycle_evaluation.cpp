@@ -58,6 +58,52 @@ store::DetectionPoints detection_points(const std::vector<std::size_t>& evaluate
   return points;
 }
 
+// The tests of a cycle that are ranked and scored (skipped ones are neither), each with its result and
+// its history (one lookup per test, by the caller, shared by the model's order and the baseline's).
+struct RankedTests {
+  std::vector<std::string_view> names;
+  std::vector<const tcp::MergedResult*> result_of;  // by index into names
+  std::vector<const tcp::TestHistory*> histories;   // by index into names
+};
+
+// The order of a cycle that says how it ran: the executed order's tests, then the served order's (a
+// skipped test is not ranked, so not placed), then the ranked tests neither lists in the model's order
+// with the change.
+std::vector<std::size_t> given_order_then_model(const RankedTests& ranked, std::span<const std::string> executed,
+                                                const std::optional<store::ServedOrder>& served,
+                                                const tcp::Prioritizer& model, const tcp::ChangeSet& changes) {
+  const std::size_t n = ranked.names.size();
+  std::vector<std::size_t> order;
+  order.reserve(n);
+  std::unordered_map<std::string_view, std::size_t> index_of;
+  index_of.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) index_of.emplace(ranked.names[i], i);
+  std::vector<bool> placed(n, false);
+  const auto place = [&](std::span<const std::string> leading) {
+    for (const auto& name : leading) {
+      const auto it = index_of.find(name);
+      if (it != index_of.end() && !placed[it->second]) {
+        placed[it->second] = true;
+        order.push_back(it->second);
+      }
+    }
+  };
+  place(executed);
+  if (served) place(served->order);
+  std::vector<std::string_view> rest;
+  std::vector<const tcp::TestHistory*> rest_histories;
+  std::vector<std::size_t> rest_index;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!placed[i]) {
+      rest.push_back(ranked.names[i]);
+      rest_histories.push_back(ranked.histories[i]);
+      rest_index.push_back(i);
+    }
+  }
+  for (std::size_t k : model.rank(rest, rest_histories, changes)) order.push_back(rest_index[k]);
+  return order;
+}
+
 // Whether the cycle ran everything it was asked about: no served order (posted without prioritize), or
 // every test of the served order (every requested test, the selected ones first) is among its results,
 // skipped ones included. A subset that left tests out does not show where the first failure falls.
@@ -85,61 +131,32 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::
                                  const std::optional<store::ServedOrder>& served, const tcp::Prioritizer& model,
                                  const tcp::ChangeSet& changes, std::span<const std::string> executed,
                                  std::span<const tcp::ChangeSignal> signals) {
-  std::vector<std::string_view> names;
-  std::vector<const tcp::MergedResult*> result_of;  // by index into names
-  // One lookup per ranked test (by the caller), shared by the model's order and the baseline's.
-  std::vector<const tcp::TestHistory*> histories;
-  names.reserve(cycle.size());
-  result_of.reserve(cycle.size());
-  histories.reserve(cycle.size());
+  RankedTests ranked;
+  ranked.names.reserve(cycle.size());
+  ranked.result_of.reserve(cycle.size());
+  ranked.histories.reserve(cycle.size());
   std::vector<tcp::ChangeSignal> ranked_signals;  // by index into names, when the caller read the change
   const bool read_by_caller = !changes.empty() && !signals.empty();
   if (read_by_caller) ranked_signals.reserve(cycle.size());
   for (std::size_t k = 0; k < cycle.size(); ++k) {
     const auto& m = cycle[k];
     if (m.verdict == tcp::Verdict::skipped) continue;
-    names.push_back(m.test);
-    result_of.push_back(&m);
-    histories.push_back(model.history_at(ids[k]));
+    ranked.names.push_back(m.test);
+    ranked.result_of.push_back(&m);
+    ranked.histories.push_back(model.history_at(ids[k]));
     if (read_by_caller) ranked_signals.push_back(signals[k]);
   }
   // The model's order of every ranked test with the change, read once when the caller already did.
   const auto rank_with_change = [&] {
-    return !read_by_caller ? model.rank(names, histories, changes)
-                                  : model.rank(names, histories, std::span<const tcp::ChangeSignal>(ranked_signals));
+    return !read_by_caller ? model.rank(ranked.names, ranked.histories, changes)
+                           : model.rank(ranked.names, ranked.histories, std::span<const tcp::ChangeSignal>(ranked_signals));
   };
 
   store::Evaluation evaluation;
   std::vector<std::size_t> order;
-  order.reserve(names.size());
   if (served || !executed.empty()) {
     evaluation.source = !executed.empty() ? store::EvaluationSource::executed : store::EvaluationSource::served;
-    std::unordered_map<std::string_view, std::size_t> index_of;
-    index_of.reserve(names.size());
-    for (std::size_t i = 0; i < names.size(); ++i) index_of.emplace(names[i], i);
-    std::vector<bool> placed(names.size(), false);
-    const auto place = [&](std::span<const std::string> leading) {
-      for (const auto& name : leading) {
-        const auto it = index_of.find(name);  // a skipped test is not ranked: not found
-        if (it != index_of.end() && !placed[it->second]) {
-          placed[it->second] = true;
-          order.push_back(it->second);
-        }
-      }
-    };
-    place(executed);
-    if (served) place(served->order);
-    std::vector<std::string_view> rest;
-    std::vector<const tcp::TestHistory*> rest_histories;
-    std::vector<std::size_t> rest_index;
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      if (!placed[i]) {
-        rest.push_back(names[i]);
-        rest_histories.push_back(histories[i]);
-        rest_index.push_back(i);
-      }
-    }
-    for (std::size_t k : model.rank(rest, rest_histories, changes)) order.push_back(rest_index[k]);
+    order = given_order_then_model(ranked, executed, served, model, changes);
   } else {
     evaluation.source = store::EvaluationSource::model;
     order = rank_with_change();
@@ -149,18 +166,19 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::
     // older model, so the question is asked of the model's own order in both cases.
     const std::vector<std::size_t> with_changes =
         evaluation.source == store::EvaluationSource::model ? order : rank_with_change();
-    evaluation.change_moved_order = with_changes != model.rank(names, histories);
+    evaluation.change_moved_order = with_changes != model.rank(ranked.names, ranked.histories);
   }
 
-  const store::OrderScores scores = score_order(order, result_of);
+  const store::OrderScores scores = score_order(order, ranked.result_of);
   evaluation.apfd = scores.apfd;
   evaluation.apfdc = scores.apfdc;
   evaluation.nrpa = scores.nrpa;
   evaluation.first_failure_seconds = scores.first_failure_seconds;
   const std::vector<std::size_t> baseline_order =
-      tcp::latest_failure_order(std::span<const std::string_view>(names), histories, model);
-  evaluation.baseline = store::BaselineEvaluation{std::string(kShadowBaseline), score_order(baseline_order, result_of)};
-  evaluation.detection = detection_points(order, baseline_order, result_of);
+      tcp::latest_failure_order(std::span<const std::string_view>(ranked.names), ranked.histories, model);
+  evaluation.baseline =
+      store::BaselineEvaluation{std::string(kShadowBaseline), score_order(baseline_order, ranked.result_of)};
+  evaluation.detection = detection_points(order, baseline_order, ranked.result_of);
   evaluation.detection->ran_everything = ran_everything(cycle, served);
   return evaluation;
 }

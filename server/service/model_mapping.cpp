@@ -72,22 +72,9 @@ std::vector<store::TestHistoryRecord> history_records(const tcp::Prioritizer& pr
 nlohmann::json hyperparameters_json(const tcp::AgentConfig& c) {
   return {{"min_failing_cycles", c.min_failing_cycles},
           {"evidence_z", c.evidence_z},
-          {"new_tests", static_cast<int>(c.new_tests)},
           {"recency_horizon", c.recency_horizon},
           {"choose_rule", c.choose_rule},
-          {"alpha", c.alpha},
-          {"gamma", c.gamma},
-          {"epsilon", c.epsilon},
-          {"tie_reward", c.tie_reward},
-          {"step_rule", static_cast<int>(c.step_rule)},
-          {"alpha_floor", c.alpha_floor},
-          {"update_both_actions", c.update_both_actions},
-          {"split_tables", c.split_tables},
-          {"ranking", static_cast<int>(c.ranking)},
-          {"episodes", c.episodes},
           {"max_pairs", c.max_pairs},
-          {"partners_per_failure", c.partners_per_failure},
-          {"preference_sum_cap", c.preference_sum_cap},
           {"seed", c.seed}};
 }
 

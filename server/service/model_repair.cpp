@@ -7,7 +7,7 @@
 
 #include "server/runtime/logging.h"
 #include "core/tcp/byte_codec.h"
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 #include "server/service/model_mapping.h"
 #include "server/store/store.h"
 
@@ -56,7 +56,7 @@ ProjectModelPtr repair_project_model(store::Store& store, std::string_view proje
         m.test = r.test;
         m.verdict = r.verdict;
         m.flaky = r.flaky;
-        m.runs = r.runs;
+        m.attempts = r.runs;
         m.duration = r.duration;
         if (const auto file = files.find(r.test); file != files.end()) m.file = file->second;
         merged.push_back(m);
@@ -96,7 +96,7 @@ ProjectModelPtr repair_project_model(store::Store& store, std::string_view proje
     // The rebuilt evidence is written whole (as of the newest cycle): nothing is pending.
     return std::make_shared<const ProjectModel>(ProjectModel{std::move(prioritizer), version, 0});
   }
-  throw store::StoreError(store::StoreErrorKind::conflict,
+  throw store::StoreError(store::StoreErrorKind::stale_version,
                           "project '" + std::string(project) + "': the model changed during three repairs in a row");
 }
 

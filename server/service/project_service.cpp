@@ -5,13 +5,14 @@
 
 #include "core/tcp/collection_errors.h"
 #include "core/tcp/shards.h"
-#include "server/http/api_error.h"
+#include "server/runtime/logging.h"
 #include "server/service/cycle_conflict.h"
 #include "server/service/cycle_evaluation.h"
-#include "server/runtime/logging.h"
+#include "server/service/cycle_identity.h"
 #include "server/service/model_mapping.h"
-#include "server/store/store.h"
+#include "server/service/service_error.h"
 #include "server/service/validation.h"
+#include "server/store/store.h"
 
 namespace qprio::server {
 
@@ -21,13 +22,9 @@ using Clock = std::chrono::steady_clock;
 
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
-ApiError project_not_found(const std::string& project) {
-  return ApiError(404, std::string(error_code::project_not_found), "no project named '" + project + "'");
-}
-
-ApiError cycle_conflict(const std::string& cycle_id, const std::string& difference) {
-  return ApiError(409, std::string(error_code::cycle_conflict),
-                  "cycle '" + cycle_id + "' was already recorded with different results: " + difference);
+ServiceError cycle_conflict(const std::string& cycle_id, const std::string& difference) {
+  return ServiceError(ServiceErrorKind::cycle_conflict, "cycle",
+                      "cycle '" + cycle_id + "' was already recorded with different results: " + difference);
 }
 
 // The cycle to learn and store: `merged`, plus the known tests that take over a collection error's
@@ -49,22 +46,63 @@ std::span<const tcp::MergedResult> with_collection_errors(std::span<const tcp::M
   return storage;
 }
 
+// The rows of a learned cycle: its results (each with its runs before the cycle, from `base`), its
+// counts, the histories and model `next` learned, and what it taught the change evidence. The evidence
+// learns only from a change with keys (ChangeEvidence::learn); its blob is written as a checkpoint every
+// kEvidenceCheckpointCycles such cycles, in between each cycle's row keeps what it taught (its changed
+// files and its real failures' ids), so a commit does not rewrite megabytes.
+void record_learned(store::NewCycle& cycle, std::span<const tcp::MergedResult> learned_cycle,
+                    std::span<const tcp::Prioritizer::TestId> ids, const tcp::ChangeSet& changes,
+                    const ProjectModel& base, ProjectModel& next) {
+  cycle.results.reserve(learned_cycle.size());
+  std::uint32_t failures = 0;
+  for (std::size_t k = 0; k < learned_cycle.size(); ++k) {
+    const auto& m = learned_cycle[k];
+    if (tcp::is_failure(m.verdict)) ++failures;
+    cycle.results.push_back({m.test, m.verdict, m.duration, m.flaky, std::max<std::uint32_t>(m.attempts, 1)});
+    const tcp::TestHistory* before = base.prioritizer.history_at(ids[k]);
+    cycle.results.back().runs_before = before != nullptr ? before->runs : 0;
+  }
+  cycle.tests = static_cast<std::uint32_t>(learned_cycle.size());
+  cycle.failures = failures;
+  cycle.histories = history_records(next.prioritizer, learned_cycle);
+  const bool taught = !changes.keys().empty();
+  const bool checkpoint = taught && base.evidence_pending + 1 >= kEvidenceCheckpointCycles;
+  next.evidence_pending = checkpoint ? 0 : base.evidence_pending + (taught ? 1 : 0);
+  cycle.model = model_record(next.prioritizer, next.version, checkpoint);
+  if (!cycle.changed_files.empty()) {
+    for (const auto& m : learned_cycle)
+      if (m.real_failure()) cycle.change_failures.push_back(next.prioritizer.id_of(m.test));
+  }
+  // The store refuses the commit (StoreErrorKind::stale_version) if another process committed a model of
+  // this project since `base` was loaded; nothing is written then and the cached model is dropped,
+  // so the client's retry trains on what is committed.
+  cycle.base_model_version = base.version;
+}
+
 }  // namespace
 
 ProjectService::ProjectService(store::Store& store, ModelCache& cache) : store_(store), cache_(cache) {}
 
 IngestResult ProjectService::ingest_cycle(const std::string& project, const CycleRequest& request) {
   require_project_name(project);
-  return ingest_merged(project, request, tcp::merge_retries(request.results));
+  if (!is_canonical_changed_files(request.changed_files)) {
+    CycleRequest canonical = request;
+    return ingest_cycle(project, std::move(canonical));
+  }
+  return ingest_merged(project, request, cycle_content_hash(request), tcp::merge_retries(request.results));
 }
 
 IngestResult ProjectService::ingest_cycle(const std::string& project, CycleRequest&& request) {
   require_project_name(project);
+  canonical_changed_files(request.changed_files);
+  const std::string hash = cycle_content_hash(request);  // before the merge takes the results' names
   const auto merged = tcp::merge_retries_consuming(std::move(request.results));
-  return ingest_merged(project, request, merged);
+  return ingest_merged(project, request, hash, merged);
 }
 
 IngestResult ProjectService::ingest_merged(const std::string& project, const CycleRequest& request,
+                                           const std::string& content_hash,
                                            const std::vector<tcp::MergedResult>& merged) {
   auto lock = cache_.lock_for_write(project);
   // Under the project's write lock no other writer of this daemon can commit the project, and under
@@ -81,8 +119,9 @@ IngestResult ProjectService::ingest_merged(const std::string& project, const Cyc
   store::NewCycle cycle;
   cycle.project = project;
   cycle.cycle_id = request.cycle;
-  cycle.content_hash = request.content_hash;
+  cycle.content_hash = content_hash;
   cycle.revision = request.revision;
+  cycle.executed_order = request.executed_order;
   // Each name looked up once: the evaluation, the learning and the results' runs_before share the ids.
   std::vector<tcp::Prioritizer::TestId> ids;
   ids.reserve(merged.size());
@@ -96,7 +135,6 @@ IngestResult ProjectService::ingest_merged(const std::string& project, const Cyc
   // The change as training reads it, read once for the evaluation and the learning.
   const std::vector<tcp::ChangeSignal> signals = base->prioritizer.cycle_change_signals(merged, ids, changes);
   cycle.evaluation = evaluate_cycle(merged, ids, served, base->prioritizer, changes, request.executed_order, signals);
-  cycle.executed_order = request.executed_order;
   const double evaluate_ms = ms_since(t_eval);
   // Scored above without the tests that took over a collection error's failure: they did not run.
   std::vector<tcp::MergedResult> with_taken_over;
@@ -110,65 +148,47 @@ IngestResult ProjectService::ingest_merged(const std::string& project, const Cyc
                                                            : next->prioritizer.learn(learned_cycle, ids, changes);
   const double train_seconds = std::chrono::duration<double>(Clock::now() - t_train).count();
   next->version = base->version + 1;
-
-  cycle.results.reserve(learned_cycle.size());
-  std::uint32_t failures = 0;
-  for (std::size_t k = 0; k < learned_cycle.size(); ++k) {
-    const auto& m = learned_cycle[k];
-    if (tcp::is_failure(m.verdict)) ++failures;
-    cycle.results.push_back({m.test, m.verdict, m.duration, m.flaky, std::max<std::uint32_t>(m.runs, 1)});
-    const tcp::TestHistory* before = base->prioritizer.history_at(ids[k]);
-    cycle.results.back().runs_before = before != nullptr ? before->runs : 0;
-  }
-  cycle.tests = static_cast<std::uint32_t>(learned_cycle.size());
-  cycle.failures = failures;
-  cycle.histories = history_records(next->prioritizer, learned_cycle);
-  // The evidence learns only from a change with keys (ChangeEvidence::learn). Its blob is written as a
-  // checkpoint every kEvidenceCheckpointCycles such cycles; in between each cycle's row keeps what it
-  // taught (its changed files and its real failures' ids), so a commit does not rewrite megabytes.
-  const bool taught = !changes.keys().empty();
-  const bool checkpoint = taught && base->evidence_pending + 1 >= kEvidenceCheckpointCycles;
-  next->evidence_pending = checkpoint ? 0 : base->evidence_pending + (taught ? 1 : 0);
-  cycle.model = model_record(next->prioritizer, next->version, checkpoint);
-  if (!cycle.changed_files.empty()) {
-    for (const auto& m : learned_cycle)
-      if (m.real_failure()) cycle.change_failures.push_back(next->prioritizer.id_of(m.test));
-  }
-  // The store refuses the commit (StoreErrorKind::conflict) if another process committed a model of
-  // this project since `base` was loaded; nothing is written then and the cached model is dropped,
-  // so the client's retry trains on what is committed.
-  cycle.base_model_version = base->version;
+  record_learned(cycle, learned_cycle, ids, changes, *base, *next);
 
   const auto t_commit = Clock::now();
-  store::CommitOutcome outcome;
-  try {
-    outcome = store_.commit_cycle(cycle);
-  } catch (const store::StoreError& e) {
-    if (e.kind() == store::StoreErrorKind::conflict) lock.invalidate();
-    throw;
-  }
-  const double commit_ms = ms_since(t_commit);
-  if (!outcome.committed) {
-    if (outcome.cycle.content_hash != request.content_hash) {
-      // The conflict path alone reads the stored cycle back, to say what differs.
-      throw cycle_conflict(request.cycle,
-                           describe_cycle_difference(request, merged, store_.cycle_results(project, request.cycle)));
-    }
-    return IngestResult{false, std::move(outcome.cycle), {}, 0.0};
-  }
-  lock.publish(std::move(next));
-  if (commit_listener_) commit_listener_(project);
+  IngestResult answer = commit_learned(lock, request, cycle, merged, std::move(next));
+  if (!answer.created) return answer;
+  answer.learned = learned;
+  answer.train_seconds = train_seconds;
   log_event(spdlog::level::debug, "cycle trained",
             {{"project", project},
              {"cycle", request.cycle},
              {"tests", cycle.tests},
-             {"failures", failures},
+             {"failures", cycle.failures},
              {"pairs", learned.pairs_trained},
              {"lock_ms", lock_ms},
              {"evaluate_ms", evaluate_ms},
              {"train_ms", train_seconds * 1e3},
-             {"commit_ms", commit_ms}});
-  return IngestResult{true, std::move(outcome.cycle), learned, train_seconds};
+             {"commit_ms", ms_since(t_commit)}});
+  return answer;
+}
+
+IngestResult ProjectService::commit_learned(ModelCache::WriteLock& lock, const CycleRequest& request,
+                                            store::NewCycle& cycle, const std::vector<tcp::MergedResult>& merged,
+                                            ProjectModelPtr next) {
+  store::CommitOutcome outcome;
+  try {
+    outcome = store_.commit_cycle(cycle);
+  } catch (const store::StoreError& e) {
+    if (e.kind() == store::StoreErrorKind::stale_version) lock.invalidate();
+    throw;
+  }
+  if (!outcome.committed) {
+    if (outcome.cycle.content_hash != cycle.content_hash) {
+      // The conflict path alone reads the stored cycle back, to say what differs.
+      throw cycle_conflict(request.cycle,
+                           describe_cycle_difference(request, merged, store_.cycle_results(cycle.project, request.cycle)));
+    }
+    return IngestResult{false, std::move(outcome.cycle), {}, 0.0};
+  }
+  lock.publish(std::move(next));
+  if (commit_listener_) commit_listener_(cycle.project);
+  return IngestResult{true, std::move(outcome.cycle), {}, 0.0};
 }
 
 ProjectModelPtr ProjectService::current_model(ModelCache::WriteLock& lock, std::string_view project) {
@@ -250,10 +270,18 @@ RankResult ProjectService::rank_with(const std::string& project, const ProjectMo
 
 RankResult ProjectService::rank(const std::string& project, const PrioritizeRequest& request) {
   require_project_name(project);
-  const tcp::ChangeSet changes(request.changed_files);
+  // The changed files as a set (the list is copied only when it is not in that form already).
+  std::vector<std::string> canonical;
+  const std::vector<std::string>* files = &request.changed_files;
+  if (!is_canonical_changed_files(request.changed_files)) {
+    canonical = request.changed_files;
+    canonical_changed_files(canonical);
+    files = &canonical;
+  }
+  const tcp::ChangeSet changes(*files);
   const RankAsk ask{request.cycle, request.time_budget, request.subset, std::nullopt, request.shards};
   if (!request.cycle) return rank_with(project, *model_or_cold(project), request.tests, ask, changes);
-  return rank_and_serve(project, request.tests, ask, changes, request.changed_files);
+  return rank_and_serve(project, request.tests, ask, changes, *files);
 }
 
 RankResult ProjectService::rank_recent(const std::string& project, const PrioritizeQuery& query) {
@@ -282,14 +310,14 @@ RankResult ProjectService::rank_and_serve(const std::string& project, const util
 store::CycleResults ProjectService::cycle(const std::string& project, const std::string& cycle_id) {
   require_project_name(project);
   if (!valid_cycle_id(cycle_id)) {
-    throw bad_request("cycle must be 1 to " + std::to_string(kMaxCycleIdBytes) +
-                      " bytes of valid UTF-8 without control characters");
+    throw invalid_field("cycle", "cycle must be 1 to " + std::to_string(kMaxCycleIdBytes) +
+                                     " bytes of valid UTF-8 without control characters");
   }
   auto found = store_.cycle_results(project, cycle_id);
   if (!found) {
     if (!store_.project_exists(project)) throw project_not_found(project);
-    throw ApiError(404, std::string(error_code::cycle_not_found),
-                   "project '" + project + "' has no cycle '" + cycle_id + "'");
+    throw ServiceError(ServiceErrorKind::cycle_not_found, "cycle",
+                       "project '" + project + "' has no cycle '" + cycle_id + "'");
   }
   return std::move(*found);
 }

@@ -1,8 +1,9 @@
 // ProjectService: qpriod's project logic with no transport in it — typed, validated requests in, typed
 // results out: ingest a cycle (score it, train on it, commit it), rank tests, read what is recorded,
-// delete a project. The HTTP layer (server/api_routes) maps requests and JSON to and from these types.
-// Refusals are ApiError (the status and code they mean to a client); store::StoreError and
-// tcp::DecodeError propagate to the caller, which decides what they mean to its client.
+// delete a project. The HTTP layer (server/http/api_routes) maps requests and JSON to and from these
+// types (server/service/requests.h). Refusals are ServiceError (server/service/service_error.h: kind,
+// field, message); store::StoreError and tcp::DecodeError propagate to the caller, which decides what
+// they mean to its client.
 // Thread-safe: every method may be called concurrently; cycles of one project are serialised by the
 // model cache's per-project write lock and, when other replicas share the store, by the store's
 // project lock (Store::lock_project), so each is trained exactly once, in commit order.
@@ -19,11 +20,11 @@
 
 #include "core/tcp/prioritizer.h"
 #include "core/util/name_list.h"
-#include "server/http/api_requests.h"
 #include "server/cache/model_cache.h"
-#include "server/store/records.h"
+#include "server/service/requests.h"
 #include "server/service/subset_report.h"
 #include "server/service/test_views.h"
+#include "server/store/records.h"
 
 namespace qprio::store {
 class Store;
@@ -139,9 +140,10 @@ class ProjectService {
   ProjectService(store::Store& store, ModelCache& cache);
 
   // Records one cycle: scores the order it ran in (the served order for its id, else the model's),
-  // trains on it and commits cycle, results, histories, model and evaluation in one transaction. The
-  // cycle's changed files are the request's, else those the served order was ranked with.
-  // Throws ApiError 409 when the id was recorded with different content.
+  // trains on it and commits cycle, results, histories, model and evaluation in one transaction, with
+  // its content hash (server/service/cycle_identity.h). The cycle's changed files are the request's,
+  // else those the served order was ranked with. An id recorded with the same content answers the
+  // stored cycle (created false); with different content it throws ServiceError cycle_conflict.
   IngestResult ingest_cycle(const std::string& project, const CycleRequest& request);
   // The same, moving the request's names into the merged results instead of copying them.
   IngestResult ingest_cycle(const std::string& project, CycleRequest&& request);
@@ -150,7 +152,7 @@ class ProjectService {
   // it (with those files) as served when a cycle id is given.
   // An unknown project gets the cold-start order (and is created by a served order).
   RankResult rank(const std::string& project, const PrioritizeRequest& request);
-  // GET prioritize: the order for the project's recent tests. Throws ApiError 404 for an unknown project.
+  // GET prioritize: the order for the project's recent tests. Throws ServiceError project_not_found.
   RankResult rank_recent(const std::string& project, const PrioritizeQuery& query);
   // A subset (time_budget, time_share, confidence) is filled knapsack-style in priority order
   // (tcp::fill_time_budget; never empty; tests recorded only as skipped never bought) and put first in
@@ -159,24 +161,24 @@ class ProjectService {
   // project's setting, else set_default_full_every's) and a request with `full` select everything.
 
   // ---- settings and subsets (project_service_subsets.cpp) ----
-  // GET settings: the stored settings (full_every 0 when never set); throws ApiError 404 for an unknown project.
+  // GET settings: the stored settings (full_every 0 when never set); throws ServiceError project_not_found.
   store::ProjectSettings settings(const std::string& project);
   // PUT settings: stores them (creating the project) and answers them as settings() would.
   store::ProjectSettings save_settings(const std::string& project, const SettingsRequest& request);
-  // GET subsets. Throws ApiError 404 for an unknown project.
+  // GET subsets. Throws ServiceError project_not_found.
   SubsetsReport subsets(const std::string& project, const SubsetsQuery& query);
   // The full_every of projects without a setting (qpriod --full-every); set once before serving.
   void set_default_full_every(std::uint64_t n) noexcept { default_full_every_ = n; }
 
-  // Throws ApiError 404 (project_not_found or cycle_not_found).
+  // Throws ServiceError project_not_found or cycle_not_found (invalid_request for a bad id).
   store::CycleResults cycle(const std::string& project, const std::string& cycle_id);
   std::vector<store::ProjectCounts> projects();
   store::ProjectSummary summary(const std::string& project);
   std::vector<store::CycleEvaluation> evaluations(const std::string& project, std::size_t limit);
-  // Throws ApiError 404 for an unknown project.
+  // Throws ServiceError project_not_found.
   void delete_project(const std::string& project);
 
-  // ---- dashboard reads (project_service_dashboard.cpp); each throws ApiError 404 for an unknown project ----
+  // ---- dashboard reads (project_service_dashboard.cpp); each throws ServiceError project_not_found ----
   // The top `limit` of GET prioritize's order (same model, same tests) with each test's reasons, ranked
   // with the changed files of the newest served cycle not posted yet (Store::pending_change), if any.
   NextOrder next_order(const std::string& project, std::size_t limit);
@@ -184,12 +186,12 @@ class ProjectService {
   std::vector<store::CycleSeriesRow> series(const std::string& project, std::size_t limit);
   DetectionCurve detection_curve(const std::string& project, std::size_t cycles, std::size_t steps);
   std::vector<store::ProjectOverview> overview(std::size_t failing_window);
-  // GET tests: the project's tests with their recorded figures (project_service_tests.cpp).
-  // GET tests/{test}: one test with its newest results. Throw ApiError 404 (project_not_found,
-  // test_not_found) and 400 for an invalid test name.
+  // GET tests: the project's tests with their recorded figures (project_service_test_views.cpp).
+  // GET tests/{test}: one test with its newest results. Throw ServiceError project_not_found,
+  // test_not_found, or invalid_request for an invalid test name.
   TestList tests(const std::string& project, const TestsQuery& query);
   TestDetail test(const std::string& project, const std::string& test);
-  // GET flaky: the flaky tests of the newest `window` cycles. Throws ApiError 404 for an unknown project.
+  // GET flaky: the flaky tests of the newest `window` cycles. Throws ServiceError project_not_found.
   std::vector<FlakyTest> flaky(const std::string& project, std::size_t window);
 
   // The database answers (for /readyz); logs why not.
@@ -213,9 +215,13 @@ class ProjectService {
   // The committed model under the project's write lock (and the store's project lock), reloaded when
   // another replica committed a newer version.
   ProjectModelPtr current_model(ModelCache::WriteLock& lock, std::string_view project);
-  // ingest_cycle once the results are merged (`request`'s results are not read).
-  IngestResult ingest_merged(const std::string& project, const CycleRequest& request,
+  // ingest_cycle once the changed files are canonical, the content hashed and the results merged
+  // (`request`'s results are not read).
+  IngestResult ingest_merged(const std::string& project, const CycleRequest& request, const std::string& content_hash,
                              const std::vector<tcp::MergedResult>& merged);
+  // Commits `cycle` (learned on a copy of `base`, published as `next` once committed) and answers it.
+  IngestResult commit_learned(ModelCache::WriteLock& lock, const CycleRequest& request, store::NewCycle& cycle,
+                              const std::vector<tcp::MergedResult>& merged, ProjectModelPtr next);
   // What a prioritize call asked for beyond its tests.
   struct RankAsk {
     std::optional<std::string> cycle;

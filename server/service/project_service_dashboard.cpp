@@ -2,19 +2,15 @@
 // figures, the per-cycle series, the detection curve and the project overview.
 #include <algorithm>
 
-#include "server/http/api_error.h"
 #include "server/service/project_service.h"
-#include "server/store/store.h"
+#include "server/service/service_error.h"
 #include "server/service/test_views.h"
 #include "server/service/validation.h"
+#include "server/store/store.h"
 
 namespace qprio::server {
 
 namespace {
-
-ApiError no_such_project(const std::string& project) {
-  return ApiError(404, std::string(error_code::project_not_found), "no project named '" + project + "'");
-}
 
 // The share of `shares` (ascending) that is <= x. The small slack keeps a failure found at exactly x
 // (e.g. the last test, share 1) from falling past a grid point by rounding.
@@ -28,7 +24,7 @@ double found_by(const std::vector<double>& shares, double x) {
 
 NextOrder ProjectService::next_order(const std::string& project, std::size_t limit) {
   require_project_name(project);
-  if (!store_.project_exists(project)) throw no_such_project(project);
+  if (!store_.project_exists(project)) throw project_not_found(project);
   const std::vector<std::string> tests = store_.recent_tests(project, kRecentCycles);
   const ProjectModelPtr model = model_or_cold(project);
   // The next cycle runs on the change of the newest order served but not posted yet: the order and the
@@ -79,7 +75,7 @@ NextOrder ProjectService::next_order(const std::string& project, std::size_t lim
 
 ModelInfo ProjectService::model_info(const std::string& project) {
   require_project_name(project);
-  if (!store_.project_exists(project)) throw no_such_project(project);
+  if (!store_.project_exists(project)) throw project_not_found(project);
   const ProjectModelPtr model = model_or_cold(project);
   ModelInfo info;
   info.version = model->version;
@@ -94,14 +90,14 @@ ModelInfo ProjectService::model_info(const std::string& project) {
 std::vector<store::CycleSeriesRow> ProjectService::series(const std::string& project, std::size_t limit) {
   require_project_name(project);
   auto rows = store_.cycle_series(project, limit);
-  if (!rows) throw no_such_project(project);
+  if (!rows) throw project_not_found(project);
   return std::move(*rows);
 }
 
 DetectionCurve ProjectService::detection_curve(const std::string& project, std::size_t cycles, std::size_t steps) {
   require_project_name(project);
   const auto rows = store_.detections(project, cycles);
-  if (!rows) throw no_such_project(project);
+  if (!rows) throw project_not_found(project);
   DetectionCurve curve;
   curve.cycles = rows->size();
   for (const auto& row : *rows) curve.failures += row.failures;

@@ -5,8 +5,8 @@
 #include <memory>
 
 #include "core/tcp/subset.h"
-#include "server/http/api_error.h"
 #include "server/service/project_service.h"
+#include "server/service/service_error.h"
 #include "server/store/store.h"
 #include "server/service/validation.h"
 
@@ -15,10 +15,6 @@ namespace qprio::server {
 namespace {
 
 constexpr double kReportConfidences[] = {0.8, 0.9, 0.95};
-
-ApiError project_not_found(const std::string& project) {
-  return ApiError(404, std::string(error_code::project_not_found), "no project named '" + project + "'");
-}
 
 std::string ordinal(std::uint64_t n) {
   const std::uint64_t tens = n % 100, ones = n % 10;

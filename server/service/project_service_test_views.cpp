@@ -2,18 +2,14 @@
 // histories it ranks with, in memory and checked against the stored version as prioritize's are),
 // sorted and cut to the limit, and only then the cycles it names looked up (one query for the distinct
 // cycles). One test's detail reads its stored row and newest results.
-#include "server/http/api_error.h"
 #include "server/service/project_service.h"
+#include "server/service/service_error.h"
 #include "server/store/store.h"
 #include "server/service/validation.h"
 
 namespace qprio::server {
 
 namespace {
-
-ApiError no_project(const std::string& project) {
-  return ApiError(404, std::string(error_code::project_not_found), "no project named '" + project + "'");
-}
 
 void name_cycles_from(store::Store& store, const std::string& project, std::span<TestSummary> tests) {
   const std::vector<std::uint64_t> seqs = cycles_to_name(tests);
@@ -27,7 +23,7 @@ void name_cycles_from(store::Store& store, const std::string& project, std::span
 TestList ProjectService::tests(const std::string& project, const TestsQuery& query) {
   require_project_name(project);
   const ProjectModelPtr model = committed_model(project);
-  if (!model) throw no_project(project);
+  if (!model) throw project_not_found(project);
   TestList list = test_list_of(model->prioritizer, query);
   name_cycles_from(store_, project, list.tests);
   return list;
@@ -36,13 +32,12 @@ TestList ProjectService::tests(const std::string& project, const TestsQuery& que
 TestDetail ProjectService::test(const std::string& project, const std::string& test) {
   require_project_name(project);
   if (!valid_test_name(test)) {
-    throw bad_request("test must be 1 to " + std::to_string(kMaxTestNameBytes) + " bytes of valid UTF-8");
+    throw invalid_field("test", "test must be 1 to " + std::to_string(kMaxTestNameBytes) + " bytes of valid UTF-8");
   }
   auto found = store_.test_results(project, test, kTestResultsShown);
   if (!found) {
-    if (!store_.project_exists(project)) throw no_project(project);
-    throw ApiError(404, std::string(error_code::test_not_found),
-                   "project '" + project + "' has no test '" + test + "'");
+    if (!store_.project_exists(project)) throw project_not_found(project);
+    throw ServiceError(ServiceErrorKind::test_not_found, "test", "project '" + project + "' has no test '" + test + "'");
   }
   TestDetail detail;
   detail.summary = summarize_test(found->test);
@@ -54,7 +49,7 @@ TestDetail ProjectService::test(const std::string& project, const std::string& t
 std::vector<FlakyTest> ProjectService::flaky(const std::string& project, std::size_t window) {
   require_project_name(project);
   auto rows = store_.flaky_tests(project, window);
-  if (!rows) throw no_project(project);
+  if (!rows) throw project_not_found(project);
   return flaky_tests_of(std::move(*rows));
 }
 

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 
 namespace qprio::server {
 

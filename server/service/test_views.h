@@ -12,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 #include "core/tcp/prioritizer.h"
 #include "core/util/enum_names.h"
 #include "server/store/test_records.h"

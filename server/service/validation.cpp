@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "server/http/api_error.h"
+#include "server/service/service_error.h"
 
 namespace qprio::server {
 
@@ -18,7 +18,9 @@ bool valid_project_name(std::string_view name) noexcept {
   return true;
 }
 
-bool valid_utf8(std::string_view text) noexcept {
+bool valid_utf8(std::string_view text) noexcept { return utf8_valid_prefix(text) == text.size(); }
+
+std::size_t utf8_valid_prefix(std::string_view text) noexcept {
   const auto* s = reinterpret_cast<const unsigned char*>(text.data());
   const std::size_t n = text.size();
   std::size_t i = 0;
@@ -41,16 +43,16 @@ bool valid_utf8(std::string_view text) noexcept {
       if (c == 0xF0) lo = 0x90;
       if (c == 0xF4) hi = 0x8F;  // <= U+10FFFF
     } else {
-      return false;
+      return i;
     }
-    if (i + len > n) return false;
-    if (s[i + 1] < lo || s[i + 1] > hi) return false;
+    if (i + len > n) return i;
+    if (s[i + 1] < lo || s[i + 1] > hi) return i;
     for (std::size_t k = 2; k < len; ++k) {
-      if (s[i + k] < 0x80 || s[i + k] > 0xBF) return false;
+      if (s[i + k] < 0x80 || s[i + k] > 0xBF) return i;
     }
     i += len;
   }
-  return true;
+  return n;
 }
 
 bool valid_test_name(std::string_view name) noexcept {
@@ -71,8 +73,8 @@ bool valid_cycle_id(std::string_view id) noexcept {
 
 void require_project_name(std::string_view name) {
   if (!valid_project_name(name)) {
-    throw ApiError(400, std::string(error_code::invalid_project),
-                   "project name must match ^[A-Za-z0-9][A-Za-z0-9._-]{0,127}$");
+    throw ServiceError(ServiceErrorKind::invalid_project, "project",
+                       "project name must match ^[A-Za-z0-9][A-Za-z0-9._-]{0,127}$");
   }
 }
 

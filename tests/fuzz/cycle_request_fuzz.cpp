@@ -1,7 +1,7 @@
-// Fuzzes a POST .../cycles body: the JSON depth check and parse, then the cycle validation, on both the
-// fast scan and the json tree path (tests/fuzz/request_paths.h: they must agree). Contract: a refusal is
-// an ApiError with a 4xx status (anything else escaping would be a 500), and an accepted cycle has
-// finite, bounded durations whose aggregates (sums, APFD, APFDc, NRPA) are finite.
+// Fuzzes a POST .../cycles body: parse_cycle_body (simdjson's reading, the depth limit, the cycle's
+// validation) checked against a reference JSON parser (tests/fuzz/request_reference.h). Contract: a
+// refusal is an ApiError with a 4xx status (anything else escaping would be a 500), and an accepted cycle
+// has finite, bounded durations whose aggregates (sums, APFD, APFDc, NRPA) are finite and a content hash.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -11,25 +11,25 @@
 
 #include "core/tcp/metrics.h"
 #include "core/tcp/result.h"
-#include "server/http/api_error.h"
 #include "server/http/api_requests.h"
-#include "server/http/json_input.h"
+#include "server/service/cycle_identity.h"
 #include "server/service/validation.h"
 #include "tests/fuzz/fuzz_check.h"
-#include "tests/fuzz/request_paths.h"
+#include "tests/fuzz/request_reference.h"
 
 using namespace qprio;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view body(reinterpret_cast<const char*>(data), size);
-  const std::optional<server::CycleRequest> read = fuzz::read_all_ways<server::CycleRequest>(
-      body, [](std::string_view b) { return server::parse_cycle_request(server::parse_json_body(b)); },
-      [](std::string_view b) { return server::parse_cycle_body(b); },
-      [](std::string_view b) { return server::scan_cycle_body(b); });
+  std::optional<server::CycleRequest> read =
+      fuzz::read_checked<server::CycleRequest>(body, [](std::string_view b, std::size_t padding) {
+        return server::parse_cycle_body(b, padding);
+      });
   if (!read) return 0;
-  const server::CycleRequest& request = *read;
-  FUZZ_CHECK(!request.cycle.empty());
-  FUZZ_CHECK(!request.content_hash.empty());
+  server::CycleRequest& request = *read;
+  FUZZ_CHECK(server::valid_cycle_id(request.cycle));
+  server::canonical_changed_files(request.changed_files);
+  FUZZ_CHECK(server::cycle_content_hash(request).size() == 32);
   double total = 0.0;
   for (const tcp::TestResult& r : request.results) {
     FUZZ_CHECK(std::isfinite(r.duration) && r.duration >= 0.0 && r.duration <= server::kMaxDurationSeconds);

@@ -1,5 +1,5 @@
-// Fuzzes the prioritize inputs: the POST .../prioritize body (JSON depth check, parse, validation, on
-// both the fast scan and the json tree path, which must agree: tests/fuzz/request_paths.h) and,
+// Fuzzes the prioritize inputs: the POST .../prioritize body (parse_prioritize_body, checked against a
+// reference JSON parser: tests/fuzz/request_reference.h) and,
 // when the input starts with '?', the GET query string (split on '&' and '=' the way the HTTP layer
 // hands it over) for parse_prioritize_query and parse_evaluation_limit. Contract: refusals are 4xx
 // ApiErrors; accepted values are in their documented ranges.
@@ -14,10 +14,9 @@
 #include "core/tcp/shards.h"
 #include "server/http/api_error.h"
 #include "server/http/api_requests.h"
-#include "server/http/json_input.h"
 #include "server/service/validation.h"
 #include "tests/fuzz/fuzz_check.h"
-#include "tests/fuzz/request_paths.h"
+#include "tests/fuzz/request_reference.h"
 
 using namespace qprio;
 
@@ -47,7 +46,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!input.empty() && input.front() == '?') {
     const httplib::Params params = split_query(input.substr(1));
     try {
-      const server::PrioritizeQuery query = server::parse_prioritize_query(params);
+      const server::PrioritizeQuery query = server::parse_prioritize_query(params).query;
       check_budget(query.time_budget);
       if (query.limit) FUZZ_CHECK(*query.limit >= 1);
     } catch (const server::ApiError& e) {
@@ -61,10 +60,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     return 0;
   }
-  const std::optional<server::PrioritizeRequest> read = fuzz::read_all_ways<server::PrioritizeRequest>(
-      input, [](std::string_view b) { return server::parse_prioritize_request(server::parse_json_body(b)); },
-      [](std::string_view b) { return server::parse_prioritize_body(b); },
-      [](std::string_view b) { return server::scan_prioritize_body(b); });
+  const std::optional<server::PrioritizeRequest> read = fuzz::read_checked<server::PrioritizeRequest>(
+      input, [](std::string_view b, std::size_t padding) { return server::parse_prioritize_body(b, padding); });
   if (!read) return 0;
   const server::PrioritizeRequest& request = *read;
   check_budget(request.time_budget);

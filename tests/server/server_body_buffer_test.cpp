@@ -1,5 +1,6 @@
-// BodyBuffer: small and undeclared bodies are kept in a string, large declared ones in a mapping; either
-// way the bytes read back as appended, and a body longer than declared moves to the heap intact.
+// BodyBuffer: small and undeclared bodies are kept on the heap, large declared ones in a mapping; either
+// way the bytes read back as appended and kPadding zero bytes follow them, and a body longer than
+// declared moves to the heap intact.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -62,6 +63,36 @@ TEST(BodyBuffer, AnEmptyBodyViewsAsEmpty) {
   body.reserve(BodyBuffer::kMappedFromBytes);
   EXPECT_EQ(body.size(), 0u);
   EXPECT_TRUE(body.view().empty());
+}
+
+// The padding the JSON reader reads past the end: there, and zero, whichever way the body was kept.
+void expect_zero_padding(const BodyBuffer& body) {
+  const std::string_view view = body.view();
+  ASSERT_NE(view.data(), nullptr);
+  for (std::size_t k = 0; k < BodyBuffer::kPadding; ++k) EXPECT_EQ(view.data()[view.size() + k], '\0') << k;
+}
+
+TEST(BodyBuffer, EveryBodyIsFollowedByZeroPadding) {
+  BodyBuffer empty;
+  expect_zero_padding(empty);
+  BodyBuffer small;
+  small.reserve(100);
+  append_in_pieces(small, pattern(100), 7);
+  expect_zero_padding(small);
+  BodyBuffer grown;
+  append_in_pieces(grown, pattern(100000), 999);
+  expect_zero_padding(grown);
+  BodyBuffer mapped;
+  const std::string bytes = pattern(BodyBuffer::kMappedFromBytes);
+  mapped.reserve(bytes.size());
+  append_in_pieces(mapped, bytes, 4096);
+  EXPECT_TRUE(mapped.mapped());
+  expect_zero_padding(mapped);
+  BodyBuffer moved;
+  moved.reserve(BodyBuffer::kMappedFromBytes);
+  append_in_pieces(moved, bytes + "more", 4096);
+  EXPECT_FALSE(moved.mapped());
+  expect_zero_padding(moved);
 }
 
 }  // namespace

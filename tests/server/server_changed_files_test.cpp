@@ -1,7 +1,7 @@
 // changed_files on prioritize and cycle bodies and a result's file: each bad value refused with a 400
-// naming the field (changed_files[3], results[5].file), limits, duplicates merged, the fast body path
-// and the tree path giving the same request or the same refusal, and the content hash telling cycles
-// with different changed files apart. In process: the service's store is a real SQLite file.
+// naming the field (changed_files[3], results[5].file), limits, the list read as given and treated as a
+// set by the service (sorted, duplicates merged), and the content hash telling cycles with different
+// changed files apart. In process: the service's store is a real SQLite file.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -11,6 +11,7 @@
 
 #include "server/http/api_error.h"
 #include "server/http/api_requests.h"
+#include "server/service/cycle_identity.h"
 #include "server/service/model_mapping.h"
 #include "server/service/project_model.h"
 #include "server/service/validation.h"
@@ -34,9 +35,9 @@ json prioritize_with(json changed_files) {
   return body;
 }
 
-// Both body paths (the fast scanner and the json tree) refuse `body` with a 400 naming `field`.
+// The body reader refuses `body` with a 400 whose message starts with `field`.
 template <class Parse>
-void expect_both_paths_refuse(Parse&& parse_body, const json& body, const std::string& field) {
+void expect_refused(Parse&& parse_body, const json& body, const std::string& field) {
   const ApiError e = api_error_of([&] { parse_body(body.dump()); });
   EXPECT_EQ(e.status(), 400);
   EXPECT_EQ(e.code(), "invalid_request");
@@ -44,17 +45,17 @@ void expect_both_paths_refuse(Parse&& parse_body, const json& body, const std::s
 }
 
 void expect_cycle_refused(const json& body, const std::string& field) {
-  expect_both_paths_refuse([](const std::string& text) { parse_cycle_body(text); }, body, field);
-  const ApiError tree = api_error_of([&] { parse_cycle_request(body); });
-  EXPECT_EQ(tree.status(), 400);
-  EXPECT_EQ(std::string(tree.what()).rfind(field, 0), 0u) << tree.what();
+  expect_refused([](const std::string& text) { parse_cycle_body(text); }, body, field);
 }
 
 void expect_prioritize_refused(const json& body, const std::string& field) {
-  expect_both_paths_refuse([](const std::string& text) { parse_prioritize_body(text); }, body, field);
-  const ApiError tree = api_error_of([&] { parse_prioritize_request(body); });
-  EXPECT_EQ(tree.status(), 400);
-  EXPECT_EQ(std::string(tree.what()).rfind(field, 0), 0u) << tree.what();
+  expect_refused([](const std::string& text) { parse_prioritize_body(text); }, body, field);
+}
+
+std::string hash_of(const json& body) {
+  CycleRequest request = parse_cycle_body(body.dump());
+  canonical_changed_files(request.changed_files);
+  return cycle_content_hash(request);
 }
 
 TEST(ChangedFilesRequest, EachBadEntryIsRefusedNamingItsIndex) {
@@ -74,15 +75,13 @@ TEST(ChangedFilesRequest, EachBadEntryIsRefusedNamingItsIndex) {
   }
 }
 
-TEST(ChangedFilesRequest, InvalidUtf8InAJsonTreeIsRefusedNamingTheEntry) {
-  // A body's bytes are checked as JSON first (a malformed body is invalid_json); a tree built in
-  // process can still hold bytes that are not UTF-8.
-  json files = json::array({"a", "b", "c", std::string("bad\xff")});
-  for (const auto& e : {api_error_of([&] { parse_cycle_request(cycle_with(files)); }),
-                        api_error_of([&] { parse_prioritize_request(prioritize_with(files)); })}) {
-    EXPECT_EQ(e.status(), 400);
-    EXPECT_EQ(std::string(e.what()), "changed_files[3] must be 1 to 4096 bytes of valid UTF-8");
-  }
+TEST(ChangedFilesRequest, InvalidUtf8IsMalformedJsonNamingTheEntry) {
+  const std::string body = std::string(R"({"cycle":"c1","results":[],"changed_files":["a","b","c","bad)") + "\xff" + "\"]}";
+  const ApiError e = api_error_of([&] { parse_cycle_body(body); });
+  EXPECT_EQ(e.status(), 400);
+  EXPECT_EQ(e.code(), "invalid_json");
+  EXPECT_EQ(std::string(e.what()), "malformed JSON at byte " + std::to_string(body.find('\xff') + 1) +
+                                       ": invalid UTF-8 in changed_files[3]");
 }
 
 TEST(ChangedFilesRequest, AtMostOneHundredThousandPathsAreAccepted) {
@@ -95,79 +94,65 @@ TEST(ChangedFilesRequest, AtMostOneHundredThousandPathsAreAccepted) {
   expect_prioritize_refused(prioritize_with(files), "changed_files[100000] is one too many");
 }
 
-TEST(ChangedFilesRequest, DuplicatesAreMergedAndTheListIsSortedOnBothPaths) {
+TEST(ChangedFilesRequest, TheListIsReadAsGivenAndTheServiceHoldsItSortedWithDuplicatesMerged) {
   const json files = json::array({"src/b.c", "src/a.c", "src/b.c", "docs/x.md", "src/a.c"});
+  const std::vector<std::string> given = {"src/b.c", "src/a.c", "src/b.c", "docs/x.md", "src/a.c"};
   const std::vector<std::string> want = {"docs/x.md", "src/a.c", "src/b.c"};
-  const auto scanned = scan_cycle_body(cycle_with(files).dump());
-  ASSERT_TRUE(scanned) << "the fast path left a plain body to the tree path";
-  EXPECT_EQ(scanned->changed_files, want);
-  EXPECT_EQ(parse_cycle_request(cycle_with(files)).changed_files, want);
-  EXPECT_EQ(scanned->content_hash, parse_cycle_request(cycle_with(files)).content_hash);
-  const auto prioritize = scan_prioritize_body(prioritize_with(files).dump());
-  ASSERT_TRUE(prioritize);
-  EXPECT_EQ(prioritize->changed_files, want);
-  EXPECT_EQ(parse_prioritize_request(prioritize_with(files)).changed_files, want);
+  EXPECT_EQ(parse_cycle_body(cycle_with(files).dump()).changed_files, given);
+  EXPECT_EQ(parse_prioritize_body(prioritize_with(files).dump()).changed_files, given);
+  std::vector<std::string> canonical = given;
+  canonical_changed_files(canonical);
+  EXPECT_EQ(canonical, want);
+  EXPECT_TRUE(is_canonical_changed_files(want));
+  EXPECT_FALSE(is_canonical_changed_files(given));
+
+  qprio::testing::ServerStack stack;
+  stack.service->rank("alpha", parse_prioritize_body(prioritize_with(files).dump()));
+  EXPECT_EQ(stack.store->find_served_order("alpha", "c1")->changed_files, want);
+  stack.service->ingest_cycle("alpha", parse_cycle_body(cycle_with(files).dump()));
+  EXPECT_EQ(stack.store->cycle_results("alpha", "c1")->changed_files, want);
+  // The same set in another order is a retry of the same cycle.
+  EXPECT_FALSE(stack.service->ingest_cycle("alpha", parse_cycle_body(cycle_with(json::array({"src/a.c", "docs/x.md", "src/b.c"})).dump())).created);
 }
 
 TEST(ChangedFilesRequest, EmptyOrNullOrAbsentMeansNoneAndHashesAsBefore) {
   const json plain = json::parse(R"({"cycle":"c1","results":[{"test":"a","verdict":"passed","duration":1}]})");
-  const std::string before = parse_cycle_request(plain).content_hash;
+  const std::string before = hash_of(plain);
   for (const json& files : {json::array(), json(nullptr)}) {
     const CycleRequest request = parse_cycle_body(cycle_with(files).dump());
     EXPECT_TRUE(request.changed_files.empty());
-    EXPECT_EQ(request.content_hash, before);
+    EXPECT_EQ(hash_of(cycle_with(files)), before);
     EXPECT_TRUE(parse_prioritize_body(prioritize_with(files).dump()).changed_files.empty());
   }
 }
 
 TEST(ChangedFilesRequest, DifferentChangedFilesHashDifferentlyAndTheSameSetHashesAlike) {
-  const std::string a = parse_cycle_body(cycle_with(json::array({"x.c", "y.c"})).dump()).content_hash;
-  const std::string same = parse_cycle_body(cycle_with(json::array({"y.c", "x.c", "x.c"})).dump()).content_hash;
-  const std::string other = parse_cycle_body(cycle_with(json::array({"x.c"})).dump()).content_hash;
-  const std::string none = parse_cycle_body(cycle_with(json::array()).dump()).content_hash;
+  const std::string a = hash_of(cycle_with(json::array({"x.c", "y.c"})));
+  const std::string same = hash_of(cycle_with(json::array({"y.c", "x.c", "x.c"})));
+  const std::string other = hash_of(cycle_with(json::array({"x.c"})));
+  const std::string none = hash_of(cycle_with(json::array()));
   EXPECT_EQ(a, same);
   EXPECT_NE(a, other);
   EXPECT_NE(a, none);
   EXPECT_NE(other, none);
 }
 
-TEST(ResultFileRequest, IsReadOnBothPathsAndIsPartOfTheContent) {
+TEST(ResultFileRequest, IsReadAndIsPartOfTheContent) {
   const json body = json::parse(R"({"cycle":"c1","results":[
       {"test":"a","verdict":"passed","duration":1,"file":"tests/test_a.py"},
       {"test":"b","verdict":"failed","duration":1,"file":null},
       {"test":"c","verdict":"passed","duration":1}]})");
-  const auto scanned = scan_cycle_body(body.dump());
-  const CycleRequest tree = parse_cycle_request(body);
-  EXPECT_EQ(tree.results[0].file, "tests/test_a.py");
-  EXPECT_TRUE(tree.results[1].file.empty());
-  EXPECT_TRUE(tree.results[2].file.empty());
   const CycleRequest parsed = parse_cycle_body(body.dump());
   EXPECT_EQ(parsed.results[0].file, "tests/test_a.py");
-  EXPECT_EQ(parsed.content_hash, tree.content_hash);
-  if (scanned) {
-    EXPECT_EQ(scanned->results[0].file, "tests/test_a.py");
-  }
+  EXPECT_TRUE(parsed.results[1].file.empty());
+  EXPECT_TRUE(parsed.results[2].file.empty());
 
   json without = body;
   without["results"][0].erase("file");
-  EXPECT_NE(parse_cycle_request(without).content_hash, tree.content_hash);
+  EXPECT_NE(hash_of(without), hash_of(body));
   json moved = body;
   moved["results"][0]["file"] = "tests/test_b.py";
-  EXPECT_NE(parse_cycle_request(moved).content_hash, tree.content_hash);
-}
-
-TEST(ResultFileRequest, TheFastPathReadsFilesAndChangedFilesAsTheTreeDoes) {
-  const std::string body =
-      R"({"cycle":"c1","changed_files":["src/b.c","src/a.c"],"results":[)"
-      R"({"test":"a","verdict":"failed","duration":1,"file":"tests/a_test.c"},)"
-      R"({"test":"b","verdict":"passed","duration":2}]})";
-  const auto scanned = scan_cycle_body(body);
-  ASSERT_TRUE(scanned) << "a plain body must not need the json tree";
-  const CycleRequest tree = parse_cycle_request(json::parse(body));
-  EXPECT_EQ(scanned->results[0].file, "tests/a_test.c");
-  EXPECT_TRUE(scanned->results[1].file.empty());
-  EXPECT_EQ(scanned->changed_files, tree.changed_files);
-  EXPECT_EQ(scanned->content_hash, tree.content_hash);
+  EXPECT_NE(hash_of(moved), hash_of(body));
 }
 
 TEST(ResultFileRequest, BadFilesAreRefusedNamingTheResult) {
@@ -211,7 +196,6 @@ TEST(ChangedFilesService, TheEvidenceCheckpointPlusItsLogRestoresExactlyTheLearn
     }
     CycleRequest request = qprio::testing::cycle_request(std::string("c").append(std::to_string(c)), std::move(results));
     request.changed_files = {std::string("src/m").append(std::to_string(c % 4)).append(".c"), "lib/common.h"};
-    request.content_hash = content_hash(request.cycle, request.results, request.revision, request.changed_files);
     stack.service->ingest_cycle("p", request);
   }
   const auto state = stack.store->load_project_state("p");

@@ -1,5 +1,5 @@
-// A cycle's executed order in-process: parsed the same way by the fast path and the tree path, refused
-// with the entry named, hashed only when given; scored by evaluate_cycle (executed, then served, then
+// A cycle's executed order in-process: read from the body, refused with the entry named, hashed only
+// when given; scored by evaluate_cycle (executed, then served, then
 // the model's order; skipped tests neither ranked nor scored) with the detection points of that order;
 // and the core rules beside it: skipped-only tests and absent collection errors rank last, a collection
 // error's known tests take over its failure.
@@ -14,6 +14,7 @@
 #include "server/http/api_error.h"
 #include "server/http/api_requests.h"
 #include "server/service/cycle_evaluation.h"
+#include "server/service/cycle_identity.h"
 #include "tests/support/server_fixture.h"
 
 namespace qprio::server {
@@ -30,40 +31,44 @@ json body_with(const json& executed) {
   return body;
 }
 
-TEST(ExecutedOrderRequest, BothPathsReadTheOrderAndHashIt) {
-  const json body = body_with(json::array({"c", "a"}));
-  const CycleRequest tree = parse_cycle_request(body);
-  const auto fast = scan_cycle_body(body.dump());
-  ASSERT_TRUE(fast.has_value());
-  EXPECT_EQ(tree.executed_order, (std::vector<std::string>{"c", "a"}));
-  EXPECT_EQ(fast->executed_order, tree.executed_order);
-  EXPECT_EQ(fast->content_hash, tree.content_hash);
+CycleRequest cycle_from(const json& body) { return parse_cycle_body(body.dump()); }
+
+TEST(ExecutedOrderRequest, TheOrderIsReadAndHashed) {
+  const CycleRequest given = cycle_from(body_with(json::array({"c", "a"})));
+  EXPECT_EQ(given.executed_order, (std::vector<std::string>{"c", "a"}));
   // Part of the content: another order, or none, is another hash; none hashes as before the field.
-  EXPECT_NE(parse_cycle_request(body_with(json::array({"a", "c"}))).content_hash, tree.content_hash);
-  const CycleRequest plain = parse_cycle_request(body_with(nullptr));
-  EXPECT_NE(plain.content_hash, tree.content_hash);
-  EXPECT_EQ(plain.content_hash, content_hash(plain.cycle, plain.results, plain.revision, plain.changed_files));
-  EXPECT_EQ(parse_cycle_request(body_with(json::array())).content_hash, plain.content_hash);
+  EXPECT_NE(cycle_content_hash(cycle_from(body_with(json::array({"a", "c"})))), cycle_content_hash(given));
+  const CycleRequest plain = cycle_from(body_with(nullptr));
+  EXPECT_NE(cycle_content_hash(plain), cycle_content_hash(given));
+  EXPECT_EQ(cycle_content_hash(plain), content_hash(plain.cycle, plain.results, plain.revision, plain.changed_files));
+  EXPECT_EQ(cycle_content_hash(cycle_from(body_with(json::array()))), cycle_content_hash(plain));
+  // The member may come before the results it is checked against.
+  const CycleRequest first = parse_cycle_body(
+      R"({"executed_order":["b"],"cycle":"c1","results":[{"test":"a","verdict":"passed","duration":1},)"
+      R"({"test":"b","verdict":"passed","duration":1}]})");
+  EXPECT_EQ(first.executed_order, (std::vector<std::string>{"b"}));
 }
 
 TEST(ExecutedOrderRequest, ADuplicateAnUnknownIdOrANonStringIsRefusedNamingTheEntry) {
   const auto message = [](const json& executed) {
-    const json body = body_with(executed);
-    EXPECT_FALSE(scan_cycle_body(body.dump()).has_value()) << executed.dump();  // left to the tree path
-    return std::string(api_error_of([&] { parse_cycle_body(body.dump()); }).what());
+    return std::string(api_error_of([&] { parse_cycle_body(body_with(executed).dump()); }).what());
   };
   EXPECT_NE(message(json::array({"a", "b", "c", "a"})).find("executed_order[3] repeats"), std::string::npos);
   EXPECT_NE(message(json::array({"a", "b", "c", "zz"})).find("executed_order[3] is not the test"), std::string::npos);
   EXPECT_NE(message(json::array({"a", "b", "c", true})).find("executed_order[3] must be a string"), std::string::npos);
   EXPECT_NE(message(json::object()).find("executed_order must be an array"), std::string::npos);
   EXPECT_NE(message(json::array({"a", "b", "c", "d", "a", "b"})).find("executed_order[4] repeats"), std::string::npos);
+  // An entry is looked at in order: the first wrong one is named, a non-string after the results' count is
+  // past a repeated or unknown one.
+  EXPECT_NE(message(json::array({"zz", 1})).find("executed_order[1] must be a string"), std::string::npos);
+  EXPECT_NE(message(json::array({"a", "b", "c", "d", "a", 7})).find("executed_order[4] repeats"), std::string::npos);
 }
 
 tcp::MergedResult merged(const std::string& test, tcp::Verdict verdict, double duration = 1.0) {
   tcp::MergedResult r;
   r.test = test;
   r.verdict = verdict;
-  r.runs = 1;
+  r.attempts = 1;
   r.duration = duration;
   return r;
 }

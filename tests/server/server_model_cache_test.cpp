@@ -10,10 +10,10 @@
 #include <thread>
 #include <vector>
 
-#include "server/http/api_error.h"
 #include "server/cache/model_cache.h"
 #include "server/cache/model_repository.h"
 #include "server/service/project_service.h"
+#include "server/service/service_error.h"
 #include "server/store/sqlite/sqlite_store.h"
 #include "tests/support/server_fixture.h"
 
@@ -246,8 +246,8 @@ TEST_F(ModelCacheTest, ConcurrentWritersAndADeleterLoseNoUpdateAndTrainEachCycle
       try {
         service.delete_project(project);
         deletes.fetch_add(1);
-      } catch (const ApiError& e) {
-        if (e.status() != 404) ADD_FAILURE() << e.what();
+      } catch (const ServiceError& e) {
+        if (e.kind() != ServiceErrorKind::project_not_found) ADD_FAILURE() << e.what();
       }
       std::this_thread::yield();
     }

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "server/http/api_error.h"
 #include "server/service/project_service.h"
+#include "server/service/service_error.h"
 #include "server/store/store.h"
 #include "server/store/store_error.h"
 #include "server/service/validation.h"
@@ -23,7 +23,7 @@ using qprio::testing::ServerStack;
 using qprio::testing::uniform_cycle;
 using tcp::Verdict;
 
-using qprio::testing::api_error_of;
+using qprio::testing::service_error_of;
 
 class ProjectServiceTest : public ::testing::Test {
  protected:
@@ -72,7 +72,7 @@ TEST_F(ProjectServiceTest, RetryWithSameContentIsNotCreatedAndAnswersTheStoredCy
 TEST_F(ProjectServiceTest, RetryWithDifferentContentIsAConflictAndWritesNothing) {
   service.ingest_cycle("alpha", uniform_cycle("c1", 3, {"t0"}));
   const auto before = service.cycle("alpha", "c1");
-  const auto e = api_error_of([&] { service.ingest_cycle("alpha", uniform_cycle("c1", 3, {"t1"})); });
+  const auto e = service_error_of([&] { service.ingest_cycle("alpha", uniform_cycle("c1", 3, {"t1"})); });
   EXPECT_EQ(e.status(), 409);
   EXPECT_EQ(e.code(), "cycle_conflict");
   const auto after = service.cycle("alpha", "c1");
@@ -102,10 +102,10 @@ TEST_F(ProjectServiceTest, AStaleCacheIsRefusedAsAConflictWritesNothingAndTheRet
     service.ingest_cycle("alpha", uniform_cycle("c3", 3, {"t1"}));
     ADD_FAILURE() << "a model trained from a stale version was committed";
   } catch (const store::StoreError& e) {
-    EXPECT_EQ(e.kind(), store::StoreErrorKind::conflict);
+    EXPECT_EQ(e.kind(), store::StoreErrorKind::stale_version);
   }
   EXPECT_EQ(service.summary("alpha").counts.cycles, 2u);
-  EXPECT_FALSE(store.find_cycle("alpha", "c3").has_value());
+  EXPECT_FALSE(store.cycle_results("alpha", "c3").has_value());
   const auto retry = service.ingest_cycle("alpha", uniform_cycle("c3", 3, {"t1"}));
   EXPECT_TRUE(retry.created);
   EXPECT_EQ(retry.cycle.model_version, 3u);
@@ -116,8 +116,7 @@ TEST_F(ProjectServiceTest, FlakyMarkAloneMakesARetryAConflict) {
   auto request = uniform_cycle("c1", 2, {});
   service.ingest_cycle("alpha", request);
   request.results[0].flaky = true;
-  request.content_hash = content_hash(request.cycle, request.results);
-  EXPECT_EQ(api_error_of([&] { service.ingest_cycle("alpha", request); }).code(), "cycle_conflict");
+  EXPECT_EQ(service_error_of([&] { service.ingest_cycle("alpha", request); }).code(), "cycle_conflict");
 }
 
 TEST_F(ProjectServiceTest, TestsThatKeepFailingRankAheadOfTestsThatKeepPassing) {
@@ -220,7 +219,7 @@ TEST_F(ProjectServiceTest, RankWithATimeBudgetSelectsWhatFitsAndNeverNothing) {
 }
 
 TEST_F(ProjectServiceTest, RankRecentOfAnUnknownProjectIsProjectNotFound) {
-  const auto e = api_error_of([&] { service.rank_recent("nobody", PrioritizeQuery{}); });
+  const auto e = service_error_of([&] { service.rank_recent("nobody", PrioritizeQuery{}); });
   EXPECT_EQ(e.status(), 404);
   EXPECT_EQ(e.code(), "project_not_found");
 }
@@ -279,12 +278,12 @@ TEST_F(ProjectServiceTest, CycleReadsBackTheMergedResultsByName) {
 }
 
 TEST_F(ProjectServiceTest, CycleOfAnUnknownProjectOrCycleIsNotFound) {
-  EXPECT_EQ(api_error_of([&] { service.cycle("nobody", "c1"); }).code(), "project_not_found");
+  EXPECT_EQ(service_error_of([&] { service.cycle("nobody", "c1"); }).code(), "project_not_found");
   service.ingest_cycle("alpha", uniform_cycle("c1", 1, {}));
-  const auto e = api_error_of([&] { service.cycle("alpha", "c9"); });
+  const auto e = service_error_of([&] { service.cycle("alpha", "c9"); });
   EXPECT_EQ(e.status(), 404);
   EXPECT_EQ(e.code(), "cycle_not_found");
-  EXPECT_EQ(api_error_of([&] { service.cycle("alpha", std::string("bad\x01id")); }).status(), 400);
+  EXPECT_EQ(service_error_of([&] { service.cycle("alpha", std::string("bad\x01id")); }).status(), 400);
 }
 
 TEST_F(ProjectServiceTest, SkippedTestsAreRecordedButNotScored) {
@@ -353,15 +352,15 @@ TEST_F(ProjectServiceTest, SummaryEvaluationsAndProjectsReflectTheCycles) {
   EXPECT_EQ(projects[0].project, "alpha");
   EXPECT_EQ(projects[1].project, "beta");
   EXPECT_EQ(projects[1].cycles, 1u);
-  EXPECT_EQ(api_error_of([&] { service.evaluations("nobody", 10); }).code(), "project_not_found");
-  EXPECT_EQ(api_error_of([&] { service.summary("nobody"); }).code(), "project_not_found");
+  EXPECT_EQ(service_error_of([&] { service.evaluations("nobody", 10); }).code(), "project_not_found");
+  EXPECT_EQ(service_error_of([&] { service.summary("nobody"); }).code(), "project_not_found");
 }
 
 TEST_F(ProjectServiceTest, DeleteProjectRemovesItAndItsModel) {
   service.ingest_cycle("alpha", uniform_cycle("c1", 3, {"t0"}));
   service.ingest_cycle("alpha", uniform_cycle("c2", 3, {"t0"}));
   service.delete_project("alpha");
-  const auto e = api_error_of([&] { service.summary("alpha"); });
+  const auto e = service_error_of([&] { service.summary("alpha"); });
   EXPECT_EQ(e.status(), 404);
   EXPECT_EQ(e.code(), "project_not_found");
   EXPECT_EQ(stack.cache->get("alpha"), nullptr);
@@ -373,7 +372,7 @@ TEST_F(ProjectServiceTest, DeleteProjectRemovesItAndItsModel) {
 }
 
 TEST_F(ProjectServiceTest, DeleteOfAnUnknownProjectIsProjectNotFound) {
-  const auto e = api_error_of([&] { service.delete_project("nobody"); });
+  const auto e = service_error_of([&] { service.delete_project("nobody"); });
   EXPECT_EQ(e.status(), 404);
   EXPECT_EQ(e.code(), "project_not_found");
 }
@@ -383,15 +382,15 @@ TEST_F(ProjectServiceTest, InvalidProjectNameIsRefusedByEveryMethodBeforeAnythin
                                              std::string("nul\0x", 5)};
   for (const std::string& bad : bad_names) {
     SCOPED_TRACE(bad);
-    const auto e = api_error_of([&] { service.ingest_cycle(bad, uniform_cycle("c1", 1, {})); });
+    const auto e = service_error_of([&] { service.ingest_cycle(bad, uniform_cycle("c1", 1, {})); });
     EXPECT_EQ(e.status(), 400);
     EXPECT_EQ(e.code(), "invalid_project");
-    EXPECT_EQ(api_error_of([&] { service.rank(bad, PrioritizeRequest{}); }).code(), "invalid_project");
-    EXPECT_EQ(api_error_of([&] { service.rank_recent(bad, PrioritizeQuery{}); }).code(), "invalid_project");
-    EXPECT_EQ(api_error_of([&] { service.cycle(bad, "c1"); }).code(), "invalid_project");
-    EXPECT_EQ(api_error_of([&] { service.summary(bad); }).code(), "invalid_project");
-    EXPECT_EQ(api_error_of([&] { service.evaluations(bad, 1); }).code(), "invalid_project");
-    EXPECT_EQ(api_error_of([&] { service.delete_project(bad); }).code(), "invalid_project");
+    EXPECT_EQ(service_error_of([&] { service.rank(bad, PrioritizeRequest{}); }).code(), "invalid_project");
+    EXPECT_EQ(service_error_of([&] { service.rank_recent(bad, PrioritizeQuery{}); }).code(), "invalid_project");
+    EXPECT_EQ(service_error_of([&] { service.cycle(bad, "c1"); }).code(), "invalid_project");
+    EXPECT_EQ(service_error_of([&] { service.summary(bad); }).code(), "invalid_project");
+    EXPECT_EQ(service_error_of([&] { service.evaluations(bad, 1); }).code(), "invalid_project");
+    EXPECT_EQ(service_error_of([&] { service.delete_project(bad); }).code(), "invalid_project");
   }
   EXPECT_TRUE(service.projects().empty());
   EXPECT_EQ(stack.cache->size(), 0u);

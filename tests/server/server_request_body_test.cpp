@@ -1,9 +1,14 @@
-// parse_cycle_body / parse_prioritize_body read well-formed bodies without a json tree; for every body they
-// must give the same request, or the same refusal (status, code, message), as parse_json_body followed by
-// parse_cycle_request / parse_prioritize_request. Checked on seeded random bodies: valid ones in many
-// spellings (whitespace, member order, unknown members, escapes, UTF-8, number forms) and broken ones
-// (duplicates, wrong types, bad escapes and bytes, overflow, depth, trailing text, single-byte mutations).
+// parse_cycle_body / parse_prioritize_body against a reference JSON parser (nlohmann, behind the same
+// depth limit: parse_json_body) on seeded random bodies, valid ones in many spellings (whitespace,
+// member order, unknown and repeated members, escapes, UTF-8, number forms) and broken ones (wrong
+// types, bad escapes and bytes, overflow, depth, trailing text, single-byte mutations). A body the
+// reference refuses is refused as invalid_json. A body it accepts is never invalid_json and reads as
+// the reference's own writing of it (its dump: one spelling per value, members by name, a repeated
+// member's last value) reads: the same request, or the same refusal (a quoted value may be spelled as
+// written).
 #include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
 
 #include <cstring>
 #include <optional>
@@ -23,7 +28,6 @@ struct Refusal {
   int status;
   std::string code;
   std::string message;
-  bool operator==(const Refusal&) const = default;
 };
 
 template <class Request>
@@ -40,37 +44,32 @@ auto outcome_of(F&& f) -> Outcome<decltype(f())> {
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-void expect_same(const Outcome<CycleRequest>& got, const Outcome<CycleRequest>& want, const std::string& body) {
-  ASSERT_EQ(got.index(), want.index()) << body;
-  if (const auto* r = std::get_if<Refusal>(&want)) {
-    const auto& g = std::get<Refusal>(got);
-    ASSERT_EQ(g, *r) << body << "\n got: " << g.message << "\nwant: " << r->message;
-    return;
-  }
-  const auto& g = std::get<CycleRequest>(got);
-  const auto& w = std::get<CycleRequest>(want);
+// A refusal's message up to the value it quotes ("..., got 0.5"): the reference writes values its own way.
+std::string unquoted(const std::string& message) { return message.substr(0, message.find(", got ")); }
+
+void expect_same_refusal(const Refusal& got, const Refusal& want, const std::string& body) {
+  ASSERT_EQ(got.status, want.status) << body << "\n got: " << got.message << "\nwant: " << want.message;
+  ASSERT_EQ(got.code, want.code) << body << "\n got: " << got.message << "\nwant: " << want.message;
+  ASSERT_EQ(unquoted(got.message), unquoted(want.message)) << body;
+}
+
+void expect_same(const CycleRequest& g, const CycleRequest& w, const std::string& body) {
   ASSERT_EQ(g.cycle, w.cycle) << body;
   ASSERT_EQ(g.revision, w.revision) << body;
-  ASSERT_EQ(g.content_hash, w.content_hash) << body;
+  ASSERT_EQ(g.changed_files, w.changed_files) << body;
+  ASSERT_EQ(g.executed_order, w.executed_order) << body;
   ASSERT_EQ(g.results.size(), w.results.size()) << body;
   for (std::size_t i = 0; i < g.results.size(); ++i) {
     ASSERT_EQ(g.results[i].test, w.results[i].test) << body;
     ASSERT_EQ(g.results[i].verdict, w.results[i].verdict) << body;
     ASSERT_TRUE(same_bits(g.results[i].duration, w.results[i].duration)) << body;
     ASSERT_EQ(g.results[i].flaky, w.results[i].flaky) << body;
+    ASSERT_EQ(g.results[i].file, w.results[i].file) << body;
     ASSERT_EQ(g.results[i].features, w.results[i].features) << body;
   }
 }
 
-void expect_same(const Outcome<PrioritizeRequest>& got, const Outcome<PrioritizeRequest>& want, const std::string& body) {
-  ASSERT_EQ(got.index(), want.index()) << body;
-  if (const auto* r = std::get_if<Refusal>(&want)) {
-    const auto& g = std::get<Refusal>(got);
-    ASSERT_EQ(g, *r) << body << "\n got: " << g.message << "\nwant: " << r->message;
-    return;
-  }
-  const auto& g = std::get<PrioritizeRequest>(got);
-  const auto& w = std::get<PrioritizeRequest>(want);
+void expect_same(const PrioritizeRequest& g, const PrioritizeRequest& w, const std::string& body) {
   ASSERT_EQ(g.tests, w.tests) << body;
   ASSERT_EQ(g.cycle, w.cycle) << body;
   ASSERT_EQ(g.time_budget.has_value(), w.time_budget.has_value()) << body;
@@ -78,7 +77,37 @@ void expect_same(const Outcome<PrioritizeRequest>& got, const Outcome<Prioritize
     ASSERT_TRUE(same_bits(*g.time_budget, *w.time_budget)) << body;
   }
   ASSERT_EQ(g.shards, w.shards) << body;
+  ASSERT_EQ(g.changed_files, w.changed_files) << body;
   ASSERT_EQ(g.subset, w.subset) << body;
+}
+
+// Reads `body` and checks it against the reference; true when the reference accepted the JSON.
+template <class Request, class Parse>
+bool check_against_reference(const std::string& body, Parse&& parse) {
+  const Outcome<Request> got = outcome_of([&] { return parse(body); });
+  std::optional<nlohmann::json> tree;
+  try {
+    tree = parse_json_body(body);
+  } catch (const ApiError&) {
+  }
+  if (!tree) {
+    const auto* refused = std::get_if<Refusal>(&got);
+    EXPECT_TRUE(refused != nullptr && refused->code == "invalid_json") << "the reference refused the JSON: " << body;
+    return false;
+  }
+  const std::string spelled = tree->dump();
+  const Outcome<Request> want = outcome_of([&] { return parse(spelled); });
+  if (const auto* r = std::get_if<Refusal>(&got)) {
+    EXPECT_NE(r->code, "invalid_json") << body << "\n" << r->message;
+    const auto* w = std::get_if<Refusal>(&want);
+    EXPECT_TRUE(w != nullptr) << body << "\nrefused: " << r->message << "\nbut its dump is accepted: " << spelled;
+    if (w) expect_same_refusal(*r, *w, body);
+  } else {
+    EXPECT_TRUE(std::holds_alternative<Request>(want)) << body << "\naccepted, but its dump is refused: "
+                                                       << std::get<Refusal>(want).message;
+    if (std::holds_alternative<Request>(want)) expect_same(std::get<Request>(got), std::get<Request>(want), body);
+  }
+  return true;
 }
 
 // Concatenation by append (GCC 12's -Wrestrict misfires on chains of operator+ with literals).
@@ -208,49 +237,53 @@ class BodyMaker {
   rl::Rng rng_;
 };
 
-TEST(RequestBody, CycleBodiesGiveTheTreePathsRequestOrRefusal) {
+TEST(RequestBody, CycleBodiesReadAsTheReferenceReadsThem) {
   BodyMaker make(20261214);
-  std::size_t scanned = 0, accepted = 0;
+  std::size_t valid = 0, accepted = 0;
   for (int k = 0; k < 6000; ++k) {
     const std::string body = make.cycle_body();
-    const auto want = outcome_of([&] { return parse_cycle_request(parse_json_body(body)); });
-    accepted += want.index() == 0 ? 1 : 0;
-    const auto got = outcome_of([&] { return parse_cycle_body(body); });
-    expect_same(got, want, body);
-    if (const auto fast = scan_cycle_body(body)) {
-      ++scanned;
-      expect_same(Outcome<CycleRequest>(*fast), want, body);  // the fast path never answers what the tree path refuses
+    valid += check_against_reference<CycleRequest>(body, [](const std::string& b) { return parse_cycle_body(b); }) ? 1 : 0;
+    try {
+      parse_cycle_body(body);
+      ++accepted;
+    } catch (const ApiError&) {
     }
   }
-  EXPECT_GT(scanned, 200u);  // the fast path does answer for ordinary bodies
-  EXPECT_GT(scanned, accepted / 2) << accepted;
+  // The generator covers all three outcomes: accepted, refused, malformed.
+  EXPECT_GT(accepted, 200u) << accepted << " accepted, " << valid << " valid JSON";
+  EXPECT_GT(valid, accepted + 1000) << accepted << " accepted, " << valid << " valid JSON";
+  EXPECT_LT(valid, 5800u) << accepted << " accepted, " << valid << " valid JSON";
 }
 
-TEST(RequestBody, PrioritizeBodiesGiveTheTreePathsRequestOrRefusal) {
+TEST(RequestBody, PrioritizeBodiesReadAsTheReferenceReadsThem) {
   BodyMaker make(20261215);
-  std::size_t scanned = 0, accepted = 0;
+  std::size_t valid = 0, accepted = 0;
   for (int k = 0; k < 6000; ++k) {
     const std::string body = make.prioritize_body();
-    const auto want = outcome_of([&] { return parse_prioritize_request(parse_json_body(body)); });
-    accepted += want.index() == 0 ? 1 : 0;
-    const auto got = outcome_of([&] { return parse_prioritize_body(body); });
-    expect_same(got, want, body);
-    if (const auto fast = scan_prioritize_body(body)) {
-      ++scanned;
-      expect_same(Outcome<PrioritizeRequest>(*fast), want, body);
+    valid += check_against_reference<PrioritizeRequest>(body, [](const std::string& b) { return parse_prioritize_body(b); })
+                 ? 1
+                 : 0;
+    try {
+      parse_prioritize_body(body);
+      ++accepted;
+    } catch (const ApiError&) {
     }
   }
-  EXPECT_GT(scanned, 500u);
-  EXPECT_GT(scanned, accepted / 2) << accepted;
+  EXPECT_GT(accepted, 1000u) << accepted << " accepted, " << valid << " valid JSON";
+  EXPECT_GT(valid, accepted + 500) << accepted << " accepted, " << valid << " valid JSON";
+  EXPECT_LT(valid, 5800u) << accepted << " accepted, " << valid << " valid JSON";
 }
 
-TEST(RequestBody, OrdinaryBodiesTakeTheFastPath) {
-  EXPECT_TRUE(scan_cycle_body(R"({"cycle":"c1","results":[{"test":"a.B","verdict":"failed","duration":1.25},)"
-                              R"({"test":"a.C","verdict":"passed","duration":0,"flaky":true}]})"));
-  EXPECT_TRUE(scan_prioritize_body(R"({"tests":["a.B","a.C","a.B"],"cycle":"c2","time_budget":60,"shards":2})"));
-  EXPECT_TRUE(scan_prioritize_body(R"({"tests":["a.B"],"confidence":0.9,"confidence_cycles":20,"full_every":5,"full":true,)"
-                                   R"("full_reason":"QPRIO_FULL=1"})"));
-  EXPECT_EQ(scan_prioritize_body(R"({"tests":["a.B","a.C","a.B"]})")->tests, (std::vector<std::string>{"a.B", "a.C"}));
+TEST(RequestBody, OrdinaryBodiesAreRead) {
+  const CycleRequest c = parse_cycle_body(R"({"cycle":"c1","results":[{"test":"a.B","verdict":"failed","duration":1.25},)"
+                                          R"({"test":"a.C","verdict":"passed","duration":0,"flaky":true}]})");
+  ASSERT_EQ(c.results.size(), 2u);
+  EXPECT_EQ(c.results[1].test, "a.C");
+  EXPECT_TRUE(c.results[1].flaky);
+  const PrioritizeRequest p = parse_prioritize_body(R"({"tests":["a.B","a.C","a.B"],"cycle":"c2","time_budget":60,"shards":2})");
+  EXPECT_EQ(p.tests, (std::vector<std::string>{"a.B", "a.C"}));
+  EXPECT_EQ(p.shards, 2u);
+  EXPECT_EQ(p.time_budget, 60.0);
 }
 
 }  // namespace

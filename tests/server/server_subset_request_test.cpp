@@ -1,6 +1,5 @@
 // The subset members of prioritize (time_share, confidence, confidence_cycles, full_every, full,
-// full_reason) in POST bodies, on both the fast scanner path and the tree path (the same request or the
-// same refusal, naming the field), in GET queries; PUT settings bodies; GET subsets queries; and the
+// full_reason) in POST bodies (refusals naming the field), in GET queries; PUT settings bodies; GET subsets queries; and the
 // subsets report's arithmetic against figures computed by hand.
 #include <gtest/gtest.h>
 
@@ -11,9 +10,8 @@
 
 #include "server/http/api_error.h"
 #include "server/http/api_requests.h"
-#include "server/http/json_input.h"
-#include "server/service/subset_report.h"
 #include "server/http/subset_request.h"
+#include "server/service/subset_report.h"
 
 namespace qprio::server {
 namespace {
@@ -29,25 +27,11 @@ std::string refusal_of(const std::function<void()>& f) {
   return {};
 }
 
-// Both paths: the same refusal, or the same request.
 std::string body_refusal(const std::string& body) {
-  const std::string fast = refusal_of([&] { parse_prioritize_body(body); });
-  const std::string tree = refusal_of([&] { parse_prioritize_request(parse_json_body(body)); });
-  EXPECT_EQ(fast, tree) << body;
-  EXPECT_FALSE(scan_prioritize_body(body).has_value()) << body;
-  return tree;
+  return refusal_of([&] { parse_prioritize_body(body); });
 }
 
-PrioritizeRequest both_paths(const std::string& body) {
-  const auto fast = scan_prioritize_body(body);
-  EXPECT_TRUE(fast.has_value()) << body;
-  const PrioritizeRequest tree = parse_prioritize_request(parse_json_body(body));
-  if (fast) {
-    EXPECT_EQ(fast->subset, tree.subset) << body;
-    EXPECT_EQ(fast->time_budget, tree.time_budget) << body;
-  }
-  return tree;
-}
+PrioritizeRequest accepted(const std::string& body) { return parse_prioritize_body(body); }
 
 httplib::Params params(std::vector<std::pair<std::string, std::string>> pairs) {
   httplib::Params out;
@@ -55,18 +39,18 @@ httplib::Params params(std::vector<std::pair<std::string, std::string>> pairs) {
   return out;
 }
 
-TEST(SubsetRequest, EveryMemberIsReadByBothPaths) {
-  const auto r = both_paths(
+TEST(SubsetRequest, EveryMemberIsRead) {
+  const auto r = accepted(
       R"({"tests":["a","b"],"confidence":0.9,"confidence_cycles":20,"full_every":5,"full":true,"full_reason":"QPRIO_FULL=1"})");
   EXPECT_EQ(r.subset.confidence, 0.9);
   EXPECT_EQ(r.subset.confidence_cycles, 20u);
   EXPECT_EQ(r.subset.full_every, 5u);
   EXPECT_TRUE(r.subset.full);
   EXPECT_EQ(r.subset.full_reason, "QPRIO_FULL=1");
-  EXPECT_EQ(both_paths(R"({"tests":["a"],"time_share":1})").subset.time_share, 1.0);
-  EXPECT_EQ(both_paths(R"({"tests":["a"],"time_share":0.2,"full_every":0,"confidence_cycles":10.0})").subset.full_every, 0u);
+  EXPECT_EQ(accepted(R"({"tests":["a"],"time_share":1})").subset.time_share, 1.0);
+  EXPECT_EQ(accepted(R"({"tests":["a"],"time_share":0.2,"full_every":0,"confidence_cycles":10.0})").subset.full_every, 0u);
   // null is absent, as for the other members.
-  const auto nulls = both_paths(R"({"tests":["a"],"time_share":null,"confidence":null,"full":null,"full_reason":null})");
+  const auto nulls = accepted(R"({"tests":["a"],"time_share":null,"confidence":null,"full":null,"full_reason":null})");
   EXPECT_EQ(nulls.subset, SubsetFields{});
 }
 
@@ -78,7 +62,7 @@ TEST(SubsetRequest, BothFieldsGivenIsRefusedNamingTheSecond) {
   EXPECT_EQ(body_refusal(R"({"tests":["a"],"confidence":0.9,"time_share":0.2})"),
             "confidence cannot be combined with time_share: give at most one of time_budget, time_share, confidence");
   // A null member is not given.
-  both_paths(R"({"tests":["a"],"time_budget":null,"time_share":0.2})");
+  accepted(R"({"tests":["a"],"time_budget":null,"time_share":0.2})");
 }
 
 TEST(SubsetRequest, OutOfRangeSharesAreRefusedNamingTheField) {
@@ -106,13 +90,15 @@ TEST(SubsetRequest, OutOfRangeCountsAndReasonsAreRefusedNamingTheField) {
   EXPECT_EQ(body_refusal(R"({"tests":["a"],"full_reason":""})"), "full_reason must be 1 to 200 bytes of valid UTF-8");
   const std::string long_reason = std::string(R"({"tests":["a"],"full_reason":")") + std::string(201, 'x') + "\"}";
   EXPECT_EQ(body_refusal(long_reason), "full_reason must be 1 to 200 bytes of valid UTF-8");
-  both_paths(std::string(R"({"tests":["a"],"full_reason":")") + std::string(200, 'x') + "\"}");
+  accepted(std::string(R"({"tests":["a"],"full_reason":")") + std::string(200, 'x') + "\"}");
 }
 
-TEST(SubsetRequest, ARepeatedMemberIsLeftToTheTreePath) {
-  const std::string body = R"({"tests":["a"],"time_share":0.2,"time_share":0.3})";
-  EXPECT_FALSE(scan_prioritize_body(body).has_value());
-  EXPECT_EQ(parse_prioritize_body(body).subset, parse_prioritize_request(parse_json_body(body)).subset);
+TEST(SubsetRequest, ARepeatedMemberTakesItsLastValue) {
+  EXPECT_EQ(accepted(R"({"tests":["a"],"time_share":0.2,"time_share":0.3})").subset.time_share, 0.3);
+  EXPECT_EQ(accepted(R"({"tests":["a"],"time_share":7,"time_share":0.3})").subset.time_share, 0.3);
+  EXPECT_FALSE(accepted(R"({"tests":["a"],"full":true,"full":null})").subset.full);
+  EXPECT_EQ(body_refusal(R"({"tests":["a"],"full_every":5,"full_every":"5"})"),
+            "full_every must be an integer in 0..100000, got \"5\"");
 }
 
 TEST(SubsetQuery, ReadsEveryParameter) {
@@ -121,13 +107,13 @@ TEST(SubsetQuery, ReadsEveryParameter) {
                                                 {"full_every", "7"},
                                                 {"full", "1"},
                                                 {"full_reason", "the commit message says [qprio full]"}}));
-  EXPECT_EQ(q.subset.confidence, 0.95);
-  EXPECT_EQ(q.subset.confidence_cycles, 100u);
-  EXPECT_EQ(q.subset.full_every, 7u);
-  EXPECT_TRUE(q.subset.full);
-  EXPECT_EQ(q.subset.full_reason, "the commit message says [qprio full]");
-  EXPECT_EQ(parse_prioritize_query(params({{"time_share", "0.25"}})).subset.time_share, 0.25);
-  EXPECT_FALSE(parse_prioritize_query(params({{"full", "false"}})).subset.full);
+  EXPECT_EQ(q.query.subset.confidence, 0.95);
+  EXPECT_EQ(q.query.subset.confidence_cycles, 100u);
+  EXPECT_EQ(q.query.subset.full_every, 7u);
+  EXPECT_TRUE(q.query.subset.full);
+  EXPECT_EQ(q.query.subset.full_reason, "the commit message says [qprio full]");
+  EXPECT_EQ(parse_prioritize_query(params({{"time_share", "0.25"}})).query.subset.time_share, 0.25);
+  EXPECT_FALSE(parse_prioritize_query(params({{"full", "false"}})).query.subset.full);
 }
 
 TEST(SubsetQuery, BadQueryParametersAreRefusedNamingThem) {

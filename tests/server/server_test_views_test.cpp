@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/tcp/byte_codec.h"
-#include "core/tcp/features.h"
+#include "core/tcp/test_history.h"
 #include "core/tcp/prioritizer.h"
 #include "server/http/api_error.h"
 #include "server/http/router.h"

@@ -1,9 +1,11 @@
-// Input rules: project names, UTF-8 well-formedness, test names, cycle ids, require_project_name's ApiError.
+// Input rules: project names, UTF-8 well-formedness and its valid prefix, test names, cycle ids,
+// require_project_name's ServiceError; ServiceError kinds as the HTTP layer answers them; error bodies.
 #include <gtest/gtest.h>
 
 #include <string>
 
 #include "server/http/api_error.h"
+#include "server/service/service_error.h"
 #include "server/service/validation.h"
 
 namespace qprio::server {
@@ -100,15 +102,50 @@ TEST(ValidCycleId, IsOneTo256BytesOfUtf8WithoutControlCharacters) {
 
 TEST(RequireProjectName, PassesAValidName) { EXPECT_NO_THROW(require_project_name("alpha")); }
 
-TEST(RequireProjectName, InvalidNameThrowsApiError400InvalidProject) {
+TEST(RequireProjectName, InvalidNameThrowsInvalidProjectAnsweredAs400) {
   try {
     require_project_name("not valid");
-    FAIL() << "expected an ApiError";
-  } catch (const ApiError& e) {
-    EXPECT_EQ(e.status(), 400);
-    EXPECT_EQ(e.code(), "invalid_project");
+    FAIL() << "expected a ServiceError";
+  } catch (const ServiceError& e) {
+    EXPECT_EQ(e.kind(), ServiceErrorKind::invalid_project);
+    EXPECT_EQ(e.field(), "project");
     EXPECT_NE(std::string(e.what()).find("project name"), std::string::npos) << e.what();
+    const ApiError answer = api_error_of(e);
+    EXPECT_EQ(answer.status(), 400);
+    EXPECT_EQ(answer.code(), "invalid_project");
+    EXPECT_STREQ(answer.what(), e.what());
   }
+}
+
+TEST(ServiceErrorAnswer, EachKindHasItsStatusAndCode) {
+  const struct {
+    ServiceErrorKind kind;
+    int status;
+    const char* code;
+  } kinds[] = {{ServiceErrorKind::invalid_request, 400, "invalid_request"},
+               {ServiceErrorKind::invalid_project, 400, "invalid_project"},
+               {ServiceErrorKind::project_not_found, 404, "project_not_found"},
+               {ServiceErrorKind::cycle_not_found, 404, "cycle_not_found"},
+               {ServiceErrorKind::test_not_found, 404, "test_not_found"},
+               {ServiceErrorKind::cycle_conflict, 409, "cycle_conflict"}};
+  for (const auto& k : kinds) {
+    const ApiError answer = api_error_of(ServiceError(k.kind, "f", "the message"));
+    EXPECT_EQ(answer.status(), k.status) << k.code;
+    EXPECT_EQ(answer.code(), k.code);
+    EXPECT_STREQ(answer.what(), "the message");
+  }
+  EXPECT_EQ(project_not_found("p").kind(), ServiceErrorKind::project_not_found);
+  EXPECT_STREQ(project_not_found("p").what(), "no project named 'p'");
+  EXPECT_EQ(invalid_field("cycle", "cycle must be a string").field(), "cycle");
+}
+
+TEST(Utf8ValidPrefix, EndsAtTheFirstByteOfAnIllFormedSequence) {
+  EXPECT_EQ(utf8_valid_prefix("plain"), 5u);
+  EXPECT_EQ(utf8_valid_prefix(""), 0u);
+  EXPECT_EQ(utf8_valid_prefix("ab\xff" "cd"), 2u);
+  EXPECT_EQ(utf8_valid_prefix("caf\xc3\xa9 \xc3"), 6u);  // a truncated sequence at the end
+  EXPECT_EQ(utf8_valid_prefix("\xed\xa0\x80"), 0u);     // a surrogate
+  EXPECT_EQ(utf8_valid_prefix("\xe2\x82\xac\xf0\x9f\x98\x80"), 7u);
 }
 
 TEST(ApiErrorBody, HasTheCodeAndMessageShape) {
