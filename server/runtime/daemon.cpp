@@ -15,6 +15,7 @@ Daemon::Daemon(const Config& config)
     options.retain_cycles = config.retain_cycles;
     pruner_ = std::make_unique<RetentionPruner>(*store_, metrics_, options);
     service_.set_commit_listener([pruner = pruner_.get()](const std::string& project) { pruner->notify(project); });
+    service_.set_delete_listener([pruner = pruner_.get()](const std::string& project) { pruner->forget(project); });
   }
 }
 

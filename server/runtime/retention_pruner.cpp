@@ -22,6 +22,16 @@ void RetentionPruner::notify(std::string_view project) {
   wake_.notify_one();
 }
 
+void RetentionPruner::forget(std::string_view project) {
+  std::lock_guard lock(mutex_);
+  forgotten_.emplace(project);
+}
+
+bool RetentionPruner::take_forgotten(const std::string& project) {
+  std::lock_guard lock(mutex_);
+  return forgotten_.erase(project) > 0;
+}
+
 void RetentionPruner::stop() {
   {
     std::lock_guard lock(mutex_);
@@ -75,6 +85,7 @@ bool RetentionPruner::prune(const std::string& project, bool at_start) {
   std::uint64_t cycles = 0;
   try {
     while (true) {
+      if (take_forgotten(project)) progress = Progress{};
       store::PruneStep step = store_.prune_results(project, options_.retain_cycles, progress.through_seq,
                                                    options_.rows_per_step, options_.cycles_per_step);
       if (step.project_id == 0) {  // deleted meanwhile

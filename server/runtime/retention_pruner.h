@@ -44,6 +44,10 @@ class RetentionPruner {
 
   // A cycle of `project` was committed: it may have pushed an old one out of the window.
   void notify(std::string_view project);
+  // `project` was deleted: what the pruner knew of it is void. Without this, a project created again
+  // under the name may get the deleted one's id (SQLite reuses the highest rowid), and the pruner would
+  // resume past the new project's first cycles and never prune them.
+  void forget(std::string_view project);
   // Finishes the current step and joins the thread. Idempotent.
   void stop();
 
@@ -51,6 +55,8 @@ class RetentionPruner {
   void run();
   // Prunes one project until nothing is left or stop was asked; false after a store error.
   bool prune(const std::string& project, bool at_start);
+  // Whether `project` was forgotten since the last call (and clears the mark).
+  bool take_forgotten(const std::string& project);
 
   store::Store& store_;
   Metrics& metrics_;
@@ -60,6 +66,7 @@ class RetentionPruner {
   std::set<std::string> pending_;  // guarded by mutex_
   bool all_pending_ = true;        // guarded by mutex_: go over every project (at start)
   bool stopping_ = false;          // guarded by mutex_
+  std::set<std::string> forgotten_;  // guarded by mutex_: deleted since the pruning thread last looked
   // Pruning thread only: per project, its id and the seq up to which results are known gone.
   struct Progress {
     std::int64_t project_id = 0;

@@ -345,6 +345,7 @@ void ProjectService::delete_project(const std::string& project) {
   const bool deleted = store_.delete_project(project);
   lock.forget();
   if (!deleted) throw project_not_found(project);
+  if (delete_listener_) delete_listener_(project);
 }
 
 bool ProjectService::ready() {

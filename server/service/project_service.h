@@ -205,6 +205,10 @@ class ProjectService {
   void set_commit_listener(std::function<void(const std::string& project)> listener) {
     commit_listener_ = std::move(listener);
   }
+  // Called (on the request's thread, after the delete) with every deleted project; set once before serving.
+  void set_delete_listener(std::function<void(const std::string& project)> listener) {
+    delete_listener_ = std::move(listener);
+  }
 
  private:
   // The committed model for reading: the cached one, checked against the stored version when other
@@ -252,6 +256,7 @@ class ProjectService {
   store::Store& store_;
   ModelCache& cache_;
   std::function<void(const std::string&)> commit_listener_;
+  std::function<void(const std::string&)> delete_listener_;
   std::uint64_t default_full_every_ = 0;
 };
 

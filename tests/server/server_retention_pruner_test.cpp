@@ -187,14 +187,14 @@ TEST_F(RetentionPrunerTest, AProjectDeletedAndCreatedAgainIsPrunedFromItsOwnFirs
 }
 
 // The same when the deleted project was the newest one: SQLite gives the new project the deleted one's
-// id (INTEGER PRIMARY KEY without AUTOINCREMENT), the pruner takes it for the project it knew, and the
-// new project's cycles up to the old seq are never pruned. Disabled until the pruner tells the two
-// projects apart by more than their id.
-TEST_F(RetentionPrunerTest, DISABLED_ANewestProjectDeletedAndCreatedAgainIsPrunedFromItsOwnFirstCycle) {
+// id (INTEGER PRIMARY KEY without AUTOINCREMENT), so only the deletion (ProjectService's delete
+// listener calls forget) tells the pruner that the project it knew is gone.
+TEST_F(RetentionPrunerTest, ANewestProjectDeletedAndCreatedAgainIsPrunedFromItsOwnFirstCycle) {
   commit("p", 1, 6);
   RetentionPruner pruner(store, metrics, retaining(2));
   ASSERT_TRUE(eventually([&] { return pruned("p", 4); }));
   ASSERT_TRUE(store.delete_project("p"));
+  pruner.forget("p");
   commit("p", 1, 6);
   pruner.notify("p");
   EXPECT_TRUE(eventually([&] { return pruned("p", 4); }, std::chrono::seconds(2)));
