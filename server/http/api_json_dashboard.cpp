@@ -97,7 +97,7 @@ json model_json(const std::string& project, const ModelInfo& m) {
           {"failing_cycles", m.failing_cycles},
           {"pairs_trained", m.pairs_trained},
           {"known_tests", m.known_tests},
-          {"hyperparameters", hyperparameters_json(m.config)}};
+          {"hyperparameters", nlohmann::json::parse(hyperparameters_text(m.config))}};
 }
 
 json overview_json(const std::vector<store::ProjectOverview>& rows, std::size_t window) {

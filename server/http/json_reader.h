@@ -1,12 +1,13 @@
 // JsonReader: one request body read with simdjson On-Demand, forward only, straight into typed values
 // (no tree). It owns what a body's reader needs beyond the schema: the body read in place when zero
 // padding follows it (simdjson reads up to 64 bytes past the end; BodyBuffer keeps that much), else
-// copied into this thread's padded buffer, a UTF-8 byte-order mark skipped, the
-// nesting-depth limit, every syntax error as ApiError 400 invalid_json "malformed JSON at byte N: ..."
-// (N 1-based; invalid UTF-8 also names the member holding it when it can), and a full check of every
-// value the schema does not read, so a body is accepted only when all of it is JSON text.
-// Not thread-safe: one reader per body, on one thread; the parser and buffer it uses belong to that thread
-// and are reused by its next body, so a large body's parser memory is not faulted in again each time.
+// copied into this thread's padded buffer; a UTF-8 byte-order mark skipped; the nesting-depth limit;
+// every syntax error as ApiError 400 invalid_json "malformed JSON at byte N: ..." (N 1-based; invalid
+// UTF-8 also names the member holding it when it can); and a full check of every value the schema does
+// not read, so a body is accepted only when all of it is JSON text.
+// Not thread-safe: one reader per body, on one thread. The parser (and the copy buffer) it uses belong
+// to that thread and are reused by its next body, so a large body's parser memory is not faulted in
+// again each time (kept for bodies up to 16 MiB: at most the structural index, 4 bytes per byte).
 #pragma once
 
 #include <simdjson.h>

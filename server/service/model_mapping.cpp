@@ -1,5 +1,7 @@
 #include "server/service/model_mapping.h"
 
+#include <nlohmann/json.hpp>
+
 #include <string>
 #include <utility>
 
@@ -39,7 +41,7 @@ store::ModelRecord model_record(const tcp::Prioritizer& prioritizer, std::uint64
   store::ModelRecord record;
   record.version = version;
   record.model_blob = prioritizer.model().to_bytes();
-  record.hyperparameters = hyperparameters_json(prioritizer.config()).dump();
+  record.hyperparameters = hyperparameters_text(prioritizer.config());
   record.cycles_seen = prioritizer.cycles_seen();
   if (evidence && !prioritizer.change_evidence().empty()) record.change_evidence = prioritizer.change_evidence().to_bytes();
   return record;
@@ -69,13 +71,14 @@ std::vector<store::TestHistoryRecord> history_records(const tcp::Prioritizer& pr
   return records;
 }
 
-nlohmann::json hyperparameters_json(const tcp::AgentConfig& c) {
-  return {{"min_failing_cycles", c.min_failing_cycles},
-          {"evidence_z", c.evidence_z},
-          {"recency_horizon", c.recency_horizon},
-          {"choose_rule", c.choose_rule},
-          {"max_pairs", c.max_pairs},
-          {"seed", c.seed}};
+std::string hyperparameters_text(const tcp::AgentConfig& c) {
+  return nlohmann::json{{"min_failing_cycles", c.min_failing_cycles},
+                        {"evidence_z", c.evidence_z},
+                        {"recency_horizon", c.recency_horizon},
+                        {"choose_rule", c.choose_rule},
+                        {"max_pairs", c.max_pairs},
+                        {"seed", c.seed}}
+      .dump();
 }
 
 }  // namespace qprio::server

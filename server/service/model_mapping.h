@@ -5,9 +5,9 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
 
 #include "core/tcp/agent_config.h"
 #include "core/tcp/prioritizer.h"
@@ -32,7 +32,7 @@ store::ModelRecord model_record(const tcp::Prioritizer& prioritizer, std::uint64
 std::vector<store::TestHistoryRecord> history_records(const tcp::Prioritizer& prioritizer,
                                                       std::span<const tcp::MergedResult> cycle);
 
-// The agent's hyperparameters as JSON, for inspection (stored beside the model blob).
-nlohmann::json hyperparameters_json(const tcp::AgentConfig& config);
+// The settings the agent reads, as JSON text: stored beside the model blob and shown by the dashboard.
+std::string hyperparameters_text(const tcp::AgentConfig& config);
 
 }  // namespace qprio::server

@@ -4,6 +4,7 @@
 // the history records a trained prioritizer commits; the hyperparameters echoed beside the model.
 // A real SQLite file in a temporary directory, real prioritizers.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <string>
 #include <vector>
@@ -147,7 +148,7 @@ TEST(ModelRecord, HoldsTheModelBlobItsVersionWhatItHasSeenAndTheHyperparameters)
   EXPECT_EQ(record.version, 7u);
   EXPECT_EQ(record.cycles_seen, 4u);
   EXPECT_TRUE(tcp::AgentModel::from_bytes(record.model_blob) == prioritizer.model());
-  EXPECT_EQ(record.hyperparameters, hyperparameters_json(prioritizer.config()).dump());
+  EXPECT_EQ(record.hyperparameters, hyperparameters_text(prioritizer.config()));
   EXPECT_TRUE(record.change_evidence.empty());  // nothing learned from changes: no evidence to store
 }
 
@@ -218,11 +219,11 @@ TEST(Hyperparameters, EchoTheConfigsValues) {
   config.seed = 42;
   config.min_failing_cycles = 5;
   config.evidence_z = 1.5;
-  const auto json = hyperparameters_json(config);
+  const auto json = nlohmann::json::parse(hyperparameters_text(config));
   EXPECT_EQ(json.at("seed"), 42);
   EXPECT_EQ(json.at("min_failing_cycles"), 5);
   EXPECT_EQ(json.at("evidence_z"), 1.5);
-  EXPECT_NE(json, hyperparameters_json(tcp::AgentConfig{}));
+  EXPECT_NE(json, nlohmann::json::parse(hyperparameters_text(tcp::AgentConfig{})));
 }
 
 }  // namespace
