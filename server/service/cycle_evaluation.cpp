@@ -119,14 +119,6 @@ bool ran_everything(std::span<const tcp::MergedResult> cycle, const std::optiona
 
 }  // namespace
 
-store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served,
-                                 const tcp::Prioritizer& model) {
-  std::vector<tcp::Prioritizer::TestId> ids;
-  ids.reserve(cycle.size());
-  for (const auto& m : cycle) ids.push_back(model.id_of(m.test));
-  return evaluate_cycle(cycle, ids, served, model, tcp::ChangeSet{});
-}
-
 store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::span<const tcp::Prioritizer::TestId> ids,
                                  const std::optional<store::ServedOrder>& served, const tcp::Prioritizer& model,
                                  const tcp::ChangeSet& changes, std::span<const std::string> executed,

@@ -26,10 +26,7 @@ inline constexpr std::string_view kShadowBaseline = "latest_failure";
 // about them are placed after the served ones, in the model's order. With an executed order (the order
 // the runner reported, distinct names of the cycle's results) that order is scored instead: its tests
 // first, then the results it does not list in the served order, then in the model's ("executed").
-store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served,
-                                 const tcp::Prioritizer& model);
-// The same with ids[k] == model.id_of(cycle[k].test) (the caller looked each name up once), for a cycle
-// that ran on `changes`. Evaluation::detection->ran_everything says whether the cycle had no served order
+// ids[k] == model.id_of(cycle[k].test) (the caller looked each name up once); the cycle ran on `changes`. Evaluation::detection->ran_everything says whether the cycle had no served order
 // or its results hold every test of the served order (skipped ones count). With changes, Evaluation::change_moved_order says whether the model's order of
 // the cycle's ranked tests with them differs from its order without them; without, it is empty.
 // `signals`, when given, is model.cycle_change_signals(cycle, ids, changes): the change as the learning

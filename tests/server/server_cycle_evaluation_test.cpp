@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,17 @@
 
 namespace qprio::server {
 namespace {
+
+using server::evaluate_cycle;
+
+// The evaluation of a cycle that ran on no change, each name looked up in the model.
+store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, const std::optional<store::ServedOrder>& served,
+                                 const tcp::Prioritizer& model) {
+  std::vector<tcp::Prioritizer::TestId> ids;
+  ids.reserve(cycle.size());
+  for (const auto& m : cycle) ids.push_back(model.id_of(m.test));
+  return server::evaluate_cycle(cycle, ids, served, model, tcp::ChangeSet{});
+}
 
 using qprio::testing::merged;
 using tcp::Verdict;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/tcp/collection_errors.h"
+#include "core/tcp/change_set.h"
 #include "core/tcp/prioritizer.h"
 #include "server/http/api_error.h"
 #include "server/http/api_requests.h"
@@ -82,7 +83,9 @@ TEST(ExecutedOrderEvaluation, ScoresTheExecutedOrderThenTheServedOneSkippingSkip
   cycle.push_back(merged("skipped", tcp::Verdict::skipped));
   store::ServedOrder served;
   served.order = {"t0", "t1", "t2", "t3", "t4", "t5", "t6", "t7", "t8", "t9", "skipped"};
-  const auto plain = evaluate_cycle(cycle, served, model);
+  std::vector<tcp::Prioritizer::TestId> looked_up;
+  for (const auto& m : cycle) looked_up.push_back(model.id_of(m.test));
+  const auto plain = evaluate_cycle(cycle, looked_up, served, model, tcp::ChangeSet{});
   EXPECT_EQ(plain.source, store::EvaluationSource::served);
   EXPECT_NEAR(*plain.apfd, 1.0 - 7.0 / 10 + 1.0 / 20, 1e-12);
 
