@@ -103,7 +103,7 @@ void write_cycle_row_by_row(Connection& c, const NewCycle& cycle) {
       " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, 0)",
       [&](Statement& s) {
         s.bind_int(1, project_id)
-            .bind_text(2, cycle.cycle_id)
+            .bind_text(2, cycle.client_id)
             .bind_int(3, seq)
             .bind_text(4, cycle.content_hash)
             .bind_int(5, cycle.tests)

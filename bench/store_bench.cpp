@@ -78,7 +78,7 @@ void BM_CommitCycle(benchmark::State& state) {
   store.commit_cycle(cycle);
   std::uint64_t k = 0;
   for (auto _ : state) {
-    cycle.cycle_id = numbered("c", ++k);
+    cycle.client_id = numbered("c", ++k);
     benchmark::DoNotOptimize(store.commit_cycle(cycle));
   }
   state.SetLabel(sync_label(state.range(1)));
@@ -104,7 +104,7 @@ void BM_CommitRowByRow(benchmark::State& state) {
   qprio::store::write_cycle_row_by_row(connection, cycle);
   std::uint64_t k = 0;
   for (auto _ : state) {
-    cycle.cycle_id = numbered("c", ++k);
+    cycle.client_id = numbered("c", ++k);
     qprio::store::write_cycle_row_by_row(connection, cycle);
   }
   state.SetLabel(sync_label(state.range(1)));
@@ -236,7 +236,7 @@ void BM_PruneStep(benchmark::State& state) {
   std::uint64_t through = 0;
   for (auto _ : state) {
     state.PauseTiming();
-    cycle.cycle_id = numbered("c", ++k);
+    cycle.client_id = numbered("c", ++k);
     store.commit_cycle(cycle);
     state.ResumeTiming();
     const auto step = store.prune_results(project, 1, through, 5000, 500);
@@ -259,7 +259,7 @@ void BM_Backup(benchmark::State& state) {
     SqliteStore store(dir.file("bench.db"), with_sync(Synchronous::normal));
     auto cycle = make_cycle("bench", "c0", 1000, 1);
     for (std::uint64_t c = 1; c <= cycles; ++c) {
-      cycle.cycle_id = numbered("c", c);
+      cycle.client_id = numbered("c", c);
       store.commit_cycle(cycle);
     }
   }
@@ -278,7 +278,7 @@ BENCHMARK(BM_Backup)->Arg(200)->Unit(benchmark::kMillisecond)->UseRealTime()->It
 [[gnu::noinline]] std::vector<double> probe_steady_commits(Store& store, qprio::store::NewCycle& cycle, int commits) {
   std::vector<double> ms;
   for (int k = 1; k <= commits; ++k) {
-    cycle.cycle_id = numbered("steady", static_cast<std::uint64_t>(k));
+    cycle.client_id = numbered("steady", static_cast<std::uint64_t>(k));
     cycle.model.version += 1;
     const auto start = std::chrono::steady_clock::now();
     store.commit_cycle(cycle);

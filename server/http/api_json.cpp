@@ -114,7 +114,7 @@ json subsets_json(const std::string& project, const SubsetsReport& report) {
 
 json cycle_json(const store::StoredCycle& c) {
   json answer = {{"project", c.project},
-                 {"cycle", c.cycle_id},
+                 {"cycle", c.client_id},
                  {"tests", c.tests},
                  {"failures", c.failures},
                  {"model_version", c.model_version}};
@@ -133,7 +133,7 @@ json cycle_results_json(const store::CycleResults& found) {
   }
   const auto& c = found.cycle;
   return {{"project", c.project},
-          {"cycle", c.cycle_id},
+          {"cycle", c.client_id},
           {"tests", c.tests},
           {"failures", c.failures},
           {"model_version", c.model_version},

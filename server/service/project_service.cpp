@@ -22,9 +22,9 @@ using Clock = std::chrono::steady_clock;
 
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
-ServiceError cycle_conflict(const std::string& cycle_id, const std::string& difference) {
+ServiceError cycle_conflict(const std::string& client_id, const std::string& difference) {
   return ServiceError(ServiceErrorKind::cycle_conflict, "cycle",
-                      "cycle '" + cycle_id + "' was already recorded with different results: " + difference);
+                      "cycle '" + client_id + "' was already recorded with different results: " + difference);
 }
 
 // The cycle to learn and store: `merged`, plus the known tests that take over a collection error's
@@ -118,7 +118,7 @@ IngestResult ProjectService::ingest_merged(const std::string& project, const Cyc
   const auto t_eval = Clock::now();
   store::NewCycle cycle;
   cycle.project = project;
-  cycle.cycle_id = request.cycle;
+  cycle.client_id = request.cycle;
   cycle.content_hash = content_hash;
   cycle.revision = request.revision;
   cycle.executed_order = request.executed_order;
@@ -307,17 +307,17 @@ RankResult ProjectService::rank_and_serve(const std::string& project, const util
   return result;
 }
 
-store::CycleResults ProjectService::cycle(const std::string& project, const std::string& cycle_id) {
+store::CycleResults ProjectService::cycle(const std::string& project, const std::string& client_id) {
   require_project_name(project);
-  if (!valid_cycle_id(cycle_id)) {
+  if (!valid_cycle_id(client_id)) {
     throw invalid_field("cycle", "cycle must be 1 to " + std::to_string(kMaxCycleIdBytes) +
                                      " bytes of valid UTF-8 without control characters");
   }
-  auto found = store_.cycle_results(project, cycle_id);
+  auto found = store_.cycle_results(project, client_id);
   if (!found) {
     if (!store_.project_exists(project)) throw project_not_found(project);
     throw ServiceError(ServiceErrorKind::cycle_not_found, "cycle",
-                       "project '" + project + "' has no cycle '" + cycle_id + "'");
+                       "project '" + project + "' has no cycle '" + client_id + "'");
   }
   return std::move(*found);
 }

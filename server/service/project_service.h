@@ -171,7 +171,7 @@ class ProjectService {
   void set_default_full_every(std::uint64_t n) noexcept { default_full_every_ = n; }
 
   // Throws ServiceError project_not_found or cycle_not_found (invalid_request for a bad id).
-  store::CycleResults cycle(const std::string& project, const std::string& cycle_id);
+  store::CycleResults cycle(const std::string& project, const std::string& client_id);
   std::vector<store::ProjectCounts> projects();
   store::ProjectSummary summary(const std::string& project);
   std::vector<store::CycleEvaluation> evaluations(const std::string& project, std::size_t limit);

@@ -9,9 +9,9 @@ namespace qprio::store {
 CycleColumns prepare_cycle_columns(const NewCycle& cycle) {
   validate_new_cycle(cycle);
   CycleColumns columns;
-  columns.changed_files = file_list_column(cycle.changed_files, "changed files of cycle '" + cycle.cycle_id + "'");
+  columns.changed_files = file_list_column(cycle.changed_files, "changed files of cycle '" + cycle.client_id + "'");
   columns.change_failures = id_list_column(cycle.change_failures, columns.changed_files.has_value());
-  columns.executed_order = file_list_column(cycle.executed_order, "executed order of cycle '" + cycle.cycle_id + "'");
+  columns.executed_order = file_list_column(cycle.executed_order, "executed order of cycle '" + cycle.client_id + "'");
   return columns;
 }
 
@@ -26,7 +26,7 @@ CommitOutcome committed_outcome(const NewCycle& cycle, std::uint64_t seq, std::i
   CommitOutcome outcome;
   outcome.committed = true;
   outcome.cycle.project = cycle.project;
-  outcome.cycle.cycle_id = cycle.cycle_id;
+  outcome.cycle.client_id = cycle.client_id;
   outcome.cycle.seq = seq;
   outcome.cycle.content_hash = cycle.content_hash;
   outcome.cycle.tests = cycle.tests;

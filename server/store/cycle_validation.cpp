@@ -26,9 +26,9 @@ void require_metric(const std::optional<double>& value, std::string_view name) {
 
 void validate_new_cycle(const NewCycle& cycle) {
   if (cycle.project.empty()) invalid("project name is empty");
-  if (cycle.cycle_id.empty()) invalid("cycle id is empty");
+  if (cycle.client_id.empty()) invalid("cycle id is empty");
   if (cycle.revision && (cycle.revision->empty() || cycle.revision->size() > 256))
-    invalid("revision of cycle '" + cycle.cycle_id + "' must be 1 to 256 bytes");
+    invalid("revision of cycle '" + cycle.client_id + "' must be 1 to 256 bytes");
   std::uint32_t failing = 0;
   for (const auto& r : cycle.results) {
     require_finite(r.duration, "duration", r.test);
@@ -36,7 +36,7 @@ void validate_new_cycle(const NewCycle& cycle) {
   }
   // The project summary's failure count sums this column, so it must agree with the results.
   if (failing != cycle.failures) {
-    invalid("cycle '" + cycle.cycle_id + "' declares " + std::to_string(cycle.failures) + " failures but its results hold " +
+    invalid("cycle '" + cycle.client_id + "' declares " + std::to_string(cycle.failures) + " failures but its results hold " +
             std::to_string(failing));
   }
   for (const auto& f : cycle.histories) require_finite(f.expected_duration, "expected duration", f.test);

@@ -31,26 +31,26 @@ std::vector<std::string> file_list_from_column(std::optional<std::string_view> t
   return files;
 }
 
-std::string served_order_column(std::span<const std::string> order, std::string_view cycle_id) {
+std::string served_order_column(std::span<const std::string> order, std::string_view client_id) {
   try {
     nlohmann::json array = nlohmann::json::array();
     for (const auto& name : order) array.push_back(name);
     return array.dump();
   } catch (const nlohmann::json::exception& e) {
     throw StoreError(StoreErrorKind::invalid_argument,
-                     "served order for cycle '" + std::string(cycle_id) + "' cannot be stored: " + e.what());
+                     "served order for cycle '" + std::string(client_id) + "' cannot be stored: " + e.what());
   }
 }
 
 std::vector<std::string> served_order_from_column(std::string_view text, std::string_view project,
-                                                  std::string_view cycle_id) {
+                                                  std::string_view client_id) {
   std::vector<std::string> order;
   try {
     const auto array = nlohmann::json::parse(text.begin(), text.end());
     order.reserve(array.size());
     for (const auto& name : array) order.push_back(name.get<std::string>());
   } catch (const nlohmann::json::exception& e) {
-    throw StoreError(StoreErrorKind::corrupt, "served order of cycle '" + std::string(cycle_id) + "' of project '" +
+    throw StoreError(StoreErrorKind::corrupt, "served order of cycle '" + std::string(client_id) + "' of project '" +
                                                   std::string(project) + "' is not a JSON array of names: " + e.what());
   }
   return order;

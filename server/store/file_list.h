@@ -22,10 +22,10 @@ std::vector<std::string> file_list_from_column(std::optional<std::string_view> t
 
 // A served order's column: its tests in order ("[]" for none). Throws StoreError (invalid_argument) for
 // a name that cannot be written, naming the cycle id.
-std::string served_order_column(std::span<const std::string> order, std::string_view cycle_id);
+std::string served_order_column(std::span<const std::string> order, std::string_view client_id);
 // The tests back. Throws StoreError (corrupt) when the text is not a JSON array of names.
 std::vector<std::string> served_order_from_column(std::string_view text, std::string_view project,
-                                                  std::string_view cycle_id);
+                                                  std::string_view client_id);
 
 // The same for a cycle's change failures (test ids): "[3,17]"; written only for a cycle with changed
 // files, so `with_changes` false gives a NULL column.

@@ -119,7 +119,7 @@ struct ChangeLogEntry {
 // Everything one POSTed cycle changes, written by Store::commit_cycle in one transaction.
 struct NewCycle {
   std::string project;
-  std::string cycle_id;      // the client's id, unique per project
+  std::string client_id;     // the client's id of the cycle (its "cycle" field), unique per project
   std::string content_hash;  // of the posted request: tells a retry (same) from a conflict (different)
   std::optional<std::string> revision;  // the commit the cycle tested, 1..256 bytes (schema 5)
   // The files the cycle's change touched (repository-relative, sorted, distinct; schema 8): the POST's,
@@ -145,7 +145,7 @@ struct NewCycle {
 // A committed cycle: enough to answer a retry with the original 201 body.
 struct StoredCycle {
   std::string project;
-  std::string cycle_id;
+  std::string client_id;
   std::uint64_t seq = 0;  // 1, 2, ... per project in commit order
   std::string content_hash;
   std::uint32_t tests = 0;

@@ -86,7 +86,7 @@ class Store {
   // Records the order prioritize served for a cycle id with the changed files it was ranked with
   // (creating the project; a later call for the same id replaces the earlier order and files, the
   // newest one being what the CI job ran).
-  virtual void save_served_order(std::string_view project, std::string_view cycle_id,
+  virtual void save_served_order(std::string_view project, std::string_view client_id,
                                  std::span<const std::string> order, std::uint64_t model_version,
                                  std::span<const std::string> changed_files) = 0;
 
@@ -108,8 +108,8 @@ class Store {
   virtual std::optional<std::uint64_t> model_version(std::string_view project) const = 0;
   // The cycle and its results in one snapshot; empty when the project or the cycle is unknown
   // (tell the two apart with project_exists).
-  virtual std::optional<CycleResults> cycle_results(std::string_view project, std::string_view cycle_id) const = 0;
-  virtual std::optional<ServedOrder> find_served_order(std::string_view project, std::string_view cycle_id) const = 0;
+  virtual std::optional<CycleResults> cycle_results(std::string_view project, std::string_view client_id) const = 0;
+  virtual std::optional<ServedOrder> find_served_order(std::string_view project, std::string_view client_id) const = 0;
   // The newest served order (by time served) whose cycle id has no committed cycle yet, with the changed
   // files it was ranked with; empty when there is none (or the project is unknown).
   virtual std::optional<PendingChange> pending_change(std::string_view project) const = 0;

@@ -30,7 +30,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // "c" + "3" (built by appending: GCC 12 warns falsely about operator+ on a temporary here).
-std::string cycle_id(const char* prefix, int n) {
+std::string client_id(const char* prefix, int n) {
   std::string id(prefix);
   id.append(std::to_string(n));
   return id;
@@ -135,7 +135,7 @@ TEST_F(JestIntegration, CyclesPutTheFailedFilesFirstAndRecordLoadErrors) {
     const std::vector<std::string> expected = daemon_order(daemon, files);
     std::reverse(files.begin(), files.end());
     const bool order_is_unique = daemon_order(daemon, files) == expected;
-    const JestRun with = jest(cycle, true, daemon_env(daemon, cycle_id("j", cycle)));
+    const JestRun with = jest(cycle, true, daemon_env(daemon, client_id("j", cycle)));
     EXPECT_EQ(with.run.exit_code, without.run.exit_code) << with.run.out << with.run.err;
     EXPECT_EQ(with.run.exit_code, 1);
     EXPECT_EQ(count_lines_with(with.run.err, "qprio: warning"), 0u) << with.run.err;
@@ -239,7 +239,7 @@ TEST_F(JestIntegration, QprioFullRunsEveryFileAndASkippedFileIsNeverWhatABudgetO
   qprio::testing::Daemon daemon;
   jest(1, true, daemon_env(daemon, "z1"));
   for (int cycle = 2; cycle <= 3; ++cycle) {
-    std::vector<std::string> env = daemon_env(daemon, cycle_id("z", cycle));
+    std::vector<std::string> env = daemon_env(daemon, client_id("z", cycle));
     env.push_back("QPRIO_TIME_BUDGET=0");
     const JestRun zero = jest(cycle, true, env);
     ASSERT_EQ(zero.executed.size(), 1u) << zero.run.err;
@@ -272,7 +272,7 @@ TEST_F(JestIntegration, ChangedSinceOrdersTheFilesForGitsChangeAndAGitFailureIsO
   ASSERT_FALSE(HasFatalFailure());
   const std::vector<std::string> change = {"__tests__/a.test.js", "src/cart.js"};
   qprio::testing::Daemon daemon;
-  for (int cycle = 1; cycle <= 3; ++cycle) jest(cycle, true, daemon_env(daemon, cycle_id("cs", cycle)));
+  for (int cycle = 1; cycle <= 3; ++cycle) jest(cycle, true, daemon_env(daemon, client_id("cs", cycle)));
   const JestRun without = jest(4, false, {});
   const std::vector<std::string> expected = unique_order(daemon, without.executed, change);
   std::vector<std::string> env = daemon_env(daemon, "cs4");

@@ -36,7 +36,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // "c" + "3" (built by appending: GCC 12 warns falsely about operator+ on a temporary here).
-std::string cycle_id(const char* prefix, int n) {
+std::string client_id(const char* prefix, int n) {
   std::string id(prefix);
   id.append(std::to_string(n));
   return id;
@@ -129,7 +129,7 @@ TEST_F(PytestPlugin, CyclesRunInQpriodsOrderWithTheAlwaysFailingTestsEarlyAndThe
     const PytestRun without = pytest(cycle, false, {});
     // What qpriod answers for pytest's collection before the run: the plugin must run exactly that.
     const std::vector<std::string> expected = daemon_order(daemon, baseline.collected, without.executed);
-    const PytestRun with = pytest(cycle, true, daemon_env(daemon, cycle_id("c", cycle)));
+    const PytestRun with = pytest(cycle, true, daemon_env(daemon, client_id("c", cycle)));
     EXPECT_EQ(with.run.exit_code, without.run.exit_code) << "cycle " << cycle << "\n" << with.run.out << with.run.err;
     EXPECT_EQ(with.run.exit_code, 1) << with.run.out;
     EXPECT_NE(with.run.out.find("qprio: recorded 17 tests"), std::string::npos) << with.run.out << with.run.err;
@@ -220,7 +220,7 @@ TEST_F(PytestPlugin, ASlowDaemonTimesOutIntoPytestsOrder) {
 
 TEST_F(PytestPlugin, GroupModuleSetsEachModuleFixtureUpOnce) {
   qprio::testing::Daemon daemon;
-  for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, cycle_id("g", cycle)));
+  for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, client_id("g", cycle)));
   const PytestRun baseline = pytest(4, false, {});
   // Modules in the order of their best-ranked test, each module's tests in rank order.
   std::vector<std::string> expected;
@@ -367,7 +367,7 @@ TEST_F(PytestPlugin, TheOrderThatRanIsPostedAndTheEvaluationScoresIt) {
   // --qprio-group module runs another order than qpriod served: the stored evaluation is the APFD of
   // the order pytest ran (its non-skipped tests, as the daemon scores them), with source "executed".
   qprio::testing::Daemon daemon;
-  for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, cycle_id("x", cycle)));
+  for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, client_id("x", cycle)));
   const PytestRun grouped = pytest(4, true, daemon_env(daemon, "x4"), {"--qprio-group", "module"});
   ASSERT_NE(grouped.run.out.find("qprio: recorded 17 tests"), std::string::npos) << grouped.run.out << grouped.run.err;
   const auto stored = qprio::testing::get_json(daemon, "/api/v1/projects/py/cycles/x4");
@@ -401,7 +401,7 @@ TEST_F(PytestPlugin, ASkippedTestIsNotNewAfterItsFirstCycleNorWhatABudgetOfZeroR
   const nlohmann::json answer = nlohmann::json::parse(res->body);
   for (const auto& t : answer["new_tests"]) EXPECT_NE(t, "tests/test_marks.py::test_skipped") << answer.dump();
   for (int cycle = 2; cycle <= 4; ++cycle) {
-    const PytestRun zero = pytest(cycle, true, daemon_env(daemon, cycle_id("s", cycle)), {"--qprio-time-budget", "0"});
+    const PytestRun zero = pytest(cycle, true, daemon_env(daemon, client_id("s", cycle)), {"--qprio-time-budget", "0"});
     // A skipped test has no body to run: selecting it would execute nothing.
     ASSERT_EQ(zero.executed.size(), 1u) << "cycle " << cycle << "\n" << zero.run.out;
     EXPECT_NE(zero.executed.front(), "tests/test_marks.py::test_skipped");
@@ -411,7 +411,7 @@ TEST_F(PytestPlugin, ASkippedTestIsNotNewAfterItsFirstCycleNorWhatABudgetOfZeroR
 TEST_F(PytestPlugin, AConfidenceTargetSelectsASmallSubsetOnceTenFailingCyclesAreEvaluated) {
   // The failures always sit in the two always-failing tests (and the flaky one, once).
   qprio::testing::Daemon daemon;
-  for (int cycle = 1; cycle <= 11; ++cycle) pytest(cycle, true, daemon_env(daemon, cycle_id("k", cycle)));
+  for (int cycle = 1; cycle <= 11; ++cycle) pytest(cycle, true, daemon_env(daemon, client_id("k", cycle)));
   const PytestRun target = pytest(12, true, daemon_env(daemon, "k12"), {"--qprio-confidence", "90%"});
   const std::string all = target.run.out + target.run.err;
   EXPECT_EQ(target.run.exit_code, 1) << all;  // a failing test ran
@@ -435,7 +435,7 @@ TEST_F(PytestPlugin, WithFullEveryFiveEveryFifthCycleRunsEverything) {
   std::vector<int> full_cycles;
   for (int cycle = 2; cycle <= 11; ++cycle) {
     const PytestRun run =
-        pytest(cycle, true, daemon_env(daemon, cycle_id("f", cycle)), {"--qprio-time-budget", "0", "--qprio-full-every", "5"});
+        pytest(cycle, true, daemon_env(daemon, client_id("f", cycle)), {"--qprio-time-budget", "0", "--qprio-full-every", "5"});
     if (run.executed.size() == 16u) {
       full_cycles.push_back(cycle);
       EXPECT_NE(run.run.out.find("qprio: full run: "), std::string::npos) << run.run.out;
@@ -475,7 +475,7 @@ TEST_F(PytestPlugin, ChangedSinceSendsGitsChangedFilesAndRunsQpriodsOrderForThem
   qprio::testing::Daemon daemon;
   make_pytest_checkout(project_.path());
   ASSERT_FALSE(HasFatalFailure());
-  for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, cycle_id("cs", cycle)));
+  for (int cycle = 1; cycle <= 3; ++cycle) pytest(cycle, true, daemon_env(daemon, client_id("cs", cycle)));
   const PytestRun baseline = pytest(4, false, {});
   const std::vector<std::string> expected =
       daemon_order(daemon, baseline.collected, baseline.executed, kPytestBranchChange);

@@ -23,7 +23,7 @@ json result(const std::string& test, const std::string& verdict, double duration
 }
 
 // std::string("c").append(...) rather than "c" + ...: GCC 12 warns falsely (-Wrestrict) on the latter.
-std::string cycle_id(int c) { return std::string("c").append(std::to_string(c)); }
+std::string client_id(int c) { return std::string("c").append(std::to_string(c)); }
 
 json cycle_body(const std::string& id, json results) { return {{"cycle", id}, {"results", std::move(results)}}; }
 
@@ -83,12 +83,12 @@ TEST_P(DaemonApi, OrderImprovesAsHistoryAccumulates) {
   Suite suite(30);
   constexpr int kCycles = 30;
   for (int c = 0; c < kCycles; ++c) {
-    auto res = post(cli, "/api/v1/projects/flow/cycles", cycle_body(cycle_id(c), suite.results()));
+    auto res = post(cli, "/api/v1/projects/flow/cycles", cycle_body(client_id(c), suite.results()));
     ASSERT_TRUE(res);
     ASSERT_EQ(res->status, 201) << res->body;
     const json answer = json::parse(res->body);
     EXPECT_EQ(answer["project"], "flow");
-    EXPECT_EQ(answer["cycle"], cycle_id(c));
+    EXPECT_EQ(answer["cycle"], client_id(c));
     EXPECT_EQ(answer["tests"], 30);
     EXPECT_EQ(answer["model_version"], c + 1);
     EXPECT_EQ(answer["evaluation"]["source"], "model");
@@ -324,7 +324,7 @@ TEST_P(DaemonApi, TimeBudgetSelectsThePrefixThatFits) {
   Daemon daemon(options());
   auto cli = daemon.client();
   json results = json::array({result("a", "passed", 1.0), result("b", "passed", 2.0), result("c", "passed", 4.0)});
-  for (int c = 0; c < 3; ++c) post(cli, "/api/v1/projects/p/cycles", cycle_body(cycle_id(c), results));
+  for (int c = 0; c < 3; ++c) post(cli, "/api/v1/projects/p/cycles", cycle_body(client_id(c), results));
   const json answer = body_of(post(cli, "/api/v1/projects/p/prioritize", {{"tests", {"a", "b", "c"}}, {"time_budget", 3.5}}));
   ASSERT_TRUE(answer.contains("selected"));
   // Shorter tests first when nothing fails; 1 + 2 fits in 3.5, adding 4 does not.
@@ -341,7 +341,7 @@ TEST_P(DaemonApi, GetPrioritizeRanksRecentTestsWithFormatsAndLimits) {
   auto cli = daemon.client();
   expect_error(cli.Get("/api/v1/projects/none/prioritize"), 404, "project_not_found");
   json results = json::array({result("a", "passed", 3.0), result("b", "failed", 2.0), result("c", "passed", 1.0)});
-  for (int c = 0; c < 3; ++c) post(cli, "/api/v1/projects/p/cycles", cycle_body(cycle_id(c), results));
+  for (int c = 0; c < 3; ++c) post(cli, "/api/v1/projects/p/cycles", cycle_body(client_id(c), results));
   const json all = body_of(cli.Get("/api/v1/projects/p/prioritize"));
   ASSERT_EQ(all["order"].size(), 3u);
   EXPECT_EQ(all["order"][0], "b");
@@ -613,8 +613,8 @@ TEST_P(DaemonApi, MetricsCountIngestedCyclesAndTrainingTime) {
   Daemon daemon(options());
   auto cli = daemon.client();
   cli.set_keep_alive(true);
-  for (int c = 0; c < 3; ++c) post(cli, "/api/v1/projects/m/cycles", cycle_body(cycle_id(c), json::array({result("a", "failed", 1), result("b", "passed", 2)})));
-  post(cli, "/api/v1/projects/m/cycles", cycle_body(cycle_id(0), json::array({result("a", "failed", 1), result("b", "passed", 2)})));  // a retry: not ingested again
+  for (int c = 0; c < 3; ++c) post(cli, "/api/v1/projects/m/cycles", cycle_body(client_id(c), json::array({result("a", "failed", 1), result("b", "passed", 2)})));
+  post(cli, "/api/v1/projects/m/cycles", cycle_body(client_id(0), json::array({result("a", "failed", 1), result("b", "passed", 2)})));  // a retry: not ingested again
   auto res = cli.Get("/metrics");
   ASSERT_TRUE(res);
   EXPECT_NE(res->body.find("\nqpriod_cycles_ingested_total 3\n"), std::string::npos) << res->body;

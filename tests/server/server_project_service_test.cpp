@@ -36,7 +36,7 @@ TEST_F(ProjectServiceTest, IngestCreatesTheCycleWithCountsVersionOneAndModelEval
   const auto r = service.ingest_cycle("alpha", uniform_cycle("c1", 4, {"t1", "t3"}));
   EXPECT_TRUE(r.created);
   EXPECT_EQ(r.cycle.project, "alpha");
-  EXPECT_EQ(r.cycle.cycle_id, "c1");
+  EXPECT_EQ(r.cycle.client_id, "c1");
   EXPECT_EQ(r.cycle.tests, 4u);
   EXPECT_EQ(r.cycle.failures, 2u);
   EXPECT_EQ(r.cycle.model_version, 1u);
@@ -265,7 +265,7 @@ TEST_F(ProjectServiceTest, CycleReadsBackTheMergedResultsByName) {
   service.ingest_cycle("alpha", cycle_request("c1", {result("b", Verdict::passed, 2.0), result("a", Verdict::failed, 0.5),
                                                      result("a", Verdict::passed, 0.25)}));
   const auto found = service.cycle("alpha", "c1");
-  EXPECT_EQ(found.cycle.cycle_id, "c1");
+  EXPECT_EQ(found.cycle.client_id, "c1");
   EXPECT_EQ(found.cycle.tests, 2u);
   ASSERT_EQ(found.results.size(), 2u);
   EXPECT_EQ(found.results[0].test, "a");

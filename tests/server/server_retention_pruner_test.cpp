@@ -36,7 +36,7 @@ constexpr std::size_t kTestsPerCycle = 10;
 // A pause no test waits out: the pruner is then known to sit between two steps until stop().
 constexpr auto kEndlessPause = std::chrono::milliseconds(std::chrono::minutes(10));
 
-std::string cycle_id(std::uint64_t c) { return numbered("c", c); }
+std::string client_id(std::uint64_t c) { return numbered("c", c); }
 
 // The value of the unlabelled sample `name` in the metrics text; -1 when there is none.
 double sample(const Metrics& metrics, const std::string& name) {
@@ -61,14 +61,14 @@ class RetentionPrunerTest : public ::testing::Test {
   // Commits cycles first..last of `project` (kTestsPerCycle results each).
   void commit(const std::string& project, std::uint64_t first, std::uint64_t last) {
     for (std::uint64_t c = first; c <= last; ++c)
-      ASSERT_TRUE(store.commit_cycle(make_cycle(project, cycle_id(c), kTestsPerCycle, c)).committed);
+      ASSERT_TRUE(store.commit_cycle(make_cycle(project, client_id(c), kTestsPerCycle, c)).committed);
   }
   bool pruned(const std::string& project, std::uint64_t c) const {
-    const auto found = store.cycle_results(project, cycle_id(c));
+    const auto found = store.cycle_results(project, client_id(c));
     return found && found->results_pruned && found->results.empty();
   }
   bool kept(const std::string& project, std::uint64_t c) const {
-    const auto found = store.cycle_results(project, cycle_id(c));
+    const auto found = store.cycle_results(project, client_id(c));
     return found && !found->results_pruned && found->results.size() == kTestsPerCycle;
   }
 
@@ -101,7 +101,7 @@ TEST_F(RetentionPrunerTest, AtStartItKeepsTheNewestCyclesOfEveryProjectAndRemove
   ASSERT_TRUE(state && state->model);
   EXPECT_EQ(state->model->version, 8u);
   EXPECT_EQ(state->histories.size(), kTestsPerCycle);
-  EXPECT_EQ(store.cycle_results("b-old", cycle_id(1))->cycle.tests, kTestsPerCycle);
+  EXPECT_EQ(store.cycle_results("b-old", client_id(1))->cycle.tests, kTestsPerCycle);
   // What it removed is counted and, for the start-up pass, logged.
   EXPECT_EQ(sample(metrics, "qpriod_results_pruned_total"), 3.0 * kTestsPerCycle);
   EXPECT_EQ(sample(metrics, "qpriod_cycles_pruned_total"), 3.0);

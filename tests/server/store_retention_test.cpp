@@ -106,7 +106,7 @@ TEST_P(StoreRetention, RetainedHistoryHoldsOnlyCyclesWithResultsOldestFirst) {
   store.prune_results("p", 2, 0, 1000, 1000);
   std::vector<std::string> seen;
   const auto history = store.for_each_retained_cycle("p", [&](const CycleResults& cycle) {
-    seen.push_back(cycle.cycle.cycle_id);
+    seen.push_back(cycle.cycle.client_id);
     EXPECT_EQ(cycle.results.size(), 4u);
     EXPECT_TRUE(std::is_sorted(cycle.results.begin(), cycle.results.end(),
                                [](const ResultRecord& a, const ResultRecord& b) { return a.test < b.test; }));

@@ -28,7 +28,7 @@ NewCycle cycle_of(const std::string& id, const std::string& revision,
                   const std::vector<std::pair<std::string, tcp::Verdict>>& verdicts) {
   NewCycle c;
   c.project = "alpha";
-  c.cycle_id = id;
+  c.client_id = id;
   c.content_hash = "hash-" + id;
   if (!revision.empty()) c.revision = revision;
   for (const auto& [test, verdict] : verdicts) {

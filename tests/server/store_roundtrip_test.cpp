@@ -75,7 +75,7 @@ TEST_P(StoreRoundTrip, CommittedCycleIsFoundWithItsAnswer) {
   const auto found = stored_cycle(store, "alpha", "build-1");
   ASSERT_TRUE(found.has_value());
   EXPECT_EQ(found->project, "alpha");
-  EXPECT_EQ(found->cycle_id, "build-1");
+  EXPECT_EQ(found->client_id, "build-1");
   EXPECT_EQ(found->seq, 1u);
   EXPECT_EQ(found->content_hash, "hash-build-1");
   EXPECT_EQ(found->tests, 10u);
@@ -104,7 +104,7 @@ TEST_P(StoreRoundTrip, CycleResultsReadBackOneCycleByTestName) {
 
   const auto got = store.cycle_results("alpha", "build-1");
   ASSERT_TRUE(got.has_value());
-  EXPECT_EQ(got->cycle.cycle_id, "build-1");
+  EXPECT_EQ(got->cycle.client_id, "build-1");
   EXPECT_EQ(got->cycle.tests, 12u);
   EXPECT_EQ(got->cycle.model_version, 1u);
   auto expected = cycle.results;
@@ -184,8 +184,8 @@ TEST_P(StoreRoundTrip, RecentTestsCoverTheNewestCycles) {
   for (std::size_t k = 0; k < 5; ++k) {
     NewCycle c;
     c.project = "alpha";
-    c.cycle_id = qprio::testing::numbered("c", static_cast<std::uint64_t>(k));
-    c.content_hash = c.cycle_id;
+    c.client_id = qprio::testing::numbered("c", static_cast<std::uint64_t>(k));
+    c.content_hash = c.client_id;
     c.tests = 3;
     c.model.version = k + 1;
     for (std::size_t i = k; i < k + 3; ++i) {

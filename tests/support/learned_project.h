@@ -44,9 +44,9 @@ class LearnedProject {
     const tcp::ChangeSet changes(changed_files);
     store::NewCycle row;
     row.project = project_;
-    row.cycle_id = "c";
-    row.cycle_id.append(std::to_string(version_ + 1));
-    row.content_hash = "hash-" + row.cycle_id;
+    row.client_id = "c";
+    row.client_id.append(std::to_string(version_ + 1));
+    row.content_hash = "hash-" + row.client_id;
     row.changed_files.assign(changes.files().begin(), changes.files().end());
     std::vector<tcp::Prioritizer::TestId> ids;
     for (const auto& m : cycle) ids.push_back(prioritizer_.id_of(m.test));
@@ -69,7 +69,7 @@ class LearnedProject {
         if (m.real_failure()) row.change_failures.push_back(prioritizer_.id_of(m.test));
     }
     row.base_model_version = version_;
-    if (!store_.commit_cycle(row).committed) throw std::logic_error("cycle " + row.cycle_id + " was not committed");
+    if (!store_.commit_cycle(row).committed) throw std::logic_error("cycle " + row.client_id + " was not committed");
     ++version_;
   }
 

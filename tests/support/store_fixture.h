@@ -37,12 +37,12 @@ inline std::string test_name(std::size_t i) { return numbered("suite.Test", i); 
 
 // A cycle of `n` tests where every `fail_every`-th test fails (0: none), its features and model
 // carrying recognisable bytes so round trips can be checked exactly.
-inline store::NewCycle make_cycle(const std::string& project, const std::string& cycle_id, std::size_t n,
+inline store::NewCycle make_cycle(const std::string& project, const std::string& client_id, std::size_t n,
                                   std::uint64_t model_version, std::size_t fail_every = 3) {
   store::NewCycle c;
   c.project = project;
-  c.cycle_id = cycle_id;
-  c.content_hash = "hash-" + cycle_id;
+  c.client_id = client_id;
+  c.content_hash = "hash-" + client_id;
   c.tests = static_cast<std::uint32_t>(n);
   for (std::size_t i = 0; i < n; ++i) {
     store::ResultRecord r;
@@ -79,8 +79,8 @@ inline store::NewCycle make_cycle(const std::string& project, const std::string&
 // The stored cycle without its results (Store::cycle_results' cycle); empty when the project or the cycle
 // is unknown.
 inline std::optional<store::StoredCycle> stored_cycle(const store::Store& store, std::string_view project,
-                                                      std::string_view cycle_id) {
-  auto found = store.cycle_results(project, cycle_id);
+                                                      std::string_view client_id) {
+  auto found = store.cycle_results(project, client_id);
   if (!found) return std::nullopt;
   return std::move(found->cycle);
 }

@@ -25,7 +25,7 @@ PgStatement cycle_row(const NewCycle& cycle, const CycleColumns& columns, const 
           PgParams()
               .integer(key.project_id)
               .integer(key.seq)
-              .text(cycle.cycle_id)
+              .text(cycle.client_id)
               .text(cycle.content_hash)
               .integer(cycle.tests)
               .integer(cycle.failures)

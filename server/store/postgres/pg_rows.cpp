@@ -89,11 +89,11 @@ const std::string kCycleColumns =
 const std::string kFindCycleByProjectName =
     kCycleColumns + " WHERE c.project_id = (SELECT id FROM projects WHERE name = $1) AND c.client_id = $2";
 
-std::optional<StoredCycle> read_cycle_row(const PgResult& r, std::string_view project, std::string_view cycle_id) {
+std::optional<StoredCycle> read_cycle_row(const PgResult& r, std::string_view project, std::string_view client_id) {
   if (r.rows() == 0) return std::nullopt;
   StoredCycle cycle;
   cycle.project = std::string(project);
-  cycle.cycle_id = std::string(cycle_id);
+  cycle.client_id = std::string(client_id);
   cycle.seq = static_cast<std::uint64_t>(r.integer(0, 0));
   cycle.content_hash = std::string(r.text(0, 1));
   cycle.tests = static_cast<std::uint32_t>(r.integer(0, 2));
@@ -105,10 +105,10 @@ std::optional<StoredCycle> read_cycle_row(const PgResult& r, std::string_view pr
 }
 
 std::optional<StoredCycle> find_cycle_row(PgConnection& connection, std::int64_t project_id, std::string_view project,
-                                          std::string_view cycle_id) {
+                                          std::string_view client_id) {
   static const std::string sql = kCycleColumns + " WHERE c.project_id = $1 AND c.client_id = $2";
-  return read_cycle_row(connection.exec(sql, PgParams().integer(project_id).text(cycle_id), "finding the cycle"), project,
-                        cycle_id);
+  return read_cycle_row(connection.exec(sql, PgParams().integer(project_id).text(client_id), "finding the cycle"), project,
+                        client_id);
 }
 
 std::string hex_of(std::span<const std::uint8_t> bytes) {

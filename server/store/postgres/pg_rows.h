@@ -31,9 +31,9 @@ PgParams model_params(std::int64_t project_id, const ModelRecord& model, std::in
 // The stored cycle $2 of the project named $1 (a project id is not needed: usable in a pipeline that
 // also creates the project); read_cycle_row reads its answer.
 extern const std::string kFindCycleByProjectName;
-std::optional<StoredCycle> read_cycle_row(const PgResult& r, std::string_view project, std::string_view cycle_id);
+std::optional<StoredCycle> read_cycle_row(const PgResult& r, std::string_view project, std::string_view client_id);
 std::optional<StoredCycle> find_cycle_row(PgConnection& connection, std::int64_t project_id, std::string_view project,
-                                          std::string_view cycle_id);
+                                          std::string_view client_id);
 
 // Lower-case hex of `bytes`, for bytea values inside a JSON batch (decode(x, 'hex') on the server) and
 // an array literal.

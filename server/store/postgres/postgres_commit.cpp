@@ -40,7 +40,7 @@ LockedProject lock_project_for_commit(pg::PgConnection& c, const NewCycle& cycle
   head.push_back({insert_project, PgParams().text(cycle.project).integer(now), "creating the project"});
   head.push_back({"SELECT id, created_at FROM projects WHERE name = $1 FOR NO KEY UPDATE",
                   PgParams().text(cycle.project), "locking the project"});
-  head.push_back({pg::kFindCycleByProjectName, PgParams().text(cycle.project).text(cycle.cycle_id), "finding the cycle"});
+  head.push_back({pg::kFindCycleByProjectName, PgParams().text(cycle.project).text(cycle.client_id), "finding the cycle"});
   head.push_back({"SELECT COALESCE((SELECT m.version FROM models m WHERE m.project_id = p.id), 0),"
                   "       (SELECT COALESCE(MAX(c.seq), 0) + 1 FROM cycles c WHERE c.project_id = p.id)"
                   "  FROM projects p WHERE p.name = $1",
@@ -48,7 +48,7 @@ LockedProject lock_project_for_commit(pg::PgConnection& c, const NewCycle& cycle
   const std::vector<PgResult> found = c.exec_pipeline(head);
   LockedProject locked;
   locked.project = CachedProject{found[1].integer(0, 0), found[1].integer(0, 1)};
-  locked.existing = pg::read_cycle_row(found[2], cycle.project, cycle.cycle_id);
+  locked.existing = pg::read_cycle_row(found[2], cycle.project, cycle.client_id);
   locked.model_version = static_cast<std::uint64_t>(found[3].integer(0, 0));
   locked.seq = found[3].integer(0, 1);
   return locked;
@@ -61,7 +61,7 @@ void check_results_written(const NewCycle& cycle, const CycleTestIds& ids, const
   const std::size_t by_name = cycle.results.size() - ids.cached_results();
   if ((rows.results_by_id && written[*rows.results_by_id].affected() != static_cast<std::int64_t>(ids.cached_results())) ||
       (rows.results_by_name && written[*rows.results_by_name].rows() != static_cast<int>(by_name))) {
-    throw StoreError(StoreErrorKind::constraint, "cycle '" + cycle.cycle_id + "': " + std::to_string(cycle.results.size()) +
+    throw StoreError(StoreErrorKind::constraint, "cycle '" + cycle.client_id + "': " + std::to_string(cycle.results.size()) +
                                                      " results but not as many rows written");
   }
 }

@@ -27,7 +27,7 @@ namespace {
 CycleResults retained_cycle(const PgResult& cycles, int i, std::string_view project) {
   CycleResults current;
   current.cycle.project = std::string(project);
-  current.cycle.cycle_id = std::string(cycles.text(i, 1));
+  current.cycle.client_id = std::string(cycles.text(i, 1));
   current.cycle.seq = static_cast<std::uint64_t>(cycles.integer(i, 2));
   current.cycle.content_hash = std::string(cycles.text(i, 3));
   current.cycle.tests = static_cast<std::uint32_t>(cycles.integer(i, 4));
@@ -36,7 +36,7 @@ CycleResults retained_cycle(const PgResult& cycles, int i, std::string_view proj
   current.cycle.created_at_ms = cycles.integer(i, 7);
   if (!cycles.is_null(i, 8)) {
     current.changed_files =
-        file_list_from_column(cycles.text(i, 8), "changed files of cycle '" + current.cycle.cycle_id + "'");
+        file_list_from_column(cycles.text(i, 8), "changed files of cycle '" + current.cycle.client_id + "'");
   }
   return current;
 }

@@ -20,16 +20,16 @@ using pg::PgResult;
 namespace {
 
 // The cycle's changed files, executed order and revision into `out`.
-void read_cycle_lists(PgConnection& c, std::int64_t project_id, std::string_view cycle_id, CycleResults& out) {
+void read_cycle_lists(PgConnection& c, std::int64_t project_id, std::string_view client_id, CycleResults& out) {
   const PgResult files =
       c.exec("SELECT changed_files, executed_order, revision FROM cycles WHERE project_id = $1 AND client_id = $2",
-             PgParams().integer(project_id).text(cycle_id), "reading the changed files");
+             PgParams().integer(project_id).text(client_id), "reading the changed files");
   if (files.rows() == 0) return;
   if (!files.is_null(0, 0)) {
-    out.changed_files = file_list_from_column(files.text(0, 0), "changed files of cycle '" + std::string(cycle_id) + "'");
+    out.changed_files = file_list_from_column(files.text(0, 0), "changed files of cycle '" + std::string(client_id) + "'");
   }
   if (!files.is_null(0, 1)) {
-    out.executed_order = file_list_from_column(files.text(0, 1), "executed order of cycle '" + std::string(cycle_id) + "'");
+    out.executed_order = file_list_from_column(files.text(0, 1), "executed order of cycle '" + std::string(client_id) + "'");
   }
   if (!files.is_null(0, 2)) out.revision = std::string(files.text(0, 2));
 }
@@ -110,9 +110,9 @@ std::optional<std::uint64_t> PostgresStore::model_version(std::string_view proje
   return static_cast<std::uint64_t>(r.integer(0, 0));
 }
 
-std::optional<CycleResults> PostgresStore::cycle_results(std::string_view project, std::string_view cycle_id) const {
+std::optional<CycleResults> PostgresStore::cycle_results(std::string_view project, std::string_view client_id) const {
   return pg::read_project(queries_, project, [&](PgConnection& c, std::int64_t project_id) -> std::optional<CycleResults> {
-    auto cycle = pg::find_cycle_row(c, project_id, project, cycle_id);
+    auto cycle = pg::find_cycle_row(c, project_id, project, client_id);
     if (!cycle) return std::nullopt;
     CycleResults out;
     out.cycle = std::move(*cycle);
@@ -120,30 +120,30 @@ std::optional<CycleResults> PostgresStore::cycle_results(std::string_view projec
         "SELECT t.name, r.verdict, r.duration, r.flaky, r.runs"
         "  FROM results r JOIN cycles c ON c.id = r.cycle_id JOIN tests t ON t.id = r.test_id"
         " WHERE c.project_id = $1 AND c.client_id = $2 ORDER BY t.name COLLATE \"C\"",
-        PgParams().integer(project_id).text(cycle_id), "reading the results");
+        PgParams().integer(project_id).text(client_id), "reading the results");
     out.results.reserve(static_cast<std::size_t>(r.rows()));
     for (int i = 0; i < r.rows(); ++i) out.results.push_back(pg::read_result(r, i, 0));
     // Every commit writes one result per test, so a cycle with tests but no results was pruned.
     out.results_pruned = out.results.empty() && out.cycle.tests > 0;
-    read_cycle_lists(c, project_id, cycle_id, out);
+    read_cycle_lists(c, project_id, client_id, out);
     return out;
   });
 }
 
-std::optional<ServedOrder> PostgresStore::find_served_order(std::string_view project, std::string_view cycle_id) const {
+std::optional<ServedOrder> PostgresStore::find_served_order(std::string_view project, std::string_view client_id) const {
   auto c = queries_.acquire();
   const PgResult r = c->exec(
       "SELECT s.test_order, s.model_version, s.created_at, s.changed_files"
       "  FROM served_orders s JOIN projects p ON p.id = s.project_id WHERE p.name = $1 AND s.client_id = $2",
-      PgParams().text(project).text(cycle_id), "reading the served order");
+      PgParams().text(project).text(client_id), "reading the served order");
   if (r.rows() == 0) return std::nullopt;
   ServedOrder served;
-  served.order = served_order_from_column(r.text(0, 0), project, cycle_id);
+  served.order = served_order_from_column(r.text(0, 0), project, client_id);
   served.model_version = static_cast<std::uint64_t>(r.integer(0, 1));
   served.created_at_ms = r.integer(0, 2);
   if (!r.is_null(0, 3)) {
     served.changed_files =
-        file_list_from_column(r.text(0, 3), "changed files of the served order for cycle '" + std::string(cycle_id) + "'");
+        file_list_from_column(r.text(0, 3), "changed files of the served order for cycle '" + std::string(client_id) + "'");
   }
   return served;
 }

@@ -59,14 +59,14 @@ PostgresStore::PostgresStore(const std::string& uri, StoreOptions options)
   pg::migrate_postgres(*lease);
 }
 
-void PostgresStore::save_served_order(std::string_view project, std::string_view cycle_id,
+void PostgresStore::save_served_order(std::string_view project, std::string_view client_id,
                                       std::span<const std::string> order, std::uint64_t model_version,
                                       std::span<const std::string> changed_files) {
   if (project.empty()) invalid("project name is empty");
-  if (cycle_id.empty()) invalid("cycle id is empty");
-  const std::string order_json = served_order_column(order, cycle_id);
+  if (client_id.empty()) invalid("cycle id is empty");
+  const std::string order_json = served_order_column(order, client_id);
   const std::optional<std::string> files_json =
-      file_list_column(changed_files, "changed files of the served order for cycle '" + std::string(cycle_id) + "'");
+      file_list_column(changed_files, "changed files of the served order for cycle '" + std::string(client_id) + "'");
   const std::int64_t now = unix_time_ms();
   auto c = queries_.acquire();
   PgTransaction transaction(*c, PgTransactionMode::write);
@@ -75,7 +75,7 @@ void PostgresStore::save_served_order(std::string_view project, std::string_view
   c->exec(sql,
           PgParams()
               .integer(project_id)
-              .text(cycle_id)
+              .text(client_id)
               .text(order_json)
               .integer(static_cast<std::int64_t>(model_version))
               .integer(now)

@@ -64,18 +64,18 @@ std::uint64_t newest_seq(Connection& connection, std::int64_t project_id) {
 }
 
 std::optional<StoredCycle> find_cycle_row(Connection& connection, std::int64_t project_id, std::string_view project,
-                                          std::string_view cycle_id) {
+                                          std::string_view client_id) {
   static const std::string sql =
       "SELECT c.seq, c.content_hash, c.tests, c.failures, c.model_version, c.created_at,"
       "       e.cycle_id IS NOT NULL, " + std::string(kEvaluationColumns) +
       "  FROM cycles c LEFT JOIN evaluations e ON e.cycle_id = c.id"
       " WHERE c.project_id = ?1 AND c.client_id = ?2";
   auto s = connection.cached(sql);
-  s->bind_int(1, project_id).bind_text(2, cycle_id);
+  s->bind_int(1, project_id).bind_text(2, client_id);
   if (!s->step()) return std::nullopt;
   StoredCycle cycle;
   cycle.project = std::string(project);
-  cycle.cycle_id = std::string(cycle_id);
+  cycle.client_id = std::string(client_id);
   cycle.seq = static_cast<std::uint64_t>(s->column_int(0));
   cycle.content_hash = std::string(s->column_text(1));
   cycle.tests = static_cast<std::uint32_t>(s->column_int(2));

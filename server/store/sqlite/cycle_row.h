@@ -27,6 +27,6 @@ std::int64_t ensure_project_row(Connection& connection, std::string_view project
 // The seq of the project's newest cycle; 0 without cycles.
 std::uint64_t newest_seq(Connection& connection, std::int64_t project_id);
 std::optional<StoredCycle> find_cycle_row(Connection& connection, std::int64_t project_id, std::string_view project,
-                                          std::string_view cycle_id);
+                                          std::string_view client_id);
 
 }  // namespace qprio::store

@@ -45,7 +45,7 @@ std::int64_t insert_cycle_row(Connection& writer, const NewCycle& cycle, const C
       " revision, changed_files, changed_file_count, change_failures, executed_order)"
       " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
   s->bind_int(1, key.project_id)
-      .bind_text(2, cycle.cycle_id)
+      .bind_text(2, cycle.client_id)
       .bind_int(3, key.seq)
       .bind_text(4, cycle.content_hash)
       .bind_int(5, cycle.tests)
@@ -256,7 +256,7 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
   Transaction transaction(writer_);
   check_test_id_cache();
   key.project_id = ensure_project_row(writer_, cycle.project, key.now);
-  if (auto existing = find_cycle_row(writer_, key.project_id, cycle.project, cycle.cycle_id)) {
+  if (auto existing = find_cycle_row(writer_, key.project_id, cycle.project, cycle.client_id)) {
     return CommitOutcome{false, std::move(*existing)};
   }
   if (cycle.base_model_version) check_model_version(cycle, stored_model_version(writer_, key.project_id));

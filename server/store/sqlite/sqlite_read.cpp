@@ -32,12 +32,12 @@ std::optional<std::uint64_t> SqliteStore::model_version(std::string_view project
   return static_cast<std::uint64_t>(s->column_int(0));
 }
 
-std::optional<CycleResults> SqliteStore::cycle_results(std::string_view project, std::string_view cycle_id) const {
+std::optional<CycleResults> SqliteStore::cycle_results(std::string_view project, std::string_view client_id) const {
   auto reader = readers_.acquire();
   Transaction snapshot(*reader, TransactionMode::deferred);
   const auto project_id = find_project_id(*reader, project);
   if (!project_id) return std::nullopt;
-  auto cycle = find_cycle_row(*reader, *project_id, project, cycle_id);
+  auto cycle = find_cycle_row(*reader, *project_id, project, client_id);
   if (!cycle) return std::nullopt;
   CycleResults out;
   out.cycle = std::move(*cycle);
@@ -46,7 +46,7 @@ std::optional<CycleResults> SqliteStore::cycle_results(std::string_view project,
       "SELECT t.name, r.verdict, r.duration, r.flaky, r.runs"
       "  FROM results r JOIN cycles c ON c.id = r.cycle_id JOIN tests t ON t.id = r.test_id"
       " WHERE c.project_id = ?1 AND c.client_id = ?2 ORDER BY t.name");
-  s->bind_int(1, *project_id).bind_text(2, cycle_id);
+  s->bind_int(1, *project_id).bind_text(2, client_id);
   while (s->step()) {
     ResultRecord r;
     r.test = std::string(s->column_text(0));
@@ -61,13 +61,13 @@ std::optional<CycleResults> SqliteStore::cycle_results(std::string_view project,
   {
     auto f = reader->cached(
         "SELECT changed_files, executed_order, revision FROM cycles WHERE project_id = ?1 AND client_id = ?2");
-    f->bind_int(1, *project_id).bind_text(2, cycle_id);
+    f->bind_int(1, *project_id).bind_text(2, client_id);
     if (f->step()) {
       if (!f->is_null(0)) {
-        out.changed_files = file_list_from_column(f->column_text(0), "changed files of cycle '" + std::string(cycle_id) + "'");
+        out.changed_files = file_list_from_column(f->column_text(0), "changed files of cycle '" + std::string(client_id) + "'");
       }
       if (!f->is_null(1)) {
-        out.executed_order = file_list_from_column(f->column_text(1), "executed order of cycle '" + std::string(cycle_id) + "'");
+        out.executed_order = file_list_from_column(f->column_text(1), "executed order of cycle '" + std::string(client_id) + "'");
       }
       if (!f->is_null(2)) out.revision = std::string(f->column_text(2));
     }
@@ -75,20 +75,20 @@ std::optional<CycleResults> SqliteStore::cycle_results(std::string_view project,
   return out;
 }
 
-std::optional<ServedOrder> SqliteStore::find_served_order(std::string_view project, std::string_view cycle_id) const {
+std::optional<ServedOrder> SqliteStore::find_served_order(std::string_view project, std::string_view client_id) const {
   auto reader = readers_.acquire();
   auto s = reader->cached(
       "SELECT s.test_order, s.model_version, s.created_at, s.changed_files"
       "  FROM served_orders s JOIN projects p ON p.id = s.project_id WHERE p.name = ?1 AND s.client_id = ?2");
-  s->bind_text(1, project).bind_text(2, cycle_id);
+  s->bind_text(1, project).bind_text(2, client_id);
   if (!s->step()) return std::nullopt;
   ServedOrder served;
-  served.order = served_order_from_column(s->column_text(0), project, cycle_id);
+  served.order = served_order_from_column(s->column_text(0), project, client_id);
   served.model_version = static_cast<std::uint64_t>(s->column_int(1));
   served.created_at_ms = s->column_int(2);
   if (!s->is_null(3)) {
     served.changed_files = file_list_from_column(
-        s->column_text(3), "changed files of the served order for cycle '" + std::string(cycle_id) + "'");
+        s->column_text(3), "changed files of the served order for cycle '" + std::string(client_id) + "'");
   }
   return served;
 }

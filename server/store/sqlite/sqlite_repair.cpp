@@ -51,7 +51,7 @@ std::optional<RetainedHistory> SqliteStore::for_each_retained_cycle(
       flush();
       current = CycleResults{};
       current.cycle.project = std::string(project);
-      current.cycle.cycle_id = std::string(s->column_text(0));
+      current.cycle.client_id = std::string(s->column_text(0));
       current.cycle.seq = seq;
       current.cycle.content_hash = std::string(s->column_text(2));
       current.cycle.tests = static_cast<std::uint32_t>(s->column_int(3));
@@ -61,7 +61,7 @@ std::optional<RetainedHistory> SqliteStore::for_each_retained_cycle(
       files->bind_int(1, *project_id).bind_int(2, static_cast<std::int64_t>(seq));
       if (files->step() && !files->is_null(0)) {
         current.changed_files = file_list_from_column(files->column_text(0), "changed files of cycle '" +
-                                                                                 current.cycle.cycle_id + "'");
+                                                                                 current.cycle.client_id + "'");
       }
       files->reset();
       have_current = true;

@@ -49,15 +49,15 @@ class SqliteStore final : public Store {
   // ---- writes (serialised on the writer connection; sqlite_commit.cpp, sqlite_write.cpp) ----
 
   CommitOutcome commit_cycle(const NewCycle& cycle) override;
-  void save_served_order(std::string_view project, std::string_view cycle_id, std::span<const std::string> order,
+  void save_served_order(std::string_view project, std::string_view client_id, std::span<const std::string> order,
                          std::uint64_t model_version, std::span<const std::string> changed_files) override;
   bool delete_project(std::string_view project) override;
 
   // ---- reads (reader pool; each a consistent snapshot; sqlite_read.cpp) ----
 
   bool project_exists(std::string_view project) const override;
-  std::optional<CycleResults> cycle_results(std::string_view project, std::string_view cycle_id) const override;
-  std::optional<ServedOrder> find_served_order(std::string_view project, std::string_view cycle_id) const override;
+  std::optional<CycleResults> cycle_results(std::string_view project, std::string_view client_id) const override;
+  std::optional<ServedOrder> find_served_order(std::string_view project, std::string_view client_id) const override;
   std::optional<PendingChange> pending_change(std::string_view project) const override;
   std::optional<ProjectState> load_project_state(std::string_view project) const override;
   std::vector<std::string> recent_tests(std::string_view project, std::uint64_t n_cycles) const override;

@@ -17,13 +17,13 @@ namespace {
 
 }  // namespace
 
-void SqliteStore::save_served_order(std::string_view project, std::string_view cycle_id, std::span<const std::string> order,
+void SqliteStore::save_served_order(std::string_view project, std::string_view client_id, std::span<const std::string> order,
                                     std::uint64_t model_version, std::span<const std::string> changed_files) {
   if (project.empty()) invalid("project name is empty");
-  if (cycle_id.empty()) invalid("cycle id is empty");
-  const std::string order_json = served_order_column(order, cycle_id);
+  if (client_id.empty()) invalid("cycle id is empty");
+  const std::string order_json = served_order_column(order, client_id);
   const std::optional<std::string> files_json =
-      file_list_column(changed_files, "changed files of the served order for cycle '" + std::string(cycle_id) + "'");
+      file_list_column(changed_files, "changed files of the served order for cycle '" + std::string(client_id) + "'");
   const std::int64_t now = unix_time_ms();
   std::lock_guard lock(writer_mutex_);
   Transaction transaction(writer_);
@@ -32,7 +32,7 @@ void SqliteStore::save_served_order(std::string_view project, std::string_view c
     static const std::string sql = upsert_served_order_sql(SqlDialect::sqlite);
     auto s = writer_.cached(sql);
     s->bind_int(1, project_id)
-        .bind_text(2, cycle_id)
+        .bind_text(2, client_id)
         .bind_text(3, order_json)
         .bind_int(4, static_cast<std::int64_t>(model_version))
         .bind_int(5, now)
