@@ -3,28 +3,17 @@
 #include <string>
 
 #include "server/http/api_error.h"
+#include "server/http/json_string_state.h"
 
 namespace qprio::server {
 
 std::optional<std::size_t> find_excess_depth(std::string_view text, std::size_t max_depth) noexcept {
   std::size_t depth = 0;
-  bool in_string = false;
-  bool escaped = false;
+  JsonStringState strings;
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
-    if (in_string) {
-      if (escaped) {
-        escaped = false;
-      } else if (c == '\\') {
-        escaped = true;
-      } else if (c == '"') {
-        in_string = false;
-      }
-      continue;
-    }
-    if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
+    if (strings.inside(c)) continue;
+    if (c == '[' || c == '{') {
       if (++depth > max_depth) return i;
     } else if ((c == ']' || c == '}') && depth > 0) {
       --depth;

@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "server/http/json_reader.h"
+#include "server/http/json_string_state.h"
 #include "server/service/validation.h"
 
 namespace qprio::server {
@@ -199,21 +200,14 @@ SyntaxFault invalid_utf8_fault(std::string_view text) {
 
 SyntaxFault bracket_fault(std::string_view text) {
   std::string open;
-  bool in_string = false, escaped = false, closed = false;
+  JsonStringState strings;
+  bool closed = false;  // the top-level value has ended (never inside a string: none can open after it)
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
-    if (in_string) {
-      if (escaped) {
-        escaped = false;
-      } else if (c == '\\') {
-        escaped = true;
-      } else if (c == '"') {
-        in_string = false;
-      }
-    } else if (closed) {
+    if (closed) {
       if (!json_space(c)) return {i, "unexpected trailing content"};
-    } else if (c == '"') {
-      in_string = true;
+    } else if (strings.inside(c)) {
+      continue;
     } else if (c == '{' || c == '[') {
       if (open.size() == kMaxJsonDepth) return {i, depth_reason()};
       open.push_back(c == '{' ? '}' : ']');
