@@ -47,9 +47,10 @@ Selection select_all(std::span<const double> expected) {
 double share_for_confidence(std::span<const double> first_failure_shares, double confidence) {
   std::vector<double> sorted(first_failure_shares.begin(), first_failure_shares.end());
   std::sort(sorted.begin(), sorted.end());
-  // The smallest count c with c / n >= confidence; the c-th smallest share catches those c cycles.
+  // The smallest count c with c / (n + 1) >= confidence: a new exchangeable share is equally likely to
+  // fall in each of the n + 1 gaps the sorted shares leave, and the c-th smallest covers c of them.
   const double n = static_cast<double>(sorted.size());
-  std::size_t needed = static_cast<std::size_t>(std::ceil(confidence * n - 1e-9));
+  std::size_t needed = static_cast<std::size_t>(std::ceil(confidence * (n + 1.0) - 1e-9));
   needed = std::clamp<std::size_t>(needed, 1, sorted.size());
   return sorted[needed - 1];
 }

@@ -34,9 +34,13 @@ Selection fill_time_budget(std::span<const double> expected, double budget_secon
 // Every position (a full run, or no subset asked for).
 Selection select_all(std::span<const double> expected);
 
-// The smallest share s of a cycle's expected test time such that, in at least `confidence` of the past
-// cycles, the first failure fell within s: `first_failure_shares[i]` is the share of cycle i's test time
-// spent up to and including its first failing test (in (0, 1]), in the order that cycle was given.
+// The share s of a cycle's expected test time that the next failing cycle's first failure falls within
+// with probability at least `confidence`, when that cycle is like the past ones (exchangeable):
+// `first_failure_shares[i]` is the share of past cycle i's test time spent up to and including its first
+// failing test (in [0, 1]), in the order that cycle was given. The answer is the ceil((n + 1) * confidence)-th
+// smallest of the n shares (the split-conformal quantile), the largest when n is too small for that: the
+// plain ceil(n * confidence)-th covers a new cycle only with probability ceil(n * confidence) / (n + 1),
+// 0.86 for a 90% target on 20 cycles, and measured so in replay (docs/agent.md, "Replaying subsets").
 // Requires 0 < confidence <= 1 and a non-empty span; the answer is one of the given shares.
 double share_for_confidence(std::span<const double> first_failure_shares, double confidence);
 

@@ -408,11 +408,13 @@ TEST_F(PytestPlugin, ASkippedTestIsNotNewAfterItsFirstCycleNorWhatABudgetOfZeroR
   }
 }
 
-TEST_F(PytestPlugin, AConfidenceTargetSelectsASmallSubsetOnceTenFailingCyclesAreEvaluated) {
-  // The failures always sit in the two always-failing tests (and the flaky one, once).
+TEST_F(PytestPlugin, AConfidenceTargetSelectsASmallSubsetOnceEnoughCyclesOutweighTheFirst) {
+  // The failures always sit in the two always-failing tests (and the flaky one, once). The first cycle ran
+  // in collection order, every test new, and found its first failure at 80% of the time: a 90% promise on n
+  // failing cycles needs the ceil(0.9 (n + 1))-th smallest share, which leaves that cycle out from n = 19.
   qprio::testing::Daemon daemon;
-  for (int cycle = 1; cycle <= 11; ++cycle) pytest(cycle, true, daemon_env(daemon, client_id("k", cycle)));
-  const PytestRun target = pytest(12, true, daemon_env(daemon, "k12"), {"--qprio-confidence", "90%"});
+  for (int cycle = 1; cycle <= 19; ++cycle) pytest(cycle, true, daemon_env(daemon, client_id("k", cycle)));
+  const PytestRun target = pytest(20, true, daemon_env(daemon, "k20"), {"--qprio-confidence", "90%"});
   const std::string all = target.run.out + target.run.err;
   EXPECT_EQ(target.run.exit_code, 1) << all;  // a failing test ran
   EXPECT_GE(target.executed.size(), 1u) << all;
@@ -421,9 +423,9 @@ TEST_F(PytestPlugin, AConfidenceTargetSelectsASmallSubsetOnceTenFailingCyclesAre
   EXPECT_NE(all.find("qprio: confidence 90% over "), std::string::npos) << all;
   EXPECT_NE(all.find("deselected"), std::string::npos) << all;
   // QPRIO_FULL=1 runs everything, and says so.
-  std::vector<std::string> env = daemon_env(daemon, "k13");
+  std::vector<std::string> env = daemon_env(daemon, "k21");
   env.push_back("QPRIO_FULL=1");
-  const PytestRun full = pytest(13, true, env, {"--qprio-confidence", "90%"});
+  const PytestRun full = pytest(21, true, env, {"--qprio-confidence", "90%"});
   EXPECT_EQ(full.executed.size(), 16u) << full.run.out;
   EXPECT_NE(full.run.out.find("qprio: full run: "), std::string::npos) << full.run.out;
 }

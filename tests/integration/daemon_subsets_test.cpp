@@ -275,7 +275,7 @@ TEST_P(DaemonSubsets, ConfidenceReadsOnlyFailingCyclesThatRanEverything) {
   EXPECT_EQ(after_subsets["subset"]["cycles"], 10);
   EXPECT_EQ(get_json(cli, "/api/v1/projects/p/subsets")["cycles"], 10);
   // Two full runs (everything served and every result posted) where a 5 s test fails: both are read, and
-  // the 9th of the ten newest complete shares is now one of theirs (t7, now ranked first: 5 of 100.1 s), so
+  // the 10th of the ten newest complete shares is now one of theirs (t7, now ranked first: 5 of 100.1 s), so
   // the subset buys a 5 s test where it bought only the 0.1 s one.
   for (int c = 0; c < 2; ++c) {
     const std::string id = numbered("f", c);
@@ -557,7 +557,9 @@ TEST_P(DaemonSubsets, SubsetsReportFiguresMatchThoseComputedFromTheServedOrders)
     std::vector<double> firsts;
     for (const auto& c : failing) firsts.push_back(c.shares.front());
     std::sort(firsts.begin(), firsts.end());
-    const double share = firsts[static_cast<std::size_t>(std::ceil(targets[k] * 12 - 1e-9)) - 1];
+    // The conformal rank ceil((n + 1) c) of n = 12 shares, the largest when that exceeds n.
+    const std::size_t rank = std::min<std::size_t>(static_cast<std::size_t>(std::ceil(targets[k] * 13 - 1e-9)), 12);
+    const double share = firsts[rank - 1];
     expect_figures(row, failing, share);
     EXPECT_GE(row["failing_cycles_caught"].get<double>(), targets[k]);
   }
