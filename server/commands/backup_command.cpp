@@ -5,6 +5,7 @@
 #include <iostream>
 #include <string>
 
+#include "server/commands/command_line.h"
 #include "server/store/sqlite/backup.h"
 #include "server/store/store.h"
 #include "server/store/store_error.h"
@@ -39,15 +40,7 @@ int run_backup_command(int argc, char** argv) {
       "integrity_check, foreign keys, qprio's application id and schema version) before it is renamed\n"
       "over FILE. Restore: stop qpriod, copy the checked file to its --db path (remove a stale -wal and\n"
       "-shm beside it), start qpriod. Exit status 0 done, 1 failed, 2 usage.");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp&) {
-    std::cout << app.help();
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "qpriod backup: " << e.what() << "\n";
-    return 2;
-  }
+  if (const auto done = parse_command_line(app, argc, argv)) return *done;
   if (check.empty() && to.empty()) {
     std::cerr << "qpriod backup: give --to FILE (with --db PATH) or --check FILE\n";
     return 2;

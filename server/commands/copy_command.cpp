@@ -5,6 +5,7 @@
 #include <iostream>
 #include <string>
 
+#include "server/commands/command_line.h"
 #include "server/store/copy.h"
 #include "server/store/store.h"
 #include "server/store/store_error.h"
@@ -24,15 +25,7 @@ int run_copy_command(int argc, char** argv) {
       "from one snapshot of the source and written in one transaction, so a failed copy leaves the\n"
       "destination as it was. Stop the daemons of the source first if nothing may be missing from the\n"
       "copy. Passwords may come from PGPASSWORD or ~/.pgpass. Exit status 0 done, 1 failed, 2 usage.");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp&) {
-    std::cout << app.help();
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "qpriod copy: " << e.what() << "\n";
-    return 2;
-  }
+  if (const auto done = parse_command_line(app, argc, argv)) return *done;
   try {
     const store::CopyReport report = store::copy_database(from, to);
     std::cout << "copied " << report.projects() << " projects and " << report.cycles() << " cycles from "
