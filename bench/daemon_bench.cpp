@@ -186,8 +186,9 @@ double& post_without_changes_p50() {
 }
 
 // POST of an n-test cycle carrying `changes` changed files (0: none), each cycle's files drawn afresh, on
-// a project whose earlier cycles carried as many: parse, validate, evaluate (twice ranked with changes:
-// change_moved_order), train with the change signals, learn the evidence and commit its blob.
+// a project whose earlier cycles carried as many: parse, validate, evaluate (ranked with the change, one
+// merge also deciding change_moved_order), train with the change signals, learn the evidence and commit
+// its blob. QPRIO_BENCH_LOG=debug logs each cycle's stage timings (bench/in_process_daemon.h).
 void BM_PostCycleChangedFiles(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const int changes = static_cast<int>(state.range(1));

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -30,10 +31,13 @@ class InProcessDaemon {
     config_.host = "127.0.0.1";
     config_.port = 0;
     config_.db_path = db.empty() ? (dir_ / "bench.db").string() : db;
-    config_.log_level = "warn";
+    // QPRIO_BENCH_LOG=debug logs each cycle's stage timings (evaluate_ms, train_ms, commit_ms) and each
+    // request's, as JSON lines on stderr: where a benchmark's milliseconds go, without a profiler.
+    const char* level = std::getenv("QPRIO_BENCH_LOG");
+    config_.log_level = level != nullptr ? level : "warn";
     // Once per process: a second daemon (a replica) shares the logger.
-    static const bool logging_configured = [] {
-      server::configure_logging("text", "warn");
+    static const bool logging_configured = [level] {
+      server::configure_logging(level != nullptr ? "json" : "text", level != nullptr ? level : "warn");
       return true;
     }();
     (void)logging_configured;

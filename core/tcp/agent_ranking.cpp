@@ -1,10 +1,12 @@
 #include "core/tcp/agent_ranking.h"
 
 #include <algorithm>
+#include <optional>
 
 #include "core/tcp/comparator_sort.h"
 #include "core/tcp/name_heads.h"
 #include "core/tcp/pairwise_agent.h"
+#include "core/tcp/prior_orders.h"
 
 namespace qprio::tcp {
 
@@ -39,12 +41,6 @@ bool AgentComparator::operator()(std::size_t a, std::size_t b) {
 
 namespace {
 
-// The prior's key of every view with its index, sorted once.
-struct IndexedPrior {
-  PriorKey key;
-  std::uint32_t index = 0;
-};
-
 // What one comparison of the merge reads, moved with the test through the merge (sequential reads).
 struct MergeKey {
   double log_duration = 0.0;
@@ -60,47 +56,27 @@ constexpr std::size_t kMaxKeyed = std::size_t{1} << (32 - kCategoryBits);
 
 namespace {
 
-// 1. The prior alone is a strict weak order: sorted once, each test's position in it replaces the
-// comparator's fallback chain (score or recency, duration, name) by one integer compare. Ties end in the
-// index, so where no pair state has evidence this order is already the merge sort's answer.
+// 1. The prior alone is a strict weak order: sorted once (prior_order, or taken from a PriorOrders that
+// has it), each test's position in it replaces the comparator's fallback chain (score or recency, duration,
+// name) by one integer compare. Ties end in the index, so where no pair state has evidence this order is
+// already the merge sort's answer.
 class SortedPrior {
  public:
-  SortedPrior(const AgentModel& model, std::span<const TestView> views, const PriorRule& rule)
-      : views_(views), rule_(rule), prior_(views.size()) {
-    const NameHeads heads = NameHeads::of(views.size(), [&](std::size_t i) { return views[i].rule.name; });
-    for (std::size_t i = 0; i < views.size(); ++i)
-      prior_[i] = IndexedPrior{prior_key(model.config, rule, views[i], heads.head(views[i].rule.name)),
-                               static_cast<std::uint32_t>(i)};
-    std::sort(prior_.begin(), prior_.end(), [&](const IndexedPrior& x, const IndexedPrior& y) {
-      const int c = compare(x, y);
-      return c != 0 ? c < 0 : x.index < y.index;
-    });
+  SortedPrior(const AgentModel& model, std::span<const TestView> views, const PriorRule& rule,
+              PriorOrders* orders = nullptr)
+      : sorted_(orders != nullptr ? &orders->order(rule) : &own_) {
+    if (orders == nullptr) own_ = prior_order(model.config, rule, views);
   }
+  SortedPrior(const SortedPrior&) = delete;  // sorted_ may point at own_
+  SortedPrior& operator=(const SortedPrior&) = delete;
   // The tests in the prior's order.
-  std::vector<std::size_t> order() const {
-    std::vector<std::size_t> order(prior_.size());
-    for (std::size_t k = 0; k < prior_.size(); ++k) order[k] = prior_[k].index;
-    return order;
-  }
+  std::vector<std::size_t> order() const { return std::vector<std::size_t>(sorted_->order.begin(), sorted_->order.end()); }
   // Each test's position in the prior's order, equal tests sharing one.
-  std::vector<std::uint32_t> positions() const {
-    std::vector<std::uint32_t> position(prior_.size());
-    std::uint32_t at = 0;
-    for (std::size_t k = 0; k < prior_.size(); ++k) {
-      if (k > 0 && compare(prior_[k - 1], prior_[k]) != 0) ++at;
-      position[prior_[k].index] = at;
-    }
-    return position;
-  }
+  const std::vector<std::uint32_t>& positions() const { return sorted_->positions; }
 
  private:
-  // Three-way: < 0 when x runs first under the prior.
-  int compare(const IndexedPrior& x, const IndexedPrior& y) const {
-    return compare_prior(rule_, x.key, views_[x.index].rule.name, y.key, views_[y.index].rule.name);
-  }
-  std::span<const TestView> views_;
-  PriorRule rule_;
-  std::vector<IndexedPrior> prior_;
+  PriorOrder own_;
+  const PriorOrder* sorted_;
 };
 
 // 2. The learned decisions, from the states on the table's allocated pages (every other state has no
@@ -166,7 +142,7 @@ std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const 
   const bool changes = !levels.empty();
   std::vector<MergeKey> keys(n);
   {
-    const std::vector<std::uint32_t> position = prior.positions();
+    const std::vector<std::uint32_t>& position = prior.positions();
     for (std::size_t i = 0; i < n; ++i)
       keys[i] = MergeKey{views[i].log_duration, views[i].log_smith, position[i],
                          static_cast<std::uint32_t>(i) << kCategoryBits | category(views[i])};
@@ -186,6 +162,95 @@ std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const 
   std::vector<std::size_t> order(n);
   for (std::size_t k = 0; k < n; ++k) order[k] = keys[k].index_category >> kCategoryBits;
   return order;
+}
+
+namespace {
+
+// Whether the order without the change sorts its prior as the one with it does (agent_prior.h): the
+// history prior, or own_file_first with every test in one tier.
+bool plain_prior_is_the_same(const PriorRule& with, std::span<const TestView> views) {
+  if (with.prior == ChangePrior::history) return true;
+  return with.prior == ChangePrior::own_file_first &&
+         std::none_of(views.begin(), views.end(), [](const TestView& v) { return (v.change_level & kOwnLevel) != 0; });
+}
+
+// A MergeKey with the test's position in the prior of the order without the change beside it.
+struct DualMergeKey {
+  double log_duration = 0.0;
+  double log_smith = 0.0;
+  std::uint32_t prior = 0;
+  std::uint32_t plain_prior = 0;
+  std::uint32_t index_category = 0;
+};
+
+// The views as the order without the change reads them.
+std::vector<TestView> without_change(std::span<const TestView> views) {
+  std::vector<TestView> plain(views.begin(), views.end());
+  for (TestView& v : plain) {
+    v.change_level = 0;
+    v.change_score = 0.0;
+    v.change_evidence = 0.0;
+  }
+  return plain;
+}
+
+}  // namespace
+
+ChangeRanking rank_by_agent_with_change(const AgentModel& model, std::span<const TestView> views, PriorOrders* orders) {
+  const std::size_t n = views.size();
+  if (orders != nullptr && (orders->views().data() != views.data() || !(orders->config() == model.config))) {
+    orders->bind(model.config, std::vector<TestView>(views.begin(), views.end()));
+    views = orders->views();
+  }
+  if (n >= kMaxKeyed || categories() > kCategoryMask + 1) {
+    ChangeRanking r{rank_by_agent(model, views, true), false};
+    r.moved = r.order != rank_by_agent(model, without_change(views), false);
+    return r;
+  }
+  const PriorRule rule = prior_rule(model, true);
+  const SortedPrior prior(model, views, rule, orders);
+  const bool shared = plain_prior_is_the_same(rule, views);
+  std::optional<SortedPrior> own_plain;
+  if (!shared) own_plain.emplace(model, views, prior_rule(model, false), orders);  // its keys read no change field
+  const SortedPrior& plain = shared ? prior : *own_plain;
+  const LearnedDecisions learned(model);
+  if (!learned.any) {
+    ChangeRanking r{prior.order(), false};
+    r.moved = !shared && r.order != plain.order();
+    return r;
+  }
+  const std::vector<std::uint8_t> levels = change_levels(views);
+  const bool changes = !levels.empty();
+  std::vector<DualMergeKey> keys(n);
+  {
+    const std::vector<std::uint32_t>& position = prior.positions();
+    const std::vector<std::uint32_t>& plain_position = plain.positions();
+    for (std::size_t i = 0; i < n; ++i)
+      keys[i] = DualMergeKey{views[i].log_duration, views[i].log_smith, position[i], plain_position[i],
+                             static_cast<std::uint32_t>(i) << kCategoryBits | category(views[i])};
+  }
+  // rank_by_agent's comparison with the change, and while no answer differed the one without it.
+  const std::span<const std::int8_t> decisions = learned.by_state;
+  bool moved = false;
+  comparator_sort_items(keys, [&](const DualMergeKey& x, const DualMergeKey& y) {
+    const std::uint32_t cx = x.index_category & kCategoryMask, cy = y.index_category & kCategoryMask;
+    const bool pair_learned = learned.pair_learned[cx << kCategoryBits | cy] != 0;
+    const double log_duration_diff = x.log_duration - y.log_duration, log_smith_diff = x.log_smith - y.log_smith;
+    const int bucket = pair_learned && changes ? change_bucket(levels[x.index_category >> kCategoryBits],
+                                                               levels[y.index_category >> kCategoryBits])
+                                               : 0;
+    const std::int8_t d = pair_learned ? decisions[encode(cx, cy, log_duration_diff, log_smith_diff, bucket)] : 0;
+    const bool before = d != 0 ? d > 0 : x.prior < y.prior;
+    if (!moved) {
+      const std::int8_t plain_d =
+          !pair_learned ? 0 : bucket == 0 ? d : decisions[encode(cx, cy, log_duration_diff, log_smith_diff, 0)];
+      moved = (plain_d != 0 ? plain_d > 0 : x.plain_prior < y.plain_prior) != before;
+    }
+    return before;
+  });
+  ChangeRanking r{std::vector<std::size_t>(n), moved};
+  for (std::size_t k = 0; k < n; ++k) r.order[k] = keys[k].index_category >> kCategoryBits;
+  return r;
 }
 
 }  // namespace qprio::tcp

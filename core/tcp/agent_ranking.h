@@ -17,6 +17,7 @@
 #include "core/tcp/agent_prior.h"
 #include "core/tcp/name_heads.h"
 #include "core/tcp/pair_state.h"
+#include "core/tcp/prior_orders.h"
 
 namespace qprio::tcp {
 
@@ -55,5 +56,22 @@ class AgentComparator {
 // encode the pair; with no learned state at all, the prior's order is the answer without a merge
 // (tests/core/tcp_agent_keyed_rank_test.cpp checks every order against comparator_sort with agent_before).
 std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views, bool with_change = false);
+
+// rank_by_agent(model, views, true), and whether it differs from rank_by_agent(model, plain, false), `plain`
+// being `views` with the change fields (change_level, change_score, change_evidence) zero: whether the change
+// moved the agent's order. Both merges start from one sequence and make the same moves while they answer
+// alike, and the first comparison they answer differently puts two tests of one merged run in opposite
+// orders, which no later merge undoes; so one merge that also asks the question without the change (until
+// the answers first differ) decides it, and the order without the change is sorted only for its prior,
+// and not at all where that prior is the one the change chose (the history prior, or own_file_first with
+// no test's own file changed).
+struct ChangeRanking {
+  std::vector<std::size_t> order;
+  bool moved = false;
+};
+// `orders`, when given, keeps the prior orders sorted (prior_orders.h): bound to `views` here unless
+// `views` are already the ones it holds (a caller that moved its views in).
+ChangeRanking rank_by_agent_with_change(const AgentModel& model, std::span<const TestView> views,
+                                        PriorOrders* orders = nullptr);
 
 }  // namespace qprio::tcp

@@ -184,10 +184,13 @@ std::vector<std::uint8_t> ChangeEvidence::to_bytes() const {
     const Links& list = links_of(id);
     body.u64(list.size());
     for (const Link& l : list) {
-      body.u32(l.test);
-      body.u32(l.stamp);
-      body.u32(l.failures);
-      body.f64(l.failed);
+      // One append per link (u32 test, stamp, failures, f64 failed): a checkpoint writes up to a million.
+      std::array<std::uint8_t, 3 * 4 + 8> record;
+      std::memcpy(record.data(), &l.test, 4);
+      std::memcpy(record.data() + 4, &l.stamp, 4);
+      std::memcpy(record.data() + 8, &l.failures, 4);
+      std::memcpy(record.data() + 12, &l.failed, 8);
+      body.raw(record);
     }
   }
   ByteWriter w;

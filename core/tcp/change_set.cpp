@@ -1,6 +1,7 @@
 #include "core/tcp/change_set.h"
 
 #include <algorithm>
+#include <iterator>
 
 #include "core/tcp/test_file.h"
 
@@ -27,14 +28,23 @@ ChangeSet::ChangeSet(std::vector<std::string> files) : files_(std::move(files)) 
   }
   sort_unique(stems_);
   if (files_.size() > kMaxEvidenceFiles) return;
+  // The files under one directory sit next to each other in sorted order, so a directory is new exactly
+  // when the file before does not start with it: each is made once (a change of 100 files in a few
+  // directories makes a few dozen, not 500 to sort and deduplicate), and in sorted order, since a later
+  // file's new directory sorts after every directory of the files before it. One merge then gives the keys.
+  std::vector<std::string> directories;
+  std::string_view previous;
   for (const std::string& f : files_) {
-    keys_.push_back(f);
-    for (std::size_t slash = f.find('/'); slash != std::string::npos; slash = f.find('/', slash + 1))
-      keys_.push_back(f.substr(0, slash + 1));
-    for (std::string& t : name_tokens(f)) tokens_.push_back(std::move(t));
+    for (std::size_t slash = f.find('/'); slash != std::string::npos; slash = f.find('/', slash + 1)) {
+      const std::string_view directory(f.data(), slash + 1);
+      if (!previous.starts_with(directory)) directories.emplace_back(directory);
+    }
+    previous = f;
   }
-  sort_unique(keys_);
-  sort_unique(tokens_);
+  keys_.reserve(files_.size() + directories.size());
+  std::merge(files_.begin(), files_.end(), std::make_move_iterator(directories.begin()),
+             std::make_move_iterator(directories.end()), std::back_inserter(keys_));
+  keys_.erase(std::unique(keys_.begin(), keys_.end()), keys_.end());  // a "file" ending in '/' is a directory too
   for (const std::string& f : files_) name_token_hashes(f, token_hashes_);
   std::sort(token_hashes_.begin(), token_hashes_.end());
   token_hashes_.erase(std::unique(token_hashes_.begin(), token_hashes_.end()), token_hashes_.end());
@@ -49,7 +59,6 @@ bool ChangeSet::contains(std::string_view file) const noexcept {
   return sorted_contains(files_, file);
 }
 bool ChangeSet::has_stem(std::string_view stem) const noexcept { return sorted_contains(stems_, stem); }
-bool ChangeSet::has_token(std::string_view token) const noexcept { return sorted_contains(tokens_, token); }
 
 double ChangeSet::evidence_weight() const noexcept {
   constexpr double kTypicalChange = 8.0;

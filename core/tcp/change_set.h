@@ -1,6 +1,7 @@
 // ChangeSet: the files one cycle's change touched (repository-relative paths, deduplicated and sorted),
 // with what the change signals look up in them: every directory prefix, the normalised stems and the
-// name tokens. Built once per rank or learn call; immutable afterwards, so thread-safe to read.
+// name tokens (as hashes). Built once per request (a POST's evaluation and learning share one); immutable
+// afterwards, so thread-safe to read.
 #pragma once
 
 #include <cstddef>
@@ -32,11 +33,8 @@ class ChangeSet {
   // ("a/b/c.x" gives "a/b/c.x", "a/b/", "a/"), deduplicated, sorted. Empty for a change of more than
   // kMaxEvidenceFiles files.
   std::span<const std::string> keys() const noexcept { return keys_; }
-  // The lowercased words of the changed paths (test_file.h, name_tokens), deduplicated, sorted; empty for
-  // a change of more than kMaxEvidenceFiles files.
-  std::span<const std::string> tokens() const noexcept { return tokens_; }
-  bool has_token(std::string_view token) const noexcept;
-  // The tokens as name_token_hashes gives them, sorted.
+  // Whether a lowercased word of the changed paths (test_file.h, name_tokens) has this hash, as
+  // name_token_hashes gives it; never for a change of more than kMaxEvidenceFiles files.
   bool has_token_hash(std::uint64_t hash) const noexcept;
   bool has_tokens() const noexcept { return !token_hashes_.empty(); }
   // How much one file of this change weighs as evidence: 1 for a change of up to 8 files, falling as
@@ -47,8 +45,7 @@ class ChangeSet {
   std::vector<std::string> files_;
   std::vector<std::string> stems_;
   std::vector<std::string> keys_;
-  std::vector<std::string> tokens_;
-  std::vector<std::uint64_t> token_hashes_;
+  std::vector<std::uint64_t> token_hashes_;  // sorted, distinct
 };
 
 }  // namespace qprio::tcp

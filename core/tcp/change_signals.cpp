@@ -10,9 +10,48 @@ namespace qprio::tcp {
 
 namespace {
 
+// The distinct token hashes of one ranking with their document frequencies, each hash one probe of an
+// open-addressing table (at least twice as many slots as tokens) instead of a sort and a binary search.
+class TokenFrequencies {
+ public:
+  explicit TokenFrequencies(std::size_t tokens) {
+    while ((std::size_t{1} << bits_) < 2 * tokens) ++bits_;
+    slots_.assign(std::size_t{1} << bits_, kEmpty);
+    distinct_.reserve(tokens);
+    df_.reserve(tokens);
+  }
+  // The dense index of `hash`, counted once more.
+  std::uint32_t count(std::uint64_t hash) {
+    const std::size_t mask = slots_.size() - 1;
+    // Fibonacci hashing: the hash's high bits after a multiply spread FNV's similar words over the table.
+    for (std::size_t at = (hash * 0x9e3779b97f4a7c15ULL) >> (64 - bits_);; at = (at + 1) & mask) {
+      if (slots_[at] == kEmpty) {
+        slots_[at] = static_cast<std::uint32_t>(distinct_.size());
+        distinct_.push_back(hash);
+        df_.push_back(0);
+      }
+      const std::uint32_t index = slots_[at];
+      if (distinct_[index] == hash) {
+        ++df_[index];
+        return index;
+      }
+    }
+  }
+  std::span<const std::uint64_t> distinct() const noexcept { return distinct_; }
+  std::span<const std::uint32_t> df() const noexcept { return df_; }
+
+ private:
+  static constexpr std::uint32_t kEmpty = 0xffffffffu;
+  unsigned bits_ = 4;
+  std::vector<std::uint32_t> slots_;
+  std::vector<std::uint64_t> distinct_;
+  std::vector<std::uint32_t> df_;
+};
+
 void fill_names(const ChangeSet& changes, std::span<const ChangeSubject> subjects, std::vector<ChangeSignal>& out) {
   if (!changes.has_tokens() || subjects.size() < 2) return;
-  // Each subject's distinct token hashes, one flat array: subject i owns [begin[i], begin[i + 1]).
+  // Each subject's distinct token hashes, one flat array: subject i owns [begin[i], begin[i + 1]), sorted,
+  // which is the order its weights are summed in.
   std::vector<std::uint64_t> tokens;
   std::vector<std::size_t> begin(subjects.size() + 1, 0);
   tokens.reserve(subjects.size() * 8);
@@ -24,33 +63,31 @@ void fill_names(const ChangeSet& changes, std::span<const ChangeSubject> subject
     tokens.erase(std::unique(tokens.begin() + static_cast<std::ptrdiff_t>(from), tokens.end()), tokens.end());
     begin[i + 1] = tokens.size();
   }
-  // Document frequencies: the distinct hashes sorted, counted in one pass.
-  std::vector<std::uint64_t> sorted(tokens);
-  std::sort(sorted.begin(), sorted.end());
-  std::vector<std::uint64_t> distinct;
-  std::vector<std::uint32_t> df;
-  for (std::size_t k = 0; k < sorted.size(); ++k) {
-    if (k == 0 || sorted[k] != sorted[k - 1]) {
-      distinct.push_back(sorted[k]);
-      df.push_back(0);
-    }
-    ++df.back();
-  }
+  // Document frequencies, and each token's index among the distinct ones.
+  TokenFrequencies frequencies(tokens.size());
+  std::vector<std::uint32_t> index(tokens.size());
+  for (std::size_t k = 0; k < tokens.size(); ++k) index[k] = frequencies.count(tokens[k]);
   // A token every test has weighs nothing; one only this test has weighs log(n). Once per distinct
   // token, with whether the change mentions it.
   const double n = static_cast<double>(subjects.size());
+  const std::span<const std::uint64_t> distinct = frequencies.distinct();
+  const std::span<const std::uint32_t> df = frequencies.df();
+  // The weight depends on the frequency alone, and most tokens share a few (one test's own words: 1), so
+  // each frequency's logarithm is taken once.
   std::vector<double> idf(distinct.size());
-  std::vector<bool> mentioned(distinct.size());
+  std::vector<std::uint8_t> mentioned(distinct.size());
+  std::vector<double> idf_of_df(subjects.size() + 1, -1.0);  // -1: not taken yet (a weight is >= 0)
   for (std::size_t d = 0; d < distinct.size(); ++d) {
-    idf[d] = std::log(n / df[d]);
-    mentioned[d] = changes.has_token_hash(distinct[d]);
+    double& weight = idf_of_df[df[d]];
+    if (weight < 0.0) weight = std::log(n / df[d]);
+    idf[d] = weight;
+    mentioned[d] = changes.has_token_hash(distinct[d]) ? 1 : 0;
   }
   for (std::size_t i = 0; i < subjects.size(); ++i) {
     double total = 0.0, shared = 0.0;
     for (std::size_t k = begin[i]; k < begin[i + 1]; ++k) {
-      const auto at = static_cast<std::size_t>(std::lower_bound(distinct.begin(), distinct.end(), tokens[k]) - distinct.begin());
-      total += idf[at];
-      if (mentioned[at]) shared += idf[at];
+      total += idf[index[k]];
+      if (mentioned[index[k]]) shared += idf[index[k]];
     }
     out[i].names = total > 0.0 ? shared / total : 0.0;
   }

@@ -34,6 +34,7 @@ struct RuleKey {
 
   static RuleKey of(const TestHistory* history, double expected_duration, std::string_view name,
                     FailureEvidence evidence = FailureEvidence::every_failure) noexcept;
+  friend bool operator==(const RuleKey&, const RuleKey&) = default;  // names by content
 };
 
 // latest_failure: the test whose latest failure is most recent first (runs since its last failure,

@@ -48,6 +48,8 @@ struct TestView {
   void finish() noexcept;
   static TestView of(const TestHistory* history, double expected_duration, double eps, std::string_view name,
                      const FailurePrior& prior = {}) noexcept;
+  // Every field equal (names by content): what tells a cache of orders (prior_orders.h) it has these views.
+  friend bool operator==(const TestView&, const TestView&) = default;
 };
 
 // Bumped whenever the state definition changes: a model trained on another encoding cannot be reused.

@@ -9,6 +9,7 @@
 #include "core/tcp/agent_prior.h"
 #include "core/tcp/metrics.h"
 #include "core/tcp/name_heads.h"
+#include "core/tcp/prior_orders.h"
 
 namespace qprio::tcp {
 
@@ -77,15 +78,26 @@ bool agent_before(const AgentModel& m, const TestView& a, const TestView& b, boo
 }
 
 namespace {
+// The history prior's APFDc on a failing cycle, as score_change_priors found it: the order of one of the two
+// rules score_prior_rules scores (the calibrated Smith's rule when `smith`, else latest_failure), so that
+// rule's sort is not repeated. Set only when no two tests tie on the whole key (name included): then the
+// order is the one every sort gives.
+struct HistoryScore {
+  bool known = false;
+  bool smith = false;
+  double apfdc = 0.0;
+};
 std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
-                        std::uint64_t cycle_index);
-void score_change_priors(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes);
+                        std::uint64_t cycle_index, const HistoryScore& history);
+HistoryScore score_change_priors(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
+                                 PriorOrders* orders);
 }  // namespace
 
 std::size_t train_on_cycle(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
-                           std::uint64_t cycle_index, bool with_change) {
-  if (with_change) score_change_priors(m, views, outcomes);  // before train_pairs: the priors as they stood
-  const std::size_t trained = train_pairs(m, views, outcomes, cycle_index);
+                           std::uint64_t cycle_index, bool with_change, PriorOrders* orders) {
+  // Before train_pairs: the priors as they stood.
+  const HistoryScore history = with_change ? score_change_priors(m, views, outcomes, orders) : HistoryScore{};
+  const std::size_t trained = train_pairs(m, views, outcomes, cycle_index, history);
   if (with_change)
     for (std::size_t i = 0; i < outcomes.size(); ++i) {
       AgentModel::ChangeCell& cell = m.change_cells[change_cell(views[i])];
@@ -106,36 +118,45 @@ std::size_t train_on_cycle(AgentModel& m, std::span<const TestView> views, std::
 }
 
 namespace {
-// The three change priors' orders of a failing cycle with a change, each scored on its verdicts (APFDc).
-void score_change_priors(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes) {
+// The change priors' orders of a failing cycle with a change, each scored on its verdicts (APFDc): each
+// prior's order from `orders` when it holds these views (the ranking of the same POST sorted it), else
+// sorted here. own_file_first is the history prior's order when no test's own file changed (every key in
+// one tier), so that order is scored once.
+HistoryScore score_change_priors(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
+                                 PriorOrders* orders) {
   const std::size_t n = outcomes.size();
   bool failing = false;
   for (const RankedOutcome& o : outcomes) failing = failing || o.failed;
-  if (!failing || n < 2) return;
+  if (!failing || n < 2) return {};
   double total = 0.0;
   for (const RankedOutcome& o : outcomes) total += o.duration;
-  const NameHeads heads = NameHeads::of(n, [&](std::size_t i) { return views[i].rule.name; });
-  std::vector<std::uint32_t> order(n);
-  std::vector<PriorKey> keys(n);
+  const bool any_own =
+      std::any_of(views.begin(), views.end(), [](const TestView& v) { return (v.change_level & kOwnLevel) != 0; });
+  const bool cached = orders != nullptr && orders->bound_to(m.config, views);
+  PriorOrder sorted;
   std::vector<RankedOutcome> ranked(n);
   const bool smith = smith_first(m);
+  HistoryScore history{false, smith, 0.0};
   for (std::size_t k = 0; k < kChangePriors; ++k) {
-    const PriorRule rule{static_cast<ChangePrior>(k), smith};
-    for (std::uint32_t i = 0; i < n; ++i) {
-      keys[i] = prior_key(m.config, rule, views[i], heads.head(views[i].rule.name));
-      order[i] = i;
+    const auto prior = static_cast<ChangePrior>(k);
+    if (prior == ChangePrior::own_file_first && !any_own) {
+      m.change_rule_sum[k] += history.apfdc;
+      continue;
     }
-    std::sort(order.begin(), order.end(), [&](std::uint32_t x, std::uint32_t y) {
-      const int c = compare_prior(rule, keys[x], views[x].rule.name, keys[y], views[y].rule.name);
-      return c != 0 ? c < 0 : x < y;
-    });
+    const PriorRule rule{prior, smith};
+    if (!cached) sorted = prior_order(m.config, rule, views);
+    const PriorOrder& sorted_here = cached ? orders->order(rule) : sorted;
+    const std::span<const std::uint32_t> order = sorted_here.order;
     for (std::size_t p = 0; p < n; ++p) {
       ranked[p] = outcomes[order[p]];
       if (total <= 0.0) ranked[p].duration = 1.0;  // a cycle that took no time: APFDc is APFD
     }
-    m.change_rule_sum[k] += apfdc(ranked).value_or(0.0);
+    const double score = apfdc(ranked).value_or(0.0);
+    if (prior == ChangePrior::history) history = HistoryScore{sorted_here.distinct, smith, score};
+    m.change_rule_sum[k] += score;
   }
   ++m.change_rule_cycles;
+  return history;
 }
 
 // A cycle's labels as training reads them: its failing tests and its total time. A failing cycle that took
@@ -223,7 +244,8 @@ std::size_t learn_pairs(AgentModel& m, std::span<const TestView> views, const Cy
 // The two rules' orders of this cycle, scored on its verdicts: one paired observation of which is better.
 // Sorted on flat keys (not through the views) so a 100,000-test cycle stays cheap: each rule's keys, then
 // the name's head (NameHeads), then the name itself, which is what both rules end in.
-void score_prior_rules(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes) {
+void score_prior_rules(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
+                       const HistoryScore& history) {
   struct Keyed {
     double primary;
     double secondary;
@@ -247,22 +269,26 @@ void score_prior_rules(AgentModel& m, std::span<const TestView> views, std::span
     for (std::size_t k = 0; k < n; ++k) ranked[k] = {outcomes[keyed[k].index].failed, outcomes[keyed[k].index].duration};
     return apfdc(ranked).value_or(0.0);
   };
-  // calibrated_before and prior_before as keys (prior_rank is below 2^34, exact as a double).
-  const double d = apfdc_of([](const TestView& v) { return std::pair{-v.calibrated, 0.0}; }) -
-                   apfdc_of([&](const TestView& v) {
-                     return std::pair{static_cast<double>(prior_rank(m.config, v)), v.rule.expected_duration};
-                   });
+  // calibrated_before and prior_before as keys (prior_rank is below 2^34, exact as a double); the one the
+  // history prior followed is already scored when the change priors were.
+  const double calibrated = history.known && history.smith
+                                ? history.apfdc
+                                : apfdc_of([](const TestView& v) { return std::pair{-v.calibrated, 0.0}; });
+  const double latest = history.known && !history.smith ? history.apfdc : apfdc_of([&](const TestView& v) {
+    return std::pair{static_cast<double>(prior_rank(m.config, v)), v.rule.expected_duration};
+  });
+  const double d = calibrated - latest;
   ++m.rule_cycles;
   m.rule_diff_sum += d;
   m.rule_diff_sq += d * d;
 }
 
 std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
-                        std::uint64_t cycle_index) {
+                        std::uint64_t cycle_index, const HistoryScore& history) {
   const CycleLabels labels = labels_of(outcomes);
   if (!labels.trains()) return 0;
   const std::size_t trained = learn_pairs(m, views, labels, cycle_index);
-  score_prior_rules(m, views, labels.outcomes());
+  score_prior_rules(m, views, labels.outcomes(), history);
   ++m.failing_cycles;
   m.pairs_trained += trained;
   return trained;

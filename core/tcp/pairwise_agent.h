@@ -15,6 +15,8 @@
 
 namespace qprio::tcp {
 
+class PriorOrders;  // prior_orders.h
+
 // Training reads a cycle's labels as RankedOutcome (core/tcp/metrics.h), the type the metrics score.
 
 // APFDc of the cycle with a just before b minus with b just before a: a first delays b's detection by d_a,
@@ -58,9 +60,9 @@ bool agent_before(const AgentModel& model, const TestView& a, const TestView& b,
 // the project's failure rates (AgentModel::failure_prior). `cycle_index` seeds the sampling. Returns the pairs
 // trained. Each pair (i, j) is one visit of its state and one of the mirrored state (j, i), and the cycle is
 // one batch of the table's evidence (rl::EvidenceBatch).
-// With `with_change` (the cycle carried a change) it also counts the change cells and scores the three
-// change priors' orders (agent_prior.h).
+// With `with_change` (the cycle carried a change) it also counts the change cells and scores the change
+// priors' orders (agent_prior.h), taking those `orders` holds for these views (prior_orders.h).
 std::size_t train_on_cycle(AgentModel& model, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
-                           std::uint64_t cycle_index, bool with_change = false);
+                           std::uint64_t cycle_index, bool with_change = false, PriorOrders* orders = nullptr);
 
 }  // namespace qprio::tcp

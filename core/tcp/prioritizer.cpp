@@ -80,9 +80,8 @@ std::vector<std::size_t> Prioritizer::rank_names(std::span<const Name> tests, st
 }
 
 template <class Name>
-std::vector<std::size_t> Prioritizer::rank_with_signals(std::span<const Name> tests,
-                                                        std::span<const TestHistory* const> found,
-                                                        std::span<const ChangeSignal> signals) const {
+std::vector<TestView> Prioritizer::views_of(std::span<const Name> tests, std::span<const TestHistory* const> found,
+                                            std::span<const ChangeSignal> signals) const {
   const double eps = smith_eps(median_duration_);
   std::vector<TestView> views;
   views.reserve(tests.size());
@@ -93,13 +92,41 @@ std::vector<std::size_t> Prioritizer::rank_with_signals(std::span<const Name> te
     const auto probabilities = model_.change_probabilities();
     for (std::size_t i = 0; i < views.size(); ++i) set_change(views[i], signals[i], probabilities);
   }
-  std::vector<std::size_t> order = rank_by_agent(model_, views, !signals.empty());
-  // Tests that will not run last, in the agent's order among themselves: a scan, and a partition only
-  // when one is present (an order of tests that all ran is the agent's, untouched).
+  return views;
+}
+
+void Prioritizer::trailing_last(std::vector<std::size_t>& order, std::span<const TestHistory* const> found) const {
+  // A scan, and a partition only when one is present (an order of tests that all ran is the agent's,
+  // untouched).
   const auto trails = [&](std::size_t i) { return trails_others(found[i]); };
   if (std::any_of(order.begin(), order.end(), trails))
     std::stable_partition(order.begin(), order.end(), [&](std::size_t i) { return !trails(i); });
+}
+
+template <class Name>
+std::vector<std::size_t> Prioritizer::rank_with_signals(std::span<const Name> tests,
+                                                        std::span<const TestHistory* const> found,
+                                                        std::span<const ChangeSignal> signals) const {
+  std::vector<std::size_t> order = rank_by_agent(model_, views_of(tests, found, signals), !signals.empty());
+  // Tests that will not run last, in the agent's order among themselves.
+  trailing_last(order, found);
   return order;
+}
+
+Prioritizer::ChangeMovedOrder Prioritizer::rank_and_compare(std::span<const std::string_view> tests,
+                                                            std::span<const TestHistory* const> found,
+                                                            std::span<const ChangeSignal> signals,
+                                                            PriorOrders* orders) const {
+  if (signals.empty()) return {rank_with_signals(tests, found, signals), false};
+  PriorOrders own;
+  if (orders == nullptr) orders = &own;
+  orders->bind(model_.config, views_of(tests, found, signals));  // the views move in: no copy
+  ChangeRanking ranked = rank_by_agent_with_change(model_, orders->views(), orders);
+  const bool partitioned = std::any_of(found.begin(), found.end(), [&](const TestHistory* h) { return trails_others(h); });
+  trailing_last(ranked.order, found);
+  // Moving the trailing tests last can make two different orders one: then the order without is ranked.
+  if (ranked.moved && partitioned) ranked.moved = ranked.order != rank_with_signals(tests, found, {});
+  return {std::move(ranked.order), ranked.moved};
 }
 
 bool Prioritizer::trails_others(const TestHistory* h) const noexcept {
@@ -177,7 +204,7 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
 }
 
 LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<const TestId> ids,
-                               const ChangeSet& changes, std::span<const ChangeSignal> signals) {
+                               const ChangeSet& changes, std::span<const ChangeSignal> signals, PriorOrders* orders) {
   LearnReport report;
   const double eps = smith_eps(median_duration_);
   const FailurePrior prior = model_.failure_prior();
@@ -203,7 +230,7 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
     report.failures += failed ? 1 : 0;
   }
   report.ranked_tests = views.size();
-  report.pairs_trained = train_on_cycle(model_, views, outcomes, cycles_seen_, with_change);
+  report.pairs_trained = train_on_cycle(model_, views, outcomes, cycles_seen_, with_change, orders);
 
   // New names get the next ids (a name twice in one cycle: the second entry finds the id the first got).
   std::vector<TestId> learned(ids.begin(), ids.end());

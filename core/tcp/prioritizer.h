@@ -22,6 +22,7 @@
 #include "core/tcp/change_signals.h"
 #include "core/tcp/test_history.h"
 #include "core/tcp/history_pages.h"
+#include "core/tcp/prior_orders.h"
 #include "core/tcp/agent_model.h"
 #include "core/tcp/result.h"
 #include "core/util/interned_names.h"
@@ -59,6 +60,17 @@ class Prioritizer {
   // the change once. Empty `signals`: the order without a change.
   std::vector<std::size_t> rank(std::span<const std::string_view> tests, std::span<const TestHistory* const> found,
                                 std::span<const ChangeSignal> signals) const;
+  // rank(tests, found, signals), and whether that order differs from rank(tests, found), the order without
+  // the change: an evaluation's change_moved_order, mostly decided by the one ranking
+  // (agent_ranking.h, rank_by_agent_with_change). Empty `signals`: the order without, not moved.
+  struct ChangeMovedOrder {
+    std::vector<std::size_t> order;
+    bool moved = false;
+  };
+  // `orders`, when given, keeps the prior orders this ranking sorted (prior_orders.h), for a learn() of the
+  // same cycle with the same signals (the names of `tests` must outlive it).
+  ChangeMovedOrder rank_and_compare(std::span<const std::string_view> tests, std::span<const TestHistory* const> found,
+                                    std::span<const ChangeSignal> signals, PriorOrders* orders = nullptr) const;
   // What the change says of each test (its file from its history), as the ranking reads it: the
   // dashboard's reasons.
   std::vector<ChangeSignal> change_signals_of(std::span<const std::string_view> tests,
@@ -93,8 +105,10 @@ class Prioritizer {
   LearnReport learn(std::span<const MergedResult> cycle, std::span<const TestId> ids, const ChangeSet& changes);
   // The same with the cycle's signals already read: signals[k] for cycle[k] as cycle_change_signals
   // gives them (empty when `changes` is).
+  // `orders`: what rank_and_compare of this cycle's ranked tests kept, read where it holds the views
+  // training reads (the same tests, model and signals), else ignored.
   LearnReport learn(std::span<const MergedResult> cycle, std::span<const TestId> ids, const ChangeSet& changes,
-                    std::span<const ChangeSignal> signals);
+                    std::span<const ChangeSignal> signals, PriorOrders* orders = nullptr);
   // What the change says of each of the cycle's tests as learn() reads it, before learning: its
   // result's file, else its history's, against the evidence of earlier cycles, the name weights taken
   // over the cycle's ranked (non-skipped) tests. One per entry of `cycle`; a skipped entry's is zero.
@@ -139,6 +153,11 @@ class Prioritizer {
   template <class Name>
   std::vector<std::size_t> rank_names(std::span<const Name> tests, std::span<const TestHistory* const> found,
                                       const ChangeSet& changes) const;
+  template <class Name>
+  std::vector<TestView> views_of(std::span<const Name> tests, std::span<const TestHistory* const> found,
+                                 std::span<const ChangeSignal> signals) const;
+  // Tests that will not run moved after the others (trails_others), the order among each kept.
+  void trailing_last(std::vector<std::size_t>& order, std::span<const TestHistory* const> found) const;
   template <class Name>
   std::vector<std::size_t> rank_with_signals(std::span<const Name> tests, std::span<const TestHistory* const> found,
                                              std::span<const ChangeSignal> signals) const;

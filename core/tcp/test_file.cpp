@@ -20,6 +20,16 @@ bool is_upper(char c) noexcept { return c >= 'A' && c <= 'Z'; }
 bool is_lower(char c) noexcept { return c >= 'a' && c <= 'z'; }
 bool is_digit(char c) noexcept { return c >= '0' && c <= '9'; }
 
+// s.find_first_of(set) for a set of two or three bytes, as one pass: the library's loops over the text
+// with a memchr of the set per byte, and every test name of a ranking goes through here.
+template <std::size_t N>
+std::size_t find_any(std::string_view s, const char (&set)[N]) noexcept {
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t k = 0; k + 1 < N; ++k)
+      if (s[i] == set[k]) return i;
+  return std::string_view::npos;
+}
+
 // The affixes test frameworks put around the name of what a test tests.
 constexpr std::array<std::string_view, 13> kSuffixes = {"Suite", "Tests", "Test", "Spec",  "IT",    "_test", "_tests",
                                                         "_spec", "-test", "-spec", ".test", ".spec", "_steps"};
@@ -54,7 +64,7 @@ std::string_view file_of_id(std::string_view test) noexcept {
   const std::size_t colons = test.find("::");
   if (test.find('/') == std::string_view::npos && colons == std::string_view::npos) return {};
   std::string_view file = test.substr(0, colons);
-  const std::size_t cut = file.find_first_of("# ");
+  const std::size_t cut = find_any(file, "# ");
   return cut == std::string_view::npos ? file : file.substr(0, cut);
 }
 
@@ -68,7 +78,7 @@ std::string file_stem(std::string_view path) {
 }
 
 std::string id_stem(std::string_view id) {
-  std::string_view name = id.substr(0, id.find_first_of("#( "));
+  std::string_view name = id.substr(0, find_any(id, "#( "));
   std::size_t dot = name.rfind('.');
   std::string_view last = dot == std::string_view::npos ? name : name.substr(dot + 1);
   // Class.method: a lowercase method after a capitalised class names the class's test.
@@ -88,14 +98,10 @@ std::string test_stem(std::string_view test, std::string_view file) {
 }
 
 namespace {
-// Calls emit(word) for each lowercased word of `text` (see name_tokens); `word` is the caller's buffer.
-template <class Emit>
-void for_each_word(std::string_view text, std::string& word, Emit&& emit) {
-  word.clear();
-  auto flush = [&] {
-    if (word.size() > 1) emit(std::string_view(word));
-    word.clear();
-  };
+// Feeds each lowercased word of `text` (see name_tokens) to `word`, a sink with push(char) and flush():
+// a word ends at flush, which the sink drops when it holds one letter.
+template <class Word>
+void for_each_word(std::string_view text, Word& word) {
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (is_upper(c)) {
@@ -103,32 +109,57 @@ void for_each_word(std::string_view text, std::string& word, Emit&& emit) {
       // ("HTTPServer" -> http, server).
       const bool after_lower = i > 0 && (is_lower(text[i - 1]) || is_digit(text[i - 1]));
       const bool acronym_end = i > 0 && is_upper(text[i - 1]) && i + 1 < text.size() && is_lower(text[i + 1]);
-      if (after_lower || acronym_end) flush();
-      word.push_back(static_cast<char>(c - 'A' + 'a'));
+      if (after_lower || acronym_end) word.flush();
+      word.push(static_cast<char>(c - 'A' + 'a'));
     } else if (is_lower(c) || is_digit(c) || static_cast<unsigned char>(c) >= 0x80) {
-      word.push_back(c);
+      word.push(c);
     } else {
-      flush();
+      word.flush();
     }
   }
-  flush();
+  word.flush();
 }
+
+// The words as strings.
+struct WordList {
+  std::vector<std::string>& out;
+  std::string word;
+  void push(char c) { word.push_back(c); }
+  void flush() {
+    if (word.size() > 1) out.push_back(word);
+    word.clear();
+  }
+};
+
+// The words as their FNV-1a hashes, hashed byte by byte as they are read: the hash of a word's bytes
+// without a buffer for the word (a ranking hashes the words of every test name).
+struct WordHashes {
+  std::vector<std::uint64_t>& out;
+  util::Fnv1a64 hash;
+  std::size_t size = 0;
+  void push(char c) {
+    const auto byte = static_cast<std::uint8_t>(c);
+    hash.add(std::span<const std::uint8_t>(&byte, 1));
+    ++size;
+  }
+  void flush() {
+    if (size > 1) out.push_back(hash.value());
+    hash = util::Fnv1a64();
+    size = 0;
+  }
+};
 }  // namespace
 
 std::vector<std::string> name_tokens(std::string_view text) {
   std::vector<std::string> tokens;
-  std::string word;
-  for_each_word(text, word, [&](std::string_view w) { tokens.emplace_back(w); });
+  WordList words{tokens, {}};
+  for_each_word(text, words);
   return tokens;
 }
 
 void name_token_hashes(std::string_view text, std::vector<std::uint64_t>& out) {
-  thread_local std::string word;  // one buffer per thread: no allocation per word once it has grown
-  for_each_word(text, word, [&](std::string_view w) {
-    util::Fnv1a64 h;
-    h.add(w.data(), w.size());
-    out.push_back(h.value());
-  });
+  WordHashes words{out, util::Fnv1a64(), 0};
+  for_each_word(text, words);
 }
 
 bool own_file_changed(std::string_view test, std::string_view file, const ChangeSet& changes) {

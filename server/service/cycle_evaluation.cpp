@@ -1,6 +1,7 @@
 #include "server/service/cycle_evaluation.h"
 
 #include <algorithm>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -122,7 +123,7 @@ bool ran_everything(std::span<const tcp::MergedResult> cycle, const std::optiona
 store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::span<const tcp::Prioritizer::TestId> ids,
                                  const std::optional<store::ServedOrder>& served, const tcp::Prioritizer& model,
                                  const tcp::ChangeSet& changes, std::span<const std::string> executed,
-                                 std::span<const tcp::ChangeSignal> signals) {
+                                 std::span<const tcp::ChangeSignal> signals, tcp::PriorOrders* orders) {
   RankedTests ranked;
   ranked.names.reserve(cycle.size());
   ranked.result_of.reserve(cycle.size());
@@ -138,27 +139,25 @@ store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::
     ranked.histories.push_back(model.history_at(ids[k]));
     if (read_by_caller) ranked_signals.push_back(signals[k]);
   }
-  // The model's order of every ranked test with the change, read once when the caller already did.
-  const auto rank_with_change = [&] {
-    return !read_by_caller ? model.rank(ranked.names, ranked.histories, changes)
-                           : model.rank(ranked.names, ranked.histories, std::span<const tcp::ChangeSignal>(ranked_signals));
-  };
-
   store::Evaluation evaluation;
+  // The model's order of every ranked test with the change (read once when the caller already did), and
+  // whether the change moved it: a served order may come from an older model, so the question is asked of
+  // the model's own order in every case.
+  std::optional<tcp::Prioritizer::ChangeMovedOrder> with_change;
+  if (!changes.empty()) {
+    const std::vector<tcp::ChangeSignal> read =
+        read_by_caller ? std::vector<tcp::ChangeSignal>{} : model.change_signals_of(ranked.names, ranked.histories, changes);
+    with_change =
+        model.rank_and_compare(ranked.names, ranked.histories, read_by_caller ? ranked_signals : read, orders);
+    evaluation.change_moved_order = with_change->moved;
+  }
   std::vector<std::size_t> order;
   if (served || !executed.empty()) {
     evaluation.source = !executed.empty() ? store::EvaluationSource::executed : store::EvaluationSource::served;
     order = given_order_then_model(ranked, executed, served, model, changes);
   } else {
     evaluation.source = store::EvaluationSource::model;
-    order = rank_with_change();
-  }
-  if (!changes.empty()) {
-    // The same model's order of the same tests without the change: a served order may come from an
-    // older model, so the question is asked of the model's own order in both cases.
-    const std::vector<std::size_t> with_changes =
-        evaluation.source == store::EvaluationSource::model ? order : rank_with_change();
-    evaluation.change_moved_order = with_changes != model.rank(ranked.names, ranked.histories);
+    order = with_change ? std::move(with_change->order) : model.rank(ranked.names, ranked.histories);
   }
 
   const store::OrderScores scores = score_order(order, ranked.result_of);

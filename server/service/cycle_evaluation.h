@@ -30,10 +30,11 @@ inline constexpr std::string_view kShadowBaseline = "latest_failure";
 // or its results hold every test of the served order (skipped ones count). With changes, Evaluation::change_moved_order says whether the model's order of
 // the cycle's ranked tests with them differs from its order without them; without, it is empty.
 // `signals`, when given, is model.cycle_change_signals(cycle, ids, changes): the change as the learning
-// reads it, read once for both (empty: read here).
+// reads it, read once for both (empty: read here). `orders`, when given, keeps the prior orders the
+// ranking with the change sorted, for the learning of the same cycle (Prioritizer::learn).
 store::Evaluation evaluate_cycle(std::span<const tcp::MergedResult> cycle, std::span<const tcp::Prioritizer::TestId> ids,
                                  const std::optional<store::ServedOrder>& served, const tcp::Prioritizer& model,
                                  const tcp::ChangeSet& changes = {}, std::span<const std::string> executed = {},
-                                 std::span<const tcp::ChangeSignal> signals = {});
+                                 std::span<const tcp::ChangeSignal> signals = {}, tcp::PriorOrders* orders = nullptr);
 
 }  // namespace qprio::server

@@ -132,9 +132,12 @@ IngestResult ProjectService::ingest_merged(const std::string& project, const Cyc
                         : served                       ? std::move(served->changed_files)
                                                        : std::vector<std::string>{};
   const tcp::ChangeSet changes(cycle.changed_files);
-  // The change as training reads it, read once for the evaluation and the learning.
+  // The change as training reads it, read once for the evaluation and the learning, and the priors'
+  // orders the evaluation sorts, which the learning scores.
   const std::vector<tcp::ChangeSignal> signals = base->prioritizer.cycle_change_signals(merged, ids, changes);
-  cycle.evaluation = evaluate_cycle(merged, ids, served, base->prioritizer, changes, request.executed_order, signals);
+  tcp::PriorOrders orders;
+  cycle.evaluation =
+      evaluate_cycle(merged, ids, served, base->prioritizer, changes, request.executed_order, signals, &orders);
   const double evaluate_ms = ms_since(t_eval);
   // Scored above without the tests that took over a collection error's failure: they did not run.
   std::vector<tcp::MergedResult> with_taken_over;
@@ -144,8 +147,9 @@ IngestResult ProjectService::ingest_merged(const std::string& project, const Cyc
   auto next = std::make_shared<ProjectModel>(*base);  // learn on a copy: readers keep the committed one
   const auto t_train = Clock::now();
   // Tests that took over a collection error join the cycle: its change is read again over them.
-  const tcp::LearnReport learned = with_taken_over.empty() ? next->prioritizer.learn(learned_cycle, ids, changes, signals)
-                                                           : next->prioritizer.learn(learned_cycle, ids, changes);
+  const tcp::LearnReport learned = with_taken_over.empty()
+                                       ? next->prioritizer.learn(learned_cycle, ids, changes, signals, &orders)
+                                       : next->prioritizer.learn(learned_cycle, ids, changes);
   const double train_seconds = std::chrono::duration<double>(Clock::now() - t_train).count();
   next->version = base->version + 1;
   record_learned(cycle, learned_cycle, ids, changes, *base, *next);
