@@ -13,34 +13,15 @@
 #include "core/tcp/comparator_sort.h"
 #include "core/tcp/pairwise_agent.h"
 #include "core/tcp/prioritizer.h"
+#include "tests/support/random_views.h"
 
 namespace qprio::tcp {
 namespace {
 
+using qprio::testing::random_views;
+
 std::vector<std::size_t> reference_order(const AgentModel& m, const std::vector<TestView>& views) {
   return comparator_sort(views.size(), [&](std::size_t a, std::size_t b) { return agent_before(m, views[a], views[b]); });
-}
-
-std::vector<TestView> random_views(rl::Rng& rng, std::size_t n, const std::vector<std::string>& names) {
-  const double durations[] = {0.0, 0.25, 1.0, 1.5, 3.0, 40.0, 1e-9};
-  const std::uint32_t recencies[] = {1, 2, 3, 4, 5, 9, 10, 29, 30, 100, RuleKey::kNeverFailed};
-  std::vector<TestView> views;
-  for (std::size_t i = 0; i < n; ++i) {
-    TestView v;
-    v.is_new = rng.below(4) == 0;
-    v.flaky = rng.below(5) == 0;
-    v.failures_last10 = static_cast<std::uint8_t>(rng.below(11));
-    v.rule.runs_since_failure = v.is_new ? RuleKey::kNeverFailed : recencies[rng.below(11)];
-    v.rule.expected_duration = durations[rng.below(7)];
-    v.rule.name = names[rng.below(names.size())];
-    v.eps = rng.below(2) == 0 ? 0.01 : 1e-9;
-    v.smith_p = 0.05 * static_cast<double>(1 + rng.below(10));
-    v.smith = rng.below(8) == 0 ? 0.0 : v.smith_p / (v.rule.expected_duration + v.eps);
-    v.calibrated = rng.below(5) == 0 ? 0.0 : 0.1 * static_cast<double>(rng.below(4)) / (v.rule.expected_duration + v.eps);
-    v.finish();
-    views.push_back(v);
-  }
-  return views;
 }
 
 std::vector<std::string> name_pool(rl::Rng& rng, std::size_t n) {

@@ -20,37 +20,12 @@
 #include "core/tcp/prior_orders.h"
 #include "core/tcp/prioritizer.h"
 #include "core/tcp/test_file.h"
+#include "tests/support/random_views.h"
 
 namespace qprio::tcp {
 namespace {
 
-std::vector<TestView> random_views(rl::Rng& rng, std::size_t n, const std::vector<std::string>& names, bool change) {
-  const double durations[] = {0.0, 0.25, 1.0, 1.5, 3.0, 40.0};
-  const std::uint32_t recencies[] = {1, 2, 3, 5, 10, 30, 100, RuleKey::kNeverFailed};
-  const std::uint8_t levels[] = {0, 0, 0, 1, 2, 4, 8, kOwnLevel, kOwnLevel | 5};
-  std::vector<TestView> views;
-  for (std::size_t i = 0; i < n; ++i) {
-    TestView v;
-    v.is_new = rng.below(4) == 0;
-    v.flaky = rng.below(6) == 0;
-    v.failures_last10 = static_cast<std::uint8_t>(rng.below(11));
-    v.rule.runs_since_failure = v.is_new ? RuleKey::kNeverFailed : recencies[rng.below(8)];
-    v.rule.expected_duration = durations[rng.below(6)];
-    v.rule.name = names[rng.below(names.size())];
-    v.eps = 0.01;
-    v.smith_p = 0.05 * static_cast<double>(1 + rng.below(10));
-    v.smith = v.smith_p / (v.rule.expected_duration + v.eps);
-    v.calibrated = 0.1 * static_cast<double>(rng.below(4)) / (v.rule.expected_duration + v.eps);
-    if (change) {
-      v.change_level = levels[rng.below(9)];
-      v.change_score = 0.1 * static_cast<double>(rng.below(5));
-      v.change_evidence = 0.25 * static_cast<double>(rng.below(3));
-    }
-    v.finish();
-    views.push_back(v);
-  }
-  return views;
-}
+using qprio::testing::random_views;
 
 std::vector<TestView> without_change(std::vector<TestView> views) {
   for (TestView& v : views) {
