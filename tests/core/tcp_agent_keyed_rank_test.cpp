@@ -18,6 +18,7 @@
 namespace qprio::tcp {
 namespace {
 
+using qprio::testing::random_evidence;
 using qprio::testing::random_views;
 
 std::vector<std::size_t> reference_order(const AgentModel& m, const std::vector<TestView>& views) {
@@ -35,19 +36,6 @@ std::vector<std::string> name_pool(rl::Rng& rng, std::size_t n) {
     names.push_back(std::move(name));
   }
   return names;
-}
-
-AgentModel random_evidence(rl::Rng& rng, AgentConfig config, std::size_t writes) {
-  AgentModel m = AgentModel::fresh(config);
-  for (std::size_t k = 0; k < writes; ++k) {
-    rl::StateValues& v = m.states.write(rng.below(m.states.states()));
-    v.batches = static_cast<std::uint32_t>(rng.below(7));
-    v.visits = 2 * v.batches;
-    v.sum[1] = rng.uniform() - 0.5;
-    v.sum[0] = rng.uniform() - 0.5;
-    v.batch_gain_sq = rng.below(3) == 0 ? 1.0 : 1e-4;
-  }
-  return m;
 }
 
 TEST(AgentKeyedRank, EqualsTheMergeSortWithAgentBefore) {

@@ -37,15 +37,7 @@ std::vector<TestView> without_change(std::vector<TestView> views) {
 }
 
 AgentModel random_model(rl::Rng& rng, std::size_t writes, std::size_t prior) {
-  AgentModel m = AgentModel::fresh({});
-  for (std::size_t k = 0; k < writes; ++k) {
-    rl::StateValues& v = m.states.write(rng.below(m.states.states()));
-    v.batches = static_cast<std::uint32_t>(rng.below(7));
-    v.visits = 2 * v.batches;
-    v.sum[1] = rng.uniform() - 0.5;
-    v.sum[0] = rng.uniform() - 0.5;
-    v.batch_gain_sq = rng.below(3) == 0 ? 1.0 : 1e-4;
-  }
+  AgentModel m = qprio::testing::random_evidence(rng, {}, writes);
   m.change_rule_cycles = 10;
   m.change_rule_sum[prior] = 1.0;
   if (rng.below(2) == 0) {

@@ -1,4 +1,4 @@
-// Seeded random TestViews for the ranking tests that check a fast path against its plain definition:
+// Seeded random TestViews and learned evidence for the ranking tests that check a fast path against its plain definition:
 // many ties (few durations, recencies and names), edge values (zero and near-zero durations, eps, a zero
 // Smith score) and, when asked, the change fields (levels with and without the own-file bit). One
 // generator, so every such test draws from the same variety. Stateless apart from the caller's Rng.
@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/rl/rng.h"
+#include "core/tcp/agent_model.h"
 #include "core/tcp/change_signals.h"
 #include "core/tcp/pair_state.h"
 
@@ -44,6 +45,21 @@ inline std::vector<tcp::TestView> random_views(rl::Rng& rng, std::size_t n, cons
     views.push_back(v);
   }
   return views;
+}
+
+// A model of `config` with `writes` random states written (repeats overwrite): gains of both signs, batch
+// counts on both sides of the evidence gate, and both sizes of squared gain, so some decisions pass it.
+inline tcp::AgentModel random_evidence(rl::Rng& rng, const tcp::AgentConfig& config, std::size_t writes) {
+  tcp::AgentModel m = tcp::AgentModel::fresh(config);
+  for (std::size_t k = 0; k < writes; ++k) {
+    rl::StateValues& v = m.states.write(rng.below(m.states.states()));
+    v.batches = static_cast<std::uint32_t>(rng.below(7));
+    v.visits = 2 * v.batches;
+    v.sum[1] = rng.uniform() - 0.5;
+    v.sum[0] = rng.uniform() - 0.5;
+    v.batch_gain_sq = rng.below(3) == 0 ? 1.0 : 1e-4;
+  }
+  return m;
 }
 
 }  // namespace qprio::testing
