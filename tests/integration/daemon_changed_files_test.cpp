@@ -105,6 +105,10 @@ TEST_P(ChangedFilesDaemon, TestsFailingInTurnsWithTheirOwnFilesAreToldApartWhich
     for (const json& c : series.at("cycles")) EXPECT_EQ(c.at("changed_files"), 2);
     EXPECT_TRUE(std::any_of(series.at("cycles").begin(), series.at("cycles").end(),
                             [](const json& c) { return c.at("change_moved_order") == true; }));
+    // Both ways, as the daemon stores it: not before the evidence of three cycles, then on every cycle (the
+    // change is what tells the turns apart).
+    for (std::size_t k = 0; k < 12; ++k)
+      EXPECT_EQ(series.at("cycles").at(k).at("change_moved_order"), k >= 3) << series.at("cycles").at(k).dump();
     // GET cycle answers each cycle's changed files, from the served order when the POST had none.
     const json cycle = get_body(cli, project_path(project, "/cycles/c3"));
     EXPECT_EQ(cycle.at("changed_files"), (json::array({"README.md", "src/beta.py"})));
