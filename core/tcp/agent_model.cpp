@@ -165,17 +165,9 @@ void write_table(ByteWriter& w, const rl::PagedQTable& states) {
   std::uint64_t used = 0;
   states.for_each_reached([&](std::size_t s, const rl::StateValues& v) {
     if (mirror(static_cast<std::uint32_t>(s)) < s) return;
-    // One append per state, its fields laid out as u32 s, batches, visits and f64 sums, gain_sq: a
-    // commit writes every reached state, and six appends each cost more than the copy.
-    std::array<std::uint8_t, 3 * 4 + 3 * 8> record;
-    const auto state = static_cast<std::uint32_t>(s);
-    std::memcpy(record.data(), &state, 4);
-    std::memcpy(record.data() + 4, &v.batches, 4);
-    std::memcpy(record.data() + 8, &v.visits, 4);
-    std::memcpy(record.data() + 12, &v.sum[0], 8);
-    std::memcpy(record.data() + 20, &v.sum[1], 8);
-    std::memcpy(record.data() + 28, &v.batch_gain_sq, 8);
-    w.raw(record);
+    // One append per state (u32 s, batches, visits, f64 sums, gain_sq): a commit writes every reached state.
+    w.record(static_cast<std::uint32_t>(s), std::uint32_t{v.batches}, std::uint32_t{v.visits}, v.sum[0], v.sum[1],
+             v.batch_gain_sq);
     ++used;
   });
   w.patch_u64(used_at, used);

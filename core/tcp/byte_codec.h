@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "core/util/fnv1a.h"
@@ -41,6 +42,16 @@ class ByteWriter {
     put(s.data(), s.size());
   }
   void raw(std::span<const std::uint8_t> b) { bytes_.insert(bytes_.end(), b.begin(), b.end()); }
+  // Several fixed-size values laid out one after another, as u32 / u64 / f64 would write them, in one
+  // append: the per-record form of the large tables (a commit writes every reached state of a model).
+  template <class... T>
+  void record(const T&... values) {
+    static_assert((std::is_trivially_copyable_v<T> && ...));
+    const std::size_t at = bytes_.size();
+    bytes_.resize(at + (sizeof(T) + ...));
+    std::uint8_t* out = bytes_.data() + at;
+    ((std::memcpy(out, &values, sizeof(T)), out += sizeof(T)), ...);
+  }
   void reserve(std::size_t n) { bytes_.reserve(n); }
   std::size_t size() const noexcept { return bytes_.size(); }
   // Overwrites the 8 bytes at `at` (written before, e.g. a count or checksum known only later).

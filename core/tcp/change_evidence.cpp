@@ -185,12 +185,7 @@ std::vector<std::uint8_t> ChangeEvidence::to_bytes() const {
     body.u64(list.size());
     for (const Link& l : list) {
       // One append per link (u32 test, stamp, failures, f64 failed): a checkpoint writes up to a million.
-      std::array<std::uint8_t, 3 * 4 + 8> record;
-      std::memcpy(record.data(), &l.test, 4);
-      std::memcpy(record.data() + 4, &l.stamp, 4);
-      std::memcpy(record.data() + 8, &l.failures, 4);
-      std::memcpy(record.data() + 12, &l.failed, 8);
-      body.raw(record);
+      body.record(std::uint32_t{l.test}, std::uint32_t{l.stamp}, std::uint32_t{l.failures}, double{l.failed});
     }
   }
   ByteWriter w;
