@@ -95,12 +95,13 @@ std::vector<TestView> Prioritizer::views_of(std::span<const Name> tests, std::sp
   return views;
 }
 
-void Prioritizer::trailing_last(std::vector<std::size_t>& order, std::span<const TestHistory* const> found) const {
+bool Prioritizer::trailing_last(std::vector<std::size_t>& order, std::span<const TestHistory* const> found) const {
   // A scan, and a partition only when one is present (an order of tests that all ran is the agent's,
   // untouched).
   const auto trails = [&](std::size_t i) { return trails_others(found[i]); };
-  if (std::any_of(order.begin(), order.end(), trails))
-    std::stable_partition(order.begin(), order.end(), [&](std::size_t i) { return !trails(i); });
+  if (!std::any_of(order.begin(), order.end(), trails)) return false;
+  std::stable_partition(order.begin(), order.end(), [&](std::size_t i) { return !trails(i); });
+  return true;
 }
 
 template <class Name>
@@ -122,8 +123,7 @@ Prioritizer::ChangeMovedOrder Prioritizer::rank_and_compare(std::span<const std:
   if (orders == nullptr) orders = &own;
   orders->bind(model_.config, views_of(tests, found, signals));  // the views move in: no copy
   ChangeRanking ranked = rank_by_agent_with_change(model_, orders->views(), orders);
-  const bool partitioned = std::any_of(found.begin(), found.end(), [&](const TestHistory* h) { return trails_others(h); });
-  trailing_last(ranked.order, found);
+  const bool partitioned = trailing_last(ranked.order, found);
   // Moving the trailing tests last can make two different orders one: then the order without is ranked.
   if (ranked.moved && partitioned) ranked.moved = ranked.order != rank_with_signals(tests, found, {});
   return {std::move(ranked.order), ranked.moved};

@@ -156,8 +156,9 @@ class Prioritizer {
   template <class Name>
   std::vector<TestView> views_of(std::span<const Name> tests, std::span<const TestHistory* const> found,
                                  std::span<const ChangeSignal> signals) const;
-  // Tests that will not run moved after the others (trails_others), the order among each kept.
-  void trailing_last(std::vector<std::size_t>& order, std::span<const TestHistory* const> found) const;
+  // Tests that will not run moved after the others (trails_others), the order among each kept; whether
+  // any was moved.
+  bool trailing_last(std::vector<std::size_t>& order, std::span<const TestHistory* const> found) const;
   template <class Name>
   std::vector<std::size_t> rank_with_signals(std::span<const Name> tests, std::span<const TestHistory* const> found,
                                              std::span<const ChangeSignal> signals) const;
