@@ -39,10 +39,16 @@ Refusal read_string(JsonReader& in, ondemand::value& value, const FieldName& nam
 }
 
 Refusal read_bounded_string(JsonReader& in, ondemand::value& value, const FieldName& name, std::size_t depth,
+                            std::size_t max_bytes, std::string_view& out) {
+  if (Refusal refused = read_string(in, value, name, depth, out)) return refused;
+  if (out.empty() || out.size() > max_bytes) return name + bytes_rule(max_bytes);
+  return std::nullopt;
+}
+
+Refusal read_bounded_string(JsonReader& in, ondemand::value& value, const FieldName& name, std::size_t depth,
                             std::size_t max_bytes, std::string& out) {
   std::string_view text;
-  if (Refusal refused = read_string(in, value, name, depth, text)) return refused;
-  if (text.empty() || text.size() > max_bytes) return name + bytes_rule(max_bytes);
+  if (Refusal refused = read_bounded_string(in, value, name, depth, max_bytes, text)) return refused;
   out.assign(text);
   return std::nullopt;
 }
@@ -134,8 +140,7 @@ Refusal read_changed_files(JsonReader& in, ondemand::value& value, std::vector<s
   in.elements(paths, [&](ondemand::value& path) {
     const FieldName name("changed_files", count++);
     std::string_view text;
-    Refusal refused = read_string(in, path, name, 3, text);
-    if (!refused && (text.empty() || text.size() > kMaxFilePathBytes)) refused = name + bytes_rule(kMaxFilePathBytes);
+    Refusal refused = read_bounded_string(in, path, name, 3, kMaxFilePathBytes, text);
     if (refused) {
       if (!first) first = std::move(refused);
     } else if (out.size() < kMaxChangedFiles) {

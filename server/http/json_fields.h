@@ -57,7 +57,10 @@ struct MemberRefusals {
 // A string; "NAME must be a string" otherwise.
 Refusal read_string(JsonReader& in, ondemand::value& value, const FieldName& name, std::size_t depth,
                     std::string_view& out);
-// A string of 1..max_bytes bytes; `must` words the rule ("1 to 4096 bytes of valid UTF-8").
+// A string of 1..max_bytes bytes; "NAME must be 1 to MAX bytes of valid UTF-8" otherwise. The view form
+// points into the reader's body (valid while the reader is).
+Refusal read_bounded_string(JsonReader& in, ondemand::value& value, const FieldName& name, std::size_t depth,
+                            std::size_t max_bytes, std::string_view& out);
 Refusal read_bounded_string(JsonReader& in, ondemand::value& value, const FieldName& name, std::size_t depth,
                             std::size_t max_bytes, std::string& out);
 // A cycle id (valid_cycle_id).

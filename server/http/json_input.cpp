@@ -4,6 +4,7 @@
 
 #include "server/http/api_error.h"
 #include "server/http/json_string_state.h"
+#include "server/http/json_syntax.h"
 
 namespace qprio::server {
 
@@ -26,8 +27,7 @@ nlohmann::json parse_json_body(std::string_view body) {
   if (const auto at = find_excess_depth(body, kMaxJsonDepth)) {
     throw ApiError(400, std::string(error_code::invalid_json),
                    // 1-based, as nlohmann reports syntax errors, so both messages count the same way.
-                   "malformed JSON at byte " + std::to_string(*at + 1) + ": nested deeper than " +
-                       std::to_string(kMaxJsonDepth) + " levels");
+                   "malformed JSON at byte " + std::to_string(*at + 1) + ": " + depth_reason());
   }
   try {
     return nlohmann::json::parse(body.begin(), body.end());

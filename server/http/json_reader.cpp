@@ -84,6 +84,10 @@ std::size_t JsonReader::position() noexcept {
   return static_cast<std::size_t>(at - text_);
 }
 
+void JsonReader::fail_value(std::size_t position) const {
+  fail_at(position, value_fault(std::string_view(text_, size_), position));
+}
+
 void JsonReader::fail_at(std::size_t position, const std::string& reason) const {
   // 1-based, counting the byte-order mark: the byte a client seeks to in what it sent.
   throw ApiError(400, std::string(error_code::invalid_json),
@@ -126,7 +130,7 @@ void JsonReader::fail(simdjson::error_code error) {
     const auto c = static_cast<unsigned char>(text_[at]);
     if (c >= 0x20 && c < 0x7f) fail_at(at, std::string("unexpected '").append(1, static_cast<char>(c)).append("'"));
   }
-  fail_at(at, value_fault(std::string_view(text_, size_), at));
+  fail_value(at);
 }
 
 std::string_view JsonReader::rest() noexcept {
@@ -181,7 +185,7 @@ void JsonReader::check_root_value(ondemand::json_type type) {
       break;
   }
   if (error == simdjson::TRAILING_CONTENT) fail(error);
-  if (error != simdjson::SUCCESS) fail_at(at, value_fault(std::string_view(text_, size_), at));
+  if (error != simdjson::SUCCESS) fail_value(at);
   finish();
 }
 
@@ -238,21 +242,21 @@ std::string_view JsonReader::string(ondemand::value& value) {
   }
   const std::size_t at = position();
   std::string_view text;
-  if (value.get_string().get(text) != simdjson::SUCCESS) fail_at(at, value_fault(std::string_view(text_, size_), at));
+  if (value.get_string().get(text) != simdjson::SUCCESS) fail_value(at);
   return text;
 }
 
 double JsonReader::number(ondemand::value& value) {
   const std::size_t at = position();
   double number = 0.0;
-  if (value.get_double().get(number) != simdjson::SUCCESS) fail_at(at, value_fault(std::string_view(text_, size_), at));
+  if (value.get_double().get(number) != simdjson::SUCCESS) fail_value(at);
   return number;
 }
 
 bool JsonReader::boolean(ondemand::value& value) {
   const std::size_t at = position();
   bool flag = false;
-  if (value.get_bool().get(flag) != simdjson::SUCCESS) fail_at(at, value_fault(std::string_view(text_, size_), at));
+  if (value.get_bool().get(flag) != simdjson::SUCCESS) fail_value(at);
   return flag;
 }
 
@@ -261,7 +265,7 @@ bool JsonReader::null(ondemand::value& value) {
   const std::size_t at = position();
   bool is_null = false;
   if (value.is_null().get(is_null) != simdjson::SUCCESS || !is_null) {
-    fail_at(at, value_fault(std::string_view(text_, size_), at));
+    fail_value(at);
   }
   return true;
 }

@@ -94,6 +94,8 @@ class JsonReader {
   // the end.
   std::size_t position() noexcept;
   [[noreturn]] void fail_at(std::size_t position, const std::string& reason) const;
+  // fail_at with what is wrong with the value at `position` (value_fault of the body).
+  [[noreturn]] void fail_value(std::size_t position) const;
   [[noreturn]] void fail_index(simdjson::error_code error) const;
   void check_root_value(ondemand::json_type type);
 

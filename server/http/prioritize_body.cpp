@@ -36,10 +36,7 @@ Refusal read_tests(JsonReader& in, ondemand::value& value, util::NameList& tests
   in.elements(names, [&](ondemand::value& name) {
     const FieldName field("tests", count++);
     std::string_view text;
-    Refusal refused = read_string(in, name, field, 3, text);
-    if (!refused && (text.empty() || text.size() > kMaxTestNameBytes)) {
-      refused = field + (" must be 1 to " + std::to_string(kMaxTestNameBytes) + " bytes of valid UTF-8");
-    }
+    Refusal refused = read_bounded_string(in, name, field, 3, kMaxTestNameBytes, text);
     if (refused) {
       if (!first) first = std::move(refused);
     } else if (count <= kMaxPrioritizeTests &&
