@@ -46,14 +46,21 @@ std::optional<std::int64_t> find_project_id(Connection& connection, std::string_
   return s->column_int(0);
 }
 
-std::int64_t ensure_project_row(Connection& connection, std::string_view project, std::int64_t now) {
+CachedProject ensure_project(Connection& connection, std::string_view project, std::int64_t now) {
   {
     static const std::string sql = insert_project_sql(SqlDialect::sqlite);
     auto insert = connection.cached(sql);
     insert->bind_text(1, project).bind_int(2, now);
     insert->run();
   }
-  return *find_project_id(connection, project);
+  auto s = connection.cached("SELECT id, created_at FROM projects WHERE name = ?1");
+  s->bind_text(1, project);
+  s->step();
+  return CachedProject{s->column_int(0), s->column_int(1)};
+}
+
+std::int64_t ensure_project_row(Connection& connection, std::string_view project, std::int64_t now) {
+  return ensure_project(connection, project, now).id;
 }
 
 std::uint64_t newest_seq(Connection& connection, std::int64_t project_id) {

@@ -12,6 +12,7 @@
 #include "server/store/records.h"
 #include "server/store/sqlite/connection.h"
 #include "server/store/sqlite/statement.h"
+#include "server/store/test_id_cache.h"
 
 namespace qprio::store {
 
@@ -22,7 +23,10 @@ Evaluation read_evaluation(const Statement& s, int first);
 ProjectCounts read_counts(const Statement& s);
 
 std::optional<std::int64_t> find_project_id(Connection& connection, std::string_view project);
-// The project's id, creating its row (stamped `now`) on first use. Inside the caller's write transaction.
+// The project's id and creation time, creating its row (stamped `now`) on first use. Inside the caller's
+// write transaction.
+CachedProject ensure_project(Connection& connection, std::string_view project, std::int64_t now);
+// ensure_project's id.
 std::int64_t ensure_project_row(Connection& connection, std::string_view project, std::int64_t now);
 // The seq of the project's newest cycle; 0 without cycles.
 std::uint64_t newest_seq(Connection& connection, std::int64_t project_id);

@@ -31,13 +31,6 @@ struct CycleKey {
   std::int64_t now = 0;
 };
 
-std::int64_t project_created_at(Connection& writer, std::int64_t project_id) {
-  auto s = writer.cached("SELECT created_at FROM projects WHERE id = ?1");
-  s->bind_int(1, project_id);
-  s->step();
-  return s->column_int(0);
-}
-
 std::int64_t insert_cycle_row(Connection& writer, const NewCycle& cycle, const CycleColumns& columns,
                               const CycleKey& key) {
   auto s = writer.cached(
@@ -255,14 +248,15 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
   std::lock_guard lock(writer_mutex_);
   Transaction transaction(writer_);
   check_test_id_cache();
-  key.project_id = ensure_project_row(writer_, cycle.project, key.now);
+  const CachedProject project = ensure_project(writer_, cycle.project, key.now);
+  key.project_id = project.id;
   if (auto existing = find_cycle_row(writer_, key.project_id, cycle.project, cycle.client_id)) {
     return CommitOutcome{false, std::move(*existing)};
   }
   if (cycle.base_model_version) check_model_version(cycle, stored_model_version(writer_, key.project_id));
   key.seq = static_cast<std::int64_t>(newest_seq(writer_, key.project_id)) + 1;
   key.cycle_row = insert_cycle_row(writer_, cycle, columns, key);
-  CycleTestIds ids(test_ids_, {key.project_id, project_created_at(writer_, key.project_id)}, cycle);
+  CycleTestIds ids(test_ids_, project, cycle);
   resolve_test_ids(writer_, cycle, key, ids);
   mark_results_seen(writer_, cycle, key, ids);
   insert_results(writer_, cycle, key, ids);
