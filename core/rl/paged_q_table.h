@@ -90,6 +90,25 @@ class PagedQTable {
     }
   }
 
+  // Calls f(state, values) for every state some batch reached whose values differ from `base`'s, in
+  // ascending state order, reading only the pages this table does not share with `base`: on a copy of
+  // `base`, what was learned since the copy (a commit stores that, not the whole table). Tables of the
+  // same number of states.
+  template <class F>
+  void for_each_reached_changed_since(const PagedQTable& base, F&& f) const {
+    for (std::size_t p = 0; p < pages_.size(); ++p) {
+      const Page* page = pages_[p].get();
+      const Page* before = p < base.pages_.size() ? base.pages_[p].get() : nullptr;
+      if (page == nullptr || page == before) continue;
+      for (std::uint64_t left = page->written; left != 0; left &= left - 1) {
+        const std::size_t k = static_cast<std::size_t>(std::countr_zero(left));
+        const std::size_t s = p * kPageStates + k;
+        const StateValues& v = page->values[k];
+        if (s < states_ && v.batches > 0 && !(before != nullptr && before->values[k] == v)) f(s, v);
+      }
+    }
+  }
+
   // Calls f(state, values) for every state on an allocated page (written or not), in ascending state
   // order: every state whose values may differ from zero.
   template <class F>

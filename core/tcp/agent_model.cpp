@@ -14,6 +14,9 @@ namespace qprio::tcp {
 namespace {
 
 constexpr std::uint8_t kMagic[4] = {'Q', 'P', 'R', 'M'};
+// A delta (AgentModel::delta_bytes): same header, its own format version; body checksummed by words.
+constexpr std::uint8_t kDeltaMagic[4] = {'Q', 'P', 'R', 'D'};
+constexpr std::uint32_t kDeltaFormatVersion = 1;
 constexpr std::size_t kHeader = 4 + 4 + 8;  // magic, format version, checksum of the body
 // A model's blob after a few hundred cycles (a few thousand reached states of 36 bytes): one buffer
 // that rarely grows.
@@ -24,10 +27,11 @@ constexpr std::size_t kStateBytes = 4 + 4 + 4 + 8 + 8 + 8;
 constexpr std::size_t kLegacyStateBytes = 4 + 4 + 8 + 8 + 8;
 
 // Versions before 4 carried a byte-wise FNV-1a of the body; 4 the word checksum, which a commit of a
-// 200 kB model computes in a fifth of the time (body and table unchanged).
-std::uint64_t body_checksum(std::uint32_t version, std::span<const std::uint8_t> body) noexcept {
-  return version >= 4 ? util::word_checksum64(body) : fnv1a64(body);
+// 200 kB model computes in a fifth of the time (body and table unchanged). A delta has the word checksum.
+std::uint64_t body_checksum(bool words, std::span<const std::uint8_t> body) noexcept {
+  return words ? util::word_checksum64(body) : fnv1a64(body);
 }
+bool model_checksum_is_words(std::uint32_t version) noexcept { return version >= 4; }
 
 void write_config(ByteWriter& w, const AgentConfig& c) {
   w.u32(c.min_failing_cycles);
@@ -83,19 +87,38 @@ void validate_or_fail(ByteReader& r, const AgentConfig& c) {
   }
 }
 
-// The body of a blob whose magic, version and checksum hold.
-std::span<const std::uint8_t> checked_body(std::span<const std::uint8_t> bytes, std::uint32_t& version) {
-  ByteReader head(bytes, "model");
-  if (bytes.size() < 4 || std::memcmp(bytes.data(), kMagic, 4) != 0)
-    head.fail(DecodeError::Kind::bad_magic, "not a qprio model");
+// The body of a blob (a model: kMagic; a delta: kDeltaMagic) whose magic, version and checksum hold.
+std::span<const std::uint8_t> checked_body(std::span<const std::uint8_t> bytes, const std::uint8_t (&magic)[4],
+                                           std::uint32_t newest_version, std::string_view what,
+                                           std::uint32_t& version, bool (*words)(std::uint32_t)) {
+  ByteReader head(bytes, what);
+  if (bytes.size() < 4 || std::memcmp(bytes.data(), magic, 4) != 0)
+    head.fail(DecodeError::Kind::bad_magic, std::string("not a qprio ").append(what));
   for (int i = 0; i < 4; ++i) head.u8();
   version = head.u32();
-  if (version < 1 || version > AgentModel::kFormatVersion)
-    head.fail(DecodeError::Kind::wrong_version, "unsupported model format version");
+  if (version < 1 || version > newest_version)
+    head.fail(DecodeError::Kind::wrong_version, std::string("unsupported ").append(what).append(" format version"));
   const std::uint64_t checksum = head.u64();
   const auto body = bytes.subspan(kHeader);
-  if (body_checksum(version, body) != checksum) head.fail(DecodeError::Kind::corrupt, "checksum mismatch");
+  if (body_checksum(words(version), body) != checksum) head.fail(DecodeError::Kind::corrupt, "checksum mismatch");
   return body;
+}
+std::span<const std::uint8_t> checked_body(std::span<const std::uint8_t> bytes, std::uint32_t& version) {
+  return checked_body(bytes, kMagic, AgentModel::kFormatVersion, "model", version, model_checksum_is_words);
+}
+
+// One blob's header with a checksum placeholder; seal() patches in the word checksum of the body once it
+// is written (the model's from version 4, the delta's from its first).
+void write_header(ByteWriter& w, const std::uint8_t (&magic)[4], std::uint32_t version) {
+  w.raw(magic);
+  w.u32(version);
+  w.u64(0);
+}
+std::vector<std::uint8_t> seal(ByteWriter&& w) {
+  std::vector<std::uint8_t> bytes = std::move(w).take();
+  const std::uint64_t checksum = body_checksum(true, std::span<const std::uint8_t>(bytes).subspan(kHeader));
+  std::memcpy(bytes.data() + kHeader - sizeof checksum, &checksum, sizeof checksum);
+  return bytes;
 }
 
 void write_counters(ByteWriter& w, const AgentModel& m) {
@@ -140,14 +163,14 @@ void read_counters(ByteReader& r, AgentModel& m) {
     r.fail(DecodeError::Kind::corrupt, "inconsistent rule evidence");
 }
 
-// The change prior's evidence (from version 3; an older blob has none).
-void read_change_evidence(ByteReader& r, AgentModel& m) {
-  for (AgentModel::ChangeCell& c : m.change_cells) {
-    c.runs = r.f64();
-    c.failures = r.f64();
-    if (!std::isfinite(c.runs) || !std::isfinite(c.failures) || c.failures < 0 || c.failures > c.runs)
-      r.fail(DecodeError::Kind::corrupt, "inconsistent change evidence");
-  }
+void read_change_cell(ByteReader& r, AgentModel::ChangeCell& c) {
+  c.runs = r.f64();
+  c.failures = r.f64();
+  if (!std::isfinite(c.runs) || !std::isfinite(c.failures) || c.failures < 0 || c.failures > c.runs)
+    r.fail(DecodeError::Kind::corrupt, "inconsistent change evidence");
+}
+
+void read_change_rule(ByteReader& r, AgentModel& m) {
   m.change_rule_cycles = r.u64();
   for (double& d : m.change_rule_sum) {
     d = r.f64();
@@ -155,9 +178,20 @@ void read_change_evidence(ByteReader& r, AgentModel& m) {
   }
 }
 
+// The change prior's evidence (from version 3; an older blob has none).
+void read_change_evidence(ByteReader& r, AgentModel& m) {
+  for (AgentModel::ChangeCell& c : m.change_cells) read_change_cell(r, c);
+  read_change_rule(r, m);
+}
+
 // Sparse: only states some failing cycle reached (a few thousand of 240,000), so the blob stays small; and
 // of each pair of mirrored states only the lower, since training keeps the table antisymmetric (the
 // mirror's values are this state's with the two actions swapped: pairwise_agent.cpp).
+// One stored state, as the blob and the delta lay it out (kStateBytes).
+void write_state(ByteWriter& w, std::uint32_t s, const rl::StateValues& v) {
+  w.record(s, std::uint32_t{v.batches}, std::uint32_t{v.visits}, v.sum[0], v.sum[1], v.batch_gain_sq);
+}
+
 void write_table(ByteWriter& w, const rl::PagedQTable& states) {
   w.u64(states.states());
   const std::size_t used_at = w.size();
@@ -165,9 +199,7 @@ void write_table(ByteWriter& w, const rl::PagedQTable& states) {
   std::uint64_t used = 0;
   states.for_each_reached([&](std::size_t s, const rl::StateValues& v) {
     if (mirror(static_cast<std::uint32_t>(s)) < s) return;
-    // One append per state (u32 s, batches, visits, f64 sums, gain_sq): a commit writes every reached state.
-    w.record(static_cast<std::uint32_t>(s), std::uint32_t{v.batches}, std::uint32_t{v.visits}, v.sum[0], v.sum[1],
-             v.batch_gain_sq);
+    write_state(w, static_cast<std::uint32_t>(s), v);
     ++used;
   });
   w.patch_u64(used_at, used);
@@ -187,6 +219,17 @@ rl::StateValues read_state(ByteReader& r, std::uint32_t version) {
   return v;
 }
 
+// A stored state and, when it stands for a mirrored pair, its mirror: the same values with the two
+// actions swapped.
+void store_state(rl::PagedQTable& states, std::uint32_t s, std::uint32_t mirrored, const rl::StateValues& v) {
+  states.write(s) = v;
+  if (mirrored != s) {
+    rl::StateValues& upper = states.write(mirrored);
+    upper = v;
+    upper.sum = {v.sum[1], v.sum[0]};
+  }
+}
+
 void read_table(ByteReader& r, AgentModel& m, std::uint32_t version) {
   // A table stored before the change buckets existed holds history states only; they keep their indices.
   const std::uint64_t stored_states = r.u64();
@@ -201,13 +244,7 @@ void read_table(ByteReader& r, AgentModel& m, std::uint32_t version) {
     // From version 4 the lower of each mirrored pair stands for both (see write_table).
     const std::uint32_t mirrored = version >= 4 ? mirror(s) : s;
     if (mirrored < s) r.fail(DecodeError::Kind::corrupt, "a state stored in place of its lower mirror");
-    const rl::StateValues v = read_state(r, version);
-    m.states.write(s) = v;
-    if (mirrored != s) {
-      rl::StateValues& upper = m.states.write(mirrored);
-      upper = v;
-      upper.sum = {v.sum[1], v.sum[0]};
-    }
+    store_state(m.states, s, mirrored, read_state(r, version));
   }
 }
 
@@ -292,21 +329,84 @@ std::array<double, AgentModel::kChangeCells> AgentModel::change_probabilities() 
 
 std::vector<std::uint8_t> AgentModel::to_bytes() const {
   // One buffer, one pass over the table: the header's checksum and the count of reached states are
-  // written as placeholders and patched once known (a model is written at every commit).
+  // written as placeholders and patched once known.
   ByteWriter w;
   w.reserve(kInitialBlobBytes);
-  w.raw(kMagic);
-  w.u32(kFormatVersion);
-  const std::size_t checksum_at = w.size();
-  w.u64(0);
+  write_header(w, kMagic, kFormatVersion);
   write_config(w, config);
   write_counters(w, *this);
   write_change_evidence(w, *this);
   write_table(w, states);
-  std::vector<std::uint8_t> bytes = std::move(w).take();
-  const std::uint64_t checksum = body_checksum(kFormatVersion, std::span<const std::uint8_t>(bytes).subspan(kHeader));
-  std::memcpy(bytes.data() + checksum_at, &checksum, sizeof checksum);
-  return bytes;
+  return seal(std::move(w));
+}
+
+std::optional<std::vector<std::uint8_t>> AgentModel::delta_bytes(const AgentModel& base) const {
+  if (base.states.states() != states.states() || base.encoding_version != encoding_version) return std::nullopt;
+  ByteWriter w;
+  write_header(w, kDeltaMagic, kDeltaFormatVersion);
+  write_config(w, config);
+  write_counters(w, *this);
+  const std::size_t cells_at = w.size();
+  w.u64(0);
+  std::uint64_t cells = 0;
+  for (std::size_t c = 0; c < kChangeCells; ++c) {
+    if (change_cells[c] == base.change_cells[c]) continue;
+    w.record(static_cast<std::uint32_t>(c), change_cells[c].runs, change_cells[c].failures);
+    ++cells;
+  }
+  w.patch_u64(cells_at, cells);
+  w.u64(change_rule_cycles);
+  for (double d : change_rule_sum) w.f64(d);
+  // The lower state of every mirrored pair one of whose states changed, each once, ascending.
+  std::vector<std::uint32_t> changed;
+  states.for_each_reached_changed_since(base.states, [&](std::size_t s, const rl::StateValues&) {
+    changed.push_back(std::min(static_cast<std::uint32_t>(s), mirror(static_cast<std::uint32_t>(s))));
+  });
+  std::sort(changed.begin(), changed.end());
+  changed.erase(std::unique(changed.begin(), changed.end()), changed.end());
+  w.u64(states.states());
+  w.u64(changed.size());
+  w.reserve(w.size() + changed.size() * kStateBytes);
+  for (const std::uint32_t s : changed) write_state(w, s, states.at(s));
+  return seal(std::move(w));
+}
+
+void AgentModel::apply_delta(std::span<const std::uint8_t> delta) {
+  std::uint32_t version = 0;
+  ByteReader r(checked_body(delta, kDeltaMagic, kDeltaFormatVersion, "model delta", version,
+                            [](std::uint32_t) { return true; }),
+               "model delta");
+  // Decoded onto a copy (its pages shared until written), which replaces this model only once all holds.
+  AgentModel next = *this;
+  next.config = read_config(r);
+  validate_or_fail(r, next.config);
+  read_counters(r, next);
+  const std::size_t cells = r.count(4 + 8 + 8);
+  for (std::size_t k = 0, previous = 0; k < cells; ++k) {
+    const std::uint32_t c = r.u32();
+    if (c >= kChangeCells || (k > 0 && c <= previous)) r.fail(DecodeError::Kind::corrupt, "change cell out of order");
+    previous = c;
+    read_change_cell(r, next.change_cells[c]);
+  }
+  read_change_rule(r, next);
+  if (r.u64() != next.states.states()) r.fail(DecodeError::Kind::corrupt, "table shape does not match the model");
+  const std::size_t used = r.count(kStateBytes);
+  std::vector<std::uint32_t> written;
+  written.reserve(2 * used);
+  std::uint32_t previous = 0;
+  for (std::size_t k = 0; k < used; ++k) {
+    const std::uint32_t s = r.u32();
+    if (s >= next.states.states() || (k > 0 && s <= previous)) r.fail(DecodeError::Kind::corrupt, "state index out of order");
+    previous = s;
+    const std::uint32_t mirrored = mirror(s);
+    if (mirrored < s) r.fail(DecodeError::Kind::corrupt, "a state stored in place of its lower mirror");
+    store_state(next.states, s, mirrored, read_state(r, kFormatVersion));
+    written.push_back(s);
+    if (mirrored != s) written.push_back(mirrored);
+  }
+  r.expect_end();
+  if (decisions_current()) next.update_decisions(written);
+  *this = std::move(next);
 }
 
 AgentModel AgentModel::from_bytes(std::span<const std::uint8_t> bytes) {

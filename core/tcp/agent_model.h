@@ -6,6 +6,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -94,6 +95,18 @@ struct AgentModel {
   std::vector<std::uint8_t> to_bytes() const;
   // Throws DecodeError (truncated, bad magic, unknown version, checksum or shape mismatch).
   static AgentModel from_bytes(std::span<const std::uint8_t> bytes);
+
+  // A delta: what this model learned since `base`, the model it is a trained copy of. It holds the
+  // settings and counters whole, the change cells that differ and the table's states whose values differ
+  // (the lower of each mirrored pair, as the blob), found on the pages this table no longer shares with
+  // `base`: so its size follows what one cycle taught, not what the model holds (a commit stores a delta
+  // of a few kilobytes instead of the whole blob). For any such pair, base.apply_delta(delta) makes base
+  // equal this. std::nullopt when no delta can say it: tables of another shape or state encoding.
+  std::optional<std::vector<std::uint8_t>> delta_bytes(const AgentModel& base) const;
+  // Applies a delta_bytes of a model whose base this model is, keeping the decisions current if they
+  // were. Throws DecodeError (truncated, bad magic, unknown version, checksum, a table of another shape,
+  // inconsistent values); on a throw this model is unchanged.
+  void apply_delta(std::span<const std::uint8_t> delta);
 
   friend bool operator==(const AgentModel&, const AgentModel&) = default;
 };

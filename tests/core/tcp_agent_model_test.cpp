@@ -9,6 +9,7 @@
 #include "core/tcp/pair_state.h"
 #include "core/tcp/pairwise_agent.h"
 #include "core/util/word_checksum.h"
+#include "tests/support/random_views.h"
 
 namespace qprio::tcp {
 namespace {
@@ -398,6 +399,150 @@ TEST(AgentModel, TrailingBytesAreCorrupt) {
   auto bytes = trained_model({}).to_bytes();
   bytes.push_back(0);
   expect_error(bytes, DecodeError::Kind::corrupt);
+}
+
+// ---- deltas (AgentModel::delta_bytes / apply_delta): what a commit stores between checkpoints ----
+
+// One seeded cycle of random views (with a change, so the change cells and change priors learn too) and
+// outcomes with a few failures, trained into `m`.
+void train_random_cycle(AgentModel& m, rl::Rng& rng, std::uint64_t cycle) {
+  static const std::vector<std::string> names = {"t0", "t1", "t2", "t3", "t4", "t5", "t6", "t7", "t8", "t9"};
+  const std::vector<TestView> views = testing::random_views(rng, 12, names, true);
+  std::vector<RankedOutcome> outcomes(views.size());
+  for (auto& o : outcomes) o = {rng.below(4) == 0, 0.5 + static_cast<double>(rng.below(8))};
+  outcomes[rng.below(outcomes.size())].failed = true;
+  train_on_cycle(m, views, outcomes, cycle, true);
+}
+
+AgentConfig quick_gate() {
+  AgentConfig config;
+  config.min_failing_cycles = 1;
+  config.evidence_z = 0.0;
+  return config;
+}
+
+TEST(AgentModelDelta, ADeltaAppliedToItsBaseGivesTheTrainedCopyAtEveryCycle) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    rl::Rng rng(seed);
+    AgentModel trained = AgentModel::fresh(quick_gate());
+    // What a loader holds: a decoded checkpoint with each cycle's delta applied in turn.
+    AgentModel loaded = AgentModel::from_bytes(trained.to_bytes());
+    for (std::uint64_t cycle = 0; cycle < 30; ++cycle) {
+      const AgentModel base = trained;
+      train_random_cycle(trained, rng, cycle);
+      const auto delta = trained.delta_bytes(base);
+      ASSERT_TRUE(delta.has_value());
+      loaded.apply_delta(*delta);
+      ASSERT_EQ(loaded, trained) << "seed " << seed << " cycle " << cycle;
+      ASSERT_EQ(loaded.to_bytes(), trained.to_bytes()) << "seed " << seed << " cycle " << cycle;
+      expect_decisions_match_the_gate(loaded);
+    }
+  }
+}
+
+TEST(AgentModelDelta, ADeltaHoldsWhatOneCycleChangedNotTheWholeTable) {
+  rl::Rng rng(7);
+  AgentModel m = AgentModel::fresh(quick_gate());
+  for (std::uint64_t cycle = 0; cycle < 40; ++cycle) train_random_cycle(m, rng, cycle);
+  const AgentModel base = m;
+  // Untouched: the settings and counters alone, no cell and no state.
+  const auto nothing = m.delta_bytes(base);
+  ASSERT_TRUE(nothing.has_value());
+  AgentModel same = base;
+  same.apply_delta(*nothing);
+  EXPECT_EQ(same, base);
+  train_random_cycle(m, rng, 40);
+  const auto delta = m.delta_bytes(base);
+  ASSERT_TRUE(delta.has_value());
+  std::size_t changed = 0, reached = 0;
+  m.states.for_each_reached([&](std::size_t s, const rl::StateValues& v) {
+    if (mirror(static_cast<std::uint32_t>(s)) < s) return;
+    ++reached;
+    if (!(base.states.at(s) == v)) ++changed;
+  });
+  ASSERT_GT(changed, 0u);
+  ASSERT_LT(changed, reached);
+  // The states part is one 36-byte record per changed lower state; cells and header are bounded.
+  EXPECT_LE(delta->size(), nothing->size() + changed * 36 + AgentModel::kChangeCells * 20);
+  EXPECT_LT(delta->size(), m.to_bytes().size());
+}
+
+TEST(AgentModelDelta, AChangedCellOrRuleSumTravelsInTheDelta) {
+  const AgentModel base = trained_model(quick_gate());
+  AgentModel m = base;
+  m.change_cells[17] = {3.0, 1.0};
+  m.change_cells[AgentModel::kChangeCells - 1] = {2.0, 2.0};
+  m.change_rule_cycles = 9;
+  m.change_rule_sum = {0.1, 0.2, 0.3, 0.4};
+  m.failures_seen += 1;
+  m.runs_seen += 1;
+  AgentModel applied = base;
+  applied.apply_delta(*m.delta_bytes(base));
+  EXPECT_EQ(applied, m);
+}
+
+TEST(AgentModelDelta, TablesOfAnotherShapeHaveNoDelta) {
+  const AgentModel base = trained_model({});
+  AgentModel other = base;
+  other.states = rl::PagedQTable(history_pair_states());
+  EXPECT_FALSE(other.delta_bytes(base).has_value());
+  AgentModel encoded = base;
+  encoded.encoding_version = kEncodingVersion + 1;
+  EXPECT_FALSE(encoded.delta_bytes(base).has_value());
+}
+
+void expect_delta_error(const AgentModel& onto, std::span<const std::uint8_t> bytes, DecodeError::Kind kind) {
+  AgentModel m = onto;
+  try {
+    m.apply_delta(bytes);
+    FAIL() << "applied a bad model delta";
+  } catch (const DecodeError& e) {
+    EXPECT_EQ(e.kind(), kind) << e.what();
+  }
+  EXPECT_EQ(m, onto) << "a refused delta changed the model";
+}
+
+TEST(AgentModelDelta, EveryFlippedBitOfADeltaIsRefusedAndLeavesTheModelAsItWas) {
+  rl::Rng rng(5);
+  AgentModel m = AgentModel::fresh(quick_gate());
+  train_random_cycle(m, rng, 0);
+  const AgentModel base = m;
+  train_random_cycle(m, rng, 1);
+  const auto delta = *m.delta_bytes(base);
+  for (std::size_t at = 16; at < delta.size(); at += 7) {
+    auto flipped = delta;
+    flipped[at] ^= 0x10;
+    expect_delta_error(base, flipped, DecodeError::Kind::corrupt);
+  }
+}
+
+TEST(AgentModelDelta, ATruncatedDeltaIsATypedError) {
+  rl::Rng rng(6);
+  AgentModel m = AgentModel::fresh(quick_gate());
+  const AgentModel base = m;
+  train_random_cycle(m, rng, 0);
+  const auto delta = *m.delta_bytes(base);
+  for (std::size_t keep : {std::size_t{0}, std::size_t{3}, std::size_t{15}}) {
+    const std::span<const std::uint8_t> cut(delta.data(), keep);
+    AgentModel onto = base;
+    EXPECT_THROW(onto.apply_delta(cut), DecodeError) << keep;
+  }
+}
+
+TEST(AgentModelDelta, AModelBlobIsNotADelta) {
+  const AgentModel m = trained_model({});
+  expect_delta_error(m, m.to_bytes(), DecodeError::Kind::bad_magic);
+  auto future = *m.delta_bytes(m);
+  future[4] = 42;
+  expect_delta_error(m, future, DecodeError::Kind::wrong_version);
+}
+
+TEST(AgentModelDelta, ADeltaForATableOfAnotherShapeIsCorrupt) {
+  const AgentModel base = trained_model({});
+  AgentModel legacy = base;
+  legacy.states = rl::PagedQTable(history_pair_states());
+  legacy.refresh_decisions();
+  expect_delta_error(legacy, *base.delta_bytes(base), DecodeError::Kind::corrupt);
 }
 
 }  // namespace

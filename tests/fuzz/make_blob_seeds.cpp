@@ -1,5 +1,6 @@
-// Writes the seed blobs of the two decoder targets (corpus/agent_model_blob, corpus/test_history_blob):
-// real encodings of a fresh and a partly trained model and of histories after a few cycles, so the
+// Writes the seed blobs of the decoder targets (corpus/agent_model_blob, corpus/model_delta,
+// corpus/test_history_blob): real encodings of a fresh and a partly trained model, of the delta from the
+// one to the other and of an empty delta, and of histories after a few cycles, so the
 // fuzzer starts past the magic, version and checksum. Run by hand after a blob format change:
 //   build-asan/bin/make_blob_seeds tests/fuzz/corpus
 #include <cstdint>
@@ -33,9 +34,12 @@ int main(int argc, char** argv) {
   const std::filesystem::path dir = argv[1];
   std::filesystem::create_directories(dir / "agent_model_blob");
   std::filesystem::create_directories(dir / "test_history_blob");
+  std::filesystem::create_directories(dir / "model_delta");
 
   tcp::AgentModel model = tcp::AgentModel::fresh(tcp::AgentConfig{});
+  const tcp::AgentModel fresh = model;
   write(dir / "agent_model_blob/fresh.bin", model.to_bytes());
+  write(dir / "model_delta/empty.bin", *fresh.delta_bytes(fresh));
   // A few dozen trained states: a realistic sparse blob, small enough for the fuzzer to mutate quickly.
   for (std::size_t s = 0; s < model.states.states(); s += model.states.states() / 24 + 1) {
     rl::StateValues& v = model.states.write(s);
@@ -55,6 +59,9 @@ int main(int argc, char** argv) {
   model.pairs_trained = 123456;
   model.failing_cycles = 12;
   write(dir / "agent_model_blob/trained.bin", model.to_bytes());
+  model.change_cells[5] = {4.0, 1.0};
+  model.change_rule_cycles = 3;
+  write(dir / "model_delta/trained.bin", *model.delta_bytes(fresh));
 
   write(dir / "test_history_blob/fresh.bin", tcp::TestHistory{}.to_bytes());
   tcp::TestHistory history;

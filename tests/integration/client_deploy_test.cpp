@@ -283,5 +283,5 @@ TEST(CiRun, RunsTheReadmeCommandFirstThenEveryHardeningStage) {
     ASSERT_TRUE(fs::is_directory(corpus)) << corpus;
     EXPECT_FALSE(fs::is_empty(corpus)) << corpus;
   }
-  EXPECT_EQ(targets, 11u);  // one per parser of untrusted input, the JSON Lines reader and change-evidence blob included
+  EXPECT_EQ(targets, 12u);  // one per parser of untrusted input, the JSON Lines reader, the change-evidence blob and the model delta included
 }
