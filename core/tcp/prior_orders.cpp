@@ -64,6 +64,46 @@ PriorOrder prior_order(const AgentConfig& config, const PriorRule& rule, std::sp
   return sorted;
 }
 
+PriorOrder regrouped_prior_order(const PriorRule& rule, const PriorOrder& history, std::span<const TestView> views) {
+  // prior_key: own_file_first is (tier, the history key) and own_then_evidence (tier, evidence higher
+  // first, the history key: for Smith's rule -calibrated lower first is calibrated higher first), so the
+  // history order with its tie groups already holds every comparison past the first words.
+  struct Regrouped {
+    std::uint64_t tier_and_group;  // tier above the history tie group
+    std::uint64_t evidence;
+    std::uint32_t at;  // position in the history order: ties keep it, as a sort ties by index there
+    std::uint32_t index;
+  };
+  const std::size_t n = views.size();
+  std::vector<Regrouped> keyed(n);
+  for (std::uint32_t at = 0; at < n; ++at) {
+    const std::uint32_t i = history.order[at];
+    const TestView& v = views[i];
+    const std::uint64_t tier = (v.change_level & kOwnLevel) ? 0 : 1;
+    const std::uint64_t evidence = rule.prior == ChangePrior::own_then_evidence ? ~ordered_bits(v.change_evidence) : 0;
+    keyed[at] = Regrouped{tier << 32 | history.positions[i], evidence, at, i};
+  }
+  const auto words_before = [](const Regrouped& x, const Regrouped& y) {
+    if ((x.tier_and_group >> 32) != (y.tier_and_group >> 32)) return x.tier_and_group < y.tier_and_group;
+    return x.evidence < y.evidence;
+  };
+  std::sort(keyed.begin(), keyed.end(), [&](const Regrouped& x, const Regrouped& y) {
+    if (words_before(x, y)) return true;
+    if (words_before(y, x)) return false;
+    return x.at < y.at;
+  });
+  PriorOrder sorted{std::vector<std::uint32_t>(n), std::vector<std::uint32_t>(n), true};
+  std::uint32_t group = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (k > 0 && (keyed[k - 1].tier_and_group != keyed[k].tier_and_group || keyed[k - 1].evidence != keyed[k].evidence))
+      ++group;
+    sorted.order[k] = keyed[k].index;
+    sorted.positions[keyed[k].index] = group;
+  }
+  sorted.distinct = n == 0 || group + 1 == n;
+  return sorted;
+}
+
 void PriorOrders::bind(const AgentConfig& config, std::vector<TestView> views) {
   config_ = config;
   views_ = std::move(views);
@@ -77,7 +117,12 @@ bool PriorOrders::bound_to(const AgentConfig& config, std::span<const TestView> 
 const PriorOrder& PriorOrders::order(const PriorRule& rule) {
   const std::size_t at = slot(rule);
   if (!sorted_[at]) {
-    orders_[at] = prior_order(config_, rule, views_);
+    if (rule.prior == ChangePrior::own_file_first || rule.prior == ChangePrior::own_then_evidence) {
+      const PriorOrder& history = order(PriorRule{ChangePrior::history, rule.smith});
+      orders_[at] = regrouped_prior_order(rule, history, views_);
+    } else {
+      orders_[at] = prior_order(config_, rule, views_);
+    }
     sorted_[at] = true;
   }
   return orders_[at];

@@ -4,9 +4,10 @@
 // (pairwise_agent.h). A POST that ranks a cycle with its change (the change prior's order, and the history
 // prior's for change_moved_order) and then learns it (every change prior scored on its verdicts) sorts each
 // prior once: the ranking fills a PriorOrders bound to its views, and the learning takes from it the
-// orders of the same views instead of sorting them again. It is bound to a copy of the views and the
-// config, so a caller with other views (another model, other tests, another change) is told it has
-// nothing for them. Not thread-safe: one request's.
+// orders of the same views instead of sorting them again; the priors that put a change key before the
+// history prior's key are regrouped from the history prior's order (regrouped_prior_order). It is bound
+// to a copy of the views and the config, so a caller with other views (another model, other tests,
+// another change) is told it has nothing for them. Not thread-safe: one request's.
 #pragma once
 
 #include <array>
@@ -29,6 +30,10 @@ struct PriorOrder {
   bool distinct = true;
 };
 PriorOrder prior_order(const AgentConfig& config, const PriorRule& rule, std::span<const TestView> views);
+// The same order for the priors whose key is a change key before the history prior's whole key
+// (own_file_first, own_then_evidence), taken from `history`, the history prior's prior_order of the same
+// views under the same `rule.smith`: a sort on the change key and the history position, no name compared.
+PriorOrder regrouped_prior_order(const PriorRule& rule, const PriorOrder& history, std::span<const TestView> views);
 
 class PriorOrders {
  public:

@@ -15,7 +15,9 @@
 #include "core/tcp/history_rules.h"
 #include "core/tcp/metrics.h"
 #include "core/tcp/pairwise_agent.h"
+#include "core/tcp/prior_orders.h"
 #include "core/tcp/prioritizer.h"
+#include "tests/support/random_views.h"
 
 namespace qprio::tcp {
 namespace {
@@ -161,6 +163,30 @@ TEST(KeyedSorts, NrpaEqualsItsDefinition) {
     ASSERT_EQ(got.has_value(), want.has_value());
     if (got) {
       ASSERT_EQ(*got, *want) << round;
+    }
+  }
+}
+
+// own_file_first and own_then_evidence are regrouped from the history prior's order (PriorOrders): the
+// order, the tie groups and `distinct` must be those prior_order sorts on their whole keys, for both
+// history rules, with many ties on the change key, the history key and the names.
+TEST(KeyedSorts, RegroupedChangePriorsEqualTheSortOfTheirWholeKeys) {
+  rl::Rng rng(41);
+  const AgentConfig config;
+  for (int round = 0; round < 300; ++round) {
+    const std::vector<std::string> names = random_names(rng, 1 + rng.below(8));
+    const std::vector<TestView> views = testing::random_views(rng, rng.below(40), names, true);
+    for (const bool smith : {false, true}) {
+      PriorOrders orders;
+      orders.bind(config, views);
+      for (const ChangePrior prior : {ChangePrior::own_file_first, ChangePrior::own_then_evidence}) {
+        const PriorRule rule{prior, smith};
+        const PriorOrder want = prior_order(config, rule, views);
+        const PriorOrder& got = orders.order(rule);
+        ASSERT_EQ(got.order, want.order) << "round " << round << " prior " << static_cast<int>(prior) << " smith " << smith;
+        ASSERT_EQ(got.positions, want.positions) << "round " << round;
+        ASSERT_EQ(got.distinct, want.distinct) << "round " << round;
+      }
     }
   }
 }
