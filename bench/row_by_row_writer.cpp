@@ -66,19 +66,37 @@ void write_history(Connection& c, std::int64_t project_id, std::int64_t seq, con
           });
 }
 
-void write_model_and_evaluation(Connection& c, std::int64_t project_id, std::int64_t cycle_row, const NewCycle& cycle) {
+// The models row, and on a cycle without a delta the checkpoint as of it, after clearing the deltas it
+// supersedes (as Store::commit_cycle, NewCycle::model_delta).
+void write_model_and_evaluation(Connection& c, std::int64_t project_id, std::int64_t seq, std::int64_t cycle_row,
+                                const NewCycle& cycle) {
   one_row(c,
-          "INSERT INTO models (project_id, version, model_blob, hyperparameters, cycles_seen, updated_at)"
-          " VALUES (?1, ?2, ?3, ?4, ?5, 0)"
-          " ON CONFLICT (project_id) DO UPDATE SET version = excluded.version, model_blob = excluded.model_blob,"
+          "INSERT INTO models (project_id, version, hyperparameters, cycles_seen, updated_at)"
+          " VALUES (?1, ?2, ?3, ?4, 0)"
+          " ON CONFLICT (project_id) DO UPDATE SET version = excluded.version,"
           "   hyperparameters = excluded.hyperparameters, cycles_seen = excluded.cycles_seen",
           [&](Statement& s) {
             s.bind_int(1, project_id)
                 .bind_int(2, static_cast<std::int64_t>(cycle.model.version))
-                .bind_blob(3, cycle.model.model_blob)
-                .bind_text(4, cycle.model.hyperparameters)
-                .bind_int(5, static_cast<std::int64_t>(cycle.model.cycles_seen));
+                .bind_text(3, cycle.model.hyperparameters)
+                .bind_int(4, static_cast<std::int64_t>(cycle.model.cycles_seen));
           });
+  if (cycle.model_delta.empty()) {
+    one_row(c,
+            "UPDATE cycles SET model_delta = NULL WHERE project_id = ?1"
+            " AND seq > COALESCE((SELECT seq FROM model_checkpoints WHERE project_id = ?1), 0) AND model_delta IS NOT NULL",
+            [&](Statement& s) { s.bind_int(1, project_id); });
+    one_row(c,
+            "INSERT INTO model_checkpoints (project_id, model_blob, version, seq, updated_at) VALUES (?1, ?2, ?3, ?4, 0)"
+            " ON CONFLICT (project_id) DO UPDATE SET model_blob = excluded.model_blob, version = excluded.version,"
+            "   seq = excluded.seq",
+            [&](Statement& s) {
+              s.bind_int(1, project_id)
+                  .bind_blob(2, cycle.model.model_blob)
+                  .bind_int(3, static_cast<std::int64_t>(cycle.model.version))
+                  .bind_int(4, seq);
+            });
+  }
   one_row(c, "INSERT INTO evaluations (cycle_id, apfd, apfdc, nrpa, source) VALUES (?1, ?2, ?3, ?4, ?5)",
           [&](Statement& s) {
             s.bind_int(1, cycle_row)
@@ -99,8 +117,8 @@ void write_cycle_row_by_row(Connection& c, const NewCycle& cycle) {
                                    [&](Statement& s) { s.bind_int(1, project_id); });
   one_row(
       c,
-      "INSERT INTO cycles (project_id, client_id, seq, content_hash, tests, failures, model_version, created_at)"
-      " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, 0)",
+      "INSERT INTO cycles (project_id, client_id, seq, content_hash, tests, failures, model_version, created_at,"
+      " model_delta) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, 0, ?8)",
       [&](Statement& s) {
         s.bind_int(1, project_id)
             .bind_text(2, cycle.client_id)
@@ -109,11 +127,16 @@ void write_cycle_row_by_row(Connection& c, const NewCycle& cycle) {
             .bind_int(5, cycle.tests)
             .bind_int(6, cycle.failures)
             .bind_int(7, static_cast<std::int64_t>(cycle.model.version));
+        if (cycle.model_delta.empty()) {
+          s.bind_null(8);
+        } else {
+          s.bind_blob(8, cycle.model_delta);
+        }
       });
   const std::int64_t cycle_row = c.last_insert_rowid();
   for (const auto& r : cycle.results) write_result(c, project_id, seq, cycle_row, r);
   for (const auto& f : cycle.histories) write_history(c, project_id, seq, f);
-  write_model_and_evaluation(c, project_id, cycle_row, cycle);
+  write_model_and_evaluation(c, project_id, seq, cycle_row, cycle);
 }
 
 }  // namespace qprio::store

@@ -10,9 +10,29 @@ namespace qprio::server {
 ProjectModel project_model_from(store::ProjectState state) {
   std::uint64_t version = 0;
   tcp::AgentModel model = tcp::AgentModel::fresh(tcp::AgentConfig{});
+  std::size_t checkpoint_bytes = 0, delta_bytes = 0;
+  std::uint32_t deltas = 0;
   if (state.model) {
     version = state.model->version;
     model = tcp::AgentModel::from_bytes(state.model->model_blob);
+    checkpoint_bytes = state.model->model_blob.size();
+    // Each cycle after the checkpoint, in order, one model version after the last: a gap, a missing
+    // delta or versions that do not meet the model row's are damage, repaired like a bad blob.
+    std::uint64_t at = state.model->checkpoint_version;
+    for (const auto& entry : state.model_log) {
+      if (entry.delta.empty() || entry.model_version != at + 1)
+        throw tcp::DecodeError(tcp::DecodeError::Kind::corrupt,
+                               "model delta of cycle " + std::to_string(entry.seq) +
+                                   (entry.delta.empty() ? " is missing" : " is out of sequence"));
+      model.apply_delta(entry.delta);
+      at = entry.model_version;
+      delta_bytes += entry.delta.size();
+      ++deltas;
+    }
+    if (at != version)
+      throw tcp::DecodeError(tcp::DecodeError::Kind::corrupt,
+                             "model deltas end at version " + std::to_string(at) + ", the model row is at " +
+                                 std::to_string(version));
   }
   std::vector<std::pair<std::string, tcp::TestHistory>> histories;
   histories.reserve(state.histories.size());
@@ -34,13 +54,14 @@ ProjectModel project_model_from(store::ProjectState state) {
   }
   return ProjectModel{
       tcp::Prioritizer::restore(std::move(model), std::move(histories), state.cycles_seen, std::move(evidence)), version,
-      pending};
+      pending, checkpoint_bytes, delta_bytes, deltas};
 }
 
-store::ModelRecord model_record(const tcp::Prioritizer& prioritizer, std::uint64_t version, bool evidence) {
+store::ModelRecord model_record(const tcp::Prioritizer& prioritizer, std::uint64_t version, bool evidence,
+                                bool whole_model) {
   store::ModelRecord record;
   record.version = version;
-  record.model_blob = prioritizer.model().to_bytes();
+  if (whole_model) record.model_blob = prioritizer.model().to_bytes();
   record.hyperparameters = hyperparameters_text(prioritizer.config());
   record.cycles_seen = prioritizer.cycles_seen();
   if (evidence && !prioritizer.change_evidence().empty()) record.change_evidence = prioritizer.change_evidence().to_bytes();

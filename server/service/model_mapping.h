@@ -17,15 +17,18 @@
 
 namespace qprio::server {
 
-// Rebuilds the prioritizer from a project's stored state (an untrained one before its first cycle), its
-// change evidence included. Throws tcp::DecodeError when a blob (model, history or change evidence)
-// cannot be decoded: the caller repairs the project (model_repair.h).
+// Rebuilds the prioritizer from a project's stored state (an untrained one before its first cycle): the
+// model checkpoint with every later cycle's delta applied in order, and the change evidence. Throws
+// tcp::DecodeError when a blob (model, delta, history or change evidence) cannot be decoded or a cycle
+// after the checkpoint lacks its delta: the caller repairs the project (model_repair.h).
 ProjectModel project_model_from(store::ProjectState state);
 
 // The model row of a prioritizer committed as `version`. With `evidence` false the change evidence is
 // left out (ModelRecord::change_evidence empty: the stored one stays), for a cycle that taught it
-// nothing: its blob is only serialised and written when it changed.
-store::ModelRecord model_record(const tcp::Prioritizer& prioritizer, std::uint64_t version, bool evidence = true);
+// nothing: its blob is only serialised and written when it changed. With `whole_model` false the
+// model's blob is left out too, for a commit that stores the model's delta (NewCycle::model_delta).
+store::ModelRecord model_record(const tcp::Prioritizer& prioritizer, std::uint64_t version, bool evidence = true,
+                                bool whole_model = true);
 
 // The history rows of the tests of one cycle, after the prioritizer has learned it, each with the test's
 // id in it (TestHistoryRecord::model_id: restoring in that order keeps the change evidence's test ids).

@@ -75,8 +75,8 @@ ProjectModelPtr repair_project_model(store::Store& store, std::string_view proje
     for (auto& record : records) record.last_seen_seq = last.at(record.test).seq;
 
     const std::uint64_t version = history->model_version + 1;
-    if (!store.replace_model_and_histories(project, history->model_version, model_record(prioritizer, version),
-                                           records)) {
+    const store::ModelRecord record = model_record(prioritizer, version);
+    if (!store.replace_model_and_histories(project, history->model_version, record, records)) {
       // The stored model moved on meanwhile (a concurrent repair committed first): load that one.
       auto state = store.load_project_state(project);
       if (!state) return nullptr;
@@ -93,8 +93,9 @@ ProjectModelPtr repair_project_model(store::Store& store, std::string_view proje
                {"cycles_without_results", history->cycles_without_results},
                {"tests", records.size()},
                {"model_version", version}});
-    // The rebuilt evidence is written whole (as of the newest cycle): nothing is pending.
-    return std::make_shared<const ProjectModel>(ProjectModel{std::move(prioritizer), version, 0});
+    // The rebuilt evidence and model are written whole (as of the newest cycle): nothing is pending.
+    return std::make_shared<const ProjectModel>(
+        ProjectModel{std::move(prioritizer), version, 0, record.model_blob.size(), 0, 0});
   }
   throw store::StoreError(store::StoreErrorKind::stale_version,
                           "project '" + std::string(project) + "': the model changed during three repairs in a row");

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
+#include <vector>
 
 #include "core/tcp/collection_errors.h"
 #include "core/tcp/shards.h"
@@ -50,7 +52,8 @@ std::span<const tcp::MergedResult> with_collection_errors(std::span<const tcp::M
 // counts, the histories and model `next` learned, and what it taught the change evidence. The evidence
 // learns only from a change with keys (ChangeEvidence::learn); its blob is written as a checkpoint every
 // kEvidenceCheckpointCycles such cycles, in between each cycle's row keeps what it taught (its changed
-// files and its real failures' ids), so a commit does not rewrite megabytes.
+// files and its real failures' ids), so a commit does not rewrite megabytes. The agent's model likewise:
+// a delta on the cycle's row, the whole blob as a checkpoint when model_checkpoint_due.
 void record_learned(store::NewCycle& cycle, std::span<const tcp::MergedResult> learned_cycle,
                     std::span<const tcp::Prioritizer::TestId> ids, const tcp::ChangeSet& changes,
                     const ProjectModel& base, ProjectModel& next) {
@@ -69,7 +72,19 @@ void record_learned(store::NewCycle& cycle, std::span<const tcp::MergedResult> l
   const bool taught = !changes.keys().empty();
   const bool checkpoint = taught && base.evidence_pending + 1 >= kEvidenceCheckpointCycles;
   next.evidence_pending = checkpoint ? 0 : base.evidence_pending + (taught ? 1 : 0);
-  cycle.model = model_record(next.prioritizer, next.version, checkpoint);
+  // The agent's model: what this cycle's training changed, or the whole model when a checkpoint is due.
+  std::optional<std::vector<std::uint8_t>> delta = next.prioritizer.model().delta_bytes(base.prioritizer.model());
+  if (delta && !model_checkpoint_due(base, delta->size())) {
+    cycle.model = model_record(next.prioritizer, next.version, checkpoint, false);
+    next.model_delta_bytes = base.model_delta_bytes + delta->size();
+    next.model_deltas = base.model_deltas + 1;
+    cycle.model_delta = std::move(*delta);
+  } else {
+    cycle.model = model_record(next.prioritizer, next.version, checkpoint);
+    next.model_checkpoint_bytes = cycle.model.model_blob.size();
+    next.model_delta_bytes = 0;
+    next.model_deltas = 0;
+  }
   if (!cycle.changed_files.empty()) {
     for (const auto& m : learned_cycle)
       if (m.real_failure()) cycle.change_failures.push_back(next.prioritizer.id_of(m.test));

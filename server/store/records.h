@@ -94,8 +94,14 @@ struct TestHistoryRecord {
 };
 
 struct ModelRecord {
-  std::uint64_t version = 0;
-  Blob model_blob;                      // serialized qprio::tcp::AgentModel (both Q-tables and visits)
+  std::uint64_t version = 0;            // the current model's (the models row), delta cycles included
+  // Serialized qprio::tcp::AgentModel (both Q-tables and visits), a checkpoint (table model_checkpoints,
+  // schema 12 / PostgreSQL 7): the model as of cycle checkpoint_seq; ProjectState::model_log has the
+  // later cycles' deltas. On reads: the stored checkpoint's blob, empty when the project has a models row
+  // but no checkpoint (which fails to decode: the repair path). On commit_cycle: written as the checkpoint
+  // as of this cycle when NewCycle::model_delta is empty, else left out (the stored checkpoint stays).
+  // replace_model_and_histories writes it as the checkpoint as of the newest cycle.
+  Blob model_blob;
   std::string hyperparameters = "{}";   // JSON object, kept for inspection
   std::uint64_t cycles_seen = 0;        // qprio::tcp::Prioritizer::cycles_seen() after the cycle
   // Serialized qprio::tcp::ChangeEvidence (table change_evidence, schema 8 / PostgreSQL 3), a checkpoint:
@@ -106,6 +112,19 @@ struct ModelRecord {
   // (empty: none), as of the newest cycle.
   Blob change_evidence;
   std::uint64_t change_evidence_seq = 0;  // filled on reads; ignored on writes
+  // The stored checkpoint's model version and the seq of the newest cycle it includes (0: before any
+  // cycle, or no checkpoint stored). Filled on reads; ignored on writes (a checkpoint is written with
+  // `version` and the seq of the cycle or the newest cycle).
+  std::uint64_t checkpoint_version = 0;
+  std::uint64_t checkpoint_seq = 0;
+};
+
+// What one cycle after the model checkpoint changed in the model (NewCycle::model_delta), for the loader
+// to apply onto the checkpoint in seq order.
+struct ModelDeltaEntry {
+  std::uint64_t seq = 0;
+  std::uint64_t model_version = 0;  // the version the cycle's training made (cycles.model_version)
+  Blob delta;  // as committed; empty when the row's is NULL (nothing to apply: the loader treats it as damage)
 };
 
 // What one cycle after the evidence checkpoint taught the change evidence: its changed files and the
@@ -136,6 +155,13 @@ struct NewCycle {
   std::vector<ResultRecord> results;
   std::vector<TestHistoryRecord> histories;  // upserts, normally one per test of the cycle
   ModelRecord model;                    // the model after training on this cycle
+  // What this cycle's training changed in the model, serialized by core (opaque here). Non-empty: kept
+  // on the cycle row (cycles.model_delta); the models row is updated (version, hyperparameters,
+  // cycles_seen, updated_at) and the stored checkpoint is left as it is (model.model_blob is not
+  // written). Empty: model.model_blob is written as the checkpoint as of this cycle (its seq and
+  // model.version), whatever it holds, also empty, and the deltas of the cycles after the previous
+  // checkpoint are cleared (NULL) in the same transaction: the new checkpoint supersedes them.
+  Blob model_delta;
   Evaluation evaluation;
   // When set, the commit fails with StoreErrorKind::stale_version unless the stored model version
   // (0 when the project has none) equals it: the model was trained from what is committed.
@@ -189,6 +215,8 @@ struct ProjectState {
   std::uint64_t last_seq = 0;           // seq of the newest cycle, 0 without cycles
   // The cycles with changed files after the model's change_evidence_seq, oldest first.
   std::vector<ChangeLogEntry> change_log;
+  // Every cycle after the model's checkpoint_seq, oldest first, with its delta; empty without a model.
+  std::vector<ModelDeltaEntry> model_log;
 };
 
 struct ProjectCounts {

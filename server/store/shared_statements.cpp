@@ -8,11 +8,29 @@ std::string insert_project_sql(SqlDialect dialect) {
 
 std::string upsert_model_sql(SqlDialect dialect) {
   return in_dialect(
-      "INSERT INTO models (project_id, version, model_blob, hyperparameters, cycles_seen, updated_at)"
-      " VALUES (?1, ?2, ?3, ?4, ?5, ?6)"
-      " ON CONFLICT (project_id) DO UPDATE SET version = excluded.version, model_blob = excluded.model_blob,"
+      "INSERT INTO models (project_id, version, hyperparameters, cycles_seen, updated_at)"
+      " VALUES (?1, ?2, ?3, ?4, ?5)"
+      " ON CONFLICT (project_id) DO UPDATE SET version = excluded.version,"
       "   hyperparameters = excluded.hyperparameters, cycles_seen = excluded.cycles_seen,"
       "   updated_at = excluded.updated_at",
+      dialect);
+}
+
+std::string clear_superseded_deltas_sql(SqlDialect dialect) {
+  // Only the rows that hold a delta are rewritten (a PostgreSQL UPDATE writes a new row version even
+  // when the value stays NULL).
+  return in_dialect(
+      "UPDATE cycles SET model_delta = NULL"
+      " WHERE project_id = ?1 AND seq > COALESCE((SELECT seq FROM model_checkpoints WHERE project_id = ?1), 0)"
+      "   AND model_delta IS NOT NULL",
+      dialect);
+}
+
+std::string upsert_model_checkpoint_sql(SqlDialect dialect) {
+  return in_dialect(
+      "INSERT INTO model_checkpoints (project_id, model_blob, version, seq, updated_at) VALUES (?1, ?2, ?3, ?4, ?5)"
+      " ON CONFLICT (project_id) DO UPDATE SET model_blob = excluded.model_blob, version = excluded.version,"
+      "   seq = excluded.seq, updated_at = excluded.updated_at",
       dialect);
 }
 

@@ -191,6 +191,8 @@ class Store {
   // Replaces the project's model and every test history with rebuilt ones in one transaction (the
   // repair of an undecodable blob), unless the stored model version is no longer `expected_version`
   // (0: no model): then nothing is written and the answer is false. Histories carry last_seen_seq.
+  // The model's blob becomes the checkpoint as of the newest cycle (the deltas it supersedes cleared),
+  // so the next load's model_log is empty.
   virtual bool replace_model_and_histories(std::string_view project, std::uint64_t expected_version,
                                            const ModelRecord& model,
                                            const std::vector<TestHistoryRecord>& histories) = 0;

@@ -29,7 +29,7 @@ struct TableSpec {
   std::string_view order_by;  // a total order, so two copies list their rows alike
 };
 
-// Every table of the schema (SQLite version 11, PostgreSQL version 6), parents first.
+// Every table of the schema (SQLite version 12, PostgreSQL version 7), parents first.
 const std::vector<TableSpec>& copied_tables();
 
 // NULL, or the value in its column's type.

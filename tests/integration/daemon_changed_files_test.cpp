@@ -303,7 +303,7 @@ TEST(ChangedFilesDaemonRepair, ARepairKeepsEachTestsReportedFile) {
   ASSERT_EQ(daemon.stop(), 0);
   {
     qprio::store::Connection c(daemon.db_path(), qprio::store::ConnectionOptions{});
-    c.exec("UPDATE models SET model_blob = x'00112233445566778899'");
+    c.exec("UPDATE model_checkpoints SET model_blob = x'00112233445566778899'");
     ASSERT_EQ(c.changes(), 1);
   }
   daemon.restart();

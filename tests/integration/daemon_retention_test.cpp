@@ -238,7 +238,7 @@ TEST(DaemonRepair, CorruptModelBlobIsRebuiltFromStoredResults) {
     before = post_cycles_and_rank(cli, 0, 12);
   }
   ASSERT_EQ(daemon.stop(), 0);
-  corrupt(daemon.db_path(), "UPDATE models SET model_blob = x'00112233445566778899' WHERE project_id = 1");
+  corrupt(daemon.db_path(), "UPDATE model_checkpoints SET model_blob = x'00112233445566778899' WHERE project_id = 1");
   daemon.restart();
   auto cli = daemon.client();
   auto res = cli.Post("/api/v1/projects/p/prioritize", json({{"tests", all_test_names()}}).dump(), "application/json");
@@ -296,7 +296,7 @@ TEST(DaemonRepair, WithRetentionTheRebuildLearnsOnlyTheRetainedCycles) {
     ASSERT_TRUE(wait_for_pruned(cli, static_cast<double>(rows))) << bounded.log();
   }
   ASSERT_EQ(bounded.stop(), 0);
-  corrupt(bounded.db_path(), "UPDATE models SET model_blob = x'51505249' WHERE project_id = 1");
+  corrupt(bounded.db_path(), "UPDATE model_checkpoints SET model_blob = x'51505249' WHERE project_id = 1");
   bounded.restart();
   auto cli = bounded.client();
   const json repaired = post_ok(cli, "/api/v1/projects/p/prioritize", {{"tests", all_test_names()}}, 200);

@@ -122,7 +122,7 @@ class ModelRepair : public ::testing::Test {
 
 TEST_F(ModelRepair, RepairRebuildsAModelWhoseBlobIsCorrupt) {
   commit_all();
-  run_sql(dir.file("qprio.db"), "UPDATE models SET model_blob = x'00112233445566778899'");
+  run_sql(dir.file("qprio.db"), "UPDATE model_checkpoints SET model_blob = x'00112233445566778899'");
   ASSERT_THROW(project_model_from(*store.load_project_state("p")), tcp::DecodeError);
 
   qprio::testing::CapturedLog log;
@@ -170,7 +170,7 @@ TEST_F(ModelRepair, UnderRetentionOnlyTheRetainedCyclesAreReplayedOldestFirst) {
   commit_all();
   const store::PruneStep pruned = store.prune_results("p", 3, 0, 1'000'000, 1'000);
   ASSERT_EQ(pruned.cycles, kCycles - 3);
-  run_sql(dir.file("qprio.db"), "UPDATE models SET model_blob = x'00'");
+  run_sql(dir.file("qprio.db"), "UPDATE model_checkpoints SET model_blob = x'00'");
 
   qprio::testing::CapturedLog log;
   const ProjectModelPtr repaired = repair_project_model(store, "p", "model blob");
@@ -202,7 +202,7 @@ TEST_F(ModelRepair, RepairOfAnUnknownProjectIsNullAndCreatesNothing) {
 TEST_F(ModelRepair, WithNoResultsLeftTheProjectIsAnsweredByAnUntrainedModel) {
   commit_all();
   // Nothing to replay: every raw result is gone, and the model cannot be read.
-  run_sql(dir.file("qprio.db"), "DELETE FROM results; UPDATE models SET model_blob = x'00'");
+  run_sql(dir.file("qprio.db"), "DELETE FROM results; UPDATE model_checkpoints SET model_blob = x'00'");
 
   const ProjectModelPtr repaired = repair_project_model(store, "p", "model blob");
   ASSERT_NE(repaired, nullptr);

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "server/service/model_mapping.h"
 #include "server/service/project_service.h"
 #include "server/service/service_error.h"
 #include "server/store/store.h"
@@ -423,9 +424,56 @@ TEST_F(ProjectServiceTest, TheCachedModelAlwaysEqualsTheCommittedOne) {
     const ProjectModelPtr cached = stack.cache->get("alpha");
     ASSERT_NE(cached, nullptr);
     EXPECT_EQ(cached->version, state->model->version);
-    EXPECT_EQ(cached->prioritizer.model().to_bytes(), state->model->model_blob) << "after cycle " << k;
+    // What a load rebuilds (the checkpoint with the deltas after it) is the cached model.
+    EXPECT_EQ(cached->prioritizer.model().to_bytes(), project_model_from(*state).prioritizer.model().to_bytes())
+        << "after cycle " << k;
     EXPECT_EQ(cached->prioritizer.cycles_seen(), state->cycles_seen);
   }
+}
+
+// Between checkpoints a commit stores the model's delta on the cycle row (ProjectModel, model_checkpoint_due):
+// over enough cycles some commits are deltas and a later checkpoint supersedes them, and at every cycle
+// the model a load rebuilds, and the checkpoint bookkeeping it derives, are the cached ones.
+TEST_F(ProjectServiceTest, CommitsBetweenCheckpointsStoreDeltasThatRebuildTheCachedModel) {
+  std::size_t longest_log = 0, checkpoints_after_deltas = 0, previous_log = 0;
+  for (std::size_t k = 0; k < 40; ++k) {
+    service.ingest_cycle("alpha", varied_cycle(k));
+    const auto state = store.load_project_state("alpha");
+    ASSERT_TRUE(state.has_value() && state->model.has_value());
+    const ProjectModelPtr cached = stack.cache->get("alpha");
+    const ProjectModel loaded = project_model_from(*state);
+    ASSERT_EQ(loaded.prioritizer.model(), cached->prioritizer.model()) << "after cycle " << k;
+    EXPECT_EQ(loaded.model_checkpoint_bytes, cached->model_checkpoint_bytes) << "after cycle " << k;
+    EXPECT_EQ(loaded.model_delta_bytes, cached->model_delta_bytes) << "after cycle " << k;
+    EXPECT_EQ(loaded.model_deltas, cached->model_deltas) << "after cycle " << k;
+    EXPECT_EQ(state->model_log.size(), cached->model_deltas);
+    EXPECT_EQ(state->model->checkpoint_version + state->model_log.size(), state->model->version);
+    // The bounds hold: the deltas never outgrow kModelDeltaShare checkpoints.
+    EXPECT_LE(cached->model_delta_bytes, kModelDeltaShare * cached->model_checkpoint_bytes);
+    longest_log = std::max(longest_log, state->model_log.size());
+    if (previous_log > 0 && state->model_log.empty()) ++checkpoints_after_deltas;
+    previous_log = state->model_log.size();
+  }
+  EXPECT_GE(longest_log, 3u);
+  EXPECT_GE(checkpoints_after_deltas, 1u);
+}
+
+// A delta that does not decode, or a cycle after the checkpoint without one, is damage: the load
+// refuses it with a DecodeError (which the repository turns into a repair), never a model missing a cycle.
+TEST_F(ProjectServiceTest, ADamagedOrMissingDeltaIsRefusedOnLoad) {
+  for (std::size_t k = 0; k < 4; ++k) service.ingest_cycle("alpha", varied_cycle(k));
+  auto state = store.load_project_state("alpha");
+  ASSERT_TRUE(state && state->model && !state->model_log.empty());
+  auto flipped = *state;
+  flipped.model_log.back().delta[flipped.model_log.back().delta.size() / 2] ^= 0x08;
+  EXPECT_THROW(project_model_from(flipped), tcp::DecodeError);
+  auto missing = *state;
+  missing.model_log.back().delta.clear();
+  EXPECT_THROW(project_model_from(missing), tcp::DecodeError);
+  auto gap = *state;
+  gap.model_log.erase(gap.model_log.begin());
+  EXPECT_THROW(project_model_from(gap), tcp::DecodeError);
+  EXPECT_NO_THROW(project_model_from(*state));
 }
 
 TEST_F(ProjectServiceTest, ARestartBetweenCyclesTrainsTheSameModelAsNoRestart) {
@@ -442,6 +490,10 @@ TEST_F(ProjectServiceTest, ARestartBetweenCyclesTrainsTheSameModelAsNoRestart) {
   const auto resumed = other.store->load_project_state("alpha");
   ASSERT_TRUE(continuous && continuous->model && resumed && resumed->model);
   EXPECT_EQ(resumed->model->version, continuous->model->version);
+  EXPECT_EQ(project_model_from(*resumed).prioritizer.model().to_bytes(),
+            project_model_from(*continuous).prioritizer.model().to_bytes());
+  // The restarted daemon derived the same checkpoint bookkeeping from the stored deltas.
+  EXPECT_EQ(resumed->model->checkpoint_seq, continuous->model->checkpoint_seq);
   EXPECT_EQ(resumed->model->model_blob, continuous->model->model_blob);
   ASSERT_EQ(resumed->histories.size(), continuous->histories.size());
   for (std::size_t i = 0; i < resumed->histories.size(); ++i) {

@@ -18,7 +18,7 @@ using qprio::testing::StoreContract;
 using qprio::testing::stored_cycle;
 
 const std::vector<std::string> kTables = {"projects", "tests", "cycles", "results", "test_histories", "models",
-                                          "served_orders", "evaluations"};
+                                          "model_checkpoints", "served_orders", "evaluations"};
 
 class StoreAtomicity : public qprio::testing::StoreContract {
  protected:

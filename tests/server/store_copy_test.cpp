@@ -1,6 +1,6 @@
 // Copying a whole database across backends: SQLite -> PostgreSQL -> SQLite gives back every row of
-// every table (projects, cycles, results, histories, model blobs, evaluations, detection points with
-// whether the cycle ran everything,
+// every table (projects, cycles, results, histories, model checkpoints and the cycles' model deltas,
+// evaluations, detection points with whether the cycle ran everything,
 // served orders, revision disagreements) with its ids, the copy answers the Store reads as the
 // source does, and a copy never merges into a database that already holds projects.
 #include <gtest/gtest.h>
@@ -58,6 +58,9 @@ void fill(Store& store) {
       cycle.evaluation.change_moved_order = c % 2 == 0;
     }
     if (c % 2 == 0) cycle.model.change_evidence = Blob(40, static_cast<std::uint8_t>(c));
+    // Model deltas (schema 12 / PostgreSQL 7) on two cycles of every four, checkpoints on the others:
+    // a9's checkpoint superseded a7's and a8's deltas, a10's checkpoint stands with a11's and a12's after it.
+    if (c % 4 == 3 || c % 4 == 0) cycle.model_delta = Blob(24 + static_cast<std::size_t>(c), static_cast<std::uint8_t>(0xd0 + c));
     // The order some cycles ran in (schema 10 / PostgreSQL 5), scored as "executed".
     if (c % 4 == 1) {
       cycle.executed_order = {cycle.results.back().test, cycle.results.front().test};
@@ -97,6 +100,32 @@ TEST(StoreCopy, SqliteToPostgresToSqliteGivesBackEveryRow) {
   // And the copies answer as the source does.
   const auto a = open_store(source), b = open_store(postgres);
   EXPECT_EQ(a->load_project_state("alpha")->model->model_blob, b->load_project_state("alpha")->model->model_blob);
+  // The model loads alike: the same checkpoint and the same deltas after it, on both copies.
+  for (const std::string& copy : {postgres, back}) {
+    SCOPED_TRACE(copy);
+    const auto want = a->load_project_state("alpha"), got = open_store(copy)->load_project_state("alpha");
+    ASSERT_TRUE(want && want->model && got && got->model);
+    EXPECT_EQ(got->model->version, want->model->version);
+    EXPECT_EQ(got->model->model_blob, want->model->model_blob);
+    EXPECT_EQ(got->model->checkpoint_version, want->model->checkpoint_version);
+    EXPECT_EQ(got->model->checkpoint_seq, want->model->checkpoint_seq);
+    EXPECT_EQ(got->model->hyperparameters, want->model->hyperparameters);
+    EXPECT_EQ(got->model->cycles_seen, want->model->cycles_seen);
+    ASSERT_EQ(got->model_log.size(), want->model_log.size());
+    for (std::size_t i = 0; i < want->model_log.size(); ++i) {
+      EXPECT_EQ(got->model_log[i].seq, want->model_log[i].seq) << i;
+      EXPECT_EQ(got->model_log[i].model_version, want->model_log[i].model_version) << i;
+      EXPECT_EQ(got->model_log[i].delta, want->model_log[i].delta) << i;
+    }
+  }
+  {
+    const auto state = b->load_project_state("alpha");
+    EXPECT_EQ(state->model->checkpoint_seq, 10u);
+    EXPECT_EQ(state->model->model_blob, make_cycle("alpha", "a10", 40, 10).model.model_blob);
+    ASSERT_EQ(state->model_log.size(), 2u);
+    EXPECT_EQ(state->model_log[0].seq, 11u);
+    EXPECT_EQ(state->model_log[1].delta, Blob(36, 0xdc));
+  }
   EXPECT_EQ(a->flaky_tests("alpha", 100)->size(), b->flaky_tests("alpha", 100)->size());
   EXPECT_EQ(a->find_served_order("alpha", "a13")->order, b->find_served_order("alpha", "a13")->order);
   EXPECT_EQ(a->detections("alpha", 100)->size(), b->detections("alpha", 100)->size());

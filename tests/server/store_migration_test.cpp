@@ -29,8 +29,8 @@ TEST(StoreMigration, FreshDatabaseReachesLatestVersion) {
   Connection c(dir.file("q.db"), {});
   EXPECT_EQ(c.pragma_int("user_version"), latest_schema_version());
   EXPECT_EQ(c.pragma_int("application_id"), kApplicationId);
-  for (const char* table : {"projects", "tests", "cycles", "results", "test_histories", "models", "served_orders",
-                            "evaluations"}) {
+  for (const char* table : {"projects", "tests", "cycles", "results", "test_histories", "models", "model_checkpoints",
+                            "served_orders", "evaluations"}) {
     EXPECT_EQ(count_rows(c, std::string("SELECT count(*) FROM sqlite_schema WHERE type='table' AND name='") + table + "'"), 1)
         << table;
   }

@@ -171,6 +171,74 @@ TEST(PostgresStore, VersionThreeAddsChangedFilesAndEvidenceToAnExistingDatabaseI
   EXPECT_FALSE(store.pending_change("alpha"));
 }
 
+TEST(PostgresStore, VersionSevenMovesEachModelBlobToACheckpointAtTheNewestCycle) {
+  const std::string uri = PostgresCluster::shared().create_database();
+  const auto& all = schema::postgres_migrations();
+  ASSERT_GE(all.size(), 7u);
+  ASSERT_EQ(all[6].version, 7);
+  {
+    pg::PgConnection c(uri);
+    pg::migrate_postgres(c, std::span(all.data(), 6));
+  }
+  // A version-6 database: "alpha" with three cycles and its model, "beta" with a model but no cycle.
+  exec(uri,
+       "INSERT INTO projects (id, name, created_at) VALUES (1, 'alpha', 0), (2, 'beta', 0);"
+       "INSERT INTO cycles (id, project_id, client_id, seq, content_hash, tests, failures, model_version, created_at)"
+       "  VALUES (1, 1, 'c1', 1, 'h1', 0, 0, 1, 0), (2, 1, 'c2', 2, 'h2', 0, 0, 2, 0), (3, 1, 'c3', 3, 'h3', 0, 0, 3, 0);"
+       "INSERT INTO models (project_id, version, model_blob, hyperparameters, cycles_seen, updated_at)"
+       "  VALUES (1, 3, '\\xabcdef', '{\"a\":1}', 3, 42), (2, 7, '\\x0102', '{}', 0, 43);"
+       "SELECT setval(pg_get_serial_sequence('cycles', 'id'), 3);"
+       "SELECT setval(pg_get_serial_sequence('projects', 'id'), 2);");
+  PostgresStore store(uri);
+  EXPECT_EQ(stored_schema_version(uri), pg::latest_postgres_schema_version());
+  EXPECT_EQ(scalar(uri, "SELECT count(*) FROM information_schema.columns WHERE table_name = 'models'"
+                        " AND column_name = 'model_blob'"),
+            "0");
+  EXPECT_EQ(scalar(uri, "SELECT count(*) FROM information_schema.columns WHERE table_name = 'cycles'"
+                        " AND column_name = 'model_delta'"),
+            "1");
+  EXPECT_EQ(scalar(uri, "SELECT string_agg(project_id || ':' || encode(model_blob, 'hex') || ':' || version || ':' || seq"
+                        " || ':' || updated_at, ',' ORDER BY project_id) FROM model_checkpoints"),
+            "1:abcdef:3:3:42,2:0102:7:0:43");
+  // Out of line like the blob it replaces (pg_attribute.attstorage 'e').
+  EXPECT_EQ(scalar(uri, "SELECT attstorage FROM pg_attribute WHERE attrelid = 'model_checkpoints'::regclass"
+                        " AND attname = 'model_blob'"),
+            "e");
+  EXPECT_EQ(scalar(uri, "SELECT attstorage FROM pg_attribute WHERE attrelid = 'cycles'::regclass AND attname = 'model_delta'"),
+            "e");
+  EXPECT_EQ(scalar(uri, "SELECT count(*) FROM cycles WHERE model_delta IS NOT NULL"), "0");
+  auto state = store.load_project_state("alpha");
+  ASSERT_TRUE(state && state->model);
+  EXPECT_EQ(state->model->model_blob, (Blob{0xab, 0xcd, 0xef}));
+  EXPECT_EQ(state->model->version, 3u);
+  EXPECT_EQ(state->model->checkpoint_version, 3u);
+  EXPECT_EQ(state->model->checkpoint_seq, 3u);
+  EXPECT_EQ(state->model->hyperparameters, "{\"a\":1}");
+  EXPECT_TRUE(state->model_log.empty());
+  const auto beta = store.load_project_state("beta");
+  ASSERT_TRUE(beta && beta->model);
+  EXPECT_EQ(beta->model->model_blob, (Blob{0x01, 0x02}));
+  EXPECT_EQ(beta->model->checkpoint_seq, 0u);
+  EXPECT_TRUE(beta->model_log.empty());
+  // A delta cycle after the migration is read onto the migrated checkpoint; a checkpoint replaces it.
+  NewCycle fourth = make_cycle("alpha", "c4", 2, 4);
+  fourth.base_model_version = 3;
+  fourth.model_delta = Blob{0x44};
+  ASSERT_TRUE(store.commit_cycle(fourth).committed);
+  state = store.load_project_state("alpha");
+  ASSERT_TRUE(state && state->model);
+  EXPECT_EQ(state->model->model_blob, (Blob{0xab, 0xcd, 0xef}));
+  ASSERT_EQ(state->model_log.size(), 1u);
+  EXPECT_EQ(state->model_log[0].seq, 4u);
+  EXPECT_EQ(state->model_log[0].delta, (Blob{0x44}));
+  ASSERT_TRUE(store.commit_cycle(make_cycle("alpha", "c5", 2, 5)).committed);
+  state = store.load_project_state("alpha");
+  ASSERT_TRUE(state && state->model);
+  EXPECT_EQ(state->model->checkpoint_seq, 5u);
+  EXPECT_TRUE(state->model_log.empty());
+  EXPECT_EQ(scalar(uri, "SELECT count(*) FROM cycles WHERE model_delta IS NOT NULL"), "0");
+}
+
 TEST(PostgresStore, ADatabaseOfANewerQpriodIsRefusedAsWithSqlite) {
   const std::string uri = PostgresCluster::shared().create_database();
   { PostgresStore store(uri); }

@@ -146,6 +146,41 @@ class StoreContract : public ::testing::TestWithParam<Backend> {
     return counts;
   }
 
+  // The first column of the first row `sql` answers, as an integer, read through a connection of the
+  // test's own, independent of the store; -1 when the query fails or answers nothing.
+  std::int64_t query_int(const std::string& sql) const {
+    if (GetParam() == Backend::sqlite) {
+      store::ConnectionOptions options;
+      options.read_only = true;
+      store::Connection c(db_, options);
+      auto s = c.prepare(sql);
+      return s.step() ? s.column_int(0) : -1;
+    }
+    PGconn* conn = PQconnectdb(db_.c_str());
+    PGresult* r = PQexec(conn, sql.c_str());
+    const std::int64_t value =
+        PQresultStatus(r) == PGRES_TUPLES_OK && PQntuples(r) > 0 && !PQgetisnull(r, 0, 0) ? std::stoll(PQgetvalue(r, 0, 0)) : -1;
+    PQclear(r);
+    PQfinish(conn);
+    return value;
+  }
+
+  // Runs `sql` (statements the two dialects spell alike) through a connection of the test's own: the
+  // damage a test does behind the store's back. Fails the test when the server refuses it.
+  void exec_sql(const std::string& sql) const {
+    if (GetParam() == Backend::sqlite) {
+      store::Connection c(db_, {});
+      c.exec(sql);
+      return;
+    }
+    PGconn* conn = PQconnectdb(db_.c_str());
+    PGresult* r = PQexec(conn, sql.c_str());
+    const auto status = PQresultStatus(r);
+    EXPECT_TRUE(status == PGRES_COMMAND_OK || status == PGRES_TUPLES_OK) << sql << ": " << PQerrorMessage(conn);
+    PQclear(r);
+    PQfinish(conn);
+  }
+
   TempDir dir_;
   std::string db_;
 };

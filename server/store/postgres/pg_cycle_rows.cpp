@@ -2,6 +2,7 @@
 
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -19,24 +20,30 @@ namespace {
 constexpr std::string_view kThisCycle = "(SELECT id FROM cycles WHERE project_id = $1 AND seq = $2)";
 
 PgStatement cycle_row(const NewCycle& cycle, const CycleColumns& columns, const PgCycleKey& key) {
+  PgParams params;
+  params.integer(key.project_id)
+      .integer(key.seq)
+      .text(cycle.client_id)
+      .text(cycle.content_hash)
+      .integer(cycle.tests)
+      .integer(cycle.failures)
+      .integer(static_cast<std::int64_t>(cycle.model.version))
+      .integer(key.now)
+      .optional_text(cycle.revision)
+      .optional_text(columns.changed_files)
+      .integer(static_cast<std::int64_t>(cycle.changed_files.size()))
+      .optional_text(columns.change_failures)
+      .optional_text(columns.executed_order);
+  // NULL on a checkpoint cycle (NewCycle::model_delta).
+  if (cycle.model_delta.empty()) {
+    params.null();
+  } else {
+    params.bytes(cycle.model_delta);
+  }
   return {"INSERT INTO cycles (project_id, client_id, seq, content_hash, tests, failures, model_version,"
-          " created_at, revision, changed_files, changed_file_count, change_failures, executed_order)"
-          " VALUES ($1, $3, $2, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13)",
-          PgParams()
-              .integer(key.project_id)
-              .integer(key.seq)
-              .text(cycle.client_id)
-              .text(cycle.content_hash)
-              .integer(cycle.tests)
-              .integer(cycle.failures)
-              .integer(static_cast<std::int64_t>(cycle.model.version))
-              .integer(key.now)
-              .optional_text(cycle.revision)
-              .optional_text(columns.changed_files)
-              .integer(static_cast<std::int64_t>(cycle.changed_files.size()))
-              .optional_text(columns.change_failures)
-              .optional_text(columns.executed_order),
-          "writing the cycle"};
+          " created_at, revision, changed_files, changed_file_count, change_failures, executed_order, model_delta)"
+          " VALUES ($1, $3, $2, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14)",
+          std::move(params), "writing the cycle"};
 }
 
 // The parameters of the results whose test id is cached (`by_id`: keyed by id) or not (keyed by name).
@@ -248,11 +255,22 @@ PgStatement detection(const DetectionPoints& d, const PgCycleKey& key) {
 
 PgStatement commit() { return {"COMMIT", PgParams(), "committing the cycle"}; }
 
-// The model row, and the change evidence's checkpoint as of this cycle when the cycle carries one.
-void add_model(std::vector<PgStatement>& rows, const ModelRecord& model, const PgCycleKey& key) {
+// The model row; the model's checkpoint as of this cycle unless the cycle carries a delta (then the
+// stored checkpoint stays, NewCycle::model_delta), after clearing the deltas it supersedes; and the change
+// evidence's checkpoint as of this cycle when the cycle carries one.
+void add_model(std::vector<PgStatement>& rows, const NewCycle& cycle, const PgCycleKey& key) {
   static const std::string model_sql = upsert_model_sql(SqlDialect::postgres);
+  static const std::string clear_sql = clear_superseded_deltas_sql(SqlDialect::postgres);
+  static const std::string checkpoint_sql = upsert_model_checkpoint_sql(SqlDialect::postgres);
   static const std::string evidence_sql = upsert_change_evidence_sql(SqlDialect::postgres);
+  const ModelRecord& model = cycle.model;
   rows.push_back({model_sql, model_params(key.project_id, model, key.now), "writing the model"});
+  if (cycle.model_delta.empty()) {
+    // In this order: the clearing finds the superseded cycles by the old checkpoint's seq.
+    rows.push_back({clear_sql, PgParams().integer(key.project_id), "clearing the superseded model deltas"});
+    rows.push_back({checkpoint_sql, model_checkpoint_params(key.project_id, model, key.seq, key.now),
+                    "writing the model checkpoint"});
+  }
   if (model.change_evidence.empty()) return;
   rows.push_back({evidence_sql, PgParams().integer(key.project_id).bytes(model.change_evidence).integer(key.seq).integer(key.now),
                   "writing the change evidence"});
@@ -278,7 +296,7 @@ PgCycleStatements cycle_statements(const NewCycle& cycle, const CycleColumns& co
   const std::size_t known_histories = ids.known_histories();
   if (known_histories > 0) rows.push_back(histories_by_id(cycle, ids, history_blobs, key));
   if (known_histories < cycle.histories.size()) rows.push_back(histories_by_name(cycle, ids, history_blobs, key));
-  add_model(rows, cycle.model, key);
+  add_model(rows, cycle, key);
   rows.push_back(evaluation(cycle.evaluation, key));
   if (cycle.evaluation.detection) rows.push_back(detection(*cycle.evaluation.detection, key));
   if (cycle.revision) {

@@ -72,10 +72,15 @@ PgParams model_params(std::int64_t project_id, const ModelRecord& model, std::in
   PgParams params;
   params.integer(project_id)
       .integer(static_cast<std::int64_t>(model.version))
-      .bytes(model.model_blob)
       .text(model.hyperparameters)
       .integer(static_cast<std::int64_t>(model.cycles_seen))
       .integer(now);
+  return params;
+}
+
+PgParams model_checkpoint_params(std::int64_t project_id, const ModelRecord& model, std::int64_t seq, std::int64_t now) {
+  PgParams params;
+  params.integer(project_id).bytes(model.model_blob).integer(static_cast<std::int64_t>(model.version)).integer(seq).integer(now);
   return params;
 }
 

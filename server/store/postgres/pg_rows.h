@@ -1,6 +1,6 @@
 // Row lookups and row-to-record readers shared by PostgresStore's writes and reads (the PostgreSQL
-// counterparts of sqlite/cycle_row.h), the parameters of a model row, and the array literals a commit
-// sends its rows in. Not thread-safe: each runs on the calling thread's own connection.
+// counterparts of sqlite/cycle_row.h), the parameters of a model row and of its checkpoint, and the array
+// literals a commit sends its rows in. Not thread-safe: each runs on the calling thread's own connection.
 #pragma once
 
 #include <cstdint>
@@ -28,6 +28,8 @@ std::int64_t ensure_project_row(PgConnection& connection, std::string_view proje
 std::uint64_t newest_seq(PgConnection& connection, std::int64_t project_id);
 // The parameters of upsert_model_sql (shared_statements.h) for the project's model, stamped `now`.
 PgParams model_params(std::int64_t project_id, const ModelRecord& model, std::int64_t now);
+// The parameters of upsert_model_checkpoint_sql: the model's blob and version as of cycle `seq`.
+PgParams model_checkpoint_params(std::int64_t project_id, const ModelRecord& model, std::int64_t seq, std::int64_t now);
 // The stored cycle $2 of the project named $1 (a project id is not needed: usable in a pipeline that
 // also creates the project); read_cycle_row reads its answer.
 extern const std::string kFindCycleByProjectName;

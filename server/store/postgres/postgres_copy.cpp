@@ -16,7 +16,7 @@ using pg::PgTransactionMode;
 namespace {
 
 constexpr int kFetchRows = 5000;
-constexpr std::size_t kInsertRows = 500;  // x at most 12 columns, far below the 65,535 parameters allowed
+constexpr std::size_t kInsertRows = 500;  // x at most 15 columns (cycles), far below the 65,535 parameters allowed
 
 std::string column_list(const TableSpec& table) {
   std::string list;

@@ -81,13 +81,19 @@ void replace_histories(pg::PgConnection& c, std::int64_t project_id, std::string
   }
 }
 
-// A repair's model row and its evidence, replaced as given (also by none: the stored blob may be the
-// undecodable one being repaired), as of the newest cycle: no older cycle's log is replayed onto it.
+// A repair's model row, its checkpoint and its evidence, replaced as given (the evidence also by none:
+// the stored blob may be the undecodable one being repaired), as of the newest cycle: no older cycle's
+// delta or log is replayed onto it, and the deltas the checkpoint supersedes are cleared.
 void replace_model(pg::PgConnection& c, std::int64_t project_id, const ModelRecord& model, std::int64_t now) {
   static const std::string model_sql = upsert_model_sql(SqlDialect::postgres);
+  static const std::string clear_sql = clear_superseded_deltas_sql(SqlDialect::postgres);
+  static const std::string checkpoint_sql = upsert_model_checkpoint_sql(SqlDialect::postgres);
   static const std::string evidence_sql = upsert_change_evidence_sql(SqlDialect::postgres);
   c.exec(model_sql, pg::model_params(project_id, model, now), "writing the model");
   const auto newest = static_cast<std::int64_t>(pg::newest_seq(c, project_id));
+  // In this order: the clearing finds the superseded cycles by the old checkpoint's seq.
+  c.exec(clear_sql, PgParams().integer(project_id), "clearing the superseded model deltas");
+  c.exec(checkpoint_sql, pg::model_checkpoint_params(project_id, model, newest, now), "writing the model checkpoint");
   c.exec(evidence_sql, PgParams().integer(project_id).bytes(model.change_evidence).integer(newest).integer(now),
          "writing the change evidence");
 }

@@ -36,18 +36,40 @@ void read_cycle_lists(PgConnection& c, std::int64_t project_id, std::string_view
 
 std::optional<ModelRecord> read_model(PgConnection& c, std::int64_t project_id) {
   const PgResult r = c.exec(
-      "SELECT m.version, m.model_blob, m.hyperparameters, m.cycles_seen, e.evidence, e.seq"
-      "  FROM models m LEFT JOIN change_evidence e ON e.project_id = m.project_id WHERE m.project_id = $1",
+      "SELECT m.version, k.model_blob, m.hyperparameters, m.cycles_seen, e.evidence, e.seq, k.version, k.seq"
+      "  FROM models m LEFT JOIN model_checkpoints k ON k.project_id = m.project_id"
+      "  LEFT JOIN change_evidence e ON e.project_id = m.project_id WHERE m.project_id = $1",
       PgParams().integer(project_id), "reading the model");
   if (r.rows() == 0) return std::nullopt;
   ModelRecord model;
   model.version = static_cast<std::uint64_t>(r.integer(0, 0));
-  model.model_blob = r.bytes(0, 1);
+  // Without a checkpoint row the blob stays empty: it fails to decode, and the loader repairs.
+  if (!r.is_null(0, 1)) model.model_blob = r.bytes(0, 1);
   model.hyperparameters = std::string(r.text(0, 2));
   model.cycles_seen = static_cast<std::uint64_t>(r.integer(0, 3));
   if (!r.is_null(0, 4)) model.change_evidence = r.bytes(0, 4);
   if (!r.is_null(0, 5)) model.change_evidence_seq = static_cast<std::uint64_t>(r.integer(0, 5));
+  if (!r.is_null(0, 6)) model.checkpoint_version = static_cast<std::uint64_t>(r.integer(0, 6));
+  if (!r.is_null(0, 7)) model.checkpoint_seq = static_cast<std::uint64_t>(r.integer(0, 7));
   return model;
+}
+
+// What the cycles after the model checkpoint (`after`) changed in the model (schema 7), applied onto it
+// by the loader.
+std::vector<ModelDeltaEntry> read_model_log(PgConnection& c, std::int64_t project_id, std::uint64_t after) {
+  const PgResult r = c.exec("SELECT seq, model_version, model_delta FROM cycles WHERE project_id = $1 AND seq > $2 ORDER BY seq",
+                            PgParams().integer(project_id).integer(static_cast<std::int64_t>(after)),
+                            "reading the model log");
+  std::vector<ModelDeltaEntry> log;
+  log.reserve(static_cast<std::size_t>(r.rows()));
+  for (int i = 0; i < r.rows(); ++i) {
+    ModelDeltaEntry entry;
+    entry.seq = static_cast<std::uint64_t>(r.integer(i, 0));
+    entry.model_version = static_cast<std::uint64_t>(r.integer(i, 1));
+    if (!r.is_null(i, 2)) entry.delta = r.bytes(i, 2);
+    log.push_back(std::move(entry));
+  }
+  return log;
 }
 
 std::vector<TestHistoryRecord> read_histories(PgConnection& c, std::int64_t project_id) {
@@ -177,6 +199,7 @@ std::optional<ProjectState> PostgresStore::load_project_state(std::string_view p
     if (state.model) state.cycles_seen = state.model->cycles_seen;
     state.histories = read_histories(c, project_id);
     state.change_log = read_change_log(c, project_id, state.model ? state.model->change_evidence_seq : 0, project);
+    if (state.model) state.model_log = read_model_log(c, project_id, state.model->checkpoint_seq);
     state.last_seq = pg::newest_seq(c, project_id);
     return std::optional<ProjectState>(std::move(state));
   });

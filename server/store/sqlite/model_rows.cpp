@@ -17,10 +17,26 @@ void upsert_model_row(Connection& writer, std::int64_t project_id, const ModelRe
   auto s = writer.cached(sql);
   s->bind_int(1, project_id)
       .bind_int(2, static_cast<std::int64_t>(model.version))
-      .bind_blob(3, model.model_blob)
-      .bind_text(4, model.hyperparameters)
-      .bind_int(5, static_cast<std::int64_t>(model.cycles_seen))
-      .bind_int(6, now);
+      .bind_text(3, model.hyperparameters)
+      .bind_int(4, static_cast<std::int64_t>(model.cycles_seen))
+      .bind_int(5, now);
+  s->run();
+}
+
+void write_model_checkpoint(Connection& writer, std::int64_t project_id, const ModelRecord& model, std::int64_t seq,
+                            std::int64_t now) {
+  // First: the clearing finds the superseded cycles by the old checkpoint's seq.
+  static const std::string clear_sql = clear_superseded_deltas_sql(SqlDialect::sqlite);
+  auto clear = writer.cached(clear_sql);
+  clear->bind_int(1, project_id);
+  clear->run();
+  static const std::string sql = upsert_model_checkpoint_sql(SqlDialect::sqlite);
+  auto s = writer.cached(sql);
+  s->bind_int(1, project_id)
+      .bind_blob(2, model.model_blob)
+      .bind_int(3, static_cast<std::int64_t>(model.version))
+      .bind_int(4, seq)
+      .bind_int(5, now);
   s->run();
 }
 

@@ -35,8 +35,8 @@ std::int64_t insert_cycle_row(Connection& writer, const NewCycle& cycle, const C
                               const CycleKey& key) {
   auto s = writer.cached(
       "INSERT INTO cycles (project_id, client_id, seq, content_hash, tests, failures, model_version, created_at,"
-      " revision, changed_files, changed_file_count, change_failures, executed_order)"
-      " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
+      " revision, changed_files, changed_file_count, change_failures, executed_order, model_delta)"
+      " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
   s->bind_int(1, key.project_id)
       .bind_text(2, cycle.client_id)
       .bind_int(3, key.seq)
@@ -50,6 +50,12 @@ std::int64_t insert_cycle_row(Connection& writer, const NewCycle& cycle, const C
       .bind_int(11, static_cast<std::int64_t>(cycle.changed_files.size()))
       .bind_optional_text(12, columns.change_failures)
       .bind_optional_text(13, columns.executed_order);
+  // NULL on a checkpoint cycle (NewCycle::model_delta).
+  if (cycle.model_delta.empty()) {
+    s->bind_null(14);
+  } else {
+    s->bind_blob(14, cycle.model_delta);
+  }
   s->run();
   return writer.last_insert_rowid();
 }
@@ -191,11 +197,14 @@ void upsert_histories(Connection& writer, const NewCycle& cycle, const CycleKey&
   insert_rows(*batch, *single, cycle.histories.size(), kShared, kColumns, shared, bind);
 }
 
-// The model row, and a checkpoint of the change evidence as of this cycle when the cycle carries one;
-// without one the stored checkpoint stays and the cycle's change_failures carry what it taught
-// (ModelRecord::change_evidence).
-void write_model(Connection& writer, const ModelRecord& model, const CycleKey& key) {
+// The model row; the model's checkpoint as of this cycle unless the cycle carries a delta (then the
+// stored checkpoint stays and the cycle row keeps the delta, NewCycle::model_delta); and a checkpoint of
+// the change evidence as of this cycle when the cycle carries one (without one the stored checkpoint
+// stays and the cycle's change_failures carry what it taught, ModelRecord::change_evidence).
+void write_model(Connection& writer, const NewCycle& cycle, const CycleKey& key) {
+  const ModelRecord& model = cycle.model;
   upsert_model_row(writer, key.project_id, model, key.now);
+  if (cycle.model_delta.empty()) write_model_checkpoint(writer, key.project_id, model, key.seq, key.now);
   if (!model.change_evidence.empty()) upsert_change_evidence(writer, key.project_id, model.change_evidence, key.seq, key.now);
 }
 
@@ -262,7 +271,7 @@ CommitOutcome SqliteStore::commit_cycle(const NewCycle& cycle) {
   insert_results(writer_, cycle, key, ids);
   if (cycle.revision) record_revision_disagreements(writer_, cycle, key, ids);
   upsert_histories(writer_, cycle, key, ids);
-  write_model(writer_, cycle.model, key);
+  write_model(writer_, cycle, key);
   insert_evaluation(writer_, cycle.evaluation, key);
   if (cycle.evaluation.detection) insert_detection(writer_, *cycle.evaluation.detection, key);
   transaction.commit();

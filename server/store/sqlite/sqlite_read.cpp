@@ -126,17 +126,21 @@ std::optional<ProjectState> SqliteStore::load_project_state(std::string_view pro
   ProjectState state;
   {
     auto s = reader->cached(
-        "SELECT m.version, m.model_blob, m.hyperparameters, m.cycles_seen, e.evidence, e.seq"
-        "  FROM models m LEFT JOIN change_evidence e ON e.project_id = m.project_id WHERE m.project_id = ?1");
+        "SELECT m.version, k.model_blob, m.hyperparameters, m.cycles_seen, e.evidence, e.seq, k.version, k.seq"
+        "  FROM models m LEFT JOIN model_checkpoints k ON k.project_id = m.project_id"
+        "  LEFT JOIN change_evidence e ON e.project_id = m.project_id WHERE m.project_id = ?1");
     s->bind_int(1, *project_id);
     if (s->step()) {
       ModelRecord model;
       model.version = static_cast<std::uint64_t>(s->column_int(0));
-      model.model_blob = blob_of(s->column_blob(1));
+      // Without a checkpoint row the blob stays empty: it fails to decode, and the loader repairs.
+      if (!s->is_null(1)) model.model_blob = blob_of(s->column_blob(1));
       model.hyperparameters = std::string(s->column_text(2));
       model.cycles_seen = static_cast<std::uint64_t>(s->column_int(3));
       if (!s->is_null(4)) model.change_evidence = blob_of(s->column_blob(4));
       if (!s->is_null(5)) model.change_evidence_seq = static_cast<std::uint64_t>(s->column_int(5));
+      if (!s->is_null(6)) model.checkpoint_version = static_cast<std::uint64_t>(s->column_int(6));
+      if (!s->is_null(7)) model.checkpoint_seq = static_cast<std::uint64_t>(s->column_int(7));
       state.cycles_seen = model.cycles_seen;
       state.model = std::move(model);
     }
@@ -174,6 +178,18 @@ std::optional<ProjectState> SqliteStore::load_project_state(std::string_view pro
       entry.changed_files = file_list_from_column(s->column_text(1), "changed files of " + what);
       if (!s->is_null(2)) entry.failures = id_list_from_column(s->column_text(2), "change failures of " + what);
       state.change_log.push_back(std::move(entry));
+    }
+  }
+  if (state.model) {
+    // What the cycles after the model checkpoint changed (schema 12), applied onto it by the loader.
+    auto s = reader->cached("SELECT seq, model_version, model_delta FROM cycles WHERE project_id = ?1 AND seq > ?2 ORDER BY seq");
+    s->bind_int(1, *project_id).bind_int(2, static_cast<std::int64_t>(state.model->checkpoint_seq));
+    while (s->step()) {
+      ModelDeltaEntry entry;
+      entry.seq = static_cast<std::uint64_t>(s->column_int(0));
+      entry.model_version = static_cast<std::uint64_t>(s->column_int(1));
+      if (!s->is_null(2)) entry.delta = blob_of(s->column_blob(2));
+      state.model_log.push_back(std::move(entry));
     }
   }
   return state;

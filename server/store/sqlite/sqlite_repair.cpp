@@ -139,10 +139,12 @@ bool SqliteStore::replace_model_and_histories(std::string_view project, std::uin
   delete_histories(writer_, *project_id);
   insert_rebuilt_histories(writer_, *project_id, project, histories, now);
   upsert_model_row(writer_, *project_id, model, now);
-  // The evidence replaced as given, also by none (the stored blob may be the undecodable one being
-  // repaired), as of the newest cycle: the rebuilt model learned every retained cycle, so no older
-  // cycle's log (whose test ids were the old model's) is replayed onto it.
+  // The model's checkpoint and the evidence replaced as given, the evidence also by none (the stored
+  // blob may be the undecodable one being repaired), as of the newest cycle: the rebuilt model learned
+  // every retained cycle, so no older cycle's delta or log (whose test ids were the old model's) is
+  // replayed onto it; the deltas it supersedes are cleared.
   const auto newest = static_cast<std::int64_t>(newest_seq(writer_, *project_id));
+  write_model_checkpoint(writer_, *project_id, model, newest, now);
   upsert_change_evidence(writer_, *project_id, model.change_evidence, newest, now);
   transaction.commit();
   return true;
