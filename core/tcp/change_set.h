@@ -29,6 +29,12 @@ class ChangeSet {
   bool contains(std::string_view file) const noexcept;
   // Whether a changed file's normalised stem (test_file.h, file_stem) equals `stem`.
   bool has_stem(std::string_view stem) const noexcept;
+  // The same two questions by hash (path_hash, stem_hash), for what NameFacts worked out once per test.
+  bool contains_hash(std::uint64_t path) const noexcept;
+  bool has_stem_hash(std::uint64_t stem) const noexcept;
+  // The hash contains_hash compares: of `path` with its leading "./" dropped, as contains() reads it.
+  static std::uint64_t path_hash(std::string_view path) noexcept;
+  static std::uint64_t stem_hash(std::string_view stem) noexcept;
   // The keys co-failure evidence is counted under: each changed file and each of its directories
   // ("a/b/c.x" gives "a/b/c.x", "a/b/", "a/"), deduplicated, sorted. Empty for a change of more than
   // kMaxEvidenceFiles files.
@@ -44,6 +50,8 @@ class ChangeSet {
  private:
   std::vector<std::string> files_;
   std::vector<std::string> stems_;
+  std::vector<std::uint64_t> file_hashes_;  // path_hash of each file, sorted, distinct
+  std::vector<std::uint64_t> stem_hashes_;  // stem_hash of each stem, sorted, distinct
   std::vector<std::string> keys_;
   std::vector<std::uint64_t> token_hashes_;  // sorted, distinct
 };

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 
 #include "core/tcp/test_file.h"
 
@@ -48,6 +49,12 @@ class TokenFrequencies {
   std::vector<std::uint32_t> df_;
 };
 
+// What the subject's prioritizer worked out of its name, when it did.
+std::optional<NameFacts::Of> facts_of(const ChangeSubject& s) noexcept {
+  if (s.facts == nullptr || s.id >= s.facts->size()) return std::nullopt;
+  return s.facts->of(s.id);
+}
+
 void fill_names(const ChangeSet& changes, std::span<const ChangeSubject> subjects, std::vector<ChangeSignal>& out) {
   if (!changes.has_tokens() || subjects.size() < 2) return;
   // Each subject's distinct token hashes, one flat array: subject i owns [begin[i], begin[i + 1]), sorted,
@@ -57,10 +64,16 @@ void fill_names(const ChangeSet& changes, std::span<const ChangeSubject> subject
   tokens.reserve(subjects.size() * 8);
   for (std::size_t i = 0; i < subjects.size(); ++i) {
     const std::size_t from = tokens.size();
-    name_token_hashes(subjects[i].test, tokens);
-    if (!subjects[i].file.empty()) name_token_hashes(subjects[i].file, tokens);
-    std::sort(tokens.begin() + static_cast<std::ptrdiff_t>(from), tokens.end());
-    tokens.erase(std::unique(tokens.begin() + static_cast<std::ptrdiff_t>(from), tokens.end()), tokens.end());
+    const ChangeSubject& subject = subjects[i];
+    if (const auto facts = facts_of(subject); facts && (subject.file.empty() || is_id_file(subject.test, subject.file, *facts))) {
+      // The id's file part adds no word the id lacks: the name's tokens, sorted and distinct already.
+      tokens.insert(tokens.end(), facts->tokens.begin(), facts->tokens.end());
+    } else {
+      name_token_hashes(subject.test, tokens);
+      if (!subject.file.empty()) name_token_hashes(subject.file, tokens);
+      std::sort(tokens.begin() + static_cast<std::ptrdiff_t>(from), tokens.end());
+      tokens.erase(std::unique(tokens.begin() + static_cast<std::ptrdiff_t>(from), tokens.end()), tokens.end());
+    }
     begin[i + 1] = tokens.size();
   }
   // Document frequencies, and each token's index among the distinct ones.
@@ -102,7 +115,9 @@ std::vector<ChangeSignal> change_signals(const ChangeSet& changes, const ChangeE
   std::uint32_t max_id = 0;
   bool any_known = false;
   for (std::size_t i = 0; i < subjects.size(); ++i) {
-    out[i].own = own_file_changed(subjects[i].test, subjects[i].file, changes);
+    const auto facts = facts_of(subjects[i]);
+    out[i].own = facts ? own_file_changed(subjects[i].test, subjects[i].file, *facts, changes)
+                       : own_file_changed(subjects[i].test, subjects[i].file, changes);
     if (subjects[i].id != 0xffffffffu) {
       max_id = std::max(max_id, subjects[i].id);
       any_known = true;

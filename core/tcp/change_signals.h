@@ -18,6 +18,7 @@
 
 #include "core/tcp/change_evidence.h"
 #include "core/tcp/change_set.h"
+#include "core/tcp/name_facts.h"
 
 namespace qprio::tcp {
 
@@ -35,6 +36,8 @@ struct ChangeSubject {
   std::string_view test;
   std::string_view file;
   std::uint32_t id = 0xffffffffu;
+  // What the prioritizer worked out of its known names once (null, or an id it has none for: worked out here).
+  const NameFacts* facts = nullptr;
 };
 
 // The signals of every subject, in order. Empty `changes`: every signal is zero.

@@ -66,7 +66,8 @@ std::vector<ChangeSignal> Prioritizer::signals_of(std::span<const Name> tests, s
   std::vector<ChangeSubject> subjects(tests.size());
   for (std::size_t i = 0; i < tests.size(); ++i) {
     const std::string_view name = tests[i];
-    subjects[i] = ChangeSubject{name, found[i] ? std::string_view(found[i]->file) : std::string_view(), id_of(name)};
+    subjects[i] = ChangeSubject{name, found[i] ? std::string_view(found[i]->file) : std::string_view(), id_of(name),
+                                name_facts_.get()};
   }
   return change_signals(changes, *evidence_, subjects);
 }
@@ -187,7 +188,7 @@ std::vector<ChangeSignal> Prioritizer::cycle_change_signals(std::span<const Merg
     if (r.skipped()) continue;
     const TestHistory* h = history_at(ids[k]);
     const std::string_view file = !r.file.empty() ? std::string_view(r.file) : h ? std::string_view(h->file) : std::string_view();
-    subjects.push_back(ChangeSubject{r.test, file, ids[k]});
+    subjects.push_back(ChangeSubject{r.test, file, ids[k], name_facts_.get()});
     entry.push_back(k);
   }
   const std::vector<ChangeSignal> read = change_signals(changes, *evidence_, subjects);
@@ -236,9 +237,14 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
   std::vector<TestId> learned(ids.begin(), ids.end());
   if (unknown > 0) {
     if (names_.use_count() > 1) names_ = std::make_shared<util::InternedNames>(*names_);
+    if (name_facts_.use_count() > 1) name_facts_ = std::make_shared<NameFacts>(*name_facts_);
     names_->reserve(names_->size() + unknown, 0);
+    name_facts_->reserve(names_->size() + unknown);
     for (std::size_t k = 0; k < cycle.size(); ++k)
-      if (learned[k] == kUnknownTest) learned[k] = names_->intern(cycle[k].test);
+      if (learned[k] == kUnknownTest) {
+        learned[k] = names_->intern(cycle[k].test);
+        if (learned[k] == name_facts_->size()) name_facts_->append(cycle[k].test);
+      }
     histories_.grow_to(names_->size());
   }
   for (std::size_t k = 0; k < cycle.size(); ++k) {
@@ -277,7 +283,7 @@ std::uint64_t Prioritizer::cycles_seen() const noexcept { return cycles_seen_; }
 
 std::size_t Prioritizer::memory_bytes() const noexcept {
   // The table of names is counted in full by every copy that shares it, as the state table's pages are.
-  std::size_t bytes = sizeof(*this) + names_->memory_bytes() + histories_.memory_bytes();
+  std::size_t bytes = sizeof(*this) + names_->memory_bytes() + name_facts_->memory_bytes() + histories_.memory_bytes();
   bytes += model_.states.memory_bytes() + evidence_->memory_bytes() + model_.decisions.by_state.capacity() +
            model_.decisions.by_category_pair.capacity() * sizeof(std::uint32_t);
   return bytes;
@@ -324,8 +330,10 @@ Prioritizer Prioritizer::restore(AgentModel model, std::vector<std::pair<std::st
   std::size_t bytes = 0;
   for (const auto& entry : histories) bytes += entry.first.size();
   p.names_->reserve(histories.size(), bytes);
+  p.name_facts_->reserve(histories.size());
   for (auto& [name, h] : histories) {
     const TestId id = p.names_->intern(name);
+    if (id == p.name_facts_->size()) p.name_facts_->append(name);
     p.histories_.grow_to(std::size_t{id} + 1);
     p.histories_.write(id) = std::move(h);  // a name given twice: the last history counts
   }

@@ -162,6 +162,19 @@ void name_token_hashes(std::string_view text, std::vector<std::uint64_t>& out) {
   for_each_word(text, words);
 }
 
+bool own_file_changed(std::string_view test, std::string_view file, const NameFacts::Of& facts,
+                      const ChangeSet& changes) {
+  if (changes.empty()) return false;
+  // As below, step by step: the file given, the id's file part, the stem (the id's own when no other
+  // file is given).
+  const bool id_file = file.empty() || is_id_file(test, file, facts);
+  if (!id_file && changes.contains(file)) return true;
+  if (facts.id_file_length > 0 && changes.contains_hash(facts.id_file_hash)) return true;
+  if (id_file) return facts.has_stem && changes.has_stem_hash(facts.stem_hash);
+  const std::string stem = file_stem(file);
+  return !stem.empty() && changes.has_stem(stem);
+}
+
 bool own_file_changed(std::string_view test, std::string_view file, const ChangeSet& changes) {
   if (changes.empty()) return false;
   if (!file.empty() && changes.contains(file)) return true;

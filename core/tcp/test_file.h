@@ -11,6 +11,8 @@
 #include <string_view>
 #include <vector>
 
+#include "core/tcp/name_facts.h"
+
 namespace qprio::tcp {
 
 class ChangeSet;
@@ -36,5 +38,11 @@ void name_token_hashes(std::string_view text, std::vector<std::uint64_t>& out);
 // Whether the test's own file is in `changes`: its file (else its id's file part) changed, or a changed
 // file has the test's stem.
 bool own_file_changed(std::string_view test, std::string_view file, const ChangeSet& changes);
+// The same answer from what NameFacts worked out of `test` once (`facts`, NameFacts::of its id).
+bool own_file_changed(std::string_view test, std::string_view file, const NameFacts::Of& facts, const ChangeSet& changes);
+// Whether `file` is the file part of `test`'s id (then the name's facts hold the file's stem and tokens).
+inline bool is_id_file(std::string_view test, std::string_view file, const NameFacts::Of& facts) noexcept {
+  return facts.id_file_length > 0 && file == test.substr(0, facts.id_file_length);
+}
 
 }  // namespace qprio::tcp

@@ -1,12 +1,15 @@
 // ChangeSet, test files and stems, and the per-test change signals (own file, co-failure, names).
 #include <gtest/gtest.h>
 
+#include "core/rl/rng.h"
+
 #include <string>
 #include <vector>
 
 #include "core/tcp/change_evidence.h"
 #include "core/tcp/change_set.h"
 #include "core/tcp/change_signals.h"
+#include "core/tcp/name_facts.h"
 #include "core/tcp/test_file.h"
 
 namespace qprio::tcp {
@@ -119,6 +122,60 @@ TEST(ChangeSignals, NamesWeighRareSharedTokens) {
   EXPECT_GT(s[0].names, 0.5);  // storage, block, manager: rare and mentioned
   EXPECT_EQ(s[1].names, 0.0);  // org, spark, suite are everyone's: they weigh nothing
   EXPECT_EQ(s[2].names, 0.0);
+}
+
+// NameFacts hold what a name says once; the signals read with them must be the signals read without, for
+// every kind of id (pytest, RSpec, JUnit classes and methods, parameterised, "./"-prefixed, camel case),
+// with no file, the id's own file and another file, against changes that do and do not name them.
+TEST(NameFacts, SignalsReadWithTheFactsEqualThoseWorkedOutFromTheName) {
+  const std::vector<std::string> ids = {
+      "tests/test_lexer.py::test_one",      "tests/test_lexer.py::TestX::test_two[a b]",
+      "./tests/test_parser.py::test_one",   "spec/models/user_spec.rb",
+      "spec/models/user_spec.rb#L12",       "org.apache.spark.storage.BlockManagerSuite",
+      "org.apache.spark.storage.DiskStoreSuite.testRead", "FooTest.barBaz",
+      "com.x.HTTPServerTest#testGet(int)",  "test_utils",
+      "tests/unit/test-io.js",              "x"};
+  const std::vector<std::string> files = {"", "tests/test_lexer.py", "./tests/test_parser.py", "spec/models/user_spec.rb",
+                                          "src/other_test.cpp", "tests/unit/test-io.js"};
+  const std::vector<std::string> pool = {"tests/test_lexer.py", "src/lexer.py",  "src/parser.py",   "app/models/user.rb",
+                                         "core/BlockManager.scala",  "core/storage/DiskStore.scala", "src/Foo.java",
+                                         "src/http/HttpServer.java", "lib/utils.py", "src/io.js",      "src/other.cpp",
+                                         "spec/models/user_spec.rb", "./tests/test_parser.py"};
+  NameFacts facts;
+  for (const std::string& id : ids) facts.append(id);
+  ASSERT_EQ(facts.size(), ids.size());
+  rl::Rng rng(3);
+  const ChangeEvidence evidence;
+  for (int round = 0; round < 400; ++round) {
+    std::vector<std::string> changed;
+    for (std::size_t k = rng.below(5); k > 0; --k) changed.push_back(pool[rng.below(pool.size())]);
+    const ChangeSet change(changed);
+    std::vector<ChangeSubject> plain, with_facts;
+    for (std::uint32_t i = 0; i < ids.size(); ++i) {
+      const std::string& file = files[rng.below(files.size())];
+      plain.push_back({ids[i], file, i});
+      with_facts.push_back({ids[i], file, i, &facts});
+      ASSERT_EQ(own_file_changed(ids[i], file, facts.of(i), change), own_file_changed(ids[i], file, change))
+          << ids[i] << " with file '" << file << "' in round " << round;
+    }
+    const auto want = change_signals(change, evidence, plain);
+    const auto got = change_signals(change, evidence, with_facts);
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      ASSERT_EQ(got[i].own, want[i].own) << ids[i] << " round " << round;
+      ASSERT_EQ(got[i].names, want[i].names) << ids[i] << " round " << round;
+    }
+  }
+}
+
+TEST(NameFacts, AnIdTheFactsDoNotHaveIsWorkedOutFromItsName) {
+  NameFacts facts;
+  facts.append("tests/test_lexer.py::test_one");
+  const ChangeSet change({"tests/test_parser.py"});
+  const std::vector<ChangeSubject> subjects = {{"tests/test_parser.py::test_x", "", 5, &facts},
+                                               {"tests/test_parser.py::test_y", "", 0xffffffffu, &facts}};
+  const auto s = change_signals(change, ChangeEvidence{}, subjects);
+  EXPECT_TRUE(s[0].own);
+  EXPECT_TRUE(s[1].own);
 }
 
 }  // namespace
