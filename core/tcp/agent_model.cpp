@@ -340,7 +340,7 @@ std::vector<std::uint8_t> AgentModel::to_bytes() const {
   return seal(std::move(w));
 }
 
-std::optional<std::vector<std::uint8_t>> AgentModel::delta_bytes(const AgentModel& base) const {
+std::optional<std::vector<std::uint8_t>> AgentModel::delta_bytes(const AgentModel& base, std::size_t max_bytes) const {
   if (base.states.states() != states.states() || base.encoding_version != encoding_version) return std::nullopt;
   ByteWriter w;
   write_header(w, kDeltaMagic, kDeltaFormatVersion);
@@ -364,6 +364,7 @@ std::optional<std::vector<std::uint8_t>> AgentModel::delta_bytes(const AgentMode
   });
   std::sort(changed.begin(), changed.end());
   changed.erase(std::unique(changed.begin(), changed.end()), changed.end());
+  if (w.size() + 16 + changed.size() * kStateBytes > max_bytes) return std::nullopt;
   w.u64(states.states());
   w.u64(changed.size());
   w.reserve(w.size() + changed.size() * kStateBytes);

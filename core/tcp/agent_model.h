@@ -101,8 +101,10 @@ struct AgentModel {
   // (the lower of each mirrored pair, as the blob), found on the pages this table no longer shares with
   // `base`: so its size follows what one cycle taught, not what the model holds (a commit stores a delta
   // of a few kilobytes instead of the whole blob). For any such pair, base.apply_delta(delta) makes base
-  // equal this. std::nullopt when no delta can say it: tables of another shape or state encoding.
-  std::optional<std::vector<std::uint8_t>> delta_bytes(const AgentModel& base) const;
+  // equal this. std::nullopt when no delta can say it (tables of another shape or state encoding) or when
+  // it would be longer than `max_bytes` (a caller that would then store the whole model).
+  std::optional<std::vector<std::uint8_t>> delta_bytes(const AgentModel& base,
+                                                       std::size_t max_bytes = SIZE_MAX) const;
   // Applies a delta_bytes of a model whose base this model is, keeping the decisions current if they
   // were. Throws DecodeError (truncated, bad magic, unknown version, checksum, a table of another shape,
   // inconsistent values); on a throw this model is unchanged.

@@ -237,16 +237,14 @@ LearnReport Prioritizer::learn(std::span<const MergedResult> cycle, std::span<co
   std::vector<TestId> learned(ids.begin(), ids.end());
   if (unknown > 0) {
     if (names_.use_count() > 1) names_ = std::make_shared<util::InternedNames>(*names_);
-    if (name_facts_.use_count() > 1) name_facts_ = std::make_shared<NameFacts>(*name_facts_);
     names_->reserve(names_->size() + unknown, 0);
-    name_facts_->reserve(names_->size() + unknown);
     for (std::size_t k = 0; k < cycle.size(); ++k)
-      if (learned[k] == kUnknownTest) {
-        learned[k] = names_->intern(cycle[k].test);
-        if (learned[k] == name_facts_->size()) name_facts_->append(cycle[k].test);
-      }
+      if (learned[k] == kUnknownTest) learned[k] = names_->intern(cycle[k].test);
     histories_.grow_to(names_->size());
   }
+  // A project that reads changes keeps its names' facts up to date from its first cycle with one; one
+  // that never sends changes never pays for them.
+  if (with_change || name_facts_->size() > 0) extend_name_facts();
   for (std::size_t k = 0; k < cycle.size(); ++k) {
     const MergedResult& r = cycle[k];
     TestHistory& h = histories_.write(learned[k]);
@@ -320,6 +318,14 @@ void Prioritizer::recount() {
   update_median();
 }
 
+void Prioritizer::extend_name_facts() {
+  if (name_facts_->size() == names_->size()) return;
+  if (name_facts_.use_count() > 1) name_facts_ = std::make_shared<NameFacts>(*name_facts_);
+  name_facts_->reserve(names_->size());
+  for (std::size_t id = name_facts_->size(); id < names_->size(); ++id)
+    name_facts_->append(names_->name(static_cast<TestId>(id)));
+}
+
 Prioritizer Prioritizer::restore(AgentModel model, std::vector<std::pair<std::string, TestHistory>> histories,
                                  std::uint64_t cycles_seen, ChangeEvidence evidence) {
   model.config.validate();
@@ -330,15 +336,14 @@ Prioritizer Prioritizer::restore(AgentModel model, std::vector<std::pair<std::st
   std::size_t bytes = 0;
   for (const auto& entry : histories) bytes += entry.first.size();
   p.names_->reserve(histories.size(), bytes);
-  p.name_facts_->reserve(histories.size());
   for (auto& [name, h] : histories) {
     const TestId id = p.names_->intern(name);
-    if (id == p.name_facts_->size()) p.name_facts_->append(name);
     p.histories_.grow_to(std::size_t{id} + 1);
     p.histories_.write(id) = std::move(h);  // a name given twice: the last history counts
   }
   p.cycles_seen_ = cycles_seen;
   p.evidence_ = std::make_shared<ChangeEvidence>(std::move(evidence));
+  if (!p.evidence_->empty()) p.extend_name_facts();  // it has read changes
   p.recount();
   return p;
 }

@@ -175,8 +175,10 @@ class Prioritizer {
   // The names by id: shared with the copies made since, cloned by a writer before it adds one to a
   // shared table (readers of the other copies never see it change).
   std::shared_ptr<util::InternedNames> names_ = std::make_shared<util::InternedNames>();
-  // What the change signals read of each name, by id; shared and cloned with names_.
+  // What the change signals read of each name, by id (the first ids; the rest are worked out when read),
+  // kept for every name once the project has read a change; shared between copies, cloned by a writer.
   std::shared_ptr<NameFacts> name_facts_ = std::make_shared<NameFacts>();
+  void extend_name_facts();
   HistoryPages histories_;  // by id, one per name
   // Shared with the copies made since, cloned by a writer that learns a change (as names_ is).
   std::shared_ptr<ChangeEvidence> evidence_ = std::make_shared<ChangeEvidence>();

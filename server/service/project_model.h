@@ -39,9 +39,12 @@ struct ProjectModel {
 };
 
 // Whether the commit after `base` writes the whole model as a checkpoint instead of a delta of
-// `delta_bytes` bytes: with no checkpoint stored, or once the deltas since it would outgrow the bounds.
+// `delta_bytes` bytes: with no checkpoint stored, once the deltas since it would outgrow the bounds, or
+// when the delta is more than half the model's size (a cycle of 100,000 tests changes most states:
+// storing such a delta saves little and makes the next checkpoint come sooner).
 inline bool model_checkpoint_due(const ProjectModel& base, std::size_t delta_bytes) noexcept {
   return base.model_checkpoint_bytes == 0 || base.model_deltas + 1 > kMaxModelDeltas ||
+         2 * delta_bytes > base.model_checkpoint_bytes ||
          base.model_delta_bytes + delta_bytes > kModelDeltaShare * base.model_checkpoint_bytes;
 }
 

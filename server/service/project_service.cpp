@@ -73,7 +73,9 @@ void record_learned(store::NewCycle& cycle, std::span<const tcp::MergedResult> l
   const bool checkpoint = taught && base.evidence_pending + 1 >= kEvidenceCheckpointCycles;
   next.evidence_pending = checkpoint ? 0 : base.evidence_pending + (taught ? 1 : 0);
   // The agent's model: what this cycle's training changed, or the whole model when a checkpoint is due.
-  std::optional<std::vector<std::uint8_t>> delta = next.prioritizer.model().delta_bytes(base.prioritizer.model());
+  std::optional<std::vector<std::uint8_t>> delta;
+  if (base.model_checkpoint_bytes > 0)
+    delta = next.prioritizer.model().delta_bytes(base.prioritizer.model(), base.model_checkpoint_bytes / 2);
   if (delta && !model_checkpoint_due(base, delta->size())) {
     cycle.model = model_record(next.prioritizer, next.version, checkpoint, false);
     next.model_delta_bytes = base.model_delta_bytes + delta->size();

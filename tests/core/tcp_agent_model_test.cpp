@@ -481,6 +481,18 @@ TEST(AgentModelDelta, AChangedCellOrRuleSumTravelsInTheDelta) {
   EXPECT_EQ(applied, m);
 }
 
+TEST(AgentModelDelta, ADeltaLongerThanTheLimitIsNotWritten) {
+  rl::Rng rng(8);
+  AgentModel m = AgentModel::fresh(quick_gate());
+  for (std::uint64_t cycle = 0; cycle < 5; ++cycle) train_random_cycle(m, rng, cycle);
+  const AgentModel base = m;
+  train_random_cycle(m, rng, 5);
+  const auto whole = m.delta_bytes(base);
+  ASSERT_TRUE(whole.has_value());
+  EXPECT_TRUE(m.delta_bytes(base, whole->size()).has_value());
+  EXPECT_FALSE(m.delta_bytes(base, whole->size() - 1).has_value());
+}
+
 TEST(AgentModelDelta, TablesOfAnotherShapeHaveNoDelta) {
   const AgentModel base = trained_model({});
   AgentModel other = base;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -461,9 +462,13 @@ TEST_F(ProjectServiceTest, CommitsBetweenCheckpointsStoreDeltasThatRebuildTheCac
 // A delta that does not decode, or a cycle after the checkpoint without one, is damage: the load
 // refuses it with a DecodeError (which the repository turns into a repair), never a model missing a cycle.
 TEST_F(ProjectServiceTest, ADamagedOrMissingDeltaIsRefusedOnLoad) {
-  for (std::size_t k = 0; k < 4; ++k) service.ingest_cycle("alpha", varied_cycle(k));
-  auto state = store.load_project_state("alpha");
-  ASSERT_TRUE(state && state->model && !state->model_log.empty());
+  // Until a few cycles have grown the model, a cycle's delta is more than half of it: a checkpoint.
+  std::optional<store::ProjectState> state;
+  for (std::size_t k = 0; k < 40 && !(state && state->model_log.size() >= 2); ++k) {
+    service.ingest_cycle("alpha", varied_cycle(k));
+    state = store.load_project_state("alpha");
+  }
+  ASSERT_TRUE(state && state->model && state->model_log.size() >= 2);
   auto flipped = *state;
   flipped.model_log.back().delta[flipped.model_log.back().delta.size() / 2] ^= 0x08;
   EXPECT_THROW(project_model_from(flipped), tcp::DecodeError);
