@@ -12,6 +12,7 @@
 #include "server/store/sqlite/sqlite_migrate.h"
 #include "server/store/sqlite/sqlite_store.h"
 #include "tests/support/sqlite_file.h"
+#include "tests/support/migrated_checkpoints.h"
 #include "tests/support/store_fixture.h"
 
 namespace qprio::store {
@@ -53,39 +54,7 @@ TEST(StoreMigration, VersionTwelveMovesEachModelBlobToACheckpointAtTheNewestCycl
     EXPECT_EQ(count_rows(c, "SELECT count(*) FROM cycles WHERE model_delta IS NOT NULL"), 0);
     EXPECT_EQ(count_rows(c, "SELECT count(*) FROM pragma_foreign_key_check"), 0);
   }
-  auto state = store.load_project_state("alpha");
-  ASSERT_TRUE(state && state->model);
-  EXPECT_EQ(state->model->model_blob, (Blob{0xab, 0xcd, 0xef}));
-  EXPECT_EQ(state->model->version, 3u);
-  EXPECT_EQ(state->model->checkpoint_version, 3u);
-  EXPECT_EQ(state->model->checkpoint_seq, 3u);
-  EXPECT_EQ(state->model->hyperparameters, "{\"a\":1}");
-  EXPECT_EQ(state->model->cycles_seen, 3u);
-  EXPECT_TRUE(state->model_log.empty());
-  const auto beta = store.load_project_state("beta");
-  ASSERT_TRUE(beta && beta->model);
-  EXPECT_EQ(beta->model->model_blob, (Blob{0x01, 0x02}));
-  EXPECT_EQ(beta->model->checkpoint_seq, 0u);
-  EXPECT_TRUE(beta->model_log.empty());
-
-  // A delta cycle after the migration is read onto the migrated checkpoint; a checkpoint replaces it.
-  NewCycle fourth = make_cycle("alpha", "c4", 2, 4);
-  fourth.base_model_version = 3;
-  fourth.model_delta = Blob{0x44};
-  ASSERT_TRUE(store.commit_cycle(fourth).committed);
-  state = store.load_project_state("alpha");
-  ASSERT_TRUE(state && state->model);
-  EXPECT_EQ(state->model->model_blob, (Blob{0xab, 0xcd, 0xef}));
-  ASSERT_EQ(state->model_log.size(), 1u);
-  EXPECT_EQ(state->model_log[0].seq, 4u);
-  EXPECT_EQ(state->model_log[0].model_version, 4u);
-  EXPECT_EQ(state->model_log[0].delta, (Blob{0x44}));
-  ASSERT_TRUE(store.commit_cycle(make_cycle("alpha", "c5", 2, 5)).committed);
-  state = store.load_project_state("alpha");
-  ASSERT_TRUE(state && state->model);
-  EXPECT_EQ(state->model->model_blob, make_cycle("alpha", "c5", 2, 5).model.model_blob);
-  EXPECT_EQ(state->model->checkpoint_seq, 5u);
-  EXPECT_TRUE(state->model_log.empty());
+  qprio::testing::expect_migrated_checkpoints_load_and_take_deltas(store);
   EXPECT_TRUE(store.delete_project("alpha"));  // the checkpoint cascades from its project
   Connection c(dir.file("q.db"), {});
   EXPECT_EQ(count_rows(c, "SELECT count(*) FROM model_checkpoints"), 1);

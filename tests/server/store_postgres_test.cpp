@@ -16,6 +16,7 @@
 #include "server/store/postgres/pg_migrate.h"
 #include "server/store/postgres/postgres_store.h"
 #include "server/store/store.h"
+#include "tests/support/migrated_checkpoints.h"
 #include "tests/support/store_fixture.h"
 
 namespace qprio::store {
@@ -207,35 +208,7 @@ TEST(PostgresStore, VersionSevenMovesEachModelBlobToACheckpointAtTheNewestCycle)
   EXPECT_EQ(scalar(uri, "SELECT attstorage FROM pg_attribute WHERE attrelid = 'cycles'::regclass AND attname = 'model_delta'"),
             "e");
   EXPECT_EQ(scalar(uri, "SELECT count(*) FROM cycles WHERE model_delta IS NOT NULL"), "0");
-  auto state = store.load_project_state("alpha");
-  ASSERT_TRUE(state && state->model);
-  EXPECT_EQ(state->model->model_blob, (Blob{0xab, 0xcd, 0xef}));
-  EXPECT_EQ(state->model->version, 3u);
-  EXPECT_EQ(state->model->checkpoint_version, 3u);
-  EXPECT_EQ(state->model->checkpoint_seq, 3u);
-  EXPECT_EQ(state->model->hyperparameters, "{\"a\":1}");
-  EXPECT_TRUE(state->model_log.empty());
-  const auto beta = store.load_project_state("beta");
-  ASSERT_TRUE(beta && beta->model);
-  EXPECT_EQ(beta->model->model_blob, (Blob{0x01, 0x02}));
-  EXPECT_EQ(beta->model->checkpoint_seq, 0u);
-  EXPECT_TRUE(beta->model_log.empty());
-  // A delta cycle after the migration is read onto the migrated checkpoint; a checkpoint replaces it.
-  NewCycle fourth = make_cycle("alpha", "c4", 2, 4);
-  fourth.base_model_version = 3;
-  fourth.model_delta = Blob{0x44};
-  ASSERT_TRUE(store.commit_cycle(fourth).committed);
-  state = store.load_project_state("alpha");
-  ASSERT_TRUE(state && state->model);
-  EXPECT_EQ(state->model->model_blob, (Blob{0xab, 0xcd, 0xef}));
-  ASSERT_EQ(state->model_log.size(), 1u);
-  EXPECT_EQ(state->model_log[0].seq, 4u);
-  EXPECT_EQ(state->model_log[0].delta, (Blob{0x44}));
-  ASSERT_TRUE(store.commit_cycle(make_cycle("alpha", "c5", 2, 5)).committed);
-  state = store.load_project_state("alpha");
-  ASSERT_TRUE(state && state->model);
-  EXPECT_EQ(state->model->checkpoint_seq, 5u);
-  EXPECT_TRUE(state->model_log.empty());
+  qprio::testing::expect_migrated_checkpoints_load_and_take_deltas(store);
   EXPECT_EQ(scalar(uri, "SELECT count(*) FROM cycles WHERE model_delta IS NOT NULL"), "0");
 }
 
