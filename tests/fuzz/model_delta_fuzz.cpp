@@ -14,11 +14,15 @@ using namespace qprio;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const tcp::AgentModel base = tcp::AgentModel::fresh(tcp::AgentConfig{});
+  // What "unchanged" is checked against: the blob (settings, counters, change cells, every reached state).
+  // Encoding reads only a model's written pages, where comparing two models reads all 240,000 states, and
+  // most inputs are refused: the cheaper check keeps the target fast enough to explore.
+  static const std::vector<std::uint8_t> base_bytes = base.to_bytes();
   tcp::AgentModel model = base;
   try {
     model.apply_delta(std::span<const std::uint8_t>(data, size));
   } catch (const tcp::DecodeError&) {
-    FUZZ_CHECK(model == base);
+    FUZZ_CHECK(model.to_bytes() == base_bytes);
     return 0;
   }
   FUZZ_CHECK(tcp::AgentModel::from_bytes(model.to_bytes()) == model);
