@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "server/store/sqlite/connection.h"
+#include "tests/support/sqlite_file.h"
 #include "tests/support/api_calls.h"
 #include "tests/support/daemon.h"
 
@@ -313,6 +314,58 @@ TEST(ChangedFilesDaemonRepair, ARepairKeepsEachTestsReportedFile) {
   EXPECT_EQ(answer.at("order").at(0), "Suite.beta") << answer.dump();
   for (std::size_t i = 0; i < tests.size(); ++i)
     EXPECT_EQ(get_body(cli, project_path("p", cat("/tests/", tests[i]))).at("file"), files[i]);
+}
+
+// Between checkpoints a commit stores only the model's delta on the cycle's row (server/service/
+// project_model.h). A real daemon restarted over such a log ranks as before and keeps learning; a delta
+// damaged on disk is repaired like a damaged blob, to the same order.
+TEST(ChangedFilesDaemonModelDeltas, ARestartOverStoredDeltasRanksAsBeforeAndADamagedDeltaIsRepaired) {
+  Daemon daemon;
+  std::vector<std::string> tests;
+  for (int i = 0; i < 60; ++i) tests.push_back(cat(cat("tests/test_m", std::to_string(i % 6)), cat(".py::test_", std::to_string(i))));
+  const auto cycle_of = [&](int k) {
+    json results = json::array();
+    for (int i = 0; i < 60; ++i) {
+      const bool fails = (i * 7 + k * 3) % 13 == 0 || i % 9 == k % 9;
+      results.push_back({{"test", tests[static_cast<std::size_t>(i)]}, {"verdict", fails ? "failed" : "passed"},
+                         {"duration", 0.1 + static_cast<double>((i * 13 + k) % 17)}});
+    }
+    return json{{"cycle", cat("c", std::to_string(k))},
+                {"results", results},
+                {"changed_files", json::array({cat(cat("src/m", std::to_string(k % 6)), ".py"), "README.md"})}};
+  };
+  const json ask = {{"tests", tests}, {"changed_files", json::array({"src/m2.py"})}};
+  json before;
+  {
+    auto cli = daemon.client();
+    for (int k = 0; k < 40; ++k) ok_body(post(cli, project_path("p", "/cycles"), cycle_of(k)), 201);
+    before = ok_body(post(cli, project_path("p", "/prioritize"), ask), 200).at("order");
+  }
+  ASSERT_EQ(daemon.stop(), 0);
+  {
+    qprio::store::Connection c(daemon.db_path(), qprio::store::ConnectionOptions{});
+    ASSERT_GE(qprio::testing::count_rows(c, "SELECT count(*) FROM cycles WHERE model_delta IS NOT NULL"), 2);
+  }
+  daemon.restart();
+  {
+    auto cli = daemon.client();
+    EXPECT_EQ(ok_body(post(cli, project_path("p", "/prioritize"), ask), 200).at("order"), before);
+    EXPECT_EQ(daemon.log().find("project model rebuilt from stored results"), std::string::npos) << daemon.log();
+    ok_body(post(cli, project_path("p", "/cycles"), cycle_of(40)), 201);
+    before = ok_body(post(cli, project_path("p", "/prioritize"), ask), 200).at("order");
+  }
+  ASSERT_EQ(daemon.stop(), 0);
+  {
+    qprio::store::Connection c(daemon.db_path(), qprio::store::ConnectionOptions{});
+    // The newest stored delta (one the load reads: after the checkpoint), cut to its header.
+    c.exec("UPDATE cycles SET model_delta = x'5150524401000000' WHERE seq = (SELECT max(seq) FROM cycles"
+           " WHERE model_delta IS NOT NULL)");
+    ASSERT_EQ(c.changes(), 1);
+  }
+  daemon.restart();
+  auto cli = daemon.client();
+  EXPECT_EQ(ok_body(post(cli, project_path("p", "/prioritize"), ask), 200).at("order"), before) << daemon.log();
+  EXPECT_NE(daemon.log().find("project model rebuilt from stored results"), std::string::npos) << daemon.log();
 }
 
 TEST(ChangedFilesDaemonViews, ATestsReportedFileIsShownInTheTestViews) {
