@@ -107,8 +107,9 @@ std::span<const std::uint8_t> checked_body(std::span<const std::uint8_t> bytes, 
   return checked_body(bytes, kMagic, AgentModel::kFormatVersion, "model", version, model_checksum_is_words);
 }
 
-// One blob's header with a checksum placeholder; seal() patches in the word checksum of the body once it
-// is written (the model's from version 4, the delta's from its first).
+// A blob's header: magic, format version and the body's checksum, which is known only once the body is
+// written, so it is written as zero here and set by seal() (the word checksum: the model's from version 4,
+// the delta's from its first).
 void write_header(ByteWriter& w, const std::uint8_t (&magic)[4], std::uint32_t version) {
   w.raw(magic);
   w.u32(version);
@@ -230,12 +231,13 @@ void store_state(rl::PagedQTable& states, std::uint32_t s, std::uint32_t mirrore
   }
 }
 
-void read_table(ByteReader& r, AgentModel& m, std::uint32_t version) {
-  // A table stored before the change buckets existed holds history states only; they keep their indices.
-  const std::uint64_t stored_states = r.u64();
-  if (stored_states != pair_states() && stored_states != history_pair_states())
-    r.fail(DecodeError::Kind::corrupt, "table shape does not match encoding");
+// The stored states after a table's shape (`stored_states` of them in the table): a count, then each
+// state ascending with its values, into `states`; each state written (with its mirror) is appended to
+// `written` when given. The blob and the delta share this layout and its checks.
+void read_states(ByteReader& r, rl::PagedQTable& states, std::uint64_t stored_states, std::uint32_t version,
+                 std::vector<std::uint32_t>* written) {
   const std::size_t used = r.count(version >= 5 ? kStateBytes : kLegacyStateBytes);
+  if (written != nullptr) written->reserve(written->size() + 2 * used);
   std::uint64_t previous = 0;
   for (std::size_t k = 0; k < used; ++k) {
     const std::uint32_t s = r.u32();
@@ -244,8 +246,20 @@ void read_table(ByteReader& r, AgentModel& m, std::uint32_t version) {
     // From version 4 the lower of each mirrored pair stands for both (see write_table).
     const std::uint32_t mirrored = version >= 4 ? mirror(s) : s;
     if (mirrored < s) r.fail(DecodeError::Kind::corrupt, "a state stored in place of its lower mirror");
-    store_state(m.states, s, mirrored, read_state(r, version));
+    store_state(states, s, mirrored, read_state(r, version));
+    if (written != nullptr) {
+      written->push_back(s);
+      if (mirrored != s) written->push_back(mirrored);
+    }
   }
+}
+
+void read_table(ByteReader& r, AgentModel& m, std::uint32_t version) {
+  // A table stored before the change buckets existed holds history states only; they keep their indices.
+  const std::uint64_t stored_states = r.u64();
+  if (stored_states != pair_states() && stored_states != history_pair_states())
+    r.fail(DecodeError::Kind::corrupt, "table shape does not match encoding");
+  read_states(r, m.states, stored_states, version, nullptr);
 }
 
 }  // namespace
@@ -328,8 +342,8 @@ std::array<double, AgentModel::kChangeCells> AgentModel::change_probabilities() 
 }
 
 std::vector<std::uint8_t> AgentModel::to_bytes() const {
-  // One buffer, one pass over the table: the header's checksum and the count of reached states are
-  // written as placeholders and patched once known.
+  // One buffer, one pass over the table: the header's checksum and the count of reached states are known
+  // only after the pass, so each is written as zero first and overwritten then.
   ByteWriter w;
   w.reserve(kInitialBlobBytes);
   write_header(w, kMagic, kFormatVersion);
@@ -391,20 +405,8 @@ void AgentModel::apply_delta(std::span<const std::uint8_t> delta) {
   }
   read_change_rule(r, next);
   if (r.u64() != next.states.states()) r.fail(DecodeError::Kind::corrupt, "table shape does not match the model");
-  const std::size_t used = r.count(kStateBytes);
   std::vector<std::uint32_t> written;
-  written.reserve(2 * used);
-  std::uint32_t previous = 0;
-  for (std::size_t k = 0; k < used; ++k) {
-    const std::uint32_t s = r.u32();
-    if (s >= next.states.states() || (k > 0 && s <= previous)) r.fail(DecodeError::Kind::corrupt, "state index out of order");
-    previous = s;
-    const std::uint32_t mirrored = mirror(s);
-    if (mirrored < s) r.fail(DecodeError::Kind::corrupt, "a state stored in place of its lower mirror");
-    store_state(next.states, s, mirrored, read_state(r, kFormatVersion));
-    written.push_back(s);
-    if (mirrored != s) written.push_back(mirrored);
-  }
+  read_states(r, next.states, next.states.states(), kFormatVersion, &written);
   r.expect_end();
   if (decisions_current()) next.update_decisions(written);
   *this = std::move(next);

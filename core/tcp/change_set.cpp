@@ -9,11 +9,8 @@
 namespace qprio::tcp {
 
 namespace {
-void sort_unique(std::vector<std::string>& v) {
-  std::sort(v.begin(), v.end());
-  v.erase(std::unique(v.begin(), v.end()), v.end());
-}
-void sort_unique_hashes(std::vector<std::uint64_t>& v) {
+template <class T>
+void sort_unique(std::vector<T>& v) {
   std::sort(v.begin(), v.end());
   v.erase(std::unique(v.begin(), v.end()), v.end());
 }
@@ -41,10 +38,10 @@ ChangeSet::ChangeSet(std::vector<std::string> files) : files_(std::move(files)) 
   sort_unique(stems_);
   file_hashes_.reserve(files_.size());
   for (const std::string& f : files_) file_hashes_.push_back(path_hash(f));
-  sort_unique_hashes(file_hashes_);
+  sort_unique(file_hashes_);
   stem_hashes_.reserve(stems_.size());
   for (const std::string& stem : stems_) stem_hashes_.push_back(stem_hash(stem));
-  sort_unique_hashes(stem_hashes_);
+  sort_unique(stem_hashes_);
   if (files_.size() > kMaxEvidenceFiles) return;
   // The files under one directory sit next to each other in sorted order, so a directory is new exactly
   // when the file before does not start with it: each is made once (a change of 100 files in a few
@@ -64,8 +61,7 @@ ChangeSet::ChangeSet(std::vector<std::string> files) : files_(std::move(files)) 
              std::make_move_iterator(directories.end()), std::back_inserter(keys_));
   keys_.erase(std::unique(keys_.begin(), keys_.end()), keys_.end());  // a "file" ending in '/' is a directory too
   for (const std::string& f : files_) name_token_hashes(f, token_hashes_);
-  std::sort(token_hashes_.begin(), token_hashes_.end());
-  token_hashes_.erase(std::unique(token_hashes_.begin(), token_hashes_.end()), token_hashes_.end());
+  sort_unique(token_hashes_);
 }
 
 bool ChangeSet::has_token_hash(std::uint64_t hash) const noexcept {

@@ -63,16 +63,12 @@ void fill_names(const ChangeSet& changes, std::span<const ChangeSubject> subject
   std::vector<std::size_t> begin(subjects.size() + 1, 0);
   tokens.reserve(subjects.size() * 8);
   for (std::size_t i = 0; i < subjects.size(); ++i) {
-    const std::size_t from = tokens.size();
     const ChangeSubject& subject = subjects[i];
     if (const auto facts = facts_of(subject); facts && (subject.file.empty() || is_id_file(subject.test, subject.file, *facts))) {
       // The id's file part adds no word the id lacks: the name's tokens, sorted and distinct already.
       tokens.insert(tokens.end(), facts->tokens.begin(), facts->tokens.end());
     } else {
-      name_token_hashes(subject.test, tokens);
-      if (!subject.file.empty()) name_token_hashes(subject.file, tokens);
-      std::sort(tokens.begin() + static_cast<std::ptrdiff_t>(from), tokens.end());
-      tokens.erase(std::unique(tokens.begin() + static_cast<std::ptrdiff_t>(from), tokens.end()), tokens.end());
+      distinct_token_hashes(subject.test, subject.file, tokens);
     }
     begin[i + 1] = tokens.size();
   }

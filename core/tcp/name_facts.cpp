@@ -1,6 +1,5 @@
 #include "core/tcp/name_facts.h"
 
-#include <algorithm>
 #include <string>
 
 #include "core/tcp/change_set.h"
@@ -8,16 +7,23 @@
 
 namespace qprio::tcp {
 
-void NameFacts::append(std::string_view name) {
+NameFacts::Of NameFacts::of_name(std::string_view name) {
+  Of of;
   const std::string_view id_file = file_of_id(name);
-  id_files_.push_back(IdFile{id_file.empty() ? 0 : ChangeSet::path_hash(id_file), static_cast<std::uint32_t>(id_file.size())});
+  of.id_file_length = static_cast<std::uint32_t>(id_file.size());
+  of.id_file_hash = id_file.empty() ? 0 : ChangeSet::path_hash(id_file);
   const std::string stem = test_stem(name, {});
-  has_stem_.push_back(stem.empty() ? 0 : 1);
-  stems_.push_back(stem.empty() ? 0 : ChangeSet::stem_hash(stem));
-  const std::size_t from = tokens_.size();
-  name_token_hashes(name, tokens_);
-  std::sort(tokens_.begin() + static_cast<std::ptrdiff_t>(from), tokens_.end());
-  tokens_.erase(std::unique(tokens_.begin() + static_cast<std::ptrdiff_t>(from), tokens_.end()), tokens_.end());
+  of.has_stem = !stem.empty();
+  of.stem_hash = stem.empty() ? 0 : ChangeSet::stem_hash(stem);
+  return of;
+}
+
+void NameFacts::append(std::string_view name) {
+  const Of of = of_name(name);
+  id_files_.push_back(IdFile{of.id_file_hash, of.id_file_length});
+  has_stem_.push_back(of.has_stem ? 1 : 0);
+  stems_.push_back(of.stem_hash);
+  distinct_token_hashes(name, {}, tokens_);
   token_ends_.push_back(static_cast<std::uint32_t>(tokens_.size()));
 }
 

@@ -28,6 +28,9 @@ class NameFacts {
 
   // The facts of `name`, which gets the next id (size()).
   void append(std::string_view name);
+  // The same facts worked out of `name` without a table, its tokens left empty: what own_file_changed
+  // reads of a test the table does not hold.
+  static Of of_name(std::string_view name);
   std::size_t size() const noexcept { return stems_.size(); }
   Of of(std::uint32_t id) const noexcept {
     const std::uint32_t begin = id == 0 ? 0 : token_ends_[id - 1];

@@ -1,5 +1,6 @@
 #include "core/tcp/test_file.h"
 
+#include <algorithm>
 #include <array>
 #include <cctype>
 
@@ -162,11 +163,19 @@ void name_token_hashes(std::string_view text, std::vector<std::uint64_t>& out) {
   for_each_word(text, words);
 }
 
+void distinct_token_hashes(std::string_view text, std::string_view more, std::vector<std::uint64_t>& out) {
+  const std::size_t from = out.size();
+  name_token_hashes(text, out);
+  if (!more.empty()) name_token_hashes(more, out);
+  std::sort(out.begin() + static_cast<std::ptrdiff_t>(from), out.end());
+  out.erase(std::unique(out.begin() + static_cast<std::ptrdiff_t>(from), out.end()), out.end());
+}
+
 bool own_file_changed(std::string_view test, std::string_view file, const NameFacts::Of& facts,
                       const ChangeSet& changes) {
   if (changes.empty()) return false;
-  // As below, step by step: the file given, the id's file part, the stem (the id's own when no other
-  // file is given).
+  // The file given, then the id's file part, then the stem: the file's, or the id's own when the file is
+  // none or the id's file part (then the facts hold it).
   const bool id_file = file.empty() || is_id_file(test, file, facts);
   if (!id_file && changes.contains(file)) return true;
   if (facts.id_file_length > 0 && changes.contains_hash(facts.id_file_hash)) return true;
@@ -176,12 +185,7 @@ bool own_file_changed(std::string_view test, std::string_view file, const NameFa
 }
 
 bool own_file_changed(std::string_view test, std::string_view file, const ChangeSet& changes) {
-  if (changes.empty()) return false;
-  if (!file.empty() && changes.contains(file)) return true;
-  const std::string_view from_id = file_of_id(test);
-  if (!from_id.empty() && changes.contains(from_id)) return true;
-  const std::string stem = test_stem(test, file);
-  return !stem.empty() && changes.has_stem(stem);
+  return !changes.empty() && own_file_changed(test, file, NameFacts::of_name(test), changes);
 }
 
 }  // namespace qprio::tcp

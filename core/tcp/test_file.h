@@ -34,6 +34,9 @@ std::vector<std::string> name_tokens(std::string_view text);
 // The same words as 64-bit hashes (util::Fnv1a64 of the lowercased word), appended to `out`: what the
 // name signal compares, without a string per word.
 void name_token_hashes(std::string_view text, std::vector<std::uint64_t>& out);
+// The distinct hashes of the words of `text` and `more` together, sorted, appended to `out`: one test's
+// token set (its name and its file), as the name signal sums it.
+void distinct_token_hashes(std::string_view text, std::string_view more, std::vector<std::uint64_t>& out);
 
 // Whether the test's own file is in `changes`: its file (else its id's file part) changed, or a changed
 // file has the test's stem.

@@ -42,9 +42,11 @@ struct ProjectModel {
 // `delta_bytes` bytes: with no checkpoint stored, once the deltas since it would outgrow the bounds, or
 // when the delta is more than half the model's size (a cycle of 100,000 tests changes most states:
 // storing such a delta saves little and makes the next checkpoint come sooner).
+// The longest delta worth storing after `base`: half the model (0: none, no checkpoint stored yet).
+inline std::size_t model_delta_limit(const ProjectModel& base) noexcept { return base.model_checkpoint_bytes / 2; }
 inline bool model_checkpoint_due(const ProjectModel& base, std::size_t delta_bytes) noexcept {
   return base.model_checkpoint_bytes == 0 || base.model_deltas + 1 > kMaxModelDeltas ||
-         2 * delta_bytes > base.model_checkpoint_bytes ||
+         delta_bytes > model_delta_limit(base) ||
          base.model_delta_bytes + delta_bytes > kModelDeltaShare * base.model_checkpoint_bytes;
 }
 

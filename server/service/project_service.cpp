@@ -75,7 +75,7 @@ void record_learned(store::NewCycle& cycle, std::span<const tcp::MergedResult> l
   // The agent's model: what this cycle's training changed, or the whole model when a checkpoint is due.
   std::optional<std::vector<std::uint8_t>> delta;
   if (base.model_checkpoint_bytes > 0)
-    delta = next.prioritizer.model().delta_bytes(base.prioritizer.model(), base.model_checkpoint_bytes / 2);
+    delta = next.prioritizer.model().delta_bytes(base.prioritizer.model(), model_delta_limit(base));
   if (delta && !model_checkpoint_due(base, delta->size())) {
     cycle.model = model_record(next.prioritizer, next.version, checkpoint, false);
     next.model_delta_bytes = base.model_delta_bytes + delta->size();
