@@ -152,41 +152,49 @@ ondemand::object JsonReader::root() {
 
 void JsonReader::check_root_value(ondemand::json_type type) {
   const std::size_t at = position();
-  simdjson::error_code error = simdjson::SUCCESS;
+  const std::string_view text(text_, size_);
   switch (type) {
     case ondemand::json_type::array: {
       ondemand::array array;
       check(document_.get_array().get(array));
       elements(array, [&](ondemand::value& element) { skip(element, 2); });
-      break;
+      finish();
+      return;
     }
     case ondemand::json_type::string: {
-      std::string_view text;
-      error = document_.get_string().get(text);
-      break;
+      std::string_view string;
+      const simdjson::error_code error = document_.get_string().get(string);
+      if (error == simdjson::TRAILING_CONTENT) fail(error);
+      if (error != simdjson::SUCCESS) fail_value(at);
+      finish();
+      return;
     }
+    // A top-level number or literal is checked as a token too: simdjson 3.0.1 reads "false3" as false and
+    // "4-" (or a 4 followed by control bytes) as 4 there.
     case ondemand::json_type::number: {
       double number = 0.0;
-      error = document_.get_double().get(number);
+      const simdjson::error_code error = document_.get_double().get(number);
+      if ((error != simdjson::SUCCESS && error != simdjson::TRAILING_CONTENT) ||
+          !is_json_number(text.substr(at, scalar_token_end(text, at) - at))) {
+        fail_value(at);
+      }
       break;
     }
-    case ondemand::json_type::boolean: {
-      bool flag = false;
-      error = document_.get_bool().get(flag);
-      break;
-    }
+    case ondemand::json_type::boolean:
     case ondemand::json_type::null: {
-      bool is_null = false;
-      error = document_.is_null().get(is_null);
-      if (error == simdjson::SUCCESS && !is_null) error = simdjson::N_ATOM_ERROR;
+      const std::string_view token = text.substr(at, scalar_token_end(text, at) - at);
+      if (token != (type == ondemand::json_type::null ? "null" : token.starts_with('t') ? "true" : "false")) {
+        fail_value(at);
+      }
       break;
     }
     case ondemand::json_type::object:
-      break;
+      return;
   }
-  if (error == simdjson::TRAILING_CONTENT) fail(error);
-  if (error != simdjson::SUCCESS) fail_value(at);
-  finish();
+  // A number or literal read whole: what follows it is named where it starts ("1 2": byte 3).
+  std::size_t next = scalar_token_end(text, at);
+  while (next < size_ && json_space(text_[next])) ++next;
+  if (next < size_) fail_at(next, "unexpected trailing content");
 }
 
 void JsonReader::finish() {

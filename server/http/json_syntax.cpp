@@ -1,5 +1,6 @@
 #include "server/http/json_syntax.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 
@@ -11,38 +12,11 @@ namespace qprio::server {
 
 namespace {
 
-// The token starting at `at` as a message quotes it: up to the next blank or structural byte, at most
-// 40 bytes.
+// The token starting at `at` as a message quotes it: at most 40 bytes of it.
 std::string token_at(std::string_view text, std::size_t at) {
-  std::size_t end = at;
-  while (end < text.size() && end - at < 40 && !json_space(text[end]) && std::strchr(",:[]{}", text[end]) == nullptr) {
-    ++end;
-  }
-  return std::string(text.substr(at, end - at));
+  return std::string(text.substr(at, std::min<std::size_t>(scalar_token_end(text, at) - at, 40)));
 }
 
-// JSON's number grammar, the whole token.
-bool number_grammar(std::string_view t) noexcept {
-  std::size_t i = 0;
-  const auto digits = [&] {
-    const std::size_t from = i;
-    while (i < t.size() && t[i] >= '0' && t[i] <= '9') ++i;
-    return i > from;
-  };
-  if (i < t.size() && t[i] == '-') ++i;
-  if (i < t.size() && t[i] == '0') {
-    ++i;
-  } else if (!digits()) {
-    return false;
-  }
-  if (i < t.size() && t[i] == '.' && (++i, !digits())) return false;
-  if (i < t.size() && (t[i] == 'e' || t[i] == 'E')) {
-    ++i;
-    if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
-    if (!digits()) return false;
-  }
-  return i == t.size();
-}
 
 // The member holding the invalid UTF-8 at `target`: its path ("changed_files[3]", "results[2].test") or
 // "a member name of PATH"; found by reading a copy whose invalid bytes are replaced. Empty when that
@@ -146,6 +120,34 @@ class Utf8Locator {
 
 bool json_space(char c) noexcept { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
 
+std::size_t scalar_token_end(std::string_view text, std::size_t at) noexcept {
+  std::size_t end = at;
+  while (end < text.size() && !json_space(text[end]) && std::strchr(",:[]{}", text[end]) == nullptr) ++end;
+  return end;
+}
+
+bool is_json_number(std::string_view t) noexcept {
+  std::size_t i = 0;
+  const auto digits = [&] {
+    const std::size_t from = i;
+    while (i < t.size() && t[i] >= '0' && t[i] <= '9') ++i;
+    return i > from;
+  };
+  if (i < t.size() && t[i] == '-') ++i;
+  if (i < t.size() && t[i] == '0') {
+    ++i;
+  } else if (!digits()) {
+    return false;
+  }
+  if (i < t.size() && t[i] == '.' && (++i, !digits())) return false;
+  if (i < t.size() && (t[i] == 'e' || t[i] == 'E')) {
+    ++i;
+    if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+    if (!digits()) return false;
+  }
+  return i == t.size();
+}
+
 std::string depth_reason() { return "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels"; }
 
 // What is wrong with the value starting at `at`, which simdjson could not read.
@@ -155,7 +157,7 @@ std::string value_fault(std::string_view text, std::size_t at) {
   const std::string token = token_at(text, at);
   if (c == '-' || (c >= '0' && c <= '9')) {
     // A number of the grammar that does not read is out of a double's range ("1e999").
-    return number_grammar(token) ? "number overflow parsing '" + token + "'" : "invalid number '" + token + "'";
+    return is_json_number(token) ? "number overflow parsing '" + token + "'" : "invalid number '" + token + "'";
   }
   if (c == 't' || c == 'f' || c == 'n') return "invalid literal '" + token + "'";
   if (c == '"') return "invalid string: a bad escape or a lone surrogate";

@@ -19,6 +19,11 @@ struct SyntaxFault {
 };
 
 bool json_space(char c) noexcept;
+// Where the token of a number or literal that starts at `at` ends: the next blank or structural byte, or
+// the end of the text.
+std::size_t scalar_token_end(std::string_view text, std::size_t at) noexcept;
+// Whether a whole token is a number of JSON's grammar ("-0.5e3"; not "01", "1.", "4-").
+bool is_json_number(std::string_view token) noexcept;
 // "nested deeper than 32 levels".
 std::string depth_reason();
 // What is wrong with the value that starts at `at` and could not be read: a number ("invalid number

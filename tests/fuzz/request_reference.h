@@ -6,8 +6,8 @@
 // same refusal (status, code, and message up to a value it quotes as written). Every refusal is a 4xx.
 // Two kinds of body are only held to the 4xx contract: one with a NUL byte, which ends the reference's
 // input (text after it is never read) while JSON has no place for one, and one with a number whose
-// exponent has more than 19 significant digits (0e10000000000000000000), which simdjson refuses and the
-// reference reads as 0. The body is read both from a copy and in place
+// exponent has more than 19 digits, leading zeros included (0e10000000000000000000, 3e00000000000000000000),
+// which simdjson refuses and the reference reads (as 0 and 3). The body is read both from a copy and in place
 // (from a BodyBuffer, with its padding): the two readings must be the same.
 // Header-only; each target is single-threaded.
 #pragma once
@@ -73,8 +73,7 @@ inline bool has_nul_or_huge_exponent(std::string_view body) {
     if ((body[i] != 'e' && body[i] != 'E') || !((body[i - 1] >= '0' && body[i - 1] <= '9') || body[i - 1] == '.')) continue;
     std::size_t k = i + 1;
     if (k < body.size() && (body[k] == '+' || body[k] == '-')) ++k;
-    while (k < body.size() && body[k] == '0') ++k;
-    std::size_t digits = 0;
+    std::size_t digits = 0;  // leading zeros count: simdjson refuses 3e00000000000000000000 too
     while (k < body.size() && body[k] >= '0' && body[k] <= '9') ++k, ++digits;
     if (digits > 19) return true;
   }

@@ -1,6 +1,6 @@
 // JsonReader through the body parsers: every malformed body is a 400 invalid_json naming the byte
 // (1-based) and what is wrong there; the depth limit; invalid UTF-8 named by the member holding it; a
-// byte-order mark; what may follow the top-level value; top-level values that are not objects; a
+// byte-order mark; what may follow the top-level value; top-level values that are not objects, read whole; a
 // reader opened while another is alive on the same thread.
 #include <gtest/gtest.h>
 
@@ -41,9 +41,13 @@ TEST(JsonReader, SyntaxErrorsNameTheByteAndWhatIsThere) {
   EXPECT_EQ(refusal(R"({"a":-,"cycle":"c","results":[]})"), "malformed JSON at byte 6: invalid number '-'");
   EXPECT_EQ(refusal(R"({"cycle":"c","results":[{"test":"a","verdict":"passed","duration":1e999}]})"),
             "malformed JSON at byte 67: number overflow parsing '1e999'");
-  // An exponent of more than 19 significant digits is more than simdjson reads, whatever the mantissa.
+  // An exponent of more than 19 digits, leading zeros included, is more than simdjson reads, whatever the
+  // mantissa.
   EXPECT_EQ(refusal(R"({"a":0e10000000000000000000,"cycle":"c","results":[]})"),
             "malformed JSON at byte 6: number overflow parsing '0e10000000000000000000'");
+  EXPECT_EQ(refusal(R"({"a":3e00000000000000000000,"cycle":"c","results":[]})"),
+            "malformed JSON at byte 6: number overflow parsing '3e00000000000000000000'");
+  EXPECT_NO_THROW(parse_cycle_body(R"({"a":3e0000000000000000000,"cycle":"c","results":[]})"));
   EXPECT_NO_THROW(parse_cycle_body(R"({"a":0e9999999999999999999,"cycle":"c","results":[]})"));
   EXPECT_NO_THROW(parse_cycle_body(R"({"a":1e-400,"cycle":"c","results":[]})"));  // underflow reads as 0
   EXPECT_EQ(refusal(R"({"cycle":"a\x","results":[]})"),
@@ -76,6 +80,29 @@ TEST(JsonReader, TheBodyMustBeOneValueAndNothingElse) {
     EXPECT_EQ(refusal(other, "invalid_request"), "the request body must be a JSON object") << other;
   }
   EXPECT_EQ(refusal("[1,tru]"), "malformed JSON at byte 4: invalid literal 'tru'");
+}
+
+TEST(JsonReader, ATopLevelLiteralWithOneMoreLetterOrDigitIsMalformed) {
+  // simdjson alone reads "false3" as false (found by the prioritize_request fuzz target).
+  for (const char* body : {"false3", "falsex", "false1", "falsee", "true3", "truex", "null3", "nullx"}) {
+    EXPECT_EQ(refusal(body).rfind("malformed JSON at byte 1: ", 0), 0u) << body;
+  }
+  for (const char* body : {"false", "false ", "false\n", "true\t", "null\r\n"}) {
+    EXPECT_EQ(refusal(body, "invalid_request"), "the request body must be a JSON object") << body;
+  }
+  // What follows a top-level number or literal is named where it starts.
+  EXPECT_EQ(refusal("false]"), "malformed JSON at byte 6: unexpected trailing content");
+  EXPECT_EQ(refusal("null]"), "malformed JSON at byte 5: unexpected trailing content");
+  EXPECT_EQ(refusal("true 1"), "malformed JSON at byte 6: unexpected trailing content");
+  EXPECT_EQ(refusal("1 2"), "malformed JSON at byte 3: unexpected trailing content");
+  EXPECT_EQ(refusal("-1.5e3,"), "malformed JSON at byte 7: unexpected trailing content");
+  EXPECT_EQ(refusal("1x"), "malformed JSON at byte 1: invalid number '1x'");
+  // simdjson alone reads these as 4 (found by the prioritize_request fuzz target).
+  EXPECT_EQ(refusal("4-"), "malformed JSON at byte 1: invalid number '4-'");
+  EXPECT_EQ(refusal("4" + std::string(40, '\x1a') + "-"), "malformed JSON at byte 1: invalid number '4" +
+                                                              std::string(39, '\x1a') + "'");
+  EXPECT_EQ(refusal("\xef\xbb\xbf" "12.5e3x"), "malformed JSON at byte 4: invalid number '12.5e3x'");
+  EXPECT_EQ(refusal("nul"), "malformed JSON at byte 1: invalid literal 'nul'");
 }
 
 TEST(JsonReader, NestingDeeperThanTheLimitIsRefusedAtTheFirstBracketBeyondIt) {
