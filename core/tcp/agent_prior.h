@@ -1,6 +1,9 @@
 // AgentPrior: the order the pairwise agent falls back on wherever its learned pair states lack evidence,
 // as one flat key per test. Without a change it is the history prior: latest_failure (prior_rank, then
-// expected duration, then name), or the calibrated Smith's rule once that scored better (smith_first).
+// expected duration, then runs since the last failure however old, then name: among equally long tests
+// without a recent failure one that failed once goes before one that never failed, where a name would
+// otherwise decide; with unit durations that is most of the order), or the calibrated Smith's rule once
+// that scored better (smith_first).
 // A ranking that carries a change follows one of three priors (ChangePrior), whichever had the highest
 // summed APFDc over the project's earlier failing cycles with a change (AgentModel::change_rule_sum), the
 // history prior until min_failing_cycles of them were learned and on every tie:
@@ -40,6 +43,7 @@ struct PriorKey {
   double first = 0.0;      // higher first when higher_first, else lower first
   double second = 0.0;     // lower first
   double third = 0.0;      // lower first
+  double fourth = 0.0;     // lower first
   std::uint64_t head = 0;  // NameHeads head of the name
 };
 struct PriorRule {
@@ -74,6 +78,7 @@ inline PriorKey prior_key(const AgentConfig& c, const PriorRule& rule, const Tes
     k.first = v.change_evidence;
     k.second = rule.smith ? -v.calibrated : rank;
     k.third = rule.smith ? 0.0 : v.rule.expected_duration;
+    k.fourth = rule.smith ? 0.0 : static_cast<double>(v.rule.runs_since_failure);
     return k;
   }
   if (rule.prior == ChangePrior::own_file_first) k.tier = (v.change_level & kOwnLevel) ? 0 : 1;
@@ -82,6 +87,7 @@ inline PriorKey prior_key(const AgentConfig& c, const PriorRule& rule, const Tes
   } else {
     k.first = rank;
     k.second = v.rule.expected_duration;
+    k.third = static_cast<double>(v.rule.runs_since_failure);
   }
   return k;
 }
@@ -92,6 +98,7 @@ inline int compare_prior(const PriorRule& rule, const PriorKey& x, std::string_v
   if (x.first != y.first) return (rule.higher_first() ? x.first > y.first : x.first < y.first) ? -1 : 1;
   if (x.second != y.second) return x.second < y.second ? -1 : 1;
   if (x.third != y.third) return x.third < y.third ? -1 : 1;
+  if (x.fourth != y.fourth) return x.fourth < y.fourth ? -1 : 1;
   if (x.head != y.head) return x.head < y.head ? -1 : 1;
   return x_name.compare(y_name);
 }

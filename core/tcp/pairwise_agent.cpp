@@ -1,6 +1,7 @@
 #include "core/tcp/pairwise_agent.h"
 
 #include <algorithm>
+#include <tuple>
 #include <cmath>
 #include <utility>
 
@@ -55,6 +56,7 @@ bool prior_before(const AgentConfig& c, const TestView& a, const TestView& b) no
   const std::uint64_t ra = prior_rank(c, a), rb = prior_rank(c, b);
   if (ra != rb) return ra < rb;
   if (a.rule.expected_duration != b.rule.expected_duration) return a.rule.expected_duration < b.rule.expected_duration;
+  if (a.rule.runs_since_failure != b.rule.runs_since_failure) return a.rule.runs_since_failure < b.rule.runs_since_failure;
   return a.rule.name < b.rule.name;
 }
 
@@ -249,6 +251,7 @@ void score_prior_rules(AgentModel& m, std::span<const TestView> views, std::span
   struct Keyed {
     double primary;
     double secondary;
+    double tertiary;
     std::uint64_t head;
     std::uint32_t index;
   };
@@ -258,12 +261,13 @@ void score_prior_rules(AgentModel& m, std::span<const TestView> views, std::span
   std::vector<RankedOutcome> ranked(n);
   auto apfdc_of = [&](auto&& key) {
     for (std::uint32_t i = 0; i < n; ++i) {
-      const auto [p, q] = key(views[i]);
-      keyed[i] = {p, q, heads.head(views[i].rule.name), i};
+      const auto [p, q, r] = key(views[i]);
+      keyed[i] = {p, q, r, heads.head(views[i].rule.name), i};
     }
     std::sort(keyed.begin(), keyed.end(), [&](const Keyed& x, const Keyed& y) {
       if (x.primary != y.primary) return x.primary < y.primary;
       if (x.secondary != y.secondary) return x.secondary < y.secondary;
+      if (x.tertiary != y.tertiary) return x.tertiary < y.tertiary;
       return NameHeads::before(x.head, views[x.index].rule.name, y.head, views[y.index].rule.name);
     });
     for (std::size_t k = 0; k < n; ++k) ranked[k] = {outcomes[keyed[k].index].failed, outcomes[keyed[k].index].duration};
@@ -273,9 +277,10 @@ void score_prior_rules(AgentModel& m, std::span<const TestView> views, std::span
   // history prior followed is already scored when the change priors were.
   const double calibrated = history.known && history.smith
                                 ? history.apfdc
-                                : apfdc_of([](const TestView& v) { return std::pair{-v.calibrated, 0.0}; });
+                                : apfdc_of([](const TestView& v) { return std::tuple{-v.calibrated, 0.0, 0.0}; });
   const double latest = history.known && !history.smith ? history.apfdc : apfdc_of([&](const TestView& v) {
-    return std::pair{static_cast<double>(prior_rank(m.config, v)), v.rule.expected_duration};
+    return std::tuple{static_cast<double>(prior_rank(m.config, v)), v.rule.expected_duration,
+                      static_cast<double>(v.rule.runs_since_failure)};
   });
   const double d = calibrated - latest;
   ++m.rule_cycles;

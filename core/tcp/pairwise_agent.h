@@ -37,8 +37,8 @@ std::optional<double> state_preference(const AgentModel& model, std::uint32_t st
 // (docs/agent.md, "New tests") and failures older than config.recency_horizon runs counted as no failure.
 // Strict weak order.
 bool prior_before(const AgentConfig& config, const TestView& a, const TestView& b) noexcept;
-// The prior's sort position of a test before its duration and name tie-breaks (prior_before compares
-// this, then the expected duration, then the name).
+// The prior's sort position of a test before its tie-breaks (prior_before compares this, then the expected
+// duration, then the runs since the last failure however old, kNeverFailed last, then the name).
 std::uint64_t prior_rank(const AgentConfig& config, const TestView& v) noexcept;
 
 // The calibrated Smith's rule (TestView::calibrated) as a strict weak order, ties by name.

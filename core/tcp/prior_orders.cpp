@@ -22,6 +22,7 @@ struct Keyed {
   std::uint64_t first;
   std::uint64_t second;
   std::uint64_t third;
+  std::uint64_t fourth;
   std::uint64_t head;
   std::uint32_t index;
   std::uint8_t tier;
@@ -29,7 +30,8 @@ struct Keyed {
 
 Keyed keyed_of(const PriorRule& rule, const PriorKey& k, std::uint32_t index) noexcept {
   const std::uint64_t first = ordered_bits(k.first);
-  return Keyed{rule.higher_first() ? ~first : first, ordered_bits(k.second), ordered_bits(k.third), k.head, index, k.tier};
+  return Keyed{rule.higher_first() ? ~first : first, ordered_bits(k.second), ordered_bits(k.third),
+               ordered_bits(k.fourth), k.head, index, k.tier};
 }
 
 }  // namespace
@@ -46,6 +48,7 @@ PriorOrder prior_order(const AgentConfig& config, const PriorRule& rule, std::sp
     if (x.first != y.first) return x.first < y.first ? -1 : 1;
     if (x.second != y.second) return x.second < y.second ? -1 : 1;
     if (x.third != y.third) return x.third < y.third ? -1 : 1;
+    if (x.fourth != y.fourth) return x.fourth < y.fourth ? -1 : 1;
     if (x.head != y.head) return x.head < y.head ? -1 : 1;
     return views[x.index].rule.name.compare(views[y.index].rule.name);
   };

@@ -35,13 +35,13 @@ SubsetSummary twenty_percent(const std::string& relative) {
 TEST(ReplaySubsetHeadline, SparkAgentCatchesAtLeastAsManyAsLatestFailure) {
   const SubsetSummary s = twenty_percent("data/changes/spark.jsonl.gz");
   EXPECT_GE(*s.of(Ranker::agent).caught(), *s.of(Ranker::latest_failure).caught());
-  EXPECT_GE(*s.of(Ranker::agent).caught(), 0.70);  // measured 0.7345 (latest_failure 0.4068)
+  EXPECT_GE(*s.of(Ranker::agent).caught(), 0.70);  // measured 0.7401 (latest_failure 0.4068)
 }
 
 TEST(ReplaySubsetHeadline, MiddlemanAgentCatchesAtLeastAsManyAsLatestFailure) {
   const SubsetSummary s = twenty_percent("data/changes/middleman.jsonl.gz");
   EXPECT_GE(*s.of(Ranker::agent).caught(), *s.of(Ranker::latest_failure).caught());
-  EXPECT_GE(*s.of(Ranker::agent).caught(), 0.90);  // measured 0.9333 (latest_failure 0.8632)
+  EXPECT_GE(*s.of(Ranker::agent).caught(), 0.90);  // measured 0.9214 (latest_failure 0.8632)
 }
 
 // Not met: on iofrol the agent catches 247 of 271 failing cycles, latest_failure 248 (0.9114 vs 0.9151),
@@ -54,7 +54,7 @@ TEST(ReplaySubsetHeadline, DISABLED_IofrolAgentCatchesAtLeastAsManyAsLatestFailu
 // A confidence target reads only failing cycles that ran everything (warm-up and full runs), so with a full
 // run every 10 cycles its window is an unbiased sample of where first failures fall, and the conformal
 // quantile (tcp::share_for_confidence) keeps the promise for the next cycle: measured 0.8930 on iofrol
-// (latest_failure 0.8782), 0.9887 on spark (0.8701), 0.9368 on middleman (0.9231).
+// (latest_failure 0.8782), 0.9887 on spark (0.8701), 0.9470 on middleman (0.9231).
 TEST(ReplaySubsetHeadline, ConfidenceNinetyWithFullRunsCatchesAtLeast085) {
   for (const char* file : {"data/tp_rl/iofrol.csv", "data/changes/spark.jsonl.gz", "data/changes/middleman.jsonl.gz"}) {
     const SubsetSummary s = replay_file(file, SubsetMode::confidence, 0.9, 10);
@@ -71,9 +71,9 @@ TEST(ReplaySubsetHeadline, ConfidenceNinetyWithFullRunsEveryWindowAtLeast085OnIo
   }
 }
 
-// Not met on middleman: its lowest window is 0.76 (latest_failure's too). A full run every 10th cycle
+// Not met on middleman: its lowest window is 0.80 (latest_failure's 0.76). A full run every 10th cycle
 // refreshes the window slowly (about one failing cycle in ten enters it) while this branch history's
-// failures move; the whole history is caught at 0.9368.
+// failures move; the whole history is caught at 0.9470.
 TEST(ReplaySubsetHeadline, DISABLED_ConfidenceNinetyWithFullRunsEveryWindowAtLeast085OnMiddleman) {
   const SubsetSummary s = replay_file("data/changes/middleman.jsonl.gz", SubsetMode::confidence, 0.9, 10);
   EXPECT_GE(s.of(Ranker::agent).min_full_window().value_or(1.0), 0.85);
@@ -81,8 +81,9 @@ TEST(ReplaySubsetHeadline, DISABLED_ConfidenceNinetyWithFullRunsEveryWindowAtLea
 
 // Without full runs the window no longer drifts down (a subset cycle's share is never read): it holds the
 // warm-up's first failing cycles. On spark those say enough (measured 0.9944). On middleman the loop is
-// fragile: measured 0.8889, and 0.9282 with the plain quantile, whose share differed by 0.003 (0.2865 against
-// 0.2895): with nothing ever run in full, an early difference in what ran decides what the history knows.
+// fragile: measured 0.9231 (0.8889 before equal durations were broken by failure recency; 0.9282 with the
+// plain quantile, whose share differed by 0.003): with nothing ever run in full, an early difference in what
+// ran decides what the history knows.
 TEST(ReplaySubsetHeadline, ConfidenceNinetyWithoutFullRunsHoldsOnSparkAndMiddleman) {
   EXPECT_GE(*replay_file("data/changes/spark.jsonl.gz", SubsetMode::confidence, 0.9, 0).of(Ranker::agent).caught(),
             0.90);

@@ -1,7 +1,9 @@
 // The orders the prioritizer gives on replayed real histories are pinned by a fingerprint, so a change
 // made for speed or memory (the Q-table's pages, history lookups, parsing) provably changes no order.
 // A change meant to change the ranking updates the constants here, with its evidence in docs/agent.md.
-// The constants were computed on the dense-table agent, before the paged table and the shared rl::q_update.
+// The constants were computed on the dense-table agent, before the paged table and the shared rl::q_update;
+// Commons_compress and Commons_io again when the history prior broke equal durations by failure recency
+// (their equal durations reorder; APFDc unchanged, NRPA in the fifth decimal; docs/agent.md).
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -41,9 +43,9 @@ std::uint64_t order_fingerprint(const std::string& history) {
 
 TEST(OrderFingerprint, IofrolOrdersAreUnchanged) { EXPECT_EQ(order_fingerprint("iofrol.csv"), 17861268067716528123ULL); }
 TEST(OrderFingerprint, CommonsCompressOrdersAreUnchanged) {
-  EXPECT_EQ(order_fingerprint("Commons_compress.csv"), 2381569003676740691ULL);
+  EXPECT_EQ(order_fingerprint("Commons_compress.csv"), 16278984685131692003ULL);
 }
-TEST(OrderFingerprint, CommonsIoOrdersAreUnchanged) { EXPECT_EQ(order_fingerprint("Commons_io.csv"), 18049658249640356509ULL); }
+TEST(OrderFingerprint, CommonsIoOrdersAreUnchanged) { EXPECT_EQ(order_fingerprint("Commons_io.csv"), 16628192303428462123ULL); }
 
 }  // namespace
 }  // namespace qprio::tcp

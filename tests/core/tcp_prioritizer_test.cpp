@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <numeric>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/rl/rng.h"
@@ -101,6 +102,33 @@ TEST(Prioritizer, FrequentFailuresRankAheadOfRareOnesThatTakeAsLong) {
   const auto order = p.rank(t);
   ASSERT_TRUE(is_permutation_of_n(order, 50));
   EXPECT_GE(frequent_first_share(p, t, order), 0.9);
+}
+
+// Past the recency horizon a failure no longer moves a test ahead of a shorter one, but among tests of the
+// same expected duration the one that failed, however long ago, goes before the ones that never did (the
+// name decided that tie before; with unit durations it decided most of the order), the older failure after
+// the newer one.
+TEST(Prioritizer, AnOldFailureBreaksTheTieOfEqualDurationsButNotShortFirst) {
+  Prioritizer p;
+  const auto cycle = [](std::size_t c) {
+    std::vector<MergedResult> out;
+    for (const char* name : {"a_never", "b_old", "c_older", "d_short_never", "e_never"}) {
+      MergedResult r;
+      r.test = name;
+      r.attempts = 1;
+      r.duration = std::string_view(name) == "d_short_never" ? 0.5 : 1.0;
+      const bool fails = (std::string_view(name) == "c_older" && c == 0) || (std::string_view(name) == "b_old" && c == 2);
+      r.verdict = fails ? Verdict::failed : Verdict::passed;
+      out.push_back(std::move(r));
+    }
+    return out;
+  };
+  const std::uint32_t cycles = p.config().recency_horizon + 6;  // both failures beyond the horizon
+  for (std::size_t c = 0; c < cycles; ++c) p.learn(cycle(c));
+  const std::vector<std::string> tests = {"a_never", "b_old", "c_older", "d_short_never", "e_never"};
+  std::vector<std::string> ranked;
+  for (std::size_t i : p.rank(tests)) ranked.push_back(tests[i]);
+  EXPECT_EQ(ranked, (std::vector<std::string>{"d_short_never", "b_old", "c_older", "a_never", "e_never"}));
 }
 
 TEST(Prioritizer, LearningOnACopyLeavesTheOriginalAloneAndChangesTheCopy) {
