@@ -1,7 +1,6 @@
 #include "core/tcp/pairwise_agent.h"
 
 #include <algorithm>
-#include <tuple>
 #include <cmath>
 #include <utility>
 
@@ -244,44 +243,19 @@ std::size_t learn_pairs(AgentModel& m, std::span<const TestView> views, const Cy
 }
 
 // The two rules' orders of this cycle, scored on its verdicts: one paired observation of which is better.
-// Sorted on flat keys (not through the views) so a 100,000-test cycle stays cheap: each rule's keys, then
-// the name's head (NameHeads), then the name itself, which is what both rules end in.
+// Each is the history prior's prior_order under that rule (the ranking's own sort on flat keys, so a
+// 100,000-test cycle stays cheap); the one the history prior followed is already scored when the change
+// priors were.
 void score_prior_rules(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                        const HistoryScore& history) {
-  struct Keyed {
-    double primary;
-    double secondary;
-    double tertiary;
-    std::uint64_t head;
-    std::uint32_t index;
-  };
-  const std::size_t n = outcomes.size();
-  const NameHeads heads = NameHeads::of(n, [&](std::size_t i) { return views[i].rule.name; });
-  std::vector<Keyed> keyed(n);
-  std::vector<RankedOutcome> ranked(n);
-  auto apfdc_of = [&](auto&& key) {
-    for (std::uint32_t i = 0; i < n; ++i) {
-      const auto [p, q, r] = key(views[i]);
-      keyed[i] = {p, q, r, heads.head(views[i].rule.name), i};
-    }
-    std::sort(keyed.begin(), keyed.end(), [&](const Keyed& x, const Keyed& y) {
-      if (x.primary != y.primary) return x.primary < y.primary;
-      if (x.secondary != y.secondary) return x.secondary < y.secondary;
-      if (x.tertiary != y.tertiary) return x.tertiary < y.tertiary;
-      return NameHeads::before(x.head, views[x.index].rule.name, y.head, views[y.index].rule.name);
-    });
-    for (std::size_t k = 0; k < n; ++k) ranked[k] = {outcomes[keyed[k].index].failed, outcomes[keyed[k].index].duration};
+  std::vector<RankedOutcome> ranked(outcomes.size());
+  const auto apfdc_of = [&](bool smith) {
+    const PriorOrder sorted = prior_order(m.config, PriorRule{ChangePrior::history, smith}, views);
+    for (std::size_t k = 0; k < ranked.size(); ++k) ranked[k] = outcomes[sorted.order[k]];
     return apfdc(ranked).value_or(0.0);
   };
-  // calibrated_before and prior_before as keys (prior_rank is below 2^34, exact as a double); the one the
-  // history prior followed is already scored when the change priors were.
-  const double calibrated = history.known && history.smith
-                                ? history.apfdc
-                                : apfdc_of([](const TestView& v) { return std::tuple{-v.calibrated, 0.0, 0.0}; });
-  const double latest = history.known && !history.smith ? history.apfdc : apfdc_of([&](const TestView& v) {
-    return std::tuple{static_cast<double>(prior_rank(m.config, v)), v.rule.expected_duration,
-                      static_cast<double>(v.rule.runs_since_failure)};
-  });
+  const double calibrated = history.known && history.smith ? history.apfdc : apfdc_of(true);
+  const double latest = history.known && !history.smith ? history.apfdc : apfdc_of(false);
   const double d = calibrated - latest;
   ++m.rule_cycles;
   m.rule_diff_sum += d;

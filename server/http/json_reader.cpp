@@ -169,30 +169,24 @@ void JsonReader::check_root_value(ondemand::json_type type) {
       finish();
       return;
     }
-    // A top-level number or literal is checked as a token too: simdjson 3.0.1 reads "false3" as false and
-    // "4-" (or a 4 followed by control bytes) as 4 there.
-    case ondemand::json_type::number: {
-      double number = 0.0;
-      const simdjson::error_code error = document_.get_double().get(number);
-      if ((error != simdjson::SUCCESS && error != simdjson::TRAILING_CONTENT) ||
-          !is_json_number(text.substr(at, scalar_token_end(text, at) - at))) {
-        fail_value(at);
-      }
-      break;
-    }
-    case ondemand::json_type::boolean:
-    case ondemand::json_type::null: {
-      const std::string_view token = text.substr(at, scalar_token_end(text, at) - at);
-      if (token != (type == ondemand::json_type::null ? "null" : token.starts_with('t') ? "true" : "false")) {
-        fail_value(at);
-      }
-      break;
-    }
     case ondemand::json_type::object:
       return;
+    default:
+      break;
   }
-  // A number or literal read whole: what follows it is named where it starts ("1 2": byte 3).
-  std::size_t next = scalar_token_end(text, at);
+  // A top-level number or literal is read as a whole token: simdjson 3.0.1 takes "false3" for false and
+  // "4-" (or a 4 followed by control bytes) for 4 there. What follows it is named where it starts ("1 2":
+  // byte 3).
+  const std::size_t end = scalar_token_end(text, at);
+  const std::string_view token = text.substr(at, end - at);
+  if (type == ondemand::json_type::number) {
+    double number = 0.0;  // simdjson still says whether the number fits a double ("1e999")
+    const simdjson::error_code error = document_.get_double().get(number);
+    if ((error != simdjson::SUCCESS && error != simdjson::TRAILING_CONTENT) || !is_json_number(token)) fail_value(at);
+  } else if (token != "true" && token != "false" && token != "null") {
+    fail_value(at);
+  }
+  std::size_t next = end;
   while (next < size_ && json_space(text_[next])) ++next;
   if (next < size_) fail_at(next, "unexpected trailing content");
 }
