@@ -517,6 +517,20 @@ TEST_F(DaemonValidation, MalformedJsonNamesThePosition) {
   expect_cycle_rejected(R"({"cycle":"x")", 400, "invalid_json", "at byte");
 }
 
+// A top-level number or literal is read whole by both endpoints (the JSON library alone takes "false3" for
+// false and "4-" for 4): malformed JSON, named at its first byte; valid JSON of another kind is no object.
+TEST_F(DaemonValidation, ATopLevelLiteralOrNumberWithTrailingBytesIsMalformed) {
+  expect_cycle_rejected("false3", 400, "invalid_json", "at byte 1: invalid literal 'false3'");
+  expect_cycle_rejected("4-", 400, "invalid_json", "at byte 1: invalid number '4-'");
+  expect_cycle_rejected("1 2", 400, "invalid_json", "at byte 3: unexpected trailing content");
+  expect_cycle_rejected("false", 400, "invalid_request", "object");
+  expect_error(cli_->Post("/api/v1/projects/p/prioritize", "false3", "application/json"), 400, "invalid_json",
+               "invalid literal 'false3'");
+  expect_error(cli_->Post("/api/v1/projects/p/prioritize", "4-", "application/json"), 400, "invalid_json",
+               "invalid number '4-'");
+  expect_unchanged();
+}
+
 TEST_F(DaemonValidation, TooManyResults) {
   // 1,000,001 entries fit in the default body limit only as bare numbers: the count is checked first.
   std::string body = R"({"cycle":"x","results":[0)";
