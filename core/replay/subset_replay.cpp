@@ -112,11 +112,12 @@ tcp::AgentConfig lane_config(Ranker r, const ReplayOptions& options) {
 // The same stream as the full replay's random baseline (replay.cpp), so both draw the same first order.
 std::uint64_t random_seed(std::uint64_t seed) { return rl::derive_seed(seed, 1); }
 
+// `objective`: what the order is for (a subset is cut from it, or it runs whole), as the daemon ranks it.
 std::vector<std::size_t> order_of(Lane& lane, const CycleView& v, std::span<const tcp::TestHistory* const> found,
-                                  const tcp::ChangeSet& changes) {
+                                  const tcp::ChangeSet& changes, tcp::RankObjective objective) {
   const tcp::Prioritizer& p = lane.prioritizer;
   switch (lane.ranker) {
-    case Ranker::agent: return p.rank(v.names, found, changes);
+    case Ranker::agent: return p.rank(v.names, found, changes, objective);
     case Ranker::optimal: return optimal_order(v.outcomes);
     case Ranker::random: return random_order(v.names.size(), lane.rng);
     case Ranker::last_failure_first: return tcp::last_failed_then_recent_failures_order(v.names, p);
@@ -230,12 +231,15 @@ std::vector<tcp::MergedResult> ran(const CycleView& v, const std::vector<bool>& 
 void step(Lane& lane, std::size_t c, const CycleView& v, const tcp::ChangeSet& changes, const SubsetOptions& o,
           const SubsetObserver& observer) {
   const std::vector<const tcp::TestHistory*> found = lane.prioritizer.histories_of(v.names);
-  const std::vector<std::size_t> order = order_of(lane, v, found, changes);
+  // The share is chosen before the order (from earlier cycles only), so the order knows what it is for.
+  const bool full_run = is_full_run(c, o.full_every);
+  const std::optional<double> share = target_share(lane, o, full_run);
+  const tcp::RankObjective objective =
+      share && *share < 1.0 ? tcp::RankObjective::first_failure : tcp::RankObjective::all_failures;
+  const std::vector<std::size_t> order = order_of(lane, v, found, changes, objective);
   std::vector<double> expected(order.size());  // by position in order, from what the lane's histories know
   for (std::size_t pos = 0; pos < order.size(); ++pos)
     expected[pos] = lane.prioritizer.expected_duration(found[order[pos]]);
-  const bool full_run = is_full_run(c, o.full_every);
-  const std::optional<double> share = target_share(lane, o, full_run);
   const std::vector<bool> selected = select(order, expected, share, lane.summary);
   tally(lane, c, v, selected);
   for (std::size_t pos = 0; pos < order.size(); ++pos) {

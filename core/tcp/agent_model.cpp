@@ -16,7 +16,8 @@ namespace {
 constexpr std::uint8_t kMagic[4] = {'Q', 'P', 'R', 'M'};
 // A delta (AgentModel::delta_bytes): same header, its own format version; body checksummed by words.
 constexpr std::uint8_t kDeltaMagic[4] = {'Q', 'P', 'R', 'D'};
-constexpr std::uint32_t kDeltaFormatVersion = 1;
+// 2 adds first_failure_diff_sum after the change rules' sums; a version-1 delta leaves the base's.
+constexpr std::uint32_t kDeltaFormatVersion = 2;
 constexpr std::size_t kHeader = 4 + 4 + 8;  // magic, format version, checksum of the body
 // A model's blob after a few hundred cycles (a few thousand reached states of 36 bytes): one buffer
 // that rarely grows.
@@ -177,6 +178,15 @@ void read_change_rule(ByteReader& r, AgentModel& m) {
     d = r.f64();
     if (!std::isfinite(d)) r.fail(DecodeError::Kind::corrupt, "inconsistent change evidence");
   }
+}
+
+// The first-failure rule comparison (from model version 6, delta version 2): finite, and no larger in size
+// than the cycles it sums (each term is a difference of two shares).
+void read_first_failure_rule(ByteReader& r, AgentModel& m) {
+  m.first_failure_diff_sum = r.f64();
+  if (!std::isfinite(m.first_failure_diff_sum) ||
+      std::fabs(m.first_failure_diff_sum) > static_cast<double>(m.rule_cycles) + 1e-9 * static_cast<double>(m.rule_cycles + 1))
+    r.fail(DecodeError::Kind::corrupt, "inconsistent rule evidence");
 }
 
 // The change prior's evidence (from version 3; an older blob has none).
@@ -350,6 +360,7 @@ std::vector<std::uint8_t> AgentModel::to_bytes() const {
   write_config(w, config);
   write_counters(w, *this);
   write_change_evidence(w, *this);
+  w.f64(first_failure_diff_sum);
   write_table(w, states);
   return seal(std::move(w));
 }
@@ -371,6 +382,7 @@ std::optional<std::vector<std::uint8_t>> AgentModel::delta_bytes(const AgentMode
   w.patch_u64(cells_at, cells);
   w.u64(change_rule_cycles);
   for (double d : change_rule_sum) w.f64(d);
+  w.f64(first_failure_diff_sum);
   // The lower state of every mirrored pair one of whose states changed, each once, ascending.
   std::vector<std::uint32_t> changed;
   states.for_each_reached_changed_since(base.states, [&](std::size_t s, const rl::StateValues&) {
@@ -404,6 +416,7 @@ void AgentModel::apply_delta(std::span<const std::uint8_t> delta) {
     read_change_cell(r, next.change_cells[c]);
   }
   read_change_rule(r, next);
+  if (version >= 2) read_first_failure_rule(r, next);
   if (r.u64() != next.states.states()) r.fail(DecodeError::Kind::corrupt, "table shape does not match the model");
   std::vector<std::uint32_t> written;
   read_states(r, next.states, next.states.states(), kFormatVersion, &written);
@@ -422,6 +435,7 @@ AgentModel AgentModel::from_bytes(std::span<const std::uint8_t> bytes) {
   AgentModel m = fresh(config);
   read_counters(r, m);
   if (version >= 3) read_change_evidence(r, m);
+  if (version >= 6) read_first_failure_rule(r, m);
   read_table(r, m, version);
   r.expect_end();
   m.refresh_decisions();

@@ -27,7 +27,9 @@ struct AgentModel {
   // 5 stores only the settings the agent reads and each state's visit count. An older blob's settings the
   // agent no longer has are read and dropped; its states get one visit per failing cycle that reached them
   // (it counted none): their sums, which every decision reads, are exact.
-  static constexpr std::uint32_t kFormatVersion = 5;
+  // 6 adds first_failure_diff_sum; an older blob decodes with 0 (a subset's prior follows latest_failure
+  // until the cycles learned after the upgrade favour Smith's rule).
+  static constexpr std::uint32_t kFormatVersion = 6;
 
   AgentConfig config;
   std::uint32_t encoding_version = 0;
@@ -43,6 +45,11 @@ struct AgentModel {
   std::uint64_t rule_cycles = 0;
   double rule_diff_sum = 0.0;
   double rule_diff_sq = 0.0;
+  // Which rule the prior of an order a subset is cut from follows (RankObjective::first_failure), over the
+  // same cycles: per failing cycle, the share of its test time latest_failure's order spent up to its first
+  // failure minus the Smith order's (metrics.h, first_failure_share), summed; positive when Smith's order
+  // reached first failures sooner. Each term lies in [-1, 1].
+  double first_failure_diff_sum = 0.0;
   // Runs and failures seen (every learned cycle), in all and on first runs: the calibration's FailurePrior.
   std::uint64_t runs_seen = 0;
   std::uint64_t failures_seen = 0;

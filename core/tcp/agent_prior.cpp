@@ -25,8 +25,8 @@ std::size_t change_cell(const TestView& v) noexcept {
   return part * AgentModel::kRecencyBuckets + recency_bucket(v);
 }
 
-PriorRule prior_rule(const AgentModel& m, bool with_change) noexcept {
-  return PriorRule{change_prior(m, with_change), smith_first(m)};
+PriorRule prior_rule(const AgentModel& m, bool with_change, RankObjective objective) noexcept {
+  return PriorRule{change_prior(m, with_change), smith_first(m, objective)};
 }
 
 }  // namespace qprio::tcp

@@ -3,7 +3,8 @@
 // expected duration, then runs since the last failure however old, then name: among equally long tests
 // without a recent failure one that failed once goes before one that never failed, where a name would
 // otherwise decide; with unit durations that is most of the order), or the calibrated Smith's rule once
-// that scored better (smith_first).
+// that scored better (smith_first) on what the order is for (rank_objective.h): APFDc for a whole order, the
+// share of time to the first failure for an order a subset is cut from.
 // A ranking that carries a change follows one of three priors (ChangePrior), whichever had the highest
 // summed APFDc over the project's earlier failing cycles with a change (AgentModel::change_rule_sum), the
 // history prior until min_failing_cycles of them were learned and on every tie:
@@ -25,6 +26,7 @@
 #include "core/tcp/change_signals.h"
 #include "core/tcp/pair_state.h"
 #include "core/tcp/pairwise_agent.h"
+#include "core/tcp/rank_objective.h"
 
 namespace qprio::tcp {
 
@@ -48,12 +50,14 @@ struct PriorKey {
 };
 struct PriorRule {
   ChangePrior prior = ChangePrior::history;
-  bool smith = false;  // smith_first(model)
+  bool smith = false;  // smith_first(model, objective)
   bool higher_first() const noexcept {
     return smith || prior == ChangePrior::change_calibrated || prior == ChangePrior::own_then_evidence;
   }
 };
-PriorRule prior_rule(const AgentModel& model, bool with_change) noexcept;
+// `objective`: what the order is for, which decides `smith` (smith_first).
+PriorRule prior_rule(const AgentModel& model, bool with_change,
+                     RankObjective objective = RankObjective::all_failures) noexcept;
 // Both inline: the large sorts call them once per comparison (a call into another file cost a 100,000-test
 // prioritize 15%).
 inline PriorKey prior_key(const AgentConfig& config, const PriorRule& rule, const TestView& view,

@@ -10,8 +10,9 @@
 
 namespace qprio::tcp {
 
-AgentComparator::AgentComparator(const AgentModel& model, std::span<const TestView> views, bool with_change)
-    : model_(model), rule_(prior_rule(model, with_change)), decisions_(model.states.states(), kUnseen) {
+AgentComparator::AgentComparator(const AgentModel& model, std::span<const TestView> views, bool with_change,
+                                 RankObjective objective)
+    : model_(model), rule_(prior_rule(model, with_change, objective)), decisions_(model.states.states(), kUnseen) {
   const NameHeads heads = NameHeads::of(views.size(), [&](std::size_t i) { return views[i].rule.name; });
   keys_.reserve(views.size());
   for (const TestView& v : views)
@@ -127,14 +128,15 @@ std::vector<std::uint8_t> change_levels(std::span<const TestView> views) {
 
 }  // namespace
 
-std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views, bool with_change) {
+std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views, bool with_change,
+                                       RankObjective objective) {
   const std::size_t n = views.size();
   static_assert(kCategoryMask >= 1);
   if (n >= kMaxKeyed || categories() > kCategoryMask + 1) {
-    AgentComparator before(model, views, with_change);
+    AgentComparator before(model, views, with_change, objective);
     return comparator_sort(n, before);
   }
-  const SortedPrior prior(model, views, prior_rule(model, with_change));
+  const SortedPrior prior(model, views, prior_rule(model, with_change, objective));
   const LearnedDecisions learned(model);
   if (!learned.any) return prior.order();
 

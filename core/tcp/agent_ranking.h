@@ -23,9 +23,10 @@ namespace qprio::tcp {
 
 class AgentComparator {
  public:
-  AgentComparator(const AgentModel& model, std::span<const TestView> views, bool with_change = false);
+  AgentComparator(const AgentModel& model, std::span<const TestView> views, bool with_change = false,
+                  RankObjective objective = RankObjective::all_failures);
 
-  // agent_before(model, views[a], views[b]).
+  // agent_before(model, views[a], views[b], with_change, objective).
   bool operator()(std::size_t a, std::size_t b);
 
  private:
@@ -55,7 +56,9 @@ class AgentComparator {
 // its position in it (one integer compare for the fallback), and only category pairs with a learned state
 // encode the pair; with no learned state at all, the prior's order is the answer without a merge
 // (tests/core/tcp_agent_keyed_rank_test.cpp checks every order against comparator_sort with agent_before).
-std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views, bool with_change = false);
+// `objective`: what the order is for, which decides the prior's history rule (smith_first).
+std::vector<std::size_t> rank_by_agent(const AgentModel& model, std::span<const TestView> views, bool with_change = false,
+                                       RankObjective objective = RankObjective::all_failures);
 
 // rank_by_agent(model, views, true), and whether it differs from rank_by_agent(model, plain, false), `plain`
 // being `views` with the change fields (change_level, change_score, change_evidence) zero: whether the change
@@ -70,7 +73,8 @@ struct ChangeRanking {
   bool moved = false;
 };
 // `orders`, when given, keeps the prior orders sorted (prior_orders.h): bound to `views` here unless
-// `views` are already the ones it holds (a caller that moved its views in).
+// `views` are already the ones it holds (a caller that moved its views in). Both orders are whole orders
+// (RankObjective::all_failures): what a cycle's evaluation compares.
 ChangeRanking rank_by_agent_with_change(const AgentModel& model, std::span<const TestView> views,
                                         PriorOrders* orders = nullptr);
 

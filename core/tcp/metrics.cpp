@@ -95,6 +95,18 @@ std::optional<double> first_failure_seconds(std::span<const RankedOutcome> ranke
   return std::nullopt;
 }
 
+std::optional<double> first_failure_share(std::span<const RankedOutcome> ranked) {
+  double total = 0.0;
+  for (const RankedOutcome& o : ranked) total += o.duration;
+  double spent = 0.0;
+  for (std::size_t k = 0; k < ranked.size(); ++k) {
+    spent += ranked[k].duration;
+    if (ranked[k].failed)
+      return total > 0.0 ? spent / total : static_cast<double>(k + 1) / static_cast<double>(ranked.size());
+  }
+  return std::nullopt;
+}
+
 void MetricMeans::add(const CycleScores& s, std::size_t ranked_tests) {
   ++cycles_;
   if (s.apfd) {

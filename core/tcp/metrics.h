@@ -28,6 +28,9 @@ CycleScores score(std::span<const RankedOutcome> ranked);
 // Test time spent up to and including the first failing test, in seconds: how long a CI user waits
 // for the first red test. Empty when no test failed.
 std::optional<double> first_failure_seconds(std::span<const RankedOutcome> ranked);
+// The same as a share of the cycle's test time (in (0, 1]); of its tests by count when the cycle took no
+// time. What decides whether a subset of a share of the time catches the cycle. Empty when no test failed.
+std::optional<double> first_failure_share(std::span<const RankedOutcome> ranked);
 
 // Running means with the conventions of README.md: APFD/APFDc over cycles with failures,
 // NRPA over all cycles, nrpa6 over cycles with at least 6 ranked tests.

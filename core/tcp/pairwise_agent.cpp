@@ -64,22 +64,25 @@ bool calibrated_before(const TestView& a, const TestView& b) noexcept {
   return a.rule.name < b.rule.name;
 }
 
-bool smith_first(const AgentModel& m) noexcept {
+bool smith_first(const AgentModel& m, RankObjective objective) noexcept {
   // Greedy over the two rules once there is a little evidence: a rule that has found failures sooner over
   // every failing cycle so far is the better prior, and the per-cycle differences are too skewed (a few
   // cycles carry most of the gap) for a t-test to switch in time. Ties and too little evidence: latest_failure.
-  return m.config.choose_rule && m.rule_cycles >= m.config.min_failing_cycles && m.rule_diff_sum > kIndifferent;
+  const double smith_better_by =
+      objective == RankObjective::first_failure ? m.first_failure_diff_sum : m.rule_diff_sum;
+  return m.config.choose_rule && m.rule_cycles >= m.config.min_failing_cycles && smith_better_by > kIndifferent;
 }
 
-bool agent_before(const AgentModel& m, const TestView& a, const TestView& b, bool with_change) noexcept {
+bool agent_before(const AgentModel& m, const TestView& a, const TestView& b, bool with_change,
+                  RankObjective objective) noexcept {
   if (auto p = preference(m, a, b)) return *p > 0;
-  const PriorRule rule = prior_rule(m, with_change);
+  const PriorRule rule = prior_rule(m, with_change, objective);
   // Heads of 0: compare_prior then reads the names, which orders them as the heads would.
   return compare_prior(rule, prior_key(m.config, rule, a, 0), a.rule.name, prior_key(m.config, rule, b, 0), b.rule.name) < 0;
 }
 
 namespace {
-// The history prior's APFDc on a failing cycle, as score_change_priors found it: the order of one of the two
+// The history prior's APFDc and first-failure share on a failing cycle, as score_change_priors found them: the order of one of the two
 // rules score_prior_rules scores (the calibrated Smith's rule when `smith`, else latest_failure), so that
 // rule's sort is not repeated. Set only when no two tests tie on the whole key (name included): then the
 // order is the one every sort gives.
@@ -87,6 +90,7 @@ struct HistoryScore {
   bool known = false;
   bool smith = false;
   double apfdc = 0.0;
+  double first_failure_share = 0.0;
 };
 std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                         std::uint64_t cycle_index, const HistoryScore& history);
@@ -137,7 +141,7 @@ HistoryScore score_change_priors(AgentModel& m, std::span<const TestView> views,
   PriorOrder sorted;
   std::vector<RankedOutcome> ranked(n);
   const bool smith = smith_first(m);
-  HistoryScore history{false, smith, 0.0};
+  HistoryScore history{false, smith, 0.0, 0.0};
   for (std::size_t k = 0; k < kChangePriors; ++k) {
     const auto prior = static_cast<ChangePrior>(k);
     if (prior == ChangePrior::own_file_first && !any_own) {
@@ -153,7 +157,8 @@ HistoryScore score_change_priors(AgentModel& m, std::span<const TestView> views,
       if (total <= 0.0) ranked[p].duration = 1.0;  // a cycle that took no time: APFDc is APFD
     }
     const double score = apfdc(ranked).value_or(0.0);
-    if (prior == ChangePrior::history) history = HistoryScore{sorted_here.distinct, smith, score};
+    if (prior == ChangePrior::history)
+      history = HistoryScore{sorted_here.distinct, smith, score, first_failure_share(ranked).value_or(1.0)};
     m.change_rule_sum[k] += score;
   }
   ++m.change_rule_cycles;
@@ -242,24 +247,27 @@ std::size_t learn_pairs(AgentModel& m, std::span<const TestView> views, const Cy
   return trained;
 }
 
-// The two rules' orders of this cycle, scored on its verdicts: one paired observation of which is better.
-// Each is the history prior's prior_order under that rule (the ranking's own sort on flat keys, so a
-// 100,000-test cycle stays cheap); the one the history prior followed is already scored when the change
+// The two rules' orders of this cycle, scored on its verdicts: one paired observation of which is better,
+// for each objective (rank_objective.h): by APFDc and by the share of the cycle's time spent up to the first
+// failure. Each is the history prior's prior_order under that rule (the ranking's own sort on flat keys, so
+// a 100,000-test cycle stays cheap); the one the history prior followed is already scored when the change
 // priors were.
 void score_prior_rules(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,
                        const HistoryScore& history) {
   std::vector<RankedOutcome> ranked(outcomes.size());
-  const auto apfdc_of = [&](bool smith) {
+  const auto score_of = [&](bool smith) {
+    if (history.known && history.smith == smith) return std::pair(history.apfdc, history.first_failure_share);
     const PriorOrder sorted = prior_order(m.config, PriorRule{ChangePrior::history, smith}, views);
     for (std::size_t k = 0; k < ranked.size(); ++k) ranked[k] = outcomes[sorted.order[k]];
-    return apfdc(ranked).value_or(0.0);
+    return std::pair(apfdc(ranked).value_or(0.0), first_failure_share(ranked).value_or(1.0));
   };
-  const double calibrated = history.known && history.smith ? history.apfdc : apfdc_of(true);
-  const double latest = history.known && !history.smith ? history.apfdc : apfdc_of(false);
+  const auto [calibrated, calibrated_first] = score_of(true);
+  const auto [latest, latest_first] = score_of(false);
   const double d = calibrated - latest;
   ++m.rule_cycles;
   m.rule_diff_sum += d;
   m.rule_diff_sq += d * d;
+  m.first_failure_diff_sum += latest_first - calibrated_first;
 }
 
 std::size_t train_pairs(AgentModel& m, std::span<const TestView> views, std::span<const RankedOutcome> outcomes,

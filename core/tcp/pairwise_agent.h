@@ -12,6 +12,7 @@
 #include "core/tcp/metrics.h"
 #include "core/tcp/agent_model.h"
 #include "core/tcp/pair_state.h"
+#include "core/tcp/rank_objective.h"
 
 namespace qprio::tcp {
 
@@ -45,17 +46,21 @@ std::uint64_t prior_rank(const AgentConfig& config, const TestView& v) noexcept;
 bool calibrated_before(const TestView& a, const TestView& b) noexcept;
 
 // Whether the prior follows the calibrated Smith's rule instead of latest_failure: once min_failing_cycles
-// failing cycles were learned, the rule whose order had the higher summed APFDc over them (latest_failure
-// on a tie).
-bool smith_first(const AgentModel& model) noexcept;
+// failing cycles were learned, the rule whose order scored better over them on the objective the order
+// serves (rank_objective.h): the higher summed APFDc for a whole order, the smaller summed first-failure
+// share for an order a subset is cut from; latest_failure on a tie.
+bool smith_first(const AgentModel& model, RankObjective objective = RankObjective::all_failures) noexcept;
 
 // The greedy agent as comparator: the learned preference where it has evidence, else the prior (the
 // better-scoring of latest_failure and the calibrated Smith's rule, see smith_first).
 // `with_change`: the ranking carries a change, so the prior is the one change_prior chose (agent_prior.h).
-bool agent_before(const AgentModel& model, const TestView& a, const TestView& b, bool with_change = false) noexcept;
+// `objective`: what the order is for, which decides the history rule (smith_first).
+bool agent_before(const AgentModel& model, const TestView& a, const TestView& b, bool with_change = false,
+                  RankObjective objective = RankObjective::all_failures) noexcept;
 
 // Learns one finished cycle: every pair with a failure while they fit in max_pairs, else a seeded,
-// importance-weighted sample (so the summed gains stay unbiased), then scores both prior rules on it. A
+// importance-weighted sample (so the summed gains stay unbiased), then scores both prior rules on it (by APFDc and
+// by first-failure share: AgentModel::rule_diff_sum, first_failure_diff_sum). A
 // cycle without failures carries no APFDc information and trains no pair; every cycle still counts toward
 // the project's failure rates (AgentModel::failure_prior). `cycle_index` seeds the sampling. Returns the pairs
 // trained. Each pair (i, j) is one visit of its state and one of the mirrored state (j, i), and the cycle is

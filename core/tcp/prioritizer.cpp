@@ -35,22 +35,23 @@ void set_change(TestView& v, const ChangeSignal& signal,
 
 std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests,
                                            std::span<const TestHistory* const> found) const {
-  return rank_names(tests, found, kNoChange);
+  return rank_names(tests, found, kNoChange, RankObjective::all_failures);
 }
 
 std::vector<std::size_t> Prioritizer::rank(std::span<const std::string_view> tests,
                                            std::span<const TestHistory* const> found) const {
-  return rank_names(tests, found, kNoChange);
+  return rank_names(tests, found, kNoChange, RankObjective::all_failures);
 }
 
 std::vector<std::size_t> Prioritizer::rank(std::span<const std::string> tests, std::span<const TestHistory* const> found,
-                                           const ChangeSet& changes) const {
-  return rank_names(tests, found, changes);
+                                           const ChangeSet& changes, RankObjective objective) const {
+  return rank_names(tests, found, changes, objective);
 }
 
 std::vector<std::size_t> Prioritizer::rank(std::span<const std::string_view> tests,
-                                           std::span<const TestHistory* const> found, const ChangeSet& changes) const {
-  return rank_names(tests, found, changes);
+                                           std::span<const TestHistory* const> found, const ChangeSet& changes,
+                                           RankObjective objective) const {
+  return rank_names(tests, found, changes, objective);
 }
 
 std::vector<ChangeSignal> Prioritizer::change_signals_of(std::span<const std::string_view> tests,
@@ -74,10 +75,10 @@ std::vector<ChangeSignal> Prioritizer::signals_of(std::span<const Name> tests, s
 
 template <class Name>
 std::vector<std::size_t> Prioritizer::rank_names(std::span<const Name> tests, std::span<const TestHistory* const> found,
-                                                 const ChangeSet& changes) const {
-  if (changes.empty()) return rank_with_signals(tests, found, {});
+                                                 const ChangeSet& changes, RankObjective objective) const {
+  if (changes.empty()) return rank_with_signals(tests, found, {}, objective);
   const std::vector<ChangeSignal> signals = signals_of(tests, found, changes);
-  return rank_with_signals(tests, found, std::span<const ChangeSignal>(signals));
+  return rank_with_signals(tests, found, std::span<const ChangeSignal>(signals), objective);
 }
 
 template <class Name>
@@ -108,8 +109,9 @@ bool Prioritizer::trailing_last(std::vector<std::size_t>& order, std::span<const
 template <class Name>
 std::vector<std::size_t> Prioritizer::rank_with_signals(std::span<const Name> tests,
                                                         std::span<const TestHistory* const> found,
-                                                        std::span<const ChangeSignal> signals) const {
-  std::vector<std::size_t> order = rank_by_agent(model_, views_of(tests, found, signals), !signals.empty());
+                                                        std::span<const ChangeSignal> signals,
+                                                        RankObjective objective) const {
+  std::vector<std::size_t> order = rank_by_agent(model_, views_of(tests, found, signals), !signals.empty(), objective);
   // Tests that will not run last, in the agent's order among themselves.
   trailing_last(order, found);
   return order;
@@ -141,8 +143,8 @@ bool Prioritizer::trails_others(const TestHistory* h) const noexcept {
 
 std::vector<std::size_t> Prioritizer::rank(std::span<const std::string_view> tests,
                                            std::span<const TestHistory* const> found,
-                                           std::span<const ChangeSignal> signals) const {
-  return rank_with_signals(tests, found, signals);
+                                           std::span<const ChangeSignal> signals, RankObjective objective) const {
+  return rank_with_signals(tests, found, signals, objective);
 }
 
 template <class Name>

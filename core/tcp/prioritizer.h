@@ -24,6 +24,7 @@
 #include "core/tcp/history_pages.h"
 #include "core/tcp/prior_orders.h"
 #include "core/tcp/agent_model.h"
+#include "core/tcp/rank_objective.h"
 #include "core/tcp/result.h"
 #include "core/util/interned_names.h"
 
@@ -51,15 +52,19 @@ class Prioritizer {
   std::vector<std::size_t> rank(std::span<const std::string_view> tests, std::span<const TestHistory* const> found) const;
   // The same, reading the cycle's change: what it says of each test (change_signals.h) enters the agent's
   // pair state. An empty change gives exactly the order of the overloads above.
+  // `objective`: what the order is for (rank_objective.h). A subset cut from the front of it
+  // (first_failure) can follow another history rule than a whole order; every other overload ranks a
+  // whole order.
   std::vector<std::size_t> rank(std::span<const std::string> tests, std::span<const TestHistory* const> found,
-                                const ChangeSet& changes) const;
+                                const ChangeSet& changes, RankObjective objective = RankObjective::all_failures) const;
   std::vector<std::size_t> rank(std::span<const std::string_view> tests, std::span<const TestHistory* const> found,
-                                const ChangeSet& changes) const;
+                                const ChangeSet& changes, RankObjective objective = RankObjective::all_failures) const;
   // The same with what the change says of each test already read (signals[i] for tests[i], from
   // cycle_change_signals or change_signals_of): a caller that ranks and then learns the same cycle reads
   // the change once. Empty `signals`: the order without a change.
   std::vector<std::size_t> rank(std::span<const std::string_view> tests, std::span<const TestHistory* const> found,
-                                std::span<const ChangeSignal> signals) const;
+                                std::span<const ChangeSignal> signals,
+                                RankObjective objective = RankObjective::all_failures) const;
   // rank(tests, found, signals), and whether that order differs from rank(tests, found), the order without
   // the change: an evaluation's change_moved_order, mostly decided by the one ranking
   // (agent_ranking.h, rank_by_agent_with_change). Empty `signals`: the order without, not moved.
@@ -152,7 +157,7 @@ class Prioritizer {
  private:
   template <class Name>
   std::vector<std::size_t> rank_names(std::span<const Name> tests, std::span<const TestHistory* const> found,
-                                      const ChangeSet& changes) const;
+                                      const ChangeSet& changes, RankObjective objective) const;
   template <class Name>
   std::vector<TestView> views_of(std::span<const Name> tests, std::span<const TestHistory* const> found,
                                  std::span<const ChangeSignal> signals) const;
@@ -161,7 +166,8 @@ class Prioritizer {
   bool trailing_last(std::vector<std::size_t>& order, std::span<const TestHistory* const> found) const;
   template <class Name>
   std::vector<std::size_t> rank_with_signals(std::span<const Name> tests, std::span<const TestHistory* const> found,
-                                             std::span<const ChangeSignal> signals) const;
+                                             std::span<const ChangeSignal> signals,
+                                             RankObjective objective = RankObjective::all_failures) const;
   template <class Name>
   std::vector<ChangeSignal> signals_of(std::span<const Name> tests, std::span<const TestHistory* const> found,
                                        const ChangeSet& changes) const;

@@ -251,16 +251,17 @@ RankResult ProjectService::rank_with(const std::string& project, const ProjectMo
   for (std::size_t i = 0; i < tests.size(); ++i) result.unknown_tests += unknown(i) ? 1 : 0;
   // With no history for any of the tests there is no evidence to order by: the caller's own order
   // (the runner's collection order, which keeps its fixtures warm) is kept rather than a name order.
+  // The plan first: an order a subset is cut from is ranked for its first failure (tcp::RankObjective).
+  const SubsetPlan plan = plan_subset(project, model, ask);
   std::vector<std::size_t> ranking;
   if (result.unknown_tests == tests.size()) {
     ranking.resize(tests.size());
     for (std::size_t i = 0; i < ranking.size(); ++i) ranking[i] = i;
   } else {
-    ranking = model.prioritizer.rank(names, found, changes);
+    ranking = model.prioritizer.rank(names, found, changes, plan.objective());
   }
   // The selection is made over the whole request (a share is of all its tests), then put first, so the
   // limit keeps the selected tests.
-  const SubsetPlan plan = plan_subset(project, model, ask);
   select(model, plan, found, ranking, result);
   const std::size_t n = ask.limit ? std::min(*ask.limit, ranking.size()) : ranking.size();
   if (result.selected) result.selected = std::min(*result.selected, n);

@@ -241,6 +241,12 @@ class ProjectService {
     std::optional<SubsetInfo> info;        // empty: no subset asked
     std::optional<double> budget_seconds;  // else a share of the total (info->share holds it)
     bool everything = false;               // selected on purpose (info->reason says why)
+    // What the order is for: a subset cut from its front (a budget, a share below 1, a confidence share)
+    // or the whole order (no subset asked, a full run, too few cycles for the target).
+    tcp::RankObjective objective() const noexcept {
+      const bool cut = info && !everything && !full_run_reason && (budget_seconds || info->share < 1.0);
+      return cut ? tcp::RankObjective::first_failure : tcp::RankObjective::all_failures;
+    }
   };
   SubsetPlan plan_subset(const std::string& project, const ProjectModel& model, const RankAsk& ask) const;
   RankResult rank_and_serve(const std::string& project, const util::NameList& tests, const RankAsk& ask,

@@ -35,25 +35,27 @@ SubsetSummary twenty_percent(const std::string& relative) {
 TEST(ReplaySubsetHeadline, SparkAgentCatchesAtLeastAsManyAsLatestFailure) {
   const SubsetSummary s = twenty_percent("data/changes/spark.jsonl.gz");
   EXPECT_GE(*s.of(Ranker::agent).caught(), *s.of(Ranker::latest_failure).caught());
-  EXPECT_GE(*s.of(Ranker::agent).caught(), 0.70);  // measured 0.7401 (latest_failure 0.4068)
+  EXPECT_GE(*s.of(Ranker::agent).caught(), 0.70);  // measured 0.7514 (latest_failure 0.4068)
 }
 
 TEST(ReplaySubsetHeadline, MiddlemanAgentCatchesAtLeastAsManyAsLatestFailure) {
   const SubsetSummary s = twenty_percent("data/changes/middleman.jsonl.gz");
   EXPECT_GE(*s.of(Ranker::agent).caught(), *s.of(Ranker::latest_failure).caught());
-  EXPECT_GE(*s.of(Ranker::agent).caught(), 0.90);  // measured 0.9214 (latest_failure 0.8632)
+  EXPECT_GE(*s.of(Ranker::agent).caught(), 0.90);  // measured 0.9265 (latest_failure 0.8632)
 }
 
-// Not met: on iofrol the agent catches 247 of 271 failing cycles, latest_failure 248 (0.9114 vs 0.9151),
-// while running more of the actual test time (saved 0.657 vs 0.729). docs/agent.md, "Replaying subsets".
-TEST(ReplaySubsetHeadline, DISABLED_IofrolAgentCatchesAtLeastAsManyAsLatestFailure) {
+// On iofrol the agent catches 251 of 271 failing cycles, latest_failure 248 (0.9262 vs 0.9151): its
+// subset cycles are ranked for their first failure (tcp::RankObjective), which on this history is
+// latest_failure's prior where the whole order's is Smith's rule. Ranked as whole orders they caught 247.
+TEST(ReplaySubsetHeadline, IofrolAgentCatchesAtLeastAsManyAsLatestFailure) {
   const SubsetSummary s = twenty_percent("data/tp_rl/iofrol.csv");
   EXPECT_GE(*s.of(Ranker::agent).caught(), *s.of(Ranker::latest_failure).caught());
+  EXPECT_GE(*s.of(Ranker::agent).caught(), 0.92);  // measured 0.9262
 }
 
 // A confidence target reads only failing cycles that ran everything (warm-up and full runs), so with a full
 // run every 10 cycles its window is an unbiased sample of where first failures fall, and the conformal
-// quantile (tcp::share_for_confidence) keeps the promise for the next cycle: measured 0.8930 on iofrol
+// quantile (tcp::share_for_confidence) keeps the promise for the next cycle: measured 0.8893 on iofrol
 // (latest_failure 0.8782), 0.9887 on spark (0.8701), 0.9470 on middleman (0.9231).
 TEST(ReplaySubsetHeadline, ConfidenceNinetyWithFullRunsCatchesAtLeast085) {
   for (const char* file : {"data/tp_rl/iofrol.csv", "data/changes/spark.jsonl.gz", "data/changes/middleman.jsonl.gz"}) {
@@ -62,7 +64,7 @@ TEST(ReplaySubsetHeadline, ConfidenceNinetyWithFullRunsCatchesAtLeast085) {
   }
 }
 
-// The goal's histories, window by window (50 failing cycles each): lowest measured 0.88 on iofrol (the plain
+// The goal's histories, window by window (50 failing cycles each): lowest measured 0.86 on iofrol (the plain
 // empirical quantile had 0.84) and 0.98 on spark.
 TEST(ReplaySubsetHeadline, ConfidenceNinetyWithFullRunsEveryWindowAtLeast085OnIofrolAndSpark) {
   for (const char* file : {"data/tp_rl/iofrol.csv", "data/changes/spark.jsonl.gz"}) {
@@ -81,9 +83,9 @@ TEST(ReplaySubsetHeadline, DISABLED_ConfidenceNinetyWithFullRunsEveryWindowAtLea
 
 // Without full runs the window no longer drifts down (a subset cycle's share is never read): it holds the
 // warm-up's first failing cycles. On spark those say enough (measured 0.9944). On middleman the loop is
-// fragile: measured 0.9231 (0.8889 before equal durations were broken by failure recency; 0.9282 with the
-// plain quantile, whose share differed by 0.003): with nothing ever run in full, an early difference in what
-// ran decides what the history knows.
+// fragile: measured 0.9128 (0.9231 with subsets ranked as whole orders, 0.8889 before equal durations were
+// broken by failure recency, 0.9282 with the plain quantile, whose share differed by 0.003): with nothing
+// ever run in full, an early difference in what ran decides what the history knows.
 TEST(ReplaySubsetHeadline, ConfidenceNinetyWithoutFullRunsHoldsOnSparkAndMiddleman) {
   EXPECT_GE(*replay_file("data/changes/spark.jsonl.gz", SubsetMode::confidence, 0.9, 0).of(Ranker::agent).caught(),
             0.90);
@@ -93,8 +95,8 @@ TEST(ReplaySubsetHeadline, ConfidenceNinetyWithoutFullRunsHoldsOnSparkAndMiddlem
 }
 
 // Not met: without full runs nothing after the warm-up runs everything, so the window stays the first ten
-// failing cycles and never learns where later failures fall: measured 0.7897 on iofrol (mean share 0.041,
-// lowest window 0.72; latest_failure 0.7749). Confidence needs full runs.
+// failing cycles and never learns where later failures fall: measured 0.7934 on iofrol (mean share 0.041,
+// lowest window 0.74; latest_failure 0.7749). Confidence needs full runs.
 TEST(ReplaySubsetHeadline, DISABLED_ConfidenceNinetyCatchesAtLeast085) {
   for (const char* file : {"data/tp_rl/iofrol.csv", "data/changes/spark.jsonl.gz", "data/changes/middleman.jsonl.gz"}) {
     const SubsetSummary s = replay_file(file, SubsetMode::confidence, 0.9, 0);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "core/tcp/pair_state.h"
 #include "core/tcp/pairwise_agent.h"
@@ -200,12 +201,29 @@ std::vector<std::uint8_t> blob_of(std::uint32_t version, const std::vector<std::
 }
 
 // What an old blob of `m` decodes into: the same model, each state with one visit per failing cycle that
-// reached it (the old layouts counted none).
+// reached it (the layouts before 5 counted none), and no first-failure rule evidence (before 6 there was none).
 AgentModel with_visits_of_old_blobs(AgentModel m) {
   std::vector<std::size_t> reached;
   m.states.for_each_reached([&](std::size_t s, const rl::StateValues&) { reached.push_back(s); });
   for (std::size_t s : reached) m.states.write(s).visits = m.states.at(s).batches;
+  m.first_failure_diff_sum = 0.0;
   return m;
+}
+
+// `bytes` (a blob or a delta of today's layout) with the 8 bytes of `value` taken out of its body, the
+// header's version set to `version` and the body's word checksum redone: the layout before `value`'s field
+// was added. `value` must occur once in the body.
+std::vector<std::uint8_t> without_field(std::vector<std::uint8_t> bytes, double value, std::uint32_t version) {
+  std::uint8_t pattern[8];
+  std::memcpy(pattern, &value, 8);
+  const auto at = std::search(bytes.begin() + 16, bytes.end(), pattern, pattern + 8);
+  EXPECT_NE(at, bytes.end());
+  EXPECT_EQ(std::search(at + 1, bytes.end(), pattern, pattern + 8), bytes.end()) << "the value occurs twice";
+  bytes.erase(at, at + 8);
+  std::memcpy(bytes.data() + 4, &version, 4);
+  const std::uint64_t checksum = util::word_checksum64(std::span<const std::uint8_t>(bytes).subspan(16));
+  std::memcpy(bytes.data() + 8, &checksum, 8);
+  return bytes;
 }
 
 // A version-1 blob (the seed agent's two tables) decodes into a fresh model of the current kind that keeps
@@ -265,6 +283,31 @@ TEST(AgentModel, VersionTwoBlobDecodesWithoutChangeEvidence) {
   EXPECT_EQ(m, with_visits_of_old_blobs(trained));
   EXPECT_EQ(m.change_rule_cycles, 0u);
   EXPECT_EQ(m.states.states(), pair_states());
+}
+
+// A version-5 blob (before the first-failure rule comparison) decodes into the same model with none: a
+// subset's prior then follows latest_failure until the cycles learned after the upgrade say otherwise.
+TEST(AgentModel, VersionFiveBlobDecodesWithoutFirstFailureRuleEvidence) {
+  AgentModel trained = trained_model({});
+  ASSERT_EQ(trained.rule_cycles, 4u);
+  trained.first_failure_diff_sum = -1.0 / 3.0;  // a value whose bytes occur nowhere else in the blob
+  const AgentModel m = AgentModel::from_bytes(without_field(trained.to_bytes(), trained.first_failure_diff_sum, 5));
+  AgentModel want = trained;
+  want.first_failure_diff_sum = 0.0;
+  EXPECT_EQ(m, want);
+  EXPECT_EQ(AgentModel::from_bytes(trained.to_bytes()), trained);
+}
+
+// Each cycle adds a difference of two shares in [0, 1]: a sum larger in size than the cycles it sums, or
+// not finite, is damage.
+TEST(AgentModel, AFirstFailureSumLargerThanItsCyclesOrNotFiniteIsCorrupt) {
+  AgentModel m = trained_model({});
+  for (const double bad : {5.0, -4.5, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    m.first_failure_diff_sum = bad;
+    expect_error(m.to_bytes(), DecodeError::Kind::corrupt);
+  }
+  m.first_failure_diff_sum = -4.0;  // every one of the 4 cycles at the extreme
+  EXPECT_EQ(AgentModel::from_bytes(m.to_bytes()), m);
 }
 
 // Version 3 held every reached state under a byte-wise FNV-1a checksum; from version 4 the lower state of
@@ -474,11 +517,27 @@ TEST(AgentModelDelta, AChangedCellOrRuleSumTravelsInTheDelta) {
   m.change_cells[AgentModel::kChangeCells - 1] = {2.0, 2.0};
   m.change_rule_cycles = 9;
   m.change_rule_sum = {0.1, 0.2, 0.3, 0.4};
+  m.first_failure_diff_sum = -0.75;
   m.failures_seen += 1;
   m.runs_seen += 1;
   AgentModel applied = base;
   applied.apply_delta(*m.delta_bytes(base));
   EXPECT_EQ(applied, m);
+}
+
+// A delta written before the first-failure rule comparison (delta version 1) still applies: it leaves the
+// base's sum as it was (the checkpoint it follows was written by the same older build, with none).
+TEST(AgentModelDelta, AVersionOneDeltaLeavesTheFirstFailureSumOfItsBase) {
+  const AgentModel base = trained_model(quick_gate());
+  AgentModel m = base;
+  m.change_rule_sum = {0.1, 0.2, 0.3, 0.4};
+  m.first_failure_diff_sum = -1.0 / 3.0;
+  const auto old_delta = without_field(*m.delta_bytes(base), m.first_failure_diff_sum, 1);
+  AgentModel applied = base;
+  applied.apply_delta(old_delta);
+  AgentModel want = m;
+  want.first_failure_diff_sum = base.first_failure_diff_sum;
+  EXPECT_EQ(applied, want);
 }
 
 TEST(AgentModelDelta, ADeltaLongerThanTheLimitIsNotWritten) {

@@ -40,7 +40,8 @@ std::vector<TestView> tied_views(rl::Rng& rng, std::size_t n, const std::vector<
 }
 
 // A model whose states have evidence of every kind: enough cycles and a clear gain either way, too few
-// cycles, a gain inside the standard error.
+// cycles, a gain inside the standard error. Its two rule comparisons disagree: the whole order's prior is
+// Smith's rule when `smith_prior`, a subset's the other rule.
 AgentModel model_with_evidence(rl::Rng& rng, bool smith_prior) {
   AgentModel m = AgentModel::fresh({});
   for (int k = 0; k < 6000; ++k) {
@@ -51,12 +52,13 @@ AgentModel model_with_evidence(rl::Rng& rng, bool smith_prior) {
     v.sum[0] = rng.uniform() - 0.5;
     v.batch_gain_sq = rng.below(3) == 0 ? 1.0 : 1e-4;
   }
-  if (smith_prior) {
-    m.rule_cycles = 10;
-    m.rule_diff_sum = 0.5;
-  }
+  m.rule_cycles = 10;
+  m.rule_diff_sum = smith_prior ? 0.5 : -0.5;
+  m.first_failure_diff_sum = -m.rule_diff_sum;
   return m;
 }
+
+constexpr RankObjective kObjectives[] = {RankObjective::all_failures, RankObjective::first_failure};
 
 TEST(AgentComparator, AnswersAsAgentBeforeOnEveryPair) {
   rl::Rng rng(20261215);
@@ -71,16 +73,19 @@ TEST(AgentComparator, AnswersAsAgentBeforeOnEveryPair) {
       for (int round = 0; round < 4; ++round) {
         const AgentModel m = model_with_evidence(rng, smith_prior);
         ASSERT_EQ(smith_first(m), smith_prior);
+        ASSERT_EQ(smith_first(m, RankObjective::first_failure), !smith_prior);
         const std::vector<TestView> views = tied_views(rng, 120, names);
-        AgentComparator before(m, views);
-        std::size_t learned = 0;
-        for (std::size_t a = 0; a < views.size(); ++a) {
-          for (std::size_t b = 0; b < views.size(); ++b) {
-            ASSERT_EQ(before(a, b), agent_before(m, views[a], views[b])) << a << " vs " << b;
-            learned += preference(m, views[a], views[b]) ? 1 : 0;
+        for (const RankObjective objective : kObjectives) {
+          AgentComparator before(m, views, false, objective);
+          std::size_t learned = 0;
+          for (std::size_t a = 0; a < views.size(); ++a) {
+            for (std::size_t b = 0; b < views.size(); ++b) {
+              ASSERT_EQ(before(a, b), agent_before(m, views[a], views[b], false, objective)) << a << " vs " << b;
+              learned += preference(m, views[a], views[b]) ? 1 : 0;
+            }
           }
+          EXPECT_GT(learned, 0u);  // the learned branch was exercised, not only the priors
         }
-        EXPECT_GT(learned, 0u);  // the learned branch was exercised, not only the priors
       }
     }
   }
@@ -94,9 +99,11 @@ TEST(AgentComparator, RanksAsTheMergeSortWithAgentBefore) {
     for (const std::size_t n : {0u, 1u, 2u, 17u, 1000u, 4097u}) {
       const AgentModel m = model_with_evidence(rng, smith_prior);
       const std::vector<TestView> views = tied_views(rng, n, names);
-      const auto reference =
-          comparator_sort(n, [&](std::size_t a, std::size_t b) { return agent_before(m, views[a], views[b]); });
-      EXPECT_EQ(rank_by_agent(m, views), reference) << n;
+      for (const RankObjective objective : kObjectives) {
+        const auto reference = comparator_sort(
+            n, [&](std::size_t a, std::size_t b) { return agent_before(m, views[a], views[b], false, objective); });
+        EXPECT_EQ(rank_by_agent(m, views, false, objective), reference) << n;
+      }
     }
   }
 }

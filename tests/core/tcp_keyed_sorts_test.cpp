@@ -75,19 +75,27 @@ TEST(KeyedSorts, LatestFailureOrderEqualsTheStableSort) {
   }
 }
 
-// The rule comparison train_on_cycle adds to the model, computed with the comparators themselves.
-double reference_rule_diff(const AgentModel& m, const std::vector<TestView>& views,
-                           const std::vector<RankedOutcome>& outcomes) {
-  const auto apfdc_by = [&](auto&& before) {
+// The rule comparisons train_on_cycle adds to the model, computed with the comparators themselves: the
+// APFDc of Smith's order minus latest_failure's, and the first-failure share of latest_failure's order
+// minus Smith's.
+struct RuleDiffs {
+  double apfdc = 0.0;
+  double first_failure = 0.0;
+};
+RuleDiffs reference_rule_diff(const AgentModel& m, const std::vector<TestView>& views,
+                              const std::vector<RankedOutcome>& outcomes) {
+  const auto ranked_by = [&](auto&& before) {
     std::vector<std::size_t> order(views.size());
     std::iota(order.begin(), order.end(), std::size_t{0});
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return before(views[a], views[b]); });
     std::vector<RankedOutcome> ranked;
     for (std::size_t i : order) ranked.push_back(outcomes[i]);
-    return apfdc(ranked).value_or(0.0);
+    return ranked;
   };
-  return apfdc_by(calibrated_before) -
-         apfdc_by([&](const TestView& a, const TestView& b) { return prior_before(m.config, a, b); });
+  const auto smith = ranked_by(calibrated_before);
+  const auto latest = ranked_by([&](const TestView& a, const TestView& b) { return prior_before(m.config, a, b); });
+  return {apfdc(smith).value_or(0.0) - apfdc(latest).value_or(0.0),
+          first_failure_share(latest).value_or(1.0) - first_failure_share(smith).value_or(1.0)};
 }
 
 TEST(KeyedSorts, RuleScoresOfTrainingEqualTheComparatorSorts) {
@@ -116,10 +124,11 @@ TEST(KeyedSorts, RuleScoresOfTrainingEqualTheComparatorSorts) {
     AgentConfig config;
     config.recency_horizon = rng.below(2) == 0 ? config.recency_horizon : static_cast<std::uint32_t>(1 + rng.below(5));
     AgentModel m = AgentModel::fresh(config);
-    const double want = reference_rule_diff(m, views, outcomes);
+    const RuleDiffs want = reference_rule_diff(m, views, outcomes);
     train_on_cycle(m, views, outcomes, static_cast<std::uint64_t>(round));
     ASSERT_EQ(m.rule_cycles, 1u);
-    ASSERT_EQ(m.rule_diff_sum, want) << round;
+    ASSERT_EQ(m.rule_diff_sum, want.apfdc) << round;
+    ASSERT_EQ(m.first_failure_diff_sum, want.first_failure) << round;
   }
 }
 

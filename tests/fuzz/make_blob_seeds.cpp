@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   model.rule_cycles = 12;
   model.rule_diff_sum = 0.75;
   model.rule_diff_sq = 0.3;
+  model.first_failure_diff_sum = -0.4;
   model.runs_seen = 4000;
   model.failures_seen = 37;
   model.first_runs_seen = 90;

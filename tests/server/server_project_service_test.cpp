@@ -13,6 +13,8 @@
 #include "server/store/store.h"
 #include "server/store/store_error.h"
 #include "server/service/validation.h"
+#include "core/rl/rng.h"
+#include "core/tcp/pairwise_agent.h"
 #include "tests/support/server_fixture.h"
 
 namespace qprio::server {
@@ -218,6 +220,69 @@ TEST_F(ProjectServiceTest, RankWithATimeBudgetSelectsWhatFitsAndNeverNothing) {
   request.time_budget = 4.5;
   const auto more = service.rank("alpha", request);
   EXPECT_LE(*some.selected, *more.selected);
+}
+
+// An order a subset is cut from is ranked for its first failure (tcp::RankObjective): on a history where
+// the whole order's rule comparison and the subset's disagree, a request with a budget (even one every test
+// fits in) or a share below 1 gets the first-failure order; one without, a full run, or a share of 1, the
+// whole order.
+TEST_F(ProjectServiceTest, ASubsetIsCutFromTheOrderRankedForItsFirstFailure) {
+  const double durations[8] = {0.5, 1, 2, 4, 8, 16, 32, 64};
+  rl::Rng rng(40);
+  double rate[8];
+  for (double& r : rate) r = 0.05 + 0.4 * rng.uniform();
+  PrioritizeRequest request;
+  for (int k = 0; k < 8; ++k) request.tests.push_back(std::string("t").append(std::to_string(k)));
+  for (std::size_t cycle = 0; cycle < 12; ++cycle) {
+    std::vector<tcp::TestResult> results;
+    for (int k = 0; k < 8; ++k)
+      results.push_back(result(request.tests.strings()[k], rng.uniform() < rate[k] ? Verdict::failed : Verdict::passed,
+                               durations[k]));
+    service.ingest_cycle("alpha", cycle_request(cycle_name(cycle), std::move(results)));
+  }
+  const auto model = stack.cache->get("alpha");
+  ASSERT_TRUE(model);
+  const tcp::AgentModel& agent = model->prioritizer.model();
+  ASSERT_NE(tcp::smith_first(agent, tcp::RankObjective::all_failures),
+            tcp::smith_first(agent, tcp::RankObjective::first_failure));
+  const std::vector<std::string> names = request.tests.strings();
+  const auto found = model->prioritizer.histories_of(names);
+  const auto order_of = [&](tcp::RankObjective objective) {
+    std::vector<std::string> order;
+    for (std::size_t i : model->prioritizer.rank(names, found, tcp::ChangeSet{}, objective)) order.push_back(names[i]);
+    return order;
+  };
+  const std::vector<std::string> whole = order_of(tcp::RankObjective::all_failures);
+  const std::vector<std::string> first = order_of(tcp::RankObjective::first_failure);
+  ASSERT_NE(whole, first);
+
+  EXPECT_EQ(service.rank("alpha", request).order.strings(), whole);
+  request.time_budget = 1e9;  // every test fits: the selection is the whole order, ranked for a subset
+  const auto budget = service.rank("alpha", request);
+  ASSERT_EQ(budget.selected, 8u);
+  EXPECT_EQ(budget.order.strings(), first);
+  request.time_budget.reset();
+  request.subset.time_share = 1.0;  // a share of everything cuts nothing
+  EXPECT_EQ(service.rank("alpha", request).order.strings(), whole);
+  request.subset.time_share = 0.5;
+  const auto half = service.rank("alpha", request);
+  ASSERT_TRUE(half.selected.has_value());
+  // The selected tests first, each part in the first-failure order.
+  std::vector<std::string> selected(half.order.begin(), half.order.begin() + static_cast<std::ptrdiff_t>(*half.selected));
+  std::vector<std::string> rest(half.order.begin() + static_cast<std::ptrdiff_t>(*half.selected), half.order.end());
+  std::vector<std::string> by_first_failure = selected;
+  by_first_failure.insert(by_first_failure.end(), rest.begin(), rest.end());
+  const auto in_first_order = [&](const std::vector<std::string>& part) {
+    std::vector<std::string> kept;
+    for (const std::string& t : first)
+      if (std::find(part.begin(), part.end(), t) != part.end()) kept.push_back(t);
+    return kept;
+  };
+  EXPECT_EQ(selected, in_first_order(selected));
+  EXPECT_EQ(rest, in_first_order(rest));
+  request.subset.full = true;  // a full run is a whole order
+  request.subset.full_reason = "asked";
+  EXPECT_EQ(service.rank("alpha", request).order.strings(), whole);
 }
 
 TEST_F(ProjectServiceTest, RankRecentOfAnUnknownProjectIsProjectNotFound) {
