@@ -2,9 +2,10 @@
 // pair preference does. A whole order is judged by how soon it finds every failure (APFDc). A subset is cut
 // from the front of the order, and it catches a failing cycle only if the cycle's first failure falls
 // inside it: so an order a subset is cut from is judged by how soon it reaches the first failure. The two
-// can prefer different rules (on a history where failing tests are long, the cost-aware Smith's rule wins on
-// APFDc while latest_failure reaches the first failure sooner), and the model scores both rules on both
-// (AgentModel::rule_diff_sum, AgentModel::first_failure_diff_sum). A plain value; thread-safe.
+// can prefer different rules (Smith's rule can win on APFDc by putting short failing tests early while
+// latest_failure reaches the first failure sooner by putting a long one that just failed first), so the
+// model scores both rules on both (AgentModel::rule_diff_sum, AgentModel::first_failure_diff_sum). A plain
+// value; thread-safe.
 #pragma once
 
 #include <cstdint>
