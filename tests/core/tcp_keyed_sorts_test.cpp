@@ -125,10 +125,15 @@ TEST(KeyedSorts, RuleScoresOfTrainingEqualTheComparatorSorts) {
     config.recency_horizon = rng.below(2) == 0 ? config.recency_horizon : static_cast<std::uint32_t>(1 + rng.below(5));
     AgentModel m = AgentModel::fresh(config);
     const RuleDiffs want = reference_rule_diff(m, views, outcomes);
+    // As a cycle with a change trains (the history prior's scores then come from scoring the change priors).
+    AgentModel with_change = m;
     train_on_cycle(m, views, outcomes, static_cast<std::uint64_t>(round));
     ASSERT_EQ(m.rule_cycles, 1u);
     ASSERT_EQ(m.rule_diff_sum, want.apfdc) << round;
     ASSERT_EQ(m.first_failure_diff_sum, want.first_failure) << round;
+    train_on_cycle(with_change, views, outcomes, static_cast<std::uint64_t>(round), true);
+    ASSERT_EQ(with_change.rule_diff_sum, want.apfdc) << round;
+    ASSERT_EQ(with_change.first_failure_diff_sum, want.first_failure) << round;
   }
 }
 
