@@ -164,5 +164,21 @@ TEST(MetricMeans, CyclesWithoutFailuresLeaveApfdUndefined) {
   EXPECT_DOUBLE_EQ(*means.nrpa(), 1.0);
 }
 
+// Time to the first failure, in seconds and as a share of the cycle's time (what a subset of a share
+// catches); by count when the cycle took no time; empty without a failure.
+TEST(FirstFailure, SecondsAndShareUpToAndIncludingTheFirstFailingTest) {
+  const std::vector<RankedOutcome> ranked = {{false, 1.0}, {true, 3.0}, {true, 2.0}, {false, 4.0}};
+  EXPECT_DOUBLE_EQ(*first_failure_seconds(ranked), 4.0);
+  EXPECT_DOUBLE_EQ(*first_failure_share(ranked), 0.4);
+  EXPECT_DOUBLE_EQ(*first_failure_share(std::vector<RankedOutcome>{{true, 5.0}}), 1.0);
+  EXPECT_DOUBLE_EQ(*first_failure_share(std::vector<RankedOutcome>{{false, 0.0}, {true, 0.0}, {false, 0.0}, {false, 0.0}}), 0.5);
+}
+
+TEST(FirstFailure, UndefinedWithoutFailures) {
+  EXPECT_FALSE(first_failure_seconds(std::vector<RankedOutcome>{{false, 1.0}}).has_value());
+  EXPECT_FALSE(first_failure_share(std::vector<RankedOutcome>{{false, 1.0}}).has_value());
+  EXPECT_FALSE(first_failure_share(std::vector<RankedOutcome>{}).has_value());
+}
+
 }  // namespace
 }  // namespace qprio::tcp
