@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "core/rl/rng.h"
 #include "core/tcp/agent_prior.h"
 #include "core/tcp/pairwise_agent.h"
 #include "core/tcp/prioritizer.h"
 #include "core/tcp/result.h"
+#include "tests/support/rate_history.h"
 
 namespace qprio::tcp {
 namespace {
@@ -78,30 +78,15 @@ TEST(RankObjective, TrainingAddsLatestFailuresFirstFailureShareMinusSmiths) {
   EXPECT_DOUBLE_EQ(m.first_failure_diff_sum, 0.9 - 1.0);
 }
 
-// A seeded history of eight tests of durations 0.5 s to 64 s, each failing at its own rate: on it the
-// two comparisons disagree, and each objective's order is the agent's order under its rule.
+// testing::rate_history learned: on it the two comparisons disagree.
 struct Trained {
   Prioritizer prioritizer;
   std::vector<std::string> names;
 };
 Trained trained_on_rates(std::uint64_t seed, AgentConfig config = {}) {
-  Trained t{Prioritizer(config), {}};
-  const double durations[8] = {0.5, 1, 2, 4, 8, 16, 32, 64};
-  rl::Rng rng(seed);
-  double rate[8];
-  for (double& r : rate) r = 0.05 + 0.4 * rng.uniform();
-  for (int k = 0; k < 8; ++k) t.names.push_back(std::string("t").append(std::to_string(k)));
-  for (int cycle = 0; cycle < 12; ++cycle) {
-    std::vector<TestResult> results;
-    for (int k = 0; k < 8; ++k) {
-      TestResult r;
-      r.test = t.names[k];
-      r.verdict = rng.uniform() < rate[k] ? Verdict::failed : Verdict::passed;
-      r.duration = durations[k];
-      results.push_back(r);
-    }
-    t.prioritizer.learn(merge_retries(results));
-  }
+  const testing::RateHistory history = testing::rate_history(seed);
+  Trained t{Prioritizer(config), history.names};
+  for (const auto& results : history.cycles) t.prioritizer.learn(merge_retries(results));
   return t;
 }
 

@@ -21,6 +21,9 @@
 #include "tests/support/api_calls.h"
 #include "tests/support/daemon.h"
 #include "tests/support/postgres_cluster.h"
+#include "tests/support/rate_history.h"
+#include "core/tcp/pairwise_agent.h"
+#include "core/tcp/prioritizer.h"
 #include "tests/support/temp_dir.h"
 
 using nlohmann::json;
@@ -378,6 +381,43 @@ TEST_P(DaemonSubsets, BothFieldsGivenAndBadValuesAreRefusedNamingTheField) {
   expect_refusal(get_json(cli, "/api/v1/projects/p/prioritize?confidence=2", 400), "confidence must be a number in (0, 1], got '2'");
   expect_refusal(get_json(cli, "/api/v1/projects/p/prioritize?full=maybe", 400), "full must be true, false, 1 or 0");
   EXPECT_FALSE(cli.Get("/api/v1/projects/p")->status == 200);  // nothing was written
+}
+
+// An order a subset is cut from is ranked for its first failure (tcp::RankObjective), through the real
+// daemon: on a history where the whole order's rule comparison and the subset's disagree, a budget that
+// every test fits in answers the first-failure order and a request without one the whole order, each as a
+// Prioritizer that learned the same cycles ranks it.
+TEST_P(DaemonSubsets, ASubsetIsCutFromTheOrderRankedForItsFirstFailure) {
+  const qprio::testing::RateHistory history = qprio::testing::rate_history();
+  qprio::tcp::Prioritizer learned;
+  for (const auto& results : history.cycles) learned.learn(qprio::tcp::merge_retries(results));
+  ASSERT_NE(qprio::tcp::smith_first(learned.model(), qprio::tcp::RankObjective::all_failures),
+            qprio::tcp::smith_first(learned.model(), qprio::tcp::RankObjective::first_failure));
+  const auto found = learned.histories_of(history.names);
+  const auto order_of = [&](qprio::tcp::RankObjective objective) {
+    std::vector<std::string> order;
+    for (std::size_t i : learned.rank(history.names, found, qprio::tcp::ChangeSet{}, objective))
+      order.push_back(history.names[i]);
+    return order;
+  };
+  const std::vector<std::string> whole = order_of(qprio::tcp::RankObjective::all_failures);
+  const std::vector<std::string> first = order_of(qprio::tcp::RankObjective::first_failure);
+  ASSERT_NE(whole, first);
+
+  Daemon daemon(options());
+  auto cli = daemon.client();
+  for (std::size_t c = 0; c < history.cycles.size(); ++c) {
+    json results = json::array();
+    for (const auto& r : history.cycles[c])
+      results.push_back(result(r.test, r.verdict == qprio::tcp::Verdict::failed ? "failed" : "passed", r.duration));
+    post_json(cli, kCycles, {{"cycle", numbered("c", static_cast<int>(c))}, {"results", std::move(results)}}, 201);
+  }
+  const json names = history.names;
+  EXPECT_EQ(strings(post_json(cli, kPrioritize, {{"tests", names}})["order"]), whole);
+  const json budget = post_json(cli, kPrioritize, {{"tests", names}, {"time_budget", 1e9}});
+  EXPECT_EQ(budget["selected"], 8);
+  EXPECT_EQ(strings(budget["order"]), first);
+  EXPECT_EQ(strings(post_json(cli, kPrioritize, {{"tests", names}, {"time_share", 1.0}})["order"]), whole);
 }
 
 TEST_P(DaemonSubsets, TheServedOrderIsTheOrderAsAnswered) {

@@ -13,8 +13,8 @@
 #include "server/store/store.h"
 #include "server/store/store_error.h"
 #include "server/service/validation.h"
-#include "core/rl/rng.h"
 #include "core/tcp/pairwise_agent.h"
+#include "tests/support/rate_history.h"
 #include "tests/support/server_fixture.h"
 
 namespace qprio::server {
@@ -227,19 +227,11 @@ TEST_F(ProjectServiceTest, RankWithATimeBudgetSelectsWhatFitsAndNeverNothing) {
 // fits in) or a share below 1 gets the first-failure order; one without, a full run, or a share of 1, the
 // whole order.
 TEST_F(ProjectServiceTest, ASubsetIsCutFromTheOrderRankedForItsFirstFailure) {
-  const double durations[8] = {0.5, 1, 2, 4, 8, 16, 32, 64};
-  rl::Rng rng(40);
-  double rate[8];
-  for (double& r : rate) r = 0.05 + 0.4 * rng.uniform();
+  const testing::RateHistory history = testing::rate_history();
   PrioritizeRequest request;
-  for (int k = 0; k < 8; ++k) request.tests.push_back(std::string("t").append(std::to_string(k)));
-  for (std::size_t cycle = 0; cycle < 12; ++cycle) {
-    std::vector<tcp::TestResult> results;
-    for (int k = 0; k < 8; ++k)
-      results.push_back(result(request.tests.strings()[k], rng.uniform() < rate[k] ? Verdict::failed : Verdict::passed,
-                               durations[k]));
-    service.ingest_cycle("alpha", cycle_request(cycle_name(cycle), std::move(results)));
-  }
+  for (const std::string& name : history.names) request.tests.push_back(name);
+  for (std::size_t cycle = 0; cycle < history.cycles.size(); ++cycle)
+    service.ingest_cycle("alpha", cycle_request(cycle_name(cycle), history.cycles[cycle]));
   const auto model = stack.cache->get("alpha");
   ASSERT_TRUE(model);
   const tcp::AgentModel& agent = model->prioritizer.model();
