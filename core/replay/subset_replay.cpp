@@ -234,9 +234,7 @@ void step(Lane& lane, std::size_t c, const CycleView& v, const tcp::ChangeSet& c
   // The share is chosen before the order (from earlier cycles only), so the order knows what it is for.
   const bool full_run = is_full_run(c, o.full_every);
   const std::optional<double> share = target_share(lane, o, full_run);
-  const tcp::RankObjective objective =
-      share && *share < 1.0 ? tcp::RankObjective::first_failure : tcp::RankObjective::all_failures;
-  const std::vector<std::size_t> order = order_of(lane, v, found, changes, objective);
+  const std::vector<std::size_t> order = order_of(lane, v, found, changes, tcp::objective_of_share(share));
   std::vector<double> expected(order.size());  // by position in order, from what the lane's histories know
   for (std::size_t pos = 0; pos < order.size(); ++pos)
     expected[pos] = lane.prioritizer.expected_duration(found[order[pos]]);

@@ -84,8 +84,8 @@ bool agent_before(const AgentModel& m, const TestView& a, const TestView& b, boo
 namespace {
 // The history prior's APFDc and first-failure share on a failing cycle, as score_change_priors found them:
 // the order of one of the two rules score_prior_rules scores (the calibrated Smith's rule when `smith`, else
-// latest_failure), so that rule's sort is not repeated. Set only when no two tests tie on the whole key (name included): then the
-// order is the one every sort gives.
+// latest_failure), so that rule's sort is not repeated. Set only when no two tests tie on the whole key (name
+// included): then the order is the one every sort gives.
 struct HistoryScore {
   bool known = false;
   bool smith = false;

@@ -143,8 +143,8 @@ bool Prioritizer::trails_others(const TestHistory* h) const noexcept {
 
 std::vector<std::size_t> Prioritizer::rank(std::span<const std::string_view> tests,
                                            std::span<const TestHistory* const> found,
-                                           std::span<const ChangeSignal> signals, RankObjective objective) const {
-  return rank_with_signals(tests, found, signals, objective);
+                                           std::span<const ChangeSignal> signals) const {
+  return rank_with_signals(tests, found, signals);
 }
 
 template <class Name>

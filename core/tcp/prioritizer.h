@@ -63,8 +63,7 @@ class Prioritizer {
   // cycle_change_signals or change_signals_of): a caller that ranks and then learns the same cycle reads
   // the change once. Empty `signals`: the order without a change.
   std::vector<std::size_t> rank(std::span<const std::string_view> tests, std::span<const TestHistory* const> found,
-                                std::span<const ChangeSignal> signals,
-                                RankObjective objective = RankObjective::all_failures) const;
+                                std::span<const ChangeSignal> signals) const;
   // rank(tests, found, signals), and whether that order differs from rank(tests, found), the order without
   // the change: an evaluation's change_moved_order, mostly decided by the one ranking
   // (agent_ranking.h, rank_by_agent_with_change). Empty `signals`: the order without, not moved.

@@ -34,6 +34,10 @@ Selection fill_time_budget(std::span<const double> expected, double budget_secon
   return out;
 }
 
+RankObjective objective_of_share(std::optional<double> share) noexcept {
+  return share && *share < 1.0 ? RankObjective::first_failure : RankObjective::all_failures;
+}
+
 Selection select_all(std::span<const double> expected) {
   Selection out;
   out.positions.resize(expected.size());

@@ -11,6 +11,8 @@
 #include <span>
 #include <vector>
 
+#include "core/tcp/rank_objective.h"
+
 namespace qprio::tcp {
 
 // The confidence target is read from the project's last kDefaultConfidenceCycles failing cycles, and
@@ -33,6 +35,11 @@ Selection fill_time_budget(std::span<const double> expected, double budget_secon
 
 // Every position (a full run, or no subset asked for).
 Selection select_all(std::span<const double> expected);
+
+// What an order is for when `share` of its expected time runs (none: everything, on purpose): a share below
+// 1 cuts a subset from its front (RankObjective::first_failure); a share of 1, or none, runs it whole.
+// The daemon and the subset replay both ask this (an absolute time budget always cuts one, unasked).
+RankObjective objective_of_share(std::optional<double> share) noexcept;
 
 // The share s of a cycle's expected test time that the next failing cycle's first failure falls within
 // with probability at least `confidence`, when that cycle is like the past ones (exchangeable):

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "core/tcp/prioritizer.h"
+#include "core/tcp/subset.h"
 #include "core/util/name_list.h"
 #include "server/cache/model_cache.h"
 #include "server/service/requests.h"
@@ -244,8 +245,8 @@ class ProjectService {
     // What the order is for: a subset cut from its front (a budget, a share below 1, a confidence share)
     // or the whole order (no subset asked, a full run, too few cycles for the target).
     tcp::RankObjective objective() const noexcept {
-      const bool cut = info && !everything && !full_run_reason && (budget_seconds || info->share < 1.0);
-      return cut ? tcp::RankObjective::first_failure : tcp::RankObjective::all_failures;
+      if (!info || everything || full_run_reason) return tcp::RankObjective::all_failures;
+      return budget_seconds ? tcp::RankObjective::first_failure : tcp::objective_of_share(info->share);
     }
   };
   SubsetPlan plan_subset(const std::string& project, const ProjectModel& model, const RankAsk& ask) const;
