@@ -160,13 +160,14 @@ std::vector<bool> select(std::span<const std::size_t> order, std::span<const dou
   return selected;
 }
 
-// The share of the cycle's expected time up to and including the first failing test that ran, in the order
+// The confidence window's share of a cycle (not tcp::first_failure_share, which reads actual seconds): the
+// share of the cycle's expected time up to and including the first failing test that ran, in the order
 // the cycle was given (the selected tests in priority order): what a daemon knows of the cycle afterwards.
 // Any budget of at least that share runs the test. When that test heads the order and no test is expected
 // shorter, every budget runs it (it fits, or nothing fits and the never-empty rule takes it): share 0. A
 // cycle of one test is the common case; counting it at share 1 would make a confidence target run everything.
-std::optional<double> first_failure_share(std::span<const std::size_t> order, std::span<const double> expected,
-                                          const std::vector<bool>& selected, const CycleView& v) {
+std::optional<double> window_share(std::span<const std::size_t> order, std::span<const double> expected,
+                                   const std::vector<bool>& selected, const CycleView& v) {
   double total = 0.0;
   for (double e : expected) total += e;
   double spent = 0.0;
@@ -248,7 +249,7 @@ void step(Lane& lane, std::size_t c, const CycleView& v, const tcp::ChangeSet& c
   // cycle whose subset missed its failure is never seen failing, so its share would truncate the sample at
   // the chosen share and the target would drift down cycle after cycle.
   const bool ran_everything = std::all_of(selected.begin(), selected.end(), [](bool s) { return s; });
-  if (const auto first = ran_everything ? first_failure_share(order, expected, selected, v) : std::nullopt) {
+  if (const auto first = ran_everything ? window_share(order, expected, selected, v) : std::nullopt) {
     lane.shares.push_back(*first);
     if (lane.shares.size() > o.confidence_cycles) lane.shares.pop_front();
   }
